@@ -1,0 +1,86 @@
+"""One call that computes a list of metrics, each with its noise floor."""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Iterable, Mapping
+
+from .errors import MetricInputError
+from .image import default_data_range, default_peak
+from .noise import ANALYTIC_FLOORS, DEFAULT_DRAWS, DEFAULT_SEED, noise_floor
+from .registry import DEFAULT_METRICS, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, check_metric_names
+from .result import MetricResult
+from .validate import as_mask, as_pair, as_variance, mask_pixels
+
+
+def metric_defaults(name: str) -> dict:
+    """The keyword options of metric `name` with their defaults (``mask`` excluded)."""
+    sig = inspect.signature(METRICS[name])
+    return {p.name: p.default for p in sig.parameters.values()
+            if p.kind is p.KEYWORD_ONLY and p.name != "mask"}
+
+
+def _resolved_params(name, ref, mask, options: Mapping) -> dict:
+    params = metric_defaults(name)
+    unknown = set(options) - set(params)
+    if unknown:
+        raise MetricInputError(
+            f"unknown option(s) {sorted(unknown)} for metric {name!r}; it takes {sorted(params)}")
+    params.update(options)
+    # Data-derived defaults are fixed here so the metric and its floor use the same value
+    # and the report records the number actually used.
+    if name == "psnr" and params["peak"] is None:
+        params["peak"] = default_peak(ref, mask=mask)
+    if name == "ssim" and params["data_range"] is None:
+        params["data_range"] = default_data_range(ref)
+    return params
+
+
+def evaluate(reference_mean, reference_variance, test, *, metrics: Iterable[str] = DEFAULT_METRICS,
+             mask=None, options: Mapping[str, Mapping] | None = None, draws: int = DEFAULT_DRAWS,
+             seed: int = DEFAULT_SEED) -> list[MetricResult]:
+    """Compute each metric in `metrics` with its noise floor.
+
+    Parameters
+    ----------
+    reference_mean : array_like
+        The reference (mean of its samples), (H, W), (H, W, 1) or (H, W, 3).
+    reference_variance : array_like or None
+        Variance of the reference mean per pixel and channel; None gives
+        results without a noise floor.
+    test : array_like
+        The image under test, same shape.
+    metrics : iterable of str
+        Registry names; all are checked before anything is computed.
+    mask : (H, W) bool array, optional
+    options : dict of dict, optional
+        Per-metric options, e.g. ``{"relmse": {"eps": 1e-3}, "flip_hdr": {"ppd": 40}}``.
+    draws, seed : int
+        Monte Carlo settings for the SSIM / FLIP floors.
+
+    Returns
+    -------
+    list of MetricResult
+        In the order of `metrics`.
+    """
+    names = check_metric_names(metrics)
+    options = dict(options or {})
+    check_metric_names(options.keys())
+    ref, tst = as_pair(reference_mean, test)
+    m = as_mask(mask, ref.shape)
+    var = None if reference_variance is None else as_variance(reference_variance, ref.shape)
+    results = []
+    for name in names:
+        params = _resolved_params(name, ref, m, options.get(name, {}))
+        value = METRICS[name](ref, tst, mask=m, **params)
+        floor = method = None
+        if var is not None:
+            floor = noise_floor(name, ref, var, mask=m, draws=draws, seed=seed, **params)
+            method = "analytic" if name in ANALYTIC_FLOORS else "monte_carlo"
+            if method == "monte_carlo":
+                params = {**params, "floor_draws": draws, "floor_seed": seed}
+        results.append(MetricResult(
+            name=name, value=float(value), params=params, noise_floor=floor,
+            mask_pixels=mask_pixels(ref.shape, m), lower_is_better=LOWER_IS_BETTER[name],
+            signed=name in SIGNED_METRICS, floor_method=method))
+    return results

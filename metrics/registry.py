@@ -1,0 +1,90 @@
+"""Metric names, their functions and which direction is better.
+
+A thresholds file or CLI flag names metrics by these strings; anything else is
+refused by :func:`get_metric` / :func:`check_metric_names` before work starts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from .errors import MetricInputError
+from .flip import flip_hdr, flip_ldr
+from .image import mean_bias, mean_difference, mse, psnr, relmse, rmse, ssim
+
+#: Every metric by name; each is ``f(reference, test, *, mask=None, **options) -> float``.
+METRICS: dict[str, Callable[..., float]] = {
+    "mse": mse,
+    "rmse": rmse,
+    "relmse": relmse,
+    "psnr": psnr,
+    "ssim": ssim,
+    "flip_hdr": flip_hdr,
+    "flip_ldr": flip_ldr,
+    "mean_bias": mean_bias,
+    "mean_difference": mean_difference,
+}
+
+#: True where a smaller value is better. For the signed metrics in
+#: :data:`SIGNED_METRICS` "smaller" means smaller absolute value.
+LOWER_IS_BETTER: dict[str, bool] = {
+    "mse": True, "rmse": True, "relmse": True, "psnr": False, "ssim": False,
+    "flip_hdr": True, "flip_ldr": True, "mean_bias": True, "mean_difference": True,
+}
+
+#: Metrics whose sign carries meaning (too dark / too bright); judge them by |value|.
+SIGNED_METRICS: frozenset[str] = frozenset({"mean_bias", "mean_difference"})
+
+#: What :func:`metrics.evaluate` computes when not told otherwise.
+DEFAULT_METRICS: tuple[str, ...] = ("rmse", "relmse", "psnr", "ssim", "flip_hdr", "mean_bias")
+
+
+def get_metric(name: str) -> Callable[..., float]:
+    """Return the metric function called `name`, refusing unknown names."""
+    try:
+        return METRICS[name]
+    except (KeyError, TypeError):
+        raise MetricInputError(
+            f"unknown metric {name!r}; known metrics are {', '.join(sorted(METRICS))}") from None
+
+
+def check_metric_names(names: Iterable[str]) -> tuple[str, ...]:
+    """Validate a collection of metric names (e.g. from a thresholds file) all at once."""
+    if isinstance(names, str):
+        names = (names,)
+    names = tuple(names)
+    unknown = [n for n in names if n not in METRICS]
+    if unknown:
+        raise MetricInputError(
+            f"unknown metric(s) {', '.join(map(repr, unknown))}; "
+            f"known metrics are {', '.join(sorted(METRICS))}")
+    return names
+
+
+def error_form(name: str, value: float) -> float:
+    """Map a metric value to an error-like quantity that grows as things get worse.
+
+    Used to apply a multiplicative margin uniformly: identity for the
+    lower-is-better metrics, ``|value|`` for signed ones, ``1 - value`` for
+    SSIM, and ``10**(-value/10)`` (proportional to MSE) for PSNR.
+    """
+    get_metric(name)
+    if name == "psnr":
+        return float(10.0 ** (-float(value) / 10.0))
+    if name == "ssim":
+        return 1.0 - float(value)
+    if name in SIGNED_METRICS:
+        return abs(float(value))
+    return float(value)
+
+
+def within_threshold(name: str, value: float, threshold: float) -> bool:
+    """Whether `value` of metric `name` meets `threshold` (inclusive) in the metric's direction."""
+    get_metric(name)
+    if not (np.isfinite(threshold)):
+        raise MetricInputError(f"threshold for {name} is {threshold!r}; thresholds must be finite")
+    if name in SIGNED_METRICS:
+        return abs(value) <= abs(threshold)
+    return value <= threshold if LOWER_IS_BETTER[name] else value >= threshold
