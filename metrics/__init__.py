@@ -15,7 +15,7 @@ from .gi import (BLAME_MIN_FRACTION, LUMINANCE_WEIGHTS, REL_ENERGY_THRESHOLD, SU
                  BlameFractions, blame_fraction_maps, blame_fractions, blame_masks, energy,
                  error_by_mask, far_field_share, fraction_map, hidden_loss,
                  method_error_vs_visible, offscreen_loss)
-from .image import (RELMSE_EPSILON, SSIM_WIN_SIZE, default_data_range, default_peak, mean_bias,
+from .image import (RELMSE_EPSILON, SSIM_GAUSSIAN_WIN_SIZE, SSIM_WIN_SIZE, default_data_range, default_peak, mean_bias,
                     mean_difference, mse, psnr, relative_squared_error_map, relmse, rmse,
                     squared_error_map, ssim)
 from .noise import (DEFAULT_DRAWS, DEFAULT_MARGIN, DEFAULT_SEED, mean_and_variance_of_mean,
@@ -32,7 +32,7 @@ __all__ = [
     "BlameFractions", "blame_fraction_maps", "blame_fractions", "blame_masks", "energy",
     "error_by_mask", "far_field_share", "fraction_map", "hidden_loss",
     "method_error_vs_visible", "offscreen_loss",
-    "RELMSE_EPSILON", "SSIM_WIN_SIZE", "default_data_range", "default_peak", "mean_bias",
+    "RELMSE_EPSILON", "SSIM_GAUSSIAN_WIN_SIZE", "SSIM_WIN_SIZE", "default_data_range", "default_peak", "mean_bias",
     "mean_difference", "mse", "psnr", "relative_squared_error_map", "relmse", "rmse",
     "squared_error_map", "ssim",
     "DEFAULT_DRAWS", "DEFAULT_MARGIN", "DEFAULT_SEED", "mean_and_variance_of_mean",

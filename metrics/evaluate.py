@@ -6,7 +6,7 @@ import inspect
 from collections.abc import Iterable, Mapping
 
 from .errors import MetricInputError
-from .image import default_data_range, default_peak
+from .image import SSIM_GAUSSIAN_WIN_SIZE, SSIM_WIN_SIZE, default_data_range, default_peak
 from .noise import ANALYTIC_FLOORS, DEFAULT_DRAWS, DEFAULT_SEED, noise_floor
 from .registry import DEFAULT_METRICS, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, check_metric_names
 from .result import MetricResult
@@ -33,6 +33,8 @@ def _resolved_params(name, ref, mask, options: Mapping) -> dict:
         params["peak"] = default_peak(ref, mask=mask)
     if name == "ssim" and params["data_range"] is None:
         params["data_range"] = default_data_range(ref)
+    if name == "ssim" and params["win_size"] is None:
+        params["win_size"] = SSIM_GAUSSIAN_WIN_SIZE if params["gaussian_weights"] else SSIM_WIN_SIZE
     return params
 
 

@@ -18,8 +18,10 @@ from .validate import as_image, as_mask, as_pair, masked, require_positive_finit
 #: Default epsilon of relMSE, added to the squared reference in the denominator.
 RELMSE_EPSILON = 1e-2
 
-#: Default SSIM window (scikit-image's default); images must be at least this big.
+#: scikit-image's SSIM window: 7 with uniform weights, 11 with Gaussian weights
+#: (sigma 1.5 truncated at 3.5 sigma). Images must be at least this big.
 SSIM_WIN_SIZE = 7
+SSIM_GAUSSIAN_WIN_SIZE = 11
 
 
 def _difference(ref: np.ndarray, tst: np.ndarray) -> np.ndarray:
@@ -164,7 +166,7 @@ def default_data_range(reference) -> float:
     return float(ref.max() - ref.min())
 
 
-def ssim(reference, test, *, data_range=None, win_size=SSIM_WIN_SIZE,
+def ssim(reference, test, *, data_range=None, win_size=None,
          gaussian_weights=False, mask=None) -> float:
     """Mean structural similarity via :func:`skimage.metrics.structural_similarity`.
 
@@ -176,8 +178,9 @@ def ssim(reference, test, *, data_range=None, win_size=SSIM_WIN_SIZE,
         Dynamic range passed to scikit-image. Default: ``max - min`` of the
         whole reference (:func:`default_data_range`); it must be > 0, so a
         constant reference needs an explicit value.
-    win_size : int, default 7
-        Odd window side >= 3; smaller images are refused.
+    win_size : int, optional
+        Odd window side >= 3; default as scikit-image: 7, or 11 with
+        `gaussian_weights`. Images smaller than the window are refused.
     gaussian_weights : bool, default False
         Passed through to scikit-image.
     mask : (H, W) bool array, optional
@@ -195,6 +198,8 @@ def ssim(reference, test, *, data_range=None, win_size=SSIM_WIN_SIZE,
     """
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
+    if win_size is None:
+        win_size = SSIM_GAUSSIAN_WIN_SIZE if gaussian_weights else SSIM_WIN_SIZE
     if not isinstance(win_size, (int, np.integer)) or win_size < 3 or win_size % 2 == 0:
         raise MetricInputError(f"SSIM win_size = {win_size!r}; it must be an odd integer >= 3")
     h, w = ref.shape[:2]

@@ -151,7 +151,9 @@ def noise_floor(name, reference_mean, reference_variance, *, mask=None, test_var
         pixels and channels: MSE ``mean(v)`` (exact); RMSE ``sqrt(mean(v))``
         (= sqrt(E[MSE]); E[RMSE] is slightly lower by Jensen); relMSE
         ``mean(v / (r**2 + eps))`` with the reference mean ``r`` in the
-        denominator as in the metric (exact if r were noise-free); PSNR
+        denominator as in the metric (exact to first order in r's relative
+        noise; to second order it is low by about ``3 v / r**2`` relative,
+        a few per cent for a reference with ~15 % relative noise); PSNR
         ``10 log10(peak**2 / mean(v))``; mean_difference and mean_bias: one
         standard deviation of the value (its expectation is 0),
         ``sqrt(sum(v)) / n`` and that over ``mean(r)``. SSIM and FLIP:

@@ -1,0 +1,1 @@
+"""Mitsuba 3 references: components, blame AOVs, variance, content-addressed cache."""

@@ -1,0 +1,1 @@
+"""moderngl (headless EGL) renderer: G-buffer, shadowed direct light, SSAO, SSDO, SSR."""

@@ -1,0 +1,1 @@
+"""Comparisons, sweeps, benchmarks, thresholds and their views; the ``ssgi`` CLI."""

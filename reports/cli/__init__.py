@@ -1,0 +1,38 @@
+"""The ``ssgi`` command line.
+
+Exit codes: 0 ok, 1 a threshold or regression failed, 2 bad input (one line on stderr, no
+traceback). Each command lives in its own module; ``COMMANDS`` lists them.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+
+import click
+
+from .common import run_guarded
+
+# module name (in this package) -> the click command object it defines
+COMMANDS = {
+    "scenes_cmd": "scenes",
+}
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="ssgi-validate")
+def cli() -> None:
+    """Validate screen-space GI (SSAO, SSDO, SSR) against Mitsuba 3 references."""
+
+
+for _module, _attr in COMMANDS.items():
+    cli.add_command(getattr(importlib.import_module(f"{__name__}.{_module}"), _attr))
+
+
+def main(argv: list[str] | None = None) -> None:
+    code = run_guarded(cli, argv)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter
+    # shutdown; every file is closed and renamed by now, so skip the shutdown entirely.
+    os._exit(code)

@@ -1,0 +1,96 @@
+"""What every ``ssgi`` command shares: bad-input handling, common options, output helpers."""
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+
+import click
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _input_errors() -> tuple[type[BaseException], ...]:
+    from scenes.errors import InputError
+
+    errors: list[type[BaseException]] = [InputError]
+    try:
+        from metrics.errors import MetricInputError
+
+        errors.append(MetricInputError)
+    except ImportError:  # metrics not built yet in a partial checkout
+        pass
+    return tuple(errors)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def run_guarded(command: click.Command, argv: list[str] | None) -> int:
+    """Run a click command; bad input becomes one stderr line and exit code 2."""
+    warnings.filterwarnings("default")
+    warnings.showwarning = _show_warning
+    try:
+        command.main(args=argv, prog_name="ssgi", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("ssgi: aborted", err=True)
+        return EXIT_FAILED
+    except click.ClickException as exc:
+        click.echo(f"ssgi: {_one_line(exc.format_message())}", err=True)
+        return EXIT_BAD_INPUT
+    except _input_errors() as exc:
+        click.echo(f"ssgi: error: {_one_line(exc)}", err=True)
+        return EXIT_BAD_INPUT
+    except PermissionError as exc:
+        click.echo(f"ssgi: error: permission denied: {exc.filename}", err=True)
+        return EXIT_BAD_INPUT
+    except Failed as exc:
+        if str(exc):
+            click.echo(f"ssgi: {_one_line(exc)}", err=True)
+        return EXIT_FAILED
+    except SystemExit as exc:  # click's --help / --version
+        return int(exc.code or 0)
+    return EXIT_OK
+
+
+class Failed(Exception):
+    """A check or regression failed: exit code 1 (not bad input)."""
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    click.echo(f"ssgi: warning: {_one_line(message)}", err=True)
+
+
+def emit_json(obj) -> None:
+    click.echo(json.dumps(obj, indent=2, sort_keys=False))
+
+
+def resolution_option(f):
+    return click.option("--res", "res", metavar="N|WxH", default=None,
+                        help="Film size (default: the scene's own).")(f)
+
+
+def parse_res(text: str | None):
+    if text is None:
+        return None
+    from scenes import parse_resolution
+
+    return parse_resolution(text)
+
+
+def parse_sets(items: tuple[str, ...]) -> dict[str, str]:
+    """``KEY=VALUE`` pairs; a malformed one is bad input."""
+    from scenes.errors import InputError
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise InputError(f"--set takes KEY=VALUE; got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def is_terminal() -> bool:
+    return sys.stderr.isatty()

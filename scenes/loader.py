@@ -1,0 +1,94 @@
+"""Loading a scene once, by Mitsuba, and translating it for the rasterizer."""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import SceneError
+from .mitsuba_variant import mitsuba
+from .model import SceneData
+from .source import SceneSource, check_parameters, content_hash, resolve
+from .translate import translate
+
+MAX_RESOLUTION = 16384  # larger than any GL implementation's framebuffer limit
+
+
+@dataclass
+class LoadedScene:
+    source: SceneSource
+    mitsuba: object  # mi.Scene
+    data: SceneData
+    parameters: dict[str, str]
+    resolution: tuple[int, int]
+
+    @property
+    def name(self) -> str:
+        return self.source.name
+
+    @property
+    def content_hash(self) -> str:
+        return self.data.content_hash
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    """``N`` or ``WxH`` -> (width, height), each in 1..MAX_RESOLUTION."""
+    m = re.fullmatch(r"\s*(-?\d+)\s*(?:[xX]\s*(-?\d+)\s*)?", str(text))
+    if not m:
+        raise SceneError(f"resolution must be N or WxH with whole numbers; got {text!r}")
+    w = int(m.group(1))
+    h = int(m.group(2)) if m.group(2) is not None else w
+    check_resolution((w, h))
+    return w, h
+
+
+def check_resolution(res: tuple[int, int]) -> None:
+    w, h = res
+    if not (1 <= w <= MAX_RESOLUTION and 1 <= h <= MAX_RESOLUTION):
+        raise SceneError(f"resolution must be between 1 and {MAX_RESOLUTION} per side; "
+                         f"got {w}x{h}")
+
+
+def _mitsuba_message(exc: Exception) -> str:
+    # Mitsuba's messages carry a "[file.cpp:123]" prefix and may span several lines.
+    text = " ".join(str(exc).split())
+    return re.sub(r"\[[\w./]+:\d+\]\s*", "", text)
+
+
+def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None = None,
+         parameters: dict | None = None) -> LoadedScene:
+    """Load a built-in name or XML path with Mitsuba and translate it to :class:`SceneData`.
+
+    ``resolution`` overrides the film size (the horizontal field of view is kept);
+    ``parameters`` override the file's ``<default>`` values.
+    """
+    source = spec if isinstance(spec, SceneSource) else resolve(spec)
+    params = check_parameters(source.path, parameters or {})
+    if resolution is not None:
+        check_resolution(resolution)
+    mi = mitsuba()
+    try:
+        # No merging (shapes keep their ids) and serial parsing (a stable shape order).
+        scene = mi.load_file(str(source.path), parallel=False, optimize=False, **params)
+    except Exception as exc:  # noqa: BLE001 - Mitsuba reports every parse/plugin error this way
+        raise SceneError(f"{source.path}: Mitsuba cannot load the scene: "
+                         f"{_mitsuba_message(exc)}") from None
+    sensors = scene.sensors()
+    if len(sensors) != 1:
+        raise SceneError(f"{source.path}: exactly one sensor is needed; got {len(sensors)}")
+    if resolution is not None:
+        film = mi.traverse(sensors[0])
+        film["film.size"] = list(resolution)
+        film.update()
+    actual = tuple(int(v) for v in sensors[0].film().size())
+    digest = content_hash(source.path, params, actual)
+    data = translate(scene, source.path, params, content_hash=digest)
+    return LoadedScene(source=source, mitsuba=scene, data=data, parameters=params,
+                       resolution=actual)
+
+
+def load_data(spec, **kwargs) -> SceneData:
+    return load(spec, **kwargs).data
+
+
+__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution", "Path"]

@@ -1,0 +1,223 @@
+"""The neutral scene model that both renderers agree on.
+
+``SceneData`` is built from a *loaded Mitsuba scene* (see :mod:`scenes.translate`), never from a
+second parse of the XML, so the rasterizer draws exactly the triangles, camera, materials and
+lights that Mitsuba path-traces. All positions and directions are in world space, float32 for
+GPU upload; colours are linear RGB as the ``*_rgb`` variants see them.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Texture:
+    """A bitmap texture: linear values (H, W, C) float32, bilinear, repeat-wrapped like Mitsuba."""
+
+    data: np.ndarray
+    to_uv: np.ndarray  # 3x3 affine transform applied to (u, v, 1) before lookup
+
+    @property
+    def channels(self) -> int:
+        return int(self.data.shape[2])
+
+
+# A parameter is either a constant (float or RGB) or a texture.
+Param = "float | tuple[float, float, float] | Texture"
+
+
+@dataclass(frozen=True)
+class Material:
+    """One BSDF after unwrapping ``twosided`` and ``normalmap``.
+
+    ``kind`` is the Mitsuba plugin name of the core BSDF: ``diffuse``, ``conductor``,
+    ``roughconductor``, ``plastic`` or ``roughplastic``. ``params`` holds that plugin's
+    parameters by their Mitsuba names (``reflectance``, ``alpha``, ``eta``, ``k``,
+    ``specular_reflectance``, ``diffuse_reflectance``, ``int_ior``, ``ext_ior``, ``nonlinear``).
+    """
+
+    name: str
+    kind: str
+    params: dict
+    two_sided: bool = False
+    normal_map: Texture | None = None
+
+    @property
+    def is_glossy(self) -> bool:
+        """Has a specular or glossy lobe (the lobe SSR approximates)."""
+        return self.kind != "diffuse"
+
+    @property
+    def has_diffuse(self) -> bool:
+        """Has a diffuse lobe (the lobe SSAO/SSDO approximate)."""
+        return self.kind in ("diffuse", "plastic", "roughplastic")
+
+    def roughness_alpha(self) -> float | Texture:
+        """GGX alpha as Mitsuba defines it (0 for smooth plugins)."""
+        return self.params.get("alpha", 0.0)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A world-space triangle mesh with per-vertex normals and UVs."""
+
+    name: str
+    positions: np.ndarray  # (V, 3) float32
+    normals: np.ndarray  # (V, 3) float32, unit length
+    uvs: np.ndarray  # (V, 2) float32
+    indices: np.ndarray  # (T, 3) uint32
+    material: int  # index into SceneData.materials
+    emitter: int | None = None  # index into SceneData.emitters when the mesh is an area light
+    source_plugin: str = "mesh"  # Mitsuba plugin the mesh came from (obj, ply, sphere, ...)
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.indices.shape[0])
+
+    def bbox(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.positions.min(axis=0), self.positions.max(axis=0)
+
+
+@dataclass(frozen=True)
+class PointLight:
+    position: np.ndarray
+    intensity: np.ndarray  # radiant intensity, W/sr per RGB channel
+    kind: str = "point"
+
+
+@dataclass(frozen=True)
+class SpotLight:
+    to_world: np.ndarray  # 4x4; the light looks along +z of this frame
+    intensity: np.ndarray
+    cutoff_angle: float  # degrees
+    beam_width: float  # degrees
+    kind: str = "spot"
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.to_world[:3, 3].copy()
+
+    @property
+    def direction(self) -> np.ndarray:
+        d = self.to_world[:3, 2]
+        return d / np.linalg.norm(d)
+
+
+@dataclass(frozen=True)
+class DirectionalLight:
+    direction: np.ndarray  # direction the light travels, unit length
+    irradiance: np.ndarray
+    kind: str = "directional"
+
+
+@dataclass(frozen=True)
+class AreaLight:
+    mesh: int  # index into SceneData.meshes
+    radiance: np.ndarray
+    kind: str = "area"
+
+
+@dataclass(frozen=True)
+class ConstantEnvironment:
+    radiance: np.ndarray
+    kind: str = "constant"
+
+
+@dataclass(frozen=True)
+class EnvironmentMap:
+    data: np.ndarray  # (H, W, 3) linear radiance, lat-long as Mitsuba's envmap
+    to_world: np.ndarray
+    scale: float
+    kind: str = "envmap"
+
+
+Emitter = PointLight | SpotLight | DirectionalLight | AreaLight | ConstantEnvironment | EnvironmentMap
+
+DELTA_LIGHT_KINDS = ("point", "spot", "directional")
+ENVIRONMENT_KINDS = ("constant", "envmap")
+
+
+# Mitsuba's camera frame has +z forward and +x towards the image's left; GL's view space has -z
+# forward and +x right: the two differ by a half turn about y.
+_MITSUBA_TO_GL = np.diag([-1.0, 1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Mitsuba's ``perspective`` sensor, with the matrices a rasterizer needs."""
+
+    to_world: np.ndarray  # 4x4 camera-to-world as Mitsuba stores it
+    x_fov: float  # degrees, horizontal, whatever fov_axis the XML used
+    near: float
+    far: float
+    width: int
+    height: int
+
+    @property
+    def aspect(self) -> float:
+        return self.width / self.height
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.to_world[:3, 3].copy()
+
+    @property
+    def forward(self) -> np.ndarray:
+        d = self.to_world[:3, 2]
+        return d / np.linalg.norm(d)
+
+    def view_matrix(self) -> np.ndarray:
+        """World to GL view space (right-handed, -z forward), float64."""
+        return _MITSUBA_TO_GL @ np.linalg.inv(self.to_world)
+
+    def projection_matrix(self) -> np.ndarray:
+        """GL clip-space projection for [near, far], float64."""
+        tan_x = math.tan(math.radians(self.x_fov) / 2.0)
+        tan_y = tan_x / self.aspect
+        n, f = self.near, self.far
+        p = np.zeros((4, 4))
+        p[0, 0] = 1.0 / tan_x
+        p[1, 1] = 1.0 / tan_y
+        p[2, 2] = -(f + n) / (f - n)
+        p[2, 3] = -2.0 * f * n / (f - n)
+        p[3, 2] = -1.0
+        return p
+
+
+@dataclass(frozen=True)
+class SceneData:
+    """Everything a rasterizer needs to draw what Mitsuba renders."""
+
+    source: Path
+    parameters: dict
+    meshes: tuple[Mesh, ...]
+    materials: tuple[Material, ...]
+    emitters: tuple[Emitter, ...]
+    camera: Camera
+    max_depth: int | None = None
+    content_hash: str = ""
+    info: dict = field(default_factory=dict)
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(m.triangle_count for m in self.meshes)
+
+    def bbox(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.min([m.bbox()[0] for m in self.meshes], axis=0)
+        hi = np.max([m.bbox()[1] for m in self.meshes], axis=0)
+        return lo, hi
+
+    def emitters_of(self, *kinds: str) -> list:
+        return [e for e in self.emitters if e.kind in kinds]
+
+    @property
+    def has_glossy(self) -> bool:
+        return any(m.is_glossy for m in self.materials)
+
+    @property
+    def has_shadow_casting_lights(self) -> bool:
+        return any(e.kind in DELTA_LIGHT_KINDS + ("area",) for e in self.emitters)

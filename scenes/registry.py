@@ -1,0 +1,89 @@
+"""The library of built-in scenes: one Mitsuba XML file each, plus what the suite needs to know.
+
+``methods`` lists the screen-space methods the scene is built to exercise (``direct`` is the
+parity check every lit scene carries); ``method_params`` are the method settings the scene's
+references are rendered for (e.g. the AO radius r, which the ``ao`` ground truth shares).
+``series`` names a Mitsuba ``<default>`` parameter and the values a sweep over it visits.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+BUILTIN_DIR = Path(__file__).parent / "builtin"
+
+METHODS = ("direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz")
+# The ground-truth component each method is compared with.
+METHOD_COMPONENT = {"direct": "direct", "ssao": "ao", "ssdo": "indirect1",
+                    "ssr-linear": "indirect1", "ssr-hiz": "indirect1"}
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    name: str
+    description: str
+    tags: tuple[str, ...]
+    methods: tuple[str, ...]
+    metrics: tuple[str, ...] = ("rmse", "relmse", "flip")
+    resolution: tuple[int, int] = (256, 256)
+    series: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    method_params: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def path(self) -> Path:
+        return BUILTIN_DIR / f"{self.name}.xml"
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "description": self.description, "tags": list(self.tags),
+                "methods": list(self.methods), "metrics": list(self.metrics),
+                "resolution": list(self.resolution),
+                "series": {k: list(v) for k, v in self.series.items()},
+                "method_params": dict(self.method_params), "path": str(self.path)}
+
+
+_DIFFUSE_GI = ("direct", "ssao", "ssdo")
+_SSR = ("direct", "ssr-linear", "ssr-hiz")
+
+SCENES: tuple[SceneInfo, ...] = (
+    SceneInfo("cornell", "Cornell box, one point light: colour bleeding, SSAO against SSDO",
+              ("color-bleeding", "diffuse", "point-light"), _DIFFUSE_GI,
+              method_params={"radius": 0.5}),
+    SceneInfo("corner-bleed", "Blue and yellow walls meeting at a corner (the lecture's example)",
+              ("color-bleeding", "diffuse", "directional-light"), _DIFFUSE_GI,
+              method_params={"radius": 0.5}),
+    SceneInfo("far-wall", "A box and a green wall at distance d: where short-range GI ends",
+              ("short-range", "far-field", "diffuse"), _DIFFUSE_GI,
+              series={"d": (0.1, 0.25, 0.5, 1.0, 2.0)}, method_params={"radius": 0.5}),
+    SceneInfo("hidden-panel", "A lit red panel turned from facing the camera to facing away",
+              ("hidden-source", "diffuse", "spot-light"), ("direct", "ssdo"),
+              series={"angle": (0.0, 45.0, 90.0, 135.0, 180.0)}, method_params={"radius": 1.0}),
+    SceneInfo("mirror-floor", "Mirror floor: an object cut by the frame, one hovering above it",
+              ("offscreen", "hidden", "mirror"), _SSR),
+    SceneInfo("glossy-ramp", "Roughness ramp across a metal floor, pillars, tall bright strips",
+              ("glossy", "contact-hardening", "elongation"), _SSR),
+    SceneInfo("normal-mapped", "A near-smooth metal floor with a bump normal map",
+              ("normal-map", "glossy"), _SSR),
+    SceneInfo("offscreen-pan", "The camera tilts until a reflected sphere leaves the frame",
+              ("offscreen", "mirror"), ("ssr-linear", "ssr-hiz"),
+              series={"pan": (0.0, 10.0, 20.0, 30.0, 40.0)}),
+    SceneInfo("thin-poles", "Thin poles in front of a mirror wall: thickness failures",
+              ("thickness", "mirror"), _SSR, series={"pole_width": (0.01, 0.03, 0.1)}),
+    SceneInfo("grazing", "A large glossy floor at a grazing angle, near/far 1e-3 to 1e3",
+              ("grazing", "glossy", "depth-range"), _SSR,
+              series={"camera_height": (0.05, 0.25, 1.0)}),
+    SceneInfo("furnace", "White furnace: convex diffuse sphere under a uniform environment",
+              ("analytic", "environment"), ("direct", "ssao", "ssdo"), resolution=(128, 128),
+              method_params={"radius": 0.5}),
+    SceneInfo("ao-corner", "Two perpendicular planes: ambient occlusion with a closed form",
+              ("analytic", "ao"), ("direct", "ssao"), method_params={"radius": 0.5}),
+)
+
+_BY_NAME = {s.name: s for s in SCENES}
+
+
+def names() -> list[str]:
+    return [s.name for s in SCENES]
+
+
+def get(name: str) -> SceneInfo | None:
+    return _BY_NAME.get(name)

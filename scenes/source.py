@@ -1,0 +1,105 @@
+"""Where a scene comes from: resolving SCENE arguments, its declared parameters, its hash.
+
+The XML is *read* here only for what Mitsuba does not expose after loading: the names and
+default values of its ``<default>`` parameters (so a bad ``--set`` is refused by name) and the
+files it references (so the content hash changes when a mesh or texture does).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import registry
+from .errors import SceneError
+
+HASH_VERSION = 1  # bump when what goes into the hash changes
+
+
+@dataclass(frozen=True)
+class SceneSource:
+    """A resolved SCENE argument."""
+
+    path: Path
+    info: registry.SceneInfo | None  # None for a user's XML file
+
+    @property
+    def name(self) -> str:
+        return self.info.name if self.info else self.path.stem
+
+
+def resolve(spec: str | Path) -> SceneSource:
+    """A built-in scene name or a path to any Mitsuba 3 XML file."""
+    text = str(spec)
+    info = registry.get(text)
+    if info is not None:
+        return SceneSource(info.path, info)
+    path = Path(text).expanduser()
+    if path.suffix.lower() == ".xml" or path.exists():
+        if not path.is_file():
+            raise SceneError(f"scene file {path} does not exist")
+        return SceneSource(path.resolve(), None)
+    raise SceneError(f"unknown scene {text!r}: not a built-in scene ({', '.join(registry.names())})"
+                     " and not an XML file")
+
+
+def _parse(path: Path) -> ET.Element:
+    try:
+        return ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise SceneError(f"{path}: malformed XML: {exc}") from None
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read: {exc.strerror}") from None
+
+
+def declared_defaults(path: Path) -> dict[str, str]:
+    """``<default name=... value=...>`` declarations, in file order."""
+    return {el.get("name"): el.get("value") for el in _parse(path).iter("default")
+            if el.get("name") is not None}
+
+
+def referenced_files(path: Path) -> list[Path]:
+    """Files named by ``filename`` parameters, resolved as Mitsuba does (relative to the XML)."""
+    files = []
+    for el in _parse(path).iter("string"):
+        if el.get("name") == "filename" and el.get("value"):
+            p = Path(el.get("value"))
+            files.append(p if p.is_absolute() else path.parent / p)
+    return files
+
+
+def check_parameters(path: Path, parameters: dict) -> dict[str, str]:
+    """Validate ``--set``-style overrides against the file's defaults; values as strings."""
+    defaults = declared_defaults(path)
+    checked = {}
+    for key, value in parameters.items():
+        if key not in defaults:
+            have = ", ".join(defaults) or "none"
+            raise SceneError(f"{path.name}: no scene parameter {key!r} (declared: {have})")
+        text = str(value)
+        try:
+            number = float(text)
+        except ValueError:
+            number = None
+        if number is not None and not math.isfinite(number):
+            raise SceneError(f"{path.name}: scene parameter {key!r} must be finite; got {text}")
+        checked[key] = text
+    return checked
+
+
+def content_hash(path: Path, parameters: dict, resolution: tuple[int, int] | None) -> str:
+    """SHA-256 over the XML, every file it references, the parameters and the resolution."""
+    h = hashlib.sha256(f"ssgi-scene-v{HASH_VERSION}\n".encode())
+    h.update(path.read_bytes())
+    for ref in referenced_files(path):
+        h.update(f"\nfile:{ref.name}\n".encode())
+        try:
+            h.update(ref.read_bytes())
+        except OSError:
+            raise SceneError(f"{path}: referenced file {ref} cannot be read") from None
+    for key in sorted(parameters):
+        h.update(f"\nparam:{key}={parameters[key]}".encode())
+    h.update(f"\nres:{resolution}".encode())
+    return h.hexdigest()

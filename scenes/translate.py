@@ -1,0 +1,323 @@
+"""Loaded Mitsuba scene -> :class:`SceneData`.
+
+Every value comes from the loaded Mitsuba objects (``mi.traverse`` and, for the few settings that
+are not traversable such as the microfacet distribution, the object's description), so the
+rasterizer sees what Mitsuba path-traces. A plugin or parameter that is not understood is a
+:class:`SceneError` naming the plugin, the parameter and the file, never an approximation.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from . import tessellate
+from .errors import SceneError
+from .model import (AreaLight, Camera, ConstantEnvironment, DirectionalLight, EnvironmentMap,
+                    Material, Mesh, PointLight, SceneData, SpotLight, Texture)
+
+# Mitsuba class name -> plugin name, for the plugins the renderer implements.
+BSDF_PLUGINS = {
+    "SmoothDiffuse": "diffuse",
+    "SmoothConductor": "conductor",
+    "RoughConductor": "roughconductor",
+    "SmoothPlastic": "plastic",
+    "RoughPlastic": "roughplastic",
+}
+WRAPPER_BSDFS = {"TwoSidedBRDF": "twosided", "NormalMap": "normalmap"}
+# The parameters each plugin's traverse() exposes, and whether a texture is allowed there.
+BSDF_PARAMS = {
+    "diffuse": {"reflectance": "texture"},
+    "conductor": {"eta": "rgb", "k": "rgb", "specular_reflectance": "rgb"},
+    "roughconductor": {"alpha": "texture", "eta": "rgb", "k": "rgb",
+                       "specular_reflectance": "rgb"},
+    "plastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb", "eta": "float"},
+    "roughplastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb",
+                     "eta": "float", "alpha": "float"},
+}
+BSDF_DEFAULTS = {"specular_reflectance": (1.0, 1.0, 1.0)}
+SHAPE_PLUGINS = {"Mesh": "mesh", "OBJMesh": "obj", "PLYMesh": "ply", "SerializedMesh": "serialized",
+                 "Rectangle": "rectangle", "Cube": "cube", "Sphere": "sphere", "Disk": "disk"}
+EMITTER_PLUGINS = {"PointLight": "point", "SpotLight": "spot", "DirectionalEmitter": "directional",
+                   "AreaLight": "area", "ConstantBackgroundEmitter": "constant",
+                   "EnvironmentMapEmitter": "envmap"}
+
+
+class _Params:
+    """Traversed parameters of one object, consumed by name; leftovers are errors."""
+
+    def __init__(self, obj, plugin: str, source: Path, prefix: str = ""):
+        import mitsuba as mi
+
+        self.plugin, self.source, self.prefix = plugin, source, prefix
+        self.items = {k[len(prefix):]: v for k, v in mi.traverse(obj).items()
+                      if k.startswith(prefix)}
+        self.used: set[str] = set()
+
+    def error(self, parameter: str, rule: str) -> SceneError:
+        return SceneError(f"{self.source}: plugin '{self.plugin}', parameter '{parameter}': {rule}")
+
+    def has(self, name: str) -> bool:
+        return any(k == name or k.startswith(name + ".") for k in self.items)
+
+    def raw(self, key: str):
+        self.used.add(key)
+        return self.items[key]
+
+    def array(self, key: str) -> np.ndarray:
+        return np.array(self.raw(key), dtype=np.float64)
+
+    def value(self, name: str, kind: str, default=None):
+        """A float, an RGB triple, or (kind == 'texture') a Texture."""
+        if name in self.items:
+            arr = np.atleast_1d(self.array(name)).ravel()
+            return float(arr[0]) if kind == "float" else _rgb(arr)
+        if f"{name}.value" in self.items:
+            arr = np.atleast_1d(self.array(f"{name}.value")).ravel()
+            return float(arr[0]) if kind == "float" else _rgb(arr)
+        if f"{name}.data" in self.items:
+            if kind != "texture":
+                raise self.error(name, "a texture is not supported here; use a constant")
+            data = np.array(self.raw(f"{name}.data"), dtype=np.float32)
+            to_uv = np.eye(3)
+            if f"{name}.to_uv" in self.items:
+                to_uv = np.array(self.raw(f"{name}.to_uv").matrix, dtype=np.float64).reshape(3, 3)
+            if data.ndim == 2:
+                data = data[..., None]
+            return Texture(data=data, to_uv=to_uv)
+        if self.has(name):
+            raise self.error(name, "only rgb/float constants and 'bitmap' textures are supported")
+        if default is not None:
+            return default
+        raise self.error(name, "expected it to be present")
+
+    def check_consumed(self):
+        left = sorted(k for k in self.items if k not in self.used and k not in _IGNORED_KEYS)
+        if left:
+            raise self.error(left[0], "not understood by the translator")
+
+
+# Bookkeeping parameters that do not change what is rendered.
+_IGNORED_KEYS = {"sampling_weight", "silhouette_sampling_weight", "specular_sampling_weight"}
+
+
+def _rgb(arr: np.ndarray) -> tuple[float, float, float]:
+    if arr.size == 1:
+        return (float(arr[0]),) * 3
+    return tuple(float(x) for x in arr[:3])
+
+
+def _description_field(obj, name: str) -> str | None:
+    m = re.search(rf"\b{name}\s*=\s*([\w.\-]+)", str(obj))
+    return m.group(1) if m else None
+
+
+def _material(bsdf, index: int, source: Path) -> Material:
+    cls = bsdf.class_name()
+    two_sided, normal_map, prefix = False, None, ""
+    name = bsdf.id() or f"bsdf{index}"
+    # Unwrap twosided / normalmap (either order) down to the core BSDF.
+    for _ in range(3):
+        if cls == "TwoSidedBRDF":
+            p = _Params(bsdf, "twosided", source)
+            if any(k.startswith("brdf_1.") for k in p.items):
+                raise p.error("brdf_1", "twosided with two different BSDFs is not supported")
+            two_sided, prefix = True, prefix + "brdf_0."
+            bsdf = _nested(bsdf, 0)
+        elif cls == "NormalMap":
+            p = _Params(bsdf, "normalmap", source, prefix)
+            normal_map = p.value("normalmap", "texture")
+            prefix += "nested_bsdf."
+            bsdf = _nested(bsdf, 0)
+        else:
+            break
+        cls = bsdf.class_name()
+    if cls not in BSDF_PLUGINS:
+        raise SceneError(f"{source}: BSDF plugin '{cls}' is not supported (supported: "
+                         f"{', '.join(sorted(BSDF_PLUGINS.values()))}, twosided, normalmap)")
+    kind = BSDF_PLUGINS[cls]
+    p = _Params(bsdf, kind, source)
+    if kind in ("roughconductor", "roughplastic"):
+        dist = _description_field(bsdf, "distribution")
+        if dist != "ggx":
+            raise p.error("distribution", f"only 'ggx' is supported; got {dist!r}")
+    if kind == "roughconductor" and "alpha_u.value" in p.items:
+        au, av = p.value("alpha_u", "float"), p.value("alpha_v", "float")
+        if au != av:
+            raise p.error("alpha_u", f"anisotropic roughness is not supported; got {au} != {av}")
+        p.used.add("alpha_v.value")
+        params = {"alpha": au}
+    else:
+        params = {}
+    for pname, pkind in BSDF_PARAMS[kind].items():
+        if pname in params:
+            continue
+        params[pname] = p.value(pname, pkind, BSDF_DEFAULTS.get(pname))
+    if kind in ("plastic", "roughplastic"):
+        params["nonlinear"] = _description_field(bsdf, "nonlinear") in ("1", "true")
+    p.check_consumed()
+    return Material(name=name, kind=kind, params=params, two_sided=two_sided,
+                    normal_map=normal_map)
+
+
+def _nested(bsdf, i: int):
+    import mitsuba as mi
+
+    # Wrapper BSDFs hand their children to the traversal callback; collect them in order.
+    children = []
+
+    class _Collector(mi.TraversalCallback):
+        def put(self, name, value, flags):
+            if isinstance(value, mi.BSDF):
+                children.append(value)
+
+        def put_value(self, name, value, flags):
+            pass
+
+    bsdf.traverse(_Collector())
+    if len(children) <= i:
+        raise SceneError(f"wrapper BSDF '{bsdf.class_name()}' has no nested BSDF")
+    return children[i]
+
+
+def _mesh_arrays(shape, plugin: str, source: Path):
+    """(positions, normals, uvs, indices) in world space for any supported shape."""
+    import mitsuba as mi
+
+    params = mi.traverse(shape)
+    if shape.is_mesh():
+        pos = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
+        idx = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
+        if shape.vertex_count() == 0 or shape.face_count() == 0:
+            raise SceneError(f"{source}: plugin '{plugin}' has no triangles")
+        uv = (np.array(shape.vertex_texcoords_buffer(), dtype=np.float64).reshape(-1, 2)
+              if shape.has_vertex_texcoords() else np.zeros((pos.shape[0], 2)))
+        if shape.has_vertex_normals():
+            nrm = np.array(shape.vertex_normals_buffer(), dtype=np.float64).reshape(-1, 3)
+            if shape.has_flipped_normals():
+                nrm = -nrm
+            return pos, nrm, uv, idx
+        # Mitsuba shades such meshes with face normals: give the rasterizer the same.
+        p, n, i = tessellate.flat_normals(pos, idx)
+        if shape.has_flipped_normals():
+            n = -n
+        return p, n, uv[idx.ravel()], i
+    to_world = np.array(params["to_world"].matrix, dtype=np.float64).reshape(4, 4)
+    if plugin == "sphere":
+        return tessellate.sphere(to_world, shape.has_flipped_normals())
+    if plugin == "disk":
+        return tessellate.disk(to_world, shape.has_flipped_normals())
+    raise SceneError(f"{source}: shape plugin '{plugin}' is not supported")
+
+
+def _emitter(emitter, source: Path):
+    cls = emitter.class_name()
+    if cls not in EMITTER_PLUGINS:
+        raise SceneError(f"{source}: emitter plugin '{cls}' is not supported (supported: "
+                         f"{', '.join(sorted(EMITTER_PLUGINS.values()))})")
+    kind = EMITTER_PLUGINS[cls]
+    p = _Params(emitter, kind, source)
+    if kind == "point":
+        e = PointLight(position=p.array("position").ravel()[:3],
+                       intensity=np.array(p.value("intensity", "rgb")))
+    elif kind == "spot":
+        if _texture_is_not_constant(p):
+            raise p.error("texture", "a projected spot texture is not supported")
+        p.used.add("texture.value")
+        e = SpotLight(to_world=_matrix(p.raw("to_world")),
+                      intensity=np.array(p.value("intensity", "rgb")),
+                      cutoff_angle=float(np.ravel(p.array("cutoff_angle"))[0]),
+                      beam_width=float(np.ravel(p.array("beam_width"))[0]))
+    elif kind == "directional":
+        m = _matrix(p.raw("to_world"))
+        d = m[:3, 2] / np.linalg.norm(m[:3, 2])
+        e = DirectionalLight(direction=d, irradiance=np.array(p.value("irradiance", "rgb")))
+    elif kind == "constant":
+        e = ConstantEnvironment(radiance=np.array(p.value("radiance", "rgb")))
+    elif kind == "envmap":
+        data = np.array(p.raw("data"), dtype=np.float32)
+        e = EnvironmentMap(data=data[..., :3], to_world=_matrix(p.raw("to_world")),
+                           scale=float(np.ravel(p.array("scale"))[0]))
+    else:  # area lights are attached to their shapes by translate()
+        e = AreaLight(mesh=-1, radiance=np.array(p.value("radiance", "rgb")))
+    p.check_consumed()
+    return e
+
+
+def _texture_is_not_constant(p: _Params) -> bool:
+    if "texture.value" not in p.items:
+        return p.has("texture")
+    return not np.allclose(np.array(p.items["texture.value"]), 1.0)
+
+
+def _matrix(transform) -> np.ndarray:
+    return np.array(transform.matrix, dtype=np.float64).reshape(4, 4)
+
+
+def _camera(sensor, source: Path) -> Camera:
+    import mitsuba as mi
+
+    if sensor.class_name() != "PerspectiveCamera":
+        raise SceneError(f"{source}: sensor plugin '{sensor.class_name()}' is not supported "
+                         "(supported: perspective)")
+    p = mi.traverse(sensor)
+    size = [int(v) for v in p["film.size"]]
+    crop = [int(v) for v in p["film.crop_size"]]
+    if crop != size:
+        raise SceneError(f"{source}: plugin 'hdrfilm', parameter 'crop_width/crop_height': "
+                         f"crop windows are not supported; got {crop} of {size}")
+    for k in ("principal_point_offset_x", "principal_point_offset_y"):
+        if abs(float(np.ravel(p[k])[0])) > 0:
+            raise SceneError(f"{source}: plugin 'perspective', parameter '{k}': must be 0")
+    return Camera(to_world=_matrix(p["to_world"]), x_fov=float(np.ravel(p["x_fov"])[0]),
+                  near=float(p["near_clip"]), far=float(p["far_clip"]),
+                  width=size[0], height=size[1])
+
+
+def translate(scene, source: Path, parameters: dict | None = None,
+              content_hash: str = "") -> SceneData:
+    """Build :class:`SceneData` from a scene loaded by Mitsuba from ``source``."""
+    sensors = scene.sensors()
+    if len(sensors) != 1:
+        raise SceneError(f"{source}: exactly one sensor is needed; got {len(sensors)}")
+    camera = _camera(sensors[0], source)
+
+    materials: list[Material] = []
+    material_index: dict[int, int] = {}
+    meshes: list[Mesh] = []
+    emitters: list = [_emitter(e, source) for e in scene.emitters()
+                      if e.class_name() != "AreaLight"]
+    for i, shape in enumerate(scene.shapes()):
+        cls = shape.class_name()
+        plugin = SHAPE_PLUGINS.get(cls)
+        if plugin is None:
+            raise SceneError(f"{source}: shape plugin '{cls}' is not supported (supported: "
+                             f"{', '.join(sorted(set(SHAPE_PLUGINS.values())))})")
+        bsdf = shape.bsdf()
+        key = bsdf.ptr if hasattr(bsdf, "ptr") else id(bsdf)
+        if key not in material_index:
+            material_index[key] = len(materials)
+            materials.append(_material(bsdf, len(materials), source))
+        pos, nrm, uv, idx = _mesh_arrays(shape, plugin, source)
+        emitter_index = None
+        if shape.emitter() is not None:
+            area = _emitter(shape.emitter(), source)
+            emitter_index = len(emitters)
+            emitters.append(AreaLight(mesh=len(meshes), radiance=area.radiance))
+        meshes.append(Mesh(name=shape.id() or f"{plugin}{i}",
+                           positions=np.ascontiguousarray(pos, dtype=np.float32),
+                           normals=np.ascontiguousarray(nrm, dtype=np.float32),
+                           uvs=np.ascontiguousarray(uv, dtype=np.float32),
+                           indices=np.ascontiguousarray(idx, dtype=np.uint32),
+                           material=material_index[key], emitter=emitter_index,
+                           source_plugin=plugin))
+    if not meshes:
+        raise SceneError(f"{source}: the scene has no shapes")
+    max_depth = None
+    if scene.integrator() is not None:
+        depth = _description_field(scene.integrator(), "max_depth")
+        max_depth = int(depth) if depth is not None else None
+    return SceneData(source=source, parameters=dict(parameters or {}), meshes=tuple(meshes),
+                     materials=tuple(materials), emitters=tuple(emitters), camera=camera,
+                     max_depth=max_depth, content_hash=content_hash)

@@ -1,0 +1,147 @@
+"""FLIP wrappers agree with flip_evaluator called directly and refuse bad input before calling it."""
+
+import numpy as np
+import pytest
+
+import flip_evaluator
+import metrics
+from metrics import MetricInputError
+
+FIXED = {"ppd": metrics.PPD, "startExposure": metrics.HDR_START_EXPOSURE,
+         "stopExposure": metrics.HDR_STOP_EXPOSURE, "numExposures": metrics.HDR_NUM_EXPOSURES}
+
+
+def _library(ref, test, mode, **kw):
+    return flip_evaluator.evaluate(ref.astype(np.float32), test.astype(np.float32), mode,
+                                   applyMagma=False, computeMeanError=True, **kw)
+
+
+@pytest.fixture
+def hdr_pair(rng):
+    ref = rng.uniform(0.0, 4.0, size=(32, 40, 3))
+    test = np.clip(ref * rng.uniform(0.7, 1.3, size=ref.shape), 0, None)
+    return ref, test
+
+
+@pytest.fixture
+def no_flip_call(monkeypatch):
+    """Fail the test if the library is reached: bad input must be refused before it can sys.exit."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("flip_evaluator.evaluate was called with input that should have been refused")
+    monkeypatch.setattr(flip_evaluator, "evaluate", refuse)
+
+
+def test_hdr_flip_matches_library_with_fixed_exposures(hdr_pair):
+    ref, test = hdr_pair
+    lib_map, lib_mean, lib_params = _library(ref, test, "HDR", inputsRGB=False, parameters=dict(FIXED))
+    assert metrics.flip_hdr(ref, test) == lib_mean
+    emap, used = metrics.flip_hdr_map(ref, test)
+    np.testing.assert_array_equal(emap, lib_map[:, :, 0])
+    assert used["startExposure"] == metrics.HDR_START_EXPOSURE
+    assert used["stopExposure"] == metrics.HDR_STOP_EXPOSURE
+    assert used["numExposures"] == metrics.HDR_NUM_EXPOSURES
+    assert used["ppd"] == metrics.PPD
+
+
+def test_hdr_exposure_range_does_not_move_with_the_reference(hdr_pair):
+    ref, test = hdr_pair
+    # Brightening both images moves FLIP's *automatic* range; ours is fixed, so the
+    # parameters stay put and the value equals the library run with the same fixed range.
+    _, _, used = metrics.flip_hdr_map(ref * 8, test * 8)
+    assert (used["startExposure"], used["stopExposure"]) == (metrics.HDR_START_EXPOSURE, metrics.HDR_STOP_EXPOSURE)
+    _, _, auto = _library(ref * 8, test * 8, "HDR", inputsRGB=False, parameters={"ppd": metrics.PPD})
+    assert auto["startExposure"] != metrics.HDR_START_EXPOSURE  # the library's own choice differs
+
+
+def test_ldr_flip_matches_library(rng):
+    ref = rng.uniform(0, 1, size=(20, 20, 3))
+    test = np.clip(ref + rng.normal(0, 0.1, ref.shape), 0, 1)
+    _, lib_mean, _ = _library(ref, test, "LDR", inputsRGB=True, parameters={"ppd": 40.0})
+    assert metrics.flip_ldr(ref, test, ppd=40.0) == lib_mean
+    _, lib_lin, _ = _library(ref, test, "LDR", inputsRGB=False, parameters={"ppd": 40.0})
+    assert metrics.flip_ldr(ref, test, ppd=40.0, inputs_srgb=False) == lib_lin
+
+
+def test_identical_images_give_zero_flip(hdr_pair):
+    ref, _ = hdr_pair
+    assert metrics.flip_hdr(ref, ref) == 0.0
+    assert metrics.flip_ldr(ref / ref.max(), ref / ref.max()) == 0.0
+
+
+def test_masked_flip_averages_the_map(hdr_pair):
+    ref, test = hdr_pair
+    emap, _ = metrics.flip_hdr_map(ref, test)
+    mask = np.zeros(ref.shape[:2], bool)
+    mask[4:10, 7:30] = True
+    assert metrics.flip_hdr(ref, test, mask=mask) == pytest.approx(emap[mask].mean(), rel=1e-12)
+    one = np.zeros(ref.shape[:2], bool)
+    one[0, 0] = True
+    assert metrics.flip_hdr(ref, test, mask=one) == pytest.approx(emap[0, 0], rel=1e-12)
+
+
+def test_grey_images_are_replicated_to_rgb(rng):
+    grey = rng.uniform(0, 1, size=(16, 16))
+    test = grey * 0.8
+    _, lib_mean, _ = _library(np.repeat(grey[:, :, None], 3, 2), np.repeat(test[:, :, None], 3, 2),
+                              "HDR", inputsRGB=False, parameters=dict(FIXED))
+    assert metrics.flip_hdr(grey, test) == lib_mean
+
+
+def test_tiny_images_are_accepted_by_the_library_rule():
+    # FLIP pads its filters, so 1x1 and 1xN images are valid input; compare with the library.
+    for shape in [(1, 1, 3), (1, 7, 3)]:
+        ref = np.full(shape, 0.5)
+        _, lib_mean, _ = _library(ref, ref * 0.5, "HDR", inputsRGB=False, parameters=dict(FIXED))
+        assert metrics.flip_hdr(ref, ref * 0.5) == lib_mean
+
+
+@pytest.mark.parametrize("fn", [metrics.flip_hdr, metrics.flip_ldr, metrics.flip_hdr_map, metrics.flip_ldr_map])
+def test_nan_input_is_refused_before_flip(fn, no_flip_call):
+    ref = np.full((8, 8, 3), 0.5)
+    test = ref.copy()
+    test[2, 3, 1] = np.nan
+    test[5, 5, :] = np.inf
+    with pytest.raises(MetricInputError, match=r"test has 2 non-finite pixels \(NaN/Inf\)"):
+        fn(ref, test)
+
+
+@pytest.mark.parametrize("fn", [metrics.flip_hdr, metrics.flip_ldr])
+@pytest.mark.parametrize("channels", [2, 4])
+def test_wrong_channel_count_is_refused_before_flip(fn, channels, no_flip_call):
+    img = np.full((8, 8, channels), 0.5)
+    with pytest.raises(MetricInputError, match=r"shape \(8, 8, %d\) is not an image" % channels):
+        fn(img, img)
+
+
+def test_mismatched_channels_are_refused_before_flip(no_flip_call):
+    with pytest.raises(MetricInputError, match="channel"):
+        metrics.flip_hdr(np.ones((8, 8, 3)), np.ones((8, 8, 1)))
+
+
+def test_negative_hdr_and_out_of_range_ldr_are_refused(no_flip_call):
+    ref = np.full((8, 8, 3), 0.5)
+    neg = ref.copy()
+    neg[1, 1, 0] = -0.25
+    with pytest.raises(MetricInputError, match=r"test has 1 pixel with negative values.*HDR-FLIP"):
+        metrics.flip_hdr(ref, neg)
+    with pytest.raises(MetricInputError, match=r"reference has 64 pixels outside \[0, 1\]"):
+        metrics.flip_ldr(ref * 4, ref)
+
+
+def test_values_beyond_float32_are_refused(no_flip_call):
+    ref = np.full((4, 4, 3), 1e39)
+    with pytest.raises(MetricInputError, match="exceed float32"):
+        metrics.flip_hdr(ref, ref)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"ppd": 0.0}, "ppd"),
+    ({"ppd": float("nan")}, "ppd"),
+    ({"start_exposure": 2.0, "stop_exposure": 1.0}, "start < stop"),
+    ({"num_exposures": 1}, "num_exposures"),  # the library silently returns 0 for one exposure
+    ({"tonemapper": "filmic"}, "tonemapper"),
+])
+def test_bad_parameters_are_refused_before_flip(kwargs, message, no_flip_call):
+    ref = np.full((8, 8, 3), 0.5)
+    with pytest.raises(MetricInputError, match=message):
+        metrics.flip_hdr(ref, ref, **kwargs)

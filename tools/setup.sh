@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# One set-up step for `make report` and `make test` on a fresh machine: system libraries,
+# a virtual environment, an editable install. Fast (well under 5 s) when all is in place.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DEB_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libllvm19)
+PYTHON=${PYTHON:-python3.11}
+command -v "$PYTHON" >/dev/null 2>&1 || PYTHON=python3
+
+missing=()
+for pkg in "${DEB_PACKAGES[@]}"; do
+    status=$(dpkg-query -W -f='${db:Status-Status}' "$pkg" 2>/dev/null || true)
+    [ "$status" = "installed" ] || missing+=("$pkg")
+done
+if ((${#missing[@]})); then
+    if [ "$(id -u)" = "0" ]; then
+        echo "setup: installing Debian packages: ${missing[*]}" >&2
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    else
+        echo "setup: missing Debian packages: ${missing[*]}; run as root:" >&2
+        echo "  sudo apt-get update && sudo apt-get install -y ${missing[*]}" >&2
+        exit 2
+    fi
+fi
+
+if [ ! -x .venv/bin/python ]; then
+    echo "setup: creating .venv with $PYTHON" >&2
+    "$PYTHON" -m venv .venv
+fi
+# Reinstall only when the dependency list changed since the last install.
+if [ ! -f .setup-stamp ] || [ pyproject.toml -nt .setup-stamp ]; then
+    echo "setup: installing ssgi-validate (editable) and its dependencies" >&2
+    .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip
+    .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test]'
+    touch .setup-stamp
+fi
