@@ -47,8 +47,10 @@ def test_hdr_exposure_range_does_not_move_with_the_reference(hdr_pair):
     ref, test = hdr_pair
     # Brightening both images moves FLIP's *automatic* range; ours is fixed, so the
     # parameters stay put and the value equals the library run with the same fixed range.
-    _, _, used = metrics.flip_hdr_map(ref * 8, test * 8)
+    _, used = metrics.flip_hdr_map(ref * 8, test * 8)
     assert (used["startExposure"], used["stopExposure"]) == (metrics.HDR_START_EXPOSURE, metrics.HDR_STOP_EXPOSURE)
+    _, lib_mean, _ = _library(ref * 8, test * 8, "HDR", inputsRGB=False, parameters=dict(FIXED))
+    assert metrics.flip_hdr(ref * 8, test * 8) == lib_mean
     _, _, auto = _library(ref * 8, test * 8, "HDR", inputsRGB=False, parameters={"ppd": metrics.PPD})
     assert auto["startExposure"] != metrics.HDR_START_EXPOSURE  # the library's own choice differs
 
