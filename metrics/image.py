@@ -25,7 +25,8 @@ SSIM_GAUSSIAN_WIN_SIZE = 11
 
 
 def _difference(ref: np.ndarray, tst: np.ndarray) -> np.ndarray:
-    d = tst - ref
+    with np.errstate(over="ignore"):  # overflow is detected and refused just below
+        d = tst - ref
     if not np.isfinite(d).all():
         # Finite inputs near 1e308 of opposite sign: their difference overflows.
         raise MetricInputError(
@@ -273,7 +274,8 @@ def squared_error_map(reference, test, *, mask=None) -> np.ndarray:
     """
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
-    out = np.mean(np.square(_difference(ref, tst)), axis=2)
+    with np.errstate(over="ignore"):
+        out = np.mean(np.square(_difference(ref, tst)), axis=2)
     return _finish_map(out, m, "squared error map")
 
 
@@ -285,12 +287,13 @@ def relative_squared_error_map(reference, test, *, eps=RELMSE_EPSILON, mask=None
     """
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
-    out = np.mean(np.square(_relative_difference(ref, tst, _eps(eps))), axis=2)
+    with np.errstate(over="ignore"):
+        out = np.mean(np.square(_relative_difference(ref, tst, _eps(eps))), axis=2)
     return _finish_map(out, m, "relative squared error map")
 
 
 def _finish_map(out: np.ndarray, m: np.ndarray | None, what: str) -> np.ndarray:
-    if not np.isfinite(out).all():
+    if not np.isfinite(out).all():  # squares beyond float64: refuse rather than hand back inf
         raise MetricInputError(f"{what} overflows float64; differences are too large to square")
     if m is not None:
         out[~m] = 0.0
