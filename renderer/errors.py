@@ -1,0 +1,10 @@
+"""Renderer errors: bad input a user can fix, and GL failures that are bugs."""
+from scenes.errors import InputError
+
+
+class RendererError(InputError):
+    """Bad input for the renderer (EGL missing, size beyond the GL limit, a bad setting)."""
+
+
+class GLError(RuntimeError):
+    """OpenGL reported an error: never swallowed, always a failure."""

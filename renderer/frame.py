@@ -1,0 +1,54 @@
+"""The textures passes hand to each other, and what every channel means.
+
+All are RGBA32F of the render size, linear, in GL *view space* (camera at the origin looking
+down -z, +x right, +y up; the Mitsuba camera frame turned half a turn about y). Row 0 of every
+texture is the image's bottom row (GL convention); `Frame.read` flips to top-first numpy.
+
+  position  xyz: view-space position           w: linear depth (-z_view, > 0); background:
+                                                  xyz = 0, w = BACKGROUND_DEPTH_SCALE * far
+  normal    xyz: view-space unit shading normal (normal map applied, turned towards the
+                 viewer for two-sided materials)  w: coverage (1 geometry, 0 background)
+  albedo    rgb: diffuse reflectance (textures evaluated; 0 for conductors)
+            w: material index into the material table (renderer/materials.py)
+  material  x: GGX alpha at this pixel (textures evaluated; 0 for smooth plugins)
+            y: lobes (LOBE_DIFFUSE | LOBE_GLOSSY bits)  z: 1 if the surface is seen from its
+            back side, 0 otherwise   w: unused
+  emission  rgb: emitted radiance towards the camera (area lights)
+  direct    rgb: direct + emitted radiance towards the camera, what Mitsuba's `direct`
+            component computes                    w: 1
+  direct_diffuse  rgb: the view-independent diffuse part of `direct` (rho / pi * E): what a
+            pixel sends to its neighbours in SSDO and SSR
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+GBUFFER_TEXTURES = ("position", "normal", "albedo", "material", "emission")
+LIGHTING_TEXTURES = ("direct", "direct_diffuse")
+LOBE_DIFFUSE = 1
+LOBE_GLOSSY = 2
+# Background depth: beyond the far plane so no sample ever treats it as an occluder, but finite
+# so no pass ever does arithmetic on Inf.
+BACKGROUND_DEPTH_SCALE = 2.0
+
+
+def defines() -> dict:
+    return {"LOBE_DIFFUSE": LOBE_DIFFUSE, "LOBE_GLOSSY": LOBE_GLOSSY,
+            "BACKGROUND_DEPTH_SCALE": float(BACKGROUND_DEPTH_SCALE)}
+
+
+@dataclass
+class Frame:
+    """The GL textures of one rendered frame, by name, plus what produced them."""
+
+    width: int
+    height: int
+    textures: dict = field(default_factory=dict)  # name -> moderngl.Texture
+
+    def read(self, name: str) -> np.ndarray:
+        """(H, W, 4) float32, top row first."""
+        tex = self.textures[name]
+        data = np.frombuffer(tex.read(), dtype=np.float32)
+        return data.reshape(self.height, self.width, tex.components)[::-1].copy()

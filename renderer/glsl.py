@@ -1,0 +1,63 @@
+"""Loading GLSL that lives beside its pass, with Python constants injected as ``#define``s.
+
+``#include "common/bsdf.glsl"`` is resolved relative to the ``renderer/`` folder, once per file,
+so shared formulas exist in one place. Constants used by both Python and GLSL are defined in
+Python and passed as ``defines``; GLSL never restates them.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from .context import check
+
+ROOT = Path(__file__).parent
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
+GLSL_VERSION = "#version 430 core"
+
+
+def _expand(path: Path, seen: set[Path]) -> str:
+    if path in seen:
+        return ""
+    seen.add(path)
+    text = path.read_text()
+
+    def sub(m: re.Match) -> str:
+        return f"// begin {m.group(1)}\n{_expand(ROOT / m.group(1), seen)}\n// end {m.group(1)}"
+
+    return _INCLUDE.sub(sub, text)
+
+
+def _format(value) -> str:
+    if isinstance(value, bool):
+        return "1" if value else "0"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(float(value)) if "e" not in repr(value) else f"{value:.9e}"
+    return str(value)
+
+
+def source(path: Path, defines: dict | None = None) -> str:
+    """The shader text: version line, defines, then the file with includes expanded."""
+    lines = [GLSL_VERSION]
+    for key, value in (defines or {}).items():
+        lines.append(f"#define {key} {_format(value)}")
+    lines.append(f"#line 1")
+    return "\n".join(lines) + "\n" + _expand(Path(path), set())
+
+
+def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | None = None,
+            defines: dict | None = None):
+    """A vertex/fragment program from files in ``folder`` (default vertex: full-screen)."""
+    vs = source(ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex, defines)
+    fs = source(folder / fragment, defines) if fragment else None
+    prog = ctx.program(vertex_shader=vs, fragment_shader=fs)
+    check(ctx, f"linking {folder.name}/{fragment or vertex}")
+    return prog
+
+
+def compute(ctx, folder: Path, name: str, defines: dict | None = None):
+    shader = ctx.compute_shader(source(folder / name, defines))
+    check(ctx, f"compiling {folder.name}/{name}")
+    return shader
