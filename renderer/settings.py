@@ -1,0 +1,67 @@
+"""Method settings: declared once per pass with their defaults and bounds, set with --set.
+
+A pass declares ``SETTINGS = declare(Setting("radius", 0.5, float, lo=1e-6, doc=...), ...)``;
+``resolve(declared, overrides)`` validates user values (unknown key, wrong type, out of range,
+non-finite: each a :class:`RendererError` that names the key and echoes the value).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import RendererError
+
+
+@dataclass(frozen=True)
+class Setting:
+    name: str
+    default: object
+    kind: type = float
+    lo: float | None = None
+    hi: float | None = None
+    doc: str = ""
+    choices: tuple = ()
+
+    def parse(self, value):
+        if self.kind is bool:
+            if isinstance(value, bool):
+                return value
+            text = str(value).strip().lower()
+            if text in ("1", "true", "yes", "on"):
+                return True
+            if text in ("0", "false", "no", "off"):
+                return False
+            raise RendererError(f"setting {self.name!r} must be true or false; got {value!r}")
+        if self.kind is str:
+            text = str(value)
+            if self.choices and text not in self.choices:
+                raise RendererError(f"setting {self.name!r} must be one of "
+                                    f"{', '.join(self.choices)}; got {text!r}")
+            return text
+        try:
+            number = self.kind(float(value)) if self.kind is int else float(value)
+            if self.kind is int and float(value) != int(float(value)):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise RendererError(f"setting {self.name!r} must be {self.kind.__name__}; "
+                                f"got {value!r}") from None
+        if not math.isfinite(float(number)):
+            raise RendererError(f"setting {self.name!r} must be finite; got {value!r}")
+        if self.lo is not None and number < self.lo or self.hi is not None and number > self.hi:
+            raise RendererError(f"setting {self.name!r} must be in [{self.lo}, {self.hi}]; "
+                                f"got {value!r}")
+        return number
+
+
+def declare(*settings: Setting) -> dict[str, Setting]:
+    return {s.name: s for s in settings}
+
+
+def resolve(declared: dict[str, Setting], overrides: dict | None) -> dict:
+    """Defaults updated with validated overrides; unknown keys are errors."""
+    values = {k: s.default for k, s in declared.items()}
+    for key, value in (overrides or {}).items():
+        if key not in declared:
+            raise RendererError(f"unknown setting {key!r} (known: {', '.join(sorted(declared))})")
+        values[key] = declared[key].parse(value)
+    return values
