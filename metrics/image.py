@@ -44,6 +44,12 @@ def _root_mean_square(x: np.ndarray) -> float:
     return m * float(np.sqrt(np.mean(np.square(x / m))))
 
 
+def _mean(x: np.ndarray) -> float:
+    # Same rescaling as _root_mean_square: summing many values near 1e308 would overflow.
+    m = float(np.max(np.abs(x))) if x.size else 0.0
+    return m * float(np.mean(x / m)) if m > 0 else 0.0
+
+
 def _checked_square(rms: float, what: str) -> float:
     value = rms * rms
     if not np.isfinite(value):
@@ -244,7 +250,7 @@ def mean_difference(reference, test, *, mask=None) -> float:
     """
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
-    return float(np.mean(masked(_difference(ref, tst), m)))
+    return _mean(masked(_difference(ref, tst), m))
 
 
 def mean_bias(reference, test, *, mask=None) -> float:
@@ -256,14 +262,12 @@ def mean_bias(reference, test, *, mask=None) -> float:
     """
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
-    r = masked(ref, m)
-    scale = float(np.max(np.abs(r)))
-    mean_r = scale * float(np.mean(r / scale)) if scale > 0 else 0.0
+    mean_r = _mean(masked(ref, m))
     if mean_r <= 0:
         raise MetricInputError(
             f"reference mean is {mean_r:g}; mean_bias (a ratio of means) needs a reference mean > 0, "
             "use mean_difference")
-    return float(np.mean(masked(_difference(ref, tst), m)) / mean_r)
+    return _mean(masked(_difference(ref, tst), m)) / mean_r
 
 
 def squared_error_map(reference, test, *, mask=None) -> np.ndarray:

@@ -72,7 +72,8 @@ def error_form(name: str, value: float) -> float:
     """
     get_metric(name)
     if name == "psnr":
-        return float(10.0 ** (-float(value) / 10.0))
+        with np.errstate(over="ignore"):  # a PSNR of -4000 dB is an error of inf, not an exception
+            return float(np.power(10.0, -float(value) / 10.0))
     if name == "ssim":
         return 1.0 - float(value)
     if name in SIGNED_METRICS:

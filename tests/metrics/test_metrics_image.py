@@ -113,6 +113,9 @@ def test_huge_hdr_values_do_not_overflow():
     big = np.full((2, 2), 1e200)
     assert metrics.rmse(big, 2 * big) == pytest.approx(1e200, rel=1e-14)
     assert metrics.relmse(big, 2 * big) == pytest.approx(1.0, rel=1e-12)
+    near_max = np.full((8, 8), 1e307)
+    assert metrics.mean_difference(near_max, 1.5 * near_max) == pytest.approx(0.5e307, rel=1e-14)
+    assert metrics.mean_bias(near_max, 1.5 * near_max) == pytest.approx(0.5, rel=1e-14)
     ramp = np.linspace(0, 1e200, 64).reshape(8, 8)
     assert metrics.ssim(ramp, ramp) == pytest.approx(1.0, abs=1e-12)  # rounding only
 

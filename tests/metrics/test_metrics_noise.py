@@ -117,6 +117,11 @@ def test_require_converged_higher_is_better_and_signed():
         metrics.require_converged(0.03, 0.05, metric="mean_bias")
 
 
+def test_error_form_of_extreme_psnr_is_inf_not_an_exception():
+    assert metrics.error_form("psnr", -4000.0) == math.inf
+    assert metrics.error_form("psnr", math.inf) == 0.0
+
+
 def test_require_converged_refuses_what_it_cannot_judge():
     with pytest.raises(MetricInputError, match="no noise floor"):
         metrics.require_converged(None, 0.01)
