@@ -71,9 +71,10 @@ def evaluate(reference_mean, reference_variance, test, *, metrics: Iterable[str]
     ref, tst = as_pair(reference_mean, test)
     m = as_mask(mask, ref.shape)
     var = None if reference_variance is None else as_variance(reference_variance, ref.shape)
+    # Resolve every metric's options first, so a typo fails before any slow metric runs.
+    resolved = [(name, _resolved_params(name, ref, m, options.get(name, {}))) for name in names]
     results = []
-    for name in names:
-        params = _resolved_params(name, ref, m, options.get(name, {}))
+    for name, params in resolved:
         value = METRICS[name](ref, tst, mask=m, **params)
         floor = method = None
         if var is not None:

@@ -43,13 +43,13 @@ def energy(image, *, weights="luminance", name="image") -> np.ndarray:
 
 
 def _energy(img: np.ndarray, weights) -> np.ndarray:
+    if weights not in ("luminance", "sum"):
+        raise MetricInputError(f"energy weights {weights!r}; use 'luminance' or 'sum'")
     if img.shape[2] == 1:
         return img[:, :, 0]
     if weights == "luminance":
         return img @ np.asarray(LUMINANCE_WEIGHTS)
-    if weights == "sum":
-        return img.sum(axis=2)
-    raise MetricInputError(f"energy weights {weights!r}; use 'luminance' or 'sum'")
+    return img.sum(axis=2)
 
 
 def _layers(total, parts: Mapping, weights):

@@ -67,6 +67,14 @@ def test_monte_carlo_floor_is_deterministic_and_matches_direct_draws(rng):
     assert 0 < flip_floor < 0.2  # a 2 % noise on [0, 1] radiance is small but visible to FLIP
 
 
+def test_monte_carlo_agrees_with_the_closed_form(rng):
+    ref = rng.uniform(0.0, 1.0, size=(32, 32, 3))
+    var = rng.uniform(0.0, 1e-3, size=ref.shape)
+    mc = metrics.monte_carlo_floor("mse", ref, var, draws=8)
+    # 8 draws x 3072 values of chi-square(1)-like terms: relative scatter ~1 %, so 5 % is loose yet exact enough.
+    assert mc == pytest.approx(metrics.noise_floor("mse", ref, var), rel=0.05)
+
+
 def test_zero_variance_gives_the_perfect_value(rng):
     ref = rng.uniform(0.0, 1.0, size=(16, 16, 3))
     zero = np.zeros_like(ref)
