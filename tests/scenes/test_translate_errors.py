@@ -1,0 +1,66 @@
+"""Scenes the translator must refuse, by name of plugin, parameter and file."""
+from __future__ import annotations
+
+import textwrap
+
+import pytest
+
+import scenes
+from scenes.errors import SceneError
+
+CAMERA = """
+    <sensor type="perspective">
+        <transform name="to_world"><lookat origin="0,0,5" target="0,0,0" up="0,1,0"/></transform>
+        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/>
+            <rfilter type="box"/></film>
+    </sensor>"""
+
+
+def write_scene(tmp_path, body: str, name: str = "scene.xml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(f"""<scene version="3.0.0">{CAMERA}{body}</scene>"""))
+    return path
+
+
+@pytest.mark.parametrize("body, fragments", [
+    ('<shape type="sphere"><bsdf type="dielectric"/></shape>', ["SmoothDielectric", "not supported"]),
+    ('<shape type="sphere"><bsdf type="roughconductor"/></shape>', ["roughconductor", "distribution", "beckmann"]),
+    ('<shape type="sphere"><bsdf type="roughconductor"><string name="distribution" value="ggx"/>'
+     '<float name="alpha_u" value="0.1"/><float name="alpha_v" value="0.3"/></bsdf></shape>',
+     ["alpha_u", "anisotropic"]),
+    ('<shape type="cylinder"/>', ["Cylinder", "not supported"]),
+    ('<shape type="sphere"><bsdf type="diffuse"><texture type="checkerboard" name="reflectance"/>'
+     '</bsdf></shape>', ["diffuse", "reflectance", "bitmap"]),
+    ('<shape type="sphere"/><emitter type="projector"><float name="fov" value="30"/></emitter>',
+     ["Projector", "not supported"]),
+])
+def test_unsupported_content_is_refused_by_name(tmp_path, body, fragments):
+    path = write_scene(tmp_path, body)
+    with pytest.raises(SceneError) as err:
+        scenes.load(path)
+    message = str(err.value)
+    assert str(path) in message or path.name in message
+    for f in fragments:
+        assert f in message, (f, message)
+
+
+def test_scene_parameters_are_checked(tmp_path):
+    with pytest.raises(SceneError, match="no scene parameter 'bogus'"):
+        scenes.load("far-wall", parameters={"bogus": "1"})
+    with pytest.raises(SceneError, match="must be finite"):
+        scenes.load("far-wall", parameters={"d": "nan"})
+    with pytest.raises(SceneError, match="must be finite"):
+        scenes.load("far-wall", parameters={"d": "inf"})
+
+
+@pytest.mark.parametrize("text", ["0", "-4", "4x0", "20000", "12xx3", "abc"])
+def test_bad_resolutions(text):
+    with pytest.raises(SceneError, match="resolution"):
+        scenes.parse_resolution(text)
+
+
+def test_any_xml_path_is_a_scene(tmp_path):
+    path = write_scene(tmp_path, '<shape type="sphere"/><emitter type="constant"/>', "mine.xml")
+    loaded = scenes.load(str(path))
+    assert loaded.name == "mine"
+    assert loaded.data.meshes[0].source_plugin == "sphere"
