@@ -1,0 +1,167 @@
+"""Custom Mitsuba integrators: ambient occlusion and one-bounce indirect light with blame AOVs.
+
+Both are vectorised Python ``mi.SamplingIntegrator`` subclasses (no per-lane Python branching),
+so they JIT-compile in the ``llvm``/``cuda`` variants and also run, slowly, in ``scalar_rgb``.
+They are registered under ``ssgi_ao`` and ``ssgi_indirect1`` by :func:`register` once the
+variant is set.
+
+``ssgi_ao`` (AOV ``ao.Y``)
+    At the first hit p one cosine-weighted direction about the shading normal, flipped to the
+    side the camera sees; AO is 1 when no surface is hit within ``radius`` of p, else 0.
+    Background pixels are 0. The pixel value is the fraction of unoccluded directions.
+
+``ssgi_indirect1`` (12 elementary parts, see :mod:`groundtruth.layers`)
+    At p one BSDF sample (``bsdf.sample``) gives the lobe (``Diffuse`` -> diffuse, anything
+    else, i.e. ``Glossy``/``Delta``, -> glossy) and a ray to q. At q the direct light only:
+    emitter sampling with a shadow ray (delta lights included) plus BSDF sampling that hits an
+    emitter, combined with the power heuristic exactly as Mitsuba's ``path`` integrator does;
+    q's own emission is not counted (that is direct light at p). A ray that escapes from p is
+    not indirect light at all. In expectation this equals ``path`` with ``max_depth=3`` minus
+    ``path`` with ``max_depth=2`` (the tests check it).
+
+    Blame of q (camera position c):
+    * ``offscreen``: q is outside the camera frustum (outside the film, behind the camera,
+      nearer than ``near_clip`` or beyond ``far_clip``), by the sensor's own projection
+      (``sensor.sample_direction``);
+    * ``hidden``: inside the frame but not what the camera sees there: a surface lies on the
+      segment from the camera to q before ``(1 - DEPTH_TOLERANCE) * |c - q|``, or c and p lie
+      on opposite sides of q's surface (the camera sees q's back side, not the light q sends
+      to p);
+    * ``visible``: otherwise.
+    Distance: ``near`` when ``|p - q| < radius``, else ``far``.
+"""
+from __future__ import annotations
+
+from .layers import ELEMENTARY
+
+#: Relative depth tolerance of the camera-to-q visibility test (0.1 % of the distance).
+DEPTH_TOLERANCE = 1e-3
+AO_NAME, INDIRECT1_NAME = "ssgi_ao", "ssgi_indirect1"
+AO_AOV = "ao.Y"
+
+_registered: set[str] = set()
+
+
+def elementary_aov_names() -> list[str]:
+    return [f"{'.'.join(part)}.{c}" for part in ELEMENTARY for c in "RGB"]
+
+
+def register(mi) -> None:
+    """Register both integrators for the current variant (idempotent per variant)."""
+    variant = mi.variant()
+    if variant in _registered:
+        return
+    import drjit as dr
+
+    def mis_weight(pdf_a, pdf_b):
+        a2 = dr.square(pdf_a)
+        w = a2 / (a2 + dr.square(pdf_b))
+        return dr.select(dr.isfinite(w), w, 0.0)
+
+    class AOIntegrator(mi.SamplingIntegrator):
+        def __init__(self, props):
+            super().__init__(props)
+            self.radius = float(props.get("radius", 0.5))
+
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            si = scene.ray_intersect(ray, active)
+            valid = active & si.is_valid()
+            local = mi.warp.square_to_cosine_hemisphere(sampler.next_2d(valid))
+            side = dr.select(si.wi.z < 0, -1.0, 1.0)  # the side of the surface the camera sees
+            d = si.sh_frame.to_world(local) * side
+            probe = si.spawn_ray(d)
+            probe.maxt = self.radius
+            occluded = scene.ray_test(probe, valid)
+            ao = dr.select(valid & ~occluded, 1.0, 0.0)
+            return mi.Spectrum(ao), valid, [mi.Float(ao)]
+
+        def aov_names(self):
+            return [AO_AOV]
+
+        def to_string(self):
+            return f"AOIntegrator[radius={self.radius}]"
+
+    class Indirect1Integrator(mi.SamplingIntegrator):
+        def __init__(self, props):
+            super().__init__(props)
+            self.radius = float(props.get("radius", 0.5))
+            self.tolerance = float(props.get("depth_tolerance", DEPTH_TOLERANCE))
+
+        def _direct_at(self, scene, sampler, si, ray, active):
+            """Direct light leaving si towards -ray.d (emitter + BSDF sampling, MIS)."""
+            ctx = mi.BSDFContext()
+            bsdf = si.bsdf(ray)
+            active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(active_em), True,
+                                                           active_em)
+            active_em &= ds.pdf != 0.0
+            wo = si.to_local(ds.d)
+            val, pdf = bsdf.eval_pdf(ctx, si, wo, active_em)
+            mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf))
+            result = dr.select(active_em, em_weight * val * mis_em, 0.0)
+
+            bs, bs_weight = bsdf.sample(ctx, si, sampler.next_1d(active), sampler.next_2d(active),
+                                        active)
+            active_bs = active & (bs.pdf > 0.0)
+            ray2 = si.spawn_ray(si.to_world(bs.wo))
+            si2 = scene.ray_intersect(ray2, active_bs)
+            emitter = si2.emitter(scene, active_bs)
+            active_bs &= emitter != None  # noqa: E711 - a Dr.Jit pointer comparison
+            delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            ds2 = mi.DirectionSample3f(scene, si2, si)
+            em_pdf = dr.select(delta, 0.0, scene.pdf_emitter_direction(si, ds2, active_bs & ~delta))
+            le = emitter.eval(si2, active_bs)
+            result += dr.select(active_bs, bs_weight * le * mis_weight(bs.pdf, em_pdf), 0.0)
+            return result
+
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            ctx = mi.BSDFContext()
+            si = scene.ray_intersect(ray, active)
+            valid = active & si.is_valid()
+            bsdf = si.bsdf(ray)
+            bs, weight = bsdf.sample(ctx, si, sampler.next_1d(valid), sampler.next_2d(valid),
+                                     valid)
+            ok = valid & (bs.pdf > 0.0)
+            diffuse = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Diffuse)
+            ray_q = si.spawn_ray(si.to_world(bs.wo))
+            q = scene.ray_intersect(ray_q, ok)
+            ok &= q.is_valid()
+            light = weight * self._direct_at(scene, sampler, q, ray_q, ok)
+            light = dr.select(ok & dr.all(dr.isfinite(light)), light, 0.0)
+
+            # Blame: where is q for the camera?
+            sensor = scene.sensors()[0]
+            it = dr.zeros(mi.Interaction3f)
+            it.p = q.p
+            ds, cam_w = sensor.sample_direction(it, mi.Point2f(0.5), ok)
+            in_frame = ok & (cam_w[0] > 0.0)
+            cam = ds.p
+            to_cam = cam - q.p
+            dist = dr.norm(to_cam)
+            d = -to_cam / dist
+            probe = mi.Ray3f(cam, d)
+            probe.maxt = dist * (1.0 - self.tolerance)
+            occluded = scene.ray_test(probe, in_frame)
+            same_side = dr.dot(q.n, to_cam) * dr.dot(q.n, si.p - q.p) > 0.0
+            visible = in_frame & ~occluded & same_side
+            hidden = in_frame & ~visible
+            near = q.t < self.radius
+
+            aovs = []
+            for lobe, blame, distance in ELEMENTARY:
+                m = diffuse if lobe == "diffuse" else ~diffuse
+                m = m & {"visible": visible, "hidden": hidden, "offscreen": ~in_frame}[blame]
+                m = m & (near if distance == "near" else ~near)
+                part = dr.select(m, light, 0.0)
+                aovs += [part[0], part[1], part[2]]
+            return light, valid, aovs
+
+        def aov_names(self):
+            return elementary_aov_names()
+
+        def to_string(self):
+            return f"Indirect1Integrator[radius={self.radius}, tolerance={self.tolerance}]"
+
+    mi.register_integrator(AO_NAME, lambda props: AOIntegrator(props))
+    mi.register_integrator(INDIRECT1_NAME, lambda props: Indirect1Integrator(props))
+    _registered.add(variant)

@@ -1,0 +1,171 @@
+"""Rendering one component of one scene as K independent passes, with per-pixel statistics.
+
+Each pass renders ``spp / K`` samples per pixel with its own seed; the reference is the mean of
+the passes and its variance estimate is the variance *of that mean*: the sample variance across
+passes (ddof=1) divided by K, per pixel and channel. The built-in scenes use a box
+reconstruction filter, so pixels are independent and this is an honest per-pixel error bar.
+Aggregate ``indirect1`` layers are summed inside each pass before the statistics.
+"""
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenes.errors import InputError
+
+from . import integrators, layers
+
+#: Samples per pixel by default, per component. Measured on this project's 2-core CI machine
+#: (llvm_ad_rgb) at the scenes' default 256x256: these render in seconds to a minute each and
+#: leave a relative standard error of the mean of a few per cent per pixel on lit surfaces
+#: (AO: a Bernoulli per sample, 256 spp gives a standard error <= 0.031; ``indirect1`` is the
+#: noisiest, with a delta-light shadow ray at the end of a random bounce, so it gets the most).
+DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 1024}
+DEFAULT_PASSES = 8
+#: AO / near-far radius for a scene that declares none (world units).
+DEFAULT_RADIUS = 0.5
+MAX_SPP = 1 << 20
+#: Lanes of one JIT wavefront (pixels x samples of one pass); Dr.Jit's limit is 2**32.
+MAX_PASS_SAMPLES = 1 << 31
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    component: str
+    spp: int  # total, = passes * spp_per_pass
+    passes: int
+    seed: int
+    params: dict  # the component's own parameters (radius, max_depth, depth_tolerance)
+
+    @property
+    def spp_per_pass(self) -> int:
+        return self.spp // self.passes
+
+
+def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_params=None,
+             max_depth=None) -> RenderSettings:
+    """Validate the request and fix every number that goes into the render and the cache key."""
+    layers.check_component(component)
+    passes = DEFAULT_PASSES if passes is None else passes
+    if not isinstance(passes, int) or isinstance(passes, bool) or not 2 <= passes <= 1024:
+        raise InputError(f"passes must be a whole number in 2..1024 (the variance needs two); "
+                         f"got {passes!r}")
+    spp = DEFAULT_SPP[component] if spp is None else spp
+    if not isinstance(spp, int) or isinstance(spp, bool) or not 1 <= spp <= MAX_SPP:
+        raise InputError(f"spp must be a whole number in 1..{MAX_SPP}; got {spp!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise InputError(f"seed must be a whole number >= 0; got {seed!r}")
+    per_pass = -(-spp // passes)  # round up: every pass gets the same count
+    w, h = loaded.resolution
+    if w * h * per_pass > MAX_PASS_SAMPLES:
+        raise InputError(f"{w}x{h} pixels x {per_pass} spp per pass exceeds {MAX_PASS_SAMPLES} "
+                         "samples per pass; lower --spp or the resolution")
+    return RenderSettings(component, per_pass * passes, passes, seed,
+                          component_params(loaded, component, method_params, max_depth))
+
+
+def component_params(loaded, component, method_params=None, max_depth=None) -> dict:
+    """Only the parameters that change this component's image (so they key the cache)."""
+    given = dict(method_params or {})
+    unknown = set(given) - {"radius"}
+    if unknown:
+        raise InputError(f"unknown method parameter(s) {', '.join(sorted(unknown))}; "
+                         "the references take: radius")
+    if component == "full":
+        depth = max_depth if max_depth is not None else loaded.data.max_depth
+        depth = 8 if depth is None else depth
+        if not isinstance(depth, int) or isinstance(depth, bool) or not (depth == -1 or depth >= 1):
+            raise InputError(f"max_depth must be -1 (unlimited) or >= 1; got {depth!r}")
+        return {"max_depth": int(depth)}
+    if component == "direct":
+        return {}
+    info = loaded.source.info
+    radius = given.get("radius", (info.method_params.get("radius") if info else None))
+    radius = DEFAULT_RADIUS if radius is None else radius
+    try:
+        radius = float(radius)
+    except (TypeError, ValueError):
+        raise InputError(f"radius must be a number; got {radius!r}") from None
+    if not (np.isfinite(radius) and radius > 0):
+        raise InputError(f"radius must be finite and > 0; got {radius!r}")
+    if component == "ao":
+        return {"radius": radius}
+    return {"radius": radius, "depth_tolerance": integrators.DEPTH_TOLERANCE}
+
+
+def pass_seed(seed: int, k: int) -> int:
+    """A 32-bit seed for pass k, distinct across (seed, k) pairs in practice."""
+    digest = hashlib.sha256(f"ssgi-pass:{seed}:{k}".encode()).digest()
+    return int.from_bytes(digest[:4], "little")
+
+
+def make_integrator(mi, s: RenderSettings):
+    integrators.register(mi)
+    if s.component == "full":
+        return mi.load_dict({"type": "path", "max_depth": s.params["max_depth"]})
+    if s.component == "direct":
+        # path with max_depth=2: emission seen by the camera + at the first hit emitter sampling
+        # and BSDF sampling of emitters, MIS-combined (see groundtruth/__init__.py).
+        return mi.load_dict({"type": "path", "max_depth": 2})
+    if s.component == "ao":
+        return mi.load_dict({"type": integrators.AO_NAME, "radius": s.params["radius"]})
+    return mi.load_dict({"type": integrators.INDIRECT1_NAME, "radius": s.params["radius"],
+                         "depth_tolerance": s.params["depth_tolerance"]})
+
+
+def _split(component: str, img: np.ndarray) -> dict[str, np.ndarray]:
+    """One pass's developed film -> {layer: (H, W, 3) float64}."""
+    if component in ("full", "direct"):
+        return {component: img[..., :3]}
+    if component == "ao":
+        ao = img[..., 3:4]
+        return {"ao": np.repeat(ao, 3, axis=2)}
+    parts = img[..., 3:].reshape(img.shape[0], img.shape[1], len(layers.ELEMENTARY), 3)
+    return {name: parts[:, :, list(layers.members(name)), :].sum(axis=2)
+            for name in layers.indirect1_names()}
+
+
+@dataclass
+class Rendered:
+    means: dict[str, np.ndarray]  # (H, W, 3) float32
+    variances: dict[str, np.ndarray]  # of the mean, (H, W, 3) float32
+    seconds: float
+    variant: str
+
+
+def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | None = None
+           ) -> Rendered:
+    """Render ``s.passes`` passes and return per-layer means and variances of the mean."""
+    from scenes.mitsuba_variant import mitsuba
+
+    mi = mitsuba()
+    integrator = make_integrator(mi, s)
+    mean: dict[str, np.ndarray] = {}
+    m2: dict[str, np.ndarray] = {}
+    start = time.perf_counter()
+    for k in range(s.passes):
+        img = np.asarray(mi.render(loaded.mitsuba, integrator=integrator, sensor=0,
+                                   seed=pass_seed(s.seed, k), spp=s.spp_per_pass),
+                         dtype=np.float64)
+        for name, x in _split(s.component, img).items():
+            if k == 0:  # Welford's update, float64
+                mean[name], m2[name] = x.copy(), np.zeros_like(x)
+                continue
+            delta = x - mean[name]
+            mean[name] += delta / (k + 1)
+            m2[name] += delta * (x - mean[name])
+        if progress is not None:
+            progress(k + 1, s.passes)
+    seconds = time.perf_counter() - start
+    K = s.passes
+    means = {n: v.astype(np.float32) for n, v in mean.items()}
+    variances = {n: (m2[n] / (K - 1) / K).astype(np.float32) for n in mean}
+    for n, v in means.items():
+        if not np.isfinite(v).all():
+            bad = int((~np.isfinite(v)).sum())
+            raise RuntimeError(f"{s.component} layer {n}: {bad} non-finite values in the render")
+    return Rendered(means, variances, seconds, mi.variant())
