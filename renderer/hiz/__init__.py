@@ -1,0 +1,118 @@
+"""Min-depth (min-Z) pyramid, exactly conservative at every size.
+
+Footprint (the definition every tracer relies on): level 0 is the linear depth image itself,
+``w x h``. Level ``k`` has ``ceil(w / 2^k) x ceil(h / 2^k)`` texels and texel ``(i, j)`` of level
+``k`` holds the minimum of the level-0 pixels ``[i*2^k, (i+1)*2^k) x [j*2^k, (j+1)*2^k)``
+clipped to the image. Level ``k+1`` is built from level ``k`` by a 2x2 reduction whose fetches
+are clipped to level ``k``'s extent, so the last row/column of an odd level is never dropped;
+the cells of every level are power-of-two aligned, which is what the stackless walk needs
+(the level-``L`` cell of pixel ``(x, y)`` is ``(x >> L, y >> L)``). The top level is 1x1.
+
+Storage: one R32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
+``k`` lives in the lower-left ``ceil(w/2^k) x ceil(h/2^k)`` texels of GL mip ``k`` (GL's own
+mip sizes are ``floor``, too small for odd sizes, hence the padding). The padding is never read.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import frame as _frame
+from ..context import check, check_debug, check_size
+from ..glsl import compute
+
+HERE = Path(__file__).parent
+LOCAL_SIZE = 8  # compute work-group edge, injected into the GLSL
+
+
+def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
+    """``[(w_k, h_k), ...]`` from level 0 to the 1x1 top: ``w_k = ceil(w / 2^k)``."""
+    sizes = [(int(width), int(height))]
+    while sizes[-1] != (1, 1):
+        w, h = sizes[-1]
+        sizes.append(((w + 1) // 2, (h + 1) // 2))
+    return sizes
+
+
+def _next_pow2(n: int) -> int:
+    return 1 << max(0, (int(n) - 1).bit_length())
+
+
+def reference(depth: np.ndarray) -> list[np.ndarray]:
+    """Numpy reference: every level as the exact minimum over its footprint (rows as given)."""
+    depth = np.asarray(depth, np.float32)
+    h, w = depth.shape
+    out = []
+    for k, (wk, hk) in enumerate(level_sizes(w, h)):
+        s = 1 << k
+        pad = np.full((hk * s, wk * s), np.inf, np.float32)
+        pad[:h, :w] = depth
+        out.append(pad.reshape(hk, s, wk, s).min(axis=(1, 3)))
+    return out
+
+
+class HiZ:
+    """The pyramid of one render size; ``build_*`` refills it, ``texture`` is what tracers read."""
+
+    def __init__(self, ctx, width: int, height: int):
+        check_size(width, height)
+        self.ctx, self.width, self.height = ctx, int(width), int(height)
+        self.sizes = level_sizes(width, height)
+        self.levels = len(self.sizes)
+        self.padded = (_next_pow2(width), _next_pow2(height))
+        self.texture = ctx.texture(self.padded, 1, dtype="f4")
+        # Allocates GL mips 0..levels-1 (storage only; contents are overwritten below).
+        self.texture.build_mipmaps(0, self.levels - 1)
+        self.texture.filter = (ctx.NEAREST_MIPMAP_NEAREST, ctx.NEAREST)
+        self.texture.repeat_x = self.texture.repeat_y = False
+        defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines()}
+        self._reduce = compute(ctx, HERE, "reduce.comp", defs)
+        self._copy = compute(ctx, HERE, "copy_depth.comp", defs)
+        check(ctx, "hiz allocation")
+
+    def _groups(self, w: int, h: int) -> tuple[int, int]:
+        return (w + LOCAL_SIZE - 1) // LOCAL_SIZE, (h + LOCAL_SIZE - 1) // LOCAL_SIZE
+
+    def _reduce_all(self) -> None:
+        for k in range(1, self.levels):
+            (sw, sh), (dw, dh) = self.sizes[k - 1], self.sizes[k]
+            self.texture.bind_to_image(0, read=True, write=False, level=k - 1)
+            self.texture.bind_to_image(1, read=False, write=True, level=k)
+            self._reduce["u_src_size"] = (sw, sh)
+            self._reduce["u_dst_size"] = (dw, dh)
+            self._reduce.run(*self._groups(dw, dh))
+            self.ctx.memory_barrier()
+        check_debug(self.ctx, "hiz reduction")
+
+    def build_from_position(self, position) -> None:
+        """Level 0 from the G-buffer ``position`` texture (w = linear depth), then reduce."""
+        position.use(0)
+        self.texture.bind_to_image(1, read=False, write=True, level=0)
+        self._copy["u_position"] = 0
+        self._copy["u_size"] = (self.width, self.height)
+        self._copy.run(*self._groups(self.width, self.height))
+        self.ctx.memory_barrier()
+        self._reduce_all()
+
+    def build_from_array(self, depth: np.ndarray) -> None:
+        """Level 0 from a (H, W) linear-depth array whose row 0 is the GL bottom row."""
+        depth = np.ascontiguousarray(depth, np.float32)
+        if depth.shape != (self.height, self.width):
+            raise ValueError(f"depth must be {self.height}x{self.width}; got {depth.shape}")
+        if not np.isfinite(depth).all():
+            raise ValueError("depth must be finite (background: BACKGROUND_DEPTH_SCALE * far)")
+        self.texture.write(depth.tobytes(), viewport=(0, 0, self.width, self.height), level=0)
+        self._reduce_all()
+
+    def read_level(self, k: int) -> np.ndarray:
+        """Level ``k`` as (h_k, w_k) float32, row 0 = GL bottom row."""
+        pw, ph = max(1, self.padded[0] >> k), max(1, self.padded[1] >> k)
+        data = np.frombuffer(self.texture.read(level=k), np.float32).reshape(ph, pw)
+        w, h = self.sizes[k]
+        return data[:h, :w].copy()
+
+    def release(self) -> None:
+        self.texture.release()
+        self._reduce.release()
+        self._copy.release()
