@@ -24,7 +24,7 @@ class SceneInfo:
     description: str
     tags: tuple[str, ...]
     methods: tuple[str, ...]
-    metrics: tuple[str, ...] = ("rmse", "relmse", "flip")
+    metrics: tuple[str, ...] = ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias")
     resolution: tuple[int, int] = (256, 256)
     series: dict[str, tuple[float, ...]] = field(default_factory=dict)
     method_params: dict[str, float] = field(default_factory=dict)

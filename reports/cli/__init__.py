@@ -16,6 +16,10 @@ from .common import run_guarded
 # module name (in this package) -> the click command object it defines
 COMMANDS = {
     "scenes_cmd": "scenes",
+    "compare_cmd": "compare",
+    "report_cmd": "report",
+    "check_cmd": "check",
+    "reference_cmd": "reference",
 }
 
 

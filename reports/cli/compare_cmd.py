@@ -1,0 +1,67 @@
+"""``ssgi compare SCENE --method M``: one method against its ground truth, as a table."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .common import emit_json, parse_res, parse_sets, resolution_option
+
+
+def _table(rec: dict) -> str:
+    lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {rec['reference']['layer']}, "
+             f"{rec['reference']['spp']} spp, {rec['resolution'][0]}x{rec['resolution'][1]})",
+             f"  {'metric':<12}{'value':>12}{'noise floor':>14}"]
+    for m in rec["metrics"]:
+        floor = m["noise_floor"]
+        lines.append(f"  {m['name']:<12}{_num(m['value']):>12}{_num(floor):>14}")
+    if rec.get("visible"):
+        for m in rec["visible"]["metrics"]:
+            lines.append(f"  {m['name'] + ' vs visible':<24}{_num(m['value']):>12}   ({rec['visible']['layer']})")
+    b = rec.get("blame")
+    if b and b.get("visible") is not None:
+        lines.append(f"  blame: visible {b['visible']:.1%}  off-screen {b['offscreen']:.1%}  "
+                     f"hidden {b['hidden']:.1%}  beyond radius {b['far_share']:.1%}")
+    t = rec["timing"]
+    lines.append(f"  time: method {t['method_ms']:.2f} ms (median per frame); reference "
+                 f"{t['reference_seconds']:.2f} s{' (cache hit)' if t['reference_cache_hit'] else ''}")
+    return "\n".join(lines)
+
+
+def _num(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    return f"{v:.4g}"
+
+
+@click.command("compare")
+@click.argument("scene")
+@click.option("--method", "method", required=True, help="direct|ssao|ssdo|ssr-linear|ssr-hiz")
+@resolution_option
+@click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Method setting.")
+@click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
+              help="Scene <default> parameter.")
+@click.option("--out", "out", type=click.Path(path_type=Path), default=Path("reports/out/compare"),
+              help="Folder for the side-by-side image.")
+@click.option("--json", "as_json", is_flag=True, help="Print the comparison record.")
+def compare(scene, method, res, spp, sets, scene_sets, out, as_json):
+    """Render METHOD on SCENE and compare it with the ground-truth component it approximates."""
+    from reports.compare import compare as run, save_images
+    from reports.report import check_output_dir
+    from scenes.errors import InputError
+
+    if spp is not None and spp <= 0:
+        raise InputError(f"--spp must be positive; got {spp}")
+    check_output_dir(out)
+    cmp = run(scene, method, resolution=parse_res(res), scene_params=parse_sets(scene_sets),
+              settings=parse_sets(sets), spp=spp)
+    stem = f"{cmp.record['scene']}.{method}"
+    cmp.record["images"] = save_images(cmp, out, stem)
+    if as_json:
+        emit_json(cmp.record)
+    else:
+        click.echo(_table(cmp.record))
+        click.echo(f"  images: {out / cmp.record['images']['side_by_side']}")

@@ -1,0 +1,36 @@
+"""``ssgi report``: the full quality report."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .common import Failed, is_terminal, parse_res, resolution_option
+
+
+@click.command("report")
+@click.argument("scene", nargs=-1)
+@click.option("--out", type=click.Path(path_type=Path), default=Path("reports/out"),
+              help="Output folder (report.json, index.html, summary.md, images/).")
+@click.option("--baseline", type=click.Path(path_type=Path), default=None,
+              help="A previous report.json: show deltas, fail on significant regressions.")
+@resolution_option
+@click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+def report(scene, out, baseline, res, spp):
+    """Every applicable scene x method (all built-in scenes by default)."""
+    from reports.report import build, failed
+    from scenes.errors import InputError
+
+    if spp is not None and spp <= 0:
+        raise InputError(f"--spp must be positive; got {spp}")
+    progress = None
+    if is_terminal():
+        def progress(i, n, what):
+            click.echo(f"\r[{i}/{n}] {what:<40}", err=True, nl=(i == n))
+    rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
+                progress=progress)
+    n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
+    click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
+               f"{(out / 'index.html').resolve()}")
+    if failed(rep):
+        raise Failed(f"{n_bad} regression(s) or failed comparison(s); see {out / 'summary.md'}")

@@ -1,0 +1,170 @@
+"""One comparison: a scene, a method, its ground-truth component, the numbers and the why.
+
+The record is plain JSON data (see :mod:`reports.schema`); everything measured in seconds lives
+under ``timing`` so the rest is byte-stable for the same inputs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import metrics
+from scenes.errors import InputError
+
+from . import images
+from .methods import MethodSpec, applicable, default_radius, spec
+
+VISIBLE_METRICS = ("rmse", "relmse")  # against the visible part: the algorithm's own error
+BLAME_PARTS = ("visible", "offscreen", "hidden")
+
+
+@dataclass
+class Comparison:
+    record: dict
+    reference: np.ndarray
+    reference_variance: np.ndarray
+    output: np.ndarray
+    extra: dict = field(default_factory=dict)  # name -> image (blame maps, FLIP map)
+
+
+def _rgb(a: np.ndarray) -> np.ndarray:
+    return images.as_rgb(a).astype(np.float32)
+
+
+def _check_finite(name: str, image: np.ndarray) -> None:
+    bad = int((~np.isfinite(image)).any(axis=-1).sum()) if image.ndim == 3 else int((~np.isfinite(image)).sum())
+    if bad:
+        raise RuntimeError(f"{name} has {bad} non-finite pixels: every output must be finite")
+
+
+def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, dict]:
+    """(renderer settings, ground-truth method params): the radius is shared by both."""
+    s = dict(settings or {})
+    radius = float(s.get("radius", default_radius(loaded)))
+    ms = spec(method)
+    if ms.uses_radius:
+        s.setdefault("radius", radius)
+    return s, {"radius": radius}
+
+
+def _blame(ref, prefix: str) -> tuple[dict, dict]:
+    total = _rgb(ref.layer(prefix))
+    parts = {p: _rgb(ref.layer(f"{prefix}.{p}")) for p in BLAME_PARTS}
+    far = _rgb(ref.layer(f"{prefix}.far"))
+    lit = metrics.energy(total).sum()
+    if lit <= 0:
+        return {"energy": 0.0, "visible": None, "offscreen": None, "hidden": None,
+                "far_share": None}, {}
+    fr = metrics.blame_fractions(total, parts["visible"], parts["offscreen"], parts["hidden"],
+                                 tolerance=0.02)
+    summary = {"energy": float(lit), "visible": fr.visible, "offscreen": fr.offscreen,
+               "hidden": fr.hidden, "far_share": metrics.far_field_share(total, far)}
+    maps = metrics.blame_fraction_maps(total, {**parts, "far": far})
+    return summary, maps
+
+
+def compare(scene, method: str, *, resolution=None, scene_params=None, settings=None,
+            spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
+            metric_names=None, loaded=None) -> Comparison:
+    """Render ``method`` on ``scene`` and compare it with its ground-truth component."""
+    import groundtruth
+    import scenes
+    from renderer import pipeline
+
+    ms: MethodSpec = spec(method)
+    if loaded is None:
+        loaded = scenes.load(scene, resolution=resolution, parameters=scene_params)
+    if method not in applicable(loaded):
+        raise InputError(f"method {method!r} does not apply to scene {loaded.name!r} "
+                         f"(applicable: {', '.join(applicable(loaded))})")
+    render_settings, method_params = method_settings(loaded, method, settings)
+    ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
+                                    method_params=method_params)
+    result = pipeline.render(loaded.data, method, render_settings, repeats=repeats,
+                             warmup=warmup)
+    output = _rgb(result.outputs[ms.output])
+    reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
+    _check_finite(f"{method} output '{ms.output}'", output)
+    names = metric_names or (loaded.source.info.metrics if loaded.source.info else
+                             ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
+    evaluated = metrics.evaluate(reference, variance, output, metrics=names)
+    record = {
+        "scene": loaded.name, "scene_path": str(loaded.source.path),
+        "scene_hash": loaded.content_hash, "scene_params": dict(loaded.parameters),
+        "method": method, "output": ms.output, "resolution": list(loaded.resolution),
+        "settings": _plain(result.settings), "passes": list(result.passes),
+        "reference": {"component": ms.component, "layer": ms.reference,
+                      "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
+                      "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
+                      "method_params": method_params},
+        "metrics": [r.to_dict() for r in evaluated],
+        "visible": None, "blame": None, "mask_errors": None,
+    }
+    extra = {}
+    if ms.visible:
+        vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
+        record["visible"] = {"layer": ms.visible, "metrics": [
+            r.to_dict() for r in metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)]}
+    if ms.blame:
+        summary, maps = _blame(ref, ms.blame)
+        record["blame"] = summary
+        extra.update({f"blame_{k}": v for k, v in maps.items()})
+        if summary["energy"]:
+            parts = {p: _rgb(ref.layer(f"{ms.blame}.{p}")) for p in BLAME_PARTS}
+            masks = metrics.blame_masks(reference, parts)
+            record["mask_errors"] = {
+                k: (None if v is None else float(v))
+                for k, v in metrics.error_by_mask(reference, output, masks).items()}
+            record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
+    record["timing"] = {"passes": _plain(result.timings),
+                        "method_ms": float(sum(t["wall_ms"] for t in result.timings.values())),
+                        "reference_seconds": float(ref.render_seconds),
+                        "reference_spp": int(ref.meta.get("spp", 0)),
+                        "reference_cache_hit": bool(ref.cache_hit)}
+    return Comparison(record=record, reference=reference, reference_variance=variance,
+                      output=output, extra=extra)
+
+
+def _plain(obj):
+    """JSON-ready copy (numpy scalars to Python)."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def metric_value(record: dict, name: str) -> float | None:
+    for m in record["metrics"]:
+        if m["name"] == name:
+            v = m["value"]
+            return float(v) if not isinstance(v, str) else float(v.replace("inf", "inf"))
+    return None
+
+
+def save_images(cmp: Comparison, folder: Path, stem: str) -> dict[str, str]:
+    """reference / method / amplified difference / FLIP map PNGs and the side-by-side strip;
+    returns file names relative to ``folder``."""
+    exposure = images.exposure_for(cmp.reference)
+    ref8 = images.tonemap(cmp.reference, exposure)
+    out8 = images.tonemap(cmp.output, exposure)
+    diff8 = images.difference(cmp.reference, cmp.output, exposure)
+    flip_map, _ = metrics.flip_hdr_map(cmp.reference, cmp.output)
+    flip8 = images.heatmap(flip_map)
+    files = {"reference": ref8, "method": out8, "difference": diff8, "flip": flip8,
+             "side_by_side": images.strip([ref8, out8, diff8, flip8])}
+    for k, v in cmp.extra.items():
+        if k.startswith("blame_"):
+            files[k] = images.heatmap(v)
+    names = {}
+    for k, img in files.items():
+        name = f"{stem}.{k}.png"
+        images.write_png(folder / name, img)
+        names[k] = name
+    return names

@@ -1,0 +1,81 @@
+"""``ssgi report``: every applicable scene x method, as JSON, HTML and Markdown."""
+from __future__ import annotations
+
+import datetime as _dt
+import shlex
+from pathlib import Path
+
+from scenes.errors import InputError
+
+from . import baseline as baseline_mod
+from . import schema, views
+from .compare import compare, save_images
+from .machine import describe
+from .methods import applicable
+
+DEFAULT_OUT = Path("reports/out")
+
+
+def update_command(scenes: list[str], out: Path, baseline: Path | None) -> str:
+    target = baseline or Path("reports/baseline.json")
+    args = " ".join(shlex.quote(s) for s in scenes)
+    return (f"ssgi report {args + ' ' if args else ''}--out {shlex.quote(str(out))} && "
+            f"cp {shlex.quote(str(out / 'report.json'))} {shlex.quote(str(target))}")
+
+
+def check_output_dir(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-probe"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(f"output directory {out} is not writable ({exc.strerror})") from None
+
+
+def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
+          spp=None, cache_dir=None, repeats: int = 3, progress=None) -> dict:
+    import scenes as lib
+
+    check_output_dir(out)
+    base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
+    specs = scene_specs or lib.registry.names()
+    loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
+    images_dir = out / "images"
+    comparisons, scene_info = [], {}
+    jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
+    for i, (ld, method) in enumerate(jobs):
+        if progress:
+            progress(i, len(jobs), f"{ld.name} {method}")
+        info = ld.source.info
+        scene_info[ld.name] = {"description": info.description if info else str(ld.source.path),
+                               "tags": list(info.tags) if info else [],
+                               "path": str(ld.source.path)}
+        try:
+            cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats)
+        except RuntimeError as exc:  # GL errors, non-finite outputs: failures, not bad input
+            comparisons.append({"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
+                                "metrics": [], "timing": {"method_ms": 0.0}})
+            continue
+        stem = f"{ld.name}.{method}"
+        cmp.record["images"] = save_images(cmp, images_dir, stem)
+        comparisons.append(cmp.record)
+    if progress:
+        progress(len(jobs), len(jobs), "writing")
+    generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                 "machine": describe()}
+    report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
+    if base is not None:
+        report["baseline"] = {"path": str(baseline)}
+        report["regressions"] = baseline_mod.compare_to_baseline(report, base)
+    cmd = update_command(list(scene_specs), out, baseline)
+    for c in report["comparisons"]:
+        c.setdefault("images", {})
+    schema.write_text(out / "index.html", views.html(report, images_dir, cmd))
+    schema.write_text(out / "summary.md", views.markdown(report, cmd))
+    schema.write(out / "report.json", report)  # last: its presence means the rest is there
+    return report
+
+
+def failed(report: dict) -> bool:
+    return bool(report.get("regressions")) or any(c.get("error") for c in report["comparisons"])

@@ -1,0 +1,119 @@
+"""CI gates: per scene x method x metric bounds, each with a written reason.
+
+File format (TOML)::
+
+    version = 1
+    [[bound]]
+    scene = "cornell"          # a built-in scene (or a scene present in the report)
+    method = "ssdo"
+    metric = "relmse"          # a name from metrics.METRICS
+    max = 0.12                 # or min = ... for higher-is-better metrics (psnr, ssim)
+    reason = "measured 0.081 (ssgi compare cornell --method ssdo); 1.5x margin"
+
+A bound is judged on the metric's value; it also fails when the reference's noise floor (times
+``NOISE_MARGIN``) reaches the bound, since a result can never be judged below its floor.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import metrics
+from scenes.registry import METHODS, names as scene_names
+
+from .schema import ReportError, find
+
+THRESHOLDS_VERSION = 1
+NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error
+DEFAULT_FILE = Path(__file__).parent / "thresholds.toml"
+_KEYS = {"scene", "method", "metric", "max", "min", "reason"}
+
+
+@dataclass(frozen=True)
+class Bound:
+    scene: str
+    method: str
+    metric: str
+    reason: str
+    max: float | None = None
+    min: float | None = None
+
+    @property
+    def label(self) -> str:
+        op = f"<= {self.max:g}" if self.max is not None else f">= {self.min:g}"
+        return f"{self.scene} {self.method} {self.metric} {op}"
+
+
+def load(path: Path) -> list[Bound]:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ReportError(f"thresholds file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ReportError(f"{path}: malformed TOML: {exc}") from None
+    if data.get("version") != THRESHOLDS_VERSION:
+        raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
+    bounds = []
+    known_scenes = set(scene_names())
+    for i, b in enumerate(data.get("bound", []), 1):
+        where = f"{path}: bound {i}"
+        extra = set(b) - _KEYS
+        if extra:
+            raise ReportError(f"{where}: unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_KEYS))})")
+        for key in ("scene", "method", "metric", "reason"):
+            if not isinstance(b.get(key), str) or not b[key].strip():
+                raise ReportError(f"{where}: {key!r} must be a non-empty string")
+        if b["scene"] not in known_scenes:
+            raise ReportError(f"{where}: unknown scene {b['scene']!r}")
+        if b["method"] not in METHODS:
+            raise ReportError(f"{where}: unknown method {b['method']!r} (known: {', '.join(METHODS)})")
+        if b["metric"] not in metrics.METRICS:
+            raise ReportError(f"{where}: unknown metric {b['metric']!r} "
+                              f"(known: {', '.join(metrics.METRICS)})")
+        lower = metrics.LOWER_IS_BETTER[b["metric"]]
+        want = "max" if lower else "min"
+        if want not in b or ("min" if lower else "max") in b:
+            raise ReportError(f"{where}: metric {b['metric']!r} takes {want!r} "
+                              f"({'lower' if lower else 'higher'} is better)")
+        value = b[want]
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ReportError(f"{where}: {want} must be a finite number; got {value!r}")
+        bounds.append(Bound(scene=b["scene"], method=b["method"], metric=b["metric"],
+                            reason=b["reason"], **{want: float(value)}))
+    if not bounds:
+        raise ReportError(f"{path}: no [[bound]] entries")
+    return bounds
+
+
+@dataclass
+class Outcome:
+    bound: Bound
+    passed: bool
+    value: float | None
+    message: str
+
+
+def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
+    outcomes = []
+    for b in bounds:
+        rec = find(report, b.scene, b.method)
+        m = None if rec is None else next((x for x in rec["metrics"] if x["name"] == b.metric), None)
+        if m is None:
+            outcomes.append(Outcome(b, False, None, f"{b.label}: not in the report"))
+            continue
+        r = metrics.MetricResult.from_dict(m)
+        limit = b.max if b.max is not None else b.min
+        if r.noise_floor is not None and b.metric not in ("psnr", "ssim"):
+            floor_e = metrics.error_form(b.metric, r.noise_floor)
+            if NOISE_MARGIN * abs(floor_e) >= abs(metrics.error_form(b.metric, limit)):
+                outcomes.append(Outcome(b, False, r.value, (
+                    f"{b.label}: reference too noisy to judge (noise floor {r.noise_floor:.4g} "
+                    f"x {NOISE_MARGIN:g} reaches the bound); render it with more spp")))
+                continue
+        ok = metrics.within_threshold(b.metric, r.value, limit)
+        outcomes.append(Outcome(b, ok, r.value,
+                                f"{b.label}: {'ok' if ok else 'FAILED'} (value {r.value:.4g})"))
+    return outcomes

@@ -1,0 +1,132 @@
+"""HTML (self-contained) and Markdown views of a report; the report JSON is the data."""
+from __future__ import annotations
+
+import base64
+from pathlib import Path
+
+import jinja2
+
+import metrics
+
+from . import images, plots
+
+SUMMARY_METRICS = ("rmse", "relmse", "flip_hdr")
+BLAME_MAPS = (("blame_visible", "visible fraction"), ("blame_offscreen", "off-screen fraction"),
+              ("blame_hidden", "hidden fraction"), ("blame_far", "beyond radius"))
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, str):
+        return v
+    return f"{v:.4g}"
+
+
+def _pct(v) -> str:
+    return "–" if v is None else f"{100 * v:.1f}%"
+
+
+def _data_uri(path: Path) -> str:
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def problems(report: dict) -> list[dict]:
+    out = []
+    for r in report.get("regressions", []):
+        out.append({"anchor": f"{r['scene']}-{r['method']}",
+                    "text": f"regression: {r['scene']} {r['method']} {r['metric']} "
+                            f"{r['old']:.4g} -> {r['new']:.4g} (limit +{r['limit']:.3g})"})
+    for c in report["comparisons"]:
+        if c.get("error"):
+            out.append({"anchor": f"{c['scene']}-{c['method']}",
+                        "text": f"failed: {c['scene']} {c['method']}: {c['error']}"})
+    return out
+
+
+def _decorate(c: dict, folder: Path) -> dict:
+    d = dict(c)
+    d["anchor"] = f"{c['scene']}-{c['method']}"
+    d["w"], d["h"] = c["resolution"]
+    scale = max(1, 256 // max(d["w"], 1))
+    d["w"], d["h"] = d["w"] * scale, d["h"] * scale
+    d["img"] = {k: _data_uri(folder / v) for k, v in c.get("images", {}).items()
+                if (folder / v).is_file()}
+    ms = [metrics.MetricResult.from_dict(m) for m in c["metrics"]]
+    d["metrics"] = [{"name": m.name, "value_text": _fmt(m.value),
+                     "floor_text": _fmt(m.noise_floor)} for m in ms]
+    d["metric_text"] = {m.name: _fmt(m.value) for m in ms}
+    for name in SUMMARY_METRICS:
+        d["metric_text"].setdefault(name, "–")
+    vis = c.get("visible")
+    d["visible_text"] = _fmt(vis["metrics"][0]["value"]) if vis else "–"
+    b = c.get("blame") or {}
+    d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share")}
+    return d
+
+
+def _scene_plot(comparisons: list[dict]) -> str:
+    points, curves, seen = [], [], set()
+    for c in comparisons:
+        rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
+        floor = next((m["noise_floor"] for m in c["metrics"] if m["name"] == "rmse"), None)
+        t = c["timing"]
+        points.append({"label": c["method"], "seconds": t["method_ms"] / 1e3, "rmse": rmse})
+        layer = c["reference"]["layer"]
+        if floor and layer not in seen and not t.get("reference_cache_hit_only_time"):
+            seen.add(layer)
+            curves.append({"label": f"Mitsuba ({layer})", "floor_rmse": float(floor),
+                           "spp": t["reference_spp"], "seconds": t["reference_seconds"]})
+    return plots.speed_vs_error_svg(points, curves, "speed against error (log-log)")
+
+
+def html(report: dict, folder: Path, update_command: str) -> str:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]))
+    comps = [_decorate(c, folder) for c in report["comparisons"] if not c.get("error")]
+    by_scene: dict[str, list] = {}
+    for c in comps:
+        by_scene.setdefault(c["scene"], []).append(c)
+    bad = {p["anchor"] for p in problems(report)}
+    scenes = []
+    for name, cs in by_scene.items():
+        info = report["scenes"].get(name, {})
+        cs.sort(key=lambda c: c["anchor"] not in bad)  # failures first within a scene
+        scenes.append({"name": name, "description": info.get("description", ""),
+                       "tags": info.get("tags", []), "comparisons": cs,
+                       "plot": _scene_plot(cs), "bad": any(c["anchor"] in bad for c in cs)})
+    scenes.sort(key=lambda s: not s["bad"])
+    return env.get_template("report.html.j2").render(
+        report=report, comparisons=comps, scenes=scenes, problems=problems(report),
+        summary_metrics=SUMMARY_METRICS, blame_maps=BLAME_MAPS,
+        amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command)
+
+
+def markdown(report: dict, update_command: str) -> str:
+    lines = ["# ssgi-validate report", ""]
+    probs = problems(report)
+    if probs:
+        lines += [f"**{len(probs)} problem(s):**", ""] + [f"- {p['text']}" for p in probs] + [""]
+    else:
+        lines += ["No regressions" + ("" if report.get("baseline") else " (no baseline given)") + ".", ""]
+    head = ["scene", "method", *SUMMARY_METRICS, "vs visible RMSE", "off-screen", "hidden", "far", "ms"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for c in report["comparisons"]:
+        if c.get("error"):
+            lines.append(f"| {c['scene']} | {c['method']} | error: {c['error']} |" + " |" * (len(head) - 3))
+            continue
+        d = _decorate_light(c)
+        lines.append("| " + " | ".join([c["scene"], c["method"], *[d["metric_text"][m] for m in SUMMARY_METRICS],
+                                        d["visible_text"], *[d["blame_text"][k] for k in ("offscreen", "hidden", "far_share")],
+                                        f"{c['timing']['method_ms']:.1f}"]) + " |")
+    lines += ["", f"Update the baseline: `{update_command}`", ""]
+    return "\n".join(lines)
+
+
+def _decorate_light(c: dict) -> dict:
+    ms = {m["name"]: m["value"] for m in c["metrics"]}
+    vis = c.get("visible")
+    b = c.get("blame") or {}
+    return {"metric_text": {k: _fmt(ms.get(k)) for k in SUMMARY_METRICS},
+            "visible_text": _fmt(vis["metrics"][0]["value"]) if vis else "–",
+            "blame_text": {k: _pct(b.get(k)) for k in ("offscreen", "hidden", "far_share")}}
