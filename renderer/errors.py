@@ -8,3 +8,7 @@ class RendererError(InputError):
 
 class GLError(RuntimeError):
     """OpenGL reported an error: never swallowed, always a failure."""
+
+
+class NonFiniteError(RuntimeError):
+    """A pass wrote NaN or Inf: always a failure (checked in debug and test runs)."""

@@ -43,6 +43,14 @@ def _rgb(value) -> tuple[float, float, float]:
     return tuple(float(v) for v in value)
 
 
+def scalar(value) -> float:
+    """A float parameter that the translator may hand over as an RGB triple (a constant
+    ``texture``-kind parameter such as ``alpha``): its first channel."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        return float(np.ravel(value)[0])
+    return float(value)
+
+
 def fresnel_diffuse_reflectance(eta: float) -> float:
     """Mitsuba's fit of the hemispherical Fresnel reflectance (Egan-Hilgeman / d'Eon-Irving)."""
     if eta < 1.0:
@@ -63,12 +71,13 @@ def pack(material: Material) -> np.ndarray:
     if isinstance(alpha, Texture):
         flags |= FLAG_ALPHA_TEXTURE
         alpha = 0.0
+    alpha = scalar(alpha)
     diffuse = p.get("reflectance", p.get("diffuse_reflectance"))
     if isinstance(diffuse, Texture):
         flags |= FLAG_DIFFUSE_TEXTURE
     if material.normal_map is not None:
         flags |= FLAG_NORMAL_MAP
-    eta_d = float(p.get("eta", 1.5)) if material.kind in ("plastic", "roughplastic") else 1.0
+    eta_d = scalar(p.get("eta", 1.5)) if material.kind in ("plastic", "roughplastic") else 1.0
     rec = np.zeros((RECORD_VEC4, 4), np.float32)
     rec[0, :3] = _rgb(p.get("eta", 0.0)) if kind in (1, 2) else 0.0
     rec[0, 3] = kind

@@ -1,0 +1,165 @@
+"""The G-buffer pass: every mesh rasterised once into the textures of :mod:`renderer.frame`.
+
+Per-pixel material values are resolved here exactly as Mitsuba does at a hit: bitmap textures
+with Mitsuba's uv convention (v = 0 at the file's top row, bilinear, repeat wrap, ``to_uv``), the
+``normalmap`` frame (interpolated normal, dp/du Gram-Schmidt-orthogonalised against it), GGX alpha
+from a texture where the material has one. Background pixels hold depth
+``BACKGROUND_DEPTH_SCALE * far``, coverage 0 and material index -1.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from scenes.model import SceneData, Texture
+
+from .. import frame as frame_mod
+from .. import glsl, materials
+from ..context import check_debug
+
+HERE = Path(__file__).parent
+VERTEX_FORMAT = "3f 3f 2f 3f"
+ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_dpdu")
+TEXTURE_UNITS = {"diffuse": 0, "alpha": 1, "normal": 2}
+
+
+def defines() -> dict:
+    return {**materials.defines(), **frame_mod.defines()}
+
+
+def triangle_dpdu(positions: np.ndarray, uvs: np.ndarray, indices: np.ndarray,
+                  normals: np.ndarray) -> np.ndarray:
+    """Mitsuba's per-triangle dp/du (mesh.h), (T, 3); a degenerate uv map gives a tangent of
+    the coordinate system around the face normal, as Mitsuba's ``coordinate_system``."""
+    p0, p1, p2 = (positions[indices[:, i]].astype(np.float64) for i in range(3))
+    t0, t1, t2 = (uvs[indices[:, i]].astype(np.float64) for i in range(3))
+    dp0, dp1 = p1 - p0, p2 - p0
+    duv0, duv1 = t1 - t0, t2 - t0
+    det = duv0[:, 0] * duv1[:, 1] - duv0[:, 1] * duv1[:, 0]
+    ok = np.abs(det) > 1e-12
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)[:, None]
+    dpdu = (duv1[:, 1:2] * dp0 - duv0[:, 1:2] * dp1) * inv
+    if not ok.all():
+        n = normals[indices[:, 0]].astype(np.float64)
+        s = np.where(n[:, 2:3] >= 0, 1.0, -1.0)
+        a = -1.0 / (s + n[:, 2:3])
+        b = n[:, 0:1] * n[:, 1:2] * a
+        fallback = np.concatenate([1.0 + s * n[:, 0:1] ** 2 * a, s * b, -s * n[:, 0:1]], axis=1)
+        dpdu = np.where(ok[:, None], dpdu, fallback)
+    return dpdu
+
+
+def vertex_data(mesh, material) -> tuple[np.ndarray, np.ndarray]:
+    """Interleaved (position, normal, uv, dp/du) float32 vertices and uint32 indices.
+
+    Normal-mapped meshes are un-shared per triangle so each corner carries its triangle's dp/du
+    (Mitsuba's dp/du is per triangle); other meshes keep their shared vertices and dp/du = 0.
+    """
+    if material.normal_map is not None:
+        idx = mesh.indices
+        dpdu = triangle_dpdu(mesh.positions, mesh.uvs, idx, mesh.normals)
+        flat = idx.ravel()
+        verts = np.concatenate([mesh.positions[flat], mesh.normals[flat], mesh.uvs[flat],
+                                np.repeat(dpdu, 3, axis=0)], axis=1)
+        return verts.astype(np.float32), np.arange(flat.size, dtype=np.uint32)
+    verts = np.concatenate([mesh.positions, mesh.normals, mesh.uvs,
+                            np.zeros((mesh.positions.shape[0], 3))], axis=1)
+    return verts.astype(np.float32), mesh.indices.astype(np.uint32).ravel()
+
+
+def upload_texture(ctx, tex: Texture):
+    data = np.ascontiguousarray(tex.data, dtype=np.float32)
+    h, w, c = data.shape
+    if c == 2:  # GL has RG but Mitsuba treats 2 channels as unusual; keep them as they are
+        pass
+    t = ctx.texture((w, h), c, data.tobytes(), dtype="f4")
+    t.filter = (ctx.NEAREST, ctx.NEAREST)  # filtering is done by hand (common/textures.glsl)
+    t.repeat_x = t.repeat_y = True
+    return t
+
+
+class GBufferPass:
+    """Owns the scene's vertex arrays and textures; ``run`` fills a :class:`Frame`."""
+
+    name = "gbuffer"
+
+    def __init__(self, ctx, scene: SceneData, material_buffer):
+        self.ctx, self.scene, self.material_buffer = ctx, scene, material_buffer
+        self.program = glsl.program(ctx, HERE, vertex="gbuffer.vert", fragment="gbuffer.frag",
+                                    defines=defines())
+        self.background = glsl.program(ctx, HERE, fragment="background.frag", defines=defines())
+        self.empty_vao = ctx.vertex_array(self.background, [])
+        self.dummy = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
+        self.draws = []
+        self._textures = {}
+        for mesh in scene.meshes:
+            material = scene.materials[mesh.material]
+            verts, idx = vertex_data(mesh, material)
+            vbo = ctx.buffer(verts.tobytes())
+            ibo = ctx.buffer(idx.tobytes())
+            vao = ctx.vertex_array(self.program, [(vbo, VERTEX_FORMAT, *ATTRIBUTES)],
+                                   index_buffer=ibo, index_element_size=4)
+            self.draws.append((vao, self._uniforms(mesh, material), self._bind_list(material)))
+        check_debug(ctx, "gbuffer setup")
+
+    def _texture(self, tex: Texture):
+        key = id(tex)
+        if key not in self._textures:
+            self._textures[key] = (tex, upload_texture(self.ctx, tex))
+        return self._textures[key][1]
+
+    def _uniforms(self, mesh, material) -> dict:
+        p = material.params
+        diffuse = p.get("reflectance", p.get("diffuse_reflectance", 0.0))
+        alpha = material.roughness_alpha()
+        emission = np.zeros(3)
+        if mesh.emitter is not None:
+            emission = np.asarray(self.scene.emitters[mesh.emitter].radiance, dtype=np.float64)
+        flags = int(materials.pack(material)[2, 3])
+        u = {"u_material": mesh.material, "u_flags": flags,
+             "u_diffuse": tuple(materials._rgb(diffuse)) if not isinstance(diffuse, Texture)
+             else (0.0, 0.0, 0.0),
+             "u_alpha": 0.0 if isinstance(alpha, Texture) else materials.scalar(alpha),
+             "u_emission": tuple(float(x) for x in emission),
+             "u_diffuse_gray": int(isinstance(diffuse, Texture) and diffuse.channels == 1)}
+        for key, tex in (("diffuse", diffuse), ("alpha", alpha), ("normal", material.normal_map)):
+            m = tex.to_uv if isinstance(tex, Texture) else np.eye(3)
+            u[f"u_{key}_to_uv"] = tuple(np.asarray(m, dtype=np.float64).T.ravel())  # column-major
+        return u
+
+    def _bind_list(self, material):
+        p = material.params
+        diffuse = p.get("reflectance", p.get("diffuse_reflectance"))
+        out = []
+        for key, tex in (("diffuse", diffuse), ("alpha", p.get("alpha")),
+                         ("normal", material.normal_map)):
+            out.append((TEXTURE_UNITS[key], self._texture(tex) if isinstance(tex, Texture)
+                        else self.dummy))
+        return out
+
+    def run(self, frame: frame_mod.Frame, camera, fbo) -> None:
+        ctx, prog = self.ctx, self.program
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx.enable(ctx.DEPTH_TEST)
+        ctx.disable(ctx.CULL_FACE)
+        ctx.depth_func = "<"
+        prog["u_view"].write(camera.view_matrix().astype(np.float32).T.tobytes())
+        prog["u_proj"].write(camera.projection_matrix().astype(np.float32).T.tobytes())
+        for key, unit in TEXTURE_UNITS.items():
+            prog[f"u_{key}_tex"] = unit
+        self.material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+        for vao, uniforms, binds in self.draws:
+            for name, value in uniforms.items():
+                if name in prog:
+                    prog[name] = value
+            for unit, tex in binds:
+                tex.use(unit)
+            vao.render()
+        ctx.depth_func = "<="
+        self.background["u_far"] = float(camera.far)
+        self.empty_vao.render(vertices=3)
+        ctx.depth_func = "<"
+        ctx.disable(ctx.DEPTH_TEST)
+        check_debug(ctx, "gbuffer pass")

@@ -1,0 +1,23 @@
+// World-space mesh -> GL view space. Positions, normals and dp/du go out in view space.
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec3 in_dpdu;
+
+uniform mat4 u_view;
+uniform mat4 u_proj;
+
+out vec3 v_position;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec3 v_dpdu;
+
+void main() {
+    vec4 p = u_view * vec4(in_position, 1.0);
+    mat3 r = mat3(u_view);  // a rotation: the view matrix has no scale
+    v_position = p.xyz;
+    v_normal = r * in_normal;
+    v_dpdu = r * in_dpdu;
+    v_uv = in_uv;
+    gl_Position = u_proj * p;
+}
