@@ -1,0 +1,112 @@
+"""``ssgi reference``: render (or fetch from the cache) Mitsuba references of a scene."""
+from __future__ import annotations
+
+import click
+
+from .common import emit_json, is_terminal, parse_res, parse_sets, resolution_option
+
+COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "all")
+
+
+def _positive(name: str, value):
+    from scenes.errors import InputError
+
+    if value is not None and value <= 0:
+        raise InputError(f"--{name} must be > 0; got {value}")
+    return value
+
+
+@click.command("reference")
+@click.argument("scene")
+@click.option("--component", default="all", metavar="|".join(COMPONENT_CHOICES),
+              help="Which component to render (default: all).")
+@resolution_option
+@click.option("--spp", type=int, default=None,
+              help="Samples per pixel in total (default per component; rounded up to a "
+                   "multiple of --passes).")
+@click.option("--passes", type=int, default=None,
+              help="Independent passes for the variance estimate (default 8).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Base seed.")
+@click.option("--radius", type=float, default=None,
+              help="AO / near-far radius (default: the scene's method radius).")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="Override a scene <default> parameter (repeatable).")
+@click.option("--cache-dir", type=click.Path(), default=None,
+              help="Cache directory (default: $SSGI_CACHE_DIR or the user cache dir).")
+@click.option("--force", is_flag=True, help="Re-render even when a valid cache entry exists.")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable summary on stdout.")
+def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir, force,
+              as_json) -> None:
+    """Render Mitsuba references of SCENE (built-in name or XML path), cached by content."""
+    from groundtruth.layers import COMPONENTS, check_component
+    from groundtruth.reference import get_reference
+    from scenes import load
+
+    components = list(COMPONENTS) if component == "all" else [check_component(component)]
+    _positive("spp", spp)
+    _positive("radius", radius)
+    resolution = parse_res(res)
+    parameters = parse_sets(sets)
+    if seed < 0:
+        from scenes.errors import InputError
+
+        raise InputError(f"--seed must be >= 0; got {seed}")
+    loaded = load(scene, resolution=resolution, parameters=parameters)
+    method_params = {"radius": radius} if radius is not None else None
+    summaries = []
+    for comp in components:
+        with _progress(f"{loaded.name} {comp}") as progress:
+            ref = get_reference(loaded, comp, spp=spp, seed=seed, passes=passes,
+                                method_params=method_params, cache_dir=cache_dir, force=force,
+                                progress=progress)
+        summary = {"scene": loaded.name, "component": comp,
+                   "cache": "hit" if ref.cache_hit else "miss",
+                   "resolution": list(ref.resolution), "spp": int(ref.meta["spp"]),
+                   "passes": int(ref.meta["passes"]), "seed": int(ref.meta["seed"]),
+                   "render_seconds": ref.render_seconds,
+                   "load_seconds": ref.load_seconds,
+                   "samples_per_second": ref.samples_per_second,
+                   "variant": ref.meta["variant"], "layers": list(ref.names),
+                   "path": str(ref.path)}
+        summaries.append(summary)
+        if not as_json:
+            click.echo(_line(summary))
+    if as_json:
+        emit_json({"references": summaries})
+
+
+def _line(s: dict) -> str:
+    w, h = s["resolution"]
+    timing = (f"rendered in {s['render_seconds']:.2f} s" if s["cache"] == "miss" else
+              f"read in {s['load_seconds']:.3f} s (rendered in {s['render_seconds']:.2f} s)")
+    return (f"{s['scene']} {s['component']}: cache {s['cache']}, {w}x{h} x {s['spp']} spp "
+            f"({s['passes']} passes), {s['samples_per_second'] / 1e6:.2f} M samples/s, "
+            f"{timing}, {s['variant']} -> {s['path']}")
+
+
+class _progress:
+    """A rich progress bar over the passes, on a terminal only."""
+
+    def __init__(self, label: str):
+        self.label, self.bar, self.task = label, None, None
+
+    def __enter__(self):
+        if not is_terminal():
+            return None
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                            TextColumn("{task.completed}/{task.total} passes"),
+                            TimeElapsedColumn(), console=Console(stderr=True), transient=True)
+        self.bar.start()
+        self.task = self.bar.add_task(self.label, total=None)
+        return self._advance
+
+    def _advance(self, done: int, total: int) -> None:
+        self.bar.update(self.task, completed=done, total=total)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+        return False
