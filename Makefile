@@ -12,7 +12,8 @@ setup:
 report: setup
 	@$(SSGI) report --out $(REPORT_DIR)
 
-test: setup
+test:
+	@bash tools/setup.sh test
 	@$(PY) -m pytest -q
 
 clean:

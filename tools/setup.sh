@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 DEB_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libllvm19)
+# The test suite also opens the HTML report in a real headless browser.
+[ "${1:-}" = "test" ] && DEB_PACKAGES+=(chromium)
 PYTHON=${PYTHON:-python3.11}
 command -v "$PYTHON" >/dev/null 2>&1 || PYTHON=python3
 

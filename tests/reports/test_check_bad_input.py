@@ -1,0 +1,72 @@
+"""``ssgi check`` refuses bad thresholds and reports with one clear line and exit code 2."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from reports import schema, thresholds
+from tests.helpers import assert_bad_input, run_ssgi
+
+GOOD_BOUND = """
+[[bound]]
+scene = "cornell"
+method = "ssao"
+metric = "rmse"
+max = 0.1
+reason = "test"
+"""
+
+
+@pytest.fixture
+def empty_report(tmp_path):
+    path = tmp_path / "report.json"
+    schema.write(path, schema.new_report([], scenes={}, generated={}))
+    return path
+
+
+def write(tmp_path, text):
+    p = tmp_path / "t.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("version = 1\n[[bound]\nscene = 'x'", "malformed TOML"),
+    ("version = 2\n" + GOOD_BOUND, "version must be 1"),
+    ("version = 1\n" + GOOD_BOUND.replace('"cornell"', '"nowhere"'), "unknown scene 'nowhere'"),
+    ("version = 1\n" + GOOD_BOUND.replace('"ssao"', '"ssgi"'), "unknown method 'ssgi'"),
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"psnrr"'), "unknown metric 'psnrr'"),
+    ("version = 1\n" + GOOD_BOUND.replace('reason = "test"', ''), "'reason' must be"),
+    ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "min = 0.1"), "takes 'max'"),
+    ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = nan"), "finite number"),
+    ("version = 1\n" + GOOD_BOUND + "colour = 'red'\n", "unknown key 'colour'"),
+    ("version = 1\n", "no [[bound]] entries"),
+])
+def test_bad_thresholds(tmp_path, empty_report, text, fragment):
+    r = run_ssgi("check", "--thresholds", str(write(tmp_path, text)), "--report", str(empty_report))
+    assert_bad_input(r, fragment)
+
+
+def test_missing_and_malformed_report(tmp_path):
+    t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
+    assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(tmp_path / "no.json")),
+                     "does not exist")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(bad)), "not valid JSON")
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"schema": "something-else"}))
+    assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(other)), "not an ssgi report")
+
+
+def test_a_bound_with_no_comparison_fails_the_check(tmp_path, empty_report):
+    t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
+    r = run_ssgi("check", "--thresholds", str(t), "--report", str(empty_report))
+    assert r.code == 1
+    assert "not in the report" in r.stdout
+
+
+def test_shipped_thresholds_parse():
+    bounds = thresholds.load(thresholds.DEFAULT_FILE)
+    assert bounds and all(b.reason.strip() for b in bounds)
