@@ -1,0 +1,27 @@
+// The tracers on given screen-space rays over an arbitrary depth pyramid (equivalence tests,
+// fetch counts). In: (x0, y0, k0, _), (x1, y1, k1, _) per ray. Out: (hit x, hit y, fetches, hit).
+layout(local_size_x = 64) in;
+layout(binding = 1) uniform sampler2D u_hiz;
+uniform ivec2 u_size;
+uniform int u_top;
+uniform float u_thickness;
+uniform float u_max_hit;
+uniform int u_tracer;  // TRACER_LINEAR or TRACER_HIZ
+uniform int u_count;
+uniform int u_stride;
+uniform float u_jitter;
+uniform int u_max_steps;
+uniform int u_start_level;
+#include "ssr/trace.glsl"
+
+layout(std430, binding = 2) readonly buffer Rays { vec4 rays[]; };
+layout(std430, binding = 3) writeonly buffer Hits { ivec4 hits[]; };
+
+void main() {
+    int i = int(gl_GlobalInvocationID.x);
+    if (i >= u_count) return;
+    SRay r = make_ray(rays[2 * i].xyz, rays[2 * i + 1].xyz);
+    Hit h = u_tracer == TRACER_HIZ ? trace_hiz(r, u_start_level, u_max_steps)
+                                   : trace_linear(r, u_stride, u_jitter, u_max_steps);
+    hits[i] = ivec4(h.cell, h.fetches, h.hit ? 1 : 0);
+}

@@ -1,0 +1,93 @@
+"""The SSR tracers on given screen-space rays over any depth buffer.
+
+``trace_rays`` runs the same GLSL (``trace.glsl``) that the SSR pass runs, on an SSBO of rays,
+and returns the hit pixel, the hit flag and the exact number of depth fetches per ray. The
+equivalence tests, :func:`renderer.ssr.fetch_stats` and ``ssgi bench`` use it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..context import check, check_debug, get_context
+from ..glsl import compute
+from ..hiz import HiZ
+
+HERE = Path(__file__).parent
+TRACERS = {"linear": 0, "hiz": 1}
+GROUP = 64
+
+
+def defines() -> dict:
+    return {"TRACER_LINEAR": TRACERS["linear"], "TRACER_HIZ": TRACERS["hiz"]}
+
+
+class RayTracer:
+    """Both tracers over one pyramid; ``hiz`` is refilled by the caller or from an array."""
+
+    def __init__(self, ctx, width: int, height: int, hiz: HiZ | None = None):
+        self.ctx = ctx
+        self.hiz = hiz or HiZ(ctx, width, height)
+        self.shader = compute(ctx, HERE, "rays.comp", defines())
+
+    def trace(self, rays: np.ndarray, *, tracer: str, thickness: float = np.inf,
+              max_hit: float = np.inf, stride: int = 1, jitter: float = 0.0,
+              max_steps: int = 1 << 20, start_level: int = 0) -> dict:
+        """``rays``: (N, 6) float32 ``x0, y0, k0, x1, y1, k1`` (pixels from the bottom-left
+        corner, k = 1 / linear depth > 0). Returns ``cell`` (N, 2) int, ``hit`` (N,) bool,
+        ``fetches`` (N,) int."""
+        if tracer not in TRACERS:
+            raise ValueError(f"tracer must be one of {', '.join(TRACERS)}; got {tracer!r}")
+        rays = np.asarray(rays, np.float32)
+        if rays.ndim != 2 or rays.shape[1] != 6:
+            raise ValueError(f"rays must be (N, 6); got {rays.shape}")
+        if not np.isfinite(rays).all() or (rays[:, [2, 5]] <= 0).any():
+            raise ValueError("rays must be finite with k = 1/depth > 0")
+        n = len(rays)
+        if n == 0:
+            return {"cell": np.zeros((0, 2), int), "hit": np.zeros(0, bool), "fetches": np.zeros(0, int)}
+        packed = np.zeros((n, 2, 4), np.float32)
+        packed[:, 0, :3], packed[:, 1, :3] = rays[:, :3], rays[:, 3:]
+        src = self.ctx.buffer(packed.tobytes())
+        dst = self.ctx.buffer(reserve=n * 16)
+        try:
+            src.bind_to_storage_buffer(2)
+            dst.bind_to_storage_buffer(3)
+            self.hiz.texture.use(1)
+            s = self.shader
+            s["u_hiz"] = 1
+            s["u_size"] = (self.hiz.width, self.hiz.height)
+            s["u_top"] = self.hiz.levels - 1
+            s["u_thickness"] = float(min(thickness, 1e30))
+            s["u_max_hit"] = float(min(max_hit, 1e30))
+            s["u_tracer"] = TRACERS[tracer]
+            s["u_count"] = n
+            s["u_stride"] = int(stride)
+            s["u_jitter"] = float(jitter)
+            s["u_max_steps"] = int(max_steps)
+            s["u_start_level"] = int(start_level)
+            s.run((n + GROUP - 1) // GROUP)
+            self.ctx.memory_barrier()
+            out = np.frombuffer(dst.read(), np.int32).reshape(n, 4)
+            check_debug(self.ctx, f"ssr {tracer} rays")
+        finally:
+            src.release()
+            dst.release()
+        return {"cell": out[:, :2].astype(int), "hit": out[:, 3] == 1,
+                "fetches": out[:, 2].astype(int)}
+
+
+def trace_rays(depth: np.ndarray, rays: np.ndarray, *, tracer: str, ctx=None, **options) -> dict:
+    """Trace ``rays`` over the (H, W) linear ``depth`` (row 0 = bottom) with ``tracer``
+    (``"linear"`` or ``"hiz"``); ``options`` as :meth:`RayTracer.trace`."""
+    ctx = ctx or get_context()
+    depth = np.asarray(depth, np.float32)
+    rt = RayTracer(ctx, depth.shape[1], depth.shape[0])
+    try:
+        rt.hiz.build_from_array(depth)
+        return rt.trace(rays, tracer=tracer, **options)
+    finally:
+        rt.hiz.release()
+        rt.shader.release()
+        check(ctx, "trace_rays")
