@@ -1,0 +1,127 @@
+"""The SSR pass: what the pipeline calls for ``ssr-linear`` and ``ssr-hiz``."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import frame as _frame
+from .. import materials
+from ..context import check_debug
+from ..errors import RendererError
+from ..glsl import compute
+from ..hiz import HiZ
+from ..settings import Setting, declare, resolve
+from .rays import TRACERS, defines as ray_defines
+
+HERE = Path(__file__).parent
+LOCAL_SIZE = 8
+# Depths beyond far * HIT_DEPTH_SCALE (between far and the background's depth) are never hit.
+HIT_DEPTH_SCALE = 0.5 * (1.0 + _frame.BACKGROUND_DEPTH_SCALE)
+
+SETTINGS = declare(
+    Setting("rays", 4, int, lo=1, hi=1024, doc="GGX rays per pixel (mirror pixels trace one)"),
+    Setting("thickness", 0.2, float, lo=0.0,
+            doc="a depth sample d occludes the ray over [d, d + thickness] (scene units)"),
+    Setting("infinite_thickness", False, bool, doc="every sample occludes all depths behind it"),
+    Setting("max_distance", 100.0, float, lo=1e-6, doc="longest ray, view-space units"),
+    Setting("start_offset", 2.0, float, lo=0.0, hi=1e4,
+            doc="origin pushed along the normal by this many pixel footprints at its depth"),
+    Setting("stride", 1, int, lo=1, hi=256,
+            doc="linear march: pixels per sample (1: every pixel crossed, exact)"),
+    Setting("jitter", 1.0, float, lo=0.0, hi=1.0,
+            doc="linear march, stride > 1: random offset of the first sample, in strides"),
+    Setting("max_steps", 4096, int, lo=1, hi=1 << 20, doc="linear march: most samples per ray"),
+    Setting("start_level", 0, int, lo=0, hi=15, doc="min-Z walk: pyramid level it starts at"),
+    Setting("max_iterations", 1024, int, lo=1, hi=1 << 20,
+            doc="min-Z walk: most iterations (one depth fetch each) per ray"),
+    Setting("edge_fade", 0.0, float, lo=0.0, hi=0.5,
+            doc="hits within this fraction of the frame's edge fade out (0: off)"),
+    Setting("distance_fade", 0.0, float, lo=0.0, hi=1.0,
+            doc="hits in the last fraction of max_distance fade out (0: off)"),
+    Setting("backface_reject", True, bool, doc="drop hits whose normal faces along the ray"),
+    Setting("seed", 0, int, lo=0, hi=2 ** 31 - 1, doc="random sequence of the GGX samples"),
+)
+
+
+class SSRPass:
+    """Screen-space reflections with the linear march (``tracer="linear"``) or the min-Z walk
+    (``tracer="hiz"``). ``run`` returns ``specular_indirect`` (RGBA32F), ``hit_mask`` and
+    ``iterations`` (R32F) textures owned by the pass."""
+
+    SETTINGS = SETTINGS
+
+    def __init__(self, ctx, width: int, height: int, tracer: str = "hiz",
+                 settings: dict | None = None):
+        if tracer not in TRACERS:
+            raise RendererError(f"SSR tracer must be one of {', '.join(TRACERS)}; got {tracer!r}")
+        self.ctx, self.width, self.height, self.tracer = ctx, int(width), int(height), tracer
+        self.settings = resolve(SETTINGS, settings)
+        self.hiz = HiZ(ctx, width, height)
+        defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
+                **ray_defines()}
+        self.shader = compute(ctx, HERE, "ssr.comp", defs)
+        self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
+                        "iterations": self._tex(1)}
+
+    def _tex(self, components: int):
+        t = self.ctx.texture((self.width, self.height), components, dtype="f4")
+        t.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+        return t
+
+    def _uniforms(self, camera) -> None:
+        s, sh = self.settings, self.shader
+        proj = camera.projection_matrix()
+        values = {
+            "u_size": (self.width, self.height), "u_top": self.hiz.levels - 1,
+            "u_thickness": 1e30 if s["infinite_thickness"] else float(s["thickness"]),
+            "u_max_hit": float(camera.far * HIT_DEPTH_SCALE),
+            "u_proj": tuple(np.asarray(proj, np.float32).T.ravel()),
+            "u_near": float(camera.near),
+            # footprint of one pixel at depth 1: 2 tan(fov_y / 2) / height
+            "u_footprint": float(2.0 / (proj[1, 1] * self.height)),
+            "u_tracer": TRACERS[self.tracer], "u_rays": int(s["rays"]),
+            "u_max_distance": float(s["max_distance"]),
+            "u_start_offset": float(s["start_offset"]), "u_stride": int(s["stride"]),
+            "u_jitter": float(s["jitter"]), "u_max_steps": int(s["max_steps"]),
+            "u_start_level": int(s["start_level"]), "u_max_iterations": int(s["max_iterations"]),
+            "u_edge_fade": float(s["edge_fade"]), "u_distance_fade": float(s["distance_fade"]),
+            "u_backface": int(bool(s["backface_reject"])), "u_seed": int(s["seed"]),
+        }
+        for name, value in values.items():
+            if name in sh:
+                sh[name] = value
+        for name, unit in (("u_hiz", 1), ("u_position", 2), ("u_normal", 3), ("u_albedo", 4),
+                           ("u_material", 5), ("u_direct_diffuse", 6)):
+            if name in sh:
+                sh[name] = unit
+
+    def run(self, frame, camera, material_buffer, timer) -> dict:
+        if (frame.width, frame.height) != (self.width, self.height):
+            raise RendererError(f"SSR pass is {self.width}x{self.height}; frame is "
+                                f"{frame.width}x{frame.height}")
+        tex = frame.textures
+        with timer.measure("hiz"):
+            self.hiz.build_from_position(tex["position"])
+        with timer.measure(f"ssr-{self.tracer}"):
+            self._uniforms(camera)
+            material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+            self.hiz.texture.use(1)
+            for unit, name in enumerate(("position", "normal", "albedo", "material",
+                                         "direct_diffuse"), start=2):
+                tex[name].use(unit)
+            self.outputs["specular_indirect"].bind_to_image(0, read=False, write=True)
+            self.outputs["hit_mask"].bind_to_image(1, read=False, write=True)
+            self.outputs["iterations"].bind_to_image(2, read=False, write=True)
+            groups = (math.ceil(self.width / LOCAL_SIZE), math.ceil(self.height / LOCAL_SIZE))
+            self.shader.run(*groups)
+            self.ctx.memory_barrier()
+        check_debug(self.ctx, f"ssr {self.tracer}")
+        return dict(self.outputs)
+
+    def release(self) -> None:
+        self.hiz.release()
+        self.shader.release()
+        for t in self.outputs.values():
+            t.release()

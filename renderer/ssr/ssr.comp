@@ -1,0 +1,135 @@
+// Screen-space reflections: per pixel, `u_rays` BSDF samples of the glossy lobe (mirror: one
+// delta ray; rough: GGX visible normals), each traced in screen space by the march or the
+// min-Z walk (trace.glsl) and shaded with the hit pixel's diffuse direct light.
+// Out: specular_indirect (radiance towards the camera), hit_mask (fraction of traced rays that
+// hit), iterations (depth fetches summed over the pixel's rays: an exact integer).
+layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
+#include "common/bsdf.glsl"
+
+layout(binding = 1) uniform sampler2D u_hiz;
+layout(binding = 2) uniform sampler2D u_position;
+layout(binding = 3) uniform sampler2D u_normal;
+layout(binding = 4) uniform sampler2D u_albedo;
+layout(binding = 5) uniform sampler2D u_material;
+layout(binding = 6) uniform sampler2D u_direct_diffuse;
+layout(rgba32f, binding = 0) writeonly uniform image2D o_specular;
+layout(r32f, binding = 1) writeonly uniform image2D o_hit;
+layout(r32f, binding = 2) writeonly uniform image2D o_iterations;
+
+uniform ivec2 u_size;
+uniform int u_top;
+uniform float u_thickness;
+uniform float u_max_hit;       // depths beyond this are background: never hit
+uniform mat4 u_proj;
+uniform float u_near;
+uniform float u_footprint;     // view-space size of one pixel at unit depth
+uniform int u_tracer;
+uniform int u_rays;
+uniform float u_max_distance;
+uniform float u_start_offset;  // in pixel footprints at the origin's depth
+uniform int u_stride;
+uniform float u_jitter;
+uniform int u_max_steps;
+uniform int u_start_level;
+uniform int u_max_iterations;
+uniform float u_edge_fade;
+uniform float u_distance_fade;
+uniform int u_backface;
+uniform uint u_seed;
+#include "ssr/trace.glsl"
+
+uint pcg(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+float u01(inout uint s) { s = pcg(s); return float(s >> 8) * (1.0 / 16777216.0); }
+
+vec3 to_screen(vec3 p) {  // view-space point -> (x_px, y_px, 1/depth)
+    vec4 c = u_proj * vec4(p, 1.0);
+    float w = max(c.w, 1e-30);
+    return vec3((c.xy / w * 0.5 + 0.5) * vec2(u_size), 1.0 / w);
+}
+
+// Clip the screen segment a -> b to the screen rectangle (k interpolates linearly).
+vec3 clip_to_screen(vec3 a, vec3 b) {
+    vec2 d = b.xy - a.xy;
+    float t = 1.0;
+    vec2 lim = vec2(u_size);
+    for (int i = 0; i < 2; i++) {
+        if (d[i] > 1e-12) t = min(t, (lim[i] - a[i]) / d[i]);
+        else if (d[i] < -1e-12) t = min(t, -a[i] / d[i]);
+    }
+    t = clamp(t, 0.0, 1.0);
+    return a + t * (b - a);
+}
+
+float fade(float x, float width) {  // 0 at x <= 0, 1 at x >= width (smooth)
+    return width > 0.0 ? smoothstep(0.0, 1.0, clamp(x / width, 0.0, 1.0)) : 1.0;
+}
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (px.x >= u_size.x || px.y >= u_size.y) return;
+    vec3 sum = vec3(0.0);
+    float hits = 0.0, traced = 0.0, fetches = 0.0;
+
+    vec4 pos = texelFetch(u_position, px, 0);
+    vec4 nrm = texelFetch(u_normal, px, 0);
+    vec4 mat = texelFetch(u_material, px, 0);
+    int lobes = int(mat.y + 0.5);
+    bool glossy = nrm.w > 0.5 && (lobes & LOBE_GLOSSY) != 0 && mat.z < 0.5;
+    vec3 p = pos.xyz, n = nrm.xyz;
+    vec3 wo = normalize(-p + vec3(0.0, 0.0, 1e-30));
+    mat3 B = basis_from_normal(n);
+    vec3 wo_l = transpose(B) * wo;
+    if (glossy && wo_l.z > 0.0) {
+        Material m = materials[int(texelFetch(u_albedo, px, 0).w + 0.5)];
+        int kind = material_kind(m);
+        float alpha = mat.x;
+        bool delta = alpha <= 0.0;
+        int count = delta ? 1 : u_rays;
+        uint seed = pcg(uint(px.x) + pcg(uint(px.y) + pcg(u_seed)));
+        vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
+        for (int s = 0; s < count; s++) {
+            vec2 u = vec2(u01(seed), u01(seed));
+            float jitter = u01(seed) * u_jitter;
+            vec3 mh = delta ? vec3(0.0, 0.0, 1.0) : ggx_sample_visible(wo_l, alpha, u);
+            float cos_om = dot(wo_l, mh);
+            vec3 wi_l = 2.0 * cos_om * mh - wo_l;
+            if (wi_l.z <= 0.0 || cos_om <= 0.0) continue;  // sample below the surface: weight 0
+            vec3 F = (kind == KIND_CONDUCTOR || kind == KIND_ROUGHCONDUCTOR)
+                ? fresnel_conductor(cos_om, m.eta_kind.rgb, m.k_alpha.rgb)
+                : vec3(fresnel_dielectric(cos_om, m.dielectric.x));
+            vec3 weight = m.specular_flags.rgb * F * (delta ? 1.0 : ggx_g1(wi_l, mh, alpha));
+            vec3 dir = B * wi_l;
+            // Near-plane clip in view space, before projection (rays towards the camera).
+            float len = u_max_distance;
+            float zlim = -u_near * 1.001;
+            if (origin.z >= zlim) continue;
+            if (dir.z > 1e-12) len = min(len, (zlim - origin.z) / dir.z);
+            if (len <= 0.0) continue;
+            vec3 a = to_screen(origin), b = clip_to_screen(a, to_screen(origin + len * dir));
+            SRay r = make_ray(a, b);
+            Hit h = u_tracer == TRACER_HIZ ? trace_hiz(r, u_start_level, u_max_iterations)
+                                           : trace_linear(r, u_stride, jitter, u_max_steps);
+            traced += 1.0;
+            fetches += float(h.fetches);
+            if (!h.hit) continue;
+            vec3 nq = texelFetch(u_normal, h.cell, 0).xyz;
+            if (u_backface != 0 && dot(nq, dir) > 0.0) continue;  // hit a back face
+            vec3 q = texelFetch(u_position, h.cell, 0).xyz;
+            vec2 e = (vec2(h.cell) + 0.5) / vec2(u_size);
+            float edge = fade(min(min(e.x, 1.0 - e.x), min(e.y, 1.0 - e.y)), u_edge_fade);
+            float dist = fade(u_max_distance - length(q - origin), u_distance_fade * u_max_distance);
+            hits += 1.0;
+            sum += weight * texelFetch(u_direct_diffuse, h.cell, 0).rgb * (edge * dist);
+        }
+        sum /= float(count);
+        hits /= max(traced, 1.0);
+    }
+    if (any(isnan(sum)) || any(isinf(sum))) sum = vec3(0.0);
+    imageStore(o_specular, px, vec4(sum, 1.0));
+    imageStore(o_hit, px, vec4(hits));
+    imageStore(o_iterations, px, vec4(fetches));
+}
