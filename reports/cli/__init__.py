@@ -19,6 +19,8 @@ COMMANDS = {
     "compare_cmd": "compare",
     "report_cmd": "report",
     "check_cmd": "check",
+    "sweep_cmd": "sweep",
+    "bench_cmd": "bench",
     "reference_cmd": "reference",
 }
 

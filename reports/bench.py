@@ -1,0 +1,128 @@
+"""``ssgi bench``: the costs inside the renderer and against Mitsuba, in one run.
+
+Numbers only ever come from here (and ``ssgi sweep``), never from timed assertions in tests.
+Every figure records the machine it was measured on.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+from .machine import describe
+
+SIZES = (512, 1024)
+QUICK_SIZES = (64, 128)
+PASS_SCENES = {"direct": "cornell", "ssao": "cornell", "ssdo": "cornell",
+               "ssr-linear": "mirror-floor", "ssr-hiz": "mirror-floor"}
+# Equal sample count and radius for the SSDO / SSAO cost ratio.
+AO_DO_SETTINGS = {"samples": 16, "radius": 0.5}
+# The march the walk is measured against steps one pixel at a time.
+STRIDE1 = {"stride": 1}
+EQUAL_ERROR_SCENES = {"ssao": ("ao-corner", "cornell"), "ssdo": ("cornell", "corner-bleed"),
+                      "ssr-hiz": ("mirror-floor", "glossy-ramp"),
+                      "ssr-linear": ("mirror-floor", "glossy-ramp")}
+THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (128, 128), 32
+
+
+def pass_times(size: int, repeats: int) -> dict:
+    """Per-pass medians for each method on its representative scene at size x size."""
+    import scenes
+    from renderer.pipeline import Renderer
+
+    out = {}
+    cache = {}
+    for method, scene in PASS_SCENES.items():
+        if scene not in cache:
+            cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data)
+        settings = dict(AO_DO_SETTINGS) if method in ("ssao", "ssdo") else {}
+        if method == "ssr-linear":
+            settings.update(STRIDE1)
+        res = cache[scene].render(method, settings, repeats=repeats, warmup=1)
+        out[method] = {"scene": scene, "passes": res.timings,
+                       "total_ms": sum(t["wall_ms"] for t in res.timings.values())}
+    return out
+
+
+def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
+    from renderer.ssr import stats
+
+    rows = {str(s): stats.fetch_stats(s, s, n_rays=n_rays, min_length_px=min_length)
+            for s in sizes}
+    lo, hi = (rows[str(s)] for s in sizes)
+    return {"per_size": rows, "min_length_px": min_length,
+            "walk_over_march": {k: v["hiz"] / v["linear"] for k, v in rows.items()},
+            "march_growth": hi["linear"] / lo["linear"], "walk_growth": hi["hiz"] / lo["hiz"]}
+
+
+_THROUGHPUT_SNIPPET = """
+import json, time, sys
+import scenes
+from groundtruth import render as gt
+loaded = scenes.load(sys.argv[1], resolution=(int(sys.argv[2]), int(sys.argv[3])))
+s = gt.settings(loaded, "full", spp=2, seed=1, passes=2)
+gt.render(loaded, s)
+s = gt.settings(loaded, "full", spp=int(sys.argv[4]), seed=2, passes=2)
+t0 = time.perf_counter(); out = gt.render(loaded, s); dt = time.perf_counter() - t0
+w, h = loaded.resolution
+print(json.dumps({"variant": out.variant, "seconds": dt, "samples_per_second": w * h * s.spp / dt}))
+"""
+
+
+def mitsuba_throughput(variant: str, res=THROUGHPUT_RES, spp=THROUGHPUT_SPP) -> dict:
+    """Samples per second of path tracing (component ``full``) in a fresh process per variant."""
+    import os
+
+    env = dict(os.environ, SSGI_VARIANT=variant)
+    proc = subprocess.run([sys.executable, "-c", _THROUGHPUT_SNIPPET, THROUGHPUT_SCENE,
+                           str(res[0]), str(res[1]), str(spp)], capture_output=True, text=True,
+                          env=env, timeout=1800)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"variant": variant, "error": proc.stderr.strip().splitlines()[-1:] or ["failed"]}
+    return {**json.loads(lines[-1]), "scene": THROUGHPUT_SCENE, "resolution": list(res), "spp": spp}
+
+
+def equal_error(resolution, repeats: int, quick: bool) -> list[dict]:
+    from . import sweep
+
+    rows = []
+    for method, scenes_ in EQUAL_ERROR_SCENES.items():
+        for scene in scenes_[:1] if quick else scenes_:
+            r = sweep.run(scene, method, {}, resolution=resolution, repeats=repeats,
+                          spps=(2, 4) if quick else sweep.MITSUBA_SPP)
+            p = r["points"][0]
+            rows.append({"scene": scene, "method": method, "method_seconds": p["seconds"],
+                         "rmse": p["rmse"], "mitsuba_seconds": p.get("mitsuba_seconds"),
+                         "speedup": p.get("speedup"), "mitsuba_fit": r["mitsuba"][0]})
+    return rows
+
+
+def run(*, quick: bool = False, repeats: int = 5) -> dict:
+    t0 = time.perf_counter()
+    sizes = QUICK_SIZES if quick else SIZES
+    result = {"machine": describe(), "quick": quick, "sizes": list(sizes)}
+    result["pass_times"] = {str(s): pass_times(s, repeats) for s in sizes}
+    hi = result["pass_times"][str(sizes[-1])]
+    ssdo = hi["ssdo"]["passes"].get("ssdo", {}).get("wall_ms")
+    ssao = hi["ssao"]["passes"].get("ssao", {}).get("wall_ms")
+    result["ssdo_over_ssao"] = {"size": sizes[-1], "settings": AO_DO_SETTINGS,
+                                "ratio": None if not (ssdo and ssao) else ssdo / ssao}
+    walk = hi["ssr-hiz"]["passes"].get("ssr", {}).get("wall_ms")
+    march = hi["ssr-linear"]["passes"].get("ssr", {}).get("wall_ms")
+    result["ssr_wall"] = {"size": sizes[-1], "scene": PASS_SCENES["ssr-hiz"], "walk_ms": walk,
+                          "march_stride1_ms": march,
+                          "speedup": None if not (walk and march) else march / walk}
+    result["ssr_fetches"] = ssr_fetches(sizes, n_rays=200 if quick else 2000,
+                                        min_length=32 if quick else 256)
+    tp_res = (32, 32) if quick else THROUGHPUT_RES
+    tp_spp = 4 if quick else THROUGHPUT_SPP
+    result["mitsuba_throughput"] = {v: mitsuba_throughput(v, tp_res, tp_spp)
+                                    for v in ("llvm_ad_rgb", "scalar_rgb")}
+    llvm = result["mitsuba_throughput"]["llvm_ad_rgb"].get("samples_per_second")
+    scalar = result["mitsuba_throughput"]["scalar_rgb"].get("samples_per_second")
+    result["llvm_over_scalar"] = None if not (llvm and scalar) else llvm / scalar
+    result["equal_error"] = equal_error((48, 48) if quick else (128, 128), repeats, quick)
+    result["seconds"] = time.perf_counter() - t0
+    return result

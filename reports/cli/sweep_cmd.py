@@ -1,0 +1,59 @@
+"""``ssgi sweep SCENE --method M --param NAME=V1,V2,...``: settings against time and error."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .common import emit_json, is_terminal, parse_res, resolution_option
+
+
+def _table(result: dict) -> str:
+    names = list(result["grid"])
+    head = "  ".join(f"{n:>10}" for n in names)
+    lines = [f"{result['scene']} · {result['method']} at {result['resolution'][0]}x{result['resolution'][1]}",
+             f"  {head}  {'ms':>9}  {'RMSE':>10}  {'relMSE':>9}  {'Mitsuba s':>10}  {'speed-up':>9}  pareto"]
+    for p in result["points"]:
+        vals = "  ".join(f"{p['setting'][n]:>10}" for n in names)
+        tm = p.get("mitsuba_seconds")
+        sp = p.get("speedup")
+        lines.append(f"  {vals}  {p['seconds'] * 1e3:9.2f}  {p['rmse']:10.4g}  {p['relmse']:9.4g}  "
+                     f"{'-' if tm is None else f'{tm:10.3g}':>10}  {'-' if sp is None else f'{sp:9.3g}':>9}  "
+                     f"{'*' if p['pareto'] else ''}")
+    lines.append(f"  error floor (best setting): RMSE {result['error_floor']:.4g} at "
+                 f"{result['error_floor_setting']}")
+    return "\n".join(lines)
+
+
+@click.command("sweep")
+@click.argument("scene")
+@click.option("--method", required=True, help="direct|ssao|ssdo|ssr-linear|ssr-hiz")
+@click.option("--param", "params", multiple=True, metavar="NAME=V1,V2,...",
+              help="A method setting or scene parameter and its values; several give a grid.")
+@resolution_option
+@click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+@click.option("--repeats", type=click.IntRange(1, 100), default=5, help="Timed repeats per point.")
+@click.option("--no-mitsuba", is_flag=True, help="Skip the equal-error Mitsuba fit.")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="Also write the JSON here.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json):
+    """For each setting: time (median of repeats) and error against the method's ground truth,
+    the Pareto front, and the time Mitsuba needs for the same error."""
+    from reports import schema
+    from reports.sweep import parse_params, run
+
+    grid = parse_params(params)
+    progress = None
+    if is_terminal():
+        def progress(i, n, what):
+            click.echo(f"\r[{i + 1}/{n}] {what:<40}", err=True, nl=False)
+    result = run(scene, method, grid, resolution=parse_res(res), spp=spp, repeats=repeats,
+                 with_mitsuba=not no_mitsuba, progress=progress)
+    if progress:
+        click.echo("", err=True)
+    if out is not None:
+        schema.write_text(out, __import__("json").dumps(result, indent=2, allow_nan=False) + "\n")
+    if as_json:
+        emit_json(result)
+    else:
+        click.echo(_table(result))

@@ -1,0 +1,141 @@
+"""``ssgi sweep``: a method's settings against time and error, and Mitsuba's equal-error time.
+
+A screen-space method is biased: its error stops falling at some floor however much it runs,
+while a path tracer's RMSE falls as s / sqrt(spp). For each setting we measure the method's time
+(median of repeats after warm-up) and its RMSE against the reference (with the reference's own
+noise removed in quadrature), fit Mitsuba's s and seconds-per-spp from independent renders at a
+few spp on the same machine in the same run, and solve the Mitsuba time that reaches the same
+error: ``t_M = t0 + c * (s / E)^2``. The ratio t_M / t_method is the honest speed-up, and the
+smallest E over the settings is the error below which the method cannot go.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import numpy as np
+
+import metrics
+from scenes.errors import InputError
+
+from .compare import compare
+from .methods import spec
+
+MITSUBA_SPP = (2, 8, 32)  # independent renders for the s / sqrt(spp) fit
+MITSUBA_SEED0 = 10_000  # far from the references' seeds, so the renders are independent
+MAX_POINTS = 64
+
+
+def parse_params(items: tuple[str, ...]) -> dict[str, list[str]]:
+    grid: dict[str, list[str]] = {}
+    for item in items:
+        name, sep, values = item.partition("=")
+        vals = [v.strip() for v in values.split(",") if v.strip()]
+        if not sep or not name.strip() or not vals:
+            raise InputError(f"--param takes NAME=V1,V2,...; got {item!r}")
+        if name.strip() in grid:
+            raise InputError(f"--param {name.strip()!r} is given twice")
+        grid[name.strip()] = vals
+    if not grid:
+        raise InputError("sweep needs at least one --param NAME=V1,V2,...")
+    n = math.prod(len(v) for v in grid.values())
+    if n > MAX_POINTS:
+        raise InputError(f"a sweep grid may have at most {MAX_POINTS} points; got {n}")
+    return grid
+
+
+def _rmse_vs_truth(rmse: float, floor: float | None) -> float:
+    """The error against the truth: the reference's own noise removed in quadrature."""
+    if floor is None:
+        return rmse
+    return math.sqrt(max(rmse * rmse - floor * floor, 0.0))
+
+
+def pareto(points: list[dict], x: str = "seconds", y: str = "rmse") -> None:
+    """Mark ``pareto=True`` on points no other point beats in both x and y."""
+    for p in points:
+        p["pareto"] = not any((q[x] <= p[x] and q[y] <= p[y]) and (q[x] < p[x] or q[y] < p[y])
+                              for q in points if q is not p)
+
+
+def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
+                method_params: dict, spps=MITSUBA_SPP) -> dict:
+    """Fit RMSE(spp) = s / sqrt(spp) and t(spp) = t0 + c * spp from independent renders."""
+    from groundtruth import render as gt
+
+    ms = spec(method)
+    warm = gt.settings(loaded, ms.component, spp=2, seed=MITSUBA_SEED0 - 1, passes=2,
+                       method_params=method_params)
+    gt.render(loaded, warm)  # JIT compilation is paid once, not by the first timed point
+    rows = []
+    for i, n in enumerate(spps):
+        s = gt.settings(loaded, ms.component, spp=max(2, n), seed=MITSUBA_SEED0 + i, passes=2,
+                        method_params=method_params)
+        t0 = time.perf_counter()
+        out = gt.render(loaded, s)
+        seconds = time.perf_counter() - t0
+        img = np.asarray(out.means[ms.reference], np.float32)
+        rmse = metrics.rmse(reference, img)
+        rows.append({"spp": s.spp, "seconds": seconds, "rmse": rmse,
+                     "rmse_vs_truth": _rmse_vs_truth(rmse, ref_floor)})
+    spp = np.array([r["spp"] for r in rows], float)
+    e2 = np.array([r["rmse_vs_truth"] ** 2 for r in rows])
+    s2 = float(np.sum(e2 / spp) / np.sum(1.0 / spp ** 2))  # least squares of e2 = s2 / spp
+    t = np.array([r["seconds"] for r in rows])
+    c, t0 = np.polyfit(spp, t, 1) if len(rows) > 1 else (t[0] / spp[0], 0.0)
+    return {"points": rows, "s": math.sqrt(max(s2, 0.0)), "seconds_per_spp": float(max(c, 1e-12)),
+            "t0": float(max(t0, 0.0)), "variant": rows and out.variant}
+
+
+def equal_error_seconds(fit: dict, error: float) -> float | None:
+    if error <= 0 or fit["s"] <= 0:
+        return None
+    return fit["t0"] + fit["seconds_per_spp"] * (fit["s"] / error) ** 2
+
+
+def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,
+        repeats: int = 5, warmup: int = 1, with_mitsuba: bool = True, spps=MITSUBA_SPP,
+        progress=None) -> dict:
+    """Every point of ``grid`` (an empty grid is the default setting alone)."""
+    import scenes
+
+    source = scenes.resolve(scene)
+    declared = scenes.source.declared_defaults(source.path)
+    names = list(grid)
+    points, fits = [], {}
+    combos = list(itertools.product(*(grid[n] for n in names)))
+    for i, values in enumerate(combos):
+        setting = dict(zip(names, values))
+        scene_params = {k: v for k, v in setting.items() if k in declared}
+        method_settings = {k: v for k, v in setting.items() if k not in declared}
+        if progress:
+            progress(i, len(combos), " ".join(f"{k}={v}" for k, v in setting.items()))
+        loaded = scenes.load(source, resolution=resolution, parameters=scene_params)
+        cmp = compare(None, method, loaded=loaded, settings=method_settings, spp=spp,
+                      repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"))
+        rec = cmp.record
+        rmse = next(m for m in rec["metrics"] if m["name"] == "rmse")
+        floor = rmse["noise_floor"]
+        point = {"setting": setting, "seconds": rec["timing"]["method_ms"] / 1e3,
+                 "rmse": _rmse_vs_truth(rmse["value"], floor), "rmse_raw": rmse["value"],
+                 "rmse_floor": floor,
+                 "relmse": next(m["value"] for m in rec["metrics"] if m["name"] == "relmse"),
+                 "passes": rec["timing"]["passes"], "settings": rec["settings"]}
+        key = tuple(sorted(scene_params.items())) + (("radius", rec["reference"]["method_params"]["radius"]),)
+        if with_mitsuba and key not in fits:
+            fits[key] = mitsuba_fit(loaded, method, cmp.reference, floor or 0.0,
+                                    rec["reference"]["method_params"], spps)
+        if with_mitsuba:
+            fit = fits[key]
+            t_m = equal_error_seconds(fit, point["rmse"])
+            point["mitsuba_seconds"] = t_m
+            point["speedup"] = None if t_m is None else t_m / max(point["seconds"], 1e-12)
+        points.append(point)
+    pareto(points)
+    best = min(points, key=lambda p: p["rmse"])
+    return {"scene": source.name, "method": method, "grid": grid,
+            "resolution": list(loaded.resolution), "points": points,
+            "mitsuba": [dict(fit, scene_params=dict(k[:-1]), radius=k[-1][1])
+                        for k, fit in fits.items()],
+            "error_floor": best["rmse"], "error_floor_setting": best["setting"]}
