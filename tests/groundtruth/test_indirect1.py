@@ -162,3 +162,15 @@ def test_near_far_follows_the_radius(reference, corner_xml):
     assert small.path != big.path  # the radius is part of the cache key
 
 
+
+
+def test_stored_variance_predicts_the_seed_to_seed_scatter(reference, corner):
+    """E[(A - B)^2] = Var(A) + Var(B) for two independent references (other seeds)."""
+    loaded, a = corner
+    b = reference(loaded, "indirect1", spp=256, seed=7)
+    for name in ("indirect1", "indirect1.diffuse.visible.near", "indirect1.far"):
+        lit = a.layer("indirect1").sum(axis=2) > 0
+        mse = float(((a.layer(name) - b.layer(name)).astype(np.float64)[lit] ** 2).mean())
+        floor = float((a.variance(name) + b.variance(name))[lit].mean())
+        print(f"{name}: scatter / predicted = {mse / floor:.3f}")
+        assert 0.75 < mse / floor < 1.33, (name, mse, floor)

@@ -1,0 +1,130 @@
+"""``ssgi reference`` through the real CLI: summaries, bad input, SIGKILL, two processes."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import pytest
+
+from .helpers import popen_ssgi, run_ssgi
+
+
+def _summary(proc_stdout: str) -> list[dict]:
+    return json.loads(proc_stdout)["references"]
+
+
+def test_summary_lines_when_piped(corner_xml, tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path)}
+    args = (str(corner_xml), "--component", "ao", "--res", "24x20", "--spp", "16")
+    first = run_ssgi("reference", *args, env=env)
+    assert first.returncode == 0, first.stderr
+    assert first.stderr == ""  # no progress bar, no warnings when piped
+    line, = first.stdout.splitlines()
+    assert "corner ao: cache miss, 24x20 x 16 spp (8 passes)" in line
+    assert "samples/s" in line and line.endswith(".exr")
+    second = run_ssgi("reference", *args, env=env)
+    assert "cache hit" in second.stdout and second.stdout.split()[-1] == line.split()[-1]
+    js = run_ssgi("reference", *args, "--json", env=env)
+    (s,) = _summary(js.stdout)
+    assert s["cache"] == "hit" and s["resolution"] == [24, 20] and s["spp"] == 16
+    assert s["samples_per_second"] > 0 and os.path.exists(s["path"])
+
+
+def test_all_components(corner_xml, tmp_path):
+    r = run_ssgi("reference", str(corner_xml), "--res", "16", "--spp", "8", "--json",
+                 env={"SSGI_CACHE_DIR": str(tmp_path)})
+    assert r.returncode == 0, r.stderr
+    refs = _summary(r.stdout)
+    assert [s["component"] for s in refs] == ["full", "direct", "ao", "indirect1"]
+    assert len(refs[3]["layers"]) == 36 and all(s["cache"] == "miss" for s in refs)
+
+
+def _bad(result, *fragments):
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr, result.stderr
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    for f in fragments:
+        assert f in lines[0], (f, lines[0])
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--component", "glossy"], "unknown component 'glossy'"),
+    (["--spp", "0"], "--spp must be > 0"),
+    (["--spp", "-8"], "--spp must be > 0"),
+    (["--spp", "100000000"], "spp must be a whole number in 1..1048576"),
+    (["--spp", "many"], "'many' is not a valid integer"),
+    (["--res", "0"], "resolution must be between 1 and 16384"),
+    (["--res", "100000x64"], "resolution must be between 1 and 16384"),
+    (["--passes", "1"], "passes must be a whole number in 2..1024"),
+    (["--radius", "0"], "--radius must be > 0"),
+    (["--set", "nope=1"], "no scene parameter 'nope'"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, fragment):
+    _bad(run_ssgi("reference", "cornell", "--res", "8", *args,
+                  env={"SSGI_CACHE_DIR": str(tmp_path)}), fragment)
+
+
+def test_unknown_scene_and_unwritable_cache(tmp_path):
+    _bad(run_ssgi("reference", "no-such-scene", env={"SSGI_CACHE_DIR": str(tmp_path)}),
+         "unknown scene")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    _bad(run_ssgi("reference", "cornell", "--res", "8", "--spp", "8",
+                  env={"SSGI_CACHE_DIR": str(blocker / "cache")}), "is not writable")
+
+
+def _wait_for(pattern_dir, glob, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = list(pattern_dir.glob(glob)) if pattern_dir.exists() else []
+        if found:
+            return found
+        time.sleep(0.05)
+    raise AssertionError(f"nothing matched {glob} in {pattern_dir} within {timeout} s")
+
+
+#: A render that takes a few seconds here: long enough to be killed in the middle.
+SLOW = ("cornell", "--component", "full", "--res", "96", "--spp", "2048", "--json")
+
+
+def test_sigkill_mid_render_leaves_no_entry(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path)}
+    refs = tmp_path / "references"
+    proc = popen_ssgi("reference", *SLOW, env=env)
+    try:
+        lock, = _wait_for(refs, "*.lock")  # taken just before rendering starts
+        time.sleep(1.0)
+        assert proc.poll() is None, "the render finished before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    key = lock.stem
+    assert not (refs / f"{key}.exr").exists()
+    # A temporary left by a killed writer (if it got that far) is never an entry, and the
+    # next holder of the key's lock removes it.
+    (refs / f".tmp-{key}-{proc.pid}-00000000.exr").write_bytes(b"partial")
+    rerun = run_ssgi("reference", *SLOW, env=env)
+    assert rerun.returncode == 0, rerun.stderr
+    (s,) = _summary(rerun.stdout)
+    assert s["cache"] == "miss" and s["path"] == str(refs / f"{key}.exr")
+    assert not list(refs.glob(".tmp-*"))
+
+
+def test_two_processes_render_once(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path)}
+    args = ("reference", "cornell", "--component", "full", "--res", "64", "--spp", "1024",
+            "--json")
+    procs = [popen_ssgi(*args, env=env) for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    for p, (out, err) in zip(procs, outs):
+        assert p.returncode == 0, err
+    summaries = [_summary(out)[0] for out, _ in outs]
+    assert sorted(s["cache"] for s in summaries) == ["hit", "miss"]
+    assert summaries[0]["path"] == summaries[1]["path"]
+    # the hit is the render the other process made
+    assert summaries[0]["render_seconds"] == pytest.approx(summaries[1]["render_seconds"])
