@@ -91,3 +91,48 @@ def trace_rays(depth: np.ndarray, rays: np.ndarray, *, tracer: str, ctx=None, **
         rt.hiz.release()
         rt.shader.release()
         check(ctx, "trace_rays")
+
+
+def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarray, *,
+                    tracer: str, thickness: float = np.inf, max_distance: float = 1e4,
+                    max_hit: float | None = None, max_steps: int = 1 << 20, ctx=None) -> dict:
+    """The SSR pass's ray set-up and tracer on view-space rays over ``hiz`` (already built).
+
+    Returns ``cell``, ``hit``, ``fetches`` as :meth:`RayTracer.trace` plus ``segment`` (N, 4):
+    the clipped screen segment ``x0, y0, x1, y1`` (-1 where no part of the ray is in front of
+    the near plane)."""
+    from .pass_ import HIT_DEPTH_SCALE
+
+    ctx = ctx or get_context()
+    o = np.asarray(origins, np.float32).reshape(-1, 3)
+    d = np.asarray(directions, np.float32).reshape(-1, 3)
+    n = len(o)
+    packed = np.zeros((n, 2, 4), np.float32)
+    packed[:, 0, :3], packed[:, 1, :3] = o, d
+    shader = compute(ctx, HERE, "view_rays.comp", defines())
+    src = ctx.buffer(packed.tobytes())
+    dst, seg = ctx.buffer(reserve=max(n, 1) * 16), ctx.buffer(reserve=max(n, 1) * 16)
+    try:
+        src.bind_to_storage_buffer(2)
+        dst.bind_to_storage_buffer(3)
+        seg.bind_to_storage_buffer(4)
+        hiz.texture.use(1)
+        proj = camera.projection_matrix()
+        values = {"u_hiz": 1, "u_size": (hiz.width, hiz.height), "u_top": hiz.levels - 1,
+                  "u_thickness": float(min(thickness, 1e30)),
+                  "u_max_hit": float(camera.far * HIT_DEPTH_SCALE if max_hit is None else max_hit),
+                  "u_proj": tuple(np.asarray(proj, np.float32).T.ravel()),
+                  "u_near": float(camera.near), "u_max_distance": float(max_distance),
+                  "u_tracer": TRACERS[tracer], "u_count": n, "u_max_steps": int(max_steps)}
+        for k, v in values.items():
+            if k in shader:
+                shader[k] = v
+        shader.run((n + GROUP - 1) // GROUP)
+        ctx.memory_barrier()
+        out = np.frombuffer(dst.read(), np.int32).reshape(-1, 4)[:n]
+        segment = np.frombuffer(seg.read(), np.float32).reshape(-1, 4)[:n]
+        check_debug(ctx, f"ssr {tracer} view rays")
+    finally:
+        src.release(), dst.release(), seg.release(), shader.release()
+    return {"cell": out[:, :2].astype(int), "hit": out[:, 3] == 1,
+            "fetches": out[:, 2].astype(int), "segment": segment.copy()}

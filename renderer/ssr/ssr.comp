@@ -37,6 +37,7 @@ uniform float u_distance_fade;
 uniform int u_backface;
 uniform uint u_seed;
 #include "ssr/trace.glsl"
+#include "ssr/setup.glsl"
 
 uint pcg(uint v) {
     uint state = v * 747796405u + 2891336453u;
@@ -44,25 +45,6 @@ uint pcg(uint v) {
     return (word >> 22u) ^ word;
 }
 float u01(inout uint s) { s = pcg(s); return float(s >> 8) * (1.0 / 16777216.0); }
-
-vec3 to_screen(vec3 p) {  // view-space point -> (x_px, y_px, 1/depth)
-    vec4 c = u_proj * vec4(p, 1.0);
-    float w = max(c.w, 1e-30);
-    return vec3((c.xy / w * 0.5 + 0.5) * vec2(u_size), 1.0 / w);
-}
-
-// Clip the screen segment a -> b to the screen rectangle (k interpolates linearly).
-vec3 clip_to_screen(vec3 a, vec3 b) {
-    vec2 d = b.xy - a.xy;
-    float t = 1.0;
-    vec2 lim = vec2(u_size);
-    for (int i = 0; i < 2; i++) {
-        if (d[i] > 1e-12) t = min(t, (lim[i] - a[i]) / d[i]);
-        else if (d[i] < -1e-12) t = min(t, -a[i] / d[i]);
-    }
-    t = clamp(t, 0.0, 1.0);
-    return a + t * (b - a);
-}
 
 float fade(float x, float width) {  // 0 at x <= 0, 1 at x >= width (smooth)
     return width > 0.0 ? smoothstep(0.0, 1.0, clamp(x / width, 0.0, 1.0)) : 1.0;
@@ -103,14 +85,8 @@ void main() {
                 : vec3(fresnel_dielectric(cos_om, m.dielectric.x));
             vec3 weight = m.specular_flags.rgb * F * (delta ? 1.0 : ggx_g1(wi_l, mh, alpha));
             vec3 dir = B * wi_l;
-            // Near-plane clip in view space, before projection (rays towards the camera).
-            float len = u_max_distance;
-            float zlim = -u_near * 1.001;
-            if (origin.z >= zlim) continue;
-            if (dir.z > 1e-12) len = min(len, (zlim - origin.z) / dir.z);
-            if (len <= 0.0) continue;
-            vec3 a = to_screen(origin), b = clip_to_screen(a, to_screen(origin + len * dir));
-            SRay r = make_ray(a, b);
+            SRay r;
+            if (!view_ray(origin, dir, u_max_distance, r)) continue;
             Hit h = u_tracer == TRACER_HIZ ? trace_hiz(r, u_start_level, u_max_iterations)
                                            : trace_linear(r, u_stride, jitter, u_max_steps);
             traced += 1.0;

@@ -1,0 +1,98 @@
+"""The min-Z walk finds the same first hit as the stride-1 march, ray for ray.
+
+Both tracers step the same level-0 cells with the same floating-point boundary parameters and
+the same thickness test (renderer/ssr/trace.glsl); the walk only skips a coarse cell when the
+ray's depth span over it stays in front of the cell's minimum, which is the exact negation of
+"some pixel in it could be hit". So agreement is expected to be exact; the test allows the
+issue's 0.1% and reports every disagreement it finds.
+"""
+import numpy as np
+import pytest
+
+from renderer.context import get_context
+from renderer.ssr import RayTracer
+from renderer.ssr.fields import box_field, random_rays, smooth_field, surface_rays
+from renderer.ssr.frames import scene_frame
+
+SIZES = [(1, 1), (1, 7), (257, 131), (640, 480), (1024, 1024)]
+THICKNESS = [0.3, np.inf]
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    c = get_context()
+    assert c.error == "GL_NO_ERROR"
+    yield c
+    assert c.error == "GL_NO_ERROR"
+
+
+def _compare(rt, rays, **opts):
+    a = rt.trace(rays, tracer="linear", **opts)
+    b = rt.trace(rays, tracer="hiz", **opts)
+    same = (a["hit"] == b["hit"]) & (~a["hit"] | (a["cell"] == b["cell"]).all(axis=1))
+    return a, b, same
+
+
+def _rays(depth, n, seed):
+    return np.concatenate([random_rays(depth, n // 2, seed, max_length=1.2),
+                           surface_rays(depth, n - n // 2, seed + 1)])
+
+
+TOTAL = {"rays": 0, "agree": 0}
+
+
+@pytest.mark.parametrize("field", ["smooth", "boxes"])
+@pytest.mark.parametrize("w,h", SIZES)
+def test_walk_equals_stride1_march_on_random_fields(ctx, field, w, h):
+    depth = (smooth_field if field == "smooth" else box_field)(w, h, seed=w + h)
+    rt = RayTracer(ctx, w, h)
+    rt.hiz.build_from_array(depth)
+    rays = _rays(depth, 1500, seed=w * h)
+    for th in THICKNESS:
+        a, b, same = _compare(rt, rays, thickness=th)
+        TOTAL["rays"] += len(rays)
+        TOTAL["agree"] += int(same.sum())
+        bad = np.flatnonzero(~same)
+        assert same.mean() >= 0.999, (field, w, h, th, bad[:10], a["cell"][bad[:10]],
+                                      b["cell"][bad[:10]])
+        if w * h > 1:
+            assert a["hit"].any() and (~a["hit"]).any()  # the sample is not degenerate
+    rt.hiz.release()
+
+
+@pytest.mark.parametrize("scene", ["mirror-floor", "thin-poles", "grazing"])
+@pytest.mark.parametrize("w,h", [(257, 131), (640, 480)])
+def test_walk_equals_stride1_march_on_scene_depth(ctx, scene, w, h):
+    _, frame = scene_frame(scene, w, h)
+    depth = np.frombuffer(frame.textures["position"].read(), np.float32).reshape(h, w, 4)[..., 3]
+    rt = RayTracer(ctx, w, h)
+    rt.hiz.build_from_position(frame.textures["position"])
+    rays = _rays(depth, 1000, seed=h)
+    for th in THICKNESS:
+        a, b, same = _compare(rt, rays, thickness=th, max_hit=float(depth.max()) * 0.99)
+        TOTAL["rays"] += len(rays)
+        TOTAL["agree"] += int(same.sum())
+        assert same.mean() >= 0.999, (scene, w, h, th, np.flatnonzero(~same)[:10])
+    rt.hiz.release()
+
+
+def test_start_level_and_max_hit_do_not_change_hits(ctx):
+    w, h = 257, 131
+    depth = box_field(w, h, seed=5)
+    rt = RayTracer(ctx, w, h)
+    rt.hiz.build_from_array(depth)
+    rays = _rays(depth, 2000, seed=9)
+    ref = rt.trace(rays, tracer="linear", thickness=0.5)
+    for level in (0, 2, 5, 30):
+        got = rt.trace(rays, tracer="hiz", thickness=0.5, start_level=level)
+        np.testing.assert_array_equal(got["hit"], ref["hit"])
+        np.testing.assert_array_equal(got["cell"][ref["hit"]], ref["cell"][ref["hit"]])
+    rt.hiz.release()
+
+
+def test_total_rays_and_agreement_reported():
+    # Runs after the parametrised cases above (file order): >= 10,000 rays were compared.
+    assert TOTAL["rays"] >= 10_000
+    print(f"\nequivalence: {TOTAL['agree']}/{TOTAL['rays']} rays agree "
+          f"({100.0 * TOTAL['agree'] / TOTAL['rays']:.3f}%)")
+    assert TOTAL["agree"] / TOTAL["rays"] >= 0.999
