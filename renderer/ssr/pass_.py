@@ -64,6 +64,8 @@ class SSRPass:
         self.shader = compute(ctx, HERE, "ssr.comp", defs)
         self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
                         "iterations": self._tex(1)}
+        # Debug, not an output: the first ray's hit pixel (x, y, hit flag) per pixel.
+        self.first_hit = self._tex(4)
 
     def _tex(self, components: int):
         t = self.ctx.texture((self.width, self.height), components, dtype="f4")
@@ -114,6 +116,7 @@ class SSRPass:
             self.outputs["specular_indirect"].bind_to_image(0, read=False, write=True)
             self.outputs["hit_mask"].bind_to_image(1, read=False, write=True)
             self.outputs["iterations"].bind_to_image(2, read=False, write=True)
+            self.first_hit.bind_to_image(3, read=False, write=True)
             groups = (math.ceil(self.width / LOCAL_SIZE), math.ceil(self.height / LOCAL_SIZE))
             self.shader.run(*groups)
             self.ctx.memory_barrier()
@@ -123,5 +126,5 @@ class SSRPass:
     def release(self) -> None:
         self.hiz.release()
         self.shader.release()
-        for t in self.outputs.values():
+        for t in (*self.outputs.values(), self.first_hit):
             t.release()

@@ -15,6 +15,7 @@ layout(binding = 6) uniform sampler2D u_direct_diffuse;
 layout(rgba32f, binding = 0) writeonly uniform image2D o_specular;
 layout(r32f, binding = 1) writeonly uniform image2D o_hit;
 layout(r32f, binding = 2) writeonly uniform image2D o_iterations;
+layout(rgba32f, binding = 3) writeonly uniform image2D o_first_hit;  // debug: ray 0 hit x, y, flag
 
 uniform ivec2 u_size;
 uniform int u_top;
@@ -55,6 +56,7 @@ void main() {
     if (px.x >= u_size.x || px.y >= u_size.y) return;
     vec3 sum = vec3(0.0);
     float hits = 0.0, traced = 0.0, fetches = 0.0;
+    vec4 first = vec4(-1.0, -1.0, 0.0, 0.0);
 
     vec4 pos = texelFetch(u_position, px, 0);
     vec4 nrm = texelFetch(u_normal, px, 0);
@@ -89,6 +91,7 @@ void main() {
             if (!view_ray(origin, dir, u_max_distance, r)) continue;
             Hit h = u_tracer == TRACER_HIZ ? trace_hiz(r, u_start_level, u_max_iterations)
                                            : trace_linear(r, u_stride, jitter, u_max_steps);
+            if (traced == 0.0) first = vec4(vec2(h.cell), h.hit ? 1.0 : 0.0, 0.0);
             traced += 1.0;
             fetches += float(h.fetches);
             if (!h.hit) continue;
@@ -108,4 +111,5 @@ void main() {
     imageStore(o_specular, px, vec4(sum, 1.0));
     imageStore(o_hit, px, vec4(hits));
     imageStore(o_iterations, px, vec4(fetches));
+    imageStore(o_first_hit, px, first);
 }

@@ -1,0 +1,199 @@
+"""The SSR pass: settings, identical images from both tracers, hard cases finite and sane."""
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import scenes
+from renderer.context import get_context
+from renderer.errors import RendererError
+from renderer.hiz import HiZ
+from renderer.settings import resolve
+from renderer.ssr import SSRPass
+from renderer.ssr.frames import read, scene_frame
+from renderer.ssr.rays import trace_view_rays
+from renderer.timing import PassTimer
+
+MIRROR_FLOOR = Path(scenes.resolve("mirror-floor").path)
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    c = get_context()
+    assert c.error == "GL_NO_ERROR"
+    yield c
+    assert c.error == "GL_NO_ERROR"
+
+
+def run_pass(ctx, scene, w, h, tracer="hiz", **settings):
+    renderer, frame = scene_frame(scene, w, h)
+    p = SSRPass(ctx, w, h, tracer=tracer, settings=settings)
+    outs = p.run(frame, renderer.camera, renderer.material_buffer, PassTimer(ctx))
+    arrays = {k: read(t, w, h) for k, t in outs.items()}
+    arrays["first_hit"] = read(p.first_hit, w, h)
+    arrays["frame"] = {k: frame.read(k) for k in ("position", "normal", "albedo", "material",
+                                                    "direct_diffuse")}
+    p.release()
+    return arrays
+
+
+def check_sane(out, label):
+    spec, hit, it = out["specular_indirect"], out["hit_mask"], out["iterations"]
+    for name, a in (("specular_indirect", spec), ("hit_mask", hit), ("iterations", it)):
+        assert np.isfinite(a).all(), (label, name)
+    assert (spec[..., :3] >= 0).all(), label
+    # weight F * G1 <= specular_reflectance <= 1 per ray: never brighter than the brightest hit
+    assert spec[..., :3].max() <= out["frame"]["direct_diffuse"][..., :3].max() * (1 + 1e-5), label
+    assert ((hit >= 0) & (hit <= 1)).all(), label
+    assert (it >= 0).all() and (it == np.round(it)).all(), label
+
+
+def test_settings_are_declared_and_validated(ctx):
+    s = SSRPass.SETTINGS
+    for key in ("rays", "thickness", "infinite_thickness", "max_distance", "start_offset",
+                "stride", "jitter", "max_steps", "start_level", "max_iterations", "edge_fade",
+                "distance_fade", "backface_reject", "seed"):
+        assert key in s
+    assert resolve(s, {"thickness": "0.5", "rays": "8"})["rays"] == 8
+    for bad in ({"rays": 0}, {"thickness": -1}, {"stride": 1.5}, {"nope": 1},
+                {"thickness": "nan"}, {"infinite_thickness": "maybe"}):
+        with pytest.raises(RendererError):
+            SSRPass(ctx, 8, 8, tracer="hiz", settings=bad)
+    with pytest.raises(RendererError, match="tracer"):
+        SSRPass(ctx, 8, 8, tracer="cone")
+
+
+@pytest.mark.parametrize("scene", ["mirror-floor", "glossy-ramp", "thin-poles"])
+def test_both_tracers_give_the_same_image(ctx, scene):
+    w, h = 160, 120
+    a = run_pass(ctx, scene, w, h, "linear", rays=2)
+    b = run_pass(ctx, scene, w, h, "hiz", rays=2)
+    np.testing.assert_array_equal(a["specular_indirect"], b["specular_indirect"])
+    np.testing.assert_array_equal(a["hit_mask"], b["hit_mask"])
+    assert a["hit_mask"].mean() > 0.05
+    assert b["iterations"].sum() < 0.6 * a["iterations"].sum()
+    check_sane(a, scene)
+    check_sane(b, scene)
+
+
+@pytest.mark.parametrize("scene", ["mirror-floor", "glossy-ramp", "normal-mapped", "thin-poles",
+                                   "offscreen-pan", "grazing"])
+def test_builtin_scenes_stay_finite_and_sane(ctx, scene):
+    out = run_pass(ctx, scene, 128, 96, "hiz", rays=2)
+    check_sane(out, scene)
+    glossy = (out["frame"]["material"][..., 1].round().astype(int) & 2) > 0
+    assert (out["specular_indirect"][~glossy][..., :3] == 0).all()  # only glossy pixels reflect
+
+
+def _variant(tmp_path, bsdf: str) -> Path:
+    text = MIRROR_FLOOR.read_text().replace('<bsdf type="conductor"/>', bsdf, 1)
+    p = tmp_path / "variant.xml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("bsdf", [
+    '<bsdf type="conductor"/>',
+    '<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha" value="1.0"/></bsdf>',
+    '<bsdf type="roughconductor"><string name="distribution" value="ggx"/><float name="alpha" value="0.001"/></bsdf>',
+    '<bsdf type="plastic"/>',
+    '<bsdf type="roughplastic"><string name="distribution" value="ggx"/><float name="alpha" value="1.0"/></bsdf>',
+])
+def test_roughness_zero_to_one(ctx, tmp_path, bsdf):
+    out = run_pass(ctx, _variant(tmp_path, bsdf), 96, 96, "hiz", rays=4)
+    check_sane(out, bsdf)
+    floor = out["frame"]["albedo"][..., 3].round() == 0
+    assert out["specular_indirect"][floor][..., :3].mean() > 0  # the floor does reflect
+
+
+def _floor_self_hits(out):
+    """Fraction of floor pixels (material 0) whose first ray hit a floor pixel: on a plane a
+    reflected ray cannot meet the plane again, so each one is a self-intersection."""
+    mat = out["frame"]["albedo"][..., 3].round().astype(int)
+    floor = (mat == 0) & (out["frame"]["normal"][..., 3] > 0.5)
+    fh = out["first_hit"]
+    hit = fh[..., 2] > 0.5
+    h = mat.shape[0]
+    target = mat[h - 1 - fh[..., 1].astype(int).clip(0, h - 1), fh[..., 0].astype(int).clip(0)
+                 .clip(0, mat.shape[1] - 1)]
+    return float((floor & hit & (target == 0)).sum() / max(floor.sum(), 1))
+
+
+@pytest.mark.parametrize("w,h", [(256, 256), (3840, 240)])
+def test_start_offset_scales_with_the_pixel_footprint(ctx, w, h):
+    # 3840 wide: the horizontal pixel footprint of 4K, at a fraction of the cost.
+    default = _floor_self_hits(run_pass(ctx, "grazing", w, h, "hiz", rays=1))
+    none = _floor_self_hits(run_pass(ctx, "grazing", w, h, "hiz", rays=1, start_offset=0))
+    assert default <= 1e-3, default
+    assert none > 10 * max(default, 1e-4), (none, default)
+
+
+def test_rays_towards_the_camera_are_clipped_at_the_near_plane(ctx):
+    w, h = 200, 150
+    renderer, frame = scene_frame("thin-poles", w, h)
+    cam = renderer.camera
+    hiz = HiZ(ctx, w, h)
+    hiz.build_from_position(frame.textures["position"])
+    pos, nrm = frame.read("position"), frame.read("normal")
+    rng = np.random.default_rng(1)
+    covered = np.flatnonzero(nrm[..., 3].ravel() > 0.5)
+    pick = rng.choice(covered, 4000)
+    o = pos.reshape(-1, 4)[pick, :3]
+    n = nrm.reshape(-1, 4)[pick, :3]
+    v = o / np.linalg.norm(o, axis=1, keepdims=True)
+    mirror = v - 2 * (v * n).sum(1, keepdims=True) * n          # reflection
+    towards = -v + 0.3 * rng.normal(size=v.shape)               # roughly at the eye
+    straight = np.tile([0.0, 0.0, 1.0], (len(o), 1))            # exactly along +z
+    dirs = np.concatenate([mirror, towards, straight])
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    origins = np.tile(o + n * 1e-3, (3, 1))
+    assert (dirs[:, 2] > 0).mean() > 0.5  # most rays head towards the camera
+    thickness = 0.3
+    res = trace_view_rays(hiz, cam, origins, dirs, tracer="hiz", thickness=thickness)
+    ref = trace_view_rays(hiz, cam, origins, dirs, tracer="linear", thickness=thickness)
+    np.testing.assert_array_equal(res["hit"], ref["hit"])
+    seg = res["segment"]
+    ok = seg[:, 0] >= 0
+    assert np.isfinite(seg).all()
+    assert (seg[ok] >= -1e-3).all()
+    assert (seg[ok][:, ::2] <= w + 1e-3).all() and (seg[ok][:, 1::2] <= h + 1e-3).all()
+    # every hit lies on its ray: distance from the hit pixel's point to the ray's line is within
+    # the thickness plus a few pixel footprints
+    cell = res["cell"][res["hit"]]
+    q = pos[h - 1 - cell[:, 1], cell[:, 0], :3]
+    oo, dd = origins[res["hit"]], dirs[res["hit"]]
+    rel = q - oo
+    along = (rel * dd).sum(1)
+    dist = np.linalg.norm(rel - along[:, None] * dd, axis=1)
+    footprint = 2.0 / (cam.projection_matrix()[1, 1] * h) * -q[:, 2]
+    assert res["hit"].sum() > 100
+    # (a hit may sit up to the thickness behind the ray's point, so slightly behind the origin)
+    assert (along > -(thickness + 4 * footprint)).all()
+    assert (dist <= thickness + 4 * footprint).mean() >= 0.999
+    hiz.release()
+
+
+def test_infinite_thickness_hits_at_least_as_often(ctx):
+    thin = run_pass(ctx, "thin-poles", 128, 96, "hiz", rays=1, thickness=0.01)
+    inf = run_pass(ctx, "thin-poles", 128, 96, "hiz", rays=1, infinite_thickness=True)
+    assert inf["hit_mask"].sum() > thin["hit_mask"].sum()
+    check_sane(inf, "infinite thickness")
+
+
+def test_fades_only_darken(ctx):
+    base = run_pass(ctx, "mirror-floor", 128, 128, "hiz", rays=1)
+    faded = run_pass(ctx, "mirror-floor", 128, 128, "hiz", rays=1, edge_fade=0.2,
+                     distance_fade=0.5, max_distance=6.0)
+    assert (faded["specular_indirect"] <= base["specular_indirect"] + 1e-6).all()
+    assert faded["specular_indirect"].sum() < base["specular_indirect"].sum()
+
+
+def test_strided_march_is_finite_and_cheaper(ctx):
+    exact = run_pass(ctx, "mirror-floor", 128, 128, "linear", rays=1)
+    strided = run_pass(ctx, "mirror-floor", 128, 128, "linear", rays=1, stride=4, jitter=1.0)
+    check_sane(strided, "stride 4")
+    assert strided["iterations"].sum() < 0.5 * exact["iterations"].sum()
+    # same picture up to the cells it skips
+    agree = (strided["hit_mask"] == exact["hit_mask"]).mean()
+    assert agree > 0.9, agree
