@@ -191,7 +191,7 @@ class Renderer:
             p = GBufferPass(ctx, scene, self.material_buffer)
         elif name == "shadows":
             from .shadows import ShadowPass
-            p = ShadowPass(ctx, scene, self.camera, settings)
+            p = ShadowPass(ctx, scene, self.camera, settings, self._direct.records)
         elif name == "direct":
             from .direct import DirectPass
             p = DirectPass(ctx, scene, self.camera, self.width, self.height, settings)
@@ -223,6 +223,10 @@ class Renderer:
         declared = declared_settings(self.scene, method)
         routed = split_settings(declared, settings)
         resolved = {p: resolve(declared[p], routed[p]) for p in declared}
+        radius = scene_radius(self.scene)
+        for p in ("ssao", "ssdo"):
+            if p in resolved and "radius" not in routed[p] and radius is not None:
+                resolved[p]["radius"] = float(radius)
         frame = self.frame()
         ssr = None
         if "ssr" in names:
@@ -261,12 +265,15 @@ class Renderer:
             self._pass("gbuffer", {}).run(frame, self.camera, self._fbos["gbuffer"])
         check(ctx, "gbuffer")
         shadows = None
+        direct = self._pass("direct", resolved["direct"])
+        self._direct = direct
         if "shadows" in names:
-            shadows = self._pass("shadows", resolved["shadows"])
+            shadows = self._pass("shadows", {**resolved["shadows"],
+                                             **{k: resolved["direct"][k] for k in
+                                                ("area_samples", "area_seed")}})
             with timer.measure("shadows"):
                 shadows.run()
             check(ctx, "shadows")
-        direct = self._pass("direct", resolved["direct"])
         with timer.measure("direct"):
             direct.run(frame, shadows, self.material_buffer)
         check(ctx, "direct")
@@ -281,7 +288,7 @@ class Renderer:
         if "ssdo" in names:
             p = self._pass("ssdo", resolved["ssdo"])
             with timer.measure("ssdo"):
-                res = p.run(frame, self.camera, self.scene)
+                res = p.run(frame, self.camera, self.scene, self.material_buffer)
             check(ctx, "ssdo")
             out.update(res)
             terms.update(res)

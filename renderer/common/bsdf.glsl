@@ -93,4 +93,81 @@ mat3 basis_from_normal(vec3 n) {
     return mat3(t, bt, n);  // columns: local x, y, z in the outer frame
 }
 
+// Smith's separable masking-shadowing G(wi, wo, m) = G1(wi, m) G1(wo, m), Mitsuba's distr.G().
+float ggx_g(vec3 wi, vec3 wo, vec3 m, float alpha) {
+    return ggx_g1(wi, m, alpha) * ggx_g1(wo, m, alpha);
+}
+
+// The BSDF value times cos(theta_o), as Mitsuba's bsdf.eval() returns it, for light arriving
+// from wo and leaving towards wi (local frame, +z = shading normal). Delta lobes (smooth
+// conductor, smooth plastic's coating) are zero here: they never meet a sampled light
+// direction. `albedo` and `alpha` are the per-pixel values of the G-buffer; `diffuse_part`
+// receives the diffuse lobe's share of the result.
+vec3 bsdf_eval_cos(Material m, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    diffuse_part = vec3(0.0);
+    float cos_i = wi.z, cos_o = wo.z;
+    if (cos_i <= 0.0 || cos_o <= 0.0) return vec3(0.0);
+    int kind = material_kind(m);
+    int flags = material_flags(m);
+    if (kind == KIND_DIFFUSE) {                       // diffuse.cpp
+        diffuse_part = albedo * INV_PI * cos_o;
+        return diffuse_part;
+    }
+    vec3 result = vec3(0.0);
+    if ((kind == KIND_ROUGHCONDUCTOR || kind == KIND_ROUGHPLASTIC) && alpha > 0.0) {
+        vec3 h = normalize(wi + wo);
+        float d = ggx_d(h, alpha);
+        float g = ggx_g(wi, wo, h, alpha);
+        float spec = d * g / (4.0 * cos_i);           // roughconductor.cpp / roughplastic.cpp
+        vec3 f = kind == KIND_ROUGHCONDUCTOR
+                 ? fresnel_conductor(dot(wi, h), m.eta_kind.rgb, m.k_alpha.rgb)
+                 : vec3(fresnel_dielectric(dot(wi, h), m.dielectric.x));
+        result += f * m.specular_flags.rgb * spec;
+    }
+    if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
+        // plastic.cpp: diff / (1 - fdr_int) (or diff / (1 - diff fdr_int) when nonlinear),
+        // times (1 - F_i)(1 - F_o) / eta^2 / pi * cos_o. roughplastic.cpp uses precomputed
+        // rough-interface transmittances instead of (1 - F): the smooth Fresnel stands in.
+        vec3 diff = albedo;
+        float fdr = m.dielectric.y;
+        diff = (flags & FLAG_NONLINEAR) != 0 ? diff / max(1.0 - diff * fdr, vec3(1e-6))
+                                             : diff / max(1.0 - fdr, 1e-6);
+        float fi = fresnel_dielectric(cos_i, m.dielectric.x);
+        float fo = fresnel_dielectric(cos_o, m.dielectric.x);
+        diffuse_part = diff * (m.dielectric.z * (1.0 - fi) * (1.0 - fo) * INV_PI * cos_o);
+        result += diffuse_part;
+    }
+    return result;
+}
+
+// Reflectance of the glossy/specular lobes towards wi under uniform unit radiance, as used for
+// a constant environment: exact for smooth conductors and the smooth plastic coating (F),
+// an approximation (no energy loss from masking) for the rough ones.
+vec3 glossy_albedo_approx(Material m, vec3 wi) {
+    int kind = material_kind(m);
+    float cos_i = max(wi.z, 0.0);
+    if (kind == KIND_CONDUCTOR || kind == KIND_ROUGHCONDUCTOR)
+        return fresnel_conductor(cos_i, m.eta_kind.rgb, m.k_alpha.rgb) * m.specular_flags.rgb;
+    if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC)
+        return vec3(fresnel_dielectric(cos_i, m.dielectric.x)) * m.specular_flags.rgb;
+    return vec3(0.0);
+}
+
+// Reflectance of the diffuse lobe towards wi under uniform unit radiance (what a constant
+// environment of radiance L gives, times L): rho for Lambert; for plastic the cosine integral of
+// (1 - F_o) / eta^2 is (1 - Fdr_ext) / eta^2 = 1 - Fdr_int (reciprocity).
+vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
+    int kind = material_kind(m);
+    if (wi.z <= 0.0) return vec3(0.0);
+    if (kind == KIND_DIFFUSE) return albedo;
+    if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
+        float fdr = m.dielectric.y;
+        vec3 diff = (material_flags(m) & FLAG_NONLINEAR) != 0 ? albedo / max(1.0 - albedo * fdr, vec3(1e-6))
+                                                             : albedo / max(1.0 - fdr, 1e-6);
+        float fi = fresnel_dielectric(wi.z, m.dielectric.x);
+        return diff * (1.0 - fi) * (1.0 - fdr);
+    }
+    return vec3(0.0);
+}
+
 #endif

@@ -1,0 +1,110 @@
+"""The direct pass: emission + shadowed direct light from every emitter, Mitsuba's BSDFs.
+
+Writes ``direct`` (what Mitsuba's ``direct`` component computes), ``direct_diffuse`` (the
+diffuse lobe's share of the delta/area light, what a pixel sends to its neighbours in SSDO) and
+``environment`` (the constant environment's term, unshadowed, also inside ``direct``).
+Environment light: a ``constant`` emitter lights every pixel with its unshadowed cosine integral
+(rho * L for a diffuse surface: exact for convex objects like the furnace sphere); occlusion of it
+is what SSAO/SSDO estimate and the composite applies. ``envmap`` emitters are refused.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from scenes.model import SceneData
+
+from .. import frame as frame_mod
+from .. import glsl, lights, materials
+from ..context import check_debug
+from ..errors import RendererError
+from ..settings import Setting, declare
+
+HERE = Path(__file__).parent
+LIGHT_BINDING, TILE_BINDING = 1, 2
+LIGHT_VEC4 = 4
+
+
+def defines() -> dict:
+    return {**materials.defines(), **frame_mod.defines(), **lights.defines(),
+            "LIGHT_BINDING": LIGHT_BINDING, "TILE_BINDING": TILE_BINDING}
+
+
+class DirectPass:
+    name = "direct"
+    SETTINGS = declare(
+        Setting("area_samples", 16, int, lo=1, hi=256,
+                doc="shadowed point samples per area emitter"),
+        Setting("area_seed", 0, int, lo=0, doc="seed of the area-light sample positions"),
+        Setting("pcf_radius", 1.0, float, lo=0.0, hi=16.0, doc="PCF footprint half-width, texels"),
+        Setting("pcf_taps", 3, int, lo=1, hi=8, doc="PCF taps per axis (bilinear each)"),
+        Setting("normal_offset", 1.5, float, lo=0.0, hi=16.0,
+                doc="receiver offset along the normal, texels * sin(theta)"),
+        Setting("slope_bias", 1.0, float, lo=0.0, hi=16.0, doc="depth bias, texels * tan(theta)"),
+        Setting("constant_bias", 0.5, float, lo=0.0, hi=16.0, doc="depth bias, texels"),
+    )
+
+    def __init__(self, ctx, scene: SceneData, camera, width: int, height: int, settings: dict,
+                 records=None):
+        self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
+        if scene.emitters_of("envmap"):
+            raise RendererError(f"{scene.source}: emitter plugin 'envmap' is not supported by the "
+                                "rasterizer's direct pass (supported: point, spot, directional, "
+                                "area, constant)")
+        self.records = records if records is not None else lights.build(
+            scene, settings["area_samples"], settings["area_seed"])
+        env = np.zeros(3)
+        for e in scene.emitters_of("constant"):
+            env += np.asarray(e.radiance, float)
+        self.env = env
+        self.program = glsl.program(ctx, HERE, fragment="direct.frag", defines=defines())
+        self.vao = ctx.vertex_array(self.program, [])
+        self.light_buffer = None
+        self.tile_buffer = None
+        self._fbo = None
+
+    def _tables(self, shadows):
+        view = self.camera.view_matrix()
+        rec = np.zeros((max(len(self.records), 1), LIGHT_VEC4, 4), np.float32)
+        for i, r in enumerate(self.records):
+            pos = view[:3, :3] @ r.position + view[:3, 3]
+            d = view[:3, :3] @ r.direction
+            first = shadows.first_tile[i] if shadows else 0
+            count = shadows.tile_count[i] if shadows else 0
+            rec[i, 0] = (*pos, r.kind)
+            rec[i, 1] = (*d, first)
+            rec[i, 2] = (*r.color, count)
+            rec[i, 3] = (r.cos_cutoff, r.cutoff, r.inv_transition, r.cos_beam)
+        tiles = shadows.tile_table(self.camera) if shadows else np.zeros((1, 10, 4), np.float32)
+        return rec, tiles
+
+    def run(self, frame, shadows, material_buffer) -> None:
+        ctx, prog = self.ctx, self.program
+        if self.light_buffer is None:
+            rec, tiles = self._tables(shadows)
+            self.light_buffer = ctx.buffer(rec.tobytes())
+            self.tile_buffer = ctx.buffer(tiles.tobytes())
+            self.dummy_atlas = ctx.texture((1, 1), 1, np.full(1, 3e38, np.float32).tobytes(),
+                                           dtype="f4")
+            self._fbo = ctx.framebuffer([frame.textures[n] for n in
+                                         ("direct", "direct_diffuse", "environment")])
+        self._fbo.use()
+        material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+        self.light_buffer.bind_to_storage_buffer(LIGHT_BINDING)
+        self.tile_buffer.bind_to_storage_buffer(TILE_BINDING)
+        for unit, name in enumerate(frame_mod.GBUFFER_TEXTURES):
+            frame.textures[name].use(unit)
+            prog[f"u_{name}"] = unit
+        atlas = shadows.atlas if shadows else self.dummy_atlas
+        atlas.use(len(frame_mod.GBUFFER_TEXTURES))
+        prog["u_atlas"] = len(frame_mod.GBUFFER_TEXTURES)
+        prog["u_light_count"] = len(self.records)
+        inv = np.linalg.inv(self.camera.view_matrix())[:3, :3]
+        prog["u_view_to_world"].write(inv.astype(np.float32).T.tobytes())
+        prog["u_env_radiance"] = tuple(float(x) for x in self.env)
+        for key in ("normal_offset", "slope_bias", "constant_bias", "pcf_radius"):
+            prog[f"u_{key}"] = float(self.settings[key])
+        prog["u_pcf_taps"] = int(self.settings["pcf_taps"])
+        self.vao.render(vertices=3)
+        check_debug(ctx, "direct pass")

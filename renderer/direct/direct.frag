@@ -1,0 +1,142 @@
+// Shadowed direct light + emission at every G-buffer pixel, with Mitsuba's BSDF formulas.
+#include "common/bsdf.glsl"
+#include "common/lights.glsl"
+
+in vec2 v_uv;
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
+uniform sampler2D u_albedo;
+uniform sampler2D u_material;
+uniform sampler2D u_emission;
+uniform sampler2D u_atlas;
+uniform int u_light_count;
+uniform mat3 u_view_to_world;
+uniform vec3 u_env_radiance;       // constant environment radiance (0 if none)
+uniform float u_normal_offset;     // texels
+uniform float u_slope_bias;        // texels per unit tan(theta)
+uniform float u_constant_bias;     // texels
+uniform float u_pcf_radius;        // texels
+uniform int u_pcf_taps;            // per axis
+
+layout(location = 0) out vec4 o_direct;
+layout(location = 1) out vec4 o_direct_diffuse;
+layout(location = 2) out vec4 o_environment;
+
+float compare_bilinear(vec2 texel_pos, vec2 lo, vec2 hi, float ref) {
+    vec2 p = texel_pos - 0.5;
+    vec2 f = floor(p);
+    vec2 w = p - f;
+    ivec2 i0 = ivec2(clamp(f, lo, hi));
+    ivec2 i1 = ivec2(clamp(f + 1.0, lo, hi));
+    float a = texelFetch(u_atlas, ivec2(i0.x, i0.y), 0).r >= ref ? 1.0 : 0.0;
+    float b = texelFetch(u_atlas, ivec2(i1.x, i0.y), 0).r >= ref ? 1.0 : 0.0;
+    float c = texelFetch(u_atlas, ivec2(i0.x, i1.y), 0).r >= ref ? 1.0 : 0.0;
+    float d = texelFetch(u_atlas, ivec2(i1.x, i1.y), 0).r >= ref ? 1.0 : 0.0;
+    return mix(mix(a, b, w.x), mix(c, d, w.x), w.y);
+}
+
+// Fraction of the PCF footprint that sees the light (1 where no tile covers the point).
+float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth) {
+    int count = int(l.color_tiles.w + 0.5);
+    if (count == 0) return 1.0;
+    int first = int(l.dir_tile.w + 0.5);
+    int k = first;
+    int kind = int(l.pos_kind.w + 0.5);
+    if (kind == LIGHT_DIRECTIONAL) {
+        k = first + count - 1;
+        for (int j = 0; j < count; ++j) {
+            if (depth <= tiles[first + j].params.z) { k = first + j; break; }
+        }
+    } else if (count == 6) {
+        vec3 d = u_view_to_world * (p - l.pos_kind.xyz);
+        vec3 a = abs(d);
+        int face = (a.x >= a.y && a.x >= a.z) ? (d.x > 0.0 ? 0 : 1)
+                 : (a.y >= a.z ? (d.y > 0.0 ? 2 : 3) : (d.z > 0.0 ? 4 : 5));
+        k = first + face;
+    }
+    ShadowTile t = tiles[k];
+    bool ortho = t.rect.w > 0.5;
+    float cos_l = clamp(abs(dot(n, to_light)), 1e-4, 1.0);
+    float sin_l = sqrt(max(1.0 - cos_l * cos_l, 0.0));
+    vec3 lp0 = (t.to_light * vec4(p, 1.0)).xyz;
+    float texel = ortho ? t.params.x : t.params.x * max(-lp0.z, 1e-6);
+    vec3 side = dot(n, to_light) >= 0.0 ? n : -n;
+    vec3 po = p + side * (texel * u_normal_offset * sin_l);
+    vec3 lp = (t.to_light * vec4(po, 1.0)).xyz;
+    vec4 clip = t.proj * vec4(lp, 1.0);
+    if (clip.w <= 0.0) return 1.0;
+    vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
+    float dist = ortho ? -lp.z : length(lp);
+    float bias = texel * (u_constant_bias + u_slope_bias * min(sin_l / cos_l, 10.0));
+    float ref = dist - bias;
+    vec2 atlas = vec2(textureSize(u_atlas, 0));
+    float size = t.params.w;
+    vec2 origin = t.rect.xy * atlas;
+    vec2 lo = origin, hi = origin + size - 1.0;
+    vec2 centre = origin + uv * size;
+    if (u_pcf_taps <= 1) return compare_bilinear(centre, lo, hi, ref);
+    float sum = 0.0;
+    float step = 2.0 * u_pcf_radius / float(u_pcf_taps - 1);
+    for (int y = 0; y < u_pcf_taps; ++y)
+        for (int x = 0; x < u_pcf_taps; ++x) {
+            vec2 o = vec2(float(x), float(y)) * step - u_pcf_radius;
+            sum += compare_bilinear(centre + o, lo, hi, ref);
+        }
+    return sum / float(u_pcf_taps * u_pcf_taps);
+}
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    vec4 nrm = texelFetch(u_normal, px, 0);
+    if (nrm.w < 0.5) {  // background: the camera sees the environment (Mitsuba's direct too)
+        o_direct = vec4(u_env_radiance, 1.0);
+        o_direct_diffuse = vec4(0.0);
+        o_environment = vec4(u_env_radiance, 1.0);
+        return;
+    }
+    vec4 pos = texelFetch(u_position, px, 0);
+    vec4 alb = texelFetch(u_albedo, px, 0);
+    vec4 mat = texelFetch(u_material, px, 0);
+    vec3 emission = texelFetch(u_emission, px, 0).rgb;
+    Material m = materials[int(alb.w + 0.5)];
+    vec3 p = pos.xyz;
+    vec3 n = normalize(nrm.xyz);
+    mat3 frame = basis_from_normal(n);
+    mat3 to_local = transpose(frame);
+    vec3 wi = to_local * normalize(-p);
+    vec3 total = vec3(0.0), diffuse_total = vec3(0.0);
+    for (int i = 0; i < u_light_count; ++i) {
+        Light l = lights[i];
+        int kind = int(l.pos_kind.w + 0.5);
+        vec3 to_light, radiance_scale;
+        if (kind == LIGHT_DIRECTIONAL) {
+            to_light = -l.dir_tile.xyz;
+            radiance_scale = l.color_tiles.rgb;
+        } else {
+            vec3 d = l.pos_kind.xyz - p;
+            float d2 = max(dot(d, d), 1e-20);
+            to_light = d * inversesqrt(d2);
+            radiance_scale = l.color_tiles.rgb / d2;
+            if (kind == LIGHT_SPOT) radiance_scale *= spot_falloff(l, -to_light);
+            if (kind == LIGHT_AREA_SAMPLE) radiance_scale *= max(dot(l.dir_tile.xyz, -to_light), 0.0);
+        }
+        if (all(equal(radiance_scale, vec3(0.0)))) continue;
+        vec3 wo = to_local * to_light;
+        vec3 diff;
+        vec3 f = bsdf_eval_cos(m, alb.rgb, mat.x, wi, wo, diff);
+        if (all(equal(f, vec3(0.0)))) continue;
+        float v = visibility(l, p, n, to_light, pos.w);
+        total += f * radiance_scale * v;
+        diffuse_total += diff * radiance_scale * v;
+    }
+    // Constant environment, unshadowed: exact where the hemisphere sees only the environment
+    // (the furnace sphere); SSAO/SSDO supply visibility for it (see renderer/composite).
+    vec3 env = vec3(0.0);
+    if (any(greaterThan(u_env_radiance, vec3(0.0))))
+        env = u_env_radiance * (diffuse_albedo(m, alb.rgb, wi) + glossy_albedo_approx(m, wi));
+    vec3 direct = emission + total + env;
+    o_direct = vec4(direct, 1.0);
+    o_direct_diffuse = vec4(diffuse_total, 1.0);
+    o_environment = vec4(env, 1.0);
+}

@@ -1,0 +1,238 @@
+"""Shadow maps: one atlas (R32F linear distance) holding every light's tiles.
+
+* ``point`` lights and area-light samples: six cube faces, each a little wider than 90 degrees
+  so the PCF footprint at a face edge stays inside the face.
+* ``spot``: one perspective tile covering the cutoff cone (cube faces beyond 70 degrees).
+* ``directional``: ``cascades`` orthographic tiles, each fitted to a slice of the camera frustum
+  (practical split scheme) intersected with the scene's bounding box.
+
+Perspective tiles store the Euclidean distance to the light, orthographic tiles the depth along
+the light's direction; the direct pass compares the receiver's own value with PCF and
+slope-scaled bias. Each tile records the world size of one texel so bias and normal offset are
+in texels, independent of scene scale.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from scenes.model import SceneData
+
+from .. import glsl, lights
+from ..context import check_debug, max_texture_size
+from ..errors import RendererError
+from ..settings import Setting, declare
+
+HERE = Path(__file__).parent
+TILE_VEC4 = 10  # 2 mat4 + 2 vec4 per tile record (std430)
+EDGE_MARGIN_TEXELS = 4.0  # extra texels around each tile's footprint for PCF
+CUBE_FACES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
+SPOT_MAX_SINGLE_TILE = math.radians(70.0)
+
+
+def look_at(eye, forward, up_hint=None) -> np.ndarray:
+    """World -> view (GL convention: -z forward)."""
+    f = np.asarray(forward, float)
+    f = f / np.linalg.norm(f)
+    up = np.array([0.0, 1.0, 0.0]) if up_hint is None else np.asarray(up_hint, float)
+    if abs(np.dot(up, f)) > 0.99:
+        up = np.array([1.0, 0.0, 0.0]) if abs(f[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    r = np.cross(f, up)
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = r, u, -f
+    m[:3, 3] = -m[:3, :3] @ np.asarray(eye, float)
+    return m
+
+
+def perspective(tan_half: float, near: float, far: float) -> np.ndarray:
+    p = np.zeros((4, 4))
+    p[0, 0] = p[1, 1] = 1.0 / tan_half
+    p[2, 2] = -(far + near) / (far - near)
+    p[2, 3] = -2.0 * far * near / (far - near)
+    p[3, 2] = -1.0
+    return p
+
+
+def ortho(x0, x1, y0, y1, near, far) -> np.ndarray:
+    p = np.eye(4)
+    p[0, 0], p[0, 3] = 2 / (x1 - x0), -(x1 + x0) / (x1 - x0)
+    p[1, 1], p[1, 3] = 2 / (y1 - y0), -(y1 + y0) / (y1 - y0)
+    p[2, 2], p[2, 3] = -2 / (far - near), -(far + near) / (far - near)
+    return p
+
+
+def bbox_corners(lo, hi) -> np.ndarray:
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])], float)
+
+
+def cascade_splits(near: float, far: float, count: int, lam: float = 0.85) -> list[float]:
+    n0 = max(near, far / 2000.0)
+    out = [near]
+    for i in range(1, count):
+        f = i / count
+        out.append(lam * n0 * (far / n0) ** f + (1 - lam) * (near + (far - near) * f))
+    out.append(far)
+    return out
+
+
+class Tile:
+    def __init__(self, light: int, view: np.ndarray, proj: np.ndarray, size: int, ortho: bool,
+                 texel: float, split=(0.0, 3.0e38), exclude: int = -1):
+        self.light, self.view, self.proj, self.size = light, view, proj, size
+        self.ortho, self.texel, self.split, self.exclude = ortho, texel, split, exclude
+        self.x = self.y = 0
+
+
+class ShadowPass:
+    name = "shadows"
+    SETTINGS = declare(
+        Setting("resolution", 1024, int, lo=16, hi=8192, doc="texels per side of a delta "
+                "light's shadow tile (cube face, spot tile, cascade)"),
+        Setting("area_resolution", 256, int, lo=16, hi=4096,
+                doc="texels per side of an area-light sample's cube face"),
+        Setting("cascades", 3, int, lo=1, hi=8, doc="directional-light cascades"),
+    )
+
+    def __init__(self, ctx, scene: SceneData, camera, settings: dict, records):
+        settings = {k: v for k, v in settings.items() if k in self.SETTINGS}
+        self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
+        self.records = records
+        lo, hi = scene.bbox()
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.extent = float(np.linalg.norm(self.hi - self.lo)) or 1.0
+        self.tiles: list[Tile] = []
+        self.first_tile: list[int] = []
+        self.tile_count: list[int] = []
+        for i, rec in enumerate(records):
+            self.first_tile.append(len(self.tiles))
+            self._tiles_for(i, rec)
+            self.tile_count.append(len(self.tiles) - self.first_tile[-1])
+        self._pack()
+        self.atlas = ctx.texture((self.width, self.height), 1, dtype="f4")
+        self.atlas.filter = (ctx.NEAREST, ctx.NEAREST)
+        self.atlas.repeat_x = self.atlas.repeat_y = False
+        self.depth = ctx.depth_renderbuffer((self.width, self.height))
+        self.fbo = ctx.framebuffer([self.atlas], self.depth)
+        self.program = glsl.program(ctx, HERE, vertex="shadow.vert", fragment="shadow.frag")
+        self.vaos = []
+        for mesh in scene.meshes:
+            vbo = ctx.buffer(np.ascontiguousarray(mesh.positions, np.float32).tobytes())
+            ibo = ctx.buffer(np.ascontiguousarray(mesh.indices, np.uint32).tobytes())
+            self.vaos.append(ctx.vertex_array(self.program, [(vbo, "3f", "in_position")],
+                                              index_buffer=ibo, index_element_size=4))
+        check_debug(ctx, "shadow setup")
+
+    # -- tiles -----------------------------------------------------------------------------
+    def _far_from(self, p) -> float:
+        return float(np.max(np.linalg.norm(bbox_corners(self.lo, self.hi) - p, axis=1))) * 1.05 + 1e-3
+
+    def _cube(self, i, rec, size):
+        tan_half = 1.0 + 2.0 * EDGE_MARGIN_TEXELS / size
+        near = max(1e-4 * self.extent, 1e-5)
+        far = max(self._far_from(rec.position), 2 * near)
+        for axis in CUBE_FACES:
+            view = look_at(rec.position, axis)
+            self.tiles.append(Tile(i, view, perspective(tan_half, near, far), size, False,
+                                   2.0 * tan_half / size, exclude=rec.exclude_mesh))
+
+    def _tiles_for(self, i, rec):
+        res = int(self.settings["resolution"])
+        if rec.kind == lights.AREA_SAMPLE:
+            self._cube(i, rec, int(self.settings["area_resolution"]))
+        elif rec.kind == lights.POINT or (rec.kind == lights.SPOT and rec.spread > SPOT_MAX_SINGLE_TILE):
+            self._cube(i, rec, res)
+        elif rec.kind == lights.SPOT:
+            tan_half = math.tan(rec.spread) * (1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
+            near = max(1e-4 * self.extent, 1e-5)
+            far = max(self._far_from(rec.position), 2 * near)
+            self.tiles.append(Tile(i, look_at(rec.position, rec.direction),
+                                   perspective(tan_half, near, far), res, False,
+                                   2.0 * tan_half / res))
+        else:
+            self._cascades(i, rec, res)
+
+    def _cascades(self, i, rec, res):
+        cam = self.camera
+        view = cam.view_matrix()
+        corners = bbox_corners(self.lo, self.hi)
+        depths = -(corners @ view[:3, :3].T + view[:3, 3])[:, 2]
+        far = float(np.clip(depths.max(), cam.near * 1.01, cam.far))
+        splits = cascade_splits(cam.near, far, int(self.settings["cascades"]))
+        cam_to_world = np.linalg.inv(view)
+        tan_x = math.tan(math.radians(cam.x_fov) / 2)
+        tan_y = tan_x / cam.aspect
+        center = 0.5 * (self.lo + self.hi)
+        lview = look_at(center - rec.direction * self.extent, rec.direction)
+        box_l = corners @ lview[:3, :3].T + lview[:3, 3]
+        for a, b in zip(splits[:-1], splits[1:]):
+            pts = np.array([[sx * d * tan_x, sy * d * tan_y, -d, 1.0] for d in (a, b)
+                            for sx in (-1, 1) for sy in (-1, 1)])
+            world = (pts @ cam_to_world.T)[:, :3]
+            sl = world @ lview[:3, :3].T + lview[:3, 3]
+            x0, x1 = max(sl[:, 0].min(), box_l[:, 0].min()), min(sl[:, 0].max(), box_l[:, 0].max())
+            y0, y1 = max(sl[:, 1].min(), box_l[:, 1].min()), min(sl[:, 1].max(), box_l[:, 1].max())
+            if x1 <= x0 or y1 <= y0:  # the slice misses the scene: a tiny valid tile
+                x0, x1, y0, y1 = box_l[:, 0].min(), box_l[:, 0].max(), box_l[:, 1].min(), box_l[:, 1].max()
+            # square texels, with a PCF margin
+            w = max(x1 - x0, y1 - y0) * (1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
+            cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            zn = float(-box_l[:, 2].max()) - 0.01 * self.extent
+            zf = float(-box_l[:, 2].min()) + 0.01 * self.extent
+            proj = ortho(cx - w / 2, cx + w / 2, cy - w / 2, cy + w / 2, zn, zf)
+            self.tiles.append(Tile(i, lview, proj, res, True, w / res, split=(a, b)))
+
+    def _pack(self):
+        limit = max_texture_size()
+        order = sorted(range(len(self.tiles)), key=lambda k: -self.tiles[k].size)
+        total = sum(t.size ** 2 for t in self.tiles)
+        big = self.tiles[order[0]].size if self.tiles else 1
+        width = min(limit, big * max(1, math.ceil(math.sqrt(total) / big)))
+        x = y = row = 0
+        for k in order:
+            t = self.tiles[k]
+            if x + t.size > width:
+                x, y, row = 0, y + row, 0
+            t.x, t.y = x, y
+            x += t.size
+            row = max(row, t.size)
+        self.width, self.height = max(width, 1), max(y + row, 1)
+        if self.height > limit:
+            raise RendererError(f"shadow atlas {self.width}x{self.height} exceeds "
+                                f"GL_MAX_TEXTURE_SIZE {limit}; lower shadows.resolution")
+
+    # -- GPU data for the direct pass --------------------------------------------------------
+    def tile_table(self, camera) -> np.ndarray:
+        """(T, 10, 4) float32: view->light-view, light projection (column-major), atlas rect
+        (x0, y0, size in atlas uv, ortho), (texel scale, split near, split far, size)."""
+        inv_view = np.linalg.inv(camera.view_matrix())
+        out = np.zeros((max(len(self.tiles), 1), TILE_VEC4, 4), np.float32)
+        for k, t in enumerate(self.tiles):
+            out[k, 0:4] = (t.view @ inv_view).T
+            out[k, 4:8] = t.proj.T
+            out[k, 8] = (t.x / self.width, t.y / self.height, t.size / self.width, float(t.ortho))
+            out[k, 9] = (t.texel, t.split[0], t.split[1], t.size)
+        return out
+
+    def run(self) -> None:
+        ctx, prog = self.ctx, self.program
+        self.fbo.use()
+        self.fbo.clear(3.0e38, 0.0, 0.0, 0.0, depth=1.0)
+        ctx.enable(ctx.DEPTH_TEST)
+        ctx.disable(ctx.CULL_FACE)
+        ctx.depth_func = "<"
+        for t in self.tiles:
+            self.fbo.viewport = (t.x, t.y, t.size, t.size)
+            prog["u_light_view"].write(t.view.astype(np.float32).T.tobytes())
+            prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
+            prog["u_ortho"] = int(t.ortho)
+            for m, vao in enumerate(self.vaos):
+                if m != t.exclude:
+                    vao.render()
+        self.fbo.viewport = (0, 0, self.width, self.height)
+        ctx.disable(ctx.DEPTH_TEST)
+        check_debug(ctx, "shadow pass")

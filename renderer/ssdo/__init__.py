@@ -1,0 +1,70 @@
+"""SSDO (Ritschel et al. 2009, GAMES202 lecture 9): the SSAO sampling and march; an occluded
+direction's pixel q is a sender whose direct diffuse radiance L_q (``direct_diffuse``) comes
+back to p; unoccluded directions take environment light.
+
+``indirect_diffuse`` is compared with the ground truth's ``indirect1.diffuse`` (one diffuse
+bounce at p from secondary vertices lit by direct light only, radiance towards the camera).
+Estimators (``estimator``):
+
+* ``direction`` (default): with cosine-weighted directions the Monte-Carlo estimate of
+  int f_r L(q) cos dw over the occluded directions is rho * (1/N) sum L_q, counting a sender
+  only when p lies in front of its surface (L_q leaves q's front side). It is what the ground
+  truth integrates, restricted to senders found in screen space within r.
+* ``patch``: Ritschel's form, each sender a patch of area pi r^2 / N with cosines at both ends
+  and 1/d^2 falloff (d^2 clamped at (min_distance * r)^2): rho/pi * sum L_q A cos_s cos_r / d^2.
+
+``environment_visible`` = rho * L_env * (unoccluded fraction): the environment term with SSDO's
+directional visibility (the composite uses it in place of the direct pass's unshadowed one).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import glsl, materials, screen
+from ..context import check_debug
+from ..settings import Setting, declare
+
+HERE = Path(__file__).parent
+ESTIMATORS = {"direction": 0, "patch": 1}
+
+
+class SSDOPass:
+    name = "ssdo"
+    SETTINGS = declare(
+        *screen.common_settings(),
+        Setting("estimator", "direction", str, choices=tuple(ESTIMATORS),
+                doc="sender weighting: per-direction MC estimate or Ritschel's patch form"),
+        Setting("min_distance", 0.1, float, lo=1e-4, hi=1.0,
+                doc="patch estimator: distance clamp, units of r"),
+    )
+
+    def __init__(self, ctx, width, height, settings, default_radius=None):
+        self.ctx, self.width, self.height, self.settings = ctx, width, height, settings
+        defines = {**screen.defines(), **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()}}
+        self.program = glsl.program(ctx, HERE, fragment="ssdo.frag", defines=defines)
+        self.vao = ctx.vertex_array(self.program, [])
+        self.indirect = ctx.texture((width, height), 4, dtype="f4")
+        self.environment = ctx.texture((width, height), 4, dtype="f4")
+        self.fbo = ctx.framebuffer([self.indirect, self.environment])
+
+    def run(self, frame, camera, scene, material_buffer=None):
+        prog = self.program
+        self.fbo.use()
+        names = ("position", "normal", "albedo", "material", "direct_diffuse")
+        for unit, name in enumerate(names):
+            frame.textures[name].use(unit)
+            prog[f"u_{name}"] = unit
+        if material_buffer is not None:
+            material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+        screen.set_uniforms(prog, camera, self.width, self.height, self.settings)
+        env = np.zeros(3)
+        for e in scene.emitters_of("constant"):
+            env += np.asarray(e.radiance, float)
+        prog["u_env_radiance"] = tuple(float(x) for x in env)
+        prog["u_estimator"] = ESTIMATORS[self.settings["estimator"]]
+        prog["u_min_distance"] = float(self.settings["min_distance"])
+        self.vao.render(vertices=3)
+        check_debug(self.ctx, "ssdo pass")
+        return {"indirect_diffuse": self.indirect, "environment_visible": self.environment}

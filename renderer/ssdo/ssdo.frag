@@ -1,0 +1,67 @@
+// SSDO (Ritschel et al. 2009): the SSAO march; an occluded direction's pixel q sends its direct
+// diffuse radiance back to p (one diffuse bounce), an unoccluded one takes environment light.
+#include "common/bsdf.glsl"
+#include "common/screen.glsl"
+
+uniform sampler2D u_position;
+uniform sampler2D u_normal;
+uniform sampler2D u_albedo;
+uniform sampler2D u_material;
+uniform sampler2D u_direct_diffuse;
+uniform vec3 u_env_radiance;
+uniform int u_estimator;     // ESTIMATOR_DIRECTION | ESTIMATOR_PATCH
+uniform float u_min_distance;  // patch estimator: d^2 >= (u_min_distance * radius)^2
+
+layout(location = 0) out vec4 o_indirect;
+layout(location = 1) out vec4 o_environment;
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    vec4 nrm = texelFetch(u_normal, px, 0);
+    vec4 mat = texelFetch(u_material, px, 0);
+    if (nrm.w < 0.5 || mat.z > 0.5 || (int(mat.y + 0.5) & LOBE_DIFFUSE) == 0) {
+        o_indirect = vec4(0.0, 0.0, 0.0, 1.0);
+        o_environment = vec4(0.0, 0.0, 0.0, 1.0);
+        return;
+    }
+    vec3 p = texelFetch(u_position, px, 0).xyz;
+    vec4 alb = texelFetch(u_albedo, px, 0);
+    vec3 n = normalize(nrm.xyz);
+    Material m = materials[int(alb.w + 0.5)];
+    mat3 frame = basis_from_normal(n);
+    vec3 wi = transpose(frame) * normalize(-p);
+    // The diffuse lobe's reflectance: f_r cos / pdf = rho for cosine-weighted samples.
+    vec3 rho = diffuse_albedo(m, alb.rgb, wi);
+    uint pix = uint(px.y) * uint(u_size.x) + uint(px.x);
+    vec2 shift = vec2(hash01(pix * 3u + u_seed * 7919u), hash01(pix * 3u + 1u + u_seed * 7919u));
+    vec3 bounce = vec3(0.0);
+    float open = 0.0;
+    float patch_area = M_PI * u_radius * u_radius / float(max(u_samples, 1));
+    for (int i = 0; i < u_samples; ++i) {
+        vec2 u = fract(u_sequence[i] + shift);
+        vec3 d = frame * cosine_hemisphere(u);
+        float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
+        ivec2 hit;
+        if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) { open += 1.0; continue; }
+        vec3 q = texelFetch(u_position, hit, 0).xyz;
+        vec3 nq = texelFetch(u_normal, hit, 0).xyz;
+        vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
+        vec3 qp = p - q;
+        float dist2 = dot(qp, qp);
+        if (dist2 <= 1e-12) continue;
+        float dist = sqrt(dist2);
+        float cos_s = dot(nq, qp) / dist;            // the sender faces p
+        if (cos_s <= 0.0) continue;
+        if (u_estimator == ESTIMATOR_DIRECTION) {
+            bounce += lq;                              // rho * L_q per direction, / N below
+        } else {
+            float cos_r = max(dot(n, -qp) / dist, 0.0);
+            float md = u_min_distance * u_radius;
+            bounce += lq * (patch_area * cos_s * cos_r / max(dist2, md * md)) * INV_PI
+                      * float(u_samples);           // undo the / N below
+        }
+    }
+    float inv_n = 1.0 / float(max(u_samples, 1));
+    o_indirect = vec4(rho * bounce * inv_n, 1.0);
+    o_environment = vec4(rho * u_env_radiance * open * inv_n, 1.0);
+}
