@@ -27,7 +27,8 @@ class PassTimer:
             yield
         self.ctx.finish()
         self.wall.setdefault(name, []).append((time.perf_counter() - t0) * 1e3)
-        if query.elapsed:
+        # llvmpipe sometimes reports 2^32 - 1 ns (an unset 32-bit counter): not a time
+        if query.elapsed and query.elapsed != 0xFFFFFFFF:
             self.gpu.setdefault(name, []).append(query.elapsed / 1e6)
 
     def medians(self) -> dict[str, dict[str, float]]:

@@ -22,6 +22,7 @@ COMMANDS = {
     "sweep_cmd": "sweep",
     "bench_cmd": "bench",
     "reference_cmd": "reference",
+    "render_cmd": "render",
 }
 
 

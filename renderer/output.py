@@ -1,0 +1,70 @@
+"""Writing a render's outputs: one multi-layer EXR (tev-style channels ``<output>.R/G/B``,
+``<output>.Y`` for scalars) and a tone-mapped PNG preview of ``composite``; both written to a
+temporary name in the target folder, then renamed."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import RendererError
+
+
+def _channels(name: str, arr: np.ndarray) -> list[str]:
+    if arr.shape[2] == 1:
+        return [f"{name}.Y"]
+    return [f"{name}.{c}" for c in "RGBA"[: arr.shape[2]]]
+
+
+def _tmp(path: Path) -> Path:
+    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+
+
+def write_exr(path: Path, outputs: dict, metadata: dict | None = None) -> Path:
+    import OpenImageIO as oiio
+
+    names = list(outputs)
+    h, w = outputs[names[0]].shape[:2]
+    planes, channels = [], []
+    for n in names:
+        a = np.asarray(outputs[n], np.float32)
+        planes.append(a)
+        channels += _channels(n, a)
+    data = np.ascontiguousarray(np.concatenate(planes, axis=2))
+    spec = oiio.ImageSpec(w, h, data.shape[2], "float")
+    spec.channelnames = tuple(channels)
+    spec.attribute("compression", "zip")
+    for k, v in (metadata or {}).items():
+        spec.attribute(f"ssgi:{k}", str(v))
+    tmp = _tmp(path)
+    out = oiio.ImageOutput.create(str(tmp))
+    if out is None or not out.open(str(tmp), spec):
+        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
+    ok = out.write_image(data)
+    out.close()
+    if not ok:
+        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
+    os.replace(tmp, path)
+    return path
+
+
+def tonemap(rgb: np.ndarray, exposure: float = 0.0) -> np.ndarray:
+    """Linear HDR -> 8-bit sRGB (exposure in stops, clamp, sRGB transfer)."""
+    x = np.clip(np.nan_to_num(rgb * 2.0 ** exposure, nan=0.0, posinf=1.0), 0.0, 1.0)
+    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    return np.clip(np.round(srgb * 255.0), 0, 255).astype(np.uint8)
+
+
+def write_png(path: Path, rgb: np.ndarray) -> Path:
+    import OpenImageIO as oiio
+
+    img = tonemap(rgb[..., :3] if rgb.shape[2] >= 3 else np.repeat(rgb, 3, axis=2))
+    tmp = _tmp(path)
+    spec = oiio.ImageSpec(img.shape[1], img.shape[0], 3, "uint8")
+    out = oiio.ImageOutput.create(str(tmp))
+    if out is None or not out.open(str(tmp), spec) or not out.write_image(img):
+        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
+    out.close()
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,47 @@
+"""``ssgi render``: one rasterizer render to a multi-layer EXR and a PNG preview."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .common import emit_json, parse_res, parse_sets, resolution_option
+
+
+@click.command("render")
+@click.argument("scene")
+@click.option("--method", default="all", show_default=True,
+              type=click.Choice(["direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz", "all"]))
+@resolution_option
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="A method setting (see the renderer's SETTINGS), e.g. radius=0.5.")
+@click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
+              help="A scene <default> parameter, e.g. d=1.0.")
+@click.option("--out", "out_dir", default=".", show_default=True,
+              type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
+@click.option("--json", "as_json", is_flag=True, help="Print timings and files as JSON.")
+def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
+    """Render SCENE (a built-in name or a Mitsuba XML path) with the rasterizer."""
+    import scenes
+    from renderer.output import write_exr, write_png
+    from renderer.pipeline import render as do_render
+
+    resolution = parse_res(res)
+    overrides = parse_sets(sets)
+    loaded = scenes.load(scene, resolution=resolution, parameters=parse_sets(scene_sets))
+    result = do_render(loaded.data, method, overrides)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = f"{loaded.name}.{method}"
+    exr = write_exr(out_dir / f"{stem}.exr", result.outputs,
+                    {"scene": loaded.name, "method": method, "scene_hash": loaded.content_hash,
+                     "passes": " ".join(result.passes)})
+    png = write_png(out_dir / f"{stem}.png", result.outputs["composite"])
+    if as_json:
+        emit_json({"scene": loaded.name, "method": method, "exr": str(exr), "png": str(png),
+                   "passes": result.passes, "timings": result.timings,
+                   "settings": result.settings, "gl_info": result.gl_info})
+        return
+    click.echo(f"{exr}\n{png}")
+    for name, t in result.timings.items():
+        gpu = f"  gpu {t['gpu_ms']:.2f} ms" if t["gpu_ms"] is not None else ""
+        click.echo(f"  {name:10s} {t['wall_ms']:8.2f} ms{gpu}")
