@@ -53,9 +53,15 @@ def register(mi) -> None:
         return
     import drjit as dr
 
+    scalar = variant.startswith("scalar")
+
+    def NOT(m):
+        # In scalar variants masks are Python bools, for which ~ is an integer operation.
+        return (not m) if scalar else ~m
+
     def mis_weight(pdf_a, pdf_b):
         a2 = dr.square(pdf_a)
-        w = a2 / (a2 + dr.square(pdf_b))
+        w = a2 / dr.maximum(a2 + dr.square(pdf_b), 1e-30)  # 0 when both are 0
         return dr.select(dr.isfinite(w), w, 0.0)
 
     class AOIntegrator(mi.SamplingIntegrator):
@@ -72,7 +78,7 @@ def register(mi) -> None:
             probe = si.spawn_ray(d)
             probe.maxt = self.radius
             occluded = scene.ray_test(probe, valid)
-            ao = dr.select(valid & ~occluded, 1.0, 0.0)
+            ao = dr.select(valid & NOT(occluded), 1.0, 0.0)
             return mi.Spectrum(ao), valid, [mi.Float(ao)]
 
         def aov_names(self):
@@ -89,6 +95,8 @@ def register(mi) -> None:
 
         def _direct_at(self, scene, sampler, si, ray, active):
             """Direct light leaving si towards -ray.d (emitter + BSDF sampling, MIS)."""
+            if scalar and not active:  # scalar: no null-BSDF calls for a missed ray
+                return mi.Spectrum(0.0)
             ctx = mi.BSDFContext()
             bsdf = si.bsdf(ray)
             active_em = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
@@ -98,7 +106,7 @@ def register(mi) -> None:
             wo = si.to_local(ds.d)
             val, pdf = bsdf.eval_pdf(ctx, si, wo, active_em)
             mis_em = dr.select(ds.delta, 1.0, mis_weight(ds.pdf, pdf))
-            result = dr.select(active_em, em_weight * val * mis_em, 0.0)
+            result = dr.select(active_em, em_weight * val * mis_em, mi.Spectrum(0.0))
 
             bs, bs_weight = bsdf.sample(ctx, si, sampler.next_1d(active), sampler.next_2d(active),
                                         active)
@@ -107,17 +115,21 @@ def register(mi) -> None:
             si2 = scene.ray_intersect(ray2, active_bs)
             emitter = si2.emitter(scene, active_bs)
             active_bs &= emitter != None  # noqa: E711 - a Dr.Jit pointer comparison
+            if scalar and not active_bs:
+                return result
             delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
             ds2 = mi.DirectionSample3f(scene, si2, si)
-            em_pdf = dr.select(delta, 0.0, scene.pdf_emitter_direction(si, ds2, active_bs & ~delta))
+            em_pdf = dr.select(delta, 0.0, scene.pdf_emitter_direction(si, ds2, active_bs & NOT(delta)))
             le = emitter.eval(si2, active_bs)
-            result += dr.select(active_bs, bs_weight * le * mis_weight(bs.pdf, em_pdf), 0.0)
+            result += dr.select(active_bs, bs_weight * le * mis_weight(bs.pdf, em_pdf), mi.Spectrum(0.0))
             return result
 
         def sample(self, scene, sampler, ray, medium=None, active=True):
             ctx = mi.BSDFContext()
             si = scene.ray_intersect(ray, active)
             valid = active & si.is_valid()
+            if scalar and not valid:
+                return mi.Spectrum(0.0), False, [0.0] * (3 * len(ELEMENTARY))
             bsdf = si.bsdf(ray)
             bs, weight = bsdf.sample(ctx, si, sampler.next_1d(valid), sampler.next_2d(valid),
                                      valid)
@@ -126,8 +138,10 @@ def register(mi) -> None:
             ray_q = si.spawn_ray(si.to_world(bs.wo))
             q = scene.ray_intersect(ray_q, ok)
             ok &= q.is_valid()
+            if scalar and not ok:
+                return mi.Spectrum(0.0), valid, [0.0] * (3 * len(ELEMENTARY))
             light = weight * self._direct_at(scene, sampler, q, ray_q, ok)
-            light = dr.select(ok & dr.all(dr.isfinite(light)), light, 0.0)
+            light = dr.select(ok & dr.all(dr.isfinite(light)), light, mi.Spectrum(0.0))
 
             # Blame: where is q for the camera?
             sensor = scene.sensors()[0]
@@ -143,16 +157,16 @@ def register(mi) -> None:
             probe.maxt = dist * (1.0 - self.tolerance)
             occluded = scene.ray_test(probe, in_frame)
             same_side = dr.dot(q.n, to_cam) * dr.dot(q.n, si.p - q.p) > 0.0
-            visible = in_frame & ~occluded & same_side
-            hidden = in_frame & ~visible
+            visible = in_frame & NOT(occluded) & same_side
+            hidden = in_frame & NOT(visible)
             near = q.t < self.radius
 
             aovs = []
             for lobe, blame, distance in ELEMENTARY:
-                m = diffuse if lobe == "diffuse" else ~diffuse
-                m = m & {"visible": visible, "hidden": hidden, "offscreen": ~in_frame}[blame]
-                m = m & (near if distance == "near" else ~near)
-                part = dr.select(m, light, 0.0)
+                m = diffuse if lobe == "diffuse" else NOT(diffuse)
+                m = m & {"visible": visible, "hidden": hidden, "offscreen": NOT(in_frame)}[blame]
+                m = m & (near if distance == "near" else NOT(near))
+                part = dr.select(m, light, mi.Spectrum(0.0))
                 aovs += [part[0], part[1], part[2]]
             return light, valid, aovs
 

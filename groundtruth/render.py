@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -24,7 +25,7 @@ from . import integrators, layers
 #: leave a relative standard error of the mean of a few per cent per pixel on lit surfaces
 #: (AO: a Bernoulli per sample, 256 spp gives a standard error <= 0.031; ``indirect1`` is the
 #: noisiest, with a delta-light shadow ray at the end of a random bounce, so it gets the most).
-DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 1024}
+DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048}
 DEFAULT_PASSES = 8
 #: AO / near-far radius for a scene that declares none (world units).
 DEFAULT_RADIUS = 0.5
@@ -103,8 +104,29 @@ def pass_seed(seed: int, k: int) -> int:
     return int.from_bytes(digest[:4], "little")
 
 
+class SlowIntegratorWarning(UserWarning):
+    """A Python integrator runs one sample at a time (scalar variant): expect it to be slow."""
+
+
 def make_integrator(mi, s: RenderSettings):
     integrators.register(mi)
+    if s.component in ("ao", "indirect1") and mi.variant().startswith("scalar"):
+        # Mitsuba logs its own warning about this to *stdout*, which would corrupt --json.
+        logger = mi.logger()
+        level = logger.log_level()
+        logger.set_log_level(mi.LogLevel.Error)
+        try:
+            integrator = _make(mi, s)
+        finally:
+            logger.set_log_level(level)
+        warnings.warn(f"{mi.variant()} runs the Python '{s.component}' integrator one sample at "
+                      "a time (measured: some 200-400x slower than llvm_ad_rgb)", SlowIntegratorWarning,
+                      stacklevel=3)
+        return integrator
+    return _make(mi, s)
+
+
+def _make(mi, s: RenderSettings):
     if s.component == "full":
         return mi.load_dict({"type": "path", "max_depth": s.params["max_depth"]})
     if s.component == "direct":

@@ -40,6 +40,7 @@ def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir,
     """Render Mitsuba references of SCENE (built-in name or XML path), cached by content."""
     from groundtruth.layers import COMPONENTS, check_component
     from groundtruth.reference import get_reference
+    from groundtruth.render import DEFAULT_PASSES
     from scenes import load
 
     components = list(COMPONENTS) if component == "all" else [check_component(component)]
@@ -55,7 +56,7 @@ def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir,
     method_params = {"radius": radius} if radius is not None else None
     summaries = []
     for comp in components:
-        with _progress(f"{loaded.name} {comp}") as progress:
+        with _progress(f"{loaded.name} {comp}", passes or DEFAULT_PASSES) as progress:
             ref = get_reference(loaded, comp, spp=spp, seed=seed, passes=passes,
                                 method_params=method_params, cache_dir=cache_dir, force=force,
                                 progress=progress)
@@ -87,8 +88,8 @@ def _line(s: dict) -> str:
 class _progress:
     """A rich progress bar over the passes, on a terminal only."""
 
-    def __init__(self, label: str):
-        self.label, self.bar, self.task = label, None, None
+    def __init__(self, label: str, total: int):
+        self.label, self.total, self.bar, self.task = label, total, None, None
 
     def __enter__(self):
         if not is_terminal():
@@ -100,7 +101,7 @@ class _progress:
                             TextColumn("{task.completed}/{task.total} passes"),
                             TimeElapsedColumn(), console=Console(stderr=True), transient=True)
         self.bar.start()
-        self.task = self.bar.add_task(self.label, total=None)
+        self.task = self.bar.add_task(self.label, total=self.total)
         return self._advance
 
     def _advance(self, done: int, total: int) -> None:

@@ -128,3 +128,30 @@ def test_two_processes_render_once(tmp_path):
     assert summaries[0]["path"] == summaries[1]["path"]
     # the hit is the render the other process made
     assert summaries[0]["render_seconds"] == pytest.approx(summaries[1]["render_seconds"])
+
+
+def test_scalar_variant_renders_the_same_expectation(corner_xml, tmp_path, reference):
+    """SSGI_VARIANT=scalar_rgb runs the Python integrators too (slowly): another noise
+    realisation (another cache key) of the same expectation."""
+    import numpy as np
+
+    from groundtruth import exr
+    from groundtruth.reference import META_FIELDS
+    from scenes import load
+
+    from .helpers import z_of_mean
+
+    r = run_ssgi("reference", str(corner_xml), "--component", "indirect1", "--res", "16",
+                 "--spp", "32", "--json", env={"SSGI_CACHE_DIR": str(tmp_path),
+                                               "SSGI_VARIANT": "scalar_rgb"})
+    assert r.returncode == 0, r.stderr
+    (s,) = _summary(r.stdout)
+    assert s["variant"] == "scalar_rgb" and "one sample at a time" in r.stderr
+    means, variances, meta = exr.read(s["path"], META_FIELDS)
+    assert meta["variant_family"] == "scalar"
+    jit = reference(load(corner_xml, resolution=(16, 16)), "indirect1", spp=32)
+    assert jit.path.name != os.path.basename(s["path"])
+    for name in ("indirect1", "indirect1.near"):
+        m = np.ones((16, 16), bool)
+        z = z_of_mean(means[name][m], jit.layer(name)[m], (variances[name] + jit.variance(name))[m])
+        assert abs(z) <= 4.0, (name, z)
