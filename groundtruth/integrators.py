@@ -119,9 +119,10 @@ def register(mi) -> None:
                 return result
             delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
             ds2 = mi.DirectionSample3f(scene, si2, si)
-            em_pdf = dr.select(delta, 0.0, scene.pdf_emitter_direction(si, ds2, active_bs & NOT(delta)))
-            le = emitter.eval(si2, active_bs)
-            result += dr.select(active_bs, bs_weight * le * mis_weight(bs.pdf, em_pdf), mi.Spectrum(0.0))
+            em_pdf = dr.select(delta, 0.0,
+                               scene.pdf_emitter_direction(si, ds2, active_bs & NOT(delta)))
+            le = emitter.eval(si2, active_bs) * mis_weight(bs.pdf, em_pdf)
+            result += dr.select(active_bs, bs_weight * le, mi.Spectrum(0.0))
             return result
 
         def sample(self, scene, sampler, ray, medium=None, active=True):

@@ -120,8 +120,8 @@ def make_integrator(mi, s: RenderSettings):
         finally:
             logger.set_log_level(level)
         warnings.warn(f"{mi.variant()} runs the Python '{s.component}' integrator one sample at "
-                      "a time (measured: some 200-400x slower than llvm_ad_rgb)", SlowIntegratorWarning,
-                      stacklevel=3)
+                      "a time (measured: some 200-400x slower than llvm_ad_rgb)",
+                      SlowIntegratorWarning, stacklevel=3)
         return integrator
     return _make(mi, s)
 

@@ -38,7 +38,8 @@ def _check_groups(value, expected, variance, mask, key, label, max_z=MAX_Z, grou
 def furnace():
     loaded = load("furnace", resolution=(RES, RES))
     hits = camera_hits(loaded, 4)
-    on_sphere = hits.valid.all(axis=2) & (np.abs(np.linalg.norm(hits.p, axis=-1) - 1) < 1e-3).all(axis=2)
+    on_unit_sphere = np.abs(np.linalg.norm(hits.p, axis=-1) - 1) < 1e-3
+    on_sphere = (hits.valid & on_unit_sphere).all(axis=2)
     return loaded, erode(on_sphere)
 
 

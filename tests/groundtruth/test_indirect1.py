@@ -75,7 +75,8 @@ def test_all_visible_when_the_camera_sees_every_second_vertex(corner):
     for blame in ("offscreen", "hidden"):
         part = ref.layer(f"indirect1.{blame}")
         m = np.ones(total.shape[:2], bool)
-        assert abs(z_of_mean(part[m], np.zeros_like(part[m]), ref.variance("indirect1")[m])) <= MAX_Z
+        zero = np.zeros_like(part[m])
+        assert abs(z_of_mean(part[m], zero, ref.variance("indirect1")[m])) <= MAX_Z
         assert part.max() <= 1e-6 * total.max(), blame
     # all diffuse surfaces: no glossy lobe
     assert ref.layer("indirect1.glossy").max() == 0
