@@ -16,8 +16,10 @@ Methods and the passes they build::
 area). Outputs (float32, top row first): ``direct``, ``composite`` (H, W, 3) always; ``ao``
 (H, W, 1) from ssao; ``indirect_diffuse`` and ``environment_visible`` (H, W, 3) from ssdo;
 ``specular_indirect`` (H, W, 3) plus SSR's own extras (``hit_mask``, ``iterations``, first
-channel, (H, W, 1)) from ssr. Settings are declared per pass (``SETTINGS``) and addressed as
-``KEY`` when the key is unique among the method's passes, else ``PASS.KEY``.
+channel, (H, W, 1)) from ssr. Settings are declared per pass (``SETTINGS``); ``KEY`` sets it in
+every built pass that declares it (so ``radius`` is SSAO's and SSDO's r together under
+``all``), ``PASS.KEY`` in that pass only. SSAO/SSDO ``radius`` defaults to the scene's
+ground-truth radius (SceneInfo.method_params) when the scene is built in.
 """
 from __future__ import annotations
 
@@ -117,8 +119,8 @@ def declared_settings(scene: SceneData, method: str) -> dict:
 
 
 def split_settings(declared: dict, overrides: dict | None) -> dict:
-    """Route flat ``KEY`` / ``PASS.KEY`` overrides to their pass; unknown or ambiguous keys are
-    errors naming the key."""
+    """Route ``KEY`` overrides to every pass that declares KEY and ``PASS.KEY`` to that pass
+    only; an unknown key is an error naming it."""
     routed = {name: {} for name in declared}
     for key, value in (overrides or {}).items():
         if "." in key:
@@ -132,10 +134,8 @@ def split_settings(declared: dict, overrides: dict | None) -> dict:
         if not owners:
             raise RendererError(f"unknown setting {key!r} for this method and scene (known: "
                                 f"{_known(declared)})")
-        if len(owners) > 1:
-            raise RendererError(f"setting {key!r} is ambiguous; use one of "
-                                f"{', '.join(f'{p}.{key}' for p in owners)}")
-        routed[owners[0]][key] = value
+        for owner in owners:  # a shared key (radius, samples, seed...) sets every pass's copy
+            routed[owner][key] = value
     return routed
 
 

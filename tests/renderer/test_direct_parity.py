@@ -1,0 +1,57 @@
+"""Direct-light parity with Mitsuba's ``direct`` component on every built-in scene.
+
+The reference is the ground truth's ``direct`` (``groundtruth.get_reference``: Mitsuba's
+``path`` with max_depth=2, box filter). The rasterizer samples pixel centres, Mitsuba
+box-filters the pixel, so the rasterizer is rendered at SS x SS the size and box-downsampled:
+silhouettes and shadow edges are then integrated over the pixel on both sides. The shadow-edge
+mask (covered pixels whose Mitsuba shadow-ray visibility differs from a neighbour's) is where
+shadow maps and shadow rays may legitimately differ; it is reported, and the bound is asserted
+both outside it and on the whole image.
+"""
+import numpy as np
+import pytest
+
+import groundtruth
+import metrics
+import mitsuba_ref as M
+from conftest import ALL_SCENES
+from renderer.pipeline import render
+
+RES, SS, SPP = 64, 4, 512
+BOUND = 0.005
+
+
+@pytest.fixture(scope="module")
+def direct_refs(loaded, gt_cache):
+    return {n: groundtruth.get_reference(loaded(n, RES), "direct", spp=SPP, cache_dir=gt_cache)
+            for n in ALL_SCENES}
+
+
+@pytest.mark.parametrize("name", ALL_SCENES)
+def test_direct_matches_mitsuba(ctx, loaded, direct_refs, name):
+    L = loaded(name, RES)
+    ref = direct_refs[name]
+    gt, var = ref.layer("direct"), ref.variance("direct")
+    out = render(L.data, "direct", width=RES * SS, height=RES * SS).outputs["direct"]
+    out = out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
+    gb = M.aov_gbuffer(L, RES, RES)
+    vis = M.shadow_visibility(L, RES, RES)
+    mask = M.shadow_edges(vis, gb) if vis.shape[-1] else np.zeros((RES, RES), bool)
+    keep = ~mask
+    # the reference's own noise is far below the bound
+    assert float(np.mean(var / (gt ** 2 + metrics.RELMSE_EPSILON))) < 0.2 * BOUND  # the reference noise alone stays 5x below the bound
+    assert metrics.relmse(gt[keep], out[keep]) <= BOUND
+    assert metrics.relmse(gt, out) <= BOUND
+    assert mask.mean() <= 0.12
+
+
+def test_spot_falloff_is_mitsubas(ctx, loaded, direct_refs):
+    """hidden-panel is lit by a spot only: the floor's falloff ring between beam_width and
+    cutoff_angle is compared on its own (pixels with 0 < E < max)."""
+    L = loaded("hidden-panel", RES)
+    ref = direct_refs["hidden-panel"].layer("direct")
+    out = render(L.data, "direct", width=RES * SS, height=RES * SS).outputs["direct"]
+    out = out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
+    ring = (ref[..., 0] > 0.02 * ref[..., 0].max()) & (ref[..., 0] < 0.6 * ref[..., 0].max())
+    assert ring.sum() > 50
+    assert metrics.relmse(ref[ring], out[ring]) <= BOUND

@@ -1,0 +1,113 @@
+"""The pipeline: which passes are built, finite outputs everywhere, bit-identical repeats,
+settings validation, timings, and ``ssgi render``."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ALL_SCENES
+from renderer.errors import RendererError
+from renderer.pipeline import Renderer, pass_names, render
+
+RES = 32
+
+
+@pytest.mark.parametrize("name", ALL_SCENES)
+def test_every_output_finite_on_every_scene(ctx, loaded, name):
+    res = render(loaded(name, RES).data, "all")
+    assert {"direct", "composite", "ao", "indirect_diffuse"} <= set(res.outputs)
+    for key, arr in res.outputs.items():
+        assert arr.dtype == np.float32 and arr.shape[:2] == (RES, RES), key
+        assert np.isfinite(arr).all(), key
+    assert (res.outputs["direct"] >= 0).all()
+
+
+def test_only_needed_passes_are_built(ctx, loaded):
+    cornell = loaded("cornell", RES).data
+    assert render(cornell, "all").passes == ["gbuffer", "shadows", "direct", "ssao", "ssdo",
+                                             "composite"]
+    # no glossy material: SSR is never built, even when asked for
+    res = render(cornell, "ssr-hiz")
+    assert "ssr" not in res.passes and "specular_indirect" not in res.outputs
+    # a constant environment casts no shadow maps
+    furnace = loaded("furnace", RES).data
+    assert render(furnace, "direct").passes == ["gbuffer", "direct", "composite"]
+    assert "shadows" not in pass_names(furnace, "all")
+    glossy = loaded("glossy-ramp", RES).data
+    assert "ssr" in pass_names(glossy, "ssr-linear")
+    assert "ssao" not in pass_names(glossy, "ssr-linear")
+
+
+def test_two_renders_are_bit_identical(ctx, loaded):
+    data = loaded("cornell", RES).data
+    a = render(data, "all", {"samples": 8})
+    b = Renderer(data).render("all", {"samples": 8}, repeats=2, warmup=1)
+    assert a.digest() == b.digest()
+    c = render(data, "all", {"samples": 8, "seed": 3})
+    assert c.digest() != a.digest()
+
+
+def test_settings_are_validated(ctx, loaded):
+    data = loaded("cornell", RES).data
+    with pytest.raises(RendererError, match="unknown setting 'nope'"):
+        render(data, "ssao", {"nope": 1})
+    res = render(data, "all", {"radius": 0.3, "samples": 4})
+    assert res.settings["ssao"]["radius"] == res.settings["ssdo"]["radius"] == 0.3
+    with pytest.raises(RendererError, match="'samples' must be in"):
+        render(data, "ssao", {"samples": 0})
+    with pytest.raises(RendererError, match="unknown method"):
+        render(data, "rtx")
+    res = render(data, "all", {"ssao.radius": 0.25, "ssdo.samples": 4})
+    assert res.settings["ssao"]["radius"] == 0.25 and res.settings["ssdo"]["radius"] == 0.5
+    assert res.settings["ssdo"]["samples"] == 4
+
+
+def test_timings_per_pass(ctx, loaded):
+    res = Renderer(loaded("cornell", RES).data).render("ssdo", repeats=3, warmup=1)
+    assert set(res.timings) == set(res.passes)
+    for t in res.timings.values():
+        assert t["repeats"] == 3 and t["wall_ms"] > 0
+    assert res.gl_info["GL_RENDERER"]
+
+
+def test_furnace_is_rho_times_l(ctx, loaded):
+    """A constant environment on a convex diffuse sphere: rho * L exactly, AO = 1, no bounce."""
+    res = render(loaded("furnace", RES).data, "all")
+    cov = res.outputs["ao"][..., 0] > 0
+    np.testing.assert_allclose(res.outputs["direct"][cov], 0.8, rtol=1e-5)
+    np.testing.assert_allclose(res.outputs["direct"][~cov], 1.0, rtol=1e-6)
+    assert np.allclose(res.outputs["indirect_diffuse"], 0.0)
+    assert np.median(res.outputs["ao"][cov]) == 1.0
+
+
+def _ssgi(*args):
+    code = "import sys; from reports.cli import main; main(sys.argv[1:])"
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_cli_render_writes_exr_and_png(tmp_path):
+    p = _ssgi("render", "cornell", "--method", "ssdo", "--res", "24", "--set", "samples=4",
+              "--out", str(tmp_path))
+    assert p.returncode == 0, p.stderr
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(tmp_path / "cornell.ssdo.exr"))
+    names = set(inp.spec().channelnames)
+    inp.close()
+    assert {"direct.R", "indirect_diffuse.G", "composite.B"} <= names
+    assert (tmp_path / "cornell.ssdo.png").stat().st_size > 0
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("render", "cornell", "--set", "bogus=1", "--res", "16"), "unknown setting 'bogus'"),
+    (("render", "cornell", "--set", "samples", "--res", "16"), "KEY=VALUE"),
+    (("render", "no-such-scene"), "unknown scene"),
+    (("render", "far-wall", "--scene-set", "nope=1", "--res", "16"), "nope"),
+])
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, needle):
+    p = _ssgi(*args, "--out", str(tmp_path))
+    assert p.returncode == 2
+    assert needle in p.stderr and len(p.stderr.strip().splitlines()) == 1

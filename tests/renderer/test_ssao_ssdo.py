@@ -1,0 +1,83 @@
+"""SSAO against the ground truth's ``ao`` and SSDO against ``indirect1.diffuse`` and
+``indirect1.diffuse.visible.near``, at the scene's radius, 64x64, references at 512 spp.
+
+Bounds: the error measured with the default settings (command in the report:
+``python -m pytest tests/renderer/test_ssao_ssdo.py``; the figures are in MEASURED) times a
+margin of 1.3, and the reference's own noise (its RMSE floor, sqrt(mean variance)) is checked to
+stay below half the bound, so a pass means the method, not the reference noise. The
+``indirect1.diffuse`` bounds are large on purpose: SSDO sees only visible senders within r, the
+rest (far field, hidden, off-screen) is the screen-space limit these figures measure.
+"""
+import numpy as np
+import pytest
+
+import groundtruth
+import metrics
+from renderer.pipeline import Renderer
+
+RES, SPP, MARGIN = 64, 512, 1.3
+# scene -> measured RMSE with the default settings (see the module docstring)
+MEASURED_AO = {"ao-corner": 0.0297, "cornell": 0.0814}
+MEASURED_SSDO = {  # (rmse vs indirect1.diffuse, rmse vs .visible.near, relmse vs .visible.near)
+    "cornell": (0.1091, 0.0076, 0.0046),
+    "corner-bleed": (0.0448, 0.0055, 0.0022),
+    "far-wall": (0.0313, 0.0048, 0.0018),
+}
+
+
+@pytest.fixture(scope="module")
+def renders(ctx, loaded):
+    out = {}
+    for name in set(MEASURED_AO) | set(MEASURED_SSDO):
+        r = Renderer(loaded(name, RES).data)
+        out[name] = (r, r.render("all"))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(MEASURED_AO))
+def test_ssao_against_ground_truth_ao(loaded, gt_cache, renders, name):
+    ref = groundtruth.get_reference(loaded(name, RES), "ao", spp=SPP, cache_dir=gt_cache)
+    gt, var = ref.layer("ao")[..., :1], ref.variance("ao")[..., :1]
+    ao = renders[name][1].outputs["ao"]
+    assert ao.shape == (RES, RES, 1)
+    bound = MEASURED_AO[name] * MARGIN
+    assert np.sqrt(var.mean()) < 0.5 * bound
+    assert metrics.rmse(gt, ao) <= bound
+    # the radius is the scene's ground-truth radius
+    assert renders[name][1].settings["ssao"]["radius"] == 0.5
+
+
+@pytest.mark.parametrize("name", sorted(MEASURED_SSDO))
+def test_ssdo_against_indirect1(loaded, gt_cache, renders, name):
+    ref = groundtruth.get_reference(loaded(name, RES), "indirect1", spp=SPP, cache_dir=gt_cache)
+    out = renders[name][1].outputs["indirect_diffuse"]
+    full_rmse, near_rmse, near_relmse = (m * MARGIN for m in MEASURED_SSDO[name])
+    g, v = ref.layer("indirect1.diffuse"), ref.variance("indirect1.diffuse")
+    assert np.sqrt(v.mean()) < 0.5 * full_rmse
+    assert metrics.rmse(g, out) <= full_rmse
+    g, v = ref.layer("indirect1.diffuse.visible.near"), ref.variance("indirect1.diffuse.visible.near")
+    assert np.sqrt(v.mean()) < 0.5 * near_rmse
+    assert metrics.rmse(g, out) <= near_rmse
+    assert metrics.relmse(g, out) <= near_relmse
+    # SSDO's energy is that of the visible near-field part, not of the whole bounce
+    assert 0.6 < out.mean() / g.mean() < 1.4
+
+
+def test_cornell_floor_bleeds_green(loaded, gt_cache, renders):
+    """Floor pixels next to the green wall (x > 0.75, y ~ 0) receive green-dominant indirect
+    light, in SSDO and in the ground truth."""
+    r, res = renders["cornell"]
+    cam = r.camera
+    pos = r.frame().read("position")
+    inv = np.linalg.inv(cam.view_matrix())
+    world = pos[..., :3] @ inv[:3, :3].T + inv[:3, 3]
+    floor = (r.frame().read("normal")[..., 3] > 0.5) & (np.abs(world[..., 1]) < 1e-3) \
+        & (world[..., 0] > 0.75)
+    assert floor.sum() >= 10
+    ref = groundtruth.get_reference(loaded("cornell", RES), "indirect1", spp=SPP,
+                                    cache_dir=gt_cache)
+    for img in (res.outputs["indirect_diffuse"], ref.layer("indirect1.diffuse")):
+        mean = img[floor].mean(axis=0)
+        assert mean[1] > 1.05 * mean[0] and mean[1] > 1.05 * mean[2], mean  # green-dominant
+    # and SSAO does not: it only darkens
+    assert res.outputs["ao"].shape[-1] == 1
