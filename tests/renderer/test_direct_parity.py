@@ -55,3 +55,26 @@ def test_spot_falloff_is_mitsubas(ctx, loaded, direct_refs):
     ring = (ref[..., 0] > 0.02 * ref[..., 0].max()) & (ref[..., 0] < 0.6 * ref[..., 0].max())
     assert ring.sum() > 50
     assert metrics.relmse(ref[ring], out[ring]) <= BOUND
+
+
+AREA_SCENE = __import__("pathlib").Path(__file__).parent / "scenes" / "cornell-area.xml"
+# relMSE measured against a 1024-spp reference, whole image, no mask
+MEASURED_AREA = {4: 0.00335, 16: 0.00174, 64: 0.00102}
+
+
+def test_area_light_as_shadowed_point_samples(ctx, gt_cache):
+    """The Cornell box lit by a small area light (a test scene): the area emitter becomes
+    ``area_samples`` shadowed point samples; the error falls with the sample count and stays
+    within 1.3x the measured figure."""
+    import scenes
+
+    L = scenes.load(AREA_SCENE, resolution=(RES, RES))
+    ref = groundtruth.get_reference(L, "direct", spp=1024, cache_dir=gt_cache)
+    gt = ref.layer("direct")
+    errs = {}
+    for n in (4, 16):
+        out = render(L.data, "direct", {"area_samples": n}, width=RES * SS,
+                     height=RES * SS).outputs["direct"]
+        errs[n] = metrics.relmse(gt, out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3)))
+        assert errs[n] <= 1.3 * MEASURED_AREA[n]
+    assert errs[16] < errs[4]
