@@ -6,6 +6,6 @@ the two tracers (wall time, reported and never asserted).
 """
 from .pass_ import SETTINGS, SSRPass
 from .rays import TRACERS, RayTracer, trace_rays
-from .stats import fetch_stats
+from .stats import benchmark, fetch_stats
 
-__all__ = ["SETTINGS", "SSRPass", "TRACERS", "RayTracer", "trace_rays", "fetch_stats"]
+__all__ = ["SETTINGS", "SSRPass", "TRACERS", "RayTracer", "trace_rays", "fetch_stats", "benchmark"]

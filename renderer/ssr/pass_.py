@@ -53,19 +53,21 @@ class SSRPass:
     SETTINGS = SETTINGS
 
     def __init__(self, ctx, width: int, height: int, tracer: str = "hiz",
-                 settings: dict | None = None):
+                 settings: dict | None = None, *, debug: bool = False):
         if tracer not in TRACERS:
             raise RendererError(f"SSR tracer must be one of {', '.join(TRACERS)}; got {tracer!r}")
         self.ctx, self.width, self.height, self.tracer = ctx, int(width), int(height), tracer
         self.settings = resolve(SETTINGS, settings)
         self.hiz = HiZ(ctx, width, height)
         defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
-                **ray_defines()}
+                **ray_defines(), "SSR_TRACER": TRACERS[tracer],
+                "SSR_DEBUG": bool(debug)}
         self.shader = compute(ctx, HERE, "ssr.comp", defs)
         self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
                         "iterations": self._tex(1)}
-        # Debug, not an output: the first ray's hit pixel (x, y, hit flag) per pixel.
-        self.first_hit = self._tex(4)
+        # debug=True: the first traced ray's hit pixel (x, y, hit flag) per pixel, not an output.
+        self.debug = bool(debug)
+        self.first_hit = self._tex(4) if debug else None
 
     def _tex(self, components: int):
         t = self.ctx.texture((self.width, self.height), components, dtype="f4")
@@ -83,7 +85,7 @@ class SSRPass:
             "u_near": float(camera.near),
             # footprint of one pixel at depth 1: 2 tan(fov_y / 2) / height
             "u_footprint": float(2.0 / (proj[1, 1] * self.height)),
-            "u_tracer": TRACERS[self.tracer], "u_rays": int(s["rays"]),
+            "u_rays": int(s["rays"]),
             "u_max_distance": float(s["max_distance"]),
             "u_start_offset": float(s["start_offset"]), "u_stride": int(s["stride"]),
             "u_jitter": float(s["jitter"]), "u_max_steps": int(s["max_steps"]),
@@ -116,7 +118,8 @@ class SSRPass:
             self.outputs["specular_indirect"].bind_to_image(0, read=False, write=True)
             self.outputs["hit_mask"].bind_to_image(1, read=False, write=True)
             self.outputs["iterations"].bind_to_image(2, read=False, write=True)
-            self.first_hit.bind_to_image(3, read=False, write=True)
+            if self.debug:
+                self.first_hit.bind_to_image(3, read=False, write=True)
             groups = (math.ceil(self.width / LOCAL_SIZE), math.ceil(self.height / LOCAL_SIZE))
             self.shader.run(*groups)
             self.ctx.memory_barrier()
@@ -127,4 +130,5 @@ class SSRPass:
         self.hiz.release()
         self.shader.release()
         for t in (*self.outputs.values(), self.first_hit):
-            t.release()
+            if t is not None:
+                t.release()

@@ -24,7 +24,6 @@ uniform float u_max_hit;       // depths beyond this are background: never hit
 uniform mat4 u_proj;
 uniform float u_near;
 uniform float u_footprint;     // view-space size of one pixel at unit depth
-uniform int u_tracer;
 uniform int u_rays;
 uniform float u_max_distance;
 uniform float u_start_offset;  // in pixel footprints at the origin's depth
@@ -89,8 +88,11 @@ void main() {
             vec3 dir = B * wi_l;
             SRay r;
             if (!view_ray(origin, dir, u_max_distance, r)) continue;
-            Hit h = u_tracer == TRACER_HIZ ? trace_hiz(r, u_start_level, u_max_iterations)
-                                           : trace_linear(r, u_stride, jitter, u_max_steps);
+#if SSR_TRACER == TRACER_HIZ
+            Hit h = trace_hiz(r, u_start_level, u_max_iterations);
+#else
+            Hit h = trace_linear(r, u_stride, jitter, u_max_steps);
+#endif
             if (traced == 0.0) first = vec4(vec2(h.cell), h.hit ? 1.0 : 0.0, 0.0);
             traced += 1.0;
             fetches += float(h.fetches);
@@ -111,5 +113,7 @@ void main() {
     imageStore(o_specular, px, vec4(sum, 1.0));
     imageStore(o_hit, px, vec4(hits));
     imageStore(o_iterations, px, vec4(fetches));
+#if SSR_DEBUG
     imageStore(o_first_hit, px, first);
+#endif
 }

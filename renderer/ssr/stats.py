@@ -69,3 +69,54 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
     finally:
         rt.hiz.release()
         rt.shader.release()
+
+
+def benchmark(width: int = 1024, height: int = 1024, scene: str = "mirror-floor", *,
+              repeats: int = 5, warmup: int = 1, settings: dict | None = None,
+              tracers=("hiz", "linear"), ctx=None) -> dict:
+    """Wall time of the SSR pass with each tracer on one G-buffer of ``scene``.
+
+    Both tracers run on the same frame in the same process, interleaved repeat by repeat;
+    each sample is bracketed by ``ctx.finish()`` (PassTimer); the median of ``repeats`` after
+    ``warmup`` is reported. Returns ``{tracer: {"hiz_ms", "trace_ms", "total_ms", "fetches",
+    "fetches_per_ray", "hit_rate"}, "speedup": linear total / hiz total, "gl": renderer string,
+    ...}``. A benchmark, never a test: numbers depend on the machine.
+    """
+    from ..context import info
+    from ..timing import PassTimer
+    from .frames import read, scene_frame
+    from .pass_ import SSRPass
+
+    ctx = ctx or get_context()
+    renderer, frame = scene_frame(scene, width, height)
+    passes = {t: SSRPass(ctx, width, height, tracer=t, settings=settings) for t in tracers}
+    timers = {t: PassTimer(ctx) for t in tracers}
+    samples = {t: [] for t in tracers}
+    outs = {}
+    for i in range(warmup + repeats):
+        for t in tracers:
+            timers[t].enabled = i >= warmup
+            t0 = time.perf_counter()
+            outs[t] = passes[t].run(frame, renderer.camera, renderer.material_buffer, timers[t])
+            ctx.finish()
+            if i >= warmup:
+                samples[t].append((time.perf_counter() - t0) * 1e3)
+    result = {"scene": scene, "size": [width, height], "repeats": repeats, "warmup": warmup,
+              "gl": info().get("GL_RENDERER")}
+    for t in tracers:
+        med = timers[t].medians()
+        it = read(outs[t]["iterations"], width, height)
+        glossy = (frame.read("material")[..., 1].round().astype(int) & 2) > 0
+        traced = glossy & (frame.read("normal")[..., 3] > 0.5)
+        result[t] = {"hiz_ms": med["hiz"]["wall_ms"], "trace_ms": med[f"ssr-{t}"]["wall_ms"],
+                     "total_ms": statistics.median(samples[t]),
+                     "fetches": int(it.sum()),
+                     "fetches_per_pixel": float(it[traced].mean()) if traced.any() else 0.0,
+                     "hit_rate": float(read(outs[t]["hit_mask"], width, height)[traced].mean())
+                     if traced.any() else 0.0}
+        passes[t].release()
+    if "hiz" in result and "linear" in result:
+        result["speedup"] = result["linear"]["total_ms"] / max(result["hiz"]["total_ms"], 1e-9)
+        result["trace_speedup"] = (result["linear"]["trace_ms"]
+                                   / max(result["hiz"]["trace_ms"], 1e-9))
+    return result

@@ -107,14 +107,17 @@ Hit trace_linear(SRay r, int stride, float jitter01, int max_steps) {
     ivec2 c; float t;
     if (!first_cell(r, c, t)) return h;
     if (stride <= 1) {
+        float za = ray_depth(r, t);
         for (int i = 0; i < max_steps; i++) {
             if (!on_screen(c)) return h;
             float tx = tb_x(r, next_line(c.x, r.s.x, 0)), ty = tb_y(r, next_line(c.y, r.s.y, 0));
             float te = min(tx, ty), tc = min(te, r.t_end);
             float d = texelFetch(u_hiz, c, 0).r; h.fetches++;
-            if (occludes(ray_depth(r, t), ray_depth(r, tc), d)) { h.hit = true; h.cell = c; return h; }
+            float zb = ray_depth(r, tc);
+            if (occludes(za, zb, d)) { h.hit = true; h.cell = c; return h; }
             if (te >= r.t_end) return h;
             t = te;
+            za = zb;
             if (tx < ty) c.x += r.s.x; else c.y += r.s.y;
         }
         return h;
@@ -142,6 +145,7 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
     if (!first_cell(r, c, t)) return h;
     ivec2 c0 = ivec2(floor(r.o));
     int level = clamp(start_level, 0, u_top);
+    float za = ray_depth(r, t);  // ray depth at t, carried along (same value as recomputing)
     for (int i = 0; i < max_iterations; i++) {
         if (!on_screen(c)) return h;
         ivec2 cl = c >> level;
@@ -149,16 +153,23 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
         float tx = tb_x(r, bx), ty = tb_y(r, by);
         float te = min(tx, ty), tc = min(te, r.t_end);
         float d = texelFetch(u_hiz, cl, level).r; h.fetches++;
-        float za = ray_depth(r, t), zb = ray_depth(r, tc);
+        float zb = ray_depth(r, tc);
+        int climb = 1;
         if (max(za, zb) >= d) {
             if (level > 0) { level--; continue; }
             if (occludes(za, zb, d)) { h.hit = true; h.cell = c; return h; }
+            // Passing behind a sample: the coarser cells hold the same occluder, so climbing
+            // would only descend again. Stay at level 0 (any schedule finds the same hit).
+            climb = 0;
         }
         if (te >= r.t_end) return h;
-        if (tx < ty) { c.x = r.s.x > 0 ? bx : bx - 1; c.y = cell_y_at(r, tx, c0.y, true); }
+        if (level == 0) {  // plain DDA step, as the march
+            if (tx < ty) c.x += r.s.x; else c.y += r.s.y;
+        } else if (tx < ty) { c.x = r.s.x > 0 ? bx : bx - 1; c.y = cell_y_at(r, tx, c0.y, true); }
         else { c.y = r.s.y > 0 ? by : by - 1; c.x = cell_x_at(r, ty, c0.x, false); }
         t = te;
-        level = min(level + 1, u_top);
+        za = zb;
+        level = min(level + climb, u_top);
     }
     return h;
 }

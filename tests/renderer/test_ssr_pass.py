@@ -28,7 +28,7 @@ def ctx():
 
 def run_pass(ctx, scene, w, h, tracer="hiz", **settings):
     renderer, frame = scene_frame(scene, w, h)
-    p = SSRPass(ctx, w, h, tracer=tracer, settings=settings)
+    p = SSRPass(ctx, w, h, tracer=tracer, settings=settings, debug=True)
     outs = p.run(frame, renderer.camera, renderer.material_buffer, PassTimer(ctx))
     arrays = {k: read(t, w, h) for k, t in outs.items()}
     arrays["first_hit"] = read(p.first_hit, w, h)
