@@ -57,7 +57,7 @@ def test_spot_falloff_is_mitsubas(ctx, loaded, direct_refs):
     assert metrics.relmse(ref[ring], out[ring]) <= BOUND
 
 
-AREA_SCENE = __import__("pathlib").Path(__file__).parent / "scenes" / "cornell-area.xml"
+AREA_SCENE = __import__("pathlib").Path(__file__).parent / "xml" / "cornell-area.xml"
 # relMSE measured against a 1024-spp reference, whole image, no mask
 MEASURED_AREA = {4: 0.00335, 16: 0.00174, 64: 0.00102}
 
