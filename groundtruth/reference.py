@@ -32,6 +32,11 @@ class Reference:
     _variances: dict = field(repr=False)
     load_seconds: float = 0.0
 
+    def __post_init__(self):
+        for table in (self._means, self._variances):
+            for image in table.values():
+                image.flags.writeable = False  # shared by every caller: copy to modify
+
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(self._means)

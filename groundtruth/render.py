@@ -20,11 +20,14 @@ from scenes.errors import InputError
 
 from . import integrators, layers
 
-#: Samples per pixel by default, per component. Measured on this project's 2-core CI machine
-#: (llvm_ad_rgb) at the scenes' default 256x256: these render in seconds to a minute each and
-#: leave a relative standard error of the mean of a few per cent per pixel on lit surfaces
-#: (AO: a Bernoulli per sample, 256 spp gives a standard error <= 0.031; ``indirect1`` is the
-#: noisiest, with a delta-light shadow ray at the end of a random bounce, so it gets the most).
+#: Samples per pixel by default, per component, measured on the 2-core development machine
+#: (llvm_ad_rgb) at the scenes' default 256x256. Render times: full 512 spp 3-8 s, direct 256
+#: spp 1-2 s, ao 256 spp 0.5-1.4 s, indirect1 1024 spp 7-17 s (cornell slowest), so 2048 spp
+#: is 15-35 s. Median per-pixel relative standard error of the mean on lit pixels: full ~3-8 %,
+#: direct <= 5 %, ao <= 2.3 % (a Bernoulli per sample: the standard error is at most
+#: 0.5/sqrt(256) = 0.031), indirect1 ~2-3 % on mirror-floor and ~9-12 % on cornell and
+#: glossy-ramp at 2048 spp (a point light near the ceiling makes the one-bounce integrand
+#: heavy-tailed: halving that needs 4x the samples). Cached, so the cost is paid once.
 DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048}
 DEFAULT_PASSES = 8
 #: AO / near-far radius for a scene that declares none (world units).
@@ -32,6 +35,8 @@ DEFAULT_RADIUS = 0.5
 MAX_SPP = 1 << 20
 #: Lanes of one JIT wavefront (pixels x samples of one pass); Dr.Jit's limit is 2**32.
 MAX_PASS_SAMPLES = 1 << 31
+#: Host memory the per-layer statistics may take (float64 mean and M2 plus float32 outputs).
+MAX_STATISTICS_BYTES = 8 << 30
 
 
 @dataclass(frozen=True)
@@ -65,6 +70,11 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     if w * h * per_pass > MAX_PASS_SAMPLES:
         raise InputError(f"{w}x{h} pixels x {per_pass} spp per pass exceeds {MAX_PASS_SAMPLES} "
                          "samples per pass; lower --spp or the resolution")
+    need = w * h * 3 * len(layers.layer_names(component)) * (8 + 8 + 4 + 4)
+    if need > MAX_STATISTICS_BYTES:
+        raise InputError(f"{component} at {w}x{h} needs {need / 2**30:.1f} GiB for its layer "
+                         f"statistics (limit {MAX_STATISTICS_BYTES / 2**30:.0f} GiB); "
+                         "lower the resolution")
     return RenderSettings(component, per_pass * passes, passes, seed,
                           component_params(loaded, component, method_params, max_depth))
 

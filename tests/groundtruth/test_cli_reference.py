@@ -59,6 +59,8 @@ def _bad(result, *fragments):
     (["--res", "0"], "resolution must be between 1 and 16384"),
     (["--res", "100000x64"], "resolution must be between 1 and 16384"),
     (["--passes", "1"], "passes must be a whole number in 2..1024"),
+    (["--res", "16384", "--component", "indirect1", "--spp", "8"], "GiB for its layer statistics"),
+    (["--res", "16384", "--spp", "4096"], "samples per pass"),
     (["--radius", "0"], "--radius must be > 0"),
     (["--set", "nope=1"], "no scene parameter 'nope'"),
 ])
@@ -86,17 +88,24 @@ def _wait_for(pattern_dir, glob, timeout=60.0):
     raise AssertionError(f"nothing matched {glob} in {pattern_dir} within {timeout} s")
 
 
-#: A render that takes a few seconds here: long enough to be killed in the middle.
-SLOW = ("cornell", "--component", "full", "--res", "96", "--spp", "2048", "--json")
+def _slow_args():
+    """A render of a few seconds on this machine's CPUs (much more work on a GPU)."""
+    from scenes.mitsuba_variant import choose_variant
+
+    if choose_variant().startswith("cuda"):
+        return ("cornell", "--component", "full", "--res", "512", "--spp", "16384",
+                "--passes", "128", "--json")
+    return ("cornell", "--component", "full", "--res", "96", "--spp", "2048", "--json")
 
 
 def test_sigkill_mid_render_leaves_no_entry(tmp_path):
     env = {"SSGI_CACHE_DIR": str(tmp_path)}
     refs = tmp_path / "references"
-    proc = popen_ssgi("reference", *SLOW, env=env)
+    slow = _slow_args()
+    proc = popen_ssgi("reference", *slow, env=env)
     try:
         lock, = _wait_for(refs, "*.lock")  # taken just before rendering starts
-        time.sleep(1.0)
+        time.sleep(0.3)
         assert proc.poll() is None, "the render finished before it could be killed"
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
@@ -108,7 +117,7 @@ def test_sigkill_mid_render_leaves_no_entry(tmp_path):
     # A temporary left by a killed writer (if it got that far) is never an entry, and the
     # next holder of the key's lock removes it.
     (refs / f".tmp-{key}-{proc.pid}-00000000.exr").write_bytes(b"partial")
-    rerun = run_ssgi("reference", *SLOW, env=env)
+    rerun = run_ssgi("reference", *slow, env=env)
     assert rerun.returncode == 0, rerun.stderr
     (s,) = _summary(rerun.stdout)
     assert s["cache"] == "miss" and s["path"] == str(refs / f"{key}.exr")
