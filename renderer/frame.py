@@ -9,7 +9,7 @@ texture is the image's bottom row (GL convention); `Frame.read` flips to top-fir
   normal    xyz: view-space unit shading normal (normal map applied, turned towards the
                  viewer for two-sided materials)  w: coverage (1 geometry, 0 background)
   albedo    rgb: diffuse reflectance (textures evaluated; 0 for conductors)
-            w: material index into the material table (renderer/materials.py)
+            w: material index into the material table (renderer/materials.py); -1 background
   material  x: GGX alpha at this pixel (textures evaluated; 0 for smooth plugins)
             y: lobes (LOBE_DIFFUSE | LOBE_GLOSSY bits)  z: 1 if the surface is seen from its
             back side, 0 otherwise   w: unused
@@ -18,6 +18,9 @@ texture is the image's bottom row (GL convention); `Frame.read` flips to top-fir
             component computes                    w: 1
   direct_diffuse  rgb: the view-independent diffuse part of `direct` (rho / pi * E): what a
             pixel sends to its neighbours in SSDO and SSR
+  environment     rgb: the constant environment's term inside `direct` (unshadowed cosine
+            integral; 0 without an environment emitter); methods that estimate its visibility
+            (SSAO, SSDO) replace it in the composite
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 GBUFFER_TEXTURES = ("position", "normal", "albedo", "material", "emission")
-LIGHTING_TEXTURES = ("direct", "direct_diffuse")
+LIGHTING_TEXTURES = ("direct", "direct_diffuse", "environment")
 LOBE_DIFFUSE = 1
 LOBE_GLOSSY = 2
 # Background depth: beyond the far plane so no sample ever treats it as an occluder, but finite

@@ -173,7 +173,7 @@ class Renderer:
     def frame(self) -> Frame:
         if self._frame is None:
             f = Frame(self.width, self.height)
-            for name in GBUFFER_TEXTURES + LIGHTING_TEXTURES + ("environment",):
+            for name in GBUFFER_TEXTURES + LIGHTING_TEXTURES:
                 f.textures[name] = self._texture(name)
             self.depth = self.ctx.depth_renderbuffer((self.width, self.height))
             self._fbos["gbuffer"] = self.ctx.framebuffer(
