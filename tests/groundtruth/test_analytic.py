@@ -64,6 +64,13 @@ def test_furnace_ao_is_one(reference, furnace):
     assert np.all(ao[erode(~hits.valid.any(axis=2))] == 0.0)  # background pixels are 0
 
 
+def test_furnace_has_no_indirect_light(reference, furnace):
+    # Every bounce off a convex sphere escapes to the environment: that is direct light.
+    loaded, _ = furnace
+    ref = reference(loaded, "indirect1", spp=16)
+    assert all(np.all(ref.layer(n) == 0) for n in ref.names)
+
+
 def ao_closed_form(h, r):
     a = np.minimum(np.asarray(h, dtype=np.float64) / r, 1.0)
     return 1.0 - (np.arccos(a) - a * np.sqrt(1.0 - a * a)) / np.pi

@@ -84,9 +84,18 @@ def test_all_visible_when_the_camera_sees_every_second_vertex(corner):
     assert ref.layer("indirect1.near").sum() > 0 and ref.layer("indirect1.far").sum() > 0
 
 
-def test_indirect1_is_path3_minus_path2(reference, corner):
-    """In expectation indirect1 = path(max_depth=3) - path(max_depth=2), the latter = direct."""
-    loaded, ind = corner
+@pytest.mark.parametrize("scene", ["corner", "glossy-ramp", "normal-mapped"])
+def test_indirect1_is_path3_minus_path2(reference, corner, scene):
+    """In expectation indirect1 = path(max_depth=3) - path(max_depth=2), the latter = direct.
+
+    The corner is all diffuse; glossy-ramp has rough conductors with a roughness texture and
+    normal-mapped a bump-mapped near-smooth metal: the glossy lobes and MIS at q count too.
+    """
+    if scene == "corner":
+        loaded, ind = corner
+    else:
+        loaded = load(scene, resolution=(32, 32))
+        ind = reference(loaded, "indirect1", spp=256)
     full3 = reference(loaded, "full", spp=256, seed=11, max_depth=3)
     direct = reference(loaded, "direct", spp=256, seed=12)
     assert full3.meta["method_params"] == {"max_depth": 3}
@@ -102,6 +111,8 @@ def test_indirect1_is_path3_minus_path2(reference, corner):
         zs.append(z_of_mean(flat[0][g], flat[1][g], flat[2][g]))
     print("indirect1 vs path3 - path2, z per row group:", np.round(zs, 2))
     assert max(abs(z) for z in zs) <= MAX_Z, zs
+    if scene != "corner":
+        assert ind.layer("indirect1.glossy").sum() > 0.1 * ind.layer("indirect1").sum()
 
 
 def _mirror_geometry(loaded):
