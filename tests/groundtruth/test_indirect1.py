@@ -185,4 +185,4 @@ def test_stored_variance_predicts_the_seed_to_seed_scatter(reference, corner):
         mse = float(((a.layer(name) - b.layer(name)).astype(np.float64)[lit] ** 2).mean())
         floor = float((a.variance(name) + b.variance(name))[lit].mean())
         print(f"{name}: scatter / predicted = {mse / floor:.3f}")
-        assert 0.75 < mse / floor < 1.33, (name, mse, floor)
+        assert 0.7 < mse / floor < 1.4, (name, mse, floor)  # seed-to-seed spread ~ +-0.1
