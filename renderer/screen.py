@@ -15,11 +15,12 @@ def common_settings() -> tuple[Setting, ...]:
         Setting("radius", 0.5, float, lo=1e-6, doc="world-space sampling radius r (default: the "
                 "scene's ground-truth radius, SceneInfo.method_params['radius'])"),
         Setting("samples", 32, int, lo=1, hi=MAX_SAMPLES, doc="hemisphere directions per pixel"),
-        Setting("steps", 4, int, lo=1, hi=64, doc="march steps per direction within r"),
+        Setting("steps", 8, int, lo=1, hi=64, doc="march steps per direction within r"),
         Setting("thickness", 1.0, float, lo=1e-6, doc="assumed occluder thickness, units of r"),
         Setting("bias", 1e-3, float, lo=0.0, hi=0.5, doc="behind-surface tolerance, "
                 "relative to depth"),
         Setting("seed", 0, int, lo=0, hi=2**31 - 1, doc="seed of the sample pattern"),
+        Setting("blur", 1, int, lo=0, hi=8, doc="edge-aware blur radius in pixels (0: off)"),
     )
 
 

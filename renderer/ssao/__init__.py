@@ -4,7 +4,8 @@ against the surface seen at the sample's pixel (its tangent plane, within a thic
 ``ao``: the fraction of unoccluded directions, the estimator of the ground truth's ``ao``
 component (the cosine-weighted fraction of directions with no hit within r) at the same r.
 Background pixels are 0 like the ground truth. Deterministic: the sample sequence and the
-per-pixel rotations come from ``seed``.
+per-pixel rotations come from ``seed``. An edge-aware blur (``blur`` pixels, renderer/denoise)
+averages neighbouring pixels' independent rotations on the same surface.
 """
 from __future__ import annotations
 
@@ -28,6 +29,8 @@ class SSAOPass:
         self.out = ctx.texture((width, height), 4, dtype="f4")
         self.out.filter = (ctx.NEAREST, ctx.NEAREST)
         self.fbo = ctx.framebuffer([self.out])
+        from ..denoise import Blur
+        self.blur = Blur(ctx, width, height, 1)
 
     def run(self, frame, camera):
         prog = self.program
@@ -38,4 +41,6 @@ class SSAOPass:
         screen.set_uniforms(prog, camera, self.width, self.height, self.settings)
         self.vao.render(vertices=3)
         check_debug(self.ctx, "ssao pass")
+        if self.settings["blur"] > 0:
+            return self.blur.run(frame, [self.out], self.settings["blur"])[0]
         return self.out

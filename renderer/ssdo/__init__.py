@@ -48,6 +48,8 @@ class SSDOPass:
         self.indirect = ctx.texture((width, height), 4, dtype="f4")
         self.environment = ctx.texture((width, height), 4, dtype="f4")
         self.fbo = ctx.framebuffer([self.indirect, self.environment])
+        from ..denoise import Blur
+        self.blur = Blur(ctx, width, height, 2)
 
     def run(self, frame, camera, scene, material_buffer=None):
         prog = self.program
@@ -67,4 +69,7 @@ class SSDOPass:
         prog["u_min_distance"] = float(self.settings["min_distance"])
         self.vao.render(vertices=3)
         check_debug(self.ctx, "ssdo pass")
-        return {"indirect_diffuse": self.indirect, "environment_visible": self.environment}
+        ind, env = self.indirect, self.environment
+        if self.settings["blur"] > 0:
+            ind, env = self.blur.run(frame, [ind, env], self.settings["blur"])
+        return {"indirect_diffuse": ind, "environment_visible": env}

@@ -2,7 +2,7 @@
 ``indirect1.diffuse.visible.near``, at the scene's radius, 64x64, references at 512 spp.
 
 Bounds: the error measured with the default settings (command in the report:
-``python -m pytest tests/renderer/test_ssao_ssdo.py``; the figures are in MEASURED) times a
+``python tests/renderer/measure_parity.py``; the figures are in MEASURED_*) times a
 margin of 1.3, and the reference's own noise (its RMSE floor, sqrt(mean variance)) is checked to
 stay below half the bound, so a pass means the method, not the reference noise. The
 ``indirect1.diffuse`` bounds are large on purpose: SSDO sees only visible senders within r, the
@@ -17,11 +17,11 @@ from renderer.pipeline import Renderer
 
 RES, SPP, MARGIN = 64, 512, 1.3
 # scene -> measured RMSE with the default settings (see the module docstring)
-MEASURED_AO = {"ao-corner": 0.0297, "cornell": 0.0814}
+MEASURED_AO = {"ao-corner": 0.0214, "cornell": 0.0667}
 MEASURED_SSDO = {  # (rmse vs indirect1.diffuse, rmse vs .visible.near, relmse vs .visible.near)
-    "cornell": (0.1091, 0.0076, 0.0046),
-    "corner-bleed": (0.0448, 0.0055, 0.0022),
-    "far-wall": (0.0313, 0.0048, 0.0018),
+    "cornell": (0.1085, 0.0048, 0.0020),
+    "corner-bleed": (0.0437, 0.0034, 0.0007),
+    "far-wall": (0.0305, 0.0038, 0.0010),
 }
 
 
