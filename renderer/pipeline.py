@@ -70,6 +70,14 @@ class RenderResult:
         return h.hexdigest()
 
 
+def check_finite(arrays: dict, method: str = "") -> None:
+    """Raise :class:`NonFiniteError` naming the first array holding NaN or Inf."""
+    for name, arr in arrays.items():
+        bad = int((~np.isfinite(arr)).sum())
+        if bad:
+            raise NonFiniteError(f"{name!r} of method {method!r} has {bad} non-finite values")
+
+
 def _check_method(method: str) -> None:
     if method not in METHODS:
         raise RendererError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
@@ -239,12 +247,9 @@ class Renderer:
             outputs = self._run_once(names, resolved, frame, timer, ssr, method)
         debug = ctxmod.debug_enabled()
         arrays = {name: self._read(tex, name) for name, tex in outputs.items()}
-        if debug:
-            for name, arr in arrays.items():
-                bad = int((~np.isfinite(arr)).sum())
-                if bad:
-                    raise NonFiniteError(f"output {name!r} of method {method!r} has {bad} "
-                                         "non-finite values")
+        if debug:  # every texture a pass wrote, not only the outputs
+            check_finite({**{f"frame.{k}": frame.read(k) for k in frame.textures}, **arrays},
+                         method)
         return RenderResult(outputs=arrays, timings=timer.medians(), passes=names,
                             settings=resolved, gl_info=ctxmod.info(), method=method,
                             size=(self.width, self.height))

@@ -23,6 +23,20 @@ def test_every_output_finite_on_every_scene(ctx, loaded, name):
     assert (res.outputs["direct"] >= 0).all()
 
 
+def test_non_finite_texture_is_refused(ctx, loaded):
+    from renderer.errors import NonFiniteError
+    from renderer.pipeline import check_finite
+
+    r = Renderer(loaded("cornell", RES).data)
+    r.render("direct")
+    tex = r.frame().textures["direct"]
+    data = np.zeros((RES, RES, 4), np.float32)
+    data[3, 5, 1] = np.nan
+    tex.write(data.tobytes())
+    with pytest.raises(NonFiniteError, match="frame.direct"):
+        check_finite({"frame.direct": r.frame().read("direct")}, "direct")
+
+
 def test_only_needed_passes_are_built(ctx, loaded):
     cornell = loaded("cornell", RES).data
     assert render(cornell, "all").passes == ["gbuffer", "shadows", "direct", "ssao", "ssdo",
