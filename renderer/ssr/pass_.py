@@ -22,7 +22,7 @@ HIT_DEPTH_SCALE = 0.5 * (1.0 + _frame.BACKGROUND_DEPTH_SCALE)
 
 SETTINGS = declare(
     Setting("rays", 4, int, lo=1, hi=1024, doc="GGX rays per pixel (mirror pixels trace one)"),
-    Setting("thickness", 0.2, float, lo=0.0,
+    Setting("thickness", 0.05, float, lo=0.0,
             doc="a depth sample d occludes the ray over [d, d + thickness] (scene units)"),
     Setting("infinite_thickness", False, bool, doc="every sample occludes all depths behind it"),
     Setting("max_distance", 100.0, float, lo=1e-6, doc="longest ray, view-space units"),
