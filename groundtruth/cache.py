@@ -28,7 +28,7 @@ from pathlib import Path
 from scenes.errors import InputError
 
 #: Bump when the file layout, the metadata or an integrator's estimator changes.
-CACHE_FORMAT_VERSION = 1
+CACHE_FORMAT_VERSION = 2
 ENV_VAR = "SSGI_CACHE_DIR"
 
 

@@ -24,7 +24,8 @@ variant is set.
       nearer than ``near_clip`` or beyond ``far_clip``), by the sensor's own projection
       (``sensor.sample_direction``);
     * ``hidden``: inside the frame but not what the camera sees there: a surface lies on the
-      segment from the camera to q before ``(1 - DEPTH_TOLERANCE) * |c - q|``, or c and p lie
+      segment from the camera to q (from the near plane on, as the camera's own rays) before
+      ``(1 - DEPTH_TOLERANCE) * |c - q|``, or c and p lie
       on opposite sides of q's surface (the camera sees q's back side, not the light q sends
       to p);
     * ``visible``: otherwise.
@@ -92,6 +93,7 @@ def register(mi) -> None:
             super().__init__(props)
             self.radius = float(props.get("radius", 0.5))
             self.tolerance = float(props.get("depth_tolerance", DEPTH_TOLERANCE))
+            self.near_clip = float(props.get("near_clip", 0.0))
 
         def _direct_at(self, scene, sampler, si, ray, active):
             """Direct light leaving si towards -ray.d (emitter + BSDF sampling, MIS)."""
@@ -154,8 +156,11 @@ def register(mi) -> None:
             to_cam = cam - q.p
             dist = dr.norm(to_cam)
             d = -to_cam / dist
-            probe = mi.Ray3f(cam, d)
-            probe.maxt = dist * (1.0 - self.tolerance)
+            # From the near plane, as the camera's own rays: nearer geometry is clipped away.
+            forward = sensor.world_transform() @ mi.Vector3f(0.0, 0.0, 1.0)
+            t_near = self.near_clip / dr.maximum(dr.dot(d, forward), 1e-6)
+            probe = mi.Ray3f(cam + d * t_near, d)
+            probe.maxt = dist * (1.0 - self.tolerance) - t_near
             occluded = scene.ray_test(probe, in_frame)
             same_side = dr.dot(q.n, to_cam) * dr.dot(q.n, si.p - q.p) > 0.0
             visible = in_frame & NOT(occluded) & same_side

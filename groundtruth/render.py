@@ -118,7 +118,7 @@ class SlowIntegratorWarning(UserWarning):
     """A Python integrator runs one sample at a time (scalar variant): expect it to be slow."""
 
 
-def make_integrator(mi, s: RenderSettings):
+def make_integrator(mi, s: RenderSettings, near_clip: float = 0.0):
     integrators.register(mi)
     if s.component in ("ao", "indirect1") and mi.variant().startswith("scalar"):
         # Mitsuba logs its own warning about this to *stdout*, which would corrupt --json.
@@ -126,17 +126,17 @@ def make_integrator(mi, s: RenderSettings):
         level = logger.log_level()
         logger.set_log_level(mi.LogLevel.Error)
         try:
-            integrator = _make(mi, s)
+            integrator = _make(mi, s, near_clip)
         finally:
             logger.set_log_level(level)
         warnings.warn(f"{mi.variant()} runs the Python '{s.component}' integrator one sample at "
                       "a time (measured: some 200-400x slower than llvm_ad_rgb)",
                       SlowIntegratorWarning, stacklevel=3)
         return integrator
-    return _make(mi, s)
+    return _make(mi, s, near_clip)
 
 
-def _make(mi, s: RenderSettings):
+def _make(mi, s: RenderSettings, near_clip: float):
     if s.component == "full":
         return mi.load_dict({"type": "path", "max_depth": s.params["max_depth"]})
     if s.component == "direct":
@@ -146,17 +146,20 @@ def _make(mi, s: RenderSettings):
     if s.component == "ao":
         return mi.load_dict({"type": integrators.AO_NAME, "radius": s.params["radius"]})
     return mi.load_dict({"type": integrators.INDIRECT1_NAME, "radius": s.params["radius"],
-                         "depth_tolerance": s.params["depth_tolerance"]})
+                         "depth_tolerance": s.params["depth_tolerance"],
+                         "near_clip": float(near_clip)})
 
 
 def _split(component: str, img: np.ndarray) -> dict[str, np.ndarray]:
     """One pass's developed film -> {layer: (H, W, 3) float64}."""
+    # The film develops RGB (+ alpha for an rgba film) followed by the AOVs, in order.
     if component in ("full", "direct"):
         return {component: img[..., :3]}
     if component == "ao":
-        ao = img[..., 3:4]
+        ao = img[..., -1:]
         return {"ao": np.repeat(ao, 3, axis=2)}
-    parts = img[..., 3:].reshape(img.shape[0], img.shape[1], len(layers.ELEMENTARY), 3)
+    n = 3 * len(layers.ELEMENTARY)
+    parts = img[..., -n:].reshape(img.shape[0], img.shape[1], len(layers.ELEMENTARY), 3)
     return {name: parts[:, :, list(layers.members(name)), :].sum(axis=2)
             for name in layers.indirect1_names()}
 
@@ -175,7 +178,7 @@ def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | 
     from scenes.mitsuba_variant import mitsuba
 
     mi = mitsuba()
-    integrator = make_integrator(mi, s)
+    integrator = make_integrator(mi, s, loaded.data.camera.near)
     mean: dict[str, np.ndarray] = {}
     m2: dict[str, np.ndarray] = {}
     start = time.perf_counter()
