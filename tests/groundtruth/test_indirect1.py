@@ -186,3 +186,14 @@ def test_stored_variance_predicts_the_seed_to_seed_scatter(reference, corner):
         floor = float((a.variance(name) + b.variance(name))[lit].mean())
         print(f"{name}: scatter / predicted = {mse / floor:.3f}")
         assert 0.7 < mse / floor < 1.4, (name, mse, floor)  # seed-to-seed spread ~ +-0.1
+
+
+@pytest.mark.parametrize("angle, blame", [(0, "visible"), (180, "hidden")])
+def test_hidden_panel_blame_follows_the_lit_face(reference, angle, blame):
+    """The red panel's lit face towards the camera: its bounce light is visible; turned away
+    (the camera sees the panel's unlit back), the same light is hidden from screen space."""
+    loaded = load("hidden-panel", resolution=(32, 32), parameters={"angle": angle})
+    ref = reference(loaded, "indirect1", spp=64)
+    total = ref.layer("indirect1").sum()
+    assert total > 0
+    assert ref.layer(f"indirect1.{blame}").sum() >= 0.99 * total
