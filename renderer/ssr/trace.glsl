@@ -163,12 +163,16 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
             climb = 0;
         }
         if (te >= r.t_end) return h;
+        ivec2 parent = cl >> 1;
         if (level == 0) {  // plain DDA step, as the march
             if (tx < ty) c.x += r.s.x; else c.y += r.s.y;
         } else if (tx < ty) { c.x = r.s.x > 0 ? bx : bx - 1; c.y = cell_y_at(r, tx, c0.y, true); }
         else { c.y = r.s.y > 0 ? by : by - 1; c.x = cell_x_at(r, ty, c0.x, false); }
         t = te;
         za = zb;
+        // Still inside the parent cell while the ray's depth does not decrease: the parent's
+        // test spans the same exit with the same maximum, so it would only send us back down.
+        if (r.dk <= 0.0 && all(equal(c >> (level + 1), parent))) climb = 0;
         level = min(level + climb, u_top);
     }
     return h;

@@ -22,9 +22,9 @@ def test_walk_reads_a_tenth_of_the_march_on_long_rays(stats):
     assert s["rays"] == N and s["agree"] == 1.0
     assert s["mean_length_px"] >= 256
     assert s["hiz"] <= 0.1 * s["linear"], s
-    # The smooth field skims a wavy surface and needs more refinement; the bound is looser.
-    t = stats["smooth", 1024]
-    assert t["agree"] == 1.0 and t["hiz"] <= 0.12 * t["linear"], t
+    t = stats["smooth", 1024]  # rays skimming a wavy surface: the harder case
+    assert t["agree"] == 1.0 and t["mean_length_px"] >= 256
+    assert t["hiz"] <= 0.1 * t["linear"], t
 
 
 @pytest.mark.parametrize("field", ["boxes", "smooth"])
