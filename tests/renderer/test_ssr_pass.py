@@ -197,3 +197,26 @@ def test_strided_march_is_finite_and_cheaper(ctx):
     # same picture up to the cells it skips
     agree = (strided["hit_mask"] == exact["hit_mask"]).mean()
     assert agree > 0.9, agree
+
+
+@pytest.mark.parametrize("scene", ["mirror-floor", "thin-poles", "glossy-ramp"])
+def test_starts_on_depth_discontinuities(ctx, scene):
+    # Glossy pixels with a much nearer 4-neighbour sit on a silhouette: their rays start right
+    # behind an occluder's edge. With a finite thickness they pass behind it; a hit on an
+    # adjacent pixel would be the start leaking into the occluder.
+    w = h = 160
+    out = run_pass(ctx, scene, w, h, "hiz", rays=1)
+    check_sane(out, scene)
+    z = out["frame"]["position"][..., 3]
+    glossy = ((out["frame"]["material"][..., 1].round().astype(int) & 2) > 0) & \
+        (out["frame"]["normal"][..., 3] > 0.5)
+    edge = np.zeros_like(glossy)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            edge |= np.roll(z, shift, axis) < 0.9 * z
+    starts = glossy & edge
+    assert starts.sum() > 50
+    fh = out["first_hit"]
+    yy, xx = np.mgrid[0:h, 0:w]
+    adjacent = (fh[..., 2] > 0.5) & (np.hypot(fh[..., 0] - xx, (h - 1 - fh[..., 1]) - yy) <= 1.5)
+    assert (adjacent & starts).sum() <= 0.01 * starts.sum()
