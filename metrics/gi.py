@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MetricInputError
+from .reduce import stable_sum
 from .registry import get_metric
 from .validate import as_image, as_mask, as_pair, require_nonnegative
 
@@ -71,12 +72,12 @@ def _share(total, part, part_name, mask, weights) -> float:
     e_tot, parts = _layers(total, {part_name: part}, weights)
     m = as_mask(mask, e_tot.shape)
     sel = (slice(None),) if m is None else (m,)
-    tot_sum = float(e_tot[sel].sum())
+    tot_sum = stable_sum(e_tot[sel])
     if tot_sum <= 0:
         raise MetricInputError(
             f"total one-bounce energy inside the mask is {tot_sum:g}; "
             f"a {part_name} fraction of no energy is undefined")
-    share = float(parts[part_name][sel].sum()) / tot_sum
+    share = stable_sum(parts[part_name][sel]) / tot_sum
     if share > 1 + SUM_TOLERANCE:
         raise MetricInputError(
             f"{part_name} energy is {share:.6g} x the total; a part cannot exceed its total "
@@ -147,11 +148,11 @@ def blame_fractions(total, visible, offscreen, hidden, *, mask=None, weights="lu
     e_tot, p = _layers(total, {"visible": visible, "offscreen": offscreen, "hidden": hidden}, weights)
     m = as_mask(mask, e_tot.shape)
     sel = (slice(None),) if m is None else (m,)
-    tot_sum = float(e_tot[sel].sum())
+    tot_sum = stable_sum(e_tot[sel])
     if tot_sum <= 0:
         raise MetricInputError(
             f"total one-bounce energy inside the mask is {tot_sum:g}; blame fractions of no energy are undefined")
-    shares = {k: float(v[sel].sum()) / tot_sum for k, v in p.items()}
+    shares = {k: stable_sum(v[sel]) / tot_sum for k, v in p.items()}
     s = sum(shares.values())
     if abs(s - 1.0) > tolerance:
         raise MetricInputError(

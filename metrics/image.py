@@ -13,6 +13,7 @@ import numpy as np
 from skimage.metrics import structural_similarity
 
 from .errors import MetricInputError
+from .reduce import stable_mean
 from .validate import as_image, as_mask, as_pair, masked, require_positive_finite
 
 #: Default epsilon of relMSE, added to the squared reference in the denominator.
@@ -41,13 +42,13 @@ def _root_mean_square(x: np.ndarray) -> float:
     m = float(np.max(np.abs(x))) if x.size else 0.0
     if m == 0.0:
         return 0.0
-    return m * float(np.sqrt(np.mean(np.square(x / m))))
+    return m * float(np.sqrt(stable_mean(np.square(x / m))))
 
 
 def _mean(x: np.ndarray) -> float:
     # Same rescaling as _root_mean_square: summing many values near 1e308 would overflow.
     m = float(np.max(np.abs(x))) if x.size else 0.0
-    return m * float(np.mean(x / m)) if m > 0 else 0.0
+    return m * stable_mean(x / m) if m > 0 else 0.0
 
 
 def _checked_square(rms: float, what: str) -> float:
@@ -239,7 +240,7 @@ def ssim(reference, test, *, data_range=None, win_size=None,
         raise MetricInputError(
             f"mask selects {int(m.sum())} pixel(s), all within the {pad}-pixel SSIM border "
             "that scikit-image excludes from the mean; SSIM needs interior pixels")
-    return float(smap[sel].mean())
+    return stable_mean(smap[sel])
 
 
 def mean_difference(reference, test, *, mask=None) -> float:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import MetricInputError
+from .reduce import stable_mean, stable_sum
 from .image import RELMSE_EPSILON
 from .registry import SIGNED_METRICS, error_form, get_metric
 from .validate import as_image, as_mask, as_variance, masked, require_positive_finite
@@ -69,7 +70,7 @@ def _inputs(reference_mean, reference_variance, test_variance, mask):
 
 def _analytic(name, ref, var, m, params):
     v = masked(var, m)
-    mse_floor = float(np.mean(v))
+    mse_floor = stable_mean(v)
     if name == "mse":
         return mse_floor
     if name == "rmse":
@@ -78,7 +79,7 @@ def _analytic(name, ref, var, m, params):
     if name == "relmse":
         eps = require_positive_finite(params.get("eps", RELMSE_EPSILON), "relMSE eps")
         # The metric divides by the *noisy* reference mean, so the floor does too.
-        return float(np.mean(v / np.square(np.hypot(masked(ref, m), np.sqrt(eps)))))
+        return stable_mean(v / np.square(np.hypot(masked(ref, m), np.sqrt(eps))))
     if name == "psnr":
         peak = params.get("peak")
         peak = float(masked(ref, m).max()) if peak is None else peak
@@ -87,10 +88,10 @@ def _analytic(name, ref, var, m, params):
             return float("inf")
         return float(20.0 * np.log10(peak) - 10.0 * np.log10(mse_floor))
     # Signed metrics: E[value] is 0, so the floor is its standard deviation.
-    std_mean = float(np.sqrt(np.sum(v))) / v.size
+    std_mean = float(np.sqrt(stable_sum(v))) / v.size
     if name == "mean_difference":
         return std_mean
-    mean_r = float(np.mean(masked(ref, m)))
+    mean_r = stable_mean(masked(ref, m))
     if mean_r <= 0:
         raise MetricInputError(f"reference mean is {mean_r:g}; mean_bias needs a reference mean > 0")
     return std_mean / mean_r
@@ -118,7 +119,7 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     for _ in range(int(draws)):
         noisy = np.clip(ref + std * rng.standard_normal(ref.shape), low, high)
         values.append(fn(ref, noisy, mask=m, **params))
-    return float(np.mean(values))
+    return stable_mean(values)
 
 
 def noise_floor(name, reference_mean, reference_variance, *, mask=None, test_variance=None,

@@ -53,7 +53,7 @@ def _decorate(c: dict, folder: Path) -> dict:
     d["img"] = {k: _data_uri(folder / v) for k, v in c.get("images", {}).items()
                 if (folder / v).is_file()}
     ms = [metrics.MetricResult.from_dict(m) for m in c["metrics"]]
-    d["metrics"] = [{"name": m.name, "value_text": _fmt(m.value),
+    d["metric_rows"] = [{"name": m.name, "value_text": _fmt(m.value),
                      "floor_text": _fmt(m.noise_floor)} for m in ms]
     d["metric_text"] = {m.name: _fmt(m.value) for m in ms}
     for name in SUMMARY_METRICS:

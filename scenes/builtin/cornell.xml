@@ -7,7 +7,7 @@
 
     <integrator type="path"><integer name="max_depth" value="$max_depth"/></integrator>
     <sensor type="perspective">
-        <float name="fov" value="39.3"/>
+        <float name="fov" value="37"/>
         <float name="near_clip" value="0.1"/>
         <float name="far_clip" value="20"/>
         <transform name="to_world"><lookat origin="0, 1, 3.9" target="0, 1, 0" up="0, 1, 0"/></transform>

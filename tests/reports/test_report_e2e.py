@@ -1,0 +1,130 @@
+"""The report end to end through the real CLI: real Mitsuba references, the real renderer,
+JSON / HTML / Markdown / JUnit views, a real headless Chromium, baselines."""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from reports import schema
+from tests.helpers import run_ssgi
+
+SCENES = ("cornell", "mirror-floor")
+RES = "40"
+SPP = "64"  # small references keep the test fast; the noise floors in the report say so
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def cache_env(tmp_path_factory):
+    return {"SSGI_CACHE_DIR": str(tmp_path_factory.mktemp("cache"))}
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory, cache_env):
+    out = tmp_path_factory.mktemp("report")
+    r = run_ssgi("report", *SCENES, "--res", RES, "--spp", SPP, "--out", str(out), env=cache_env)
+    assert r.code == 0, r.stderr
+    assert "index.html" in r.stdout
+    return out
+
+
+def test_report_json_has_every_applicable_method(report_dir):
+    rep = schema.load(report_dir / "report.json")
+    got = {(c["scene"], c["method"]) for c in rep["comparisons"]}
+    want = {("cornell", m) for m in ("direct", "ssao", "ssdo")} | \
+           {("mirror-floor", m) for m in ("direct", "ssr-linear", "ssr-hiz")}
+    assert got == want
+    for c in rep["comparisons"]:
+        assert not c.get("error"), c
+        names = [m["name"] for m in c["metrics"]]
+        assert "rmse" in names and "flip_hdr" in names
+        assert all(m["noise_floor"] is not None for m in c["metrics"])
+        assert c["timing"]["method_ms"] > 0
+        for f in c["images"].values():
+            assert (report_dir / "images" / f).is_file()
+    ssdo = schema.find(rep, "cornell", "ssdo")
+    b = ssdo["blame"]
+    assert b["visible"] + b["offscreen"] + b["hidden"] == pytest.approx(1.0, abs=0.02)
+
+
+def test_report_is_byte_stable_apart_from_timings(report_dir, cache_env, tmp_path):
+    again = tmp_path / "again"
+    r = run_ssgi("report", *SCENES, "--res", RES, "--spp", SPP, "--out", str(again), env=cache_env)
+    assert r.code == 0, r.stderr
+    a = schema.stable_view(schema.load(report_dir / "report.json"))
+    b = schema.stable_view(schema.load(again / "report.json"))
+    assert schema.dumps(a) == schema.dumps(b)
+
+
+def test_markdown_summary_is_a_well_formed_table(report_dir):
+    md = (report_dir / "summary.md").read_text()
+    rows = [ln for ln in md.splitlines() if ln.startswith("|")]
+    assert len(rows) == 2 + 6  # header, rule, one row per comparison
+    widths = {ln.count("|") for ln in rows}
+    assert len(widths) == 1, widths
+    assert "Update the baseline" in md
+
+
+def test_junit_lists_one_case_per_scene_and_method(report_dir, tmp_path):
+    t = tmp_path / "t.toml"
+    t.write_text('version = 1\n[[bound]]\nscene = "cornell"\nmethod = "ssao"\nmetric = "rmse"\n'
+                 'max = 1e-9\nreason = "impossible on purpose: this bound must fail"\n')
+    junit = tmp_path / "junit.xml"
+    r = run_ssgi("check", "--thresholds", str(t), "--report", str(report_dir / "report.json"),
+                 "--junit", str(junit))
+    assert r.code == 1
+    suite = ET.parse(junit).getroot()
+    cases = suite.findall("testcase")
+    assert len(cases) == 6
+    failed = [c for c in cases if c.find("failure") is not None]
+    assert [(c.get("classname"), c.get("name")) for c in failed] == [("cornell", "ssao")]
+
+
+def test_baseline_regressions_fail_the_report(report_dir, cache_env, tmp_path):
+    """A baseline whose SSAO relMSE was half of today's makes today's a significant regression
+    (the relMSE noise floor at these spp is a small fraction of the value); a baseline equal to
+    today's does not."""
+    rep = json.loads((report_dir / "report.json").read_text())
+    better = json.loads(json.dumps(rep))
+    for c in better["comparisons"]:
+        if c["method"] == "ssao":
+            for m in c["metrics"]:
+                if m["name"] == "relmse":
+                    assert 3 * m["noise_floor"] < m["value"] / 2  # else the test proves nothing
+                    m["value"] = m["value"] / 2
+    (tmp_path / "better.json").write_text(json.dumps(better))
+    (tmp_path / "same.json").write_text(json.dumps(rep))
+    out = tmp_path / "vs"
+    r = run_ssgi("report", "cornell", "--res", RES, "--spp", SPP, "--out", str(out),
+                 "--baseline", str(tmp_path / "better.json"), env=cache_env)
+    assert r.code == 1
+    regs = schema.load(out / "report.json")["regressions"]
+    assert [(x["scene"], x["method"], x["metric"]) for x in regs] == [("cornell", "ssao", "relmse")]
+    assert "regression: cornell ssao relmse" in (out / "index.html").read_text()
+    r = run_ssgi("report", "cornell", "--res", RES, "--spp", SPP, "--out", str(out),
+                 "--baseline", str(tmp_path / "same.json"), env=cache_env)
+    assert r.code == 0, r.stderr
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is installed by `make test`")
+def test_html_opens_in_headless_chromium(report_dir):
+    html = report_dir / "index.html"
+    dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                          "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000",
+                          "--dump-dom", html.as_uri()], capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert 'data-images-broken="0"' in dom.stdout
+    loaded = int(dom.stdout.split('data-images-loaded="')[1].split('"')[0])
+    assert loaded >= 6 * 4
+    console_errors = [ln for ln in dom.stderr.splitlines() if "CONSOLE" in ln and "ERROR" in ln]
+    assert not console_errors, console_errors
+    shot = report_dir / "screenshot.png"
+    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                    f"--screenshot={shot}", "--window-size=1280,2400", html.as_uri()],
+                   capture_output=True, timeout=120, check=True)
+    assert shot.stat().st_size > 20_000
+    shutil.copy(shot, "/tmp/ssgi-report-screenshot.png")
