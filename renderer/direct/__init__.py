@@ -3,9 +3,10 @@
 Writes ``direct`` (what Mitsuba's ``direct`` component computes), ``direct_diffuse`` (the
 diffuse lobe's share of the delta/area light, what a pixel sends to its neighbours in SSDO) and
 ``environment`` (the constant environment's term, unshadowed, also inside ``direct``).
-Environment light: a ``constant`` emitter lights every pixel with its unshadowed cosine integral
-(rho * L for a diffuse surface: exact for convex objects like the furnace sphere); occlusion of it
-is what SSAO/SSDO estimate and the composite applies. ``envmap`` emitters are refused.
+Environment light (``constant`` and ``envmap``, renderer/environment.py) lights every pixel with
+its unshadowed cosine integral (rho * L for a diffuse surface under a constant environment:
+exact for convex objects like the furnace sphere); occlusion of it is what SSAO/SSDO estimate
+and the composite applies.
 """
 from __future__ import annotations
 
@@ -16,9 +17,9 @@ import numpy as np
 from scenes.model import SceneData
 
 from .. import frame as frame_mod
-from .. import glsl, lights, materials
+from .. import environment, glsl, lights, materials
 from ..context import check_debug
-from ..errors import RendererError
+from ..environment import Environment
 from ..settings import Setting, declare
 
 HERE = Path(__file__).parent
@@ -27,7 +28,7 @@ LIGHT_VEC4 = 4
 
 
 def defines() -> dict:
-    return {**materials.defines(), **frame_mod.defines(), **lights.defines(),
+    return {**materials.defines(), **frame_mod.defines(), **lights.defines(), **environment.defines(),
             "LIGHT_BINDING": LIGHT_BINDING, "TILE_BINDING": TILE_BINDING}
 
 
@@ -48,16 +49,10 @@ class DirectPass:
     def __init__(self, ctx, scene: SceneData, camera, width: int, height: int, settings: dict,
                  records=None):
         self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
-        if scene.emitters_of("envmap"):
-            raise RendererError(f"{scene.source}: emitter plugin 'envmap' is not supported by the "
-                                "rasterizer's direct pass (supported: point, spot, directional, "
-                                "area, constant)")
         self.records = records if records is not None else lights.build(
             scene, settings["area_samples"], settings["area_seed"])
-        env = np.zeros(3)
-        for e in scene.emitters_of("constant"):
-            env += np.asarray(e.radiance, float)
-        self.env = env
+        self.environment = Environment(scene)
+        self.env_textures = self.environment.textures(ctx)
         self.program = glsl.program(ctx, HERE, fragment="direct.frag", defines=defines())
         self.vao = ctx.vertex_array(self.program, [])
         self.light_buffer = None
@@ -102,7 +97,12 @@ class DirectPass:
         prog["u_light_count"] = len(self.records)
         inv = np.linalg.inv(self.camera.view_matrix())[:3, :3]
         prog["u_view_to_world"].write(inv.astype(np.float32).T.tobytes())
-        prog["u_env_radiance"] = tuple(float(x) for x in self.env)
+        unit = len(frame_mod.GBUFFER_TEXTURES) + 1
+        for i, tex in enumerate(self.env_textures):
+            tex.use(unit + i)
+        self.environment.set_uniforms(prog, self.camera.view_matrix(), unit, unit + 1)
+        p = self.camera.projection_matrix()
+        prog["u_tan_half"] = (1.0 / p[0, 0], 1.0 / p[1, 1])
         for key in ("normal_offset", "slope_bias", "constant_bias", "pcf_radius"):
             prog[f"u_{key}"] = float(self.settings[key])
         prog["u_pcf_taps"] = int(self.settings["pcf_taps"])

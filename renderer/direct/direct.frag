@@ -1,6 +1,7 @@
 // Shadowed direct light + emission at every G-buffer pixel, with Mitsuba's BSDF formulas.
 #include "common/bsdf.glsl"
 #include "common/lights.glsl"
+#include "common/environment.glsl"
 
 in vec2 v_uv;
 uniform sampler2D u_position;
@@ -11,7 +12,7 @@ uniform sampler2D u_emission;
 uniform sampler2D u_atlas;
 uniform int u_light_count;
 uniform mat3 u_view_to_world;
-uniform vec3 u_env_radiance;       // constant environment radiance (0 if none)
+uniform vec2 u_tan_half;           // camera tan(fov_x / 2), tan(fov_y / 2)
 uniform float u_normal_offset;     // texels
 uniform float u_slope_bias;        // texels per unit tan(theta)
 uniform float u_constant_bias;     // texels
@@ -90,9 +91,12 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 nrm = texelFetch(u_normal, px, 0);
     if (nrm.w < 0.5) {  // background: the camera sees the environment (Mitsuba's direct too)
-        o_direct = vec4(u_env_radiance, 1.0);
+        vec2 ndc = gl_FragCoord.xy / vec2(textureSize(u_normal, 0)) * 2.0 - 1.0;
+        vec3 l = u_env_kind == ENV_NONE ? vec3(0.0)
+                 : env_radiance(normalize(vec3(ndc * u_tan_half, -1.0)));
+        o_direct = vec4(l, 1.0);
         o_direct_diffuse = vec4(0.0);
-        o_environment = vec4(u_env_radiance, 1.0);
+        o_environment = vec4(l, 1.0);
         return;
     }
     vec4 pos = texelFetch(u_position, px, 0);
@@ -130,11 +134,16 @@ void main() {
         total += f * radiance_scale * v;
         diffuse_total += diff * radiance_scale * v;
     }
-    // Constant environment, unshadowed: exact where the hemisphere sees only the environment
-    // (the furnace sphere); SSAO/SSDO supply visibility for it (see renderer/composite).
+    // Environment, unshadowed: exact where the hemisphere sees only the environment (the
+    // furnace sphere); SSAO/SSDO supply visibility for it (see renderer/composite). Diffuse:
+    // reflectance * E(n) / pi; glossy lobes: their Fresnel reflectance times the radiance from
+    // the mirror direction (exact for smooth conductors, an approximation for rough lobes).
     vec3 env = vec3(0.0);
-    if (any(greaterThan(u_env_radiance, vec3(0.0))))
-        env = u_env_radiance * (diffuse_albedo(m, alb.rgb, wi) + glossy_albedo_approx(m, wi));
+    if (u_env_kind != ENV_NONE) {
+        vec3 v = normalize(-p);
+        env = diffuse_albedo(m, alb.rgb, wi) * env_irradiance(n) * INV_PI
+            + glossy_albedo_approx(m, wi) * env_radiance(reflect(-v, n));
+    }
     vec3 direct = emission + total + env;
     o_direct = vec4(direct, 1.0);
     o_direct_diffuse = vec4(diffuse_total, 1.0);

@@ -13,16 +13,15 @@ Estimators (``estimator``):
 * ``patch``: Ritschel's form, each sender a patch of area pi r^2 / N with cosines at both ends
   and 1/d^2 falloff (d^2 clamped at (min_distance * r)^2): rho/pi * sum L_q A cos_s cos_r / d^2.
 
-``environment_visible`` = rho * L_env * (unoccluded fraction): the environment term with SSDO's
-directional visibility (the composite uses it in place of the direct pass's unshadowed one).
+``environment_visible`` = rho * (1/N) sum over unoccluded directions of L_env(d): the
+environment term (constant or envmap) with SSDO's directional visibility (the composite uses it in place of the direct pass's unshadowed one).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from .. import glsl, materials, screen
+from .. import environment, glsl, materials, screen
+from ..environment import Environment
 from ..context import check_debug
 from ..settings import Setting, declare
 
@@ -42,7 +41,7 @@ class SSDOPass:
 
     def __init__(self, ctx, width, height, settings, default_radius=None):
         self.ctx, self.width, self.height, self.settings = ctx, width, height, settings
-        defines = {**screen.defines(), **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()}}
+        defines = {**screen.defines(), **environment.defines(), **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()}}
         self.program = glsl.program(ctx, HERE, fragment="ssdo.frag", defines=defines)
         self.vao = ctx.vertex_array(self.program, [])
         self.indirect = ctx.texture((width, height), 4, dtype="f4")
@@ -50,6 +49,7 @@ class SSDOPass:
         self.fbo = ctx.framebuffer([self.indirect, self.environment])
         from ..denoise import Blur
         self.blur = Blur(ctx, width, height, 2)
+        self._env = None
 
     def run(self, frame, camera, scene, material_buffer=None):
         prog = self.program
@@ -61,10 +61,12 @@ class SSDOPass:
         if material_buffer is not None:
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         screen.set_uniforms(prog, camera, self.width, self.height, self.settings)
-        env = np.zeros(3)
-        for e in scene.emitters_of("constant"):
-            env += np.asarray(e.radiance, float)
-        prog["u_env_radiance"] = tuple(float(x) for x in env)
+        if self._env is None:
+            self._env = Environment(scene)
+            self._env_textures = self._env.textures(self.ctx)
+        for i, tex in enumerate(self._env_textures):
+            tex.use(len(names) + i)
+        self._env.set_uniforms(prog, camera.view_matrix(), len(names), len(names) + 1)
         prog["u_estimator"] = ESTIMATORS[self.settings["estimator"]]
         prog["u_min_distance"] = float(self.settings["min_distance"])
         self.vao.render(vertices=3)

@@ -2,13 +2,13 @@
 // diffuse radiance back to p (one diffuse bounce), an unoccluded one takes environment light.
 #include "common/bsdf.glsl"
 #include "common/screen.glsl"
+#include "common/environment.glsl"
 
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
 uniform sampler2D u_albedo;
 uniform sampler2D u_material;
 uniform sampler2D u_direct_diffuse;
-uniform vec3 u_env_radiance;
 uniform int u_estimator;     // ESTIMATOR_DIRECTION | ESTIMATOR_PATCH
 uniform float u_min_distance;  // patch estimator: d^2 >= (u_min_distance * radius)^2
 
@@ -35,14 +35,17 @@ void main() {
     uint pix = uint(px.y) * uint(u_size.x) + uint(px.x);
     vec2 shift = vec2(hash01(pix * 3u + u_seed * 7919u), hash01(pix * 3u + 1u + u_seed * 7919u));
     vec3 bounce = vec3(0.0);
-    float open = 0.0;
+    vec3 open = vec3(0.0);
     float patch_area = M_PI * u_radius * u_radius / float(max(u_samples, 1));
     for (int i = 0; i < u_samples; ++i) {
         vec2 u = fract(u_sequence[i] + shift);
         vec3 d = frame * cosine_hemisphere(u);
         float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
         ivec2 hit;
-        if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) { open += 1.0; continue; }
+        if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) {
+            if (u_env_kind != ENV_NONE) open += env_radiance(d);
+            continue;
+        }
         vec3 q = texelFetch(u_position, hit, 0).xyz;
         vec3 nq = texelFetch(u_normal, hit, 0).xyz;
         vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
@@ -63,5 +66,5 @@ void main() {
     }
     float inv_n = 1.0 / float(max(u_samples, 1));
     o_indirect = vec4(rho * bounce * inv_n, 1.0);
-    o_environment = vec4(rho * u_env_radiance * open * inv_n, 1.0);
+    o_environment = vec4(rho * open * inv_n, 1.0);
 }

@@ -46,7 +46,7 @@ def test_gbuffer_matches_mitsuba_aov(gbuffers, name):
     np.testing.assert_allclose(pos[..., 3][cov_r], -pos[..., 2][cov_r], rtol=1e-6)
     view = cam.view_matrix()[:3, :3]
     n_ref = ref["normal"] @ view.T
-    if L.data.materials[0].normal_map is not None or any(m.normal_map for m in L.data.materials):
+    if any(m.normal_map is not None for m in L.data.materials):
         # Mitsuba's sh_normal AOV is the interpolated normal, before the normalmap BSDF
         # perturbs it: compare on the meshes without a normal map
         mapped = np.array([L.data.materials[int(i)].normal_map is not None if i >= 0 else False
@@ -87,7 +87,6 @@ def test_normal_map_matches_mitsuba_frame(ctx, loaded):
     mapped /= np.linalg.norm(mapped, axis=-1, keepdims=True)
     view = L.data.camera.view_matrix()[:3, :3]
     mapped = (mapped @ view.T).reshape(RES, RES, 3)
-    floor = np.array([s_.id() == "floor" for s_ in [None] * 0]) if False else None
     shape_ids = np.array(dr.reinterpret_array(mi.UInt32, si.shape)).reshape(RES, RES)
     floor_ptr = [sh for sh in L.mitsuba.shapes() if sh.id() == "floor"][0]
     mask = np.array(si.is_valid()).reshape(RES, RES)
