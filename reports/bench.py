@@ -109,8 +109,12 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     ssao = hi["ssao"]["passes"].get("ssao", {}).get("wall_ms")
     result["ssdo_over_ssao"] = {"size": sizes[-1], "settings": AO_DO_SETTINGS,
                                 "ratio": None if not (ssdo and ssao) else ssdo / ssao}
-    walk = hi["ssr-hiz"]["passes"].get("ssr", {}).get("wall_ms")
-    march = hi["ssr-linear"]["passes"].get("ssr", {}).get("wall_ms")
+    # The tracer passes are timed under their method names; the pyramid build ("hiz") is part
+    # of the walk's cost.
+    hiz_p = hi["ssr-hiz"]["passes"]
+    walk = (hiz_p.get("ssr-hiz", {}).get("wall_ms") or 0) + (hiz_p.get("hiz", {}).get("wall_ms") or 0)
+    march = hi["ssr-linear"]["passes"].get("ssr-linear", {}).get("wall_ms")
+    walk = walk or None
     result["ssr_wall"] = {"size": sizes[-1], "scene": PASS_SCENES["ssr-hiz"], "walk_ms": walk,
                           "march_stride1_ms": march,
                           "speedup": None if not (walk and march) else march / walk}

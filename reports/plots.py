@@ -37,9 +37,18 @@ def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str) -> st
         ys = mitsuba_curve(c["floor_rmse"], c["spp"], c["seconds"], grid)
         if ys:
             ax.plot(grid, ys, "-", lw=1.2, label=c["label"])
+    series: dict[str, list] = {}
     for p in points:
         if p["seconds"] > 0 and p["rmse"] is not None and p["rmse"] > 0:
-            ax.plot([p["seconds"]], [p["rmse"]], "o", ms=6, label=p["label"])
+            series.setdefault(p.get("series"), []).append(p)
+    for name, ps in series.items():
+        if name is None:  # the default settings: one labelled marker each
+            for p in ps:
+                ax.plot([p["seconds"]], [p["rmse"]], "o", ms=7, label=f"{p['label']} (default)")
+        else:  # a knob's values: a connected series
+            ps = sorted(ps, key=lambda p: p["seconds"])
+            ax.plot([p["seconds"] for p in ps], [p["rmse"] for p in ps], ".--", ms=5, lw=0.8,
+                    label=f"{name}: {ps[0]['label'].split(' ', 1)[1].split('=')[0]} sweep")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("time (s)")

@@ -14,6 +14,34 @@ from .machine import describe
 from .methods import applicable
 
 DEFAULT_OUT = Path("reports/out")
+# Each method's main cost knob: the report times these settings against the same reference, so
+# its speed-against-error plot shows the method's settings as points beside Mitsuba's curve.
+QUALITY_KNOBS = {"ssao": ("samples", (4, 8, 16, 32, 64)), "ssdo": ("samples", (4, 8, 16, 32, 64)),
+                 "ssr-linear": ("stride", (1, 2, 4, 8)), "ssr-hiz": ("rays", (1, 2, 4, 8))}
+
+
+def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
+    """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them."""
+    import metrics
+    from renderer.pipeline import Renderer
+
+    from .compare import method_settings
+    from .methods import spec
+
+    if method not in QUALITY_KNOBS:
+        return []
+    name, values = QUALITY_KNOBS[method]
+    settings, _ = method_settings(loaded, method, None)
+    renderer = Renderer(loaded.data)
+    out = []
+    for v in values:
+        res = renderer.render(method, {**settings, name: v}, repeats=repeats, warmup=1)
+        img = res.outputs[spec(method).output]
+        img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
+        out.append({"setting": {name: v},
+                    "seconds": sum(t["wall_ms"] for t in res.timings.values()) / 1e3,
+                    "rmse": metrics.rmse(cmp.reference, img)})
+    return out
 
 
 def update_command(scenes: list[str], out: Path, baseline: Path | None) -> str:
@@ -59,6 +87,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             continue
         stem = f"{ld.name}.{method}"
         cmp.record["images"] = save_images(cmp, images_dir, stem)
+        cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, repeats)
         comparisons.append(cmp.record)
     if progress:
         progress(len(jobs), len(jobs), "writing")

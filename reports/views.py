@@ -72,6 +72,10 @@ def _scene_plot(comparisons: list[dict]) -> str:
         floor = next((m["noise_floor"] for m in c["metrics"] if m["name"] == "rmse"), None)
         t = c["timing"]
         points.append({"label": c["method"], "seconds": t["method_ms"] / 1e3, "rmse": rmse})
+        for q in t.get("quality_points", []):
+            (k, v), = q["setting"].items()
+            points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
+                           "rmse": q["rmse"], "series": c["method"]})
         layer = c["reference"]["layer"]
         if floor and layer not in seen and not t.get("reference_cache_hit_only_time"):
             seen.add(layer)
