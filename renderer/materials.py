@@ -7,7 +7,14 @@ are resolved by the G-buffer pass; this table carries the constants. Layout (4 x
   k_alpha        rgb: conductor k          w: constant GGX alpha (0 for smooth plugins)
   specular_flags rgb: specular_reflectance w: flags (FLAG_*)
   dielectric     x: plastic eta  y: fdr_int (Mitsuba's internal diffuse Fresnel reflectance)
-                 z: 1 / eta^2    w: unused
+                 z: 1 / eta^2    w: roughplastic's internal reflectance (m_internal_reflectance)
+
+roughplastic's diffuse term uses two quantities Mitsuba precomputes from (alpha, eta): the
+external transmittance t(cos theta) of the rough interface and the internal reflectance. They
+are not exposed, so :func:`rough_tables` recovers them from Mitsuba's own ``eval`` of a
+roughplastic with the same alpha and eta (specular off): eval = K t(cos_i) t(cos_o) cos_o with
+K = rho / (1 - R) / eta^2 / pi (rho / (1 - rho R) when nonlinear), sampled at ROUGH_TABLE_RES
+cosines in [0, 1] and read back with linear interpolation (``rough_table`` SSBO).
 """
 from __future__ import annotations
 
@@ -24,12 +31,15 @@ FLAG_DIFFUSE_TEXTURE = 8
 FLAG_NORMAL_MAP = 16
 RECORD_VEC4 = 4
 MATERIAL_BINDING = 0  # SSBO binding point of the table in every shading pass
+ROUGH_TABLE_BINDING = 3  # SSBO of roughplastic transmittance tables (passes that evaluate BSDFs)
+ROUGH_TABLE_RES = 64
 
 
 def defines() -> dict:
     """The kinds and flags as GLSL #defines (the only place GLSL learns them)."""
     out = {f"KIND_{k.upper()}": v for k, v in MATERIAL_KINDS.items()}
-    out.update(FLAG_TWO_SIDED=FLAG_TWO_SIDED, FLAG_NONLINEAR=FLAG_NONLINEAR,
+    out.update(ROUGH_TABLE_RES=ROUGH_TABLE_RES,
+               FLAG_TWO_SIDED=FLAG_TWO_SIDED, FLAG_NONLINEAR=FLAG_NONLINEAR,
                FLAG_ALPHA_TEXTURE=FLAG_ALPHA_TEXTURE, FLAG_DIFFUSE_TEXTURE=FLAG_DIFFUSE_TEXTURE,
                FLAG_NORMAL_MAP=FLAG_NORMAL_MAP, MATERIAL_BINDING=MATERIAL_BINDING)
     return out
@@ -93,4 +103,56 @@ def pack(material: Material) -> np.ndarray:
 
 def table(materials) -> np.ndarray:
     """All records, (N, 4, 4) float32, ready for ``ctx.buffer(table.tobytes())``."""
-    return np.stack([pack(m) for m in materials]).astype(np.float32)
+    recs = np.stack([pack(m) for m in materials]).astype(np.float32)
+    for i, m in enumerate(materials):
+        if m.kind == "roughplastic":
+            recs[i, 3, 3] = _rough_quantities(scalar(m.params.get("alpha", 0.1)),
+                                              scalar(m.params.get("eta", 1.5)))[1]
+    return recs
+
+
+def rough_tables(materials) -> np.ndarray:
+    """(N, ROUGH_TABLE_RES) float32: roughplastic external transmittance t(cos) at cos =
+    i / (ROUGH_TABLE_RES - 1); zeros for other materials."""
+    out = np.zeros((max(len(materials), 1), ROUGH_TABLE_RES), np.float32)
+    for i, m in enumerate(materials):
+        if m.kind == "roughplastic":
+            out[i] = _rough_quantities(scalar(m.params.get("alpha", 0.1)),
+                                       scalar(m.params.get("eta", 1.5)))[0]
+    return out
+
+
+_ROUGH_CACHE: dict = {}
+
+
+def _rough_quantities(alpha: float, eta: float):
+    """(t table, internal reflectance) of Mitsuba's roughplastic with this alpha and eta."""
+    key = (round(alpha, 7), round(eta, 7))
+    if key in _ROUGH_CACHE:
+        return _ROUGH_CACHE[key]
+    import drjit as dr
+
+    from scenes.mitsuba_variant import mitsuba
+
+    mi = mitsuba()
+    c = np.maximum(np.linspace(0.0, 1.0, ROUGH_TABLE_RES), 1e-3)
+
+    def evaluate(rho, nonlinear):
+        bsdf = mi.load_dict({"type": "roughplastic", "distribution": "ggx", "alpha": alpha,
+                             "int_ior": eta, "ext_ior": 1.0, "specular_reflectance": 0.0,
+                             "diffuse_reflectance": rho, "nonlinear": nonlinear})
+        n = c.size
+        si = dr.zeros(mi.SurfaceInteraction3f, n)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        s = np.sqrt(1.0 - c * c).astype(np.float32)
+        zero = np.zeros(n, np.float32)
+        si.wi = mi.Vector3f(s, zero, c.astype(np.float32))
+        v = np.array(bsdf.eval(mi.BSDFContext(), si, mi.Vector3f(-s, zero, c.astype(np.float32))))
+        return (v[0] if v.ndim > 1 and v.shape[0] == 3 else v.reshape(n, -1)[:, 0]).astype(np.float64)
+
+    a, b = evaluate(1.0, False), evaluate(0.5, True)
+    ratio = a[-1] / b[-1]  # (1 - R / 2) / (0.5 (1 - R))
+    internal = (2.0 - ratio) / (1.0 - ratio)
+    t = np.sqrt(np.maximum(a * np.pi * (1.0 - internal) * eta * eta / c, 0.0))
+    _ROUGH_CACHE[key] = (t.astype(np.float32), float(internal))
+    return _ROUGH_CACHE[key]

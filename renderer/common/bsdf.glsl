@@ -18,6 +18,21 @@ layout(std430, binding = MATERIAL_BINDING) readonly buffer MaterialTable {
     Material materials[];
 };
 
+#ifdef ROUGH_TABLE_BINDING
+layout(std430, binding = ROUGH_TABLE_BINDING) readonly buffer RoughTable {
+    float rough_transmittance[];  // per material ROUGH_TABLE_RES values of t(cos), cos in [0, 1]
+};
+#endif
+
+#ifdef ROUGH_TABLE_BINDING
+float rough_table(int index, float cos_theta) {
+    float x = clamp(cos_theta, 0.0, 1.0) * float(ROUGH_TABLE_RES - 1);
+    int i = min(int(x), ROUGH_TABLE_RES - 2);
+    int base = index * ROUGH_TABLE_RES;
+    return mix(rough_transmittance[base + i], rough_transmittance[base + i + 1], x - float(i));
+}
+#endif
+
 int material_kind(Material m) { return int(m.eta_kind.w + 0.5); }
 int material_flags(Material m) { return int(m.specular_flags.w + 0.5); }
 bool has_diffuse_lobe(int kind) { return kind == KIND_DIFFUSE || kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC; }
@@ -101,9 +116,10 @@ float ggx_g(vec3 wi, vec3 wo, vec3 m, float alpha) {
 // The BSDF value times cos(theta_o), as Mitsuba's bsdf.eval() returns it, for light arriving
 // from wo and leaving towards wi (local frame, +z = shading normal). Delta lobes (smooth
 // conductor, smooth plastic's coating) are zero here: they never meet a sampled light
-// direction. `albedo` and `alpha` are the per-pixel values of the G-buffer; `diffuse_part`
+// direction. `index` is the material's row in the table; `albedo` and `alpha` are the per-pixel values of the G-buffer; `diffuse_part`
 // receives the diffuse lobe's share of the result.
-vec3 bsdf_eval_cos(Material m, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    Material m = materials[index];
     diffuse_part = vec3(0.0);
     float cos_i = wi.z, cos_o = wo.z;
     if (cos_i <= 0.0 || cos_o <= 0.0) return vec3(0.0);
@@ -126,15 +142,24 @@ vec3 bsdf_eval_cos(Material m, vec3 albedo, float alpha, vec3 wi, vec3 wo, out v
     }
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
         // plastic.cpp: diff / (1 - fdr_int) (or diff / (1 - diff fdr_int) when nonlinear),
-        // times (1 - F_i)(1 - F_o) / eta^2 / pi * cos_o. roughplastic.cpp uses precomputed
-        // rough-interface transmittances instead of (1 - F): the smooth Fresnel stands in.
+        // times (1 - F_i)(1 - F_o) / eta^2 / pi * cos_o. roughplastic.cpp: the same with the
+        // rough interface's precomputed transmittances t(cos) for (1 - F) and its internal
+        // reflectance for fdr_int (renderer/materials.py recovers both from Mitsuba); without
+        // the table (a pass that does not bind it) the smooth Fresnel stands in.
         vec3 diff = albedo;
         float fdr = m.dielectric.y;
+        float ti = 1.0 - fresnel_dielectric(cos_i, m.dielectric.x);
+        float to = 1.0 - fresnel_dielectric(cos_o, m.dielectric.x);
+#ifdef ROUGH_TABLE_BINDING
+        if (kind == KIND_ROUGHPLASTIC) {
+            fdr = m.dielectric.w;
+            ti = rough_table(index, cos_i);
+            to = rough_table(index, cos_o);
+        }
+#endif
         diff = (flags & FLAG_NONLINEAR) != 0 ? diff / max(1.0 - diff * fdr, vec3(1e-6))
                                              : diff / max(1.0 - fdr, 1e-6);
-        float fi = fresnel_dielectric(cos_i, m.dielectric.x);
-        float fo = fresnel_dielectric(cos_o, m.dielectric.x);
-        diffuse_part = diff * (m.dielectric.z * (1.0 - fi) * (1.0 - fo) * INV_PI * cos_o);
+        diffuse_part = diff * (m.dielectric.z * ti * to * INV_PI * cos_o);
         result += diffuse_part;
     }
     return result;

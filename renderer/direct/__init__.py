@@ -29,7 +29,8 @@ LIGHT_VEC4 = 4
 
 def defines() -> dict:
     return {**materials.defines(), **frame_mod.defines(), **lights.defines(), **environment.defines(),
-            "LIGHT_BINDING": LIGHT_BINDING, "TILE_BINDING": TILE_BINDING}
+            "LIGHT_BINDING": LIGHT_BINDING, "TILE_BINDING": TILE_BINDING,
+            "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING}
 
 
 class DirectPass:
@@ -80,6 +81,7 @@ class DirectPass:
             rec, tiles = self._tables(shadows)
             self.light_buffer = ctx.buffer(rec.tobytes())
             self.tile_buffer = ctx.buffer(tiles.tobytes())
+            self.rough_buffer = ctx.buffer(materials.rough_tables(self.scene.materials).tobytes())
             self.dummy_atlas = ctx.texture((1, 1), 1, np.full(1, 3e38, np.float32).tobytes(),
                                            dtype="f4")
             self._fbo = ctx.framebuffer([frame.textures[n] for n in
@@ -88,6 +90,7 @@ class DirectPass:
         material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         self.light_buffer.bind_to_storage_buffer(LIGHT_BINDING)
         self.tile_buffer.bind_to_storage_buffer(TILE_BINDING)
+        self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
         for unit, name in enumerate(frame_mod.GBUFFER_TEXTURES):
             frame.textures[name].use(unit)
             prog[f"u_{name}"] = unit

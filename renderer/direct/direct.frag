@@ -128,7 +128,7 @@ void main() {
         if (all(equal(radiance_scale, vec3(0.0)))) continue;
         vec3 wo = to_local * to_light;
         vec3 diff;
-        vec3 f = bsdf_eval_cos(m, alb.rgb, mat.x, wi, wo, diff);
+        vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat.x, wi, wo, diff);
         if (all(equal(f, vec3(0.0)))) continue;
         float v = visibility(l, p, n, to_light, pos.w);
         total += f * radiance_scale * v;

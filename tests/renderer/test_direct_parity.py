@@ -78,3 +78,25 @@ def test_area_light_as_shadowed_point_samples(ctx, gt_cache):
         errs[n] = metrics.relmse(gt, out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3)))
         assert errs[n] <= 1.3 * MEASURED_AREA[n]
     assert errs[16] < errs[4]
+
+
+def test_every_bsdf_plugin_matches_mitsuba(ctx, gt_cache):
+    """A test scene with one sphere per BSDF (plastic, nonlinear plastic, roughplastic with
+    Mitsuba's own transmittance tables, gold roughconductor) under a point light and a spot:
+    direct light per object within the bound (measured relMSE 1.3e-4 .. 4.6e-4)."""
+    import drjit as dr
+
+    import scenes
+    from scenes.mitsuba_variant import mitsuba
+
+    mi = mitsuba()
+    L = scenes.load(AREA_SCENE.parent / "materials.xml", resolution=(RES, RES))
+    gt = groundtruth.get_reference(L, "direct", spp=1024, cache_dir=gt_cache).layer("direct")
+    out = render(L.data, "direct", width=RES * SS, height=RES * SS).outputs["direct"]
+    out = out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
+    ids = np.array(dr.reinterpret_array(mi.UInt32, M.centre_hits(L, RES, RES).shape))
+    ids = ids.reshape(RES, RES)
+    for shape in L.mitsuba.shapes():
+        mask = ids == np.array(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape)))[0]
+        assert mask.sum() > 100, shape.id()
+        assert metrics.relmse(gt[mask][:, None], out[mask][:, None]) <= BOUND / 5, shape.id()
