@@ -1,4 +1,4 @@
-"""Min-depth (min-Z) pyramid, exactly conservative at every size.
+"""Min-depth (min-Z) pyramid, exactly conservative at every size, with a max channel.
 
 Footprint (the definition every tracer relies on): level 0 is the linear depth image itself,
 ``w x h``. Level ``k`` has ``ceil(w / 2^k) x ceil(h / 2^k)`` texels and texel ``(i, j)`` of level
@@ -8,7 +8,11 @@ are clipped to level ``k``'s extent, so the last row/column of an odd level is n
 the cells of every level are power-of-two aligned, which is what the stackless walk needs
 (the level-``L`` cell of pixel ``(x, y)`` is ``(x >> L, y >> L)``). The top level is 1x1.
 
-Storage: one R32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
+Channels: r = the minimum depth of the footprint (the min-Z pyramid proper); g = the maximum
+depth of the footprint's *hittable* pixels (depth <= ``hit_limit``; 0 when it has none). The
+walk skips a cell when the ray stays in front of r, or behind g + thickness.
+
+Storage: one RG32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
 ``k`` lives in the lower-left ``ceil(w/2^k) x ceil(h/2^k)`` texels of GL mip ``k`` (GL's own
 mip sizes are ``floor``, too small for odd sizes, hence the padding). The padding is never read.
 """
@@ -39,16 +43,21 @@ def _next_pow2(n: int) -> int:
     return 1 << max(0, (int(n) - 1).bit_length())
 
 
-def reference(depth: np.ndarray) -> list[np.ndarray]:
-    """Numpy reference: every level as the exact minimum over its footprint (rows as given)."""
+def reference(depth: np.ndarray, *, maximum: bool = False,
+              hit_limit: float = np.inf) -> list[np.ndarray]:
+    """Numpy reference: every level as the exact minimum over its footprint (rows as given);
+    ``maximum=True``: the maximum over the footprint's pixels with depth <= ``hit_limit``."""
     depth = np.asarray(depth, np.float32)
     h, w = depth.shape
+    if maximum:
+        depth = np.where(depth <= hit_limit, depth, np.float32(0))
     out = []
     for k, (wk, hk) in enumerate(level_sizes(w, h)):
         s = 1 << k
-        pad = np.full((hk * s, wk * s), np.inf, np.float32)
+        pad = np.full((hk * s, wk * s), -np.inf if maximum else np.inf, np.float32)
         pad[:h, :w] = depth
-        out.append(pad.reshape(hk, s, wk, s).min(axis=(1, 3)))
+        blocks = pad.reshape(hk, s, wk, s)
+        out.append(blocks.max(axis=(1, 3)) if maximum else blocks.min(axis=(1, 3)))
     return out
 
 
@@ -61,7 +70,7 @@ class HiZ:
         self.sizes = level_sizes(width, height)
         self.levels = len(self.sizes)
         self.padded = (_next_pow2(width), _next_pow2(height))
-        self.texture = ctx.texture(self.padded, 1, dtype="f4")
+        self.texture = ctx.texture(self.padded, 2, dtype="f4")
         # Allocates GL mips 0..levels-1 (storage only; contents are overwritten below).
         self.texture.build_mipmaps(0, self.levels - 1)
         self.texture.filter = (ctx.NEAREST_MIPMAP_NEAREST, ctx.NEAREST)
@@ -85,9 +94,10 @@ class HiZ:
             self.ctx.memory_barrier()
         check_debug(self.ctx, "hiz reduction")
 
-    def build_from_position(self, position) -> None:
+    def build_from_position(self, position, hit_limit: float = np.inf) -> None:
         """Level 0 from the G-buffer ``position`` texture (w = linear depth), then reduce."""
         position.use(0)
+        self._copy["u_hit_limit"] = float(min(hit_limit, 3e38))
         self.texture.bind_to_image(1, read=False, write=True, level=0)
         self._copy["u_position"] = 0
         self._copy["u_size"] = (self.width, self.height)
@@ -95,22 +105,24 @@ class HiZ:
         self.ctx.memory_barrier()
         self._reduce_all()
 
-    def build_from_array(self, depth: np.ndarray) -> None:
+    def build_from_array(self, depth: np.ndarray, hit_limit: float = np.inf) -> None:
         """Level 0 from a (H, W) linear-depth array whose row 0 is the GL bottom row."""
         depth = np.ascontiguousarray(depth, np.float32)
         if depth.shape != (self.height, self.width):
             raise ValueError(f"depth must be {self.height}x{self.width}; got {depth.shape}")
         if not np.isfinite(depth).all():
             raise ValueError("depth must be finite (background: BACKGROUND_DEPTH_SCALE * far)")
-        self.texture.write(depth.tobytes(), viewport=(0, 0, self.width, self.height), level=0)
+        rg = np.stack([depth, np.where(depth <= hit_limit, depth, np.float32(0))], axis=-1)
+        self.texture.write(rg.astype(np.float32).tobytes(),
+                           viewport=(0, 0, self.width, self.height), level=0)
         self._reduce_all()
 
-    def read_level(self, k: int) -> np.ndarray:
-        """Level ``k`` as (h_k, w_k) float32, row 0 = GL bottom row."""
+    def read_level(self, k: int, channel: int = 0) -> np.ndarray:
+        """Level ``k`` as (h_k, w_k) float32, row 0 = GL bottom row; channel 0 = min, 1 = max."""
         pw, ph = max(1, self.padded[0] >> k), max(1, self.padded[1] >> k)
-        data = np.frombuffer(self.texture.read(level=k), np.float32).reshape(ph, pw)
+        data = np.frombuffer(self.texture.read(level=k), np.float32).reshape(ph, pw, 2)
         w, h = self.sizes[k]
-        return data[:h, :w].copy()
+        return data[:h, :w, channel].copy()
 
     def release(self) -> None:
         self.texture.release()

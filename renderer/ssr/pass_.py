@@ -107,7 +107,7 @@ class SSRPass:
                                 f"{frame.width}x{frame.height}")
         tex = frame.textures
         with timer.measure("hiz"):
-            self.hiz.build_from_position(tex["position"])
+            self.hiz.build_from_position(tex["position"], hit_limit=camera.far * HIT_DEPTH_SCALE)
         with timer.measure(f"ssr-{self.tracer}"):
             self._uniforms(camera)
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)

@@ -24,7 +24,9 @@ def defines() -> dict:
 
 
 class RayTracer:
-    """Both tracers over one pyramid; ``hiz`` is refilled by the caller or from an array."""
+    """Both tracers over one pyramid; ``hiz`` is refilled by the caller or from an array. The
+    pyramid's ``hit_limit`` must be >= the ``max_hit`` given to :meth:`trace` (equal: the
+    walk skips the most)."""
 
     def __init__(self, ctx, width: int, height: int, hiz: HiZ | None = None):
         self.ctx = ctx
@@ -85,7 +87,7 @@ def trace_rays(depth: np.ndarray, rays: np.ndarray, *, tracer: str, ctx=None, **
     depth = np.asarray(depth, np.float32)
     rt = RayTracer(ctx, depth.shape[1], depth.shape[0])
     try:
-        rt.hiz.build_from_array(depth)
+        rt.hiz.build_from_array(depth, hit_limit=options.get("max_hit", np.inf))
         return rt.trace(rays, tracer=tracer, **options)
     finally:
         rt.hiz.release()

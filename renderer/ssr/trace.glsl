@@ -7,8 +7,8 @@
 // [x, x+1) x [y, y+1). The origin's own cell is never tested (self-intersection).
 // Thickness model: a depth sample d occludes the ray over [d, d + thickness]; a cell is hit when
 // the ray's depth span over the cell, [z_min, z_max], meets [d, d + thickness] and d <= u_max_hit
-// (background pixels are never hit). Needs: u_hiz (R32F pyramid, texelFetch by level), u_size,
-// u_top (top level), u_thickness, u_max_hit.
+// (background pixels are never hit). Needs: u_hiz (the RG32F min/max pyramid of renderer/hiz,
+// built with hit_limit = u_max_hit), u_size, u_top (top level), u_thickness, u_max_hit.
 #ifndef SSR_TRACE_GLSL
 #define SSR_TRACE_GLSL
 
@@ -112,7 +112,7 @@ Hit trace_linear(SRay r, int stride, float jitter01, int max_steps) {
             if (!on_screen(c)) return h;
             float tx = tb_x(r, next_line(c.x, r.s.x, 0)), ty = tb_y(r, next_line(c.y, r.s.y, 0));
             float te = min(tx, ty), tc = min(te, r.t_end);
-            float d = texelFetch(u_hiz, c, 0).r; h.fetches++;
+            float d = texelFetch(u_hiz, c, 0).r; h.fetches++;  // level 0: r = the depth
             float zb = ray_depth(r, tc);
             if (occludes(za, zb, d)) { h.hit = true; h.cell = c; return h; }
             if (te >= r.t_end) return h;
@@ -136,9 +136,10 @@ Hit trace_linear(SRay r, int stride, float jitter01, int max_steps) {
     return h;
 }
 
-// Stackless min-Z walk. At level L the ray is in cell (c >> L); if its depth span over that cell
-// stays in front of the cell's minimum it skips the cell and climbs (level++), otherwise it
-// descends (level--); at level 0 it applies the thickness test, hit or step on (and climb).
+// Stackless min-Z walk. At level L the ray is in cell (c >> L). If its depth span over that cell
+// stays in front of the cell's minimum, or behind its (hittable) maximum + thickness, no pixel in
+// the cell can be hit: it skips the cell and climbs (level++); otherwise it descends (level--).
+// At level 0 it applies the thickness test: hit, or step on (and climb).
 Hit trace_hiz(SRay r, int start_level, int max_iterations) {
     Hit h; h.hit = false; h.fetches = 0; h.cell = ivec2(-1);
     ivec2 c; float t;
@@ -152,15 +153,12 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
         int bx = next_line(cl.x, r.s.x, level), by = next_line(cl.y, r.s.y, level);
         float tx = tb_x(r, bx), ty = tb_y(r, by);
         float te = min(tx, ty), tc = min(te, r.t_end);
-        float d = texelFetch(u_hiz, cl, level).r; h.fetches++;
+        vec2 mm = texelFetch(u_hiz, cl, level).rg; h.fetches++;
         float zb = ray_depth(r, tc);
-        int climb = 1;
-        if (max(za, zb) >= d) {
+        bool in_front = max(za, zb) < mm.x;
+        if (!in_front && min(za, zb) <= mm.y + u_thickness) {
             if (level > 0) { level--; continue; }
-            if (occludes(za, zb, d)) { h.hit = true; h.cell = c; return h; }
-            // Passing behind a sample: the coarser cells hold the same occluder, so climbing
-            // would only descend again. Stay at level 0 (any schedule finds the same hit).
-            climb = 0;
+            if (occludes(za, zb, mm.x)) { h.hit = true; h.cell = c; return h; }
         }
         if (te >= r.t_end) return h;
         ivec2 parent = cl >> 1;
@@ -170,10 +168,10 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
         else { c.y = r.s.y > 0 ? by : by - 1; c.x = cell_x_at(r, ty, c0.x, false); }
         t = te;
         za = zb;
-        // Still inside the parent cell while the ray's depth does not decrease: the parent's
-        // test spans the same exit with the same maximum, so it would only send us back down.
-        if (r.dk <= 0.0 && all(equal(c >> (level + 1), parent))) climb = 0;
-        level = min(level + climb, u_top);
+        // Still inside the parent cell with the ray's depth not decreasing: the parent's
+        // in-front test spans the same exit with the same maximum and would only send us back.
+        bool stay = in_front && r.dk <= 0.0 && all(equal(c >> (level + 1), parent));
+        level = min(level + (stay ? 0 : 1), u_top);
     }
     return h;
 }

@@ -19,14 +19,17 @@ def test_every_level_is_the_exact_footprint_minimum(ctx, w, h):
     rng = np.random.default_rng(w * 7919 + h)
     depth = rng.uniform(0.1, 50.0, (h, w)).astype(np.float32)
     hiz = HiZ(ctx, w, h)
-    hiz.build_from_array(depth)
+    hiz.build_from_array(depth, hit_limit=40.0)
     ref = reference(depth)
+    ref_max = reference(depth, maximum=True, hit_limit=40.0)
     assert hiz.levels == len(ref)
     assert hiz.sizes[-1] == (1, 1)
     for k in range(hiz.levels):
         got = hiz.read_level(k)
         assert got.shape == ref[k].shape
         np.testing.assert_array_equal(got, ref[k], err_msg=f"level {k} of {w}x{h}")
+        np.testing.assert_array_equal(hiz.read_level(k, channel=1), ref_max[k],
+                                      err_msg=f"max, level {k} of {w}x{h}")
     assert hiz.read_level(hiz.levels - 1)[0, 0] == depth.min()
     hiz.release()
 
@@ -69,10 +72,12 @@ def test_build_from_position_texture_uses_linear_depth(ctx):
     pos[..., 3] = rng.uniform(0.5, 9.0, (h, w))
     tex = ctx.texture((w, h), 4, pos.tobytes(), dtype="f4")
     hiz = HiZ(ctx, w, h)
-    hiz.build_from_position(tex)
+    hiz.build_from_position(tex, hit_limit=6.0)
     ref = reference(pos[..., 3])
+    ref_max = reference(pos[..., 3], maximum=True, hit_limit=6.0)
     for k in range(hiz.levels):
         np.testing.assert_array_equal(hiz.read_level(k), ref[k])
+        np.testing.assert_array_equal(hiz.read_level(k, channel=1), ref_max[k])
     hiz.release()
     tex.release()
 

@@ -66,10 +66,11 @@ def test_walk_equals_stride1_march_on_scene_depth(ctx, scene, w, h):
     _, frame = scene_frame(scene, w, h)
     depth = np.frombuffer(frame.textures["position"].read(), np.float32).reshape(h, w, 4)[..., 3]
     rt = RayTracer(ctx, w, h)
-    rt.hiz.build_from_position(frame.textures["position"])
+    max_hit = float(depth.max()) * 0.99  # the background is never hit
+    rt.hiz.build_from_position(frame.textures["position"], hit_limit=max_hit)
     rays = _rays(depth, 1000, seed=h)
     for th in THICKNESS:
-        a, b, same = _compare(rt, rays, thickness=th, max_hit=float(depth.max()) * 0.99)
+        a, b, same = _compare(rt, rays, thickness=th, max_hit=max_hit)
         TOTAL["rays"] += len(rays)
         TOTAL["agree"] += int(same.sum())
         assert same.mean() >= 0.999, (scene, w, h, th, np.flatnonzero(~same)[:10])

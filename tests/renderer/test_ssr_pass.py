@@ -134,7 +134,8 @@ def test_rays_towards_the_camera_are_clipped_at_the_near_plane(ctx):
     renderer, frame = scene_frame("thin-poles", w, h)
     cam = renderer.camera
     hiz = HiZ(ctx, w, h)
-    hiz.build_from_position(frame.textures["position"])
+    from renderer.ssr.pass_ import HIT_DEPTH_SCALE
+    hiz.build_from_position(frame.textures["position"], hit_limit=cam.far * HIT_DEPTH_SCALE)
     pos, nrm = frame.read("position"), frame.read("normal")
     rng = np.random.default_rng(1)
     covered = np.flatnonzero(nrm[..., 3].ravel() > 0.5)
