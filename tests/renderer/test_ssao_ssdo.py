@@ -16,10 +16,11 @@ import metrics
 from renderer.pipeline import Renderer
 
 RES, SPP, MARGIN = 64, 512, 1.3
-# scene -> measured RMSE with the default settings (see the module docstring)
-MEASURED_AO = {"ao-corner": 0.0214, "cornell": 0.0667}
+# scene -> measured RMSE with the default settings (see the module docstring), against the
+# ground truth as of groundtruth 58dec3e (camera-to-q visibility from the near plane)
+MEASURED_AO = {"ao-corner": 0.0214, "cornell": 0.0676}
 MEASURED_SSDO = {  # (rmse vs indirect1.diffuse, rmse vs .visible.near, relmse vs .visible.near)
-    "cornell": (0.1085, 0.0048, 0.0020),
+    "cornell": (0.1146, 0.0063, 0.0030),
     "corner-bleed": (0.0437, 0.0034, 0.0007),
     "far-wall": (0.0305, 0.0038, 0.0010),
 }
