@@ -44,13 +44,15 @@ SRay make_ray(vec3 a, vec3 b) {  // a, b: (x_px, y_px, 1/z) of start and end
 }
 
 // t at which the ray meets the grid line x = b (or y = b); the one formula both tracers use.
-float tb_x(SRay r, int b) { return r.s.x == 0 ? SSR_BIG : (float(b) - r.o.x) * r.inv_d.x; }
-float tb_y(SRay r, int b) { return r.s.y == 0 ? SSR_BIG : (float(b) - r.o.y) * r.inv_d.y; }
+// `precise`: no contraction into fma, so every call site rounds the same way (the equivalence
+// of the two tracers rests on identical floats).
+float tb_x(SRay r, int b) { precise float t = (float(b) - r.o.x) * r.inv_d.x; return r.s.x == 0 ? SSR_BIG : t; }
+float tb_y(SRay r, int b) { precise float t = (float(b) - r.o.y) * r.inv_d.y; return r.s.y == 0 ? SSR_BIG : t; }
 
 // The next grid line (at level L) the ray meets leaving cell c of that level.
 int next_line(int c, int s, int level) { return s > 0 ? (c + 1) << level : c << level; }
 
-float ray_depth(SRay r, float t) { return 1.0 / max(r.k0 + t * r.dk, 1e-30); }
+float ray_depth(SRay r, float t) { precise float k = r.k0 + t * r.dk; return 1.0 / max(k, 1e-30); }
 
 bool occludes(float za, float zb, float d) {
     return d <= u_max_hit && max(za, zb) >= d && min(za, zb) <= d + u_thickness;

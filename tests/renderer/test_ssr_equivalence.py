@@ -91,6 +91,34 @@ def test_start_level_and_max_hit_do_not_change_hits(ctx):
     rt.hiz.release()
 
 
+@pytest.mark.parametrize("w,h", [(257, 131), (1024, 1024)])
+def test_walk_equals_march_on_adversarial_rays(ctx, w, h):
+    # Origins on grid lines and corners, rays along the axes and exact diagonals (every cell
+    # boundary met at a corner: the ties), 1:2 slopes, lengths from 1 pixel to the full side.
+    depth = box_field(w, h, seed=7)
+    rt = RayTracer(ctx, w, h)
+    rt.hiz.build_from_array(depth)
+    rng = np.random.default_rng(3)
+    n = 5000
+    x0 = rng.integers(0, w, n) + rng.choice([0.0, 0.5], n)
+    y0 = rng.integers(0, h, n) + rng.choice([0.0, 0.5], n)
+    kind = rng.integers(0, 5, n)
+    length = rng.integers(1, max(w, h), n).astype(float)
+    dx = np.select([kind == 1], [0.0 * length], length)
+    dy = np.select([kind == 0, kind == 4], [0.0 * length, 2 * length], length)
+    x1 = x0 + rng.choice([-1, 1], n) * dx
+    y1 = y0 + rng.choice([-1, 1], n) * dy
+    z0 = depth[np.clip(y0.astype(int), 0, h - 1), np.clip(x0.astype(int), 0, w - 1)]
+    z0 = z0 * rng.uniform(0.9, 1.0, n)
+    rays = np.stack([x0, y0, 1 / z0, x1, y1, 1 / rng.uniform(1, 20, n)], 1).astype(np.float32)
+    for th in THICKNESS:
+        a, b, same = _compare(rt, rays, thickness=th)
+        TOTAL["rays"] += n
+        TOTAL["agree"] += int(same.sum())
+        assert same.mean() >= 0.999, (w, h, th, np.flatnonzero(~same)[:10])
+    rt.hiz.release()
+
+
 def test_total_rays_and_agreement_reported():
     # Runs after the parametrised cases above (file order): >= 10,000 rays were compared.
     assert TOTAL["rays"] >= 10_000
