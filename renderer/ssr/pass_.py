@@ -101,7 +101,12 @@ class SSRPass:
             if name in sh:
                 sh[name] = unit
 
-    def run(self, frame, camera, material_buffer, timer) -> dict:
+    def run(self, frame, camera, material_buffer, timer=None) -> dict:
+        """Trace every glossy pixel of ``frame``; ``timer`` (a PassTimer) gets ``hiz`` and
+        ``ssr-<tracer>`` samples. The returned textures are the pass's own (reused per run)."""
+        if timer is None:
+            from ..timing import PassTimer
+            timer = PassTimer(self.ctx, enabled=False)
         if (frame.width, frame.height) != (self.width, self.height):
             raise RendererError(f"SSR pass is {self.width}x{self.height}; frame is "
                                 f"{frame.width}x{frame.height}")
