@@ -76,6 +76,20 @@ SCENES: tuple[SceneInfo, ...] = (
               method_params={"radius": 0.5}),
     SceneInfo("ao-corner", "Two perpendicular planes: ambient occlusion with a closed form",
               ("analytic", "ao"), ("direct", "ssao"), method_params={"radius": 0.5}),
+    # Hard cases (tests/robustness): small films so the report stays fast.
+    SceneInfo("hard-near-mirror", "A mirror sphere next to the eye: reflection rays cross the "
+              "near plane", ("hard-case", "near-plane", "mirror"), _SSR, resolution=(64, 64)),
+    SceneInfo("hard-depth-range", "Near/far clip 1e-4 to 1e4, surfaces from 0.02 to 5000 away",
+              ("hard-case", "depth-range"), _DIFFUSE_GI + ("ssr-linear", "ssr-hiz"),
+              resolution=(64, 64), method_params={"radius": 0.5}),
+    SceneInfo("hard-roughness", "GGX roughness exactly 0 and exactly 1 side by side",
+              ("hard-case", "glossy", "roughness-limits"), _SSR, resolution=(64, 64),
+              series={"alpha": (0.0, 0.5, 1.0)}),
+    SceneInfo("hard-albedo", "Albedo exactly 0 and 1; a spot light 1e4 times the other light",
+              ("hard-case", "albedo-limits", "dynamic-range"), _DIFFUSE_GI, resolution=(64, 64),
+              method_params={"radius": 0.5}),
+    SceneInfo("hard-degenerate", "A mesh with degenerate and zero-area triangles on a glossy "
+              "floor", ("hard-case", "degenerate-mesh"), _SSR, resolution=(64, 64)),
 )
 
 _BY_NAME = {s.name: s for s in SCENES}

@@ -91,8 +91,12 @@ def test_camera_matrices_project_like_mitsuba(loaded):
     miss = np.linalg.norm(to_p - t[:, None] * d, axis=1) / np.linalg.norm(to_p, axis=1)
     # In pixels: Mitsuba builds its rays in float32 (the 1e6 near/far ratio of `grazing` costs
     # it ~1e-4 rad); a hundredth of a pixel is far below anything a G-buffer comparison sees.
+    # Points a hair beyond a 1e-4 near plane (hard-depth-range) also see the float32 rounding
+    # of the ray origin (|o| * 2^-24 at distance |p - o|), allowed on top.
     pixel_angle = 2 * np.tan(np.radians(cam.x_fov) / 2) / cam.width
-    assert miss.max() / pixel_angle < 0.01
+    origin_rounding = (4 * np.finfo(np.float32).eps * np.linalg.norm(o, axis=1)
+                       / np.linalg.norm(to_p, axis=1))
+    assert (miss / (0.01 * pixel_angle + origin_rounding)).max() < 1.0
 
 
 def test_view_matrix_of_the_documented_lookat():
