@@ -318,6 +318,33 @@ def translate(scene, source: Path, parameters: dict | None = None,
     if scene.integrator() is not None:
         depth = _description_field(scene.integrator(), "max_depth")
         max_depth = int(depth) if depth is not None else None
-    return SceneData(source=source, parameters=dict(parameters or {}), meshes=tuple(meshes),
+    data = SceneData(source=source, parameters=dict(parameters or {}), meshes=tuple(meshes),
                      materials=tuple(materials), emitters=tuple(emitters), camera=camera,
                      max_depth=max_depth, content_hash=content_hash)
+    _check_finite(data, source)
+    return data
+
+
+def _check_finite(data: SceneData, source: Path) -> None:
+    """Every number the renderer receives must be finite: Mitsuba accepts a NaN or Inf in a
+    file (``<float name="radius" value="nan"/>``) and both renderers would then draw garbage.
+    The error names the object and the field."""
+    def bad(value) -> bool:
+        if isinstance(value, Texture):
+            return bad(value.data) or bad(value.to_uv)
+        if isinstance(value, (int, float, np.ndarray, tuple, list)):
+            arr = np.asarray(value, dtype=np.float64)
+            return arr.size > 0 and not np.isfinite(arr).all()
+        return False
+
+    objects = ([(f"shape '{m.name}'", m) for m in data.meshes]
+               + [(f"bsdf '{m.name}'", m) for m in data.materials]
+               + [(f"emitter {i} ({e.kind})", e) for i, e in enumerate(data.emitters)]
+               + [("sensor", data.camera)])
+    for label, obj in objects:
+        fields = dict(vars(obj))
+        fields.update(fields.pop("params", None) or {})
+        for name, value in fields.items():
+            if bad(value):
+                raise SceneError(f"{source}: {label}, parameter '{name}': must be finite; "
+                                 "got NaN or Inf")
