@@ -277,7 +277,7 @@ class Renderer:
                                              **{k: resolved["direct"][k] for k in
                                                 ("area_samples", "area_seed")}})
             with timer.measure("shadows"):
-                shadows.run()
+                shadows.run(frame)
             check(ctx, "shadows")
         with timer.measure("direct"):
             direct.run(frame, shadows, self.material_buffer)

@@ -57,6 +57,7 @@ class DirectPass:
         self.program = glsl.program(ctx, HERE, fragment="direct.frag", defines=defines())
         self.vao = ctx.vertex_array(self.program, [])
         self.light_buffer = None
+        self._tile_version = 0
         self.tile_buffer = None
         self._fbo = None
 
@@ -86,6 +87,10 @@ class DirectPass:
                                            dtype="f4")
             self._fbo = ctx.framebuffer([frame.textures[n] for n in
                                          ("direct", "direct_diffuse", "environment")])
+        version = getattr(shadows, "version", 0) if shadows else 0
+        if version != self._tile_version:
+            self.tile_buffer.write(self._tables(shadows)[1].tobytes())
+            self._tile_version = version
         self._fbo.use()
         material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         self.light_buffer.bind_to_storage_buffer(LIGHT_BINDING)

@@ -3,7 +3,9 @@
 Per-pixel material values are resolved here exactly as Mitsuba does at a hit: bitmap textures
 with Mitsuba's uv convention (v = 0 at the file's top row, bilinear, repeat wrap, ``to_uv``), the
 ``normalmap`` frame (interpolated normal, dp/du Gram-Schmidt-orthogonalised against it), GGX alpha
-from a texture where the material has one. Background pixels hold depth
+from a texture where the material has one. Meshes that tessellate Mitsuba's analytic ``sphere``
+are corrected per pixel to the true sphere (position and normal), as Mitsuba intersects it.
+The depth test runs on logarithmic depth, so any near/far ratio keeps ~1e-6 relative precision. Background pixels hold depth
 ``BACKGROUND_DEPTH_SCALE * far``, coverage 0 and material index -1.
 """
 from __future__ import annotations
@@ -68,6 +70,21 @@ def vertex_data(mesh, material) -> tuple[np.ndarray, np.ndarray]:
     return verts.astype(np.float32), mesh.indices.astype(np.uint32).ravel()
 
 
+def sphere_of(mesh) -> tuple[np.ndarray, float, float] | None:
+    """(world centre, radius, side) when ``mesh`` tessellates Mitsuba's analytic ``sphere``
+    (every vertex at one distance from the centre: not an ellipsoid from a non-uniform scale),
+    else None. side is +1 when the normals point outwards."""
+    if mesh.source_plugin != "sphere":
+        return None
+    p = mesh.positions.astype(np.float64)
+    centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    r = np.linalg.norm(p - centre, axis=1)
+    if r.max() - r.min() > 1e-5 * max(r.max(), 1e-30):
+        return None
+    side = float(np.sign(np.sum((p[0] - centre) * mesh.normals[0])) or 1.0)
+    return centre, float(r.mean()), side
+
+
 def upload_texture(ctx, tex: Texture):
     data = np.ascontiguousarray(tex.data, dtype=np.float32)
     h, w, c = data.shape
@@ -100,7 +117,8 @@ class GBufferPass:
             ibo = ctx.buffer(idx.tobytes())
             vao = ctx.vertex_array(self.program, [(vbo, VERTEX_FORMAT, *ATTRIBUTES)],
                                    index_buffer=ibo, index_element_size=4)
-            self.draws.append((vao, self._uniforms(mesh, material), self._bind_list(material)))
+            self.draws.append((vao, self._uniforms(mesh, material), self._bind_list(material),
+                               sphere_of(mesh)))
         check_debug(ctx, "gbuffer setup")
 
     def _texture(self, tex: Texture):
@@ -147,13 +165,21 @@ class GBufferPass:
         ctx.depth_func = "<"
         prog["u_view"].write(camera.view_matrix().astype(np.float32).T.tobytes())
         prog["u_proj"].write(camera.projection_matrix().astype(np.float32).T.tobytes())
+        prog["u_depth_range"] = (float(camera.near), float(camera.far))
         for key, unit in TEXTURE_UNITS.items():
             prog[f"u_{key}_tex"] = unit
         self.material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
-        for vao, uniforms, binds in self.draws:
+        view = camera.view_matrix()
+        for vao, uniforms, binds, sphere in self.draws:
             for name, value in uniforms.items():
                 if name in prog:
                     prog[name] = value
+            if sphere is None:
+                prog["u_sphere"] = (0.0, 0.0, 0.0, 0.0)
+            else:
+                c = view[:3, :3] @ sphere[0] + view[:3, 3]
+                prog["u_sphere"] = (*(float(x) for x in c), sphere[1])
+                prog["u_sphere_side"] = sphere[2]
             for unit, tex in binds:
                 tex.use(unit)
             vao.render()

@@ -12,6 +12,9 @@ uniform vec3 u_diffuse;        // constant diffuse reflectance (0 for conductors
 uniform float u_alpha;         // constant GGX alpha
 uniform vec3 u_emission;       // area-light radiance (0 if not an emitter)
 uniform int u_flags;           // FLAG_* of the material
+uniform vec4 u_sphere;          // view-space centre, radius (> 0: the mesh tessellates a sphere)
+uniform float u_sphere_side;     // +1 normals point out of the sphere, -1 flipped
+uniform vec2 u_depth_range;     // camera near, far: the depth test runs on log depth
 uniform sampler2D u_diffuse_tex;
 uniform int u_diffuse_gray;       // 1: single-channel texture, replicate it
 uniform mat3 u_diffuse_to_uv;
@@ -32,9 +35,28 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
 }
 
 void main() {
+    vec3 position = v_position;
     vec3 view_dir = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));  // towards the camera
     // Mitsuba's sh_frame.n: the normalised interpolated vertex normal.
     vec3 n = safe_normalize(v_normal, view_dir);
+    if (u_sphere.w > 0.0) {
+        // Mitsuba intersects its sphere analytically: so does this pixel. The tessellation is
+        // inscribed, so the pixel's ray always meets the true sphere; take the root nearest to
+        // the rasterised point (front or back side, whichever the mesh showed).
+        vec3 d = -view_dir;
+        float b = dot(d, u_sphere.xyz);
+        float c = dot(u_sphere.xyz, u_sphere.xyz) - u_sphere.w * u_sphere.w;
+        float disc = b * b - c;
+        if (disc >= 0.0) {
+            float sq = sqrt(disc);
+            float t0 = b - sq, t1 = b + sq, t = length(v_position);
+            float hit = (t0 > 0.0 && abs(t0 - t) <= abs(t1 - t)) ? t0 : t1;
+            if (hit > 0.0) {
+                position = d * hit;
+                n = u_sphere_side * normalize(position - u_sphere.xyz);
+            }
+        }
+    }
     if ((u_flags & FLAG_NORMAL_MAP) != 0) {
         // Mitsuba's normalmap: frame.n = sh_frame.to_world(2 * texel - 1), normalised, where
         // sh_frame.s is dp/du Gram-Schmidt-orthogonalised against n and t = n x s.
@@ -59,7 +81,11 @@ void main() {
     int kind = material_kind(materials[u_material]);
     int lobes = (has_diffuse_lobe(kind) ? LOBE_DIFFUSE : 0) | (has_glossy_lobe(kind) ? LOBE_GLOSSY : 0);
 
-    o_position = vec4(v_position, -v_position.z);
+    // Logarithmic depth for the depth test: 24 bits give ~1e-6 relative precision at any
+    // near/far ratio (hard-depth-range has 1e8), where the projective depth collapses to 1.
+    float z = max(-position.z, u_depth_range.x);
+    gl_FragDepth = clamp(log2(z / u_depth_range.x) / log2(u_depth_range.y / u_depth_range.x), 0.0, 1.0);
+    o_position = vec4(position, -position.z);
     o_normal = vec4(n, 1.0);
     o_albedo = vec4(has_diffuse_lobe(kind) ? max(diffuse, vec3(0.0)) : vec3(0.0), float(u_material));
     o_material = vec4(max(alpha, 0.0), float(lobes), back, 0.0);

@@ -4,7 +4,8 @@
   so the PCF footprint at a face edge stays inside the face.
 * ``spot``: one perspective tile covering the cutoff cone (cube faces beyond 70 degrees).
 * ``directional``: ``cascades`` orthographic tiles, each fitted to a slice of the camera frustum
-  (practical split scheme) intersected with the scene's bounding box.
+  (practical split scheme over the depth range the frame's pixels actually cover, read back from
+  the G-buffer: sample-distribution fitting) intersected with the scene's bounding box.
 
 Perspective tiles store the Euclidean distance to the light, orthographic tiles the depth along
 the light's direction; the direct pass compares the receiver's own value with PCF and
@@ -30,6 +31,7 @@ TILE_VEC4 = 10  # 2 mat4 + 2 vec4 per tile record (std430)
 EDGE_MARGIN_TEXELS = 4.0  # extra texels around each tile's footprint for PCF
 CUBE_FACES = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 SPOT_MAX_SINGLE_TILE = math.radians(70.0)
+NEAR_FRACTION = 1e-7  # perspective tiles' near plane, of the scene's diagonal (log depth test)
 
 
 def look_at(eye, forward, up_hint=None) -> np.ndarray:
@@ -70,8 +72,9 @@ def bbox_corners(lo, hi) -> np.ndarray:
                      for z in (lo[2], hi[2])], float)
 
 
-def cascade_splits(near: float, far: float, count: int, lam: float = 0.85) -> list[float]:
-    n0 = max(near, far / 2000.0)
+def cascade_splits(near: float, far: float, count: int, lam: float = 0.9) -> list[float]:
+    """The practical split scheme: lam * logarithmic + (1 - lam) * uniform."""
+    n0 = max(near, far * 1e-6)
     out = [near]
     for i in range(1, count):
         f = i / count
@@ -82,8 +85,9 @@ def cascade_splits(near: float, far: float, count: int, lam: float = 0.85) -> li
 
 class Tile:
     def __init__(self, light: int, view: np.ndarray, proj: np.ndarray, size: int, ortho: bool,
-                 texel: float, split=(0.0, 3.0e38), exclude: int = -1):
+                 texel: float, split=(0.0, 3.0e38), exclude: int = -1, depth_range=(0.0, 1.0)):
         self.light, self.view, self.proj, self.size = light, view, proj, size
+        self.depth_range = depth_range
         self.ortho, self.texel, self.split, self.exclude = ortho, texel, split, exclude
         self.x = self.y = 0
 
@@ -133,12 +137,13 @@ class ShadowPass:
 
     def _cube(self, i, rec, size):
         tan_half = 1.0 + 2.0 * EDGE_MARGIN_TEXELS / size
-        near = max(1e-4 * self.extent, 1e-5)
+        near = max(NEAR_FRACTION * self.extent, 1e-9)
         far = max(self._far_from(rec.position), 2 * near)
         for axis in CUBE_FACES:
             view = look_at(rec.position, axis)
             self.tiles.append(Tile(i, view, perspective(tan_half, near, far), size, False,
-                                   2.0 * tan_half / size, exclude=rec.exclude_mesh))
+                                   2.0 * tan_half / size, exclude=rec.exclude_mesh,
+                                   depth_range=(near, far)))
 
     def _tiles_for(self, i, rec):
         res = int(self.settings["resolution"])
@@ -148,21 +153,29 @@ class ShadowPass:
             self._cube(i, rec, res)
         elif rec.kind == lights.SPOT:
             tan_half = math.tan(rec.spread) * (1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
-            near = max(1e-4 * self.extent, 1e-5)
+            near = max(NEAR_FRACTION * self.extent, 1e-9)
             far = max(self._far_from(rec.position), 2 * near)
             self.tiles.append(Tile(i, look_at(rec.position, rec.direction),
                                    perspective(tan_half, near, far), res, False,
-                                   2.0 * tan_half / res))
+                                   2.0 * tan_half / res, depth_range=(near, far)))
         else:
             self._cascades(i, rec, res)
 
-    def _cascades(self, i, rec, res):
+    def _cascades(self, i, rec, res, visible=None):
+        """Cascade tiles of directional light ``i``; ``visible`` = (min, max) linear depth of
+        the frame's covered pixels when known (the splits then span what the camera sees:
+        sample-distribution fitting), else the scene's bounding box seen from the camera."""
         cam = self.camera
         view = cam.view_matrix()
         corners = bbox_corners(self.lo, self.hi)
         depths = -(corners @ view[:3, :3].T + view[:3, 3])[:, 2]
-        far = float(np.clip(depths.max(), cam.near * 1.01, cam.far))
-        splits = cascade_splits(cam.near, far, int(self.settings["cascades"]))
+        if visible is not None:
+            near = max(cam.near, visible[0] * 0.98)
+            far = float(np.clip(visible[1] * 1.02, near * 1.01, cam.far))
+        else:
+            near = cam.near
+            far = float(np.clip(depths.max(), cam.near * 1.01, cam.far))
+        splits = cascade_splits(near, far, int(self.settings["cascades"]))
         cam_to_world = np.linalg.inv(view)
         tan_x = math.tan(math.radians(cam.x_fov) / 2)
         tan_y = tan_x / cam.aspect
@@ -184,7 +197,12 @@ class ShadowPass:
             zn = float(-box_l[:, 2].max()) - 0.01 * self.extent
             zf = float(-box_l[:, 2].min()) + 0.01 * self.extent
             proj = ortho(cx - w / 2, cx + w / 2, cy - w / 2, cy + w / 2, zn, zf)
-            self.tiles.append(Tile(i, lview, proj, res, True, w / res, split=(a, b)))
+            self.tiles.append(Tile(i, lview, proj, res, True, w / res, split=(a, b),
+                                   depth_range=(zn, zf)))
+        # the first and last cascades reach the camera's near and far planes for the lookup
+        first = len(self.tiles) - (len(splits) - 1)
+        self.tiles[first].split = (cam.near, self.tiles[first].split[1])
+        self.tiles[-1].split = (self.tiles[-1].split[0], 3.0e38)
 
     def _pack(self):
         limit = max_texture_size()
@@ -218,8 +236,38 @@ class ShadowPass:
             out[k, 9] = (t.texel, t.split[0], t.split[1], t.size)
         return out
 
-    def run(self) -> None:
+    def fit_to_frame(self, frame) -> bool:
+        """Refit the directional cascades to the depth range the frame's pixels cover; True
+        when any tile changed (the direct pass then re-uploads the tile table)."""
+        directional = [i for i, r in enumerate(self.records) if r.kind == lights.DIRECTIONAL]
+        if not directional:
+            return False
+        pos = frame.read("position")
+        cov = frame.read("normal")[..., 3] > 0.5
+        if not cov.any():
+            return False
+        visible = (float(pos[..., 3][cov].min()), float(pos[..., 3][cov].max()))
+        if visible == getattr(self, "_visible", None):
+            return False
+        self._visible = visible
+        res = int(self.settings["resolution"])
+        for i in directional:
+            keep = self.tiles
+            self.tiles = []
+            self._cascades(i, self.records[i], res, visible)
+            fresh, self.tiles = self.tiles, keep
+            first = self.first_tile[i]
+            for k, t in enumerate(fresh):
+                old = self.tiles[first + k]
+                t.x, t.y = old.x, old.y
+                self.tiles[first + k] = t
+        self.version = getattr(self, "version", 0) + 1
+        return True
+
+    def run(self, frame=None) -> None:
         ctx, prog = self.ctx, self.program
+        if frame is not None:
+            self.fit_to_frame(frame)
         self.fbo.use()
         self.fbo.clear(3.0e38, 0.0, 0.0, 0.0, depth=1.0)
         ctx.enable(ctx.DEPTH_TEST)
@@ -230,6 +278,7 @@ class ShadowPass:
             prog["u_light_view"].write(t.view.astype(np.float32).T.tobytes())
             prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
             prog["u_ortho"] = int(t.ortho)
+            prog["u_range"] = tuple(float(x) for x in t.depth_range)
             for m, vao in enumerate(self.vaos):
                 if m != t.exclude:
                     vao.render()

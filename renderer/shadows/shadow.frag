@@ -2,7 +2,13 @@
 // depth along the light direction for orthographic (directional) tiles.
 in vec3 v_light;
 uniform int u_ortho;
+uniform vec2 u_range;   // ortho: near, far of the light's z; perspective: near, far distance
 layout(location = 0) out vec4 o_distance;
 void main() {
-    o_distance = vec4(u_ortho != 0 ? -v_light.z : length(v_light), 0.0, 0.0, 0.0);
+    float d = u_ortho != 0 ? -v_light.z : length(v_light);
+    o_distance = vec4(d, 0.0, 0.0, 0.0);
+    // The depth test orders by the stored distance itself (log-scaled for perspective tiles),
+    // so the near plane can sit very close to the light at any scene scale.
+    gl_FragDepth = u_ortho != 0 ? clamp((d - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0)
+                                : clamp(log2(max(d, u_range.x) / u_range.x) / log2(u_range.y / u_range.x), 0.0, 1.0);
 }
