@@ -5,7 +5,8 @@ screen-space rays; ``fetch_stats`` gives the deterministic cost counters; ``benc
 the two tracers (wall time, reported and never asserted).
 """
 from .pass_ import SETTINGS, SSRPass
-from .rays import TRACERS, RayTracer, trace_rays
+from .rays import TRACERS, RayTracer, trace_rays, trace_view_rays
 from .stats import benchmark, fetch_stats
 
-__all__ = ["SETTINGS", "SSRPass", "TRACERS", "RayTracer", "trace_rays", "fetch_stats", "benchmark"]
+__all__ = ["SETTINGS", "SSRPass", "TRACERS", "RayTracer", "trace_rays", "trace_view_rays", "fetch_stats",
+           "benchmark"]
