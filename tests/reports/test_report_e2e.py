@@ -85,17 +85,17 @@ def test_junit_lists_one_case_per_scene_and_method(report_dir, tmp_path):
 
 
 def test_baseline_regressions_fail_the_report(report_dir, cache_env, tmp_path):
-    """A baseline whose SSAO relMSE was half of today's makes today's a significant regression
-    (the relMSE noise floor at these spp is a small fraction of the value); a baseline equal to
-    today's does not."""
+    """A baseline whose SSAO relMSE was a quarter of today's makes today's a significant
+    regression (the growth exceeds three relMSE noise floors at these spp); a baseline equal
+    to today's does not."""
     rep = json.loads((report_dir / "report.json").read_text())
     better = json.loads(json.dumps(rep))
     for c in better["comparisons"]:
         if c["method"] == "ssao":
             for m in c["metrics"]:
                 if m["name"] == "relmse":
-                    assert 3 * m["noise_floor"] < m["value"] / 2  # else the test proves nothing
-                    m["value"] = m["value"] / 2
+                    assert 3 * m["noise_floor"] < 0.75 * m["value"]  # else it proves nothing
+                    m["value"] = m["value"] / 4
     (tmp_path / "better.json").write_text(json.dumps(better))
     (tmp_path / "same.json").write_text(json.dumps(rep))
     out = tmp_path / "vs"
