@@ -44,6 +44,7 @@ def write_exr(path: Path, outputs: dict, metadata: dict | None = None) -> Path:
     ok = out.write_image(data)
     out.close()
     if not ok:
+        tmp.unlink(missing_ok=True)  # no half-written temporary left behind
         raise RendererError(f"cannot write {path}: {oiio.geterror()}")
     os.replace(tmp, path)
     return path
@@ -64,6 +65,7 @@ def write_png(path: Path, rgb: np.ndarray) -> Path:
     spec = oiio.ImageSpec(img.shape[1], img.shape[0], 3, "uint8")
     out = oiio.ImageOutput.create(str(tmp))
     if out is None or not out.open(str(tmp), spec) or not out.write_image(img):
+        tmp.unlink(missing_ok=True)
         raise RendererError(f"cannot write {path}: {oiio.geterror()}")
     out.close()
     os.replace(tmp, path)

@@ -84,6 +84,7 @@ def write_png(path: Path, rgb8: np.ndarray) -> Path:
     spec = oiio.ImageSpec(rgb8.shape[1], rgb8.shape[0], 3, "uint8")
     out = oiio.ImageOutput.create(str(tmp))
     if out is None or not out.open(str(tmp), spec) or not out.write_image(np.ascontiguousarray(rgb8)):
+        tmp.unlink(missing_ok=True)  # no half-written temporary left behind
         raise OSError(f"cannot write {path}: {oiio.geterror()}")
     out.close()
     os.replace(tmp, path)

@@ -52,6 +52,8 @@ def update_command(scenes: list[str], out: Path, baseline: Path | None) -> str:
 
 
 def check_output_dir(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output directory {out} is not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / f".write-probe"

@@ -34,17 +34,18 @@ def write(path: Path, report: dict) -> Path:
     """Atomically: temporary name in the same folder, then rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(dumps(report))
-    os.replace(tmp, path)
-    return path
+    return write_text(path, dumps(report))
 
 
 def write_text(path: Path, text: str) -> Path:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:  # a full disk or a signal: leave no half-written temporary behind
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

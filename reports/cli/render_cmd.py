@@ -25,7 +25,9 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     import scenes
     from renderer.output import write_exr, write_png
     from renderer.pipeline import render as do_render
+    from reports.report import check_output_dir
 
+    check_output_dir(out_dir)  # an unwritable --out is bad input, found before any work
     resolution = parse_res(res)
     overrides = parse_sets(sets)
     loaded = scenes.load(scene, resolution=resolution, parameters=parse_sets(scene_sets))

@@ -40,8 +40,11 @@ def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json):
     """For each setting: time (median of repeats) and error against the method's ground truth,
     the Pareto front, and the time Mitsuba needs for the same error."""
     from reports import schema
+    from reports.report import check_output_dir
     from reports.sweep import parse_params, run
 
+    if out is not None:
+        check_output_dir(out.parent)  # before the sweep, not after it
     grid = parse_params(params)
     progress = None
     if is_terminal():
