@@ -59,16 +59,19 @@ def main():
     print("(* normal-mapped: Mitsuba's sh_normal is before the normal map; the mapped normal is "
           "checked against Mitsuba's frame in test_normal_map_matches_mitsuba_frame)")
     print(f"\n# SSAO / SSDO at {res}x{res}, references {a.spp} spp, default settings")
-    for name in ("ao-corner", "cornell", "corner-bleed", "far-wall", "furnace"):
+    for info in scenes.SCENES:
+        if not {"ssao", "ssdo"} & set(info.methods):
+            continue
+        name = info.name
         L = scenes.load(name, resolution=(res, res))
         rr = Renderer(L.data)
         out = rr.render("all")
         ao_ref = groundtruth.get_reference(L, "ao", spp=a.spp, cache_dir=cache)
         g = ao_ref.layer("ao")[..., :1]
-        line = (f"{name:13s} SSAO vs ao: rmse {metrics.rmse(g, out.outputs['ao']):.4f} "
+        line = (f"{name:16s} SSAO vs ao: rmse {metrics.rmse(g, out.outputs['ao']):.4f} "
                 f"bias {float((out.outputs['ao'] - g).mean()):+.4f} "
                 f"(ref floor {np.sqrt(ao_ref.variance('ao').mean()):.4f})")
-        if name != "ao-corner":
+        if "ssdo" in info.methods:
             ind = groundtruth.get_reference(L, "indirect1", spp=a.spp, cache_dir=cache)
             o = out.outputs["indirect_diffuse"]
             for lay in ("indirect1.diffuse", "indirect1.diffuse.visible.near"):
