@@ -117,3 +117,37 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
         outcomes.append(Outcome(b, ok, r.value,
                                 f"{b.label}: {'ok' if ok else 'FAILED'} (value {r.value:.4g})"))
     return outcomes
+
+
+# Proposing bounds from a measured report. The renderer is deterministic and the references are
+# seeded, so the measured values reproduce exactly on one machine; the margins cover what may
+# legitimately move them: another GL driver's rounding and sampling (REL_MARGIN), and a
+# reference re-rendered with another seed or spp (FLOOR_MARGIN noise floors).
+GATED_METRICS = ("rmse", "relmse", "flip_hdr", "mean_bias")
+REL_MARGIN = 0.25
+FLOOR_MARGIN = 3.0
+
+
+def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
+    """A thresholds file (TOML text) with one bound per comparison and gated metric."""
+    import tomli_w
+
+    bounds = []
+    for c in sorted(report["comparisons"], key=lambda c: (c["scene"], c["method"])):
+        if c.get("error"):
+            continue
+        for m in c["metrics"]:
+            if m["name"] not in metrics_to_gate:
+                continue
+            r = metrics.MetricResult.from_dict(m)
+            value = abs(r.value) if r.signed else r.value
+            floor = abs(r.noise_floor or 0.0)
+            bound = max(value * (1 + REL_MARGIN), value + FLOOR_MARGIN * floor,
+                        NOISE_MARGIN * floor * 1.05)
+            bounds.append({"scene": c["scene"], "method": c["method"], "metric": r.name,
+                           "max": float(f"{bound:.4g}"),
+                           "reason": (f"measured {r.value:.4g} ({source}); noise floor {floor:.3g}; "
+                                      f"bound = max(+{REL_MARGIN:.0%}, +{FLOOR_MARGIN:g} floors)")})
+    header = ("# ssgi check bounds: one per scene x method x metric, each with its reason.\n"
+              "# Proposed by `ssgi check --propose` from a measured report, then reviewed.\n")
+    return header + tomli_w.dumps({"version": THRESHOLDS_VERSION, "bound": bounds})
