@@ -1,0 +1,83 @@
+"""``ssgi bench`` and ``ssgi sweep`` run end to end at small sizes; what they count is exact.
+
+Timings are reported, never asserted; the tests check structure and deterministic counters.
+"""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from reports import sweep
+from tests.helpers import assert_bad_input, run_ssgi
+
+
+@pytest.fixture(scope="module")
+def cache_env(tmp_path_factory):
+    return {"SSGI_CACHE_DIR": str(tmp_path_factory.mktemp("bench-cache"))}
+
+
+def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
+    out = tmp_path / "bench.json"
+    r = run_ssgi("bench", "--quick", "--repeats", "1", "--out", str(out), env=cache_env)
+    assert r.code == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["machine"]["gl_renderer"] and data["machine"]["cpu"]
+    for size in map(str, data["sizes"]):
+        for method, row in data["pass_times"][size].items():
+            assert row["total_ms"] > 0 and "gbuffer" in row["passes"], method
+    # Deterministic counters: the same call in this process gives the same numbers.
+    from renderer.ssr import stats
+
+    f = data["ssr_fetches"]
+    for size, row in f["per_size"].items():
+        again = stats.fetch_stats(int(size), int(size), n_rays=row["rays"],
+                                  min_length_px=f["min_length_px"])
+        assert again["linear"] == row["linear"] and again["hiz"] == row["hiz"]
+        assert row["hiz"] < row["linear"]
+    assert data["ssdo_over_ssao"]["ratio"] > 0
+    assert {"llvm_ad_rgb", "scalar_rgb"} <= set(data["mitsuba_throughput"])
+    for e in data["equal_error"]:
+        assert e["rmse"] >= 0 and e["mitsuba_fit"]["s"] > 0
+
+
+def test_sweep_grid_pareto_and_equal_error(cache_env):
+    r = run_ssgi("sweep", "cornell", "--method", "ssao", "--param", "samples=4,16",
+                 "--param", "steps=4,8", "--res", "32", "--spp", "32", "--repeats", "1", "--json",
+                 env=cache_env)
+    assert r.code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert len(data["points"]) == 4
+    assert {tuple(sorted(p["setting"].items())) for p in data["points"]} == {
+        (("samples", s), ("steps", t)) for s in ("4", "16") for t in ("4", "8")}
+    assert any(p["pareto"] for p in data["points"])
+    fit = data["mitsuba"][0]
+    assert fit["s"] > 0 and fit["seconds_per_spp"] > 0
+    for p in data["points"]:
+        assert p["mitsuba_seconds"] > 0 and p["speedup"] > 0
+    assert data["error_floor"] == min(p["rmse"] for p in data["points"])
+
+
+def test_pareto_marks_exactly_the_undominated_points():
+    pts = [{"seconds": 1, "rmse": 5}, {"seconds": 2, "rmse": 3}, {"seconds": 3, "rmse": 4},
+           {"seconds": 4, "rmse": 1}, {"seconds": 2, "rmse": 3}]
+    sweep.pareto(pts)
+    assert [p["pareto"] for p in pts] == [True, True, False, True, True]
+
+
+def test_equal_error_time_follows_the_inverse_square_law():
+    fit = {"s": 0.2, "seconds_per_spp": 0.01, "t0": 0.5}
+    # RMSE 0.02 needs (0.2 / 0.02)^2 = 100 spp: 0.5 s + 100 * 0.01 s.
+    assert sweep.equal_error_seconds(fit, 0.02) == pytest.approx(1.5)
+    assert sweep.equal_error_seconds(fit, 0.0) is None
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (("--param", "samples"), "NAME=V1,V2"),
+    (("--param", "samples=4", "--param", "samples=8"), "given twice"),
+    ((), "at least one --param"),
+    (("--param", "nosuch=1,2"), "nosuch"),
+])
+def test_sweep_bad_input(args, fragment, cache_env):
+    assert_bad_input(run_ssgi("sweep", "cornell", "--method", "ssao", "--res", "16", *args,
+                              env=cache_env), fragment)
