@@ -5,6 +5,7 @@ under ``timing`` so the rest is byte-stable for the same inputs.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,7 +43,13 @@ def _check_finite(name: str, image: np.ndarray) -> None:
 def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, dict]:
     """(renderer settings, ground-truth method params): the radius is shared by both."""
     s = dict(settings or {})
-    radius = float(s.get("radius", default_radius(loaded)))
+    raw = s.get("radius", default_radius(loaded))
+    try:
+        radius = float(raw)
+    except (TypeError, ValueError):
+        radius = math.nan
+    if not (math.isfinite(radius) and radius > 0):  # it also keys the ground truth
+        raise InputError(f"setting 'radius' must be a finite number > 0; got {raw!r}")
     ms = spec(method)
     if ms.uses_radius:
         s.setdefault("radius", radius)
@@ -80,6 +87,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         raise InputError(f"method {method!r} does not apply to scene {loaded.name!r} "
                          f"(applicable: {', '.join(applicable(loaded))})")
     render_settings, method_params = method_settings(loaded, method, settings)
+    check_settings(loaded, method, render_settings)
     ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
                                     method_params=method_params)
     result = pipeline.render(loaded.data, method, render_settings, repeats=repeats,
@@ -89,6 +97,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     _check_finite(f"{method} output '{ms.output}'", output)
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
+    names, undefined = defined_metrics(names, reference)
     evaluated = metrics.evaluate(reference, variance, output, metrics=names)
     record = {
         "scene": loaded.name, "scene_path": str(loaded.source.path),
@@ -102,6 +111,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         "metrics": [r.to_dict() for r in evaluated],
         "visible": None, "blame": None, "mask_errors": None,
     }
+    if undefined:
+        record["undefined_metrics"] = undefined
     extra = {}
     if ms.visible:
         vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
@@ -125,6 +136,37 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                         "reference_cache_hit": bool(ref.cache_hit)}
     return Comparison(record=record, reference=reference, reference_variance=variance,
                       output=output, extra=extra)
+
+
+def check_settings(loaded, method: str, settings: dict) -> None:
+    """Refuse an unknown setting or a bad value before the (slow) reference render, with the
+    renderer's own routing and parsing (its RendererError is bad input)."""
+    from renderer import pipeline
+    from renderer.settings import resolve
+
+    declared = pipeline.declared_settings(loaded.data, method)
+    routed = pipeline.split_settings(declared, settings)
+    for name, decl in declared.items():
+        resolve(decl, routed[name])
+
+
+def defined_metrics(names, reference: np.ndarray) -> tuple[tuple, dict]:
+    """(the metrics defined for this reference, {metric: why not} for the others).
+
+    A film of 1x64 pixels has no 7x7 SSIM window, and an all-black reference has no SSIM data
+    range and no mean to divide by: those metrics are undefined there, not the comparison."""
+    from metrics.image import SSIM_WIN_SIZE
+
+    h, w = reference.shape[:2]
+    undefined = {}
+    for name in names:
+        if name == "ssim" and min(h, w) < SSIM_WIN_SIZE:
+            undefined[name] = f"needs at least {SSIM_WIN_SIZE}x{SSIM_WIN_SIZE} pixels; got {w}x{h}"
+        elif name == "ssim" and not float(reference.max()) > float(reference.min()):
+            undefined[name] = "the reference is constant (no data range)"
+        elif name == "mean_bias" and not float(np.mean(reference, dtype=np.float64)) > 0:
+            undefined[name] = "the reference mean is 0 (a ratio of means)"
+    return tuple(n for n in names if n not in undefined), undefined
 
 
 def _plain(obj):
