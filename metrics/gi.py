@@ -48,9 +48,12 @@ def _energy(img: np.ndarray, weights) -> np.ndarray:
         raise MetricInputError(f"energy weights {weights!r}; use 'luminance' or 'sum'")
     if img.shape[2] == 1:
         return img[:, :, 0]
-    if weights == "luminance":
-        return img @ np.asarray(LUMINANCE_WEIGHTS)
-    return img.sum(axis=2)
+    # Element-wise, in a fixed order: ``img @ w`` and ``img.sum(axis=2)`` take a different
+    # code path (and rounding) for a channel-planar array, such as a reference read from the
+    # cache, than for the interleaved one a fresh render returns, and reports would then
+    # differ in the last bit between a cache miss and a cache hit.
+    w = LUMINANCE_WEIGHTS if weights == "luminance" else (1.0, 1.0, 1.0)
+    return img[:, :, 0] * w[0] + img[:, :, 1] * w[1] + img[:, :, 2] * w[2]
 
 
 def _layers(total, parts: Mapping, weights):
