@@ -14,8 +14,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from groundtruth import exr
+from groundtruth.reference import META_FIELDS
 from scenes.registry import BUILTIN_DIR
 from tests.helpers import assert_bad_input, run_ssgi
 
@@ -207,13 +210,22 @@ def _corrupt_garbage(entry: Path, other: Path) -> None:
     entry.write_bytes(b"\x76\x2f\x31\x01" + b"\0" * 100)  # EXR magic, then nothing valid
 
 
+@pytest.fixture(scope="module")
+def template_cache(tmp_path_factory):
+    """A cache holding two valid entries (ao-corner and cornell ao at 16x16), copied per row."""
+    path = tmp_path_factory.mktemp("template-cache")
+    for args in (REF, OTHER):
+        r = run_ssgi(*args, env={"SSGI_CACHE_DIR": str(path)})
+        assert r.code == 0, r.stderr
+    return path
+
+
 @pytest.mark.parametrize("corrupt", [_corrupt_truncate, _corrupt_wrong_hash, _corrupt_garbage],
                          ids=["truncated-exr", "hash-mismatch", "garbage-after-magic"])
-def test_corrupt_cache_entry_is_rerendered_with_a_warning(tmp_path, corrupt):
+def test_corrupt_cache_entry_is_rerendered_with_a_warning(tmp_path, template_cache, corrupt):
+    tmp_path = tmp_path / "cache"
+    shutil.copytree(template_cache, tmp_path)
     env = {"SSGI_CACHE_DIR": str(tmp_path)}
-    first = run_ssgi(*REF, env=env)
-    other = run_ssgi(*OTHER, env=env)
-    assert first.code == 0 and other.code == 0, (first.stderr, other.stderr)
     entries = valid_cache_entries(tmp_path)
     assert len(entries) == 2
     key = next(k for k, m in entries.items() if m["scene"] == "ao-corner")
@@ -229,11 +241,7 @@ def test_corrupt_cache_entry_is_rerendered_with_a_warning(tmp_path, corrupt):
     # The entry is whole again, its header matches its key, and it is the same render.
     after = valid_cache_entries(tmp_path)
     assert set(after) == set(entries)
-    from groundtruth import exr
-    from groundtruth.reference import META_FIELDS
-    import numpy as np
-
-    path_good = tmp_path / "good.exr"
+    path_good = tmp_path.parent / "good.exr"
     path_good.write_bytes(good)
     m0, _, _ = exr.read(path_good, META_FIELDS)
     m1, _, _ = exr.read(entry, META_FIELDS)

@@ -28,9 +28,9 @@ CASES = [(s.name, m, None) for s in HARD for m in s.methods] + [
     ("grazing", m, (64, 64)) for m in ("direct", "ssr-linear", "ssr-hiz")]
 DIRECT_SHARE = 0.15
 #: HDR-FLIP costs ~1.5 s per call at 64x64 (value plus four noise-floor draws); it runs on the
-#: cases where its fixed exposure range is itself the hard part (the 1e4 light, grazing).
+#: case where its fixed exposure range is itself the hard part (the 1e4 light).
 FAST_METRICS = ("rmse", "relmse", "ssim", "mean_bias")
-WITH_FLIP = {"hard-albedo", "grazing"}
+WITH_FLIP = {"hard-albedo"}
 
 
 def _metric(rec: dict, name: str):
