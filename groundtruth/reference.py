@@ -1,9 +1,12 @@
 """``get_reference``: a cached Mitsuba reference of one component of one scene."""
 from __future__ import annotations
 
+import contextvars
 import datetime
+import os
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,6 +106,119 @@ def _mismatch(meta: dict, expected: dict) -> str | None:
     return None
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """A validated reference request: everything that fixes its cache entry, before any work."""
+
+    loaded: object  # scenes.LoadedScene
+    settings: render.RenderSettings
+    fields: dict
+    key: str
+    cache: Cache
+
+    @property
+    def path(self) -> Path:
+        return self.cache.entry(self.key)
+
+    @property
+    def expected(self) -> dict:
+        w, h = self.loaded.resolution
+        return {"key": self.key, **self.fields, "width": w, "height": h}
+
+
+def prepare(spec_or_loaded, component: str, *, resolution=None, parameters=None,
+            spp: int | None = None, seed: int = 0, passes: int | None = None,
+            method_params: dict | None = None, max_depth: int | None = None,
+            cache_dir=None) -> Prepared:
+    """Validate a request and fix its key (arguments as for :func:`get_reference`)."""
+    cache = Cache(cache_dir)  # refuse an unwritable cache before any work
+    layers.check_component(component)
+    loaded = _load_scene(spec_or_loaded, resolution, parameters)
+    s = render.settings(loaded, component, spp=spp, seed=seed, passes=passes,
+                        method_params=method_params, max_depth=max_depth)
+    from scenes.mitsuba_variant import choose_variant
+
+    fields = key_fields(loaded.content_hash, s, choose_variant())
+    return Prepared(loaded, s, fields, cache_key(fields), cache)
+
+
+def _read_checked(p: Prepared, path: Path):
+    """(Reference, None) for a complete entry matching ``p`` field by field, else (None, why)."""
+    t0 = time.perf_counter()
+    w, h = p.loaded.resolution
+    try:
+        means, variances, meta = exr.read(path, META_FIELDS)
+    except exr.ExrError as exc:
+        return None, str(exc)
+    problem = _mismatch(meta, p.expected)
+    if problem is None and next(iter(means.values())).shape != (h, w, 3):
+        problem = "image size differs from the header"
+    if problem is not None:
+        return None, problem
+    return Reference(p.path, meta, True, means, variances,
+                     load_seconds=time.perf_counter() - t0), None
+
+
+def lookup(p: Prepared, *, stacklevel: int = 2) -> Reference | None:
+    """The valid cache entry of ``p`` (call with ``p.cache.locked(p.key)`` held), else None
+    (an unusable entry is reported with a :class:`CacheWarning`)."""
+    if not p.path.exists():
+        return None
+    ref, problem = _read_checked(p, p.path)
+    if ref is None:
+        warnings.warn(f"cache entry {p.path} is unusable ({problem}); re-rendering",
+                      CacheWarning, stacklevel=stacklevel + 1)
+    return ref
+
+
+def store_exr_bytes(p: Prepared, data: bytes) -> Reference:
+    """Put an entry rendered elsewhere (:func:`render_exr_bytes`) into the cache: written to a
+    temporary, read back and checked against ``p`` field by field, then renamed into place,
+    so an entry that is incomplete or of another request never reaches the cache."""
+    with p.cache.locked(p.key):
+        tmp = exr.temp_name(p.path)
+        try:
+            tmp.write_bytes(data)
+            ref, problem = _read_checked(p, tmp)
+            if ref is None:
+                raise RuntimeError(f"the {p.settings.component} reference of {p.loaded.name} "
+                                   f"that came back is unusable ({problem})")
+            os.replace(tmp, p.path)
+        finally:
+            tmp.unlink(missing_ok=True)
+    ref.path, ref.cache_hit, ref.load_seconds = p.path, False, 0.0
+    return ref
+
+
+def render_exr_bytes(p: Prepared, progress=None) -> bytes:
+    """Render ``p`` and return its complete cache entry as EXR bytes (what a worker sends back:
+    ZIP-compressed, with the metadata, and no cache or shared folder needed)."""
+    import tempfile
+
+    out = render.render(p.loaded, p.settings, progress=progress)
+    meta = _metadata(p.loaded, p.settings, p.fields, p.key, out)
+    with tempfile.TemporaryDirectory(prefix="ssgi-ref-") as tmp:
+        path = Path(tmp) / f"{p.key}.exr"
+        exr.write(path, out.means, out.variances, meta)
+        return path.read_bytes()
+
+
+#: Key -> Reference (or the exception its render raised), resolved ahead by the task layer
+#: (:mod:`reports.tasks`); :func:`get_reference` serves these before it looks at the cache.
+_PROVIDED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("ssgi_provided",
+                                                                        default=None)
+
+
+@contextmanager
+def provided(table: dict):
+    """Within the block, :func:`get_reference` answers the keys of ``table`` from it."""
+    token = _PROVIDED.set(table)
+    try:
+        yield table
+    finally:
+        _PROVIDED.reset(token)
+
+
 def get_reference(spec_or_loaded, component: str, *, resolution=None, parameters=None,
                   spp: int | None = None, seed: int = 0, passes: int | None = None,
                   method_params: dict | None = None, max_depth: int | None = None,
@@ -116,39 +232,31 @@ def get_reference(spec_or_loaded, component: str, *, resolution=None, parameters
     overrides the scene integrator's for ``full``. ``force`` re-renders even on a valid entry.
     ``progress(done, total)`` is called after each pass.
     """
-    cache = Cache(cache_dir)  # refuse an unwritable cache before any work
-    layers.check_component(component)
-    loaded = _load_scene(spec_or_loaded, resolution, parameters)
-    s = render.settings(loaded, component, spp=spp, seed=seed, passes=passes,
-                        method_params=method_params, max_depth=max_depth)
-    from scenes.mitsuba_variant import choose_variant
+    p = prepare(spec_or_loaded, component, resolution=resolution, parameters=parameters,
+                spp=spp, seed=seed, passes=passes, method_params=method_params,
+                max_depth=max_depth, cache_dir=cache_dir)
+    return get_prepared(p, force=force, progress=progress, _stacklevel=3)
 
-    variant = choose_variant()
-    fields = key_fields(loaded.content_hash, s, variant)
-    key = cache_key(fields)
-    path = cache.entry(key)
-    w, h = loaded.resolution
-    expected = {"key": key, **fields, "width": w, "height": h}
-    with cache.locked(key):
-        if path.exists() and not force:
-            t0 = time.perf_counter()
-            problem = None
-            try:
-                means, variances, meta = exr.read(path, META_FIELDS)
-                problem = _mismatch(meta, expected)
-                if problem is None and next(iter(means.values())).shape != (h, w, 3):
-                    problem = "image size differs from the header"
-            except exr.ExrError as exc:
-                problem = str(exc)
-            if problem is None:
-                return Reference(path, meta, True, means, variances,
-                                 load_seconds=time.perf_counter() - t0)
-            warnings.warn(f"cache entry {path} is unusable ({problem}); re-rendering",
-                          CacheWarning, stacklevel=2)
-        out = render.render(loaded, s, progress=progress)
-        meta = _metadata(loaded, s, fields, key, out)
-        exr.write(path, out.means, out.variances, meta)
-    return Reference(path, meta, False, out.means, out.variances)
+
+def get_prepared(p: Prepared, *, force: bool = False, progress=None,
+                 _stacklevel: int = 2) -> Reference:
+    """:func:`get_reference` of a prepared request: what the task layer resolved ahead
+    (:func:`provided`), else the valid cache entry, else rendered now under the key's lock."""
+    table = _PROVIDED.get()
+    if table is not None and not force and p.key in table:
+        found = table[p.key]
+        if isinstance(found, BaseException):
+            raise found
+        return found
+    with p.cache.locked(p.key):
+        if not force:
+            ref = lookup(p, stacklevel=_stacklevel + 1)
+            if ref is not None:
+                return ref
+        out = render.render(p.loaded, p.settings, progress=progress)
+        meta = _metadata(p.loaded, p.settings, p.fields, p.key, out)
+        exr.write(p.path, out.means, out.variances, meta)
+    return Reference(p.path, meta, False, out.means, out.variances)
 
 
 def _metadata(loaded, s, fields, key, out) -> dict:
@@ -164,4 +272,6 @@ def _metadata(loaded, s, fields, key, out) -> dict:
             "layers": list(out.means)}
 
 
-__all__ = ["Reference", "get_reference", "CacheWarning", "CACHE_FORMAT_VERSION", "META_FIELDS"]
+__all__ = ["Reference", "get_reference", "Prepared", "prepare", "get_prepared", "lookup",
+           "provided",
+           "render_exr_bytes", "store_exr_bytes", "CacheWarning", "CACHE_FORMAT_VERSION", "META_FIELDS"]

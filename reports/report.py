@@ -64,33 +64,49 @@ def check_output_dir(out: Path) -> None:
 
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
-          spp=None, cache_dir=None, repeats: int = 3, progress=None) -> dict:
+          spp=None, cache_dir=None, repeats: int = 3, progress=None, executor=None,
+          monitor=None) -> dict:
+    """``executor`` (:mod:`reports.tasks`): serial in-process by default; a distributed one
+    renders the missing references on its cluster while this process compares."""
     import scenes as lib
+
+    from .tasks import SerialExecutor, reference_request, run_jobs
 
     check_output_dir(out)
     base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
     specs = scene_specs or lib.registry.names()
     loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
     images_dir = out / "images"
-    comparisons, scene_info = [], {}
+    scene_info = {}
     jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
-    for i, (ld, method) in enumerate(jobs):
-        if progress:
-            progress(i, len(jobs), f"{ld.name} {method}")
+    for ld, _ in jobs:
         info = ld.source.info
         scene_info[ld.name] = {"description": info.description if info else str(ld.source.path),
                                "tags": list(info.tags) if info else [],
                                "path": str(ld.source.path)}
+
+    def needs(job):
+        ld, method = job
+        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir)]
+
+    def one(job):
+        ld, method = job
         try:
             cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats)
         except RuntimeError as exc:  # GL errors, non-finite outputs: failures, not bad input
-            comparisons.append({"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
-                                "metrics": [], "timing": {"method_ms": 0.0}})
-            continue
+            return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
+                    "metrics": [], "timing": {"method_ms": 0.0}}
         stem = f"{ld.name}.{method}"
         cmp.record["images"] = save_images(cmp, images_dir, stem)
         cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, repeats)
-        comparisons.append(cmp.record)
+        return cmp.record
+
+    def on_start(i, job):
+        if progress:
+            progress(i, len(jobs), f"{job[0].name} {job[1]}")
+
+    comparisons = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
+                           on_start=on_start, monitor=monitor, step_name="comparisons")
     if progress:
         progress(len(jobs), len(jobs), "writing")
     generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

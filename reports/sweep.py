@@ -96,22 +96,36 @@ def equal_error_seconds(fit: dict, error: float) -> float | None:
 
 def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,
         repeats: int = 5, warmup: int = 1, with_mitsuba: bool = True, spps=MITSUBA_SPP,
-        progress=None) -> dict:
-    """Every point of ``grid`` (an empty grid is the default setting alone)."""
+        progress=None, executor=None, monitor=None) -> dict:
+    """Every point of ``grid`` (an empty grid is the default setting alone). ``executor``
+    (:mod:`reports.tasks`) may render the points' references on a cluster; the points
+    themselves (method timing, the Mitsuba fit's timed renders) stay in this process, so that
+    the two times of the equal-error ratio are measured on the same machine."""
     import scenes
+
+    from .tasks import SerialExecutor, reference_request, run_jobs
 
     source = scenes.resolve(scene)
     declared = scenes.source.declared_defaults(source.path)
     names = list(grid)
     points, fits = [], {}
-    combos = list(itertools.product(*(grid[n] for n in names)))
-    for i, values in enumerate(combos):
+    jobs = []
+    for values in itertools.product(*(grid[n] for n in names)):
         setting = dict(zip(names, values))
         scene_params = {k: v for k, v in setting.items() if k in declared}
         method_settings = {k: v for k, v in setting.items() if k not in declared}
-        if progress:
-            progress(i, len(combos), " ".join(f"{k}={v}" for k, v in setting.items()))
         loaded = scenes.load(source, resolution=resolution, parameters=scene_params)
+        jobs.append((setting, scene_params, method_settings, loaded))
+
+    def needs(job):
+        return [reference_request(job[3], method, job[2], spp=spp)]
+
+    def on_start(i, job):
+        if progress:
+            progress(i, len(jobs), " ".join(f"{k}={v}" for k, v in job[0].items()))
+
+    def one(job):
+        setting, scene_params, method_settings, loaded = job
         cmp = compare(None, method, loaded=loaded, settings=method_settings, spp=spp,
                       repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"))
         rec = cmp.record
@@ -131,7 +145,11 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
             t_m = equal_error_seconds(fit, point["rmse"])
             point["mitsuba_seconds"] = t_m
             point["speedup"] = None if t_m is None else t_m / max(point["seconds"], 1e-12)
-        points.append(point)
+        return point
+
+    points = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
+                      ordered=True, on_start=on_start, monitor=monitor, step_name="points")
+    loaded = jobs[-1][3]
     pareto(points)
     best = min(points, key=lambda p: p["rmse"])
     return {"scene": source.name, "method": method, "grid": grid,

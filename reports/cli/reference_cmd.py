@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import click
 
-from .common import emit_json, is_terminal, parse_res, parse_sets, resolution_option
+from reports.tasks.cli import cluster_options
+
+from .common import Failed, emit_json, is_terminal, parse_res, parse_sets, resolution_option
 
 COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "all")
 
@@ -35,8 +37,9 @@ def _positive(name: str, value):
               help="Cache directory (default: $SSGI_CACHE_DIR or the user cache dir).")
 @click.option("--force", is_flag=True, help="Re-render even when a valid cache entry exists.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable summary on stdout.")
+@cluster_options
 def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir, force,
-              as_json) -> None:
+              as_json, scheduler, workers) -> None:
     """Render Mitsuba references of SCENE (built-in name or XML path), cached by content."""
     from groundtruth.layers import COMPONENTS, check_component
     from groundtruth.reference import get_reference
@@ -55,25 +58,57 @@ def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir,
     loaded = load(scene, resolution=resolution, parameters=parameters)
     method_params = {"radius": radius} if radius is not None else None
     summaries = []
-    for comp in components:
-        with _progress(f"{loaded.name} {comp}", passes or DEFAULT_PASSES) as progress:
-            ref = get_reference(loaded, comp, spp=spp, seed=seed, passes=passes,
-                                method_params=method_params, cache_dir=cache_dir, force=force,
-                                progress=progress)
-        summary = {"scene": loaded.name, "component": comp,
-                   "cache": "hit" if ref.cache_hit else "miss",
-                   "resolution": list(ref.resolution), "spp": int(ref.meta["spp"]),
-                   "passes": int(ref.meta["passes"]), "seed": int(ref.meta["seed"]),
-                   "render_seconds": ref.render_seconds,
-                   "load_seconds": ref.load_seconds,
-                   "samples_per_second": ref.samples_per_second,
-                   "variant": ref.meta["variant"], "layers": list(ref.names),
-                   "path": str(ref.path)}
-        summaries.append(summary)
-        if not as_json:
-            click.echo(_line(summary))
+    if scheduler is not None or workers is not None:
+        summaries = _distributed(loaded, components, scheduler, workers, as_json,
+                                 spp=spp, seed=seed, passes=passes, method_params=method_params,
+                                 cache_dir=cache_dir, force=force)
+    else:
+        for comp in components:
+            with _progress(f"{loaded.name} {comp}", passes or DEFAULT_PASSES) as progress:
+                ref = get_reference(loaded, comp, spp=spp, seed=seed, passes=passes,
+                                    method_params=method_params, cache_dir=cache_dir,
+                                    force=force, progress=progress)
+            summary = _summary(loaded, comp, ref)
+            summaries.append(summary)
+            if not as_json:
+                click.echo(_line(summary))
     if as_json:
         emit_json({"references": summaries})
+
+
+def _summary(loaded, comp: str, ref) -> dict:
+    return {"scene": loaded.name, "component": comp, "cache": "hit" if ref.cache_hit else "miss",
+            "resolution": list(ref.resolution), "spp": int(ref.meta["spp"]),
+            "passes": int(ref.meta["passes"]), "seed": int(ref.meta["seed"]),
+            "render_seconds": ref.render_seconds, "load_seconds": ref.load_seconds,
+            "samples_per_second": ref.samples_per_second, "variant": ref.meta["variant"],
+            "layers": list(ref.names), "path": str(ref.path)}
+
+
+def _distributed(loaded, components, scheduler, workers, as_json, *, force, **kwargs):
+    """Every component's miss on the cluster at once; lines in component order."""
+    from groundtruth.reference import prepare
+    from reports.tasks import open_executor
+    from reports.tasks.pipeline import resolve_references
+    from reports.tasks.progress import monitor_for_terminal
+
+    prepared = [prepare(loaded, comp, **kwargs) for comp in components]
+    with open_executor(scheduler, workers) as executor:
+        refs = resolve_references(prepared, executor=executor, force=force,
+                                  monitor=monitor_for_terminal(lambda p: p.settings.component))
+    summaries, failures = [], []
+    for comp, ref in zip(components, refs):
+        if isinstance(ref, Exception):
+            failures.append(str(ref))
+            continue
+        summaries.append(_summary(loaded, comp, ref))
+        if not as_json:
+            click.echo(_line(summaries[-1]))
+    if failures:
+        if as_json:
+            emit_json({"references": summaries})
+        raise Failed("; ".join(failures))
+    return summaries
 
 
 def _line(s: dict) -> str:

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import click
 
+from reports.tasks.cli import cluster_options
+
 from .common import Failed, is_terminal, parse_res, resolution_option
 
 
@@ -16,19 +18,24 @@ from .common import Failed, is_terminal, parse_res, resolution_option
               help="A previous report.json: show deltas, fail on significant regressions.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
-def report(scene, out, baseline, res, spp):
+@cluster_options
+def report(scene, out, baseline, res, spp, scheduler, workers):
     """Every applicable scene x method (all built-in scenes by default)."""
     from reports.report import build, failed
+    from reports.tasks import open_executor
+    from reports.tasks.progress import monitor_for_terminal
     from scenes.errors import InputError
 
     if spp is not None and spp <= 0:
         raise InputError(f"--spp must be positive; got {spp}")
     progress = None
-    if is_terminal():
+    if is_terminal() and scheduler is None and workers is None:
         def progress(i, n, what):
             click.echo(f"\r[{i}/{n}] {what:<40}", err=True, nl=(i == n))
-    rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
-                progress=progress)
+    with open_executor(scheduler, workers) as executor:
+        monitor = monitor_for_terminal(lambda job: f"{job[0].name} {job[1]}")
+        rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
+                    progress=progress, executor=executor, monitor=monitor)
     n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import click
 
+from reports.tasks.cli import cluster_options
+
 from .common import emit_json, is_terminal, parse_res, resolution_option
 
 
@@ -36,22 +38,30 @@ def _table(result: dict) -> str:
 @click.option("--no-mitsuba", is_flag=True, help="Skip the equal-error Mitsuba fit.")
 @click.option("--out", type=click.Path(path_type=Path), default=None, help="Also write the JSON here.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json):
+@cluster_options
+def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, scheduler,
+          workers):
     """For each setting: time (median of repeats) and error against the method's ground truth,
     the Pareto front, and the time Mitsuba needs for the same error."""
     from reports import schema
     from reports.report import check_output_dir
     from reports.sweep import parse_params, run
+    from reports.tasks import open_executor
+    from reports.tasks.progress import monitor_for_terminal
 
     if out is not None:
         check_output_dir(out.parent)  # before the sweep, not after it
     grid = parse_params(params)
     progress = None
-    if is_terminal():
+    if is_terminal() and scheduler is None and workers is None:
         def progress(i, n, what):
             click.echo(f"\r[{i + 1}/{n}] {what:<40}", err=True, nl=False)
-    result = run(scene, method, grid, resolution=parse_res(res), spp=spp, repeats=repeats,
-                 with_mitsuba=not no_mitsuba, progress=progress)
+    with open_executor(scheduler, workers) as executor:
+        monitor = monitor_for_terminal(
+            lambda job: " ".join(f"{k}={v}" for k, v in job[0].items()))
+        result = run(scene, method, grid, resolution=parse_res(res), spp=spp, repeats=repeats,
+                     with_mitsuba=not no_mitsuba, progress=progress, executor=executor,
+                     monitor=monitor)
     if progress:
         click.echo("", err=True)
     if out is not None:

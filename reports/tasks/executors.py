@@ -1,0 +1,180 @@
+"""Executors: in-process serial (the default) and Dask distributed.
+
+``open_executor(scheduler, workers)`` is what the CLI's ``--scheduler ADDRESS`` and
+``--workers N`` open: neither gives :class:`SerialExecutor`; ``--scheduler`` connects a
+``distributed.Client`` to an existing cluster (an address such as ``tcp://127.0.0.1:8786`` or
+a scheduler file written by ``dask scheduler --scheduler-file``); ``--workers N`` starts an
+embedded ``LocalCluster`` on 127.0.0.1 of N worker *processes* with one task thread each (one
+Mitsuba render per process) and ``cores // N`` Dr.Jit threads each, so N x threads <= cores.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import warnings
+from contextlib import contextmanager
+from pathlib import Path
+
+from scenes.errors import InputError
+
+from .units import THREADS_ENV, ReferenceTask, cores, host_of, run_reference_task
+
+#: Retries of a task that *raised* (a lost worker's tasks are rescheduled by the scheduler on
+#: its own, up to ``distributed.scheduler.allowed-failures`` times).
+RETRIES = 2
+CONNECT_TIMEOUT_S = 10.0
+#: How long a cluster may have no worker at all before the run gives up.
+NO_WORKER_TIMEOUT_S = 60.0
+MAX_WORKERS = 256
+
+
+class SerialExecutor:
+    """In-process and lazy: each ``get_reference`` renders its own miss (under the key's lock)."""
+
+    distributed = False
+    description = "serial (in-process)"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class DaskExecutor:
+    """Reference tasks on a ``distributed.Client``; the client keeps the cache."""
+
+    distributed = True
+
+    def __init__(self, client, *, retries: int = RETRIES, description: str = "dask"):
+        self.client, self.retries, self.description = client, retries, description
+        self._handlers = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        for topic in self._handlers:
+            try:
+                self.client.unsubscribe_topic(topic)
+            except Exception:  # noqa: BLE001 - the cluster may be gone already
+                pass
+        return False
+
+    def workers(self) -> dict:
+        return self.client.scheduler_info(n_workers=-1)["workers"]
+
+    def threads_by_host(self) -> dict[str, int]:
+        """Task threads of all workers per host: each worker sizes Dr.Jit's pool from it."""
+        busy: dict[str, int] = {}
+        for address, w in self.workers().items():
+            host = host_of(address)
+            busy[host] = busy.get(host, 0) + int(w.get("nthreads", 1))
+        return busy
+
+    def submit(self, tasks: list[ReferenceTask]) -> dict:
+        """Future -> task, longest first (Dask runs higher ``priority`` first)."""
+        import uuid
+
+        hosts = self.threads_by_host()
+        futures = {}
+        for task in sorted(tasks, key=lambda t: -t.cost):
+            name = f"ssgi-ref-{task.scene.name}-{task.settings.component}-{task.key[:12]}-" \
+                   f"{uuid.uuid4().hex[:6]}"
+            fut = self.client.submit(run_reference_task, task, hosts, key=name, pure=False,
+                                     retries=self.retries, priority=task.cost)
+            futures[fut] = task
+        return futures
+
+    def wait(self, futures, timeout: float) -> list:
+        """The futures done within ``timeout`` seconds (possibly none)."""
+        from distributed import wait
+
+        done = [f for f in futures if f.done()]
+        if done or not futures or timeout <= 0:
+            return done
+        try:
+            wait(list(futures), timeout=timeout, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            pass
+        return [f for f in futures if f.done()]
+
+    def subscribe(self, topic: str, handler) -> None:
+        self.client.subscribe_topic(topic, handler)
+        self._handlers.append(topic)
+
+
+def _quiet_dask_logs() -> None:
+    if not os.environ.get("SSGI_DASK_LOGS"):
+        for name in ("distributed", "distributed.client", "distributed.scheduler",
+                     "distributed.worker", "distributed.nanny", "distributed.core",
+                     "distributed.batched", "distributed.comm", "tornado"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _address(text: str) -> dict:
+    """``Client`` arguments for ``--scheduler``: a scheduler file or an address."""
+    text = text.strip()
+    if not text:
+        raise InputError("--scheduler takes an address like tcp://127.0.0.1:8786 or a scheduler "
+                         "file; got ''")
+    if Path(text).is_file():
+        return {"scheduler_file": text}
+    if "://" not in text:
+        text = f"tcp://{text}"
+    host_port = text.split("://", 1)[1]
+    host, _, port = host_port.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"--scheduler takes HOST:PORT, a tcp:// address or a scheduler file; "
+                         f"got {text!r}")
+    return {"address": text}
+
+
+@contextmanager
+def open_executor(scheduler: str | None = None, workers: int | None = None):
+    """The executor for ``--scheduler`` / ``--workers`` (neither: serial)."""
+    if scheduler is not None and workers is not None:
+        raise InputError("--scheduler and --workers exclude each other: --scheduler uses an "
+                         "existing cluster, --workers starts one here")
+    if scheduler is None and workers is None:
+        yield SerialExecutor()
+        return
+    if workers is not None and not (isinstance(workers, int) and 1 <= workers <= MAX_WORKERS):
+        raise InputError(f"--workers must be a whole number in 1..{MAX_WORKERS}; got {workers!r}")
+    try:
+        import distributed
+    except ImportError:
+        raise InputError("--scheduler/--workers need the 'distributed' package "
+                         "(pip install distributed)") from None
+    _quiet_dask_logs()
+    if workers is not None:
+        n_cores = cores()
+        threads = max(1, n_cores // workers)
+        if workers > n_cores:
+            warnings.warn(f"--workers {workers} on {n_cores} cores: the renders oversubscribe "
+                          "the cores", RuntimeWarning, stacklevel=3)
+        cluster = distributed.LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            scheduler_port=0, dashboard_address=None, silence_logs=logging.CRITICAL,
+            env={THREADS_ENV: str(threads)})
+        try:
+            with distributed.Client(cluster, timeout=CONNECT_TIMEOUT_S) as client:
+                with DaskExecutor(client, description=f"LocalCluster of {workers} worker "
+                                  f"processes x {threads} Dr.Jit threads") as ex:
+                    yield ex
+        finally:
+            cluster.close()
+        return
+    kwargs = _address(scheduler)
+    try:
+        client = distributed.Client(timeout=CONNECT_TIMEOUT_S, **kwargs)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
+                         f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
+    try:
+        n = len(client.scheduler_info(n_workers=-1)["workers"])
+        with DaskExecutor(client, description=f"scheduler {client.scheduler.address} "
+                          f"({n} workers)") as ex:
+            yield ex
+    finally:
+        client.close()

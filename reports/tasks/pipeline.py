@@ -1,0 +1,168 @@
+"""Running client steps once the references they need are resolved.
+
+With :class:`~.executors.SerialExecutor` the steps simply run in order and each renders its own
+missing reference in-process (the behaviour from before the task layer). With a distributed
+executor:
+
+1. every job's reference requests are prepared on the client (keys fixed, input validated);
+2. the cache is checked for every distinct key, under that key's lock, *before* anything is
+   submitted; only the misses become tasks;
+3. as tasks finish, the client writes each entry into the cache (temporary, read back and
+   checked field by field, rename) and serves it to the steps through
+   :func:`groundtruth.reference.provided`, so ``get_reference`` inside a step is answered from
+   memory; a task that failed is raised by the ``get_reference`` that asks for it, just where a
+   serial render would have raised;
+4. a step runs as soon as its references are in (``ordered=True``: also after every earlier
+   step), so the client's GL work overlaps the cluster's renders.
+
+Every wait is bounded: a cluster that has had no worker for ``NO_WORKER_TIMEOUT_S`` ends the run.
+"""
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+
+from scenes.errors import InputError
+
+from .executors import NO_WORKER_TIMEOUT_S
+from .progress import NullMonitor
+from .units import PROGRESS_TOPIC, ReferenceTask
+
+POLL_S = 0.5
+
+
+class TaskError(RuntimeError):
+    """A reference task failed on the cluster (raised, or its worker died too often)."""
+
+
+def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None = None,
+             ordered: bool = False, on_start: Callable | None = None, monitor=None,
+             step_name: str = "steps", force: bool = False) -> list:
+    """``[step(job) for job in jobs]``, with the references of ``needs(job)`` (a list of
+    :class:`groundtruth.reference.Prepared`) resolved by ``executor`` first."""
+    if not getattr(executor, "distributed", False) or needs is None:
+        out = []
+        for i, job in enumerate(jobs):
+            if on_start:
+                on_start(i, job)
+            out.append(step(job))
+        return out
+    return _distributed(list(jobs), step, executor, needs, ordered, on_start,
+                        monitor or NullMonitor(), step_name, force)
+
+
+def _precheck(unique: dict, force: bool) -> tuple[dict, list]:
+    from groundtruth.reference import lookup
+
+    table, misses = {}, []
+    if force:
+        return table, list(unique.values())
+    for key, p in unique.items():
+        with p.cache.locked(key):
+            ref = lookup(p, stacklevel=4)
+        if ref is None:
+            misses.append(p)
+        else:
+            table[key] = ref
+    return table, misses
+
+
+def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_name, force):
+    from groundtruth.reference import provided, store_exr_bytes
+
+    plans = [[p for p in needs(job)] for job in jobs]
+    unique = {}
+    for ps in plans:
+        for p in ps:
+            unique.setdefault(p.key, p)
+    table, misses = _precheck(unique, force)
+    refcount = Counter(k for ps in plans for k in {p.key for p in ps})
+    monitor.start(executor.description, hits=len(table), misses=len(misses),
+                  steps=len(jobs), step_name=step_name)
+    if type(monitor) is not NullMonitor:  # the workers' per-pass events, for the terminal
+        executor.subscribe(PROGRESS_TOPIC, monitor.event)
+    futures = executor.submit([ReferenceTask.of(p) for p in misses])
+    results = [None] * len(jobs)
+    pending = list(range(len(jobs)))
+    done = 0
+    idle_since = None
+
+    def collect(fut):
+        task = futures.pop(fut)
+        try:
+            res = fut.result()
+            table[task.key] = store_exr_bytes(unique[task.key], res.data)
+            monitor.ref_done(task, res.worker, res.seconds)
+        except InputError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - re-raised where a step asks for it
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            table[task.key] = TaskError(f"{task.label} failed on the cluster: "
+                                        f"{type(exc).__name__}: {reason}")
+            table[task.key].__cause__ = exc
+            monitor.ref_done(task, None, None)
+        finally:
+            fut.release()
+
+    try:
+        with provided(table):
+            while pending:
+                ready = [i for i in pending if all(p.key in table for p in plans[i])]
+                if ordered:
+                    ready = ready[:1] if ready and ready[0] == pending[0] else []
+                for i in ready:
+                    if on_start:
+                        on_start(done, jobs[i])
+                    monitor.step(done, len(jobs), jobs[i])
+                    results[i] = step(jobs[i])
+                    done += 1
+                    pending.remove(i)
+                    for key in {p.key for p in plans[i]}:
+                        refcount[key] -= 1
+                        if refcount[key] == 0:
+                            table.pop(key, None)  # its last user is done: free the images
+                    for fut in executor.wait(futures, 0):
+                        collect(fut)  # store what came in meanwhile, early
+                if ready:
+                    continue
+                if not futures:
+                    raise RuntimeError("internal error: a step waits for a reference that was "
+                                       "never submitted")
+                finished = executor.wait(futures, POLL_S)
+                for fut in finished:
+                    collect(fut)
+                if finished:
+                    idle_since = None
+                elif not executor.workers():
+                    idle_since = idle_since or time.monotonic()
+                    if time.monotonic() - idle_since > NO_WORKER_TIMEOUT_S:
+                        raise TaskError(f"the cluster has had no worker for "
+                                        f"{NO_WORKER_TIMEOUT_S:.0f} s; {len(futures)} "
+                                        "reference task(s) left undone")
+                else:
+                    idle_since = None
+        monitor.step(len(jobs), len(jobs), None)
+        return results
+    finally:
+        if futures:
+            try:
+                executor.client.cancel(list(futures))
+            except Exception:  # noqa: BLE001 - cleanup on the way out
+                pass
+        monitor.close()
+
+
+def resolve_references(prepared: Sequence, *, executor, monitor=None, force=False) -> list:
+    """The references of ``prepared`` (each a Reference, or the TaskError of its render), in
+    order: cache hits read, misses rendered by ``executor`` (what ``ssgi reference`` runs)."""
+    from groundtruth.reference import get_prepared
+
+    def fetch(p):
+        try:
+            return get_prepared(p)
+        except TaskError as exc:
+            return exc
+
+    return run_jobs(list(prepared), fetch, executor=executor, needs=lambda p: [p],
+                    ordered=True, monitor=monitor, step_name="references", force=force)

@@ -1,0 +1,178 @@
+"""The work units that travel: a scene by reference and one reference render.
+
+A :class:`ReferenceTask` is small and picklable: the scene is named (built-in name or XML path,
+resolution, parameters) and re-loaded by the worker, which checks that it computes the same
+cache key as the client (same scene content hash, Mitsuba version and variant family), so a
+worker with another copy of the scene or another Mitsuba never fills the client's cache with a
+wrong entry. The result is the finished cache entry as EXR bytes (ZIP-compressed, metadata in
+the header): about 12 MB for ``indirect1`` at 256x256, against 56 MB of raw float32 layers.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import time
+from dataclasses import dataclass
+
+#: Worker -> client event topic: {"key", "label", "done", "total", "pid", "worker"}.
+PROGRESS_TOPIC = "ssgi-progress"
+#: Overrides the Dr.Jit thread count of a worker process (set by ``--workers N``).
+THREADS_ENV = "SSGI_DRJIT_THREADS"
+#: Rough relative cost per sample, for the longest-first submission order.
+COST = {"indirect1": 4, "full": 3, "ao": 1, "direct": 1}
+
+
+@dataclass(frozen=True)
+class SceneRef:
+    """How a worker loads the client's scene: by name or path, never by pickled Mitsuba state."""
+
+    spec: str  # a built-in name or an absolute XML path
+    resolution: tuple[int, int]
+    parameters: tuple[tuple[str, str], ...]
+    content_hash: str
+    name: str
+
+    @classmethod
+    def of(cls, loaded) -> SceneRef:
+        info = loaded.source.info
+        spec = info.name if info is not None else str(loaded.source.path)
+        return cls(spec, tuple(loaded.resolution), tuple(sorted(loaded.parameters.items())),
+                   loaded.content_hash, loaded.name)
+
+    def load(self):
+        loaded = _load(self.spec, self.resolution, self.parameters)
+        if loaded.content_hash != self.content_hash:
+            raise RuntimeError(f"scene {self.spec} on this worker has content hash "
+                               f"{loaded.content_hash[:12]}, the client's {self.content_hash[:12]}:"
+                               " the worker has another copy of the scene or its files")
+        return loaded
+
+
+@functools.lru_cache(maxsize=8)
+def _load(spec, resolution, parameters):
+    import scenes
+
+    return scenes.load(spec, resolution=resolution, parameters=dict(parameters))
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    key: str
+    data: bytes  # the complete cache entry (EXR)
+    seconds: float  # on the worker, load + render + encode
+    worker: str
+    pid: int
+
+
+@dataclass(frozen=True)
+class ReferenceTask:
+    """One component of one scene; :meth:`run` executes on a worker (or anywhere)."""
+
+    scene: SceneRef
+    settings: object  # groundtruth.render.RenderSettings (frozen, picklable)
+    key: str
+
+    @classmethod
+    def of(cls, prepared) -> ReferenceTask:
+        return cls(SceneRef.of(prepared.loaded), prepared.settings, prepared.key)
+
+    @property
+    def label(self) -> str:
+        w, h = self.scene.resolution
+        return f"{self.scene.name} {self.settings.component} {w}x{h}x{self.settings.spp}"
+
+    @property
+    def cost(self) -> int:
+        w, h = self.scene.resolution
+        return w * h * self.settings.spp * COST.get(self.settings.component, 1)
+
+    def run(self, threads_by_host: dict | None = None) -> ReferenceResult:
+        from groundtruth.cache import cache_key, key_fields
+        from groundtruth.reference import Prepared, render_exr_bytes
+        from scenes.mitsuba_variant import choose_variant
+
+        t0 = time.perf_counter()
+        worker = _worker()
+        limit_threads(worker, threads_by_host)
+        loaded = self.scene.load()
+        fields = key_fields(loaded.content_hash, self.settings, choose_variant())
+        if cache_key(fields) != self.key:
+            raise RuntimeError(f"{self.label}: this worker would key the entry differently "
+                               f"(mitsuba {fields['mitsuba_version']}, variant family "
+                               f"{fields['variant_family']}): it must run the client's versions")
+        address = worker.address if worker is not None else "local"
+
+        def progress(done, total):
+            _emit(worker, {"key": self.key, "label": self.label, "done": done, "total": total,
+                           "pid": os.getpid(), "worker": address})
+
+        progress(0, self.settings.passes)
+        data = render_exr_bytes(Prepared(loaded, self.settings, fields, self.key, None),
+                                progress=progress)
+        return ReferenceResult(self.key, data, time.perf_counter() - t0, address, os.getpid())
+
+
+def run_reference_task(task: ReferenceTask, threads_by_host=None) -> ReferenceResult:
+    """The function submitted to Dask (a module-level function pickles by reference)."""
+    return task.run(threads_by_host)
+
+
+def _worker():
+    try:
+        from distributed import get_worker
+
+        return get_worker()
+    except (ImportError, ValueError):
+        return None
+
+
+def _emit(worker, msg: dict) -> None:
+    if worker is not None:
+        worker.log_event(PROGRESS_TOPIC, msg)
+
+
+def host_of(address: str) -> str:
+    """'tcp://127.0.0.1:4242' -> '127.0.0.1'."""
+    rest = address.split("://", 1)[-1]
+    return rest.rsplit(":", 1)[0].strip("[]")
+
+
+def cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def limit_threads(worker, threads_by_host: dict | None) -> int | None:
+    """Dr.Jit's pool per worker process, so that processes x threads <= cores on each host:
+    ``$SSGI_DRJIT_THREADS``, else cores // (task threads of all workers on this host, as the
+    client saw the cluster), else cores // this worker's threads. Dr.Jit 1.5 reads no
+    environment variable for this; ``drjit.set_thread_count`` sets it per process."""
+    import drjit as dr
+
+    env = os.environ.get(THREADS_ENV)
+    if env:
+        n = int(env)
+    elif worker is not None:
+        busy = (threads_by_host or {}).get(host_of(worker.address)) or worker.state.nthreads
+        n = max(1, cores() // max(1, int(busy)))
+    else:
+        return None
+    if dr.thread_count() != n:
+        dr.set_thread_count(n)
+    return n
+
+
+def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir=None):
+    """The reference :func:`reports.compare.compare` asks for, as a ``Prepared`` request
+    (the same arguments to the same function, so the keys agree), after the same checks."""
+    from groundtruth.reference import prepare
+
+    from ..compare import check_settings, method_settings
+    from ..methods import spec
+
+    render_settings, method_params = method_settings(loaded, method, settings)
+    check_settings(loaded, method, render_settings)  # bad input before anything is submitted
+    return prepare(loaded, spec(method).component, spp=spp, cache_dir=cache_dir,
+                   method_params=method_params)

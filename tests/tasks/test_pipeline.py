@@ -1,0 +1,147 @@
+"""The task layer without a cluster: an inline executor runs each ReferenceTask in this
+process, so the client side (cache pre-check, storing what comes back, errors) is exercised
+exactly as with Dask."""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from groundtruth import exr
+from groundtruth.reference import META_FIELDS, get_prepared, get_reference, lookup, prepare
+from reports.tasks.pipeline import TaskError, resolve_references, run_jobs
+from reports.tasks.units import ReferenceResult, ReferenceTask, SceneRef, limit_threads
+
+RES = (16, 16)
+SPP = 16
+
+
+class _Done:
+    def __init__(self, fn):
+        try:
+            self._value, self._error = fn(), None
+        except Exception as exc:  # noqa: BLE001 - kept for result(), like a Dask future
+            self._value, self._error = None, exc
+
+    def done(self):
+        return True
+
+    def result(self):
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    def release(self):
+        pass
+
+
+class InlineExecutor:
+    """The DaskExecutor interface, run at submission in this process."""
+
+    distributed = True
+    description = "inline"
+    client = None
+
+    def __init__(self, run=None):
+        self.submitted = []
+        self.run = run or (lambda task: task.run())
+
+    def submit(self, tasks):
+        self.submitted += tasks
+        return {_Done(lambda t=t: self.run(t)): t for t in tasks}
+
+    def wait(self, futures, timeout):
+        return [f for f in futures if f.done()]
+
+    def workers(self):
+        return {"inline": {}}
+
+    def subscribe(self, topic, handler):
+        pass
+
+
+def _prep(cache, component, **kw):
+    return prepare("cornell", component, resolution=RES, spp=SPP, cache_dir=cache, **kw)
+
+
+def test_cache_hits_are_found_before_anything_is_submitted(tmp_path):
+    cache = tmp_path / "cache"
+    hit = get_reference("cornell", "direct", resolution=RES, spp=SPP, cache_dir=cache)
+    ex = InlineExecutor()
+    p_direct, p_ao = _prep(cache, "direct"), _prep(cache, "ao")
+    refs = resolve_references([p_direct, p_ao, p_ao], executor=ex)
+    assert [t.key for t in ex.submitted] == [p_ao.key]  # the miss, once
+    assert refs[0].cache_hit and not refs[1].cache_hit and refs[2] is refs[1]
+    assert np.array_equal(refs[0].layer(), hit.layer())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        stored = lookup(p_ao)  # what the client wrote is a valid entry, read back
+    assert stored is not None and np.array_equal(stored.layer(), refs[1].layer())
+    # ... and the same images as a serial render of that request in another cache
+    serial = get_reference("cornell", "ao", resolution=RES, spp=SPP, cache_dir=tmp_path / "c2")
+    assert np.array_equal(serial.layer(), refs[1].layer())
+    assert np.array_equal(serial.variance(), refs[1].variance())
+
+
+def test_a_failed_task_raises_where_a_step_asks_for_it(tmp_path):
+    cache = tmp_path / "cache"
+
+    def boom(task):
+        raise RuntimeError("worker exploded")
+
+    p = _prep(cache, "direct")
+    with pytest.raises(TaskError, match="cornell direct .* failed on the cluster: "
+                                        "RuntimeError: worker exploded"):
+        run_jobs([p], lambda q: get_prepared(q), executor=InlineExecutor(boom),
+                 needs=lambda q: [q])
+    assert not p.path.exists()
+
+
+def test_bytes_that_are_not_the_requested_entry_never_reach_the_cache(tmp_path):
+    cache = tmp_path / "cache"
+    p, other = _prep(cache, "direct"), _prep(cache, "direct", seed=7)
+    good_other = ReferenceTask.of(other).run()
+
+    def send(task, data):
+        return lambda t: ReferenceResult(task.key, data, 0.0, "inline", 0)
+
+    for data, why in ((good_other.data, "header key="), (good_other.data[:len(good_other.data) // 2], ""),
+                      (b"", "")):
+        ex = InlineExecutor(send(ReferenceTask.of(p), data))
+        [ref] = resolve_references([p], executor=ex)
+        assert isinstance(ref, TaskError) and "unusable" in str(ref) and why in str(ref)
+        assert not p.path.exists()
+        assert not list(p.cache.dir.glob(".tmp-*"))
+
+
+def test_a_worker_refuses_a_task_it_would_key_differently(tmp_path):
+    p = _prep(tmp_path, "direct")
+    with pytest.raises(RuntimeError, match="key the entry differently"):
+        ReferenceTask(SceneRef.of(p.loaded), p.settings, "0" * 64).run()
+    ref = SceneRef.of(p.loaded)
+    other = SceneRef(ref.spec, ref.resolution, ref.parameters, "f" * 64, ref.name)
+    with pytest.raises(RuntimeError, match="another copy of the scene"):
+        ReferenceTask(other, p.settings, p.key).run()
+
+
+def test_worker_result_is_a_complete_cache_entry(tmp_path):
+    p = _prep(tmp_path, "ao")
+    res = ReferenceTask.of(p).run()
+    path = tmp_path / "entry.exr"
+    path.write_bytes(res.data)
+    means, variances, meta = exr.read(path, META_FIELDS)
+    assert meta["key"] == p.key and meta["spp"] == SPP and list(means) == ["ao"]
+
+
+def test_dr_jit_threads_follow_the_environment(monkeypatch):
+    import drjit as dr
+
+    before = dr.thread_count()
+    monkeypatch.delenv("SSGI_DRJIT_THREADS", raising=False)
+    assert limit_threads(None, None) is None  # not on a worker: left alone
+    monkeypatch.setenv("SSGI_DRJIT_THREADS", "1")
+    try:
+        assert limit_threads(None, None) == 1 and dr.thread_count() == 1
+    finally:
+        dr.set_thread_count(before)
