@@ -40,6 +40,11 @@ def _kill(proc: subprocess.Popen) -> None:
     assert proc.returncode == -signal.SIGKILL
 
 
+def _new_lock(refs: Path, known) -> bool:
+    """A lock of a key not yet in the cache: its process is rendering that reference."""
+    return any(lock.stem not in known for lock in refs.glob("*.lock"))
+
+
 def _temporaries_of(pid: int, folder: Path) -> list[Path]:
     return [p for p in folder.rglob("*") if p.is_file() and ".tmp" in p.name and str(pid) in p.name]
 
@@ -56,8 +61,8 @@ def test_sigkill_during_reference_render(tmp_path):
     proc = _start(slow, env)
     refs = tmp_path / "references"
     # Killed while it holds its key's lock, i.e. rendering.
-    assert _wait_for(lambda: len(list(refs.glob("*.lock"))) >= 2 or proc.poll() is not None)
-    time.sleep(1.5)
+    assert _wait_for(lambda: _new_lock(refs, before) or proc.poll() is not None)
+    time.sleep(0.5)
     assert proc.poll() is None, "the render finished before it could be killed: make it slower"
     _kill(proc)
     # Every complete entry is untouched and valid; the killed one left no entry.
@@ -106,8 +111,8 @@ def test_sigkill_during_report(two_reports):
     args = ["report", "ao-corner", "--res", "24", "--spp", "64", "--out", str(out)]
     proc = _start(args, env)
     # Killed once it is rendering references (a new lock exists), before it can finish.
-    locks = root / "cache" / "references"
-    assert _wait_for(lambda: len(list(locks.glob("*.lock"))) > 2 or proc.poll() is not None)
+    refs, known = root / "cache" / "references", valid_cache_entries(root / "cache")
+    assert _wait_for(lambda: _new_lock(refs, known) or proc.poll() is not None)
     time.sleep(0.5)
     assert proc.poll() is None, "the report finished before it could be killed"
     _kill(proc)
