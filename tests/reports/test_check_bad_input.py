@@ -70,3 +70,9 @@ def test_a_bound_with_no_comparison_fails_the_check(tmp_path, empty_report):
 def test_shipped_thresholds_parse():
     bounds = thresholds.load(thresholds.DEFAULT_FILE)
     assert bounds and all(b.reason.strip() for b in bounds)
+
+
+def test_unknown_against_is_refused(tmp_path, empty_report):
+    text = "version = 1\n" + GOOD_BOUND.replace('metric = "rmse"', 'metric = "rmse"\nagainst = "truth"')
+    assert_bad_input(run_ssgi("check", "--thresholds", str(write(tmp_path, text)),
+                              "--report", str(empty_report)), "'against' must be one of")

@@ -56,11 +56,14 @@ class GlslMutation:
 MUTATIONS = {
     "ssdo-indirect-dropped": ("cornell", "ssdo", "ssdo/ssdo.frag",
                               "o_indirect = vec4(rho * bounce * inv_n, 1.0);",
-                              "o_indirect = vec4(0.0 * rho * bounce * inv_n, 1.0);"),
+                              # min(.., 0): zero, without letting the compiler drop the inputs
+                              "o_indirect = vec4(min(rho * bounce * inv_n, vec3(0.0)), 1.0);"),
     "flipped-normals": ("cornell", "direct", "gbuffer/gbuffer.frag",
                         "o_normal = vec4(n, 1.0);", "o_normal = vec4(-n, 1.0);"),
     "shadows-off": ("cornell", "direct", "direct/direct.frag",
-                    "float v = visibility(l, p, n, to_light, pos.w);", "float v = 1.0;"),
+                    # max(.., 1.0): every light unshadowed, while the shadow atlas stays bound
+                    "float v = visibility(l, p, n, to_light, pos.w);",
+                    "float v = max(visibility(l, p, n, to_light, pos.w), 1.0);"),
 }
 
 
