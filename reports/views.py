@@ -15,12 +15,16 @@ BLAME_MAPS = (("blame_visible", "visible fraction"), ("blame_offscreen", "off-sc
               ("blame_hidden", "hidden fraction"), ("blame_far", "beyond radius"))
 
 
-def _fmt(v) -> str:
+def fmt(v, missing: str = "–") -> str:
+    """A metric value for people: 4 significant digits; JSON's "inf" strings as they are."""
     if v is None:
-        return "–"
+        return missing
     if isinstance(v, str):
         return v
     return f"{v:.4g}"
+
+
+_fmt = fmt
 
 
 def _pct(v) -> str:

@@ -29,11 +29,9 @@ def _table(rec: dict) -> str:
 
 
 def _num(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, str):
-        return v
-    return f"{v:.4g}"
+    from reports.views import fmt
+
+    return fmt(v, missing="-")
 
 
 @click.command("compare")

@@ -2,16 +2,7 @@
 import numpy as np
 import pytest
 
-from renderer.context import get_context
 from renderer.hiz import HiZ, level_sizes, reference
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    c = get_context()
-    assert c.error == "GL_NO_ERROR"
-    yield c
-    assert c.error == "GL_NO_ERROR"
 
 
 @pytest.mark.parametrize("w,h", [(1, 1), (1, 7), (7, 1), (257, 131), (640, 480), (1024, 1024)])

@@ -9,21 +9,12 @@ issue's 0.1% and reports every disagreement it finds.
 import numpy as np
 import pytest
 
-from renderer.context import get_context
 from renderer.ssr import RayTracer
 from renderer.ssr.fields import box_field, random_rays, smooth_field, surface_rays
 from renderer.ssr.frames import scene_frame
 
 SIZES = [(1, 1), (1, 7), (257, 131), (640, 480), (1024, 1024)]
 THICKNESS = [0.3, np.inf]
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    c = get_context()
-    assert c.error == "GL_NO_ERROR"
-    yield c
-    assert c.error == "GL_NO_ERROR"
 
 
 def _compare(rt, rays, **opts):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import scenes
-from renderer.context import get_context
 from renderer.errors import RendererError
 from renderer.hiz import HiZ
 from renderer.settings import resolve
@@ -16,14 +15,6 @@ from renderer.ssr.rays import trace_view_rays
 from renderer.timing import PassTimer
 
 MIRROR_FLOOR = Path(scenes.resolve("mirror-floor").path)
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    c = get_context()
-    assert c.error == "GL_NO_ERROR"
-    yield c
-    assert c.error == "GL_NO_ERROR"
 
 
 def run_pass(ctx, scene, w, h, tracer="hiz", **settings):
