@@ -24,7 +24,6 @@ def fmt(v, missing: str = "–") -> str:
     return f"{v:.4g}"
 
 
-_fmt = fmt
 
 
 def _pct(v) -> str:
@@ -57,13 +56,13 @@ def _decorate(c: dict, folder: Path) -> dict:
     d["img"] = {k: _data_uri(folder / v) for k, v in c.get("images", {}).items()
                 if (folder / v).is_file()}
     ms = [metrics.MetricResult.from_dict(m) for m in c["metrics"]]
-    d["metric_rows"] = [{"name": m.name, "value_text": _fmt(m.value),
-                     "floor_text": _fmt(m.noise_floor)} for m in ms]
-    d["metric_text"] = {m.name: _fmt(m.value) for m in ms}
+    d["metric_rows"] = [{"name": m.name, "value_text": fmt(m.value),
+                     "floor_text": fmt(m.noise_floor)} for m in ms]
+    d["metric_text"] = {m.name: fmt(m.value) for m in ms}
     for name in SUMMARY_METRICS:
         d["metric_text"].setdefault(name, "–")
     vis = c.get("visible")
-    d["visible_text"] = _fmt(vis["metrics"][0]["value"]) if vis else "–"
+    d["visible_text"] = fmt(vis["metrics"][0]["value"]) if vis else "–"
     b = c.get("blame") or {}
     d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share")}
     return d
@@ -135,6 +134,6 @@ def _decorate_light(c: dict) -> dict:
     ms = {m["name"]: m["value"] for m in c["metrics"]}
     vis = c.get("visible")
     b = c.get("blame") or {}
-    return {"metric_text": {k: _fmt(ms.get(k)) for k in SUMMARY_METRICS},
-            "visible_text": _fmt(vis["metrics"][0]["value"]) if vis else "–",
+    return {"metric_text": {k: fmt(ms.get(k)) for k in SUMMARY_METRICS},
+            "visible_text": fmt(vis["metrics"][0]["value"]) if vis else "–",
             "blame_text": {k: _pct(b.get(k)) for k in ("offscreen", "hidden", "far_share")}}
