@@ -24,8 +24,6 @@ def fmt(v, missing: str = "–") -> str:
     return f"{v:.4g}"
 
 
-
-
 def _pct(v) -> str:
     return "–" if v is None else f"{100 * v:.1f}%"
 
