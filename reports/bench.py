@@ -23,7 +23,7 @@ STRIDE1 = {"stride": 1}
 EQUAL_ERROR_SCENES = {"ssao": ("ao-corner", "cornell"), "ssdo": ("cornell", "corner-bleed"),
                       "ssr-hiz": ("mirror-floor", "glossy-ramp"),
                       "ssr-linear": ("mirror-floor", "glossy-ramp")}
-THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (128, 128), 32
+THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (256, 256), 64
 
 
 def pass_times(size: int, repeats: int) -> dict:
@@ -46,12 +46,19 @@ def pass_times(size: int, repeats: int) -> dict:
 
 
 def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
+    """Fetches per ray of the walk and the stride-1 march. ``min_length`` is in pixels at the
+    largest size and scales with the size, so every size traces the same rays (drawn in
+    normalised screen coordinates): the growth is then the cost of resolution alone."""
     from renderer.ssr import stats
 
-    rows = {str(s): stats.fetch_stats(s, s, n_rays=n_rays, min_length_px=min_length)
-            for s in sizes}
+    top = max(sizes)
+    rows = {}
+    for s in sizes:
+        length = min_length * s / top
+        rows[str(s)] = {**stats.fetch_stats(s, s, n_rays=n_rays, min_length_px=length),
+                        "min_length_px": length}
     lo, hi = (rows[str(s)] for s in sizes)
-    return {"per_size": rows, "min_length_px": min_length,
+    return {"per_size": rows, "min_length_px_at_largest": min_length,
             "walk_over_march": {k: v["hiz"] / v["linear"] for k, v in rows.items()},
             "march_growth": hi["linear"] / lo["linear"], "walk_growth": hi["hiz"] / lo["hiz"]}
 

@@ -23,6 +23,17 @@ from .compare import compare
 from .methods import spec
 
 MITSUBA_SPP = (2, 8, 32)  # independent renders for the s / sqrt(spp) fit
+# The passes the compared output depends on: the method's time is theirs, as Mitsuba's is that
+# of the one component it renders (AO needs no lighting; SSDO and SSR gather direct light).
+OUTPUT_PASSES = {"direct": ("gbuffer", "shadows", "direct"), "ssao": ("gbuffer", "ssao"),
+                 "ssdo": ("gbuffer", "shadows", "direct", "ssdo"),
+                 "ssr-linear": ("gbuffer", "shadows", "direct", "hiz", "ssr-linear"),
+                 "ssr-hiz": ("gbuffer", "shadows", "direct", "hiz", "ssr-hiz")}
+
+
+def output_seconds(method: str, passes: dict) -> float:
+    """Median seconds of the passes ``method``'s compared output needs."""
+    return sum(t["wall_ms"] for name, t in passes.items() if name in OUTPUT_PASSES[method]) / 1e3
 MITSUBA_SEED0 = 10_000  # far from the references' seeds, so the renders are independent
 MAX_POINTS = 64
 
@@ -131,7 +142,8 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         rec = cmp.record
         rmse = next(m for m in rec["metrics"] if m["name"] == "rmse")
         floor = rmse["noise_floor"]
-        point = {"setting": setting, "seconds": rec["timing"]["method_ms"] / 1e3,
+        point = {"setting": setting, "seconds": output_seconds(method, rec["timing"]["passes"]),
+                 "frame_seconds": rec["timing"]["method_ms"] / 1e3,
                  "rmse": _rmse_vs_truth(rmse["value"], floor), "rmse_raw": rmse["value"],
                  "rmse_floor": floor,
                  "relmse": next(m["value"] for m in rec["metrics"] if m["name"] == "relmse"),

@@ -32,7 +32,7 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
     f = data["ssr_fetches"]
     for size, row in f["per_size"].items():
         again = stats.fetch_stats(int(size), int(size), n_rays=row["rays"],
-                                  min_length_px=f["min_length_px"])
+                                  min_length_px=row["min_length_px"])
         assert again["linear"] == row["linear"] and again["hiz"] == row["hiz"]
         assert row["hiz"] < row["linear"]
     assert data["ssdo_over_ssao"]["ratio"] > 0
