@@ -74,8 +74,11 @@ def _blame(ref, prefix: str) -> tuple[dict, dict]:
 
 def compare(scene, method: str, *, resolution=None, scene_params=None, settings=None,
             spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
-            metric_names=None, loaded=None) -> Comparison:
-    """Render ``method`` on ``scene`` and compare it with its ground-truth component."""
+            metric_names=None, loaded=None, flip_floor_draws: int | None = None) -> Comparison:
+    """Render ``method`` on ``scene`` and compare it with its ground-truth component.
+
+    ``flip_floor_draws``: Monte Carlo draws for HDR-FLIP's noise floor (None: the metrics
+    default; 0: no floor). One HDR-FLIP at 256x256 costs seconds, so reports may skip it."""
     import groundtruth
     import scenes
     from renderer import pipeline
@@ -98,7 +101,12 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     names, undefined = defined_metrics(names, reference)
-    evaluated = metrics.evaluate(reference, variance, output, metrics=names)
+    evaluated = metrics.evaluate(reference, variance, output,
+                                 metrics=[n for n in names if n != "flip_hdr"])
+    extra = {}
+    if "flip_hdr" in names:
+        flip_result, extra["flip_map"] = _flip(reference, variance, output, flip_floor_draws)
+        evaluated.insert(list(names).index("flip_hdr"), flip_result)
     record = {
         "scene": loaded.name, "scene_path": str(loaded.source.path),
         "scene_hash": loaded.content_hash, "scene_params": dict(loaded.parameters),
@@ -113,7 +121,6 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     }
     if undefined:
         record["undefined_metrics"] = undefined
-    extra = {}
     if ms.visible:
         vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
         record["visible"] = {"layer": ms.visible, "metrics": [
@@ -148,6 +155,24 @@ def check_settings(loaded, method: str, settings: dict) -> None:
     routed = pipeline.split_settings(declared, settings)
     for name, decl in declared.items():
         resolve(decl, routed[name])
+
+
+def _flip(reference, variance, output, draws: int | None):
+    """HDR-FLIP from one evaluation: the map is kept for the images, its mean is the value."""
+    from metrics.reduce import stable_mean
+
+    flip_map, used = metrics.flip_hdr_map(reference, output)
+    floor = None
+    params = dict(used)
+    if draws != 0:
+        options = {} if draws is None else {"draws": draws}
+        floor = metrics.noise_floor("flip_hdr", reference, variance, **options)
+        params["floor_draws"] = draws if draws is not None else metrics.DEFAULT_DRAWS
+    result = metrics.MetricResult(
+        name="flip_hdr", value=stable_mean(flip_map), params=params, noise_floor=floor,
+        mask_pixels=int(flip_map.size), lower_is_better=True, signed=False,
+        floor_method=None if floor is None else "monte_carlo")
+    return result, flip_map
 
 
 def defined_metrics(names, reference: np.ndarray) -> tuple[tuple, dict]:
@@ -197,7 +222,9 @@ def save_images(cmp: Comparison, folder: Path, stem: str) -> dict[str, str]:
     ref8 = images.tonemap(cmp.reference, exposure)
     out8 = images.tonemap(cmp.output, exposure)
     diff8 = images.difference(cmp.reference, cmp.output, exposure)
-    flip_map, _ = metrics.flip_hdr_map(cmp.reference, cmp.output)
+    flip_map = cmp.extra.get("flip_map")
+    if flip_map is None:
+        flip_map, _ = metrics.flip_hdr_map(cmp.reference, cmp.output)
     flip8 = images.heatmap(flip_map)
     files = {"reference": ref8, "method": out8, "difference": diff8, "flip": flip8,
              "side_by_side": images.strip([ref8, out8, diff8, flip8])}

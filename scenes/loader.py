@@ -59,11 +59,14 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
          parameters: dict | None = None) -> LoadedScene:
     """Load a built-in name or XML path with Mitsuba and translate it to :class:`SceneData`.
 
-    ``resolution`` overrides the film size (the horizontal field of view is kept);
+    ``resolution`` overrides the film size (the horizontal field of view is kept; built-in
+    scenes default to their registry resolution);
     ``parameters`` override the file's ``<default>`` values.
     """
     source = spec if isinstance(spec, SceneSource) else resolve(spec)
     params = check_parameters(source.path, parameters or {})
+    if resolution is None and source.info is not None:
+        resolution = source.info.resolution  # the library's film, whatever the XML says
     if resolution is not None:
         check_resolution(resolution)
     mi = mitsuba()

@@ -25,7 +25,10 @@ class SceneInfo:
     tags: tuple[str, ...]
     methods: tuple[str, ...]
     metrics: tuple[str, ...] = ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias")
-    resolution: tuple[int, int] = (256, 256)
+    # The film `make report` and every comparison use unless told otherwise: 128x128 keeps a
+    # cold report within minutes on two cores (HDR-FLIP and indirect1 dominate) while every
+    # phenomenon stays many pixels wide.
+    resolution: tuple[int, int] = (128, 128)
     series: dict[str, tuple[float, ...]] = field(default_factory=dict)
     method_params: dict[str, float] = field(default_factory=dict)
 

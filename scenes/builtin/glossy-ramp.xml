@@ -13,7 +13,7 @@
         <transform name="to_world"><lookat origin="0, 1.2, 4" target="0, 0.6, 0" up="0, 1, 0"/></transform>
         <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
-            <integer name="width" value="256"/><integer name="height" value="256"/>
+            <integer name="width" value="128"/><integer name="height" value="128"/>
             <rfilter type="box"/>
         </film>
     </sensor>

@@ -18,7 +18,7 @@
         </transform>
         <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
-            <integer name="width" value="256"/><integer name="height" value="256"/>
+            <integer name="width" value="128"/><integer name="height" value="128"/>
             <rfilter type="box"/>
         </film>
     </sensor>
