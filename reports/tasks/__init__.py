@@ -24,7 +24,14 @@ Executors (:mod:`.executors`):
     rescheduled by the scheduler), and alone writes the cache: the EXR bytes that come back are
     written to a temporary, read back, checked field by field against the request and renamed
     into place. Client steps run as soon as their references have arrived
-    (:mod:`.pipeline`), so the client's GL work overlaps the cluster's renders.
+    (:mod:`.pipeline`), so the client's GL work overlaps the cluster's renders; with a worker
+    on this machine (``--workers N``) they wait for all of them instead, so that the method
+    timings are not measured beside Mitsuba renders.
+
+Where the GL work runs: on the client. A GL context belongs to one process, workers need no
+EGL driver, a method render costs milliseconds against seconds to minutes for a reference,
+and the report's method timings (and a sweep's Mitsuba fit, timed against them) must come from
+one machine to be comparable.
 """
 from .executors import DaskExecutor, SerialExecutor, open_executor
 from .pipeline import run_jobs

@@ -46,9 +46,14 @@ class DaskExecutor:
 
     distributed = True
 
-    def __init__(self, client, *, retries: int = RETRIES, description: str = "dask"):
+    def __init__(self, client, *, retries: int = RETRIES, description: str = "dask",
+                 overlap: bool | None = None):
         self.client, self.retries, self.description = client, retries, description
         self._handlers = []
+        #: May client steps (which time the GL renderer) run while references render? Not
+        #: when a worker shares this machine: its renders would be in the timings.
+        self.overlap = (not any(_is_local(host_of(a)) for a in self.workers())
+                        if overlap is None else overlap)
 
     def __enter__(self):
         return self
@@ -102,6 +107,17 @@ class DaskExecutor:
     def subscribe(self, topic: str, handler) -> None:
         self.client.subscribe_topic(topic, handler)
         self._handlers.append(topic)
+
+
+def _is_local(host: str) -> bool:
+    import socket
+
+    if host.startswith("127.") or host in ("::1", "localhost"):
+        return True
+    try:
+        return host in {socket.gethostbyname(socket.gethostname()), socket.getfqdn()}
+    except OSError:
+        return False
 
 
 def _quiet_dask_logs() -> None:
@@ -160,7 +176,7 @@ def open_executor(scheduler: str | None = None, workers: int | None = None):
         try:
             with distributed.Client(cluster, timeout=CONNECT_TIMEOUT_S) as client:
                 with DaskExecutor(client, description=f"LocalCluster of {workers} worker "
-                                  f"processes x {threads} Dr.Jit threads") as ex:
+                                  f"processes x {threads} Dr.Jit threads", overlap=False) as ex:
                     yield ex
         finally:
             cluster.close()

@@ -13,12 +13,17 @@ executor:
    memory; a task that failed is raised by the ``get_reference`` that asks for it, just where a
    serial render would have raised;
 4. a step runs as soon as its references are in (``ordered=True``: also after every earlier
-   step), so the client's GL work overlaps the cluster's renders.
+   step), so the client's GL work overlaps the cluster's renders -- unless a worker runs on
+   this machine (``executor.overlap`` false, e.g. ``--workers N``): then the steps wait for
+   every reference, so that the method timings they measure are not taken beside renders.
 
-Every wait is bounded: a cluster that has had no worker for ``NO_WORKER_TIMEOUT_S`` ends the run.
+Every wait is bounded: a cluster that has had no worker for ``NO_WORKER_TIMEOUT_S``, or whose
+tasks have reported no finished pass for ``STALL_TIMEOUT_S`` (``$SSGI_TASK_STALL_S``), ends the
+run with a :class:`TaskError`.
 """
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -30,6 +35,9 @@ from .progress import NullMonitor
 from .units import PROGRESS_TOPIC, ReferenceTask
 
 POLL_S = 0.5
+STALL_ENV = "SSGI_TASK_STALL_S"
+#: A run whose tasks report no pass (and no result) for this long ends: a hung worker.
+STALL_TIMEOUT_S = float(os.environ.get(STALL_ENV, "1800"))
 
 
 class TaskError(RuntimeError):
@@ -80,8 +88,13 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
     refcount = Counter(k for ps in plans for k in {p.key for p in ps})
     monitor.start(executor.description, hits=len(table), misses=len(misses),
                   steps=len(jobs), step_name=step_name)
-    if type(monitor) is not NullMonitor:  # the workers' per-pass events, for the terminal
-        executor.subscribe(PROGRESS_TOPIC, monitor.event)
+    activity = [time.monotonic()]  # the last pass or result from the cluster
+
+    def on_event(event):
+        activity[0] = time.monotonic()
+        monitor.event(event)
+
+    executor.subscribe(PROGRESS_TOPIC, on_event)  # the workers' per-pass events
     futures = executor.submit([ReferenceTask.of(p) for p in misses])
     results = [None] * len(jobs)
     pending = list(range(len(jobs)))
@@ -107,8 +120,11 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
 
     try:
         with provided(table):
+            overlap = getattr(executor, "overlap", True)
             while pending:
                 ready = [i for i in pending if all(p.key in table for p in plans[i])]
+                if not overlap and futures:
+                    ready = []  # workers on this machine: no timed step beside their renders
                 if ordered:
                     ready = ready[:1] if ready and ready[0] == pending[0] else []
                 for i in ready:
@@ -134,6 +150,12 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
                     collect(fut)
                 if finished:
                     idle_since = None
+                    activity[0] = time.monotonic()
+                elif time.monotonic() - activity[0] > STALL_TIMEOUT_S:
+                    raise TaskError(f"no reference task has finished a pass for "
+                                    f"{STALL_TIMEOUT_S:.0f} s (${STALL_ENV}); "
+                                    f"{len(futures)} left: "
+                                    f"{', '.join(t.label for t in futures.values())}")
                 elif not executor.workers():
                     idle_since = idle_since or time.monotonic()
                     if time.monotonic() - idle_since > NO_WORKER_TIMEOUT_S:

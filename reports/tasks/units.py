@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 #: Worker -> client event topic: {"key", "label", "done", "total", "pid", "worker"}.
@@ -93,7 +94,8 @@ class ReferenceTask:
 
         t0 = time.perf_counter()
         worker = _worker()
-        limit_threads(worker, threads_by_host)
+        # Loaded at the process's own thread count: Mitsuba 3.9 deadlocks reading an EXR
+        # texture (its OpenEXR pool waits on Dr.Jit's) after drjit.set_thread_count(1).
         loaded = self.scene.load()
         fields = key_fields(loaded.content_hash, self.settings, choose_variant())
         if cache_key(fields) != self.key:
@@ -107,8 +109,9 @@ class ReferenceTask:
                            "pid": os.getpid(), "worker": address})
 
         progress(0, self.settings.passes)
-        data = render_exr_bytes(Prepared(loaded, self.settings, fields, self.key, None),
-                                progress=progress)
+        with drjit_threads(thread_limit(worker, threads_by_host)):
+            data = render_exr_bytes(Prepared(loaded, self.settings, fields, self.key, None),
+                                    progress=progress)
         return ReferenceResult(self.key, data, time.perf_counter() - t0, address, os.getpid())
 
 
@@ -144,24 +147,35 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def limit_threads(worker, threads_by_host: dict | None) -> int | None:
-    """Dr.Jit's pool per worker process, so that processes x threads <= cores on each host:
-    ``$SSGI_DRJIT_THREADS``, else cores // (task threads of all workers on this host, as the
-    client saw the cluster), else cores // this worker's threads. Dr.Jit 1.5 reads no
-    environment variable for this; ``drjit.set_thread_count`` sets it per process."""
-    import drjit as dr
-
+def thread_limit(worker, threads_by_host: dict | None) -> int | None:
+    """Dr.Jit's pool for a render on a worker, so that processes x threads <= cores on each
+    host: ``$SSGI_DRJIT_THREADS``, else cores // (task threads of all workers on this host, as
+    the client saw the cluster), else cores // this worker's threads; None (leave it) outside
+    a worker. Dr.Jit 1.5 reads no environment variable for this: ``drjit.set_thread_count``
+    sets it per process."""
     env = os.environ.get(THREADS_ENV)
     if env:
-        n = int(env)
-    elif worker is not None:
-        busy = (threads_by_host or {}).get(host_of(worker.address)) or worker.state.nthreads
-        n = max(1, cores() // max(1, int(busy)))
-    else:
+        return max(1, int(env))
+    if worker is None:
         return None
-    if dr.thread_count() != n:
-        dr.set_thread_count(n)
-    return n
+    busy = (threads_by_host or {}).get(host_of(worker.address)) or worker.state.nthreads
+    return max(1, cores() // max(1, int(busy)))
+
+
+@contextmanager
+def drjit_threads(n: int | None):
+    """Dr.Jit's thread count set to ``n`` within the block (restored after it)."""
+    if n is None:
+        yield None
+        return
+    import drjit as dr
+
+    before = dr.thread_count()
+    dr.set_thread_count(n)
+    try:
+        yield n
+    finally:
+        dr.set_thread_count(before)
 
 
 def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir=None):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import REPO
+
 DASK = str(Path(sys.executable).with_name("dask"))
 START_TIMEOUT_S = 90
 
@@ -66,7 +68,9 @@ def dask_cluster(tmp_path_factory):
     # that touched the cache would fail, which shows that they need no shared file system.
     blocker = folder / "not-a-folder"
     blocker.write_text("")
-    env = {**os.environ, "SSGI_CACHE_DIR": str(blocker / "cache")}
+    env = {**os.environ, "SSGI_CACHE_DIR": str(blocker / "cache"),
+           # the workers import this checkout's code and scenes, as the client does
+           "PYTHONPATH": os.pathsep.join(filter(None, (str(REPO), os.environ.get("PYTHONPATH"))))}
     env.pop("PYTEST_CURRENT_TEST", None)
     procs = []
     try:

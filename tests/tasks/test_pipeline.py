@@ -11,7 +11,8 @@ import pytest
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS, get_prepared, get_reference, lookup, prepare
 from reports.tasks.pipeline import TaskError, resolve_references, run_jobs
-from reports.tasks.units import ReferenceResult, ReferenceTask, SceneRef, limit_threads
+from reports.tasks.units import (ReferenceResult, ReferenceTask, SceneRef, _load, drjit_threads,
+                                 thread_limit)
 
 RES = (16, 16)
 SPP = 16
@@ -139,9 +140,55 @@ def test_dr_jit_threads_follow_the_environment(monkeypatch):
 
     before = dr.thread_count()
     monkeypatch.delenv("SSGI_DRJIT_THREADS", raising=False)
-    assert limit_threads(None, None) is None  # not on a worker: left alone
+    assert thread_limit(None, None) is None  # not on a worker: left alone
     monkeypatch.setenv("SSGI_DRJIT_THREADS", "1")
-    try:
-        assert limit_threads(None, None) == 1 and dr.thread_count() == 1
-    finally:
-        dr.set_thread_count(before)
+    assert thread_limit(None, None) == 1
+    with drjit_threads(1):
+        assert dr.thread_count() == 1
+    assert dr.thread_count() == before
+
+
+def test_one_thread_worker_loads_an_exr_textured_scene(tmp_path, monkeypatch):
+    """Mitsuba 3.9 deadlocks loading an EXR texture after drjit.set_thread_count(1); a worker
+    limited to one thread loads at the process's own count and renders at one."""
+    import threading
+
+    monkeypatch.setenv("SSGI_DRJIT_THREADS", "1")
+    p = prepare("glossy-ramp", "direct", resolution=RES, spp=SPP, cache_dir=tmp_path)
+    task = ReferenceTask(SceneRef.of(p.loaded), p.settings, p.key)
+    _load.cache_clear()
+    out = []
+    for _ in range(2):  # the second load comes after a one-thread render
+        th = threading.Thread(target=lambda: out.append(task.run()), daemon=True)
+        th.start()
+        th.join(120)
+        assert not th.is_alive(), "deadlocked"
+        _load.cache_clear()
+    assert [r.key for r in out] == [p.key, p.key]
+
+
+def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypatch):
+    """The client side of a distributed run (steps out of order as references arrive, records
+    put back in job order) gives the serial report and sweep."""
+    from reports import report, schema, sweep
+
+    kw = {"resolution": RES, "spp": SPP, "repeats": 1}
+    a = report.build(["cornell"], tmp_path / "a", cache_dir=tmp_path / "ca", **kw)
+    ex = InlineExecutor()
+    b = report.build(["cornell"], tmp_path / "b", cache_dir=tmp_path / "cb", executor=ex, **kw)
+    assert len(ex.submitted) == 3  # direct, ao, indirect1
+    assert schema.dumps(schema.stable_view(a)) == schema.dumps(schema.stable_view(b))
+    grid = {"samples": ["4", "8"]}
+    kw = {"resolution": RES, "spp": SPP, "repeats": 1, "with_mitsuba": False}
+    monkeypatch.setenv("SSGI_CACHE_DIR", str(tmp_path / "sa"))
+    sa = sweep.run("cornell", "ssao", grid, **kw)
+    monkeypatch.setenv("SSGI_CACHE_DIR", str(tmp_path / "sb"))
+    ex = InlineExecutor()
+    sb = sweep.run("cornell", "ssao", grid, executor=ex, **kw)
+    assert len(ex.submitted) == 1  # both points share the ao reference
+    def strip(r):  # timings (and the Pareto flags that follow from them) aside
+        return [{k: v for k, v in p.items()
+                 if "seconds" not in k and k not in ("passes", "pareto", "speedup")}
+                for p in r["points"]]
+
+    assert strip(sa) == strip(sb)

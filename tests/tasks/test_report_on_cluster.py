@@ -3,8 +3,6 @@ LocalCluster of two worker processes, and an external ``dask scheduler`` with tw
 ``dask worker`` processes (tests/tasks/conftest.py)."""
 from __future__ import annotations
 
-import json
-
 import pytest
 
 from reports import schema
@@ -46,12 +44,3 @@ def test_external_scheduler_report_equals_serial(serial, dask_cluster, tmp_path_
     root = _report(tmp_path_factory, "external", "--scheduler", str(sched_file))
     _same(serial, root)
     assert not worker_cache.exists()  # the workers never touched a cache
-    # warm: every reference is a cache hit found before submitting; the report is the same
-    again = root / "again"
-    r = run_ssgi(*ARGS, "--out", str(again), "--scheduler", str(sched_file),
-                 env={"SSGI_CACHE_DIR": str(root / "cache")}, timeout=300)
-    assert r.code == 0, r.stderr
-    rep = schema.load(again / "report.json")
-    assert all(c["timing"]["reference_cache_hit"] for c in rep["comparisons"])
-    first = schema.load(root / "out" / "report.json")
-    assert schema.dumps(schema.stable_view(first)) == schema.dumps(schema.stable_view(rep))

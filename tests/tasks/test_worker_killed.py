@@ -18,7 +18,7 @@ from reports.tasks.units import PROGRESS_TOPIC
 from tests.helpers import REPO, SSGI
 
 pytestmark = pytest.mark.slow
-RES, SPP, PASSES = 48, 2048, 16  # long enough (several seconds) to be caught mid-render
+RES, SPP, PASSES = 48, 4096, 16  # several seconds on one thread: caught mid-render
 
 
 def test_killed_worker_task_is_retried_and_the_cache_stays_valid(dask_cluster, tmp_path):
@@ -66,3 +66,14 @@ def test_killed_worker_task_is_retried_and_the_cache_stays_valid(dask_cluster, t
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert lookup(p) is not None
+    # warm: the client finds the entry before submitting anything; no worker renders
+    with Client(scheduler_file=str(sched_file), timeout=30) as client:
+        client.subscribe_topic(PROGRESS_TOPIC, lambda ev: events.put(ev[1]))
+        again = subprocess.run([*SSGI, "reference", "cornell", "--component", "indirect1",
+                                "--res", str(RES), "--spp", str(SPP), "--passes", str(PASSES),
+                                "--scheduler", str(sched_file), "--json"], cwd=REPO, env=env,
+                               capture_output=True, text=True, timeout=120)
+        time.sleep(1.0)  # events would be forwarded well within this
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["references"][0]["cache"] == "hit"
+    assert events.empty(), "a cache hit was rendered on the cluster"
