@@ -192,3 +192,23 @@ def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypa
                 for p in r["points"]]
 
     assert strip(sa) == strip(sb)
+
+
+def test_terminal_progress_follows_worker_events(capsys):
+    """The rich view: a row per reference being rendered, from the workers' pass events."""
+    from reports.tasks.progress import RichMonitor
+
+    class T:
+        key, label = "k" * 64, "cornell indirect1 32x32x16"
+
+    mon = RichMonitor(lambda job: f"job {job}")
+    mon.start("LocalCluster", hits=1, misses=1, steps=2, step_name="comparisons")
+    mon.event((0.0, {"key": T.key, "label": T.label, "done": 3, "total": 8, "pid": 1,
+                     "worker": "tcp://127.0.0.1:1"}))
+    assert T.key in mon.rows
+    mon.step(0, 2, "a")
+    mon.ref_done(T, "tcp://127.0.0.1:1", 1.0)
+    assert not mon.rows
+    mon.step(2, 2, None)
+    mon.close()
+    assert "1 reference(s) from the cache, 1 to render" in capsys.readouterr().err
