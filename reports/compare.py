@@ -157,11 +157,29 @@ def check_settings(loaded, method: str, settings: dict) -> None:
         resolve(decl, routed[name])
 
 
+_FLIP_MEMO: dict[bytes, tuple] = {}
+_FLIP_MEMO_SIZE = 8
+
+
+def _flip_map(reference: np.ndarray, output: np.ndarray):
+    """HDR-FLIP map, memoised on the images' bytes: the linear march and the min-Z walk give
+    bit-identical images, and one evaluation costs about a second at 128x128."""
+    import hashlib
+
+    key = hashlib.sha256(reference.tobytes() + b"|" + output.tobytes()
+                         + str(reference.shape).encode()).digest()
+    if key not in _FLIP_MEMO:
+        if len(_FLIP_MEMO) >= _FLIP_MEMO_SIZE:
+            _FLIP_MEMO.pop(next(iter(_FLIP_MEMO)))
+        _FLIP_MEMO[key] = metrics.flip_hdr_map(reference, output)
+    return _FLIP_MEMO[key]
+
+
 def _flip(reference, variance, output, draws: int | None):
     """HDR-FLIP from one evaluation: the map is kept for the images, its mean is the value."""
     from metrics.reduce import stable_mean
 
-    flip_map, used = metrics.flip_hdr_map(reference, output)
+    flip_map, used = _flip_map(reference, output)
     floor = None
     params = dict(used)
     if draws != 0:

@@ -42,7 +42,9 @@ def test_report_json_has_every_applicable_method(report_dir):
         assert not c.get("error"), c
         names = [m["name"] for m in c["metrics"]]
         assert "rmse" in names and "flip_hdr" in names
-        assert all(m["noise_floor"] is not None for m in c["metrics"])
+        # Every metric carries its noise floor, except HDR-FLIP, whose Monte Carlo floor the
+        # report skips for time (reports.report.REPORT_FLIP_FLOOR_DRAWS = 0).
+        assert all(m["noise_floor"] is not None for m in c["metrics"] if m["name"] != "flip_hdr")
         assert c["timing"]["method_ms"] > 0
         for f in c["images"].values():
             assert (report_dir / "images" / f).is_file()
