@@ -5,6 +5,7 @@ import datetime as _dt
 import shlex
 from pathlib import Path
 
+from metrics import MetricInputError
 from scenes.errors import InputError
 
 from . import baseline as baseline_mod
@@ -16,8 +17,12 @@ from .methods import applicable
 DEFAULT_OUT = Path("reports/out")
 # Each method's main cost knob: the report times these settings against the same reference, so
 # its speed-against-error plot shows the method's settings as points beside Mitsuba's curve.
-QUALITY_KNOBS = {"ssao": ("samples", (4, 8, 16, 32, 64)), "ssdo": ("samples", (4, 8, 16, 32, 64)),
-                 "ssr-linear": ("stride", (1, 2, 4, 8)), "ssr-hiz": ("rays", (1, 2, 4, 8))}
+QUALITY_KNOBS = {"ssao": ("samples", (4, 16, 64)), "ssdo": ("samples", (4, 16, 64)),
+                 "ssr-linear": ("stride", (1, 4, 16)), "ssr-hiz": ("rays", (1, 4, 16))}
+KNOB_REPEATS = 1  # timed renders per knob value (after one warm-up): a trend, not a benchmark
+# HDR-FLIP runs 13 exposures (seconds at 256x256); its Monte Carlo noise floor would need several
+# more runs per comparison, so the report shows FLIP without a floor (`ssgi compare` has it).
+REPORT_FLIP_FLOOR_DRAWS = 0
 
 
 def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
@@ -28,8 +33,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     from .compare import method_settings
     from .methods import spec
 
-    if method not in QUALITY_KNOBS:
-        return []
+    info = loaded.source.info
+    if method not in QUALITY_KNOBS or (info is not None and "hard-case" in info.tags):
+        return []  # hard cases are there to stay finite and sane, not to be tuned
     name, values = QUALITY_KNOBS[method]
     settings, _ = method_settings(loaded, method, None)
     renderer = Renderer(loaded.data)
@@ -92,13 +98,16 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     def one(job):
         ld, method = job
         try:
-            cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats)
-        except RuntimeError as exc:  # GL errors, non-finite outputs: failures, not bad input
+            cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats,
+                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS)
+        except (RuntimeError, MetricInputError) as exc:
+            # GL errors, non-finite outputs, data no metric can judge: this comparison failed
+            # (exit 1); the rest of the report still runs.
             return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
                     "metrics": [], "timing": {"method_ms": 0.0}}
         stem = f"{ld.name}.{method}"
         cmp.record["images"] = save_images(cmp, images_dir, stem)
-        cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, repeats)
+        cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, KNOB_REPEATS)
         return cmp.record
 
     def on_start(i, job):
