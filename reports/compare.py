@@ -225,14 +225,6 @@ def _plain(obj):
     return obj
 
 
-def metric_value(record: dict, name: str) -> float | None:
-    for m in record["metrics"]:
-        if m["name"] == name:
-            v = m["value"]
-            return float(v) if not isinstance(v, str) else float(v.replace("inf", "inf"))
-    return None
-
-
 def save_images(cmp: Comparison, folder: Path, stem: str) -> dict[str, str]:
     """reference / method / amplified difference / FLIP map PNGs and the side-by-side strip;
     returns file names relative to ``folder``."""

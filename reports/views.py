@@ -78,7 +78,7 @@ def _scene_plot(comparisons: list[dict]) -> str:
             points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
                            "rmse": q["rmse"], "series": c["method"]})
         layer = c["reference"]["layer"]
-        if floor and layer not in seen and not t.get("reference_cache_hit_only_time"):
+        if floor and layer not in seen:
             seen.add(layer)
             curves.append({"label": f"Mitsuba ({layer})", "floor_rmse": float(floor),
                            "spp": t["reference_spp"], "seconds": t["reference_seconds"]})

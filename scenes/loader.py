@@ -94,4 +94,4 @@ def load_data(spec, **kwargs) -> SceneData:
     return load(spec, **kwargs).data
 
 
-__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution", "Path"]
+__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution"]

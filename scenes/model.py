@@ -26,10 +26,6 @@ class Texture:
         return int(self.data.shape[2])
 
 
-# A parameter is either a constant (float or RGB) or a texture.
-Param = "float | tuple[float, float, float] | Texture"
-
-
 @dataclass(frozen=True)
 class Material:
     """One BSDF after unwrapping ``twosided`` and ``normalmap``.
@@ -138,7 +134,6 @@ class EnvironmentMap:
 Emitter = PointLight | SpotLight | DirectionalLight | AreaLight | ConstantEnvironment | EnvironmentMap
 
 DELTA_LIGHT_KINDS = ("point", "spot", "directional")
-ENVIRONMENT_KINDS = ("constant", "envmap")
 
 
 # Mitsuba's camera frame has +z forward and +x towards the image's left; GL's view space has -z

@@ -11,16 +11,10 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
+    from metrics.errors import MetricInputError
     from scenes.errors import InputError
 
-    errors: list[type[BaseException]] = [InputError]
-    try:
-        from metrics.errors import MetricInputError
-
-        errors.append(MetricInputError)
-    except ImportError:  # metrics not built yet in a partial checkout
-        pass
-    return tuple(errors)
+    return InputError, MetricInputError
 
 
 def _one_line(text: str) -> str:
@@ -29,7 +23,11 @@ def _one_line(text: str) -> str:
 
 def run_guarded(command: click.Command, argv: list[str] | None) -> int:
     """Run a click command; bad input becomes one stderr line and exit code 2."""
+    # Our warnings (cache re-renders, a slower variant) reach the user; libraries' deprecation
+    # notices are for their developers.
     warnings.filterwarnings("default")
+    warnings.filterwarnings("ignore", category=DeprecationWarning)
+    warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
     warnings.showwarning = _show_warning
     try:
         command.main(args=argv, prog_name="ssgi", standalone_mode=False)
