@@ -7,26 +7,27 @@ import numpy as np
 from scenes.mitsuba_variant import mitsuba
 
 
+def _sensor(camera, width, height, sampler: dict):
+    """The scene's camera at another film size, box filter, with the given sampler."""
+    mi = mitsuba()
+    return mi.load_dict({
+        "type": "perspective", "to_world": mi.ScalarTransform4f(camera.to_world.tolist()),
+        "fov": camera.x_fov, "fov_axis": "x", "near_clip": camera.near, "far_clip": camera.far,
+        "film": {"type": "hdrfilm", "width": width, "height": height,
+                 "rfilter": {"type": "box"}, "pixel_format": "rgba"},
+        "sampler": sampler})
+
+
 def centre_sensor(camera, width, height, spp=1, jitter=False):
     """A copy of the scene's camera whose samples sit at pixel centres (stratified, no
     jitter, box filter): it point-samples exactly where the rasterizer does."""
-    mi = mitsuba()
-    return mi.load_dict({
-        "type": "perspective", "to_world": mi.ScalarTransform4f(camera.to_world.tolist()),
-        "fov": camera.x_fov, "fov_axis": "x", "near_clip": camera.near, "far_clip": camera.far,
-        "film": {"type": "hdrfilm", "width": width, "height": height,
-                 "rfilter": {"type": "box"}, "pixel_format": "rgba"},
-        "sampler": {"type": "stratified", "sample_count": spp, "jitter": jitter}})
+    return _sensor(camera, width, height,
+                   {"type": "stratified", "sample_count": spp, "jitter": jitter})
 
 
 def box_sensor(camera, width, height, spp):
-    mi = mitsuba()
-    return mi.load_dict({
-        "type": "perspective", "to_world": mi.ScalarTransform4f(camera.to_world.tolist()),
-        "fov": camera.x_fov, "fov_axis": "x", "near_clip": camera.near, "far_clip": camera.far,
-        "film": {"type": "hdrfilm", "width": width, "height": height,
-                 "rfilter": {"type": "box"}, "pixel_format": "rgba"},
-        "sampler": {"type": "independent", "sample_count": spp}})
+    """The scene's camera with Mitsuba's usual pixel-area sampling (box filter)."""
+    return _sensor(camera, width, height, {"type": "independent", "sample_count": spp})
 
 
 def aov_gbuffer(loaded, width, height):
