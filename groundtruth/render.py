@@ -200,8 +200,12 @@ def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | 
     K = s.passes
     means = {n: v.astype(np.float32) for n, v in mean.items()}
     variances = {n: (m2[n] / (K - 1) / K).astype(np.float32) for n in mean}
-    for n, v in means.items():
-        if not np.isfinite(v).all():
-            bad = int((~np.isfinite(v)).sum())
-            raise RuntimeError(f"{s.component} layer {n}: {bad} non-finite values in the render")
+    # Variances too: the cache refuses a non-finite variance on read, so writing one would make
+    # the entry re-render on every use.
+    for kind, table in (("mean", means), ("variance", variances)):
+        for n, v in table.items():
+            if not np.isfinite(v).all():
+                bad = int((~np.isfinite(v)).sum())
+                raise RuntimeError(f"{s.component} layer {n}: {bad} non-finite {kind} values "
+                                   "in the render")
     return Rendered(means, variances, seconds, mi.variant())

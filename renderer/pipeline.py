@@ -245,11 +245,15 @@ class Renderer:
         for i in range(warmup + repeats):
             timer.enabled = i >= warmup
             outputs = self._run_once(names, resolved, frame, timer, ssr, method)
-        debug = ctxmod.debug_enabled()
+        # Outside debug runs too: one glGetError for the whole render (no per-pass cost), and
+        # the outputs, already on the host, must be finite.
+        ctxmod.check(self.ctx, f"render {method}")
         arrays = {name: self._read(tex, name) for name, tex in outputs.items()}
-        if debug:  # every texture a pass wrote, not only the outputs
+        if ctxmod.debug_enabled():  # every texture a pass wrote, not only the outputs
             check_finite({**{f"frame.{k}": frame.read(k) for k in frame.textures}, **arrays},
                          method)
+        else:
+            check_finite(arrays, method)
         return RenderResult(outputs=arrays, timings=timer.medians(), passes=names,
                             settings=resolved, gl_info=ctxmod.info(), method=method,
                             size=(self.width, self.height))

@@ -87,9 +87,14 @@ class DirectPass:
                                            dtype="f4")
             self._fbo = ctx.framebuffer([frame.textures[n] for n in
                                          ("direct", "direct_diffuse", "environment")])
-        version = getattr(shadows, "version", 0) if shadows else 0
+        # A shadow pass rebuilt with other settings restarts its version count: key the tile
+        # and light tables on the pass object too, or a reused direct pass reads a new atlas
+        # through the old tile layout.
+        version = (id(shadows), getattr(shadows, "version", 0)) if shadows else (None, 0)
         if version != self._tile_version:
-            self.tile_buffer.write(self._tables(shadows)[1].tobytes())
+            rec, tiles = self._tables(shadows)
+            self.light_buffer.write(rec.tobytes())
+            self.tile_buffer.write(tiles.tobytes())
             self._tile_version = version
         self._fbo.use()
         material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)

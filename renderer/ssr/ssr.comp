@@ -109,7 +109,6 @@ void main() {
         sum /= float(count);
         hits /= max(traced, 1.0);
     }
-    if (any(isnan(sum)) || any(isinf(sum))) sum = vec3(0.0);
     imageStore(o_specular, px, vec4(sum, 1.0));
     imageStore(o_hit, px, vec4(hits));
     imageStore(o_iterations, px, vec4(fetches));
