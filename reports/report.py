@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import os
 import shlex
 from pathlib import Path
 
@@ -32,6 +33,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
 
     from .compare import method_settings
     from .methods import spec
+    from .sweep import output_seconds
 
     info = loaded.source.info
     if method not in QUALITY_KNOBS or (info is not None and "hard-case" in info.tags):
@@ -45,7 +47,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
         img = res.outputs[spec(method).output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append({"setting": {name: v},
-                    "seconds": sum(t["wall_ms"] for t in res.timings.values()) / 1e3,
+                    "seconds": output_seconds(method, res.timings),
                     "rmse": metrics.rmse(cmp.reference, img)})
     return out
 
@@ -62,7 +64,7 @@ def check_output_dir(out: Path) -> None:
         raise InputError(f"output directory {out} is not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-probe"
+        probe = out / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
         probe.write_text("")
         probe.unlink()
     except OSError as exc:

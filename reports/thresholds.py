@@ -57,6 +57,8 @@ def load(path: Path) -> list[Bound]:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise ReportError(f"thresholds file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReportError(f"thresholds file {path} cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ReportError(f"{path}: malformed TOML: {exc}") from None
     if data.get("version") != THRESHOLDS_VERSION:

@@ -9,6 +9,7 @@ import jinja2
 import metrics
 
 from . import images, plots
+from .sweep import output_seconds
 
 SUMMARY_METRICS = ("rmse", "relmse", "flip_hdr")
 BLAME_MAPS = (("blame_visible", "visible fraction"), ("blame_offscreen", "off-screen fraction"),
@@ -72,7 +73,9 @@ def _scene_plot(comparisons: list[dict]) -> str:
         rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
         floor = next((m["noise_floor"] for m in c["metrics"] if m["name"] == "rmse"), None)
         t = c["timing"]
-        points.append({"label": c["method"], "seconds": t["method_ms"] / 1e3, "rmse": rmse})
+        # The passes the compared output needs, as `ssgi sweep` and `ssgi bench` time it.
+        points.append({"label": c["method"], "rmse": rmse,
+                       "seconds": output_seconds(c["method"], t["passes"])})
         for q in t.get("quality_points", []):
             (k, v), = q["setting"].items()
             points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],

@@ -60,13 +60,23 @@ def declared_defaults(path: Path) -> dict[str, str]:
             if el.get("name") is not None}
 
 
-def referenced_files(path: Path) -> list[Path]:
-    """Files named by ``filename`` parameters, resolved as Mitsuba does (relative to the XML)."""
+def referenced_files(path: Path, _seen: set | None = None) -> list[Path]:
+    """Files named by ``filename`` parameters and ``<include>`` elements (followed into the
+    included files), resolved as Mitsuba does: relative to the XML that names them."""
+    seen = set() if _seen is None else _seen
     files = []
-    for el in _parse(path).iter("string"):
-        if el.get("name") == "filename" and el.get("value"):
-            p = Path(el.get("value"))
-            files.append(p if p.is_absolute() else path.parent / p)
+    for el in _parse(path).iter():
+        if el.tag == "string" and el.get("name") == "filename" and el.get("value"):
+            name = el.get("value")
+        elif el.tag == "include" and el.get("filename"):
+            name = el.get("filename")
+        else:
+            continue
+        p = Path(name) if Path(name).is_absolute() else path.parent / name
+        files.append(p)
+        if el.tag == "include" and p.suffix.lower() == ".xml" and p.is_file() and p not in seen:
+            seen.add(p)
+            files += referenced_files(p, seen)
     return files
 
 

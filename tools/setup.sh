@@ -32,10 +32,11 @@ if [ ! -x .venv/bin/python ]; then
     echo "setup: creating .venv with $PYTHON" >&2
     "$PYTHON" -m venv .venv
 fi
-# Reinstall only when the dependency list changed since the last install.
-if [ ! -f .setup-stamp ] || [ pyproject.toml -nt .setup-stamp ]; then
+# Reinstall when the dependency list changed since the last install, or the venv lost it.
+STAMP=.venv/.setup-stamp
+if [ ! -f "$STAMP" ] || [ pyproject.toml -nt "$STAMP" ] || [ ! -x .venv/bin/ssgi ]; then
     echo "setup: installing ssgi-validate (editable) and its dependencies" >&2
     .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip
     .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test]'
-    touch .setup-stamp
+    touch "$STAMP"
 fi

@@ -24,6 +24,9 @@ def check(thresholds, report_path, junit, propose):
     from reports import thresholds as th
 
     if propose is not None:
+        from reports.report import check_output_dir
+
+        check_output_dir(propose.parent)
         rep = schema.load(report_path)
         m = rep.get("generated", {}).get("machine", {})
         source = f"{rep.get('generated', {}).get('timestamp', '?')}, {m.get('gl_renderer', '?')}"

@@ -17,6 +17,12 @@ def _input_errors() -> tuple[type[BaseException], ...]:
     return InputError, MetricInputError
 
 
+def _task_errors() -> tuple[type[BaseException], ...]:
+    from reports.tasks.pipeline import TaskError
+
+    return (TaskError,)
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -46,6 +52,9 @@ def run_guarded(command: click.Command, argv: list[str] | None) -> int:
     except Failed as exc:
         if str(exc):
             click.echo(f"ssgi: {_one_line(exc)}", err=True)
+        return EXIT_FAILED
+    except _task_errors() as exc:  # a cluster that stalled or lost every worker: the run failed
+        click.echo(f"ssgi: {_one_line(exc)}", err=True)
         return EXIT_FAILED
     except SystemExit as exc:  # click's --help / --version
         return int(exc.code or 0)

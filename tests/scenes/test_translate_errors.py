@@ -64,3 +64,15 @@ def test_any_xml_path_is_a_scene(tmp_path):
     loaded = scenes.load(str(path))
     assert loaded.name == "mine"
     assert loaded.data.meshes[0].source_plugin == "sphere"
+
+
+def test_content_hash_follows_included_files(tmp_path):
+    """Editing a file the scene only <include>s must change the hash (else stale references)."""
+    part = tmp_path / "part.xml"
+    part.write_text('<scene version="3.0.0"><shape type="sphere"/></scene>')
+    path = write_scene(tmp_path, '<include filename="part.xml"/><emitter type="constant"/>')
+    before = scenes.load(path).content_hash
+    part.write_text('<scene version="3.0.0"><shape type="sphere"><float name="radius" '
+                    'value="2"/></shape></scene>')
+    after = scenes.load(path).content_hash
+    assert before != after
