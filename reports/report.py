@@ -15,7 +15,6 @@ from .compare import compare, save_images
 from .machine import describe
 from .methods import applicable
 
-DEFAULT_OUT = Path("reports/out")
 # Each method's main cost knob: the report times these settings against the same reference, so
 # its speed-against-error plot shows the method's settings as points beside Mitsuba's curve.
 QUALITY_KNOBS = {"ssao": ("samples", (4, 16, 64)), "ssdo": ("samples", (4, 16, 64)),

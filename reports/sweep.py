@@ -119,13 +119,17 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     source = scenes.resolve(scene)
     declared = scenes.source.declared_defaults(source.path)
     names = list(grid)
-    points, fits = [], {}
+    points, fits, loaded_by_params = [], {}, {}
     jobs = []
     for values in itertools.product(*(grid[n] for n in names)):
         setting = dict(zip(names, values))
         scene_params = {k: v for k, v in setting.items() if k in declared}
         method_settings = {k: v for k, v in setting.items() if k not in declared}
-        loaded = scenes.load(source, resolution=resolution, parameters=scene_params)
+        key_params = tuple(sorted(scene_params.items()))
+        if key_params not in loaded_by_params:  # method settings alone do not change the scene
+            loaded_by_params[key_params] = scenes.load(source, resolution=resolution,
+                                                       parameters=scene_params)
+        loaded = loaded_by_params[key_params]
         jobs.append((setting, scene_params, method_settings, loaded))
 
     def needs(job):

@@ -2,9 +2,9 @@
 from .errors import InputError, SceneError
 from .loader import LoadedScene, load, load_data, parse_resolution
 from .model import Camera, Material, Mesh, SceneData, Texture
-from .registry import METHOD_COMPONENT, METHODS, SCENES, SceneInfo
+from .registry import METHODS, SCENES, SceneInfo
 from .source import SceneSource, resolve
 
 __all__ = ["InputError", "SceneError", "LoadedScene", "load", "load_data", "parse_resolution",
-           "Camera", "Material", "Mesh", "SceneData", "Texture", "METHODS", "METHOD_COMPONENT",
+           "Camera", "Material", "Mesh", "SceneData", "Texture", "METHODS",
            "SCENES", "SceneInfo", "SceneSource", "resolve"]

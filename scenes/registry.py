@@ -13,9 +13,6 @@ from pathlib import Path
 BUILTIN_DIR = Path(__file__).parent / "builtin"
 
 METHODS = ("direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz")
-# The ground-truth component each method is compared with.
-METHOD_COMPONENT = {"direct": "direct", "ssao": "ao", "ssdo": "indirect1",
-                    "ssr-linear": "indirect1", "ssr-hiz": "indirect1"}
 
 
 @dataclass(frozen=True)
