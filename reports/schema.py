@@ -49,14 +49,21 @@ def write_text(path: Path, text: str) -> Path:
     return path
 
 
+def read_user_file(path: Path, what: str) -> str:
+    """The text of a file the user named; a missing or unreadable one is one clear error."""
+    try:
+        return Path(path).read_text()
+    except FileNotFoundError:
+        raise ReportError(f"{what} {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReportError(f"{what} {path} cannot be read: {exc}") from None
+
+
 def load(path: Path) -> dict:
     path = Path(path)
+    text = read_user_file(path, "report")
     try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ReportError(f"report {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ReportError(f"report {path} cannot be read: {exc}") from None
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ReportError(f"report {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:

@@ -25,7 +25,7 @@ from pathlib import Path
 import metrics
 from scenes.registry import METHODS, names as scene_names
 
-from .schema import ReportError, find
+from .schema import ReportError, find, read_user_file
 
 THRESHOLDS_VERSION = 1
 NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error
@@ -53,12 +53,9 @@ class Bound:
 
 def load(path: Path) -> list[Bound]:
     path = Path(path)
+    text = read_user_file(path, "thresholds file")
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ReportError(f"thresholds file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ReportError(f"thresholds file {path} cannot be read: {exc}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ReportError(f"{path}: malformed TOML: {exc}") from None
     if data.get("version") != THRESHOLDS_VERSION:
