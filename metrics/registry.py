@@ -6,6 +6,7 @@ refused by :func:`get_metric` / :func:`check_metric_names` before work starts.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -39,6 +40,40 @@ SIGNED_METRICS: frozenset[str] = frozenset({"mean_bias", "mean_difference"})
 
 #: What :func:`metrics.evaluate` computes when not told otherwise.
 DEFAULT_METRICS: tuple[str, ...] = ("rmse", "relmse", "psnr", "ssim", "flip_hdr", "mean_bias")
+
+
+#: Where a bound on a metric stops meaning anything, for *every* reference, as
+#: (the largest useful ``max``, why). relmse of an all-black output is
+#: ``mean(r**2 / (r**2 + eps)) < 1``; its |mean_bias| is exactly 1; FLIP lies in [0, 1].
+#: A bound at or beyond these is passed by an all-black output (or by anything).
+VACUOUS_MAX: dict[str, tuple[float, str]] = {
+    "relmse": (1.0, "an all-black output has relmse < 1"),
+    "mean_bias": (1.0, "an all-black output has |mean_bias| = 1"),
+    "flip_hdr": (1.0, "FLIP lies in [0, 1]"),
+    "flip_ldr": (1.0, "FLIP lies in [0, 1]"),
+}
+#: For the higher-is-better metrics, the range of a useful ``min`` (exclusive, inclusive).
+USEFUL_MIN: dict[str, tuple[float, float, str]] = {
+    "ssim": (-1.0, 1.0, "SSIM lies in [-1, 1]"),
+    "psnr": (-math.inf, math.inf, "PSNR is a finite number of dB"),
+}
+
+
+def bound_problem(name: str, which: str, value: float) -> str | None:
+    """Why a bound ``which`` ('max' or 'min') = ``value`` on metric ``name`` cannot judge
+    anything (it passes an all-black output, or every output, or none), else None."""
+    get_metric(name)
+    if which == "max":
+        if value < 0:
+            return f"{name} max {value:g} < 0: no output can pass it (errors are >= 0)"
+        if name in VACUOUS_MAX and value >= VACUOUS_MAX[name][0]:
+            limit, why = VACUOUS_MAX[name]
+            return f"{name} max {value:g} >= {limit:g} passes an all-black output ({why})"
+        return None
+    lo, hi, why = USEFUL_MIN[name]
+    if not lo < value <= hi:
+        return f"{name} min {value:g} outside ({lo:g}, {hi:g}] judges nothing ({why})"
+    return None
 
 
 def get_metric(name: str) -> Callable[..., float]:

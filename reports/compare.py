@@ -14,7 +14,7 @@ import numpy as np
 import metrics
 from scenes.errors import InputError
 
-from . import images
+from . import images, nulls
 from .methods import MethodSpec, applicable, default_radius, spec
 
 VISIBLE_METRICS = ("rmse", "relmse")  # against the visible part: the algorithm's own error
@@ -74,11 +74,13 @@ def _blame(ref, prefix: str) -> tuple[dict, dict]:
 
 def compare(scene, method: str, *, resolution=None, scene_params=None, settings=None,
             spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
-            metric_names=None, loaded=None, flip_floor_draws: int | None = None) -> Comparison:
+            metric_names=None, loaded=None, flip_floor_draws: int | None = None,
+            null_outputs: bool = True) -> Comparison:
     """Render ``method`` on ``scene`` and compare it with its ground-truth component.
 
     ``flip_floor_draws``: Monte Carlo draws for HDR-FLIP's noise floor (None: the metrics
-    default; 0: no floor). One HDR-FLIP at 256x256 costs seconds, so reports may skip it."""
+    default; 0: no floor). One HDR-FLIP at 256x256 costs seconds, so reports may skip it.
+    ``null_outputs``: also measure the broken outputs of :mod:`reports.nulls` (``nulls``)."""
     import groundtruth
     import scenes
     from renderer import pipeline
@@ -121,10 +123,14 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     }
     if undefined:
         record["undefined_metrics"] = undefined
+    vis = None
     if ms.visible:
         vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
         record["visible"] = {"layer": ms.visible, "metrics": [
             r.to_dict() for r in metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)]}
+    if null_outputs:
+        record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
+                                        visible_names=VISIBLE_METRICS, off_value=ms.off_value)
     if ms.blame:
         summary, maps = _blame(ref, ms.blame)
         record["blame"] = summary

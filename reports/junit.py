@@ -9,7 +9,7 @@ def render(report: dict, outcomes: list) -> str:
     for c in report["comparisons"]:
         by_case.setdefault((c["scene"], c["method"]), [])
     for o in outcomes:
-        by_case.setdefault((o.bound.scene, o.bound.method), []).append(o)
+        by_case.setdefault(o.pair, []).append(o)
     failures = sum(1 for os_ in by_case.values() if any(not o.passed for o in os_))
     suite = ET.Element("testsuite", name="ssgi-check", tests=str(len(by_case)),
                        failures=str(failures), errors="0")
@@ -22,7 +22,8 @@ def render(report: dict, outcomes: list) -> str:
         bad = [o for o in os_ if not o.passed]
         if bad:
             f = ET.SubElement(case, "failure", message="; ".join(o.message for o in bad))
-            f.text = "\n".join(f"{o.message}\n  reason for the bound: {o.bound.reason}" for o in bad)
+            f.text = "\n".join(o.message + (f"\n  reason for the bound: {o.bound.reason}"
+                                             if o.bound is not None else "") for o in bad)
         elif os_:
             out = ET.SubElement(case, "system-out")
             out.text = "\n".join(o.message for o in os_)

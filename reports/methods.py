@@ -22,11 +22,12 @@ class MethodSpec:
     visible: str | None = None
     blame: str | None = None
     uses_radius: bool = False
+    off_value: float = 0.0  # the output with the effect switched off (a null output)
 
 
 METHOD_SPECS = {
     "direct": MethodSpec("direct", "direct", "direct", "direct"),
-    "ssao": MethodSpec("ssao", "ao", "ao", "ao", uses_radius=True),
+    "ssao": MethodSpec("ssao", "ao", "ao", "ao", uses_radius=True, off_value=1.0),
     "ssdo": MethodSpec("ssdo", "indirect_diffuse", "indirect1", "indirect1.diffuse",
                        visible="indirect1.diffuse.visible.near", blame="indirect1.diffuse",
                        uses_radius=True),

@@ -43,13 +43,28 @@ class Comparer:
 
     def require(self, record: dict, metric: str, *, max: float | None = None,
                 min: float | None = None) -> float:
-        """Fail the test (with the numbers) when the metric is outside the bound."""
+        """Fail the test (with the numbers) when the metric is outside the bound, judged as
+        ``ssgi check`` judges it: ``max`` for lower-is-better metrics, ``min`` for higher-is-
+        better ones (psnr, ssim), and signed metrics (mean_bias) by their absolute value."""
+        import metrics
+
+        metrics.get_metric(metric)  # an unknown name is refused with the known ones
+        lower = metrics.LOWER_IS_BETTER[metric]
+        want, given = ("max", max) if lower else ("min", min)
+        other = min if lower else max
+        if given is None or other is not None:
+            raise ValueError(f"metric {metric!r} takes {want}= "
+                             f"({'lower' if lower else 'higher'} is better)")
+        problem = metrics.bound_problem(metric, want, given)
+        if problem:
+            raise ValueError(f"the bound cannot judge anything: {problem}")
         v = self.value(record, metric)
-        where = f"{record['scene']} {record['method']} {metric} = {v:.5g}"
-        if max is not None and not v <= max:
-            pytest.fail(f"{where} > {max:g}", pytrace=False)
-        if min is not None and not v >= min:
-            pytest.fail(f"{where} < {min:g}", pytrace=False)
+        if not metrics.within_threshold(metric, v, given):
+            shown = f"|{metric}| = {abs(v):.5g}" if metric in metrics.SIGNED_METRICS else \
+                f"{metric} = {v:.5g}"
+            op = ">" if lower else "<"
+            pytest.fail(f"{record['scene']} {record['method']} {shown} {op} {given:g}",
+                        pytrace=False)
         return v
 
 

@@ -14,6 +14,11 @@ File format (TOML)::
 
 A bound is judged on the metric's value; it also fails when the reference's noise floor (times
 ``NOISE_MARGIN``) reaches the bound, since a result can never be judged below its floor.
+A bound that no output could fail (a relmse or |mean_bias| ``max`` of 1 or more, which an
+all-black output passes; a FLIP ``max`` of 1 or more) is refused when the file is read.
+
+Beside the bounds, the gate judges itself: every comparison's bounds must fail each of the
+broken outputs the report measured for it (:mod:`reports.nulls`).
 """
 from __future__ import annotations
 
@@ -87,8 +92,11 @@ def load(path: Path) -> list[Bound]:
             raise ReportError(f"{where}: metric {b['metric']!r} takes {want!r} "
                               f"({'lower' if lower else 'higher'} is better)")
         value = b[want]
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ReportError(f"{where}: {want} must be a finite number; got {value!r}")
+        problem = metrics.bound_problem(b["metric"], want, float(value))
+        if problem:
+            raise ReportError(f"{where} ({b['scene']} {b['method']}): {problem}")
         bounds.append(Bound(scene=b["scene"], method=b["method"], metric=b["metric"],
                             reason=b["reason"], against=against, **{want: float(value)}))
     if not bounds:
@@ -98,10 +106,17 @@ def load(path: Path) -> list[Bound]:
 
 @dataclass
 class Outcome:
-    bound: Bound
+    bound: Bound | None
     passed: bool
     value: float | None
     message: str
+    missing: bool = False  # the report has no comparison for the bound's scene x method
+    blind: bool = False  # a broken output no measured metric can tell from the method
+    pair: tuple[str, str] | None = None  # (scene, method); the bound's when there is one
+
+    def __post_init__(self):
+        if self.pair is None and self.bound is not None:
+            self.pair = (self.bound.scene, self.bound.method)
 
 
 def _metrics_of(record: dict, against: str) -> list[dict]:
@@ -110,14 +125,22 @@ def _metrics_of(record: dict, against: str) -> list[dict]:
     return record["metrics"]
 
 
+def present_scenes(report: dict) -> set[str]:
+    return {c["scene"] for c in report["comparisons"]}
+
+
 def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
     outcomes = []
     for b in bounds:
         rec = find(report, b.scene, b.method)
-        m = None if rec is None else next((x for x in _metrics_of(rec, b.against)
-                                           if x["name"] == b.metric), None)
+        if rec is None:
+            outcomes.append(Outcome(b, False, None, f"{b.label}: not in the report", missing=True))
+            continue
+        m = next((x for x in _metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is None:
-            outcomes.append(Outcome(b, False, None, f"{b.label}: not in the report"))
+            why = f" ({rec['error']})" if rec.get("error") else ""
+            outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison has no "
+                                                    f"{b.metric}{why}"))
             continue
         r = metrics.MetricResult.from_dict(m)
         limit = b.max if b.max is not None else b.min
@@ -134,55 +157,88 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
     return outcomes
 
 
-# Proposing bounds from a measured report. The renderer is deterministic and the references are
-# seeded, so the measured values reproduce exactly on one machine; the margins cover what may
-# legitimately move them: another GL driver's rounding and sampling (REL_MARGIN), and a
-# reference re-rendered with another seed or spp (FLOOR_MARGIN noise floors).
-GATED_METRICS = ("rmse", "relmse", "flip_hdr", "mean_bias")
-REL_MARGIN = 0.25
+# How far apart two values of a metric must be for a bound to sit between them. The renderer
+# reproduces bit for bit across processes on one driver (tests/robustness/test_determinism.py);
+# other drivers are not measured here, and below MIN_MARGIN a bound would be a snapshot of
+# today's output rather than a tolerance. A reference rendered with other spp moves a metric
+# by up to its noise floor, hence FLOOR_MARGIN floors. A method that must give exactly zero
+# (SSDO on the convex furnace sphere) may still differ by float rounding: ABS_MARGIN.
+MIN_MARGIN = 0.05
 FLOOR_MARGIN = 3.0
-# A method that must give exactly zero (SSDO on the convex furnace sphere) may still differ by
-# float rounding on another driver.
 ABS_MARGIN = 1e-6
 
 
-def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
-    """A thresholds file (TOML text) with one bound per comparison and gated metric."""
-    import tomli_w
+def least_room(value: float, floor: float) -> float:
+    """The least distance above a measured ``value`` (error form) a bound must keep."""
+    return max(abs(value) * MIN_MARGIN, FLOOR_MARGIN * abs(floor), ABS_MARGIN)
 
-    bounds = []
-    for c in sorted(report["comparisons"], key=lambda c: (c["scene"], c["method"])):
-        if c.get("error"):
+
+def distinguishable(rec: dict, null: dict) -> bool:
+    """Whether some measured metric puts the broken output ``null`` farther from the method's
+    own value than :func:`least_room`: if none does, no bound can tell them apart at this
+    reference's noise, and the gate is blind to it (said so, not failed)."""
+    from . import nulls
+
+    for against in AGAINST:
+        for m in _metrics_of(rec, against) if (against != "visible" or rec.get("visible")) else []:
+            v = (null.get(against) or {}).get(m["name"])
+            if v is None or m["name"] not in nulls.NULL_METRICS:
+                continue
+            r = metrics.MetricResult.from_dict(m)
+            mine, theirs = metrics.error_form(r.name, r.value), metrics.error_form(r.name, v)
+            if abs(theirs - mine) > least_room(mine, r.noise_floor or 0.0):
+                return True
+    return False
+
+
+def _null_value(null: dict, b: Bound) -> float | None:
+    return (null.get(b.against) or {}).get(b.metric)
+
+
+def null_fails(b: Bound, value: float) -> bool:
+    limit = b.max if b.max is not None else b.min
+    return not metrics.within_threshold(b.metric, value, limit)
+
+
+def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
+    """One outcome per comparison x broken output: passed when the comparison's bounds fail
+    that output (at least one bound measured on it rejects it), or when no metric the report
+    measured can tell that output from the method's (``blind``: within the reference's noise
+    and the margins; counted and named, never hidden). A comparison without bounds has its
+    broken outputs judged the same way: each must be indistinguishable."""
+    by_pair: dict[tuple, list[Bound]] = {}
+    for b in bounds:
+        by_pair.setdefault((b.scene, b.method), []).append(b)
+    # A scene the bounds name is gated as a whole: its comparisons without a bound are judged.
+    gated = {(c["scene"], c["method"]) for c in report["comparisons"]
+             if c["scene"] in {b.scene for b in bounds}}
+    outcomes = []
+    for rec in report["comparisons"]:
+        own = by_pair.get((rec["scene"], rec["method"]), [])
+        if rec.get("error") or not (own or (rec["scene"], rec["method"]) in gated):
             continue
-        for against in AGAINST:
-            bounds += _proposed(c, against, source, metrics_to_gate)
-    header = (
-        "# ssgi check bounds: one per scene x method x metric, each with its reason.\n"
-        "# Proposed by `ssgi check --propose` from a measured `make report`, then reviewed.\n"
-        "# Policy: the renderer is deterministic and references are seeded, so the measured\n"
-        "# values reproduce exactly on one machine. A bound is the measured value plus the larger\n"
-        f"# of {REL_MARGIN:.0%} (other GL drivers, legitimate small changes) and {FLOOR_MARGIN:g} noise\n"
-        "# floors (a reference re-rendered with another seed). Mutation tests\n"
-        "# (tests/reports/test_mutations.py) prove the bounds catch real faults.\n")
-    return header + tomli_w.dumps({"version": THRESHOLDS_VERSION, "bound": bounds})
-
-
-def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> list[dict]:
-    out = []
-    vs = " against the visible part" if against == "visible" else ""
-    for m in _metrics_of(c, against):
-        if m["name"] not in metrics_to_gate:
+        where = f"{rec['scene']} {rec['method']}"
+        if not isinstance(rec.get("nulls"), dict):
+            outcomes.append(Outcome(None, False, None, f"{where}: the report has no null outputs "
+                                    "to judge the gate with (re-run ssgi report)",
+                                    pair=(rec["scene"], rec["method"])))
             continue
-        r = metrics.MetricResult.from_dict(m)
-        value = abs(r.value) if r.signed else r.value
-        floor = abs(r.noise_floor or 0.0)
-        bound = max(value * (1 + REL_MARGIN), value + FLOOR_MARGIN * floor,
-                    NOISE_MARGIN * floor * 1.05, value + ABS_MARGIN)
-        row = {"scene": c["scene"], "method": c["method"], "metric": r.name}
-        if against != "reference":
-            row["against"] = against
-        row["max"] = float(f"{bound:.4g}")
-        row["reason"] = (f"measured {r.value:.4g}{vs} ({source}); noise floor {floor:.3g}; "
-                         f"bound = max(+{REL_MARGIN:.0%}, +{FLOOR_MARGIN:g} floors, +{ABS_MARGIN:g})")
-        out.append(row)
-    return out
+        for name, null in sorted(rec["nulls"].items()):
+            if null.get("equals_output"):
+                continue
+            caught = [(b, v) for b in own if (v := _null_value(null, b)) is not None
+                      and null_fails(b, v)]
+            if caught:
+                b, v = caught[0]
+                outcomes.append(Outcome(b, True, v, f"{where}: a {name} output fails the gate "
+                                        f"({b.label}: {v:.4g})"))
+            elif not distinguishable(rec, null):
+                outcomes.append(Outcome(None, True, None, f"{where}: a {name} output is within "
+                                        "the reference's noise and the margins of the method's "
+                                        "own values by every metric", blind=True,
+                                        pair=(rec["scene"], rec["method"])))
+            else:
+                outcomes.append(Outcome(None, False, None, f"{where}: a {name} output passes "
+                                        f"every bound; the gate cannot tell it from the method",
+                                        pair=(rec["scene"], rec["method"])))
+    return outcomes

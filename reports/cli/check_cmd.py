@@ -17,34 +17,60 @@ from .common import Failed
               help="Also write JUnit XML (one test case per scene x method).")
 @click.option("--propose", type=click.Path(path_type=Path), default=None,
               help="Instead of checking, write bounds measured from the report (to review).")
-def check(thresholds, report_path, junit, propose):
-    """Exit 0 when every bound holds, 1 when one fails, 2 on bad input."""
+@click.option("--only-present", is_flag=True,
+              help="Judge only the bounds of scenes the report holds (a report of some scenes).")
+def check(thresholds, report_path, junit, propose, only_present):
+    """Exit 0 when every bound holds and the bounds fail every broken output the report
+    measured (black, 0.5x, 2x, shifted, effect off) that some metric can tell from the method;
+    1 when a bound fails, a bound has no comparison in the report, or such a broken output
+    passes; 2 on bad input."""
     from reports import junit as junit_view
     from reports import schema
     from reports import thresholds as th
+    from reports.report import check_output_dir
 
     if propose is not None:
-        from reports.report import check_output_dir
+        from reports.propose import propose as propose_bounds
 
         check_output_dir(propose.parent)
         rep = schema.load(report_path)
         m = rep.get("generated", {}).get("machine", {})
         source = f"{rep.get('generated', {}).get('timestamp', '?')}, {m.get('gl_renderer', '?')}"
-        schema.write_text(propose, th.propose(rep, source=source))
+        schema.write_text(propose, propose_bounds(rep, source=source))
         click.echo(f"check: proposed bounds for {len(rep['comparisons'])} comparisons -> {propose}")
         return
-    from reports.report import check_output_dir
-
     if junit is not None:
         check_output_dir(junit.parent)
     bounds = th.load(thresholds or th.DEFAULT_FILE)
     rep = schema.load(report_path)
+    if only_present:
+        present = th.present_scenes(rep)
+        bounds = [b for b in bounds if b.scene in present]
+        if not bounds:
+            raise Failed(f"check: no bound names a scene of the report ({', '.join(sorted(present))})")
     outcomes = th.judge(bounds, rep)
-    for o in outcomes:
+    missing = [o for o in outcomes if o.missing]
+    judged = [o for o in outcomes if not o.missing]
+    for o in judged:
         click.echo(("  ok    " if o.passed else "  FAIL  ") + o.message)
+    null_outcomes = th.judge_nulls(bounds, rep)
+    for o in null_outcomes:
+        if not o.passed or o.blind:
+            click.echo(("  blind " if o.passed else "  FAIL  ") + o.message)
     if junit is not None:
-        schema.write_text(junit, junit_view.render(rep, outcomes))
-    bad = [o for o in outcomes if not o.passed]
-    click.echo(f"check: {len(outcomes) - len(bad)} passed, {len(bad)} failed")
-    if bad:
+        schema.write_text(junit, junit_view.render(rep, outcomes + [o for o in null_outcomes
+                                                                    if not o.passed]))
+    bad = [o for o in judged if not o.passed]
+    weak = [o for o in null_outcomes if not o.passed]
+    blind = sum(o.blind for o in null_outcomes)
+    caught = len(null_outcomes) - len(weak) - blind
+    click.echo(f"check: {len(judged) - len(bad)} passed, {len(bad)} failed; "
+               f"broken outputs caught {caught} of {len(null_outcomes)}"
+               + (f" ({blind} no metric can tell from the method)" if blind else ""))
+    if missing:
+        scenes = sorted({o.bound.scene for o in missing})
+        click.echo(f"check: {len(missing)} bounds have no comparison in the report "
+                   f"({len(scenes)} scenes: {', '.join(scenes[:6])}{', ...' if len(scenes) > 6 else ''}); "
+                   "to judge only the scenes the report holds, pass --only-present", err=True)
+    if bad or weak or missing:
         raise Failed("")

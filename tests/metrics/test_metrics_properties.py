@@ -130,3 +130,15 @@ def test_ssim_and_flip_of_identical_images(pair):
     assert metrics.flip_hdr(a, a) == 0.0
     assert metrics.flip_ldr(a, a) == 0.0
     assert metrics.ssim(a, a, data_range=1.0) == pytest.approx(1.0, abs=1e-9)  # rounding only
+
+
+def test_bound_problem_names_bounds_a_black_output_passes():
+    """What the bound ranges claim holds for a real image: black's relmse < 1, |bias| = 1."""
+    ref = np.random.default_rng(3).random((8, 8, 3)) * 100
+    black = np.zeros_like(ref)
+    assert metrics.relmse(ref, black) < 1.0 and metrics.mean_bias(ref, black) == -1.0
+    assert metrics.bound_problem("relmse", "max", 1.0) and not metrics.bound_problem("relmse", "max", 0.99)
+    assert metrics.bound_problem("mean_bias", "max", 1.0) and not metrics.bound_problem("mean_bias", "max", 0.99)
+    assert metrics.bound_problem("flip_hdr", "max", 1.0)
+    assert metrics.bound_problem("rmse", "max", -1e-9) and not metrics.bound_problem("rmse", "max", 1e9)
+    assert metrics.bound_problem("ssim", "min", -1.0) and not metrics.bound_problem("ssim", "min", 1.0)

@@ -42,6 +42,19 @@ def write(tmp_path, text):
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = nan"), "finite number"),
     ("version = 1\n" + GOOD_BOUND + "colour = 'red'\n", "unknown key 'colour'"),
     ("version = 1\n", "no [[bound]] entries"),
+    # Bounds no output can fail, or none can pass: a defect of the file, refused on reading.
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"flip_hdr"').replace("0.1", "1.156"),
+     "flip_hdr max 1.156 >= 1 passes an all-black output (FLIP lies in [0, 1])"),
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"mean_bias"').replace("0.1", "1.001"),
+     "mean_bias max 1.001 >= 1 passes an all-black output"),
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"relmse"').replace("0.1", "1"),
+     "relmse max 1 >= 1 passes an all-black output"),
+    ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = -0.1"), "no output can pass it"),
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"ssim"').replace("max = 0.1", "min = -1"),
+     "ssim min -1 outside (-1, 1]"),
+    ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"ssim"').replace("max = 0.1", "min = 1.5"),
+     "ssim min 1.5 outside (-1, 1]"),
+    ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = true"), "finite number"),
 ])
 def test_bad_thresholds(tmp_path, empty_report, text, fragment):
     r = run_ssgi("check", "--thresholds", str(write(tmp_path, text)), "--report", str(empty_report))
@@ -64,7 +77,9 @@ def test_a_bound_with_no_comparison_fails_the_check(tmp_path, empty_report):
     t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
     r = run_ssgi("check", "--thresholds", str(t), "--report", str(empty_report))
     assert r.code == 1
-    assert "not in the report" in r.stdout
+    assert r.stderr_lines == ["check: 1 bounds have no comparison in the report (1 scenes: "
+                              "cornell); to judge only the scenes the report holds, pass "
+                              "--only-present"]
 
 
 def test_shipped_thresholds_parse():

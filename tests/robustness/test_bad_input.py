@@ -56,6 +56,10 @@ def _files(d: Path) -> None:
     (d / "unknown_scene.toml").write_text(bound.format(s="no-such-scene", m="rmse"))
     (d / "unknown_metric.toml").write_text(bound.format(s="cornell", m="no_such_metric"))
     (d / "ok.toml").write_text(bound.format(s="cornell", m="rmse"))
+    (d / "vacuous.toml").write_text(bound.format(s="cornell", m="flip_hdr").replace("0.5", "1.156"))
+    (d / "no_nulls.json").write_text(
+        '{"schema": "ssgi-validate/report", "schema_version": 1, "comparisons": [{"scene": '
+        '"cornell", "method": "ssdo", "metrics": []}]}\n')
     (d / "a_file").write_text("a regular file: nothing can be created below it\n")
     (d / "not_a_report.json").write_text('{"schema": "something-else"}\n')
     (d / "truncated.json").write_text('{"schema": "ssgi-validate/report", "compar')
@@ -147,6 +151,10 @@ CASES = [
          ("does not exist",)),
     Case("check-truncated-report", ["check", "--thresholds", "{d}/ok.toml", "--report", "{d}/truncated.json"],
          ("not valid JSON",)),
+    Case("check-vacuous-bound", ["check", "--thresholds", "{d}/vacuous.toml", "--report",
+                                 "{d}/truncated.json"], ("flip_hdr max 1.156 >= 1",)),
+    Case("check-propose-without-nulls", ["check", "--report", "{d}/no_nulls.json", "--propose",
+                                         "{d}/out/p.toml"], ("no null outputs",)),
     Case("check-junit-below-a-file", ["check", "--thresholds", "{d}/ok.toml", "--report",
                                       "{d}/truncated.json", "--junit", "{d}/a_file/j.xml"],
          ("not a directory",)),
@@ -187,7 +195,8 @@ def test_bad_input(outcomes, case):
 def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
-    assert len(CASES) >= 15
+    # Exactly: a row dropped by an edit must be a decision, not an accident.
+    assert len(CASES) == 49 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

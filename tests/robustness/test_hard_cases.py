@@ -12,6 +12,14 @@ its error *sane*:
 * ``direct`` (the parity check): RMSE <= 0.15 RMS(reference) + 3 noise floors. The two
   renderers share triangles, camera and BSDF formulas; what is left is silhouette and
   shadow-map aliasing (a few per cent of the signal at 64x64, measured below 5 %).
+
+The first bound is passed by a black output by construction, so each case must also beat the
+method switched off (a black output; for SSAO an occlusion of 1 everywhere), measured by the
+report's own broken outputs (``reports.nulls``): against its target (the visible layer for the
+GI methods, the reference otherwise), the method's error with the reference noise taken out,
+sqrt(max(MSE - floor^2, 0)), must be at most ``BEAT_OFF`` of the switched-off output's. The
+reference noise adds floor^2 to both MSEs; without taking it out, 16 spp would let the noise
+alone pass a black output.
 """
 from __future__ import annotations
 
@@ -27,6 +35,14 @@ HARD = [s for s in SCENES if "hard-case" in s.tags]
 CASES = [(s.name, m, None) for s in HARD for m in s.methods] + [
     ("grazing", m, (64, 64)) for m in ("direct", "ssr-linear", "ssr-hiz")]
 DIRECT_SHARE = 0.15
+#: Measured at 16 spp, the worst ratio is 0.66 (grazing SSR at 64x64, against its visible layer);
+#: every direct pass is below 0.1, SSAO below 0.55. 0.8 fails an output whose error is
+#: within 20 % of doing nothing.
+BEAT_OFF = 0.8
+#: hard-depth-range SSDO gathers 0.9 % of the one-bounce light; against its visible near layer
+#: it is no better than black (ratio 0.97 at 16 spp). Recorded as it is: if it improves,
+#: this line must go.
+NO_BETTER_THAN_OFF = {("hard-depth-range", "ssdo")}
 #: HDR-FLIP costs ~1.5 s per call at 64x64 (value plus four noise-floor draws); it runs on the
 #: case where its fixed exposure range is itself the hard part (the 1e4 light).
 FAST_METRICS = ("rmse", "relmse", "ssim", "mean_bias")
@@ -74,12 +90,30 @@ def check_visible(cmp, cache_dir) -> dict:
     return {"rmse_visible": rmse, "signal_visible": signal}
 
 
+def beats_off(rec: dict) -> float:
+    """The method's noise-corrected RMSE over the switched-off output's, against its target."""
+    target = "visible" if rec.get("visible") else "reference"
+    mine = next(m for m in (rec["visible"] if target == "visible" else rec)["metrics"]
+                if m["name"] == "rmse")
+    floor2 = (mine["noise_floor"] or 0.0) ** 2
+    off = "off" if "off" in rec["nulls"] else "black"
+    theirs = rec["nulls"][off][target]["rmse"]
+    corrected = [np.sqrt(max(v * v - floor2, 0.0)) for v in (mine["value"], theirs)]
+    assert corrected[1] > 0, f"{rec['scene']} {rec['method']}: off is within the noise of the truth"
+    return float(corrected[0] / corrected[1])
+
+
 @pytest.mark.parametrize("scene,method,res", CASES, ids=[f"{s}-{m}" for s, m, _ in CASES])
 def test_hard_case_is_finite_and_sane(cache_dir, scene, method, res):
     names = FAST_METRICS + (("flip_hdr",) if scene in WITH_FLIP else ())
     cmp = compare(scene, method, resolution=res, spp=SPP, cache_dir=cache_dir, repeats=1,
                   warmup=0, metric_names=names)
     figures = check_sane(cmp, direct_share=DIRECT_SHARE)
+    figures["beats_off"] = ratio = beats_off(cmp.record)
+    if (scene, method) in NO_BETTER_THAN_OFF:
+        assert ratio > 0.9, (scene, method, ratio)
+    else:
+        assert ratio <= BEAT_OFF, (scene, method, figures)
     if cmp.record.get("visible"):  # the algorithm's own error, against what it could see
         figures.update(check_visible(cmp, cache_dir))
     print(f"{scene} {method}: " + ", ".join(f"{k} {v:.4g}" for k, v in figures.items()))
@@ -93,10 +127,28 @@ def test_roughness_limits(cache_dir, alpha, method):
     cmp = compare("hard-roughness", method, scene_params={"alpha": alpha}, spp=SPP,
                   cache_dir=cache_dir, repeats=1, warmup=0, metric_names=FAST_METRICS)
     check_sane(cmp, direct_share=DIRECT_SHARE)
+    assert beats_off(cmp.record) <= BEAT_OFF
     _ROUGH_OUTPUTS[(method, alpha)] = cmp.output
+    _RECORDS.append(cmp.record)
 
 
 _ROUGH_OUTPUTS: dict = {}
+_RECORDS: list = []
+
+
+def test_a_switched_off_or_black_output_fails_the_bound():
+    """The bound's own check: a record whose output *is* the switched-off one scores 1."""
+    import copy
+
+    if not _RECORDS:
+        pytest.skip("needs test_roughness_limits in the same run")
+    for rec in _RECORDS:
+        off = copy.deepcopy(rec)
+        target = "visible" if off.get("visible") else "reference"
+        mets = off["visible"]["metrics"] if target == "visible" else off["metrics"]
+        rmse = next(m for m in mets if m["name"] == "rmse")
+        rmse["value"] = off["nulls"]["black"][target]["rmse"]
+        assert beats_off(off) == pytest.approx(1.0) and beats_off(off) > BEAT_OFF
 
 
 def test_roughness_changes_the_reflection():
@@ -129,6 +181,8 @@ def test_odd_resolution(cache_dir, scene, method, size):
         check_sane(cmp, direct_share=None, bounded=False)
     else:
         check_sane(cmp, direct_share=None if min(size) == 1 else DIRECT_SHARE)
+        if min(size) > 1:
+            assert beats_off(cmp.record) <= BEAT_OFF, (scene, method, size)
     names = {m["name"] for m in cmp.record["metrics"]}
     if min(size) < 7:
         assert "ssim" not in names and "ssim" in cmp.record["undefined_metrics"]

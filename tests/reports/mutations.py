@@ -1,0 +1,105 @@
+"""Deliberate faults in the real renderer, each of which the shipped gate must catch.
+
+A fault is a textual mutation of the GLSL a pass compiles (applied where ``renderer.glsl`` reads
+the file; :func:`apply` asserts the text is there, and the run counts how often the mutated file
+was compiled, so a refactor cannot silently turn a mutation into a no-op), or a change of a
+uniform or a setting's default, as a user's code could get them wrong. They are applied inside
+a real ``ssgi`` process by ``tests/reports/mutant_cli.py``.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Mutation:
+    scene: str  # the built-in scene whose report must fail
+    method: str  # the comparison whose bounds must catch it
+    why: str
+    glsl: tuple[str, str, str] | None = None  # (file under renderer/, old text, new text)
+
+
+MUTATIONS = {
+    "ssdo-indirect-dropped": Mutation(
+        "cornell", "ssdo", "SSDO's bounce never reaches the output",
+        ("ssdo/ssdo.frag", "o_indirect = vec4(rho * bounce * inv_n, 1.0);",
+         # min(.., 0): zero, without letting the compiler drop the inputs
+         "o_indirect = vec4(min(rho * bounce * inv_n, vec3(0.0)), 1.0);")),
+    "flipped-normals": Mutation(
+        "cornell", "direct", "the G-buffer's normals point into the surfaces",
+        ("gbuffer/gbuffer.frag", "o_normal = vec4(n, 1.0);", "o_normal = vec4(-n, 1.0);")),
+    "shadows-off": Mutation(
+        "cornell", "direct", "every light unshadowed, while the shadow atlas stays bound",
+        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w);",
+         "float v = max(visibility(l, p, n, to_light, pos.w), 1.0);")),
+    "ssao-radius-doubled": Mutation(
+        "cornell", "ssao", "SSAO samples twice the radius the ground truth was rendered with"),
+    "ssr-infinite-thickness": Mutation(
+        "mirror-floor", "ssr-hiz", "every depth sample occludes all depths behind it: "
+        "reflections of surfaces the ray passes behind"),
+    "ssdo-sender-read-at-receiver": Mutation(
+        "cornell", "ssdo", "SSDO reads the sender's direct light at the receiver's own pixel: "
+        "no colour bleeds",
+        ("ssdo/ssdo.frag", "vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;",
+         "vec3 lq = texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
+    "ssr-hit-pixel-off-by-one": Mutation(
+        "mirror-floor", "ssr-hiz", "SSR shades the pixel below the one its ray hit",
+        ("ssr/ssr.comp", "sum += weight * texelFetch(u_direct_diffuse, h.cell, 0).rgb",
+         "sum += weight * texelFetch(u_direct_diffuse, h.cell + ivec2(0, 1), 0).rgb")),
+    "albedo-channels-swapped": Mutation(
+        "cornell", "direct", "the G-buffer writes the diffuse albedo as BGR",
+        ("gbuffer/gbuffer.frag", "max(diffuse, vec3(0.0))", "max(diffuse.bgr, vec3(0.0))")),
+    "ssao-thickness-ignored": Mutation(
+        "cornell", "ssao", "SSAO's occluders have infinite thickness: whatever stands in front "
+        "of a sample darkens it",
+        ("common/screen.glsl", "depth_gap < u_thickness * u_radius",
+         "depth_gap < u_thickness * u_radius + 1e30")),  # the uniform stays live
+    "ssr-glossy-as-mirror": Mutation(
+        "glossy-ramp", "ssr-hiz", "SSR ignores roughness: every glossy ray is the mirror ray",
+        ("ssr/ssr.comp", "vec3 mh = delta ? vec3(0.0, 0.0, 1.0) : ggx_sample_visible(wo_l, alpha, u);",
+         "vec3 mh = delta ? vec3(0.0, 0.0, 1.0) : ggx_sample_visible(wo_l, alpha * 1e-4, u);")),
+}
+
+
+def apply(name: str) -> dict:
+    """Install mutation ``name`` in this process; returns a counter of compiled mutated files."""
+    m = MUTATIONS[name]
+    applied = {"count": 0}
+    if m.glsl is not None:
+        import renderer.glsl as glsl
+
+        filename, old, new = m.glsl
+        path = (glsl.ROOT / filename).resolve()
+        assert old in path.read_text(), f"mutation {name} no longer applies to {filename}"
+        original = glsl._expand
+
+        def mutated(p: Path, seen: set) -> str:
+            text = original(p, seen)
+            if Path(p).resolve() == path and old in text:
+                applied["count"] += 1
+                return text.replace(old, new)
+            return text
+
+        glsl._expand = mutated
+    elif name == "ssao-radius-doubled":
+        import renderer.ssao as ssao
+
+        original_uniforms = ssao.screen.set_uniforms
+
+        def doubled(prog, camera, width, height, settings):
+            applied["count"] += 1
+            original_uniforms(prog, camera, width, height,
+                              {**settings, "radius": 2 * settings["radius"]})
+
+        ssao.screen.set_uniforms = doubled
+    elif name == "ssr-infinite-thickness":
+        from renderer.ssr import pass_
+
+        s = pass_.SETTINGS["infinite_thickness"]
+        pass_.SETTINGS["infinite_thickness"] = dataclasses.replace(s, default=True)
+        applied["count"] += 1
+    else:
+        raise KeyError(name)
+    return applied

@@ -1,0 +1,133 @@
+"""The shipped gate, as CI runs it: ``ssgi report`` of the whole library at its default settings,
+then ``ssgi check`` with ``reports/thresholds.toml``. Every comparison is gated, the unmodified
+renderer passes, and every comparison's bounds fail each broken output (black, 0.5x, 2x, shifted
+by 4 pixels, the effect switched off), bound by bound where the metric can see that output."""
+from __future__ import annotations
+
+import pytest
+
+from reports import nulls, thresholds
+from reports.propose import propose
+from tests.helpers import run_ssgi
+
+from .gate_report import gate_report, library_pairs
+
+SHIPPED = thresholds.load(thresholds.DEFAULT_FILE)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    return gate_report(tmp_path_factory.mktemp("shipped-gate"))
+
+
+def test_ssgi_check_passes_the_unmodified_renderer(report):
+    path, rep = report
+    r = run_ssgi("check", "--report", str(path))
+    assert r.code == 0, r.stdout[-3000:] + r.stderr
+    judged = sum(1 for o in thresholds.judge(SHIPPED, rep))
+    outcomes = thresholds.judge_nulls(SHIPPED, rep)
+    blind = sum(o.blind for o in outcomes)
+    assert (f"check: {judged} passed, 0 failed; broken outputs caught {len(outcomes) - blind} of "
+            f"{len(outcomes)} ({blind} no metric can tell from the method)") in r.stdout
+    assert r.stderr == ""
+
+
+#: Broken outputs that no metric the report measures can tell from the method's own output, at
+#: the library's reference noise and the gate's margins (thresholds.distinguishable):
+#: hard-depth-range SSDO gathers 0.9 % of the one-bounce light (mean bias -0.991), and black,
+#: half, double and shifted all lie within 1.2 % of its own values, less than 3 noise floors or
+#: 5 %; so that comparison has no bound.
+BLIND = {("hard-depth-range", "ssdo", null) for null in ("black", "half", "double", "shifted")}
+UNGATED = {("hard-depth-range", "ssdo")}
+
+
+def test_every_comparison_of_the_library_is_gated_and_every_bound_judged(report):
+    _, rep = report
+    pairs = {(b.scene, b.method) for b in SHIPPED}
+    assert pairs == set(library_pairs()) - UNGATED
+    assert not [o for o in thresholds.judge(SHIPPED, rep) if o.missing]
+
+
+def test_the_gate_is_blind_only_where_no_metric_can_see(report):
+    _, rep = report
+    blind = {(*o.pair, o.message.split(" a ")[1].split(" output")[0])
+             for o in thresholds.judge_nulls(SHIPPED, rep) if o.blind}
+    assert blind == BLIND
+
+
+def _bound_passes(b, rep) -> list[str]:
+    """The broken outputs of ``b``'s comparison that ``b`` lets through, among those its metric
+    can see (mean_bias is blind to a shift by construction) and that it puts farther from the
+    truth than the method (a broken output closer to the truth than the method, by this metric,
+    passes every bound the method passes: the comparison's other metrics must catch it, and
+    test_every_comparison_fails_each_broken_output checks that they do)."""
+    import metrics
+
+    rec = next(c for c in rep["comparisons"] if (c["scene"], c["method"]) == (b.scene, b.method))
+    want = nulls.required(b.metric)
+    assert want is not None, f"{b.label}: gated metric not measured on broken outputs"
+    mets = rec["metrics"] if b.against == "reference" else rec["visible"]["metrics"]
+    mine = metrics.error_form(b.metric, next(m["value"] for m in mets if m["name"] == b.metric))
+    passed = []
+    for name, null in rec["nulls"].items():
+        if name not in want or null.get("equals_output"):
+            continue
+        v = null[b.against][b.metric]
+        if metrics.error_form(b.metric, v) > mine and not thresholds.null_fails(b, v):
+            passed.append(f"{b.label} passes the {name} output ({v:.4g})")
+    return passed
+
+
+def test_every_shipped_bound_fails_every_broken_output_it_can_see(report):
+    """A bound on a metric fails each broken output that metric puts farther from the truth
+    than the method."""
+    _, rep = report
+    passes = [p for b in SHIPPED for p in _bound_passes(b, rep)]
+    assert passes == []
+
+
+def test_every_comparison_fails_each_broken_output(report):
+    _, rep = report
+    outcomes = thresholds.judge_nulls(SHIPPED, rep)
+    assert [o.message for o in outcomes if not o.passed] == []
+    # Each comparison has its four broken outputs, and SSAO its fifth (occlusion switched off),
+    # unless a null equals the output itself (half of a black output is that output).
+    # furnace SSDO is exactly black (a convex sphere has no bounce), as its reference is.
+    same = {("furnace", "ssdo"): {"black", "half", "double", "shifted"}}
+    for c in rep["comparisons"]:
+        names = {n for n, v in c["nulls"].items() if not v.get("equals_output")}
+        expected = {"black", "half", "double", "shifted"} | ({"off"} if c["method"] == "ssao" else set())
+        assert names == expected - same.get((c["scene"], c["method"]), set()), (c["scene"], c["method"])
+
+
+def test_propose_never_writes_a_bound_a_broken_output_passes(report, tmp_path):
+    _, rep = report
+    path = tmp_path / "proposed.toml"
+    path.write_text(propose(rep, source="test"))
+    proposed = thresholds.load(path)
+    assert [p for b in proposed for p in _bound_passes(b, rep)] == []
+    assert all(o.passed for o in thresholds.judge(proposed, rep))
+    assert all(o.passed for o in thresholds.judge_nulls(proposed, rep))
+
+
+def test_a_partial_report_is_one_line_and_a_flag(report, tmp_path):
+    """A report of one scene: without --only-present one line says how many bounds went
+    unjudged and how to restrict the check (exit 1); with it, that scene alone is judged."""
+    from reports import schema
+
+    _, rep = report
+    one = {**rep, "comparisons": [c for c in rep["comparisons"] if c["scene"] == "ao-corner"]}
+    path = schema.write(tmp_path / "one.json", one)
+    r = run_ssgi("check", "--report", str(path))
+    assert r.code == 1
+    missing = sum(1 for b in SHIPPED if b.scene != "ao-corner")
+    scenes = len({b.scene for b in SHIPPED} - {"ao-corner"})
+    assert r.stderr.splitlines() == [
+        f"check: {missing} bounds have no comparison in the report ({scenes} scenes: "
+        + ", ".join(sorted({b.scene for b in SHIPPED} - {"ao-corner"})[:6])
+        + ", ...); to judge only the scenes the report holds, pass --only-present"]
+    assert "not in the report" not in r.stdout
+    r = run_ssgi("check", "--report", str(path), "--only-present")
+    assert r.code == 0, r.stdout
+    n = sum(1 for b in SHIPPED if b.scene == "ao-corner")
+    assert f"check: {n} passed, 0 failed" in r.stdout
