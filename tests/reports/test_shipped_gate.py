@@ -101,13 +101,20 @@ def test_every_comparison_fails_each_broken_output(report):
 
 
 def test_propose_never_writes_a_bound_a_broken_output_passes(report, tmp_path):
-    _, rep = report
+    src, rep = report
     path = tmp_path / "proposed.toml"
-    path.write_text(propose(rep, source="test"))
+    r = run_ssgi("check", "--report", str(src), "--propose", str(path))
+    assert r.code == 0, r.stderr
+    assert path.read_text() == propose(rep, source=_source(rep))
     proposed = thresholds.load(path)
     assert [p for b in proposed for p in _bound_passes(b, rep)] == []
     assert all(o.passed for o in thresholds.judge(proposed, rep))
     assert all(o.passed for o in thresholds.judge_nulls(proposed, rep))
+
+
+def _source(rep) -> str:
+    g = rep.get("generated", {})
+    return f"{g.get('timestamp', '?')}, {g.get('machine', {}).get('gl_renderer', '?')}"
 
 
 def test_a_partial_report_is_one_line_and_a_flag(report, tmp_path):
