@@ -13,8 +13,9 @@ a different noise realisation for the same seed. The exact variant is in the met
 One ``filelock.FileLock`` per key (``<key>.lock``) serialises the processes asking for the same
 reference: the first renders, the others wait and then read the entry. An entry is used only
 if it reads completely and its header matches the key field by field; otherwise it is
-re-rendered with a :class:`CacheWarning`. Temporary files of a key (left by a killed writer)
-are removed by whoever next holds that key's lock.
+re-rendered with a :class:`CacheWarning`. Temporaries left by killed writers are removed by
+whoever next takes a key's lock or writes an entry; a live writer's never are (see
+:mod:`scenes.atomic`).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from scenes import atomic
 from scenes.errors import InputError
 
 #: Bump when the file layout, the metadata or an integrator's estimator changes.
@@ -85,14 +87,7 @@ class Cache:
         from filelock import FileLock
 
         with FileLock(str(self.dir / f"{key}.lock")):
-            self._clean_temps(key)
+            # Also on a hit, which writes nothing: a killed writer's temporary of this key would
+            # otherwise stay until the key is rendered again.
+            atomic.remove_stale(self.dir)
             yield
-
-    def _clean_temps(self, key: str) -> None:
-        # Only the holder of a key's lock writes that key's temporaries, so any found now were
-        # left by a writer that died.
-        for stale in self.dir.glob(f".tmp-{key}-*"):
-            try:
-                stale.unlink()
-            except OSError:
-                pass

@@ -2,18 +2,18 @@
 
 Channels: ``<layer>.R/G/B`` for the mean and ``variance.<layer>.R/G/B`` for the variance of
 that mean (see :mod:`groundtruth.layers`), float32, ZIP-compressed. Metadata are header
-attributes named ``ssgi:<field>``; dict values are JSON strings. Files are written to a
-temporary name in the target directory and moved into place with ``os.replace``, so a reader
-sees either no file or a complete one.
+attributes named ``ssgi:<field>``; dict values are JSON strings. Files are written by
+:func:`scenes.atomic.write_image` (a temporary sibling moved into place with ``os.replace``), so
+a reader sees either no file or a complete one.
 """
 from __future__ import annotations
 
 import json
-import os
-import secrets
 from pathlib import Path
 
 import numpy as np
+
+from scenes import atomic
 
 from . import layers
 
@@ -22,11 +22,6 @@ ATTR_PREFIX = "ssgi:"
 
 class ExrError(Exception):
     """The file cannot be read as a complete reference (missing, truncated, wrong layout)."""
-
-
-def temp_name(final: Path) -> Path:
-    """A temporary sibling of ``final``: a dot-file that no cache lookup can mistake for it."""
-    return final.with_name(f".tmp-{final.stem}-{os.getpid()}-{secrets.token_hex(4)}.exr")
 
 
 def write(path: Path, means: dict, variances: dict, meta: dict) -> None:
@@ -49,19 +44,7 @@ def write(path: Path, means: dict, variances: dict, meta: dict) -> None:
         if isinstance(value, dict | list | tuple):
             value = json.dumps(value, sort_keys=True)
         spec.attribute(ATTR_PREFIX + key, value)
-    tmp = temp_name(path)
-    try:
-        out = oiio.ImageOutput.create(str(tmp))
-        if out is None or not out.open(str(tmp), spec):
-            raise OSError(f"cannot write {tmp}: {oiio.geterror()}")
-        ok = out.write_image(data)
-        ok = out.close() and ok
-        if not ok:
-            raise OSError(f"cannot write {tmp}: {out.geterror()}")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic.write_image(path, spec, data)
 
 
 def read_meta(spec, fields) -> dict:

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import contextvars
 import datetime
-import os
 import time
 import warnings
 from contextlib import contextmanager
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scenes import atomic
 from scenes.errors import InputError
 
 from . import exr, layers, render
@@ -175,17 +175,18 @@ def store_exr_bytes(p: Prepared, data: bytes) -> Reference:
     """Put an entry rendered elsewhere (:func:`render_exr_bytes`) into the cache: written to a
     temporary, read back and checked against ``p`` field by field, then renamed into place,
     so an entry that is incomplete or of another request never reaches the cache."""
+    checked = []
+
+    def check(tmp: Path) -> None:
+        ref, problem = _read_checked(p, tmp)
+        if ref is None:
+            raise RuntimeError(f"the {p.settings.component} reference of {p.loaded.name} "
+                               f"that came back is unusable ({problem})")
+        checked.append(ref)
+
     with p.cache.locked(p.key):
-        tmp = exr.temp_name(p.path)
-        try:
-            tmp.write_bytes(data)
-            ref, problem = _read_checked(p, tmp)
-            if ref is None:
-                raise RuntimeError(f"the {p.settings.component} reference of {p.loaded.name} "
-                                   f"that came back is unusable ({problem})")
-            os.replace(tmp, p.path)
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic.write_bytes(p.path, data, check=check)
+    ref = checked[0]
     ref.path, ref.cache_hit, ref.load_seconds = p.path, False, 0.0
     return ref
 

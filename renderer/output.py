@@ -1,12 +1,13 @@
 """Writing a render's outputs: one multi-layer EXR (tev-style channels ``<output>.R/G/B``,
 ``<output>.Y`` for scalars) and a tone-mapped PNG preview of ``composite``; both written to a
-temporary name in the target folder, then renamed."""
+temporary name in the target folder, then renamed (:mod:`scenes.atomic`)."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from scenes import atomic
 
 from .errors import RendererError
 
@@ -15,10 +16,6 @@ def _channels(name: str, arr: np.ndarray) -> list[str]:
     if arr.shape[2] == 1:
         return [f"{name}.Y"]
     return [f"{name}.{c}" for c in "RGBA"[: arr.shape[2]]]
-
-
-def _tmp(path: Path) -> Path:
-    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
 
 
 def write_exr(path: Path, outputs: dict, metadata: dict | None = None) -> Path:
@@ -37,17 +34,7 @@ def write_exr(path: Path, outputs: dict, metadata: dict | None = None) -> Path:
     spec.attribute("compression", "zip")
     for k, v in (metadata or {}).items():
         spec.attribute(f"ssgi:{k}", str(v))
-    tmp = _tmp(path)
-    out = oiio.ImageOutput.create(str(tmp))
-    if out is None or not out.open(str(tmp), spec):
-        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
-    ok = out.write_image(data)
-    out.close()
-    if not ok:
-        tmp.unlink(missing_ok=True)  # no half-written temporary left behind
-        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
-    os.replace(tmp, path)
-    return path
+    return atomic.write_image(path, spec, data, error=RendererError)
 
 
 def tonemap(rgb: np.ndarray, exposure: float = 0.0) -> np.ndarray:
@@ -61,12 +48,5 @@ def write_png(path: Path, rgb: np.ndarray) -> Path:
     import OpenImageIO as oiio
 
     img = tonemap(rgb[..., :3] if rgb.shape[2] >= 3 else np.repeat(rgb, 3, axis=2))
-    tmp = _tmp(path)
     spec = oiio.ImageSpec(img.shape[1], img.shape[0], 3, "uint8")
-    out = oiio.ImageOutput.create(str(tmp))
-    if out is None or not out.open(str(tmp), spec) or not out.write_image(img):
-        tmp.unlink(missing_ok=True)
-        raise RendererError(f"cannot write {path}: {oiio.geterror()}")
-    out.close()
-    os.replace(tmp, path)
-    return path
+    return atomic.write_image(path, spec, img, error=RendererError)

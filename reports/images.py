@@ -4,10 +4,11 @@ Everything here is a *view*: numbers are computed by :mod:`metrics` on the linea
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from scenes import atomic
 
 DIFF_AMPLIFICATION = 4.0  # difference images are scaled so small errors are visible
 SRGB_CUTOFF = 0.0031308
@@ -80,12 +81,5 @@ def write_png(path: Path, rgb8: np.ndarray) -> Path:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
     spec = oiio.ImageSpec(rgb8.shape[1], rgb8.shape[0], 3, "uint8")
-    out = oiio.ImageOutput.create(str(tmp))
-    if out is None or not out.open(str(tmp), spec) or not out.write_image(np.ascontiguousarray(rgb8)):
-        tmp.unlink(missing_ok=True)  # no half-written temporary left behind
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    out.close()
-    os.replace(tmp, path)
-    return path
+    return atomic.write_image(path, spec, rgb8)

@@ -6,9 +6,9 @@ Volatile fields (timestamps, timings, the machine) live under ``generated`` and 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
+from scenes import atomic
 from scenes.errors import InputError
 
 SCHEMA = "ssgi-validate/report"
@@ -38,15 +38,8 @@ def write(path: Path, report: dict) -> Path:
 
 
 def write_text(path: Path, text: str) -> Path:
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:  # a full disk or a signal: leave no half-written temporary behind
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    """Atomically (:func:`scenes.atomic.write_text`); the folder must exist."""
+    return atomic.write_text(path, text)
 
 
 def read_user_file(path: Path, what: str) -> str:

@@ -6,11 +6,12 @@ exactly what this code generates.
 """
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from . import atomic
 
 TEXTURE_DIR = Path(__file__).parent / "builtin" / "textures"
 
@@ -55,17 +56,12 @@ def read_exr(path: Path) -> np.ndarray:
 
 
 def write_exr(path: Path, data: np.ndarray) -> None:
-    """Write ``data`` (H, W, C) float32 as an uncompressed-precision EXR, atomically."""
+    """Write ``data`` (H, W, C) float32 as a lossless (ZIP) float EXR, atomically."""
     import OpenImageIO as oiio
 
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.exr")
     spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], "float")
     spec.attribute("compression", "zip")
-    out = oiio.ImageOutput.create(str(tmp))
-    if out is None or not out.open(str(tmp), spec) or not out.write_image(data):
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    out.close()
-    os.replace(tmp, path)
+    atomic.write_image(path, spec, data)
 
 
 def generate(directory: Path = TEXTURE_DIR) -> list[Path]:

@@ -29,11 +29,30 @@ def cache_dir(tmp_path_factory) -> Path:
         os.environ["SSGI_CACHE_DIR"] = old
 
 
+def complete(path: Path) -> bool:
+    """Whether an EXR/PNG reads to its last pixel, or a JSON file parses (other kinds: True)."""
+    import OpenImageIO as oiio
+
+    path = Path(path)
+    if path.suffix in (".exr", ".png"):
+        inp = oiio.ImageInput.open(str(path))
+        if inp is None:
+            oiio.geterror()  # consume it: OpenImageIO would prepend it to the next error
+            return False
+        ok = inp.read_image() is not None
+        inp.close()
+        return ok
+    if path.suffix == ".json":
+        try:
+            json.loads(path.read_text())
+        except ValueError:
+            return False
+    return True
+
+
 def partial_files(*folders: Path, ignore: tuple = ()) -> list[str]:
     """Temporaries (``.tmp``, ``.probe-``, ``.write-probe``) and unreadable EXR/PNG/JSON files
     under ``folders``: what a crashed or refused command must never leave behind."""
-    import OpenImageIO as oiio
-
     bad = []
     for folder in folders:
         if not Path(folder).exists():
@@ -46,28 +65,19 @@ def partial_files(*folders: Path, ignore: tuple = ()) -> list[str]:
                 continue
             if ".tmp" in name or name.startswith((".probe-", ".write-probe")):
                 bad.append(f"{f} (temporary)")
-            elif f.suffix in (".exr", ".png"):
-                inp = oiio.ImageInput.open(str(f))
-                ok = inp is not None and inp.read_image() is not None
-                if inp is not None:
-                    inp.close()
-                if not ok:
-                    bad.append(f"{f} (unreadable image)")
-            elif f.suffix == ".json":
-                try:
-                    json.loads(f.read_text())
-                except ValueError:
-                    bad.append(f"{f} (invalid JSON)")
+            elif not complete(f):
+                bad.append(f"{f} (incomplete {f.suffix[1:].upper()})")
     return bad
 
 
 def valid_cache_entries(cache: Path) -> dict[str, dict]:
-    """key -> header of every entry in the cache, each read completely and matching its key."""
+    """key -> header of every entry in the cache, each read completely and matching its key
+    (temporaries, dot-files that pathlib's ``*`` matches, are not entries)."""
     from groundtruth import exr
     from groundtruth.reference import META_FIELDS
 
     out = {}
-    for f in sorted((Path(cache) / "references").glob("*.exr")):
+    for f in sorted((Path(cache) / "references").glob("[!.]*.exr")):
         means, _, meta = exr.read(f, META_FIELDS)
         assert meta["key"] == f.stem, f
         assert all(a.size for a in means.values()), f

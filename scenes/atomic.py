@@ -1,0 +1,245 @@
+"""Atomic file writes, the temporaries killed writers leave, and test-only fault points.
+
+Every file the suite produces (cache entries, renders, report pages and images, textures) is
+written to a temporary sibling ``.tmp-<stem>-<pid>-<token><suffix>`` and moved over its final
+name with ``os.replace``: a reader sees the earlier file or the new one, never part of one.
+
+Stale temporaries. A writer holds an exclusive ``flock`` on its temporary from creation until
+the rename. The kernel drops that lock when the process dies, SIGKILL included, so a temporary
+whose lock can be taken belongs to a dead writer. :func:`remove_stale` deletes exactly those,
+and every write runs it on its own folder first, so rerunning a killed command leaves no
+temporary behind. A live writer's temporary is never deleted, whatever its pid says (pids are
+reused and mean nothing across hosts or containers sharing a folder); on a filesystem without
+locks nothing is deleted.
+
+Fault points (tests only: nothing else may set these variables)::
+
+    SSGI_FAULT_PAUSE=<stage>[:<glob>]   SSGI_FAULT_MARKER=<path>
+
+stop the process in the first atomic write whose final file name matches ``<glob>``
+(``fnmatch``, default ``*``) at ``<stage>``:
+
+``mid-write``
+    part of the temporary's bytes are on disk (its size is checked), the rest not yet written;
+``before-rename``
+    the temporary is complete and closed, ``os.replace`` not yet called.
+
+There the process writes ``<path>`` (JSON: stage, final, temp, pid), says so on stderr and
+waits until ``<path>`` is deleted, then goes on; a test kills it exactly there or lets it
+finish; one left waiting (its test died) gives up after ``PAUSE_LIMIT_S`` with an error.
+The variables are read only at the points themselves, so unset they cost one dictionary
+lookup per point.
+"""
+from __future__ import annotations
+
+import fcntl
+import fnmatch
+import json
+import os
+import re
+import secrets
+import sys
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from pathlib import Path
+
+PAUSE_VAR = "SSGI_FAULT_PAUSE"
+MARKER_VAR = "SSGI_FAULT_MARKER"
+STAGES = ("mid-write", "before-rename")
+PAUSE_LIMIT_S = 600.0
+
+#: Image rows per write call: OpenEXR's ZIP block height, so splitting adds no buffering and
+#: a file of more than one block has a point where part of it is on disk.
+ROWS_PER_PART = 16
+
+_TEMP = re.compile(r"\.tmp-.+-\d+-[0-9a-f]{8}(\.[^.]+)?")
+_paused = False  # one pause per process: a resumed writer runs to the end
+
+
+def temp_name(final: Path) -> Path:
+    """A fresh temporary sibling of ``final``: a dot-file with the final suffix (the image
+    writers pick the format from it) that no lookup of a final name can mistake for it."""
+    return final.with_name(f".tmp-{final.stem}-{os.getpid()}-{secrets.token_hex(4)}"
+                           f"{final.suffix}")
+
+
+def is_temporary(name: str) -> bool:
+    """Whether ``name`` is one of :func:`temp_name`'s (nothing else is ever removed)."""
+    return _TEMP.fullmatch(name) is not None
+
+
+def remove_stale(folder: str | Path) -> list[Path]:
+    """Delete the temporaries in ``folder`` that no live process holds; returns them."""
+    try:
+        entries = [e for e in os.scandir(folder) if is_temporary(e.name)]
+    except (FileNotFoundError, NotADirectoryError):
+        return []
+    removed = []
+    for entry in entries:
+        path = Path(entry.path)
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+        except OSError:
+            continue  # renamed into place meanwhile, or not a plain file: not ours to judge
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue  # held by its writer, or a filesystem without locks: cannot tell
+            if _names(fd, path):  # not renamed between listing and locking
+                path.unlink()
+                removed.append(path)
+        except FileNotFoundError:
+            pass
+        finally:
+            os.close(fd)
+    return removed
+
+
+def write_bytes(final: str | Path, data: bytes,
+                check: Callable[[Path], None] | None = None) -> Path:
+    """Write ``data`` to ``final`` atomically. ``check(temp)`` runs on the complete temporary
+    before the rename; an exception there leaves ``final`` as it was and no temporary."""
+    final = Path(final)
+    with _temporary(final) as (tmp, fd):
+        half = len(data) // 2
+        _write_all(fd, data[:half])
+        mid_write(final, tmp)
+        _write_all(fd, data[half:])
+        if check is not None:
+            check(tmp)
+    return final
+
+
+def write_text(final: str | Path, text: str) -> Path:
+    return write_bytes(final, text.encode("utf-8"))
+
+
+def write_image(final: str | Path, spec, pixels, *, error: type[Exception] = OSError) -> Path:
+    """Write ``pixels`` ((H, W, C), matching the OpenImageIO ``spec``) to ``final`` atomically,
+    ``ROWS_PER_PART`` rows per call; a failure raises ``error`` naming ``final``."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    final = Path(final)
+    pixels = np.ascontiguousarray(pixels)
+    if pixels.shape[:2] != (spec.height, spec.width):
+        raise error(f"cannot write {final}: pixels must be {spec.height}x{spec.width} to match "
+                    f"the image spec; got {pixels.shape[0]}x{pixels.shape[1]}")
+    try:
+        with _temporary(final) as (tmp, _):
+            out = oiio.ImageOutput.create(str(tmp))
+            if out is None or not out.open(str(tmp), spec):
+                raise error(f"cannot write {final}: {oiio.geterror()}")
+            ok = True
+            try:
+                for y in range(0, spec.height, ROWS_PER_PART):
+                    if y:
+                        mid_write(final, tmp)
+                    ok = out.write_scanlines(y, min(y + ROWS_PER_PART, spec.height), 0,
+                                             pixels[y:y + ROWS_PER_PART])
+                    if not ok:
+                        break
+            finally:
+                ok = out.close() and ok
+            if not ok:
+                raise error(f"cannot write {final}: {out.geterror() or oiio.geterror()}")
+    except OSError as exc:  # the temporary or the rename refused: the caller's kind of error
+        if isinstance(exc, error):
+            raise
+        raise error(f"cannot write {final}: {exc.strerror or exc}") from exc
+    return final
+
+
+def mid_write(final: Path, tmp: Path) -> None:
+    """Fault point between two parts of a file (see the module docstring)."""
+    spec = os.environ.get(PAUSE_VAR)
+    if spec:
+        _pause(spec, "mid-write", final, tmp)
+
+
+@contextmanager
+def _temporary(final: Path):
+    remove_stale(final.parent)
+    tmp, fd = _create(final)
+    try:
+        yield tmp, fd
+        _hold(fd)  # again: where flock is emulated by POSIX locks (NFS), closing any fd drops it
+        spec = os.environ.get(PAUSE_VAR)
+        if spec:
+            _pause(spec, "before-rename", final, tmp)
+        os.replace(tmp, final)
+    except BaseException:  # a failed write, a full disk, a signal: no temporary left behind
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        os.close(fd)  # the lock goes with it, after the rename
+
+
+def _create(final: Path) -> tuple[Path, int]:
+    for _ in range(100):
+        tmp = temp_name(final)
+        try:
+            fd = os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+        except FileExistsError:
+            continue
+        _hold(fd)
+        # Between creating and locking, a cleaner may have taken the unlocked file for a dead
+        # writer's and deleted it: then start again under a new name.
+        if _names(fd, tmp):
+            return tmp, fd
+        os.close(fd)
+    raise OSError(f"cannot create a temporary beside {final}: 100 names were taken")
+
+
+def _hold(fd: int) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    except OSError:
+        pass  # no locks on this filesystem: no cleaner can take one either, so none deletes it
+
+
+def _names(fd: int, path: Path) -> bool:
+    """Whether ``path`` is still the file open as ``fd``."""
+    try:
+        st = os.stat(path, follow_symlinks=False)
+    except FileNotFoundError:
+        return False
+    own = os.fstat(fd)
+    return (st.st_dev, st.st_ino) == (own.st_dev, own.st_ino)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _pause(spec: str, stage: str, final: Path, tmp: Path) -> None:
+    global _paused
+    want, _, pattern = spec.partition(":")
+    if want not in STAGES:
+        raise RuntimeError(f"{PAUSE_VAR} must be <stage>[:<glob>] with stage one of "
+                           f"{', '.join(STAGES)}; got {spec!r}")
+    if _paused or want != stage or not fnmatch.fnmatchcase(final.name, pattern or "*"):
+        return
+    if stage == "mid-write" and os.stat(tmp).st_size == 0:
+        return  # the writer's buffer holds everything so far: pause at a later part
+    marker = os.environ.get(MARKER_VAR)
+    if not marker:
+        raise RuntimeError(f"{PAUSE_VAR}={spec!r} needs {MARKER_VAR}, the file to create when "
+                           f"paused; it is unset")
+    _paused = True
+    part = f"{marker}.part"
+    with open(part, "w") as f:
+        json.dump({"stage": stage, "final": str(final), "temp": str(tmp), "pid": os.getpid()}, f)
+    os.replace(part, marker)  # the test reads the marker whole or not at all
+    print(f"ssgi: paused at {stage} of {final} (pid {os.getpid()}); delete {marker} to go on",
+          file=sys.stderr, flush=True)
+    end = time.monotonic() + PAUSE_LIMIT_S
+    while os.path.exists(marker):
+        if time.monotonic() > end:
+            raise RuntimeError(f"{PAUSE_VAR}: {marker} was neither deleted nor this process "
+                               f"killed within {PAUSE_LIMIT_S:.0f} s; giving up the write")
+        time.sleep(0.01)
