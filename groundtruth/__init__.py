@@ -20,6 +20,10 @@ Components (:data:`COMPONENTS`):
     ``ssgi_indirect1``: one bounce p -> q with q lit by direct light only, split by lobe,
     blame and distance into the layers of :mod:`groundtruth.layers`.
 
+Each component is rendered at a pixel *footprint* (:mod:`groundtruth.footprint`): ``area``
+(Mitsuba's box-filtered pixel, the default) or ``centre`` (rays through pixel centres, what a
+rasterizer samples; what :func:`reports.compare.compare` asks for).
+
 Every reference is K independent passes (default 8) whose mean and variance of the mean are
 stored per layer in one EXR (:mod:`groundtruth.exr`) in a content-addressed cache
 (:mod:`groundtruth.cache`). Entry point: :func:`get_reference`.
@@ -27,6 +31,7 @@ stored per layer in one EXR (:mod:`groundtruth.exr`) in a content-addressed cach
 from scenes.mitsuba_variant import VariantWarning, choose_variant, mitsuba
 
 from .cache import CACHE_FORMAT_VERSION, Cache, CacheWarning, cache_key, default_cache_dir
+from .footprint import DEFAULT_FOOTPRINT, FOOTPRINTS, check_footprint
 from .integrators import DEPTH_TOLERANCE
 from .layers import (BLAMES, COMPONENTS, DISTANCES, LOBES, indirect1_names, layer_names,
                      mean_channels, variance_channels)
@@ -36,5 +41,6 @@ from .render import DEFAULT_PASSES, DEFAULT_RADIUS, DEFAULT_SPP, MAX_SPP
 __all__ = ["get_reference", "Reference", "COMPONENTS", "LOBES", "BLAMES", "DISTANCES",
            "indirect1_names", "layer_names", "mean_channels", "variance_channels",
            "DEFAULT_SPP", "DEFAULT_PASSES", "DEFAULT_RADIUS", "MAX_SPP", "DEPTH_TOLERANCE",
-           "CACHE_FORMAT_VERSION", "Cache", "CacheWarning", "cache_key", "default_cache_dir",
+           "FOOTPRINTS", "DEFAULT_FOOTPRINT", "check_footprint", "CACHE_FORMAT_VERSION",
+           "Cache", "CacheWarning", "cache_key", "default_cache_dir",
            "VariantWarning", "choose_variant", "mitsuba"]

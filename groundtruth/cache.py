@@ -4,11 +4,17 @@ Location: an explicit ``cache_dir`` argument, else ``$SSGI_CACHE_DIR``, else
 ``platformdirs.user_cache_dir("ssgi-validate")``; entries live in its ``references/`` folder as
 ``<key>.exr``. The key is the SHA-256 of a canonical JSON object holding the cache format
 version, the scene's content hash (XML, referenced files, parameters, resolution), the
-component, total spp, seed, passes, the component's own parameters (radius, max_depth, depth
-tolerance: only those that change its image), the Mitsuba version and the *variant family*:
+component, total spp, seed, passes, the pixel footprint (``centre`` or ``area``), the
+component's own parameters (radius, max_depth, depth tolerance: only those that change its
+image), the Mitsuba version and the *variant family*:
 ``jit`` for ``llvm_ad_rgb``/``cuda_ad_rgb`` (the same sampler streams and the same estimator:
 their images agree up to floating-point rounding) or ``scalar`` for ``scalar_rgb``, which draws
 a different noise realisation for the same seed. The exact variant is in the metadata.
+
+Entries written before the footprint existed (all of them ``area``) have keys without it, so
+no request addresses them any more: they are re-rendered on demand, never read as either
+footprint; and a file at a current key whose header lacks the field fails the field-by-field
+check like any other mismatch.
 
 One ``filelock.FileLock`` per key (``<key>.lock``) serialises the processes asking for the same
 reference: the first renders, the others wait and then read the entry. An entry is used only
@@ -30,7 +36,7 @@ from scenes import atomic
 from scenes.errors import InputError
 
 #: Bump when the file layout, the metadata or an integrator's estimator changes.
-CACHE_FORMAT_VERSION = 2
+CACHE_FORMAT_VERSION = 3
 ENV_VAR = "SSGI_CACHE_DIR"
 
 
@@ -56,7 +62,8 @@ def key_fields(scene_hash: str, settings, variant: str) -> dict:
 
     return {"cache_format": CACHE_FORMAT_VERSION, "scene_hash": scene_hash,
             "component": settings.component, "spp": settings.spp, "seed": settings.seed,
-            "passes": settings.passes, "method_params": dict(sorted(settings.params.items())),
+            "passes": settings.passes, "footprint": settings.footprint,
+            "method_params": dict(sorted(settings.params.items())),
             "variant_family": variant_family(variant), "mitsuba_version": mi.__version__}
 
 

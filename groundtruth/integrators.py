@@ -11,13 +11,22 @@ variant is set.
     Background pixels are 0. The pixel value is the fraction of unoccluded directions.
 
 ``ssgi_indirect1`` (12 elementary parts, see :mod:`groundtruth.layers`)
-    At p one BSDF sample (``bsdf.sample``) gives the lobe (``Diffuse`` -> diffuse, anything
-    else, i.e. ``Glossy``/``Delta``, -> glossy) and a ray to q. At q the direct light only:
-    emitter sampling with a shadow ray (delta lights included) plus BSDF sampling that hits an
-    emitter, combined with the power heuristic exactly as Mitsuba's ``path`` integrator does;
-    q's own emission is not counted (that is direct light at p). A ray that escapes from p is
-    not indirect light at all. In expectation this equals ``path`` with ``max_depth=3`` minus
-    ``path`` with ``max_depth=2`` (the tests check it).
+    At p one BSDF sample (``bsdf.sample``, all lobes) gives a ray to q and Mitsuba's weight
+    w = f cos / pdf, f and pdf those of the whole mixture of lobes. Each lobe gets its own
+    f cos over that mixture pdf: diffuse w f_d / (f_d + f_g), glossy the rest, where f_d and
+    f_g are ``bsdf.eval`` at the sampled direction with ``ctx.type_mask`` set to the diffuse
+    and to the glossy flags. Labelling a sample by the lobe it sampled is wrong wherever the
+    weight mixes lobes: ``roughplastic`` returns (f_d + f_g) cos / pdf for either lobe (issue
+    13: at alpha 0.3 and 60 degrees that put 8 % too much light into glossy). The ratio form
+    equals f_d cos / pdf, but keeps the lobes adding up to Mitsuba's own weight exactly and a
+    one-lobe BSDF's other layer exactly 0. A delta-sampled direction is all glossy: the other
+    lobes have measure zero there, as a delta lobe has everywhere else.
+
+    At q the direct light only: emitter sampling with a shadow ray (delta lights included)
+    plus BSDF sampling that hits an emitter, combined with the power heuristic exactly as
+    Mitsuba's ``path`` integrator does; q's own emission is not counted (that is direct light
+    at p). A ray that escapes from p is not indirect light at all. In expectation this equals
+    ``path`` with ``max_depth=3`` minus ``path`` with ``max_depth=2`` (the tests check it).
 
     Blame of q (camera position c):
     * ``offscreen``: q is outside the camera frustum (outside the film, behind the camera,
@@ -33,7 +42,7 @@ variant is set.
 """
 from __future__ import annotations
 
-from .layers import ELEMENTARY
+from .layers import ELEMENTARY, SCREEN, SCREEN_ELEMENTARY
 
 #: Relative depth tolerance of the camera-to-q visibility test (0.1 % of the distance).
 DEPTH_TOLERANCE = 1e-3
@@ -44,7 +53,13 @@ _registered: set[str] = set()
 
 
 def elementary_aov_names() -> list[str]:
-    return [f"{'.'.join(part)}.{c}" for part in ELEMENTARY for c in "RGB"]
+    """The partition's 12 parts, then the 4 screen-bound ones, 3 channels each."""
+    parts = [".".join(p) for p in ELEMENTARY]
+    parts += [f"{lobe}.{SCREEN}.{d}" for lobe, d in SCREEN_ELEMENTARY]
+    return [f"{p}.{c}" for p in parts for c in "RGB"]
+
+
+N_AOVS = 3 * (len(ELEMENTARY) + len(SCREEN_ELEMENTARY))
 
 
 def register(mi) -> None:
@@ -127,24 +142,48 @@ def register(mi) -> None:
             result += dr.select(active_bs, bs_weight * le, mi.Spectrum(0.0))
             return result
 
+        @staticmethod
+        def _diffuse_share(bsdf, si, bs, active):
+            """Per channel, the diffuse lobes' part of the sample weight: f_d / (f_d + f_g).
+
+            Not f_d cos / pdf itself: a GGX lobe's sample weight (roughconductor's F G1) is not
+            computed as eval / pdf, and near alpha = 0 the two differ per sample by up to 300 %
+            (measured at alpha 0, their means agreeing); the ratio leaves the total Mitsuba's
+            own weight, and is exactly 0 or 1 where only one lobe is non-zero.
+            """
+            delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            smooth = active & NOT(delta)
+            f_d = bsdf.eval(mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse),
+                            si, bs.wo, smooth)
+            f_g = bsdf.eval(mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Glossy),
+                            si, bs.wo, smooth)
+            f = f_d + f_g
+            # Where both vanish the weight should too; label it by the sampled lobe so that the
+            # lobes still add up to the total whatever a plugin's eval does there.
+            sampled = dr.select(mi.has_flag(bs.sampled_type, mi.BSDFFlags.Diffuse), 1.0, 0.0)
+            share = dr.select(f > 0.0, f_d / dr.maximum(f, 1e-30), mi.Spectrum(sampled))
+            return dr.select(smooth, share, mi.Spectrum(0.0))
+
         def sample(self, scene, sampler, ray, medium=None, active=True):
             ctx = mi.BSDFContext()
             si = scene.ray_intersect(ray, active)
             valid = active & si.is_valid()
             if scalar and not valid:
-                return mi.Spectrum(0.0), False, [0.0] * (3 * len(ELEMENTARY))
+                return mi.Spectrum(0.0), False, [0.0] * N_AOVS
             bsdf = si.bsdf(ray)
             bs, weight = bsdf.sample(ctx, si, sampler.next_1d(valid), sampler.next_2d(valid),
                                      valid)
             ok = valid & (bs.pdf > 0.0)
-            diffuse = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Diffuse)
             ray_q = si.spawn_ray(si.to_world(bs.wo))
             q = scene.ray_intersect(ray_q, ok)
             ok &= q.is_valid()
             if scalar and not ok:
-                return mi.Spectrum(0.0), valid, [0.0] * (3 * len(ELEMENTARY))
+                return mi.Spectrum(0.0), valid, [0.0] * N_AOVS
+            share = self._diffuse_share(bsdf, si, bs, ok)
             light = weight * self._direct_at(scene, sampler, q, ray_q, ok)
             light = dr.select(ok & dr.all(dr.isfinite(light)), light, mi.Spectrum(0.0))
+            lobe_light = {"diffuse": light * share}
+            lobe_light["glossy"] = light - lobe_light["diffuse"]
 
             # Blame: where is q for the camera?
             sensor = scene.sensors()[0]
@@ -169,12 +208,42 @@ def register(mi) -> None:
 
             aovs = []
             for lobe, blame, distance in ELEMENTARY:
-                m = diffuse if lobe == "diffuse" else NOT(diffuse)
-                m = m & {"visible": visible, "hidden": hidden, "offscreen": NOT(in_frame)}[blame]
+                m = {"visible": visible, "hidden": hidden, "offscreen": NOT(in_frame)}[blame]
                 m = m & (near if distance == "near" else NOT(near))
-                part = dr.select(m, light, mi.Spectrum(0.0))
+                part = dr.select(m, lobe_light[lobe], mi.Spectrum(0.0))
+                aovs += [part[0], part[1], part[2]]
+            # Screen-bound: the same path weight, q's radiance as the screen holds it.
+            held = self._screen_radiance(scene, sampler, q, to_cam / dist, visible)
+            held = dr.select(visible & dr.all(dr.isfinite(held)), held, mi.Spectrum(0.0))
+            w_d = weight * share
+            lobe_screen = {"diffuse": w_d * held, "glossy": (weight - w_d) * held}
+            for lobe, distance in SCREEN_ELEMENTARY:
+                m = visible & (near if distance == "near" else NOT(near))
+                part = dr.select(m, lobe_screen[lobe], mi.Spectrum(0.0))
                 aovs += [part[0], part[1], part[2]]
             return light, valid, aovs
+
+        def _screen_radiance(self, scene, sampler, q, to_cam, active):
+            """The default sender model: what a rasterizer's direct pass holds at q's pixel.
+            q's diffuse lobe lit by the scene's lights (shadow ray; emitter sampling alone, which
+            is unbiased for every light kind), evaluated towards the camera; environment light
+            (an infinite emitter without a delta direction) is not on the screen, nor is q's
+            glossy direct light or its emission."""
+            if scalar and not active:
+                return mi.Spectrum(0.0)
+            ctx = mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse)
+            bsdf = q.bsdf()
+            ds, em_weight = scene.sample_emitter_direction(q, sampler.next_2d(active), True,
+                                                           active)
+            if scalar:
+                environment = ds.emitter is not None and ds.emitter.is_environment()
+            else:
+                environment = ds.emitter.is_environment()  # Infinite and not a delta direction
+            active = active & (ds.pdf != 0.0) & NOT(environment)
+            seen = mi.SurfaceInteraction3f(q)
+            seen.wi = q.to_local(to_cam)
+            val = bsdf.eval(ctx, seen, q.to_local(ds.d), active)
+            return dr.select(active, em_weight * val, mi.Spectrum(0.0))
 
         def aov_names(self):
             return elementary_aov_names()

@@ -2,7 +2,7 @@
 
 ``indirect1`` is rendered as twelve *elementary* parts, one per (lobe, blame, distance)::
 
-    lobe     diffuse | glossy              (the BSDF lobe sampled at the first hit p)
+    lobe     diffuse | glossy              (each BSDF lobe's own share at the first hit p)
     blame    visible | offscreen | hidden  (where the secondary vertex q is, seen from the camera)
     distance near | far                    (|p - q| against the method's radius)
 
@@ -10,6 +10,14 @@ Every other layer name is an aggregate: drop any of the three fields to sum over
 order lobe, blame, distance: ``indirect1``, ``indirect1.glossy``, ``indirect1.visible.near``,
 ``indirect1.diffuse.far``, ... (36 names in all). Aggregates are summed per pass, before the
 statistics, so each has its own correct variance (the parts of one sample are correlated).
+
+Beside that partition, ``indirect1`` has a *screen-bound* layer: the same one-bounce light with
+q's contribution replaced by what the screen holds for q under the default sender model (q's
+diffuse direct light from the scene's lights towards the camera; no glossy direct light, no
+environment light, no emission), counted only where q is visible. It is rendered as four more
+elementary parts ``indirect1.<lobe>.screen.<near|far>`` with the aggregates ``indirect1.screen``,
+``indirect1.screen.near``, ``indirect1.<lobe>.screen`` ... (9 names). The error budget
+(:mod:`reports.budget`) compares a method with it: that difference is the algorithm's own error.
 
 EXR channels (tev and OpenImageIO group them by the dotted prefix): the mean of layer ``L`` is
 ``L.R``, ``L.G``, ``L.B``; the variance of that mean is ``variance.L.R`` etc.
@@ -29,6 +37,9 @@ VARIANCE_PREFIX = "variance."
 
 #: (lobe, blame, distance) of each elementary part, in the integrator's AOV order.
 ELEMENTARY = tuple(itertools.product(LOBES, BLAMES, DISTANCES))
+SCREEN = "screen"
+#: (lobe, distance) of each elementary screen-bound part; their AOVs follow ELEMENTARY's.
+SCREEN_ELEMENTARY = tuple(itertools.product(LOBES, DISTANCES))
 
 
 def _name(fields) -> str:
@@ -36,10 +47,27 @@ def _name(fields) -> str:
 
 
 def indirect1_names() -> tuple[str, ...]:
-    """All 36 layer names of ``indirect1``: the total first, the elementary parts last."""
+    """The 36 layer names of the partition of ``indirect1`` (the total first, the elementary
+    parts last), then the 9 screen-bound ones."""
     combos = itertools.product((None,) + LOBES, (None,) + BLAMES, (None,) + DISTANCES)
     names = [_name(c) for c in combos]
-    return tuple(sorted(names, key=lambda n: (n.count("."), names.index(n))))
+    screen = [_name((lobe, SCREEN, d)) for lobe in (None,) + LOBES for d in (None,) + DISTANCES]
+    return tuple(sorted(names, key=lambda n: (n.count("."), names.index(n)))) + tuple(screen)
+
+
+def screen_members(name: str) -> tuple[int, ...] | None:
+    """Indices into :data:`SCREEN_ELEMENTARY` of the parts whose sum is screen-bound layer
+    ``name``; None when ``name`` is a layer of the partition."""
+    fields = name.split(".")[1:]
+    if SCREEN not in fields:
+        return None
+    lobe = fields[0] if fields[0] in LOBES else None
+    rest = fields[fields.index(SCREEN) + 1:]
+    if fields[:fields.index(SCREEN)] not in ([], [lobe]) or rest not in ([], ["near"], ["far"]):
+        raise InputError(f"layer {name!r}: a screen-bound layer is "
+                         "indirect1[.<lobe>].screen[.<near|far>]")
+    return tuple(i for i, (lb, d) in enumerate(SCREEN_ELEMENTARY)
+                 if lobe in (None, lb) and (not rest or rest[0] == d))
 
 
 def members(name: str) -> tuple[int, ...]:

@@ -15,11 +15,13 @@ from scenes import atomic
 from scenes.errors import InputError
 
 from . import exr, layers, render
+from .footprint import check_footprint
 from .cache import CACHE_FORMAT_VERSION, Cache, CacheWarning, cache_key, key_fields
 
 #: Header fields every entry carries (``ssgi:<field>`` in the EXR).
 META_FIELDS = ("key", "cache_format", "scene", "scene_path", "scene_hash", "component",
-               "width", "height", "spp", "spp_per_pass", "seed", "passes", "method_params",
+               "width", "height", "spp", "spp_per_pass", "seed", "passes", "footprint",
+               "method_params",
                "variant", "variant_family", "mitsuba_version", "drjit_version",
                "render_seconds", "samples_per_second", "created", "layers")
 
@@ -55,6 +57,10 @@ class Reference:
     @property
     def samples_per_second(self) -> float:
         return float(self.meta["samples_per_second"])
+
+    @property
+    def footprint(self) -> str:
+        return self.meta["footprint"]
 
     @property
     def resolution(self) -> tuple[int, int]:
@@ -129,13 +135,15 @@ class Prepared:
 def prepare(spec_or_loaded, component: str, *, resolution=None, parameters=None,
             spp: int | None = None, seed: int = 0, passes: int | None = None,
             method_params: dict | None = None, max_depth: int | None = None,
-            cache_dir=None) -> Prepared:
+            footprint: str | None = None, cache_dir=None) -> Prepared:
     """Validate a request and fix its key (arguments as for :func:`get_reference`)."""
     cache = Cache(cache_dir)  # refuse an unwritable cache before any work
     layers.check_component(component)
+    if footprint is not None:
+        check_footprint(footprint)  # before the scene loads: bad input first
     loaded = _load_scene(spec_or_loaded, resolution, parameters)
     s = render.settings(loaded, component, spp=spp, seed=seed, passes=passes,
-                        method_params=method_params, max_depth=max_depth)
+                        method_params=method_params, max_depth=max_depth, footprint=footprint)
     from scenes.mitsuba_variant import choose_variant
 
     fields = key_fields(loaded.content_hash, s, choose_variant())
@@ -223,19 +231,23 @@ def provided(table: dict):
 def get_reference(spec_or_loaded, component: str, *, resolution=None, parameters=None,
                   spp: int | None = None, seed: int = 0, passes: int | None = None,
                   method_params: dict | None = None, max_depth: int | None = None,
-                  cache_dir=None, force: bool = False, progress=None) -> Reference:
+                  footprint: str | None = None, cache_dir=None, force: bool = False,
+                  progress=None) -> Reference:
     """The reference of ``component`` for a scene, from the cache or rendered now.
 
     ``spec_or_loaded`` is a built-in scene name, a Mitsuba XML path or a
     :class:`scenes.LoadedScene`. ``spp`` defaults to :data:`DEFAULT_SPP` per component and is
     rounded up to a multiple of ``passes`` (default 8). ``method_params`` may set ``radius``
     (default: the scene's ``method_params['radius']``, else :data:`DEFAULT_RADIUS`); ``max_depth``
-    overrides the scene integrator's for ``full``. ``force`` re-renders even on a valid entry.
+    overrides the scene integrator's for ``full``. ``footprint`` is ``"centre"`` (rays through
+    pixel centres, what a rasterizer samples) or ``"area"`` (the box-filtered pixel; the
+    default, :data:`groundtruth.footprint.DEFAULT_FOOTPRINT`); it keys the cache and is in the
+    header. ``force`` re-renders even on a valid entry.
     ``progress(done, total)`` is called after each pass.
     """
     p = prepare(spec_or_loaded, component, resolution=resolution, parameters=parameters,
                 spp=spp, seed=seed, passes=passes, method_params=method_params,
-                max_depth=max_depth, cache_dir=cache_dir)
+                max_depth=max_depth, footprint=footprint, cache_dir=cache_dir)
     return get_prepared(p, force=force, progress=progress, _stacklevel=3)
 
 

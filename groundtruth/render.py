@@ -5,6 +5,9 @@ the passes and its variance estimate is the variance *of that mean*: the sample 
 passes (ddof=1) divided by K, per pixel and channel. The built-in scenes use a box
 reconstruction filter, so pixels are independent and this is an honest per-pixel error bar.
 Aggregate ``indirect1`` layers are summed inside each pass before the statistics.
+
+The footprint (:mod:`groundtruth.footprint`) decides where the camera rays cross each pixel:
+``area`` renders through the scene's own sensor, ``centre`` through pixel centres.
 """
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ import numpy as np
 
 from scenes.errors import InputError
 
+from . import footprint as footprints
 from . import integrators, layers
 
 #: Samples per pixel by default, per component, measured on the 2-core development machine
@@ -47,6 +51,7 @@ class RenderSettings:
     passes: int
     seed: int
     params: dict  # the component's own parameters (radius, max_depth, depth_tolerance)
+    footprint: str  # "centre" | "area" (groundtruth.footprint)
 
     @property
     def spp_per_pass(self) -> int:
@@ -54,9 +59,11 @@ class RenderSettings:
 
 
 def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_params=None,
-             max_depth=None) -> RenderSettings:
+             max_depth=None, footprint=None) -> RenderSettings:
     """Validate the request and fix every number that goes into the render and the cache key."""
     layers.check_component(component)
+    footprint = footprints.check_footprint(
+        footprints.DEFAULT_FOOTPRINT if footprint is None else footprint)
     passes = DEFAULT_PASSES if passes is None else passes
     if not isinstance(passes, int) or isinstance(passes, bool) or not 2 <= passes <= 1024:
         raise InputError(f"passes must be a whole number in 2..1024 (the variance needs two); "
@@ -77,7 +84,8 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
                          f"statistics (limit {MAX_STATISTICS_BYTES / 2**30:.0f} GiB); "
                          "lower the resolution")
     return RenderSettings(component, per_pass * passes, passes, seed,
-                          component_params(loaded, component, method_params, max_depth))
+                          component_params(loaded, component, method_params, max_depth),
+                          footprint)
 
 
 def component_params(loaded, component, method_params=None, max_depth=None) -> dict:
@@ -159,10 +167,15 @@ def _split(component: str, img: np.ndarray) -> dict[str, np.ndarray]:
     if component == "ao":
         ao = img[..., -1:]
         return {"ao": np.repeat(ao, 3, axis=2)}
-    n = 3 * len(layers.ELEMENTARY)
-    parts = img[..., -n:].reshape(img.shape[0], img.shape[1], len(layers.ELEMENTARY), 3)
-    return {name: parts[:, :, list(layers.members(name)), :].sum(axis=2)
-            for name in layers.indirect1_names()}
+    k, ks = len(layers.ELEMENTARY), len(layers.SCREEN_ELEMENTARY)
+    parts = img[..., -3 * (k + ks):].reshape(img.shape[0], img.shape[1], k + ks, 3)
+    partition, screen = parts[:, :, :k], parts[:, :, k:]
+    out = {}
+    for name in layers.indirect1_names():
+        idx = layers.screen_members(name)
+        src, idx = (partition, layers.members(name)) if idx is None else (screen, idx)
+        out[name] = src[:, :, list(idx), :].sum(axis=2)
+    return out
 
 
 @dataclass
@@ -180,11 +193,12 @@ def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | 
 
     mi = mitsuba()
     integrator = make_integrator(mi, s, loaded.data.camera.near)
+    sensor = footprints.render_sensor(loaded, s.footprint)
     mean: dict[str, np.ndarray] = {}
     m2: dict[str, np.ndarray] = {}
     start = time.perf_counter()
     for k in range(s.passes):
-        img = np.asarray(mi.render(loaded.mitsuba, integrator=integrator, sensor=0,
+        img = np.asarray(mi.render(loaded.mitsuba, integrator=integrator, sensor=sensor,
                                    seed=pass_seed(s.seed, k), spp=s.spp_per_pass),
                          dtype=np.float64)
         for name, x in _split(s.component, img).items():

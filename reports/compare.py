@@ -14,9 +14,13 @@ import numpy as np
 import metrics
 from scenes.errors import InputError
 
-from . import images, nulls
+from . import budget, images, nulls
 from .methods import MethodSpec, applicable, default_radius, spec
 
+#: The reference footprint a comparison uses unless told otherwise: the rasterizer samples
+#: pixel centres, so a box-filtered reference would count every silhouette and shadow edge
+#: that crosses a pixel as the method's error.
+FOOTPRINT = "centre"
 VISIBLE_METRICS = ("rmse", "relmse")  # against the visible part: the algorithm's own error
 BLAME_PARTS = ("visible", "offscreen", "hidden")
 
@@ -56,10 +60,11 @@ def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, d
     return s, {"radius": radius}
 
 
-def _blame(ref, prefix: str) -> tuple[dict, dict]:
+def _blame(ref, prefix: str, uses_radius: bool) -> tuple[dict, dict]:
+    """Energy fractions of the visible / off-screen / hidden parts, and for a method with a
+    radius the share beyond it (SSR has none: its reach is max_distance, not r)."""
     total = _rgb(ref.layer(prefix))
     parts = {p: _rgb(ref.layer(f"{prefix}.{p}")) for p in BLAME_PARTS}
-    far = _rgb(ref.layer(f"{prefix}.far"))
     lit = metrics.energy(total).sum()
     if lit <= 0:
         return {"energy": 0.0, "visible": None, "offscreen": None, "hidden": None,
@@ -67,25 +72,36 @@ def _blame(ref, prefix: str) -> tuple[dict, dict]:
     fr = metrics.blame_fractions(total, parts["visible"], parts["offscreen"], parts["hidden"],
                                  tolerance=0.02)
     summary = {"energy": float(lit), "visible": fr.visible, "offscreen": fr.offscreen,
-               "hidden": fr.hidden, "far_share": metrics.far_field_share(total, far)}
-    maps = metrics.blame_fraction_maps(total, {**parts, "far": far})
-    return summary, maps
+               "hidden": fr.hidden, "far_share": None}
+    if uses_radius:
+        far = _rgb(ref.layer(f"{prefix}.far"))
+        summary["far_share"] = metrics.far_field_share(total, far)
+        parts["far"] = far
+    return summary, metrics.blame_fraction_maps(total, parts)
 
 
 def compare(scene, method: str, *, resolution=None, scene_params=None, settings=None,
             spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
             metric_names=None, loaded=None, flip_floor_draws: int | None = None,
-            null_outputs: bool = True) -> Comparison:
+            null_outputs: bool = True, footprint: str | None = None,
+            budget_footprint: bool = True) -> Comparison:
     """Render ``method`` on ``scene`` and compare it with its ground-truth component.
 
+    ``footprint``: the reference's pixel footprint, ``"centre"`` (the default, :data:`FOOTPRINT`:
+    rays through pixel centres, where the rasterizer samples) or ``"area"`` (the box-filtered
+    pixel); the record's ``reference.footprint`` says which.
     ``flip_floor_draws``: Monte Carlo draws for HDR-FLIP's noise floor (None: the metrics
     default; 0: no floor). One HDR-FLIP at 256x256 costs seconds, so reports may skip it.
-    ``null_outputs``: also measure the broken outputs of :mod:`reports.nulls` (``nulls``)."""
+    ``null_outputs``: also measure the broken outputs of :mod:`reports.nulls` (``nulls``).
+    ``budget_footprint``: render the other footprint's reference too, so that the error budget
+    (:mod:`reports.budget`, ``budget``) starts from the box-filtered pixel; without it the
+    budget starts at the pixel centre."""
     import groundtruth
     import scenes
     from renderer import pipeline
 
     ms: MethodSpec = spec(method)
+    footprint = groundtruth.check_footprint(FOOTPRINT if footprint is None else footprint)
     if loaded is None:
         loaded = scenes.load(scene, resolution=resolution, parameters=scene_params)
     if method not in applicable(loaded):
@@ -94,7 +110,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     render_settings, method_params = method_settings(loaded, method, settings)
     check_settings(loaded, method, render_settings)
     ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
-                                    method_params=method_params)
+                                    method_params=method_params, footprint=footprint)
     result = pipeline.render(loaded.data, method, render_settings, repeats=repeats,
                              warmup=warmup)
     output = _rgb(result.outputs[ms.output])
@@ -116,6 +132,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         "settings": _plain(result.settings), "passes": list(result.passes),
         "reference": {"component": ms.component, "layer": ms.reference,
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
+                      "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
                       "method_params": method_params},
         "metrics": [r.to_dict() for r in evaluated],
@@ -128,11 +145,21 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
         record["visible"] = {"layer": ms.visible, "metrics": [
             r.to_dict() for r in metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)]}
+    centre, area = ref, None
+    if budget_footprint or footprint == "area":
+        other = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
+                                          method_params=method_params,
+                                          footprint="area" if footprint == "centre" else "centre")
+        centre, area = (ref, other) if footprint == "centre" else (other, ref)
+    record["budget"], held = budget.of_comparison(ms, centre, area if budget_footprint else None,
+                                                  output)
     if null_outputs:
         record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
-                                        visible_names=VISIBLE_METRICS, off_value=ms.off_value)
+                                        visible_names=VISIBLE_METRICS,
+                                        screen=None if held is None else held[0],
+                                        off_value=ms.off_value)
     if ms.blame:
-        summary, maps = _blame(ref, ms.blame)
+        summary, maps = _blame(ref, ms.blame, ms.uses_radius)
         record["blame"] = summary
         extra.update({f"blame_{k}": v for k, v in maps.items()})
         if summary["energy"]:

@@ -58,10 +58,13 @@ def _values(reference: np.ndarray, image: np.ndarray, names) -> dict[str, float]
 
 
 def measure(output: np.ndarray, reference: np.ndarray, *, names, visible: np.ndarray | None,
-            visible_names=(), off_value: float = 0.0) -> dict:
-    """``{null: {"reference": {metric: value}, "visible": {...}}}`` for the nulls that differ from
-    the output; a null equal to it (half of a black output) is recorded as ``equals_output``:
-    it is not a broken output, whatever the gate says of it."""
+            visible_names=(), screen: np.ndarray | None = None,
+            off_value: float = 0.0) -> dict:
+    """``{null: {"reference": {metric: value}, "visible": {...}, "screen": {...}}}`` for the
+    nulls that differ from the output (``visible`` and ``screen``, the visible part and the
+    screen-bound layer, take ``visible_names``); a null equal to the output (half of a black
+    output) is recorded as ``equals_output``: it is not a broken output, whatever the gate says
+    of it."""
     ref_names = [n for n in names if n in NULL_METRICS]
     vis_names = [n for n in visible_names if n in NULL_METRICS]
     out = {}
@@ -72,5 +75,7 @@ def measure(output: np.ndarray, reference: np.ndarray, *, names, visible: np.nda
         entry = {"reference": _values(reference, image, ref_names)}
         if visible is not None:
             entry["visible"] = _values(visible, image, vis_names)
+        if screen is not None:
+            entry["screen"] = _values(screen, image, vis_names)
         out[null] = entry
     return out

@@ -62,3 +62,41 @@ def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str) -> st
     plt.close(fig)
     svg = buf.getvalue()
     return svg[svg.index("<svg"):]
+
+
+def waterfall_svg(terms: list[dict], total: float, *, width: int = 460, bar: int = 18) -> str:
+    """The error budget as a waterfall: one bar per term (mean radiance, signed) starting where
+    the previous one ended, and the total; red adds light (too bright), blue removes it. Drawn
+    by hand: a few rectangles per comparison, no plotting library in the report's hot loop."""
+    from html import escape
+
+    ends, level = [], 0.0
+    for t in terms:
+        ends.append((level, level + t["mean"]))
+        level += t["mean"]
+    ends.append((0.0, total))
+    lo = min(min(a, b) for a, b in ends + [(0.0, 0.0)])
+    hi = max(max(a, b) for a, b in ends + [(0.0, 0.0)])
+    span = (hi - lo) or 1.0
+    label_w, pad = 110, 8
+    plot_w = width - label_w - 2 * pad - 70
+    x = lambda v: label_w + pad + (v - lo) / span * plot_w  # noqa: E731
+    rows = [(t["name"], a, b) for t, (a, b) in zip(terms, ends)] + [("total", *ends[-1])]
+    h = bar * len(rows) + 2 * pad
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{h}" '
+           f'font-size="11" font-family="sans-serif" role="img" aria-label="error budget">',
+           f'<line x1="{x(0):.1f}" y1="{pad - 2}" x2="{x(0):.1f}" y2="{h - pad + 2}" '
+           'stroke="#888" stroke-width="1"/>']
+    for i, (name, a, b) in enumerate(rows):
+        y = pad + i * bar
+        colour = "#555" if name == "total" else ("#c0392b" if b >= a else "#2c6fbb")
+        left, right = sorted((x(a), x(b)))
+        out.append(f'<text x="{label_w}" y="{y + bar * 0.7:.1f}" text-anchor="end">'
+                   f'{escape(name)}</text>')
+        out.append(f'<rect x="{left:.1f}" y="{y + 3}" width="{max(right - left, 1.0):.1f}" '
+                   f'height="{bar - 6}" fill="{colour}"><title>{escape(name)}: '
+                   f'{b - a:+.4g}</title></rect>')
+        out.append(f'<text x="{max(right, left + 1) + 4:.1f}" y="{y + bar * 0.7:.1f}">'
+                   f'{b - a:+.3g}</text>')
+    out.append("</svg>")
+    return "".join(out)

@@ -86,7 +86,8 @@ def better_nulls(c: dict, against: str, metric: str, value: float) -> list[str]:
 
 def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list, list]:
     kept, dropped = [], []
-    vs = " against the visible part" if against == "visible" else ""
+    vs = {"reference": "", "visible": " against the visible part",
+          "screen": " against the screen-bound layer"}[against]
     for m in _metrics_of(c, against):
         if m["name"] not in metrics_to_gate:
             continue

@@ -22,14 +22,16 @@ class Comparer:
         self.cache_dir = cache_dir
 
     def __call__(self, scene: str, method: str, *, res=None, settings=None, scene_params=None,
-                 spp=None, repeats: int = 1) -> dict:
+                 spp=None, repeats: int = 1, footprint: str | None = None) -> dict:
+        """``footprint``: the reference's, ``"centre"`` (default) or ``"area"``, as for
+        :func:`reports.compare.compare`."""
         from reports.compare import compare
         from scenes import parse_resolution
 
         resolution = parse_resolution(str(res)) if res is not None else None
         return compare(scene, method, resolution=resolution, settings=settings,
                        scene_params=scene_params, spp=spp, cache_dir=self.cache_dir,
-                       repeats=repeats, warmup=0).record
+                       repeats=repeats, warmup=0, footprint=footprint).record
 
     @staticmethod
     def value(record: dict, metric: str) -> float:

@@ -72,9 +72,10 @@ def check_output_dir(out: Path) -> None:
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
           spp=None, cache_dir=None, repeats: int = 3, progress=None, executor=None,
-          monitor=None) -> dict:
+          monitor=None, footprint: str | None = None) -> dict:
     """``executor`` (:mod:`reports.tasks`): serial in-process by default; a distributed one
-    renders the missing references on its cluster while this process compares."""
+    renders the missing references on its cluster while this process compares.
+    ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`)."""
     import scenes as lib
 
     from .tasks import SerialExecutor, reference_request, run_jobs
@@ -94,13 +95,14 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
 
     def needs(job):
         ld, method = job
-        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir)]
+        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir,
+                                  footprint=footprint)]
 
     def one(job):
         ld, method = job
         try:
             cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats,
-                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS)
+                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint)
         except (RuntimeError, MetricInputError) as exc:
             # GL errors, non-finite outputs, data no metric can judge: this comparison failed
             # (exit 1); the rest of the report still runs.

@@ -71,18 +71,20 @@ def pareto(points: list[dict], x: str = "seconds", y: str = "rmse") -> None:
 
 
 def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
-                method_params: dict, spps=MITSUBA_SPP) -> dict:
-    """Fit RMSE(spp) = s / sqrt(spp) and t(spp) = t0 + c * spp from independent renders."""
+                method_params: dict, spps=MITSUBA_SPP, *, footprint: str) -> dict:
+    """Fit RMSE(spp) = s / sqrt(spp) and t(spp) = t0 + c * spp from independent renders at
+    the reference's ``footprint`` (at another one the fit would see the footprint's difference
+    as an error that no spp removes)."""
     from groundtruth import render as gt
 
     ms = spec(method)
     warm = gt.settings(loaded, ms.component, spp=2, seed=MITSUBA_SEED0 - 1, passes=2,
-                       method_params=method_params)
+                       method_params=method_params, footprint=footprint)
     gt.render(loaded, warm)  # JIT compilation is paid once, not by the first timed point
     rows = []
     for i, n in enumerate(spps):
         s = gt.settings(loaded, ms.component, spp=max(2, n), seed=MITSUBA_SEED0 + i, passes=2,
-                        method_params=method_params)
+                        method_params=method_params, footprint=footprint)
         t0 = time.perf_counter()
         out = gt.render(loaded, s)
         seconds = time.perf_counter() - t0
@@ -107,7 +109,7 @@ def equal_error_seconds(fit: dict, error: float) -> float | None:
 
 def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,
         repeats: int = 5, warmup: int = 1, with_mitsuba: bool = True, spps=MITSUBA_SPP,
-        progress=None, executor=None, monitor=None) -> dict:
+        progress=None, executor=None, monitor=None, footprint: str | None = None) -> dict:
     """Every point of ``grid`` (an empty grid is the default setting alone). ``executor``
     (:mod:`reports.tasks`) may render the points' references on a cluster; the points
     themselves (method timing, the Mitsuba fit's timed renders) stay in this process, so that
@@ -133,7 +135,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         jobs.append((setting, scene_params, method_settings, loaded))
 
     def needs(job):
-        return [reference_request(job[3], method, job[2], spp=spp)]
+        return [reference_request(job[3], method, job[2], spp=spp, footprint=footprint)]
 
     def on_start(i, job):
         if progress:
@@ -142,7 +144,8 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     def one(job):
         setting, scene_params, method_settings, loaded = job
         cmp = compare(None, method, loaded=loaded, settings=method_settings, spp=spp,
-                      repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"))
+                      repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"),
+                      footprint=footprint, budget_footprint=False, null_outputs=False)
         rec = cmp.record
         rmse = next(m for m in rec["metrics"] if m["name"] == "rmse")
         floor = rmse["noise_floor"]
@@ -152,10 +155,16 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                  "rmse_floor": floor,
                  "relmse": next(m["value"] for m in rec["metrics"] if m["name"] == "relmse"),
                  "passes": rec["timing"]["passes"], "settings": rec["settings"]}
+        # The algorithm's own error (against the screen-bound layer, or the reference for a
+        # method without one), beside its noise floor: what a setting can still improve.
+        alg = rec["budget"]["terms"][-1]
+        point["algorithm_rmse"] = alg["rmse"]
+        point["algorithm_floor"] = alg.get("noise_floor", floor)
         key = tuple(sorted(scene_params.items())) + (("radius", rec["reference"]["method_params"]["radius"]),)
         if with_mitsuba and key not in fits:
             fits[key] = mitsuba_fit(loaded, method, cmp.reference, floor or 0.0,
-                                    rec["reference"]["method_params"], spps)
+                                    rec["reference"]["method_params"], spps,
+                                    footprint=rec["reference"]["footprint"])
         if with_mitsuba:
             fit = fits[key]
             t_m = equal_error_seconds(fit, point["rmse"])

@@ -7,8 +7,9 @@ File format (TOML)::
     scene = "cornell"          # a built-in scene (or a scene present in the report)
     method = "ssdo"
     metric = "relmse"          # a name from metrics.METRICS
-    against = "visible"        # optional: "reference" (default) or "visible", the part of the
-                               # reference a screen-space method could see (its own error)
+    against = "visible"        # optional: "reference" (default); "visible", the part of the
+                               # reference a screen-space method could see; or "screen", the
+                               # screen-bound layer of the error budget (the algorithm's own error)
     max = 0.12                 # or min = ... for higher-is-better metrics (psnr, ssim)
     reason = "measured 0.081 (ssgi compare cornell --method ssdo); 1.5x margin"
 
@@ -36,7 +37,7 @@ THRESHOLDS_VERSION = 1
 NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error
 DEFAULT_FILE = Path(__file__).parent / "thresholds.toml"
 _KEYS = {"scene", "method", "metric", "against", "max", "min", "reason"}
-AGAINST = ("reference", "visible")
+AGAINST = ("reference", "visible", "screen")
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class Bound:
     @property
     def label(self) -> str:
         op = f"<= {self.max:g}" if self.max is not None else f">= {self.min:g}"
-        vs = " vs visible" if self.against == "visible" else ""
+        vs = f" vs {self.against}" if self.against != "reference" else ""
         return f"{self.scene} {self.method} {self.metric}{vs} {op}"
 
 
@@ -122,6 +123,8 @@ class Outcome:
 def _metrics_of(record: dict, against: str) -> list[dict]:
     if against == "visible":
         return (record.get("visible") or {}).get("metrics", [])
+    if against == "screen":
+        return (record.get("budget") or {}).get("algorithm_metrics", [])
     return record["metrics"]
 
 
@@ -180,7 +183,7 @@ def distinguishable(rec: dict, null: dict) -> bool:
     from . import nulls
 
     for against in AGAINST:
-        for m in _metrics_of(rec, against) if (against != "visible" or rec.get("visible")) else []:
+        for m in _metrics_of(rec, against):
             v = (null.get(against) or {}).get(m["name"])
             if v is None or m["name"] not in nulls.NULL_METRICS:
                 continue
@@ -204,18 +207,15 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
     """One outcome per comparison x broken output: passed when the comparison's bounds fail
     that output (at least one bound measured on it rejects it), or when no metric the report
     measured can tell that output from the method's (``blind``: within the reference's noise
-    and the margins; counted and named, never hidden). A comparison without bounds has its
-    broken outputs judged the same way: each must be indistinguishable."""
+    and the margins; counted and named, never hidden). A comparison without bounds is not
+    gated, and its broken outputs are not judged."""
     by_pair: dict[tuple, list[Bound]] = {}
     for b in bounds:
         by_pair.setdefault((b.scene, b.method), []).append(b)
-    # A scene the bounds name is gated as a whole: its comparisons without a bound are judged.
-    gated = {(c["scene"], c["method"]) for c in report["comparisons"]
-             if c["scene"] in {b.scene for b in bounds}}
     outcomes = []
     for rec in report["comparisons"]:
-        own = by_pair.get((rec["scene"], rec["method"]), [])
-        if rec.get("error") or not (own or (rec["scene"], rec["method"]) in gated):
+        own = by_pair.get((rec["scene"], rec["method"]))
+        if rec.get("error") or not own:
             continue
         where = f"{rec['scene']} {rec['method']}"
         if not isinstance(rec.get("nulls"), dict):

@@ -12,6 +12,8 @@ from . import images, plots
 from .sweep import output_seconds
 
 SUMMARY_METRICS = ("rmse", "relmse", "flip_hdr")
+#: The budget terms the summary tables lead with, as shares of the total signed error.
+SUMMARY_TERMS = ("footprint", "beyond_radius", "offscreen", "hidden", "sender", "algorithm")
 BLAME_MAPS = (("blame_visible", "visible fraction"), ("blame_offscreen", "off-screen fraction"),
               ("blame_hidden", "hidden fraction"), ("blame_far", "beyond radius"))
 
@@ -23,6 +25,22 @@ def fmt(v, missing: str = "–") -> str:
     if isinstance(v, str):
         return v
     return f"{v:.4g}"
+
+
+def budget_lines(b: dict | None) -> list[str]:
+    """The error budget as text rows: each term's mean radiance (signed), its share of the
+    total's and the RMSE of its image; the algorithm term beside its noise floor."""
+    if not b:
+        return []
+    total = b["total"]["mean"]
+    start = {"area": "box-filtered pixel", "centre": "pixel centre"}[b["against"]]
+    rows = [f"  error budget (from the {start} reference; terms sum to the total):",
+            f"    {'term':<15}{'mean':>12}{'share':>9}{'RMSE':>11}"]
+    for t in b["terms"] + [{"name": "total", **b["total"]}]:
+        share = "" if not total else f"{t['mean'] / total:>9.0%}"
+        floor = f"  (noise floor {fmt(t['noise_floor'])})" if t.get("noise_floor") is not None else ""
+        rows.append(f"    {t['name']:<15}{t['mean']:>+12.4g}{share:>9}{t['rmse']:>11.4g}{floor}")
+    return rows
 
 
 def _pct(v) -> str:
@@ -64,7 +82,31 @@ def _decorate(c: dict, folder: Path) -> dict:
     d["visible_text"] = fmt(vis["metrics"][0]["value"]) if vis else "–"
     b = c.get("blame") or {}
     d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share")}
+    d.update(_budget_view(c.get("budget")))
     return d
+
+
+def _budget_view(b: dict | None) -> dict:
+    """Summary cells (each term's share of the total signed error), the table rows and the
+    waterfall of one comparison's budget."""
+    if not b:
+        return {"budget_cells": {t: "–" for t in SUMMARY_TERMS}, "budget_rows": [],
+                "budget_svg": "", "algorithm_text": "–"}
+    total = b["total"]["mean"]
+    terms = {t["name"]: t for t in b["terms"]}
+    cells = {name: ("–" if name not in terms else
+                    f"{terms[name]['mean'] / total:.0%}" if total else fmt(terms[name]["mean"]))
+             for name in SUMMARY_TERMS}
+    alg = terms["algorithm"]
+    rows = [{"name": t["name"], "mean": f"{t['mean']:+.4g}", "rmse": fmt(t["rmse"]),
+             "share": f"{t['mean'] / total:.0%}" if total else "–",
+             "floor": fmt(t.get("noise_floor"), missing="")} for t in b["terms"]]
+    rows.append({"name": "total", "mean": f"{total:+.4g}", "rmse": fmt(b["total"]["rmse"]),
+                 "share": "100%" if total else "–", "floor": ""})
+    floor = alg.get("noise_floor")
+    return {"budget_cells": cells, "budget_rows": rows,
+            "budget_svg": plots.waterfall_svg(b["terms"], total),
+            "algorithm_text": fmt(alg["rmse"]) + ("" if floor is None else f" ({fmt(floor)})")}
 
 
 def _scene_plot(comparisons: list[dict]) -> str:
@@ -106,7 +148,7 @@ def html(report: dict, folder: Path, update_command: str) -> str:
     scenes.sort(key=lambda s: not s["bad"])
     return env.get_template("report.html.j2").render(
         report=report, comparisons=comps, scenes=scenes, problems=problems(report),
-        summary_metrics=SUMMARY_METRICS, blame_maps=BLAME_MAPS,
+        summary_metrics=SUMMARY_METRICS, summary_terms=SUMMARY_TERMS, blame_maps=BLAME_MAPS,
         amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command)
 
 
@@ -117,15 +159,19 @@ def markdown(report: dict, update_command: str) -> str:
         lines += [f"**{len(probs)} problem(s):**", ""] + [f"- {p['text']}" for p in probs] + [""]
     else:
         lines += ["No regressions" + ("" if report.get("baseline") else " (no baseline given)") + ".", ""]
-    head = ["scene", "method", *SUMMARY_METRICS, "vs visible RMSE", "off-screen", "hidden", "far", "ms"]
+    head = ["scene", "method", *SUMMARY_TERMS, "algorithm RMSE (floor)", *SUMMARY_METRICS, "ms"]
+    lines += ["Error budget: each term's share of the total signed error (mean radiance); "
+              "the terms sum to the total.", ""]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in report["comparisons"]:
         if c.get("error"):
             lines.append(f"| {c['scene']} | {c['method']} | error: {c['error']} |" + " |" * (len(head) - 3))
             continue
         d = _decorate_light(c)
-        lines.append("| " + " | ".join([c["scene"], c["method"], *[d["metric_text"][m] for m in SUMMARY_METRICS],
-                                        d["visible_text"], *[d["blame_text"][k] for k in ("offscreen", "hidden", "far_share")],
+        lines.append("| " + " | ".join([c["scene"], c["method"],
+                                        *[d["budget_cells"][t] for t in SUMMARY_TERMS],
+                                        d["algorithm_text"],
+                                        *[d["metric_text"][m] for m in SUMMARY_METRICS],
                                         f"{c['timing']['method_ms']:.1f}"]) + " |")
     lines += ["", f"Update the baseline: `{update_command}`", ""]
     return "\n".join(lines)
@@ -135,6 +181,8 @@ def _decorate_light(c: dict) -> dict:
     ms = {m["name"]: m["value"] for m in c["metrics"]}
     vis = c.get("visible")
     b = c.get("blame") or {}
+    budget = _budget_view(c.get("budget"))
     return {"metric_text": {k: fmt(ms.get(k)) for k in SUMMARY_METRICS},
             "visible_text": fmt(vis["metrics"][0]["value"]) if vis else "–",
-            "blame_text": {k: _pct(b.get(k)) for k in ("offscreen", "hidden", "far_share")}}
+            "blame_text": {k: _pct(b.get(k)) for k in ("offscreen", "hidden", "far_share")},
+            "budget_cells": budget["budget_cells"], "algorithm_text": budget["algorithm_text"]}

@@ -63,6 +63,10 @@ SCENES: tuple[SceneInfo, ...] = (
               ("glossy", "contact-hardening", "elongation"), _SSR),
     SceneInfo("normal-mapped", "A near-smooth metal floor with a bump normal map",
               ("normal-map", "glossy"), _SSR),
+    SceneInfo("rough-plastic", "Rough plastic floor and box: one bounce through both lobes, "
+              "a red bleed (diffuse) and a blurred red reflection (glossy)",
+              ("rough-plastic", "glossy", "color-bleeding", "spot-light"),
+              ("direct", "ssdo", "ssr-linear", "ssr-hiz"), method_params={"radius": 1.0}),
     SceneInfo("offscreen-pan", "The camera tilts until a reflected sphere leaves the frame",
               ("offscreen", "mirror"), ("ssr-linear", "ssr-hiz"),
               series={"pan": (0.0, 10.0, 20.0, 30.0, 40.0)}),

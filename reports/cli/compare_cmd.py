@@ -7,21 +7,32 @@ import click
 
 from .common import emit_json, parse_res, parse_sets, resolution_option
 
+FOOTPRINT_WORDS = {"centre": "pixel centres", "area": "pixel area"}
+
 
 def _table(rec: dict) -> str:
-    lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {rec['reference']['layer']}, "
-             f"{rec['reference']['spp']} spp, {rec['resolution'][0]}x{rec['resolution'][1]})",
-             f"  {'metric':<12}{'value':>12}{'noise floor':>14}"]
+    ref = rec["reference"]
+    lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {ref['layer']}, "
+             f"{ref['spp']} spp, {FOOTPRINT_WORDS[ref['footprint']]}, "
+             f"{rec['resolution'][0]}x{rec['resolution'][1]})"]
+    from reports.views import budget_lines
+
+    lines += budget_lines(rec.get("budget"))
+    lines.append(f"  {'metric':<12}{'value':>12}{'noise floor':>14}")
     for m in rec["metrics"]:
         floor = m["noise_floor"]
         lines.append(f"  {m['name']:<12}{_num(m['value']):>12}{_num(floor):>14}")
     if rec.get("visible"):
         for m in rec["visible"]["metrics"]:
             lines.append(f"  {m['name'] + ' vs visible':<24}{_num(m['value']):>12}   ({rec['visible']['layer']})")
+    for m in (rec.get("budget") or {}).get("algorithm_metrics", []):
+        lines.append(f"  {m['name'] + ' vs screen':<24}{_num(m['value']):>12}{_num(m['noise_floor']):>14}"
+                     f"   ({rec['budget']['screen_layer']})")
     b = rec.get("blame")
     if b and b.get("visible") is not None:
+        far = "" if b.get("far_share") is None else f"  beyond radius {b['far_share']:.1%}"
         lines.append(f"  blame: visible {b['visible']:.1%}  off-screen {b['offscreen']:.1%}  "
-                     f"hidden {b['hidden']:.1%}  beyond radius {b['far_share']:.1%}")
+                     f"hidden {b['hidden']:.1%}{far}")
     t = rec["timing"]
     lines.append(f"  time: method {t['method_ms']:.2f} ms (median per frame); reference "
                  f"{t['reference_seconds']:.2f} s{' (cache hit)' if t['reference_cache_hit'] else ''}")
@@ -39,23 +50,29 @@ def _num(v) -> str:
 @click.option("--method", "method", required=True, help="direct|ssao|ssdo|ssr-linear|ssr-hiz")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+@click.option("--footprint", default=None, metavar="centre|area",
+              help="Reference pixel footprint: centre (rays through pixel centres, where the "
+                   "rasterizer samples; the default) or area (the box-filtered pixel).")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Method setting.")
 @click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
               help="Scene <default> parameter.")
 @click.option("--out", "out", type=click.Path(path_type=Path), default=Path("reports/out/compare"),
               help="Folder for the side-by-side image.")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison record.")
-def compare(scene, method, res, spp, sets, scene_sets, out, as_json):
+def compare(scene, method, res, spp, footprint, sets, scene_sets, out, as_json):
     """Render METHOD on SCENE and compare it with the ground-truth component it approximates."""
+    from groundtruth import check_footprint
     from reports.compare import compare as run, save_images
     from reports.report import check_output_dir
     from scenes.errors import InputError
 
     if spp is not None and spp <= 0:
         raise InputError(f"--spp must be positive; got {spp}")
+    if footprint is not None:
+        check_footprint(footprint)
     check_output_dir(out)
     cmp = run(scene, method, resolution=parse_res(res), scene_params=parse_sets(scene_sets),
-              settings=parse_sets(sets), spp=spp)
+              settings=parse_sets(sets), spp=spp, footprint=footprint)
     stem = f"{cmp.record['scene']}.{method}"
     cmp.record["images"] = save_images(cmp, out, stem)
     if as_json:

@@ -29,6 +29,10 @@ def _positive(name: str, value):
 @click.option("--passes", type=int, default=None,
               help="Independent passes for the variance estimate (default 8).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed.")
+@click.option("--footprint", default=None, metavar="centre|area",
+              help="Pixel footprint: centre (rays through pixel centres; the default, what "
+                   "ssgi compare and ssgi report compare with) or area (the box-filtered "
+                   "pixel).")
 @click.option("--radius", type=float, default=None,
               help="AO / near-far radius (default: the scene's method radius).")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
@@ -38,15 +42,19 @@ def _positive(name: str, value):
 @click.option("--force", is_flag=True, help="Re-render even when a valid cache entry exists.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable summary on stdout.")
 @cluster_options
-def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir, force,
-              as_json, scheduler, workers) -> None:
+def reference(scene, component, res, spp, passes, seed, footprint, radius, sets, cache_dir,
+              force, as_json, scheduler, workers) -> None:
     """Render Mitsuba references of SCENE (built-in name or XML path), cached by content."""
+    from groundtruth.footprint import check_footprint
     from groundtruth.layers import COMPONENTS, check_component
     from groundtruth.reference import get_reference
     from groundtruth.render import DEFAULT_PASSES
+    from reports.compare import FOOTPRINT
     from scenes import load
 
     components = list(COMPONENTS) if component == "all" else [check_component(component)]
+    # The default is what the comparisons read, so that this command fills their cache.
+    footprint = check_footprint(FOOTPRINT if footprint is None else footprint)
     _positive("spp", spp)
     _positive("radius", radius)
     resolution = parse_res(res)
@@ -61,13 +69,13 @@ def reference(scene, component, res, spp, passes, seed, radius, sets, cache_dir,
     if scheduler is not None or workers is not None:
         summaries = _distributed(loaded, components, scheduler, workers, as_json,
                                  spp=spp, seed=seed, passes=passes, method_params=method_params,
-                                 cache_dir=cache_dir, force=force)
+                                 footprint=footprint, cache_dir=cache_dir, force=force)
     else:
         for comp in components:
             with _progress(f"{loaded.name} {comp}", passes or DEFAULT_PASSES) as progress:
                 ref = get_reference(loaded, comp, spp=spp, seed=seed, passes=passes,
-                                    method_params=method_params, cache_dir=cache_dir,
-                                    force=force, progress=progress)
+                                    method_params=method_params, footprint=footprint,
+                                    cache_dir=cache_dir, force=force, progress=progress)
             summary = _summary(loaded, comp, ref)
             summaries.append(summary)
             if not as_json:
@@ -80,6 +88,7 @@ def _summary(loaded, comp: str, ref) -> dict:
     return {"scene": loaded.name, "component": comp, "cache": "hit" if ref.cache_hit else "miss",
             "resolution": list(ref.resolution), "spp": int(ref.meta["spp"]),
             "passes": int(ref.meta["passes"]), "seed": int(ref.meta["seed"]),
+            "footprint": ref.footprint,
             "render_seconds": ref.render_seconds, "load_seconds": ref.load_seconds,
             "samples_per_second": ref.samples_per_second, "variant": ref.meta["variant"],
             "layers": list(ref.names), "path": str(ref.path)}
@@ -116,7 +125,8 @@ def _line(s: dict) -> str:
     timing = (f"rendered in {s['render_seconds']:.2f} s" if s["cache"] == "miss" else
               f"read in {s['load_seconds']:.3f} s (rendered in {s['render_seconds']:.2f} s)")
     return (f"{s['scene']} {s['component']}: cache {s['cache']}, {w}x{h} x {s['spp']} spp "
-            f"({s['passes']} passes), {s['samples_per_second'] / 1e6:.2f} M samples/s, "
+            f"({s['passes']} passes), pixel {s['footprint']}, "
+            f"{s['samples_per_second'] / 1e6:.2f} M samples/s, "
             f"{timing}, {s['variant']} -> {s['path']}")
 
 

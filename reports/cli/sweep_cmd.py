@@ -14,12 +14,15 @@ def _table(result: dict) -> str:
     names = list(result["grid"])
     head = "  ".join(f"{n:>10}" for n in names)
     lines = [f"{result['scene']} · {result['method']} at {result['resolution'][0]}x{result['resolution'][1]}",
-             f"  {head}  {'ms':>9}  {'RMSE':>10}  {'relMSE':>9}  {'Mitsuba s':>10}  {'speed-up':>9}  pareto"]
+             f"  {head}  {'ms':>9}  {'RMSE':>10}  {'relMSE':>9}  {'algorithm':>10}  {'(floor)':>9}  "
+             f"{'Mitsuba s':>10}  {'speed-up':>9}  pareto"]
     for p in result["points"]:
         vals = "  ".join(f"{p['setting'][n]:>10}" for n in names)
         tm = p.get("mitsuba_seconds")
         sp = p.get("speedup")
+        af = p.get("algorithm_floor")
         lines.append(f"  {vals}  {p['seconds'] * 1e3:9.2f}  {p['rmse']:10.4g}  {p['relmse']:9.4g}  "
+                     f"{p['algorithm_rmse']:10.4g}  {'-' if af is None else f'{af:9.3g}':>9}  "
                      f"{'-' if tm is None else f'{tm:10.3g}':>10}  {'-' if sp is None else f'{sp:9.3g}':>9}  "
                      f"{'*' if p['pareto'] else ''}")
     lines.append(f"  error floor (best setting): RMSE {result['error_floor']:.4g} at "

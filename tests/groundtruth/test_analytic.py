@@ -43,15 +43,34 @@ def furnace():
     return loaded, erode(on_sphere)
 
 
+@pytest.mark.parametrize("footprint", ["area", "centre"])
 @pytest.mark.parametrize("component", ["full", "direct"])
-def test_furnace_radiance_is_albedo(reference, furnace, component):
+def test_furnace_radiance_is_albedo(reference, furnace, component, footprint):
     loaded, sphere = furnace
     # Different seeds: on a convex sphere full and direct take the same random path.
-    ref = reference(loaded, component, spp=128, seed={"full": 0, "direct": 1}[component])
+    ref = reference(loaded, component, spp=128, seed={"full": 0, "direct": 1}[component],
+                    footprint=footprint)
+    assert ref.footprint == footprint
     expected = np.full((RES, RES, 3), 0.8)  # albedo x environment radiance 1
     rows = np.indices((RES, RES))[0]
-    _check_groups(ref.layer(), expected, ref.variance(), sphere, rows, f"furnace {component}")
+    _check_groups(ref.layer(), expected, ref.variance(), sphere, rows,
+                  f"furnace {component} {footprint}")
     assert sphere.sum() > 200
+
+
+def test_furnace_centre_pixels_are_what_the_centre_ray_sees(reference, furnace):
+    """At the centre footprint a pixel whose centre ray misses the sphere is the environment,
+    exactly 1 with no variance, even where the sphere covers part of the pixel; the area
+    footprint mixes sphere and environment there."""
+    loaded, _ = furnace
+    centre = reference(loaded, "direct", spp=128, seed=1, footprint="centre")
+    area = reference(loaded, "direct", spp=128, seed=1, footprint="area")
+    assert centre.path != area.path  # the footprint is part of the key
+    misses = ~camera_hits(loaded, 1).valid[..., 0]
+    partly = camera_hits(loaded, 4).valid.any(axis=2) & misses
+    assert partly.sum() > 20
+    assert np.all(centre.layer()[misses] == 1.0) and np.all(centre.variance()[misses] == 0.0)
+    assert area.layer()[partly].mean() < 0.99
 
 
 def test_furnace_ao_is_one(reference, furnace):
@@ -93,17 +112,20 @@ def test_ao_closed_form_itself():
     assert ao_closed_form(0.7, 0.5) == 1.0
 
 
-def test_ao_corner_matches_closed_form(reference):
+@pytest.mark.parametrize("footprint", ["area", "centre"])
+def test_ao_corner_matches_closed_form(reference, footprint):
     loaded = load("ao-corner", resolution=(RES, RES))
     r = loaded.source.info.method_params["radius"]
-    ref = reference(loaded, "ao", spp=256)
+    ref = reference(loaded, "ao", spp=256, footprint=footprint)
     assert ref.meta["method_params"]["radius"] == r
     n = 6
     hits = camera_hits(loaded, n)
+    # The pixel's box-filtered mean, or the value where its centre ray lands.
+    at = hits if footprint == "area" else camera_hits(loaded, 1)
     floor = hits.valid.all(axis=2) & (np.abs(hits.p[..., 1]) < 1e-4).all(axis=2)
     floor = erode(floor)
     h = hits.p[..., 2]  # distance from the wall z = 0
-    expected = ao_closed_form(h, r).mean(axis=2)  # the pixel's box-filtered mean
+    expected = ao_closed_form(at.p[..., 2], r).mean(axis=2)
     expected = np.repeat(expected[..., None], 3, axis=2)
     ao, var = ref.layer("ao"), ref.variance("ao")
     # Pixels just short of r are occluded so rarely that 256 spp see too few hits for a
@@ -117,6 +139,7 @@ def test_ao_corner_matches_closed_form(reference):
     # The wall sees the floor the same way: a wall point at height y has AO(y).
     wall = erode(hits.valid.all(axis=2) & (np.abs(hits.p[..., 2]) < 1e-4).all(axis=2))
     y = hits.p[..., 1]
-    expected_wall = np.repeat(ao_closed_form(y, r).mean(axis=2)[..., None], 3, axis=2)
+    expected_wall = np.repeat(ao_closed_form(at.p[..., 1], r).mean(axis=2)[..., None], 3,
+                              axis=2)
     wall_near = wall & (y < r).any(axis=2) & (expected_wall[..., 0] <= 0.99)
     _check_groups(ao, expected_wall, var, wall_near, y.mean(axis=2), "ao-corner wall, y < r")

@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from groundtruth import exr
+from groundtruth import exr, layers
 from groundtruth.cache import CACHE_FORMAT_VERSION, Cache, CacheWarning, variant_family
 from groundtruth.reference import META_FIELDS, get_reference
 from scenes import load
@@ -35,14 +35,18 @@ def test_miss_then_hit(corner, tmp_path):
 def test_key_holds_what_changes_the_image(corner, tmp_path):
     base = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
     paths = {base.path}
-    for kw in (dict(seed=1), dict(spp=32), dict(passes=2), dict(method_params={"radius": 0.3})):
+    for kw in (dict(seed=1), dict(spp=32), dict(passes=2), dict(method_params={"radius": 0.3}),
+               dict(footprint="centre")):
         ref = get_reference(corner, "ao", cache_dir=tmp_path, **{**KW, **kw})
         assert not ref.cache_hit, kw
         paths.add(ref.path)
     other_res = get_reference(load(corner.source, resolution=(20, 24)), "ao", cache_dir=tmp_path,
                               **KW)
     paths.add(other_res.path)
-    assert len(paths) == 6
+    assert len(paths) == 7
+    # The default is the box-filtered pixel, and says so in the header.
+    assert base.footprint == "area"
+    assert get_reference(corner, "ao", cache_dir=tmp_path, footprint="area", **KW).cache_hit
     # The radius does not change `full` or `direct`, so it is not in their keys.
     f1 = get_reference(corner, "direct", cache_dir=tmp_path, **KW)
     f2 = get_reference(corner, "direct", cache_dir=tmp_path, method_params={"radius": 0.3}, **KW)
@@ -76,12 +80,13 @@ def test_exr_layout_and_header(reference, corner_xml):
                   "indirect1.diffuse.visible.near"):
         for c in "RGB":
             assert f"{layer}.{c}" in names and f"variance.{layer}.{c}" in names
-    assert len(names) == 36 * 6
+    assert len(names) == len(layers.indirect1_names()) * 6  # 45 layers: mean and variance, RGB
     get = spec.getattribute
     assert get("ssgi:scene_hash") == loaded.content_hash
     assert get("ssgi:component") == "indirect1"
     assert (get("ssgi:width"), get("ssgi:height")) == loaded.resolution
     assert get("ssgi:spp") == 256 and get("ssgi:passes") == 8 and get("ssgi:seed") == 0
+    assert get("ssgi:footprint") == "area"
     assert get("ssgi:cache_format") == CACHE_FORMAT_VERSION
     assert get("ssgi:variant") == ref.meta["variant"]
     import drjit
@@ -121,12 +126,31 @@ def test_garbage_entry_is_rerendered(corner, tmp_path):
 
 @pytest.mark.parametrize("field, value", [("spp", 999), ("scene_hash", "0" * 64),
                                           ("key", "f" * 64), ("cache_format", 0),
-                                          ("variant_family", "other")])
+                                          ("variant_family", "other"),
+                                          ("footprint", "centre")])
 def test_metadata_mismatch_is_rerendered(corner, tmp_path, field, value):
     good = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
     means, variances, meta = exr.read(good.path, META_FIELDS)
     exr.write(good.path, means, variances, {**meta, field: value})
     _warns_and_rerenders(corner, tmp_path, f"header {field}=")
+
+
+def test_entry_without_a_footprint_is_never_read_as_one(corner, tmp_path):
+    """A header from before footprints existed (all such entries were box-filtered) does not
+    pass for either footprint: its old key is addressed by no request, and a file at a current
+    key whose header lacks the field is re-rendered."""
+    good = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
+    means, variances, meta = exr.read(good.path, META_FIELDS)
+    legacy = {k: v for k, v in meta.items() if k != "footprint"}
+    exr.write(good.path, means, variances, legacy)
+    _warns_and_rerenders(corner, tmp_path, "header footprint=None, expected 'area'")
+    from groundtruth.cache import cache_key, key_fields
+    from groundtruth.reference import prepare
+
+    p = prepare(corner, "ao", cache_dir=tmp_path, **KW)
+    old_fields = {k: v for k, v in p.fields.items() if k != "footprint"}
+    assert cache_key(old_fields) != p.key
+    assert key_fields(corner.content_hash, p.settings, meta["variant"])["footprint"] == "area"
 
 
 def test_missing_layer_is_rerendered(corner, tmp_path):
@@ -163,6 +187,8 @@ def test_unwritable_cache_dir_is_bad_input(corner, tmp_path):
                                        (dict(seed=-1), "seed"),
                                        (dict(method_params={"radius": 0}), "radius"),
                                        (dict(method_params={"r": 1}), "unknown method"),
+                                       (dict(footprint="middle"), "footprint must be one of "
+                                                                  "centre, area"),
                                        (dict(resolution=(0, 10)), "resolution")])
 def test_bad_arguments(corner, tmp_path, kw, match):
     with pytest.raises(InputError, match=match):

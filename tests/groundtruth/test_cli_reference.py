@@ -22,7 +22,7 @@ def test_summary_lines_when_piped(corner_xml, tmp_path):
     assert first.returncode == 0, first.stderr
     assert first.stderr == ""  # no progress bar, no warnings when piped
     line, = first.stdout.splitlines()
-    assert "corner ao: cache miss, 24x20 x 16 spp (8 passes)" in line
+    assert "corner ao: cache miss, 24x20 x 16 spp (8 passes), pixel centre," in line
     assert "samples/s" in line and line.endswith(".exr")
     second = run_ssgi("reference", *args, env=env)
     assert "cache hit" in second.stdout and second.stdout.split()[-1] == line.split()[-1]
@@ -30,6 +30,11 @@ def test_summary_lines_when_piped(corner_xml, tmp_path):
     (s,) = _summary(js.stdout)
     assert s["cache"] == "hit" and s["resolution"] == [24, 20] and s["spp"] == 16
     assert s["samples_per_second"] > 0 and os.path.exists(s["path"])
+    # The default is what ssgi compare reads; the box-filtered pixel is another entry.
+    assert s["footprint"] == "centre"
+    area = run_ssgi("reference", *args, "--footprint", "area", "--json", env=env)
+    (a,) = _summary(area.stdout)
+    assert a["cache"] == "miss" and a["footprint"] == "area" and a["path"] != s["path"]
 
 
 def test_all_components(corner_xml, tmp_path):
@@ -38,7 +43,7 @@ def test_all_components(corner_xml, tmp_path):
     assert r.returncode == 0, r.stderr
     refs = _summary(r.stdout)
     assert [s["component"] for s in refs] == ["full", "direct", "ao", "indirect1"]
-    assert len(refs[3]["layers"]) == 36 and all(s["cache"] == "miss" for s in refs)
+    assert len(refs[3]["layers"]) == 45 and all(s["cache"] == "miss" for s in refs)
 
 
 def _bad(result, *fragments):
@@ -62,6 +67,7 @@ def _bad(result, *fragments):
     (["--res", "16384", "--component", "indirect1", "--spp", "8"], "GiB for its layer statistics"),
     (["--res", "16384", "--spp", "4096"], "samples per pass"),
     (["--radius", "0"], "--radius must be > 0"),
+    (["--footprint", "box"], "footprint must be one of centre, area"),
     (["--set", "nope=1"], "no scene parameter 'nope'"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, fragment):

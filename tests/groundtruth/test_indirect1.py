@@ -27,7 +27,7 @@ def mirror(reference):
 
 def test_layer_names_and_members():
     names = layers.indirect1_names()
-    assert len(names) == 36 == len(set(names))
+    assert len(names) == 36 + 9 == len(set(names))  # the partition, then the screen-bound layers
     for want in ("indirect1", "indirect1.diffuse", "indirect1.glossy.visible",
                  "indirect1.diffuse.visible.near", "indirect1.offscreen.far"):
         assert want in names
@@ -36,6 +36,13 @@ def test_layer_names_and_members():
     for bad in ("indirect1.visible.glossy", "indirect1.shiny", "ao.visible", "indirect1.near.near"):
         with pytest.raises(ValueError):
             layers.members(bad)
+    assert layers.screen_members("indirect1.screen") == (0, 1, 2, 3)
+    assert layers.screen_members("indirect1.diffuse.screen.near") == (0,)
+    assert layers.screen_members("indirect1.screen.far") == (1, 3)
+    assert layers.screen_members("indirect1.diffuse.near") is None
+    for bad in ("indirect1.screen.visible", "indirect1.visible.screen", "indirect1.screen.near.far"):
+        with pytest.raises(ValueError):
+            layers.screen_members(bad)
 
 
 @pytest.mark.parametrize("scene", ["corner", "mirror"])
@@ -48,10 +55,17 @@ def test_parts_add_up_to_the_whole(scene, request):
         s = sum(ref.layer(f"indirect1.{p}").astype(np.float64) for p in split)
         assert np.abs(s - total).max() <= tol
     elementary = [".".join(("indirect1",) + p) for p in layers.ELEMENTARY]
+    screen = [f"indirect1.{lobe}.screen.{d}" for lobe, d in layers.SCREEN_ELEMENTARY]
     for name in ref.names:  # every aggregate is the sum of its elementary parts
-        parts = [n for n in elementary if set(name.split(".")) <= set(n.split("."))]
+        pool = screen if "screen" in name.split(".") else elementary
+        parts = [n for n in pool if set(name.split(".")) <= set(n.split("."))]
         s = sum(ref.layer(n).astype(np.float64) for n in parts)
         assert np.abs(s - ref.layer(name)).max() <= tol, name
+    m = np.ones(total.shape[:2], bool)
+    if scene == "corner":  # diffuse senders: what the screen holds is what they send to p
+        vis = ref.layer("indirect1.visible")
+        assert abs(z_of_mean(ref.layer("indirect1.screen")[m], vis[m],
+                             ref.variance("indirect1.visible")[m])) <= MAX_Z
     # and within noise too, with the aggregate's own variance
     parts = sum(ref.layer(f"indirect1.{b}") for b in layers.BLAMES)
     m = np.ones(total.shape[:2], bool)

@@ -31,7 +31,11 @@ variance across 16-32 seeds over the mean stored variance is 0.99-1.03 for indir
 (far-wall, hard-degenerate), direct (cornell, mirror-floor, normal-mapped) and full
 (mirror-floor).
 
-Cases. Built-in scenes at RES x RES, SPP samples in K = 8 passes (20-40 s for all renders on
+Cases. The ``area`` footprint (a pixel-centre reference runs the same passes and seeds and
+differs only in its camera rays, so its variance is the same estimator; but there a single
+delta light's direct light is exact, no variance to judge; tests/groundtruth/test_analytic.py
+checks centre references against closed forms with their stored variance). Built-in scenes at
+RES x RES, SPP samples in K = 8 passes (20-40 s for all renders on
 two cores, the upper end when Dr.Jit compiles its kernels afresh); the radius (``--radius``,
 part of the key) is chosen so that each of the twelve elementary indirect1 parts has
 N_eff >= MIN_NEFF in at least one case: cornell at r=1 (diffuse
@@ -99,7 +103,7 @@ def references(tmp_path_factory):
             for seed in SEEDS:
                 result = runner.invoke(cli, ["reference", case.scene, "--res", str(RES),
                                              "--spp", str(SPP), "--seed", str(seed), "--json",
-                                             *radius])
+                                             "--footprint", "area", *radius])
                 assert result.exit_code == 0, (case, seed, result.output, result.exception)
                 summaries = json.loads(result.stdout)["references"]
                 assert [s["component"] for s in summaries] == list(layers.COMPONENTS)
@@ -108,7 +112,7 @@ def references(tmp_path_factory):
                     # Judge what the cache stores (float32, channel layout, header), not the
                     # render still in memory: a hit on the CLI's own entry.
                     ref = get_reference(loaded, s["component"], spp=SPP, seed=seed,
-                                        method_params=params)
+                                        method_params=params, footprint="area")
                     assert ref.cache_hit and str(ref.path) == s["path"], (s, ref.path)
                     assert ref.meta["seed"] == seed and ref.meta["passes"] == K
                     found[case.label, s["component"], seed] = ref

@@ -38,7 +38,7 @@ def main():
         r.render("direct")
         f = r.frame()
         pos, nrm = f.read("position"), f.read("normal")
-        ref = M.aov_gbuffer(L, res, res)
+        ref = M.aov_gbuffer(L)
         cov_r, cov_m = nrm[..., 3] > 0.5, ref["depth"] > 0
         keep = cov_r & cov_m & ~M.silhouette_mask(ref, cam)
         dist = np.linalg.norm(pos[..., :3], axis=-1) * (1 - cam.near / np.maximum(pos[..., 3], 1e-9))
@@ -46,11 +46,12 @@ def main():
         n_ref = ref["normal"] @ cam.view_matrix()[:3, :3].T
         ang = np.degrees(np.arccos(np.clip(np.sum(n_ref * nrm[..., :3], -1), -1, 1)))
         mapped = any(m.normal_map is not None for m in L.data.materials)
-        gt = groundtruth.get_reference(L, "direct", spp=a.spp, cache_dir=cache).layer("direct")
+        gt = groundtruth.get_reference(L, "direct", spp=a.spp, footprint="area",
+                                       cache_dir=cache).layer("direct")
         k = a.ss
         out = render(L.data, "direct", width=res * k, height=res * k).outputs["direct"]
         out = out.reshape(res, k, res, k, 3).mean(axis=(1, 3))
-        vis = M.shadow_visibility(L, res, res)
+        vis = M.shadow_visibility(L)
         mask = M.shadow_edges(vis, ref) if vis.shape[-1] else np.zeros((res, res), bool)
         print(f"{s.name:14s} {100 * (cov_r == cov_m).mean():6.2f}  {100 * (rel[keep] <= 1e-3).mean():12.2f}"
               f"  {100 * (ang[keep] <= 1).mean():12.2f}{'*' if mapped else ' '}"

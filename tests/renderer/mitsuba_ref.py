@@ -1,75 +1,54 @@
-"""Mitsuba-side helpers for the renderer's parity tests: pixel-centre sensors and rays,
-shadow-ray visibility, silhouette and shadow-edge masks. Real Mitsuba renders, no mocks."""
+"""Mitsuba-side helpers for the renderer's parity tests: pixel-centre rays (the product's own
+centre sensor, :mod:`groundtruth.footprint`), shadow-ray visibility, silhouette and shadow-edge
+masks. Real Mitsuba renders, no mocks. Every helper works at the loaded scene's film size."""
 from __future__ import annotations
 
 import numpy as np
 
+from groundtruth.footprint import centre_sensor as _centre_sensor
 from scenes.mitsuba_variant import mitsuba
 
 
-def _sensor(camera, width, height, sampler: dict):
-    """The scene's camera at another film size, box filter, with the given sampler."""
-    mi = mitsuba()
-    return mi.load_dict({
-        "type": "perspective", "to_world": mi.ScalarTransform4f(camera.to_world.tolist()),
-        "fov": camera.x_fov, "fov_axis": "x", "near_clip": camera.near, "far_clip": camera.far,
-        "film": {"type": "hdrfilm", "width": width, "height": height,
-                 "rfilter": {"type": "box"}, "pixel_format": "rgba"},
-        "sampler": sampler})
+def centre_sensor(loaded):
+    """The scene's own camera with every ray through a pixel centre (box filter): it
+    point-samples exactly where the rasterizer does."""
+    return _centre_sensor(loaded.mitsuba.sensors()[0])
 
 
-def centre_sensor(camera, width, height, spp=1, jitter=False):
-    """A copy of the scene's camera whose samples sit at pixel centres (stratified, no
-    jitter, box filter): it point-samples exactly where the rasterizer does."""
-    return _sensor(camera, width, height,
-                   {"type": "stratified", "sample_count": spp, "jitter": jitter})
-
-
-def box_sensor(camera, width, height, spp):
-    """The scene's camera with Mitsuba's usual pixel-area sampling (box filter)."""
-    return _sensor(camera, width, height, {"type": "independent", "sample_count": spp})
-
-
-def aov_gbuffer(loaded, width, height):
+def aov_gbuffer(loaded):
     """Mitsuba's ``aov`` integrator at pixel centres: depth (distance along the ray from the
     near-plane origin, see test_gbuffer), shading normal, world position. Top row first."""
     mi = mitsuba()
     integ = mi.load_dict({"type": "aov", "aovs": "dd:depth,nn:sh_normal,pp:position"})
-    img = np.array(mi.render(loaded.mitsuba, sensor=centre_sensor(loaded.data.camera, width, height),
-                             integrator=integ, spp=1))
+    img = np.array(mi.render(loaded.mitsuba, sensor=centre_sensor(loaded), integrator=integ,
+                             spp=1))
     return {"depth": img[..., 0], "normal": img[..., 1:4], "position": img[..., 4:7]}
 
 
-def direct_reference(loaded, width, height, spp=64, seed=0):
-    """The ``direct`` component as Mitsuba's ``path`` integrator with max_depth=2 computes it
-    (emitted + direct light at the first hit), box filter, ``spp`` samples per pixel."""
-    mi = mitsuba()
-    integ = mi.load_dict({"type": "path", "max_depth": 2})
-    img = mi.render(loaded.mitsuba, sensor=box_sensor(loaded.data.camera, width, height, spp),
-                    integrator=integ, spp=spp, seed=seed)
-    return np.array(img)[..., :3]
-
-
-def centre_hits(loaded, width, height):
+def centre_hits(loaded):
     """Surface interactions of the pixel-centre camera rays (row-major, top row first)."""
     mi = mitsuba()
     import drjit as dr
 
-    sensor = centre_sensor(loaded.data.camera, width, height)
+    sensor = centre_sensor(loaded)
+    width, height = loaded.resolution
     j, i = np.meshgrid(np.arange(height), np.arange(width), indexing="ij")
-    u = mi.Point2f(((i + 0.5) / width).ravel().astype(np.float32),
-                   ((j + 0.5) / height).ravel().astype(np.float32))
+    # Any point inside the pixel gives its centre ray: one off the centre checks that the
+    # sensor moves it there.
+    u = mi.Point2f(((i + 0.25) / width).ravel().astype(np.float32),
+                   ((j + 0.75) / height).ravel().astype(np.float32))
     ray, _ = sensor.sample_ray(0.0, 0.5, u, mi.Point2f(0.5))
     si = loaded.mitsuba.ray_intersect(ray)
     dr.eval(si)
     return si
 
 
-def shadow_visibility(loaded, width, height) -> np.ndarray:
+def shadow_visibility(loaded) -> np.ndarray:
     """(H, W, L) bool: whether each delta light is unoccluded from the pixel-centre hit, by
     Mitsuba's own shadow rays (the exact answer shadow maps approximate)."""
     mi = mitsuba()
-    si = centre_hits(loaded, width, height)
+    width, height = loaded.resolution
+    si = centre_hits(loaded)
     valid = np.array(si.is_valid())
     out = []
     for e in loaded.data.emitters:

@@ -1,12 +1,13 @@
 """Direct-light parity with Mitsuba's ``direct`` component on every built-in scene.
 
 The reference is the ground truth's ``direct`` (``groundtruth.get_reference``: Mitsuba's
-``path`` with max_depth=2, box filter). The rasterizer samples pixel centres, Mitsuba
-box-filters the pixel, so the rasterizer is rendered at SS x SS the size and box-downsampled:
-silhouettes and shadow edges are then integrated over the pixel on both sides. The shadow-edge
-mask (covered pixels whose Mitsuba shadow-ray visibility differs from a neighbour's) is where
-shadow maps and shadow rays may legitimately differ; it is reported, and the bound is asserted
-both outside it and on the whole image.
+``path`` with max_depth=2) at the ``area`` footprint (the box-filtered pixel). The rasterizer
+samples pixel centres, so it is rendered at SS x SS the size and box-downsampled: silhouettes
+and shadow edges are then integrated over the pixel on both sides. The shadow-edge mask
+(covered pixels whose Mitsuba shadow-ray visibility differs from a neighbour's) is where shadow
+maps and shadow rays may legitimately differ; it is reported, and the bound is asserted both
+outside it and on the whole image. The product's own comparison, against the pixel-centre
+reference at each scene's film, is in test_direct_parity_product.py.
 """
 import numpy as np
 import pytest
@@ -23,7 +24,8 @@ BOUND = 0.005
 
 @pytest.fixture(scope="module")
 def direct_refs(loaded, gt_cache):
-    return {n: groundtruth.get_reference(loaded(n, RES), "direct", spp=SPP, cache_dir=gt_cache)
+    return {n: groundtruth.get_reference(loaded(n, RES), "direct", spp=SPP, footprint="area",
+                                         cache_dir=gt_cache)
             for n in ALL_SCENES}
 
 
@@ -34,8 +36,8 @@ def test_direct_matches_mitsuba(ctx, loaded, direct_refs, name):
     gt, var = ref.layer("direct"), ref.variance("direct")
     out = render(L.data, "direct", width=RES * SS, height=RES * SS).outputs["direct"]
     out = out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
-    gb = M.aov_gbuffer(L, RES, RES)
-    vis = M.shadow_visibility(L, RES, RES)
+    gb = M.aov_gbuffer(L)
+    vis = M.shadow_visibility(L)
     mask = M.shadow_edges(vis, gb) if vis.shape[-1] else np.zeros((RES, RES), bool)
     keep = ~mask
     # the reference's own noise is far below the bound
@@ -69,7 +71,7 @@ def test_area_light_as_shadowed_point_samples(ctx, gt_cache):
     import scenes
 
     L = scenes.load(AREA_SCENE, resolution=(RES, RES))
-    ref = groundtruth.get_reference(L, "direct", spp=1024, cache_dir=gt_cache)
+    ref = groundtruth.get_reference(L, "direct", spp=1024, footprint="area", cache_dir=gt_cache)
     gt = ref.layer("direct")
     errs = {}
     for n in (4, 16):
@@ -91,10 +93,11 @@ def test_every_bsdf_plugin_matches_mitsuba(ctx, gt_cache):
 
     mi = mitsuba()
     L = scenes.load(AREA_SCENE.parent / "materials.xml", resolution=(RES, RES))
-    gt = groundtruth.get_reference(L, "direct", spp=1024, cache_dir=gt_cache).layer("direct")
+    gt = groundtruth.get_reference(L, "direct", spp=1024, footprint="area",
+                                   cache_dir=gt_cache).layer("direct")
     out = render(L.data, "direct", width=RES * SS, height=RES * SS).outputs["direct"]
     out = out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
-    ids = np.array(dr.reinterpret_array(mi.UInt32, M.centre_hits(L, RES, RES).shape))
+    ids = np.array(dr.reinterpret_array(mi.UInt32, M.centre_hits(L).shape))
     ids = ids.reshape(RES, RES)
     for shape in L.mitsuba.shapes():
         mask = ids == np.array(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape)))[0]

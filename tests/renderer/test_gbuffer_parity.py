@@ -1,8 +1,8 @@
 """G-buffer parity with Mitsuba's ``aov`` integrator on every built-in scene.
 
-Mitsuba is sampled at pixel centres (stratified sampler, one sample, no jitter, box filter),
-i.e. exactly where the rasterizer samples, so coverage, depth and normals are the same
-quantity on both sides. Mitsuba's ``depth`` AOV is ``si.t``: the distance along the camera ray
+Mitsuba is sampled at pixel centres (the ground truth's own centre sensor,
+``groundtruth.footprint``), i.e. exactly where the rasterizer samples, so coverage, depth and
+normals are the same quantity on both sides. Mitsuba's ``depth`` AOV is ``si.t``: the distance along the camera ray
 *from the near-plane origin* (the perspective sensor starts its rays at ``near_clip / cos``),
 so the rasterizer's value to compare is |p_view| * (1 - near / z_view).
 """
@@ -25,7 +25,7 @@ def gbuffers(ctx, loaded):
         r.render("direct")
         f = r.frame()
         out[name] = (L, {k: f.read(k) for k in ("position", "normal", "albedo", "material")},
-                     M.aov_gbuffer(L, RES, RES))
+                     M.aov_gbuffer(L))
     return out
 
 
@@ -71,7 +71,7 @@ def test_normal_map_matches_mitsuba_frame(ctx, loaded):
     r = Renderer(L.data)
     r.render("direct")
     g = r.frame().read("normal")
-    si = M.centre_hits(L, RES, RES)
+    si = M.centre_hits(L)
     nm = next(m for m in L.data.materials if m.normal_map is not None).normal_map
     tex = mi.load_dict({"type": "bitmap", "data": mi.TensorXf(nm.data), "raw": True,
                         "filter_type": "bilinear", "wrap_mode": "repeat"})

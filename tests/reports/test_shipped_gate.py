@@ -27,8 +27,9 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
     judged = sum(1 for o in thresholds.judge(SHIPPED, rep))
     outcomes = thresholds.judge_nulls(SHIPPED, rep)
     blind = sum(o.blind for o in outcomes)
+    suffix = f" ({blind} no metric can tell from the method)" if blind else ""
     assert (f"check: {judged} passed, 0 failed; broken outputs caught {len(outcomes) - blind} of "
-            f"{len(outcomes)} ({blind} no metric can tell from the method)") in r.stdout
+            f"{len(outcomes)}{suffix}") in r.stdout
     assert r.stderr == ""
 
 
@@ -52,6 +53,13 @@ def test_the_gate_is_blind_only_where_no_metric_can_see(report):
     _, rep = report
     blind = {(*o.pair, o.message.split(" a ")[1].split(" output")[0])
              for o in thresholds.judge_nulls(SHIPPED, rep) if o.blind}
+    # An ungated comparison's broken outputs are not judged by ssgi check: here every one of
+    # them must be one no metric can tell from the method (why it has no bound).
+    for c in rep["comparisons"]:
+        if (c["scene"], c["method"]) in UNGATED:
+            blind |= {(c["scene"], c["method"], n) for n, null in c["nulls"].items()
+                      if not null.get("equals_output") and not thresholds.distinguishable(c, null)}
+            assert all((c["scene"], c["method"], n) in blind for n in c["nulls"])
     assert blind == BLIND
 
 
@@ -138,3 +146,27 @@ def test_a_partial_report_is_one_line_and_a_flag(report, tmp_path):
     assert r.code == 0, r.stdout
     n = sum(1 for b in SHIPPED if b.scene == "ao-corner")
     assert f"check: {n} passed, 0 failed" in r.stdout
+
+
+def test_every_budget_sums_to_the_total_signed_error(report):
+    """On every built-in comparison of the product's own report, the budget's terms add up to
+    the method's total signed error (mean radiance, from the box-filtered reference); methods
+    without a radius have no beyond-radius term, those without blame layers none of the
+    screen-space terms."""
+    from reports import budget
+
+    _, rep = report
+    for c in rep["comparisons"]:
+        b = c["budget"]
+        assert b["against"] == "area", (c["scene"], c["method"])
+        assert b["sum_residual"] <= budget.SUM_TOLERANCE, (c["scene"], c["method"], b)
+        assert abs(sum(t["mean"] for t in b["terms"]) - b["total"]["mean"]) <= \
+            budget.SUM_TOLERANCE * max(abs(b["total"]["mean"]), 1e-12) + 1e-15
+        names = [t["name"] for t in b["terms"]]
+        if c["method"] in ("direct", "ssao"):
+            assert names == ["footprint", "algorithm"]
+        elif c["method"] == "ssdo":
+            assert names == list(budget.TERMS)
+        else:
+            assert names == ["footprint", "offscreen", "hidden", "sender", "algorithm"]
+        assert c["reference"]["footprint"] == "centre"

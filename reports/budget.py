@@ -1,0 +1,135 @@
+"""The error budget: a method's total signed error split into named causes that add up exactly.
+
+The budget walks a chain of references, each one step closer to what the method computes
+(DESIGN.md, "Ground truth components")::
+
+    reference (box-filtered pixel) -> pixel-centre reference            footprint
+      -> the part within the radius (radius methods only)                beyond_radius
+      -> without the off-screen senders                                  offscreen
+      -> without the hidden senders (= the visible part)                 hidden
+      -> the screen's own radiance for those senders (screen-bound)      sender
+      -> the method's output                                             algorithm
+
+Each term is the difference of two consecutive images of the chain, so the terms telescope:
+per pixel and in mean radiance they sum to ``method - reference`` up to float64 rounding. A
+link the comparison lacks (no box-filtered reference; a method without blame layers such as
+SSAO or the direct parity check) drops out, and the chain is one step shorter. The algorithm
+term is the only one a screen-space method can improve; it is stated against its noise floor,
+the error the screen-bound layer's own Monte Carlo noise would give.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import metrics
+from metrics.reduce import stable_mean
+
+#: Budget terms in chain order, with what each says.
+TERMS = {
+    "footprint": "box-filtered pixel against the pixel centre the rasterizer samples",
+    "beyond_radius": "light from senders farther than the method's radius",
+    "offscreen": "light from senders outside the frame",
+    "hidden": "light from senders inside the frame but hidden from the camera",
+    "sender": "what the sender sends toward p against what the screen holds for it",
+    "algorithm": "the method against the best it could do with the screen it has",
+}
+#: How close the terms' sum must be to the total signed error (relative to the larger of the
+#: total and the reference's mean): the chain telescopes, so only float64 rounding is left.
+SUM_TOLERANCE = 1e-6
+
+
+@dataclass
+class Link:
+    """One image of the chain: the reference it stands for, and where it came from."""
+    name: str  # the term that ends at this image
+    image: np.ndarray
+
+
+def _f64(a) -> np.ndarray:
+    return np.asarray(a, dtype=np.float64)
+
+
+def chain(*, area, centre, near=None, offscreen=None, hidden=None,
+          screen=None) -> tuple[np.ndarray, list[Link]]:
+    """(the chain's first image, the images after it) for the links that exist.
+
+    ``area`` is the box-filtered reference of the compared layer (None: the chain starts at the
+    pixel centre); ``centre`` the pixel-centre one; ``near`` its part within the radius;
+    ``offscreen`` / ``hidden`` the parts to remove next (restricted to near senders for a
+    radius method); ``screen`` the screen-bound layer. Each is an (H, W, 3) image."""
+    links = []
+    if area is not None:
+        links.append(Link("footprint", _f64(centre)))
+    current = _f64(centre)
+    if near is not None:
+        current = _f64(near)
+        links.append(Link("beyond_radius", current))
+    if offscreen is not None:
+        current = current - _f64(offscreen)
+        links.append(Link("offscreen", current))
+    if hidden is not None:
+        current = current - _f64(hidden)
+        links.append(Link("hidden", current))
+    if screen is not None:
+        links.append(Link("sender", _f64(screen)))
+    return _f64(area if area is not None else centre), links
+
+
+def budget(start: np.ndarray, output: np.ndarray, links: list[Link], *,
+           algorithm_floor: float | None = None) -> dict:
+    """The terms of ``output - start`` along ``links`` (see :func:`chain`), as JSON data: each
+    term's mean radiance (signed) and the RMSE of its image, the total, and the residual of the
+    terms' sum against the total (relative to the larger of the total's and the start's mean)."""
+    start = _f64(start)
+    out = _f64(output)
+    images = [start] + [link.image for link in links] + [out]
+    names = [link.name for link in links] + ["algorithm"]
+    terms = []
+    for name, a, b in zip(names, images[:-1], images[1:]):
+        d = b - a
+        terms.append({"name": name, "mean": stable_mean(d),
+                      "rmse": float(np.sqrt(stable_mean(np.square(d))))})
+    total = out - start
+    total_mean = stable_mean(total)
+    residual = abs(sum(t["mean"] for t in terms) - total_mean)
+    scale = max(abs(total_mean), abs(stable_mean(start)), 1e-30)
+    if algorithm_floor is not None:
+        terms[-1]["noise_floor"] = float(algorithm_floor)
+    return {"against": "area" if names[0] == "footprint" else "centre",
+            "terms": terms,
+            "total": {"mean": total_mean, "rmse": float(np.sqrt(stable_mean(np.square(total))))},
+            "sum_residual": residual / scale}
+
+
+def algorithm_metrics(screen: np.ndarray, variance: np.ndarray, output: np.ndarray,
+                      names=("rmse", "relmse")) -> list[dict]:
+    """The method against its screen-bound layer (the algorithm's own error), with floors."""
+    return [r.to_dict() for r in metrics.evaluate(screen, variance, output, metrics=list(names))]
+
+
+def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | None]:
+    """The budget of one comparison: ``ms`` its :class:`reports.methods.MethodSpec`, ``ref`` the
+    pixel-centre reference, ``ref_area`` the box-filtered one (None: no footprint term).
+
+    Returns (the budget's JSON data, (screen-bound image, its variance) or None)."""
+    rgb = lambda a: a if a.shape[-1] == 3 else np.repeat(a, 3, axis=-1)  # noqa: E731
+    layer = lambda name: rgb(ref.layer(name))  # noqa: E731
+    area = None if ref_area is None else rgb(ref_area.layer(ms.reference))
+    centre = layer(ms.reference)
+    if ms.blame is None:
+        start, links = chain(area=area, centre=centre)
+        return budget(start, output, links), None
+    p = ms.blame
+    near = ".near" if ms.uses_radius else ""
+    screen_name = f"{p}.screen{near}"
+    screen, screen_var = layer(screen_name), rgb(ref.variance(screen_name))
+    start, links = chain(area=area, centre=centre, near=layer(f"{p}.near") if near else None,
+                         offscreen=layer(f"{p}.offscreen{near}"),
+                         hidden=layer(f"{p}.hidden{near}"), screen=screen)
+    floor = metrics.noise_floor("rmse", screen, screen_var)
+    out = budget(start, output, links, algorithm_floor=floor)
+    out["screen_layer"] = screen_name
+    out["algorithm_metrics"] = algorithm_metrics(screen, screen_var, output)
+    return out, (screen, screen_var)

@@ -1,0 +1,50 @@
+"""The error budget's arithmetic: the terms telescope to the total, each is what it says."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reports import budget
+
+
+def _img(rng, scale=1.0):
+    return (rng.random((9, 7, 3)) * scale).astype(np.float32)
+
+
+def test_terms_are_the_chain_differences_and_sum_to_the_total():
+    rng = np.random.default_rng(1)
+    area, centre, near = _img(rng), _img(rng), _img(rng, 0.8)
+    off, hid, screen, out = _img(rng, 0.1), _img(rng, 0.1), _img(rng, 0.5), _img(rng, 0.5)
+    start, links = budget.chain(area=area, centre=centre, near=near, offscreen=off, hidden=hid,
+                                screen=screen)
+    b = budget.budget(start, out, links, algorithm_floor=0.01)
+    assert [t["name"] for t in b["terms"]] == list(budget.TERMS)
+    f = lambda a: a.astype(np.float64)  # noqa: E731
+    expect = {"footprint": f(centre) - f(area), "beyond_radius": f(near) - f(centre),
+              "offscreen": -f(off), "hidden": -f(hid),
+              "sender": f(screen) - (f(near) - f(off) - f(hid)),
+              "algorithm": f(out) - f(screen)}
+    for t in b["terms"]:
+        assert t["mean"] == pytest.approx(expect[t["name"]].mean(), rel=1e-12, abs=1e-15)
+        assert t["rmse"] == pytest.approx(np.sqrt((expect[t["name"]] ** 2).mean()), rel=1e-12)
+    assert b["terms"][-1]["noise_floor"] == 0.01 and b["against"] == "area"
+    assert b["total"]["mean"] == pytest.approx((f(out) - f(area)).mean(), rel=1e-12)
+    assert b["sum_residual"] < 1e-12
+
+
+def test_a_shorter_chain_without_the_footprint_or_blame():
+    rng = np.random.default_rng(2)
+    centre, out = _img(rng), _img(rng)
+    start, links = budget.chain(area=None, centre=centre)
+    b = budget.budget(start, out, links)
+    assert [t["name"] for t in b["terms"]] == ["algorithm"] and b["against"] == "centre"
+    assert b["terms"][0]["mean"] == pytest.approx(b["total"]["mean"], rel=1e-12)
+
+
+def test_waterfall_has_a_bar_per_term_and_the_total():
+    from reports.plots import waterfall_svg
+
+    terms = [{"name": "footprint", "mean": 0.01}, {"name": "offscreen", "mean": -0.2},
+             {"name": "algorithm", "mean": 0.05}]
+    svg = waterfall_svg(terms, total=-0.14)
+    assert svg.count("<rect") == 4 and "total" in svg and "+0.05" in svg and "-0.2" in svg
