@@ -54,7 +54,8 @@ VACUOUS_MAX: dict[str, tuple[float, str]] = {
 }
 #: For the higher-is-better metrics, the range of a useful ``min`` (exclusive, inclusive).
 USEFUL_MIN: dict[str, tuple[float, float, str]] = {
-    "ssim": (-1.0, 1.0, "SSIM lies in [-1, 1]"),
+    # An all-black output has SSIM ~0 (4e-6 measured): a min at or below 0 passes it.
+    "ssim": (0.0, 1.0, "SSIM lies in [-1, 1] and an all-black output scores about 0"),
     "psnr": (-math.inf, math.inf, "PSNR is a finite number of dB"),
 }
 

@@ -35,6 +35,9 @@ TERMS = {
     "sender": "what the sender sends toward p against what the screen holds for it",
     "algorithm": "the method against the best it could do with the screen it has",
 }
+#: How close the chain's visible link must be to the stored visible layer (relative to the
+#: reference's peak): the layers are stored in float32, their sums are taken in float64.
+VISIBLE_TOLERANCE = 1e-5
 #: How close the terms' sum must be to the total signed error (relative to the larger of the
 #: total and the reference's mean): the chain telescopes, so only float64 rounding is left.
 SUM_TOLERANCE = 1e-6
@@ -120,7 +123,9 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
     centre = layer(ms.reference)
     if ms.blame is None:
         start, links = chain(area=area, centre=centre)
-        return budget(start, output, links), None
+        out = budget(start, output, links)
+        _footprint_floor(out, ms, ref, ref_area)
+        return out, None
     p = ms.blame
     near = ".near" if ms.uses_radius else ""
     screen_name = f"{p}.screen{near}"
@@ -130,6 +135,22 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
                          hidden=layer(f"{p}.hidden{near}"), screen=screen)
     floor = metrics.noise_floor("rmse", screen, screen_var)
     out = budget(start, output, links, algorithm_floor=floor)
+    _footprint_floor(out, ms, ref, ref_area)
     out["screen_layer"] = screen_name
+    # The chain reaches the visible part by subtraction; that it lands on the stored visible
+    # layer (to float32 rounding of the sums) is what makes the terms mean what they say.
+    visible = next(link.image for link in links if link.name == "hidden")
+    stored = _f64(layer(ms.visible))
+    scale = max(float(np.abs(_f64(centre)).max()), 1e-30)
+    out["visible_residual"] = float(np.abs(visible - stored).max()) / scale
     out["algorithm_metrics"] = algorithm_metrics(screen, screen_var, output)
     return out, (screen, screen_var)
+
+
+def _footprint_floor(out: dict, ms, ref, ref_area) -> None:
+    """The footprint term is the difference of two independent renders: its RMSE from their
+    noise alone is sqrt(mean(var_centre + var_area))."""
+    if ref_area is None:
+        return
+    v = _f64(ref.variance(ms.reference)) + _f64(ref_area.variance(ms.reference))
+    out["terms"][0]["noise_floor"] = float(np.sqrt(stable_mean(v)))

@@ -11,12 +11,14 @@ is not written (the file lists it, with the numbers, in a comment).
 """
 from __future__ import annotations
 
+import math
+
 import metrics
 
 from . import nulls
 from .schema import ReportError
 from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, THRESHOLDS_VERSION,
-                         _metrics_of, least_room)
+                         _metrics_of, least_room, separable)
 
 # HDR-FLIP is not gated: its nulls are not measured (see reports.nulls), so a FLIP bound could
 # never be shown to fail a broken output. SSIM and PSNR restate what RMSE gates.
@@ -58,13 +60,28 @@ def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
     return header + tomli_w.dumps({"version": THRESHOLDS_VERSION, "bound": bounds})
 
 
-def _nearest_null(c: dict, against: str, metric: str, value: float) -> tuple[str, float] | None:
+def _round_down(x: float, digits: int = 4) -> float:
+    """``x`` rounded *down* to ``digits`` significant digits, so that a bound cut below a broken
+    output never rounds back up past it (0.100096 -> 0.1, not 0.1001)."""
+    if x <= 0:
+        return x
+    q = 10.0 ** (math.floor(math.log10(x)) - (digits - 1))
+    r = math.floor(x / q) * q
+    while r > x:  # x / q may round up in binary
+        r -= q
+    return float(f"{r:.{digits}g}") if float(f"{r:.{digits}g}") <= x else r
+
+
+def _nearest_null(c: dict, against: str, metric: str, value: float,
+                  floor: float) -> tuple[str, float] | None:
     """The broken output whose ``metric`` (error form) lies closest above the method's
-    ``value``. One at or below it is closer to the truth than the method itself: no upper
-    bound the method passes can fail it, and the other metrics must (see :func:`better_nulls`)."""
+    ``value`` and :func:`reports.thresholds.separable` from it. One at or below the method's
+    value is closer to the truth than the method itself, one not separable leaves no room for
+    a robust bound in between: this metric cannot separate them, the comparison's other
+    metrics must (``ssgi check`` verifies that they do, :func:`reports.thresholds.judge_nulls`)."""
     best = None
     for name, e in _null_errors(c, against, metric):
-        if e > value and (best is None or e < best[1]):
+        if e > value and separable(value, e, floor) and (best is None or e < best[1]):
             best = (name, e)
     return best
 
@@ -79,9 +96,11 @@ def _null_errors(c: dict, against: str, metric: str):
             yield name, metrics.error_form(metric, v)
 
 
-def better_nulls(c: dict, against: str, metric: str, value: float) -> list[str]:
-    """The broken outputs at least as close to the truth as the method, by ``metric``."""
-    return sorted(name for name, e in _null_errors(c, against, metric) if e <= value)
+def better_nulls(c: dict, against: str, metric: str, value: float, floor: float) -> list[str]:
+    """The broken outputs this metric cannot separate from the method: as close to the truth,
+    or not :func:`reports.thresholds.separable` from its value."""
+    return sorted(name for name, e in _null_errors(c, against, metric)
+                  if e <= value or not separable(value, e, floor))
 
 
 def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list, list]:
@@ -97,7 +116,7 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         room = max(value * REL_MARGIN, FLOOR_MARGIN * floor, ABS_MARGIN)
         bound = max(value + room, 2.0 * floor * 1.05)
         why = f"+{REL_MARGIN:.0%}, +{FLOOR_MARGIN:g} floors, +{ABS_MARGIN:g}"
-        near = _nearest_null(c, against, r.name, value)
+        near = _nearest_null(c, against, r.name, value, floor)
         label = f"{c['scene']} {c['method']} {r.name}{vs}"
         if near is not None and bound >= near[1]:
             bound = value + (near[1] - value) / 2
@@ -110,18 +129,15 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         if bound >= limit:
             dropped.append(f"{label}: measured {value:.4g}, a bound above it reaches {limit:g}")
             continue
-        # Rounded down to 4 digits, so rounding never lets the nearest null pass.
-        rounded = float(f"{bound:.4g}")
-        if rounded > bound:
-            rounded = float(f"{bound * (1 - 1e-4):.4g}")
+        rounded = _round_down(bound)
         row = {"scene": c["scene"], "method": c["method"], "metric": r.name}
         if against != "reference":
             row["against"] = against
         row["max"] = rounded
-        better = better_nulls(c, against, r.name, value)
+        better = better_nulls(c, against, r.name, value, floor)
         row["reason"] = (f"measured {r.value:.4g}{vs} ({source}); noise floor {floor:.3g}; "
-                         f"bound = {why}" + (f"; the method is no closer to the truth than a "
-                                             f"{', '.join(better)} output by this metric"
+                         f"bound = {why}" + (f"; this metric cannot separate a "
+                                             f"{', '.join(better)} output from the method"
                                              if better else ""))
         kept.append(row)
     return kept, dropped

@@ -45,9 +45,10 @@ class Comparer:
 
     def require(self, record: dict, metric: str, *, max: float | None = None,
                 min: float | None = None) -> float:
-        """Fail the test (with the numbers) when the metric is outside the bound, judged as
-        ``ssgi check`` judges it: ``max`` for lower-is-better metrics, ``min`` for higher-is-
-        better ones (psnr, ssim), and signed metrics (mean_bias) by their absolute value."""
+        """Fail the test (with the numbers) when the metric is outside the bound, judged by
+        ``ssgi check``'s own code: ``max`` for lower-is-better metrics, ``min`` for higher-is-
+        better ones (psnr, ssim), signed metrics (mean_bias) by their absolute value, and a
+        bound the reference's noise floor reaches fails as too noisy to judge."""
         import metrics
 
         metrics.get_metric(metric)  # an unknown name is refused with the known ones
@@ -61,11 +62,18 @@ class Comparer:
         if problem:
             raise ValueError(f"the bound cannot judge anything: {problem}")
         v = self.value(record, metric)
-        if not metrics.within_threshold(metric, v, given):
+        from reports import thresholds
+
+        bound = thresholds.Bound(scene=record["scene"], method=record["method"], metric=metric,
+                                 reason="ssgi_compare.require", **{want: float(given)})
+        outcome, = thresholds.judge([bound], {"comparisons": [record]})
+        if not outcome.passed:
             shown = f"|{metric}| = {abs(v):.5g}" if metric in metrics.SIGNED_METRICS else \
                 f"{metric} = {v:.5g}"
+            noisy = "too noisy" in outcome.message
             op = ">" if lower else "<"
-            pytest.fail(f"{record['scene']} {record['method']} {shown} {op} {given:g}",
+            pytest.fail(f"{record['scene']} {record['method']} {shown} "
+                        + (outcome.message.split(": ", 1)[1] if noisy else f"{op} {given:g}"),
                         pytrace=False)
         return v
 

@@ -94,9 +94,11 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                                "path": str(ld.source.path)}
 
     def needs(job):
+        # Both footprints: the comparison's own, and the other one its error budget starts
+        # from (reports/budget.py), so a cluster renders both.
         ld, method = job
-        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir,
-                                  footprint=footprint)]
+        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint=fp)
+                for fp in ("centre", "area")]
 
     def one(job):
         ld, method = job

@@ -176,10 +176,18 @@ def least_room(value: float, floor: float) -> float:
     return max(abs(value) * MIN_MARGIN, FLOOR_MARGIN * abs(floor), ABS_MARGIN)
 
 
+def separable(value: float, other: float, floor: float) -> bool:
+    """Whether a bound can sit between the method's ``value`` and a broken output's ``other``
+    (error forms) with :func:`least_room` on both sides: halfway, the bound ``--propose``
+    writes, must keep that room from each."""
+    return abs(other - value) > 2.0 * least_room(value, floor)
+
+
 def distinguishable(rec: dict, null: dict) -> bool:
-    """Whether some measured metric puts the broken output ``null`` farther from the method's
-    own value than :func:`least_room`: if none does, no bound can tell them apart at this
-    reference's noise, and the gate is blind to it (said so, not failed)."""
+    """Whether some measured metric puts the broken output ``null`` farther from the truth than
+    the method, and :func:`separable` from it: if none does, no upper bound can fail the null
+    and pass the method at this reference's noise and the gate's margins, and the gate is
+    blind to it (said so, not failed)."""
     from . import nulls
 
     for against in AGAINST:
@@ -189,7 +197,8 @@ def distinguishable(rec: dict, null: dict) -> bool:
                 continue
             r = metrics.MetricResult.from_dict(m)
             mine, theirs = metrics.error_form(r.name, r.value), metrics.error_form(r.name, v)
-            if abs(theirs - mine) > least_room(mine, r.noise_floor or 0.0):
+            # Bounds are upper bounds: only a null separably *worse* than the method can fail one.
+            if theirs > mine and separable(mine, theirs, r.noise_floor or 0.0):
                 return True
     return False
 
@@ -233,9 +242,9 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
                 outcomes.append(Outcome(b, True, v, f"{where}: a {name} output fails the gate "
                                         f"({b.label}: {v:.4g})"))
             elif not distinguishable(rec, null):
-                outcomes.append(Outcome(None, True, None, f"{where}: a {name} output is within "
-                                        "the reference's noise and the margins of the method's "
-                                        "own values by every metric", blind=True,
+                outcomes.append(Outcome(None, True, None, f"{where}: a {name} output is not "
+                                        "separably worse than the method by any metric (noise "
+                                        "floors and margins): no bound can fail it", blind=True,
                                         pair=(rec["scene"], rec["method"])))
             else:
                 outcomes.append(Outcome(None, False, None, f"{where}: a {name} output passes "

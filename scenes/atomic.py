@@ -90,8 +90,8 @@ def remove_stale(folder: str | Path) -> list[Path]:
             if _names(fd, path):  # not renamed between listing and locking
                 path.unlink()
                 removed.append(path)
-        except FileNotFoundError:
-            pass
+        except OSError:
+            pass  # best effort: gone meanwhile, or someone else's (sticky folder); never fatal
         finally:
             os.close(fd)
     return removed

@@ -19,11 +19,13 @@ from .common import Failed
               help="Instead of checking, write bounds measured from the report (to review).")
 @click.option("--only-present", is_flag=True,
               help="Judge only the bounds of scenes the report holds (a report of some scenes).")
-def check(thresholds, report_path, junit, propose, only_present):
+@click.option("--allow-ungated", is_flag=True,
+              help="Pass comparisons no bound names (by default each one fails the check).")
+def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     """Exit 0 when every bound holds and the bounds fail every broken output the report
     measured (black, 0.5x, 2x, shifted, effect off) that some metric can tell from the method;
-    1 when a bound fails, a bound has no comparison in the report, or such a broken output
-    passes; 2 on bad input."""
+    1 when a bound fails, a bound has no comparison in the report, a comparison has no bound,
+    or such a broken output passes; 2 on bad input."""
     from reports import junit as junit_view
     from reports import schema
     from reports import thresholds as th
@@ -59,7 +61,7 @@ def check(thresholds, report_path, junit, propose, only_present):
             click.echo(("  blind " if o.passed else "  FAIL  ") + o.message)
     if junit is not None:
         schema.write_text(junit, junit_view.render(rep, outcomes + [o for o in null_outcomes
-                                                                    if not o.passed]))
+                                                                    if not o.passed or o.blind]))
     bad = [o for o in judged if not o.passed]
     weak = [o for o in null_outcomes if not o.passed]
     blind = sum(o.blind for o in null_outcomes)
@@ -72,5 +74,12 @@ def check(thresholds, report_path, junit, propose, only_present):
         click.echo(f"check: {len(missing)} bounds have no comparison in the report "
                    f"({len(scenes)} scenes: {', '.join(scenes[:6])}{', ...' if len(scenes) > 6 else ''}); "
                    "to judge only the scenes the report holds, pass --only-present", err=True)
-    if bad or weak or missing:
+    gated = {(b.scene, b.method) for b in bounds}
+    ungated = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"]
+                     if (c["scene"], c["method"]) not in gated)
+    if ungated:
+        click.echo(f"check: {len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
+                   f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
+                   + ("" if allow_ungated else ", or pass --allow-ungated"), err=True)
+    if bad or weak or missing or (ungated and not allow_ungated):
         raise Failed("")

@@ -157,16 +157,17 @@ def test_scalar_variant_renders_the_same_expectation(corner_xml, tmp_path, refer
     from .helpers import z_of_mean
 
     r = run_ssgi("reference", str(corner_xml), "--component", "indirect1", "--res", "16",
-                 "--spp", "32", "--json", env={"SSGI_CACHE_DIR": str(tmp_path),
-                                               "SSGI_VARIANT": "scalar_rgb"})
+                 "--spp", "32", "--footprint", "area", "--json",
+                 env={"SSGI_CACHE_DIR": str(tmp_path), "SSGI_VARIANT": "scalar_rgb"})
     assert r.returncode == 0, r.stderr
     (s,) = _summary(r.stdout)
     assert s["variant"] == "scalar_rgb" and "one sample at a time" in r.stderr
     means, variances, meta = exr.read(s["path"], META_FIELDS)
     assert meta["variant_family"] == "scalar"
-    jit = reference(load(corner_xml, resolution=(16, 16)), "indirect1", spp=32)
+    jit = reference(load(corner_xml, resolution=(16, 16)), "indirect1", spp=32, footprint="area")
     assert jit.path.name != os.path.basename(s["path"])
-    for name in ("indirect1", "indirect1.near"):
+    assert meta["footprint"] == jit.meta["footprint"] == "area"
+    for name in ("indirect1", "indirect1.near", "indirect1.diffuse", "indirect1.screen"):
         m = np.ones((16, 16), bool)
         z = z_of_mean(means[name][m], jit.layer(name)[m], (variances[name] + jit.variance(name))[m])
         assert abs(z) <= 4.0, (name, z)

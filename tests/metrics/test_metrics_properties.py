@@ -141,4 +141,4 @@ def test_bound_problem_names_bounds_a_black_output_passes():
     assert metrics.bound_problem("mean_bias", "max", 1.0) and not metrics.bound_problem("mean_bias", "max", 0.99)
     assert metrics.bound_problem("flip_hdr", "max", 1.0)
     assert metrics.bound_problem("rmse", "max", -1e-9) and not metrics.bound_problem("rmse", "max", 1e9)
-    assert metrics.bound_problem("ssim", "min", -1.0) and not metrics.bound_problem("ssim", "min", 1.0)
+    assert metrics.bound_problem("ssim", "min", 0.0) and not metrics.bound_problem("ssim", "min", 1.0)

@@ -212,3 +212,40 @@ def test_starts_on_depth_discontinuities(ctx, scene):
     yy, xx = np.mgrid[0:h, 0:w]
     adjacent = (fh[..., 2] > 0.5) & (np.hypot(fh[..., 0] - xx, (h - 1 - fh[..., 1]) - yy) <= 1.5)
     assert (adjacent & starts).sum() <= 0.01 * starts.sum()
+
+
+def test_a_mirror_pixel_shows_the_direct_light_of_the_pixel_its_ray_hit(ctx):
+    """Shading, after the trace: on mirror-floor's bare conductor (Mitsuba's perfect mirror,
+    F = 1) with one ray and no fades, a floor pixel's reflection is exactly the direct light of
+    the pixel its ray hit. The oracle tests check which pixel the ray hits; this checks that
+    the hit pixel is the one shaded (a lookup one pixel off moves mirror-floor's error by
+    under 3 %, below what the image gate can see)."""
+    w, h = 128, 96
+    renderer, frame = scene_frame("mirror-floor", w, h)
+    # Every pixel's stand-in direct light is its own coordinates: a lookup one pixel off
+    # shows its neighbour's, however uniform the scene's colours are there.
+    gy, gx = np.mgrid[0:h, 0:w].astype(np.float32)  # GL rows: bottom first
+    held_gl = np.stack([(gx + 0.5) / w, (gy + 0.5) / h, np.full_like(gx, 0.25),
+                        np.ones_like(gx)], axis=-1)
+    frame.textures["direct_diffuse"].write(held_gl.tobytes())
+    p = SSRPass(ctx, w, h, tracer="hiz", settings={"rays": 1}, debug=True)
+    outs = p.run(frame, renderer.camera, renderer.material_buffer, PassTimer(ctx))
+    out = {k: read(t, w, h) for k, t in outs.items()}
+    out["first_hit"] = read(p.first_hit, w, h)
+    out["frame"] = {k: frame.read(k) for k in ("albedo", "normal", "direct_diffuse")}
+    p.release()
+    mat = out["frame"]["albedo"][..., 3].round().astype(int)
+    floor = (mat == 0) & (out["frame"]["normal"][..., 3] > 0.5)
+    fh = out["first_hit"]
+    hit = floor & (fh[..., 2] > 0.5)
+    assert hit.sum() > 0.2 * floor.sum()  # a real share of the floor reflects something
+    ys, xs = np.nonzero(hit)
+    # first_hit holds GL cell coordinates (row 0 at the bottom); read() returns top row first.
+    hy, hx = h - 1 - fh[ys, xs, 1].astype(int), fh[ys, xs, 0].astype(int)
+    shown = out["specular_indirect"][ys, xs, :3]
+    held = out["frame"]["direct_diffuse"][hy, hx, :3]
+    # A hit on a surface facing away along the ray is rejected (backface_reject) and shows
+    # black: those are the only pixels allowed to differ, and they must be few.
+    rejected = ~shown.any(axis=-1)
+    assert rejected.mean() < 0.05, rejected.mean()
+    np.testing.assert_allclose(shown[~rejected], held[~rejected], rtol=1e-6, atol=1e-7)

@@ -19,6 +19,8 @@ class Mutation:
     method: str  # the comparison whose bounds must catch it
     why: str
     glsl: tuple[str, str, str] | None = None  # (file under renderer/, old text, new text)
+    # A fault the image gate cannot see at its margins, and the test that catches it instead.
+    caught_by: str | None = None
 
 
 MUTATIONS = {
@@ -44,10 +46,14 @@ MUTATIONS = {
         "no colour bleeds",
         ("ssdo/ssdo.frag", "vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;",
          "vec3 lq = texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
+    # Measured: mirror-floor's relMSE against the screen-bound layer moves 0.0372 -> 0.0383
+    # (+2.8 %), far inside the gate's 25 % margin; the shading test sees every pixel.
     "ssr-hit-pixel-off-by-one": Mutation(
         "mirror-floor", "ssr-hiz", "SSR shades the pixel below the one its ray hit",
         ("ssr/ssr.comp", "sum += weight * texelFetch(u_direct_diffuse, h.cell, 0).rgb",
-         "sum += weight * texelFetch(u_direct_diffuse, h.cell + ivec2(0, 1), 0).rgb")),
+         "sum += weight * texelFetch(u_direct_diffuse, h.cell + ivec2(0, 1), 0).rgb"),
+        caught_by="tests/renderer/test_ssr_pass.py::"
+                  "test_a_mirror_pixel_shows_the_direct_light_of_the_pixel_its_ray_hit"),
     "albedo-channels-swapped": Mutation(
         "cornell", "direct", "the G-buffer writes the diffuse albedo as BGR",
         ("gbuffer/gbuffer.frag", "max(diffuse, vec3(0.0))", "max(diffuse.bgr, vec3(0.0))")),

@@ -48,3 +48,49 @@ def test_waterfall_has_a_bar_per_term_and_the_total():
              {"name": "algorithm", "mean": 0.05}]
     svg = waterfall_svg(terms, total=-0.14)
     assert svg.count("<rect") == 4 and "total" in svg and "+0.05" in svg and "-0.2" in svg
+
+
+class _Layers:
+    """A reference's layers as plain arrays (what groundtruth.Reference.layer returns)."""
+
+    def __init__(self, rng, names):
+        self.images = {n: _img(rng, 0.2) for n in names}
+
+    def layer(self, name):
+        return self.images[name]
+
+    def variance(self, name):
+        return self.images[name] * np.float32(1e-3)
+
+
+def test_of_comparison_takes_each_term_from_its_own_layer():
+    """Which stored layer feeds which term (a swapped or mis-named layer shows here; the
+    telescoping sum alone would not)."""
+    from reports.methods import spec
+
+    rng = np.random.default_rng(5)
+    p = "indirect1.diffuse"
+    names = [p] + [f"{p}.{x}" for x in ("near", "offscreen.near", "hidden.near", "visible.near",
+                                         "screen.near")]
+    centre, area = _Layers(rng, names), _Layers(rng, names)
+    # Make the partition consistent: near = visible + offscreen + hidden (near parts).
+    c = centre.images
+    c[f"{p}.near"] = c[f"{p}.visible.near"] + c[f"{p}.offscreen.near"] + c[f"{p}.hidden.near"]
+    out = _img(rng, 0.2)
+    b, (screen, _) = budget.of_comparison(spec("ssdo"), centre, area, out)
+    f = lambda n: c[n].astype(np.float64)  # noqa: E731
+    means = {t["name"]: t["mean"] for t in b["terms"]}
+    assert means["offscreen"] == pytest.approx(-f(f"{p}.offscreen.near").mean(), rel=1e-9)
+    assert means["hidden"] == pytest.approx(-f(f"{p}.hidden.near").mean(), rel=1e-9)
+    assert means["beyond_radius"] == pytest.approx((f(f"{p}.near") - f(p)).mean(), rel=1e-9)
+    assert means["sender"] == pytest.approx((f(f"{p}.screen.near") - f(f"{p}.visible.near")).mean(),
+                                            rel=1e-6)
+    assert means["footprint"] == pytest.approx(
+        (f(p) - area.images[p].astype(np.float64)).mean(), rel=1e-9)
+    assert np.array_equal(screen, c[f"{p}.screen.near"])
+    assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE
+    assert b["terms"][0]["noise_floor"] > 0 and b["screen_layer"] == f"{p}.screen.near"
+    # A partition that does not add up is flagged
+    c[f"{p}.near"] = c[f"{p}.near"] * np.float32(1.1)
+    b, _ = budget.of_comparison(spec("ssdo"), centre, area, out)
+    assert b["visible_residual"] > budget.VISIBLE_TOLERANCE

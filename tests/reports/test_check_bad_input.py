@@ -51,9 +51,9 @@ def write(tmp_path, text):
      "relmse max 1 >= 1 passes an all-black output"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = -0.1"), "no output can pass it"),
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"ssim"').replace("max = 0.1", "min = -1"),
-     "ssim min -1 outside (-1, 1]"),
+     "ssim min -1 outside (0, 1]"),
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"ssim"').replace("max = 0.1", "min = 1.5"),
-     "ssim min 1.5 outside (-1, 1]"),
+     "ssim min 1.5 outside (0, 1]"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = true"), "finite number"),
 ])
 def test_bad_thresholds(tmp_path, empty_report, text, fragment):

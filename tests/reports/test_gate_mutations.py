@@ -13,9 +13,16 @@ import pytest
 from reports import schema, thresholds
 from tests.helpers import REPO, run_ssgi
 
+from .gate_report import gate_report
 from .mutations import MUTATIONS
 
 SHIPPED = thresholds.load(thresholds.DEFAULT_FILE)
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory):
+    """The unmodified renderer's report of the library (the one CI's gate judged)."""
+    return gate_report(tmp_path_factory.mktemp("clean"))[1]
 
 
 def mutant_report(name: str, out) -> subprocess.CompletedProcess:
@@ -25,8 +32,12 @@ def mutant_report(name: str, out) -> subprocess.CompletedProcess:
                           text=True, timeout=600)
 
 
-@pytest.mark.parametrize("name", sorted(MUTATIONS))
-def test_mutation_fails_the_shipped_gate(name, tmp_path):
+GATED = sorted(n for n, m in MUTATIONS.items() if m.caught_by is None)
+ELSEWHERE = sorted(n for n, m in MUTATIONS.items() if m.caught_by is not None)
+
+
+@pytest.mark.parametrize("name", GATED)
+def test_mutation_fails_the_shipped_gate(name, tmp_path, clean):
     m = MUTATIONS[name]
     made = mutant_report(name, tmp_path)
     # 0, or 1 when the fault made a comparison's output unusable (non-finite, a GL error).
@@ -37,8 +48,27 @@ def test_mutation_fails_the_shipped_gate(name, tmp_path):
     own = [b for b in SHIPPED if (b.scene, b.method) == (m.scene, m.method)]
     failed = [o for o in thresholds.judge(own, rep) if not o.passed]
     assert failed, f"{name} failed the gate, but not on {m.scene} {m.method}"
+    # The bounds that catch the fault hold for the unmodified renderer: caught by the fault.
+    again = thresholds.judge([o.bound for o in failed], clean)
+    assert all(o.passed for o in again), [o.message for o in again if not o.passed]
     # The margin by which the fault is caught: its worst value over the bound.
     worst = max(failed, key=lambda o: 0 if o.value is None else
                 abs(o.value) / max(abs(o.bound.max if o.bound.max is not None else o.bound.min), 1e-30))
     print(f"{name}: {len(failed)} of {len(own)} {m.scene} {m.method} bounds fail; "
           f"worst {worst.message}")
+
+
+@pytest.mark.parametrize("name", ELSEWHERE)
+def test_mutation_the_gate_cannot_see_fails_its_own_test(name, tmp_path):
+    """Every fault is caught by something: one too small for the image gate's margins fails the
+    test named for it, run with the fault installed (and that test passes without it, in the
+    suite itself)."""
+    m = MUTATIONS[name]
+    code = ("import sys\nfrom tests.reports.mutations import apply\n"
+            f"applied = apply({name!r})\nimport pytest\n"
+            f"code = pytest.main(['-q', '-p', 'no:cacheprovider', {m.caught_by!r}])\n"
+            "sys.exit(3 if not applied['count'] else code)\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 1, f"{name}: {m.caught_by} did not fail (exit {r.returncode}):\n" \
+                              + r.stdout[-1500:]

@@ -62,3 +62,15 @@ def test_require_refuses_a_bound_nothing_can_fail(ssgi_compare):
                        ("ssim", {"min": -1.0})):
         with pytest.raises(ValueError, match="cannot judge anything"):
             ssgi_compare.require(rec, metric, **kw)
+
+
+def test_require_refuses_to_judge_below_the_noise_floor(ssgi_compare):
+    """As ssgi check: a bound the reference's noise reaches cannot be met honestly."""
+    import metrics
+
+    rec = {"scene": "cornell", "method": "ssdo", "metrics": [metrics.MetricResult(
+        name="rmse", value=0.01, params={}, noise_floor=0.02, mask_pixels=1,
+        lower_is_better=True, signed=False).to_dict()]}
+    with pytest.raises(pytest.fail.Exception, match="too noisy"):
+        ssgi_compare.require(rec, "rmse", max=0.03)
+    assert ssgi_compare.require(rec, "rmse", max=0.05) == 0.01

@@ -34,12 +34,17 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 
 
 #: Broken outputs that no metric the report measures can tell from the method's own output, at
-#: the library's reference noise and the gate's margins (thresholds.distinguishable):
-#: hard-depth-range SSDO gathers 0.9 % of the one-bounce light (mean bias -0.991), and black,
-#: half, double and shifted all lie within 1.2 % of its own values, less than 3 noise floors or
-#: 5 %; so that comparison has no bound.
-BLIND = {("hard-depth-range", "ssdo", null) for null in ("black", "half", "double", "shifted")}
-UNGATED = {("hard-depth-range", "ssdo")}
+#: the library's reference noise and the gate's margins (thresholds.separable: a bound halfway
+#: keeps 5 % or 3 noise floors from each side), as measured by `make report`:
+#: - hard-depth-range SSAO: 49 pixels of one row see the floor 0.01 under the floating panel,
+#:   fully occluded in the pixel-centre reference (AO ~0.1) and open to SSAO (~1.0); they hold
+#:   most of the error, so a 4-pixel shift moves RMSE by 18 % and relMSE by 2 %, within 2 x
+#:   (3 floors) and 2 x 5 %.
+#: - hard-depth-range SSDO: it gathers 0.9 % of the one-bounce light; a half output is within
+#:   the margins of its own values by every metric (its RMSE against the screen-bound layer,
+#:   0.0019, moves by 16 % against 2 x 3 floors).
+BLIND = {("hard-depth-range", "ssao", "shifted"), ("hard-depth-range", "ssdo", "half")}
+UNGATED: set = set()
 
 
 def test_every_comparison_of_the_library_is_gated_and_every_bound_judged(report):
@@ -66,22 +71,25 @@ def test_the_gate_is_blind_only_where_no_metric_can_see(report):
 def _bound_passes(b, rep) -> list[str]:
     """The broken outputs of ``b``'s comparison that ``b`` lets through, among those its metric
     can see (mean_bias is blind to a shift by construction) and that it puts farther from the
-    truth than the method (a broken output closer to the truth than the method, by this metric,
-    passes every bound the method passes: the comparison's other metrics must catch it, and
+    truth than the method by more than the gate's margins (one closer to the truth than the
+    method passes every bound the method passes, one within the margins no robust bound can
+    separate: the comparison's other metrics must catch those, and
     test_every_comparison_fails_each_broken_output checks that they do)."""
     import metrics
 
     rec = next(c for c in rep["comparisons"] if (c["scene"], c["method"]) == (b.scene, b.method))
     want = nulls.required(b.metric)
     assert want is not None, f"{b.label}: gated metric not measured on broken outputs"
-    mets = rec["metrics"] if b.against == "reference" else rec["visible"]["metrics"]
-    mine = metrics.error_form(b.metric, next(m["value"] for m in mets if m["name"] == b.metric))
+    m = next(m for m in thresholds._metrics_of(rec, b.against) if m["name"] == b.metric)
+    mine = metrics.error_form(b.metric, m["value"])
+    floor = m["noise_floor"] or 0.0
     passed = []
     for name, null in rec["nulls"].items():
         if name not in want or null.get("equals_output"):
             continue
         v = null[b.against][b.metric]
-        if metrics.error_form(b.metric, v) > mine and not thresholds.null_fails(b, v):
+        e = metrics.error_form(b.metric, v)
+        if e > mine and thresholds.separable(mine, e, floor) and not thresholds.null_fails(b, v):
             passed.append(f"{b.label} passes the {name} output ({v:.4g})")
     return passed
 
@@ -170,3 +178,7 @@ def test_every_budget_sums_to_the_total_signed_error(report):
         else:
             assert names == ["footprint", "offscreen", "hidden", "sender", "algorithm"]
         assert c["reference"]["footprint"] == "centre"
+        if "visible_residual" in b:  # the chain lands on the stored visible layer
+            assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE, (c["scene"], c["method"])
+        else:
+            assert c["method"] in ("direct", "ssao")
