@@ -187,7 +187,7 @@ def test_every_layer_of_every_component_is_judged_somewhere(verdicts):
 
 @pytest.mark.slow
 def test_furnace_has_no_indirect_light_at_all(verdicts):
-    """Every bounce off the convex sphere escapes, so all 36 layers take the zero path."""
+    """Every bounce off the convex sphere escapes, so all its indirect1 layers take the zero path."""
     furnace = [v for v in verdicts if v.case == "furnace" and v.component == "indirect1"]
     assert len(furnace) == len(layers.indirect1_names())
     assert all(v.kind == "zero" for v in furnace), [v.line() for v in furnace]

@@ -216,7 +216,8 @@ def test_two_concurrent_reports_share_the_cache(two_reports):
     keys = {c["reference"]["key"] for c in reports[0]["comparisons"]}
     # One valid entry per key (each rendered once, by whichever process took its lock first).
     entries = valid_cache_entries(root / "cache")
-    assert set(entries) == keys and len(keys) == 2
+    # Each comparison's own (pixel-centre) entry, and the box-filtered one its budget starts from.
+    assert keys < set(entries) and len(keys) == 2 and len(entries) == 2 * len(keys)
     assert partial_files(root) == []
     a, b = (json.dumps(schema.stable_view(r), sort_keys=True) for r in reports)
     assert a == b
@@ -239,7 +240,11 @@ def _kill_report(args, env, out, cache, stage, glob, marker, replaced):
     assert final.is_relative_to(refs if glob == "*.exr" else out)
     _kill(proc)
     _check_after_kill(before, [out, refs], final, tmp, replaced)
-    assert valid_cache_entries(cache) == entries
+    # Every earlier entry is as it was and the killed one is absent; an entry completed before
+    # the pause (one too small to be on disk mid-write, e.g. a noise-free pixel-centre direct
+    # image) is whole, as valid_cache_entries checks.
+    after = valid_cache_entries(cache)
+    assert {k: after.get(k) for k in entries} == entries and final.stem not in after
     assert schema.load(out / "report.json")["comparisons"][0]["resolution"] == [32, 32]
     return final, tmp
 

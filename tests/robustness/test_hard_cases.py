@@ -39,10 +39,14 @@ DIRECT_SHARE = 0.15
 #: every direct pass is below 0.1, SSAO below 0.55. 0.8 fails an output whose error is
 #: within 20 % of doing nothing.
 BEAT_OFF = 0.8
-#: hard-depth-range SSDO gathers 0.9 % of the one-bounce light; against its visible near layer
-#: it is no better than black (ratio 0.97 at 16 spp). Recorded as it is: if it improves,
-#: this line must go.
-NO_BETTER_THAN_OFF = {("hard-depth-range", "ssdo")}
+#: Cases a screen-space method is known to fail, with the ratio it is known to stay above
+#: (16 spp, pixel-centre references). Recorded as they are: if one improves, its line must go.
+#: - hard-depth-range SSDO gathers 0.9 % of the one-bounce light; against its visible near
+#:   layer it is no better than black (0.96-0.97).
+#: - hard-depth-range SSAO: one row of pixels sees the floor 0.01 under a floating panel, fully
+#:   occluded at the pixel centre (AO ~0.1) and open to SSAO, which cannot see the panel's
+#:   underside; those pixels hold most of its error (0.88).
+NO_BETTER_THAN_OFF = {("hard-depth-range", "ssdo"): 0.9, ("hard-depth-range", "ssao"): 0.8}
 #: HDR-FLIP costs ~1.5 s per call at 64x64 (value plus four noise-floor draws); it runs on the
 #: case where its fixed exposure range is itself the hard part (the 1e4 light).
 FAST_METRICS = ("rmse", "relmse", "ssim", "mean_bias")
@@ -106,12 +110,13 @@ def beats_off(rec: dict) -> float:
 @pytest.mark.parametrize("scene,method,res", CASES, ids=[f"{s}-{m}" for s, m, _ in CASES])
 def test_hard_case_is_finite_and_sane(cache_dir, scene, method, res):
     names = FAST_METRICS + (("flip_hdr",) if scene in WITH_FLIP else ())
+    # budget_footprint=False: the box-filtered reference only feeds the budget, not these bounds
     cmp = compare(scene, method, resolution=res, spp=SPP, cache_dir=cache_dir, repeats=1,
-                  warmup=0, metric_names=names)
+                  warmup=0, metric_names=names, budget_footprint=False)
     figures = check_sane(cmp, direct_share=DIRECT_SHARE)
     figures["beats_off"] = ratio = beats_off(cmp.record)
     if (scene, method) in NO_BETTER_THAN_OFF:
-        assert ratio > 0.9, (scene, method, ratio)
+        assert ratio > NO_BETTER_THAN_OFF[(scene, method)], (scene, method, ratio)
     else:
         assert ratio <= BEAT_OFF, (scene, method, figures)
     if cmp.record.get("visible"):  # the algorithm's own error, against what it could see
@@ -125,7 +130,8 @@ def test_roughness_limits(cache_dir, alpha, method):
     """hard-roughness's right panel at alpha exactly 0, 0.5 and exactly 1 (the left panel is
     always 0): finite, sane, and the SSR output changes with alpha (it is really used)."""
     cmp = compare("hard-roughness", method, scene_params={"alpha": alpha}, spp=SPP,
-                  cache_dir=cache_dir, repeats=1, warmup=0, metric_names=FAST_METRICS)
+                  cache_dir=cache_dir, repeats=1, warmup=0, metric_names=FAST_METRICS,
+                  budget_footprint=False)
     check_sane(cmp, direct_share=DIRECT_SHARE)
     assert beats_off(cmp.record) <= BEAT_OFF
     _ROUGH_OUTPUTS[(method, alpha)] = cmp.output
@@ -171,7 +177,7 @@ def test_odd_resolution(cache_dir, scene, method, size):
     wider than the image. A 1-pixel-wide film has no SSIM window: that metric is recorded as
     undefined, the comparison still happens."""
     cmp = compare(scene, method, resolution=size, spp=8, cache_dir=cache_dir, repeats=1,
-                  warmup=0, metric_names=FAST_METRICS)
+                  warmup=0, metric_names=FAST_METRICS, budget_footprint=False)
     assert cmp.output.shape[:2] == (size[1], size[0])
     if size[0] == 1:
         # One pixel wide with a horizontal field of view of 37-50 degrees: the vertical field

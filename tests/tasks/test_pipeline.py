@@ -176,7 +176,7 @@ def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypa
     a = report.build(["cornell"], tmp_path / "a", cache_dir=tmp_path / "ca", **kw)
     ex = InlineExecutor()
     b = report.build(["cornell"], tmp_path / "b", cache_dir=tmp_path / "cb", executor=ex, **kw)
-    assert len(ex.submitted) == 3  # direct, ao, indirect1
+    assert len(ex.submitted) == 6  # direct, ao, indirect1; each at pixel centres and area
     assert schema.dumps(schema.stable_view(a)) == schema.dumps(schema.stable_view(b))
     grid = {"samples": ["4", "8"]}
     kw = {"resolution": RES, "spp": SPP, "repeats": 1, "with_mitsuba": False}

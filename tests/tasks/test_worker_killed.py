@@ -57,12 +57,12 @@ def test_killed_worker_task_is_retried_and_the_cache_stays_valid(dask_cluster, t
     assert rerun and rerun[-1]["done"] == PASSES, "the task was not rendered again elsewhere"
     # the cache: exactly the one entry, complete, its header matching the request
     p = prepare("cornell", "indirect1", resolution=(RES, RES), spp=SPP, passes=PASSES,
-                cache_dir=cache)
+                cache_dir=cache, footprint="centre")  # what `ssgi reference` renders by default
     entries = sorted(p.cache.dir.glob("*.exr"))
     assert [e.stem for e in entries] == [p.key] == [victim["key"]]
     assert not list(p.cache.dir.glob(".tmp-*"))
     means, variances, meta = exr.read(entries[0], META_FIELDS)
-    assert meta["key"] == p.key and meta["passes"] == PASSES and len(means) == 36
+    assert meta["key"] == p.key and meta["passes"] == PASSES and len(means) == 45
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert lookup(p) is not None
