@@ -147,9 +147,13 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
             r.to_dict() for r in metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)]}
     centre, area = ref, None
     if budget_footprint or footprint == "area":
-        other = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
-                                          method_params=method_params,
-                                          footprint="area" if footprint == "centre" else "centre")
+        # The centre reference at full spp (the comparison's, or the budget's chain on an area
+        # comparison); the box-filtered one beside a centre comparison at a share of it.
+        other_fp = "area" if footprint == "centre" else "centre"
+        other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
+        other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
+                                          cache_dir=cache_dir, method_params=method_params,
+                                          footprint=other_fp)
         centre, area = (ref, other) if footprint == "centre" else (other, ref)
     record["budget"], held = budget.of_comparison(ms, centre, area if budget_footprint else None,
                                                   output)

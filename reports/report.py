@@ -96,9 +96,16 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     def needs(job):
         # Both footprints: the comparison's own, and the other one its error budget starts
         # from (reports/budget.py), so a cluster renders both.
+        from .budget import footprint_spp
+        from .methods import spec
+
         ld, method = job
-        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint=fp)
-                for fp in ("centre", "area")]
+        if footprint == "area":  # an area comparison; its budget's chain needs the centre too
+            return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint=fp)
+                    for fp in ("area", "centre")]
+        return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint="centre"),
+                reference_request(ld, method, spp=footprint_spp(spec(method).component, spp),
+                                  cache_dir=cache_dir, footprint="area")]
 
     def one(job):
         ld, method = job
