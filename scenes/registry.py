@@ -78,8 +78,11 @@ SCENES: tuple[SceneInfo, ...] = (
     SceneInfo("furnace", "White furnace: convex diffuse sphere under a uniform environment",
               ("analytic", "environment"), ("direct", "ssao", "ssdo"), resolution=(128, 128),
               method_params={"radius": 0.5}),
-    SceneInfo("ao-corner", "Two perpendicular planes: ambient occlusion with a closed form",
-              ("analytic", "ao"), ("direct", "ssao"), method_params={"radius": 0.5}),
+    # Two planes are an exact depth shell (no ray passes behind a surface): SSDO's algorithm
+    # term must converge to the noise floor here (tests/reports/test_convergence.py).
+    SceneInfo("ao-corner", "Two perpendicular planes: ambient occlusion with a closed form, "
+              "and a one-bounce corner SSDO converges on",
+              ("analytic", "ao"), ("direct", "ssao", "ssdo"), method_params={"radius": 0.5}),
     # Hard cases (tests/robustness): small films so the report stays fast.
     SceneInfo("hard-near-mirror", "A mirror sphere next to the eye: reflection rays cross the "
               "near plane", ("hard-case", "near-plane", "mirror"), _SSR, resolution=(64, 64)),
