@@ -157,6 +157,10 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         centre, area = (ref, other) if footprint == "centre" else (other, ref)
     record["budget"], held = budget.of_comparison(ms, centre, area if budget_footprint else None,
                                                   output)
+    for name, r in (("centre", centre), ("area", area if budget_footprint else None)):
+        if r is not None:  # which references the chain ran through (the area one at fewer spp)
+            record["budget"][f"{name}_reference"] = {"key": r.meta.get("key"),
+                                                     "spp": int(r.meta.get("spp", 0))}
     if null_outputs:
         record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
                                         visible_names=VISIBLE_METRICS,
