@@ -183,17 +183,18 @@ def separable(value: float, other: float, floor: float) -> bool:
     return abs(other - value) > 2.0 * least_room(value, floor)
 
 
-def distinguishable(rec: dict, null: dict) -> bool:
-    """Whether some measured metric puts the broken output ``null`` farther from the truth than
-    the method, and :func:`separable` from it: if none does, no upper bound can fail the null
-    and pass the method at this reference's noise and the gate's margins, and the gate is
-    blind to it (said so, not failed)."""
+def distinguishable(rec: dict, name: str, null: dict) -> bool:
+    """Whether some measured metric that sees broken output ``name`` (:func:`nulls.required`:
+    mean_bias is blind to a shift) puts it farther from the truth than the method, and
+    :func:`separable` from it: if none does, no upper bound can fail the null and pass the
+    method at this reference's noise and the gate's margins, and the gate is blind to it (said
+    so, not failed)."""
     from . import nulls
 
     for against in AGAINST:
         for m in _metrics_of(rec, against):
             v = (null.get(against) or {}).get(m["name"])
-            if v is None or m["name"] not in nulls.NULL_METRICS:
+            if v is None or name not in (nulls.required(m["name"]) or ()):
                 continue
             r = metrics.MetricResult.from_dict(m)
             mine, theirs = metrics.error_form(r.name, r.value), metrics.error_form(r.name, v)
@@ -215,9 +216,9 @@ def null_fails(b: Bound, value: float) -> bool:
 def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
     """One outcome per comparison x broken output: passed when the comparison's bounds fail
     that output (at least one bound measured on it rejects it), or when no metric the report
-    measured can tell that output from the method's (``blind``: within the reference's noise
-    and the margins; counted and named, never hidden). A comparison without bounds is not
-    gated, and its broken outputs are not judged."""
+    measured puts it separably worse than the method (``blind``, :func:`distinguishable`:
+    counted and named, never hidden). A comparison without bounds is not judged here; ``ssgi
+    check`` fails it as ungated."""
     by_pair: dict[tuple, list[Bound]] = {}
     for b in bounds:
         by_pair.setdefault((b.scene, b.method), []).append(b)
@@ -241,7 +242,7 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
                 b, v = caught[0]
                 outcomes.append(Outcome(b, True, v, f"{where}: a {name} output fails the gate "
                                         f"({b.label}: {v:.4g})"))
-            elif not distinguishable(rec, null):
+            elif not distinguishable(rec, name, null):
                 outcomes.append(Outcome(None, True, None, f"{where}: a {name} output is not "
                                         "separably worse than the method by any metric (noise "
                                         "floors and margins): no bound can fail it", blind=True,

@@ -51,3 +51,32 @@ def test_required_nulls_by_metric():
     assert nulls.required("rmse") == {"black", "half", "double", "shifted", "off"}
     assert nulls.required("mean_bias") == {"black", "half", "double", "off"}
     assert nulls.required("flip_hdr") is None
+
+
+def _rec(rmse, floor, nulls_rmse):
+    m = metrics.MetricResult(name="rmse", value=rmse, params={}, noise_floor=floor,
+                             mask_pixels=1, lower_is_better=True, signed=False).to_dict()
+    return {"scene": "cornell", "method": "ssao", "metrics": [m], "visible": None,
+            "nulls": {k: {"reference": {"rmse": v}} for k, v in nulls_rmse.items()}}
+
+
+def test_the_gate_fails_a_separable_broken_output_it_lets_through_and_names_blind_ones():
+    from reports import thresholds
+
+    loose = [thresholds.Bound("cornell", "ssao", "rmse", "test", max=1.0)]
+    tight = [thresholds.Bound("cornell", "ssao", "rmse", "test", max=0.15)]
+    rec = _rec(0.1, 0.001, {"black": 0.5, "shifted": 0.104, "half": 0.08})
+    report = {"comparisons": [rec]}
+    by = {o.message.split(" a ")[1].split(" output")[0]: o
+          for o in thresholds.judge_nulls(loose, report)}
+    assert not by["black"].passed and not by["black"].blind  # separably worse, let through
+    assert by["shifted"].passed and by["shifted"].blind  # +4 %: inside 2 x 5 %
+    assert by["half"].passed and by["half"].blind  # closer to the truth: no upper bound can
+    by = {o.message.split(" a ")[1].split(" output")[0]: o
+          for o in thresholds.judge_nulls(tight, report)}
+    assert by["black"].passed and not by["black"].blind
+    # mean_bias cannot see a shift: a shifted output is never required of it
+    mb = metrics.MetricResult(name="mean_bias", value=0.01, params={}, noise_floor=0.0,
+                              mask_pixels=1, lower_is_better=True, signed=True).to_dict()
+    rec2 = {**rec, "metrics": [mb], "nulls": {"shifted": {"reference": {"mean_bias": 0.5}}}}
+    assert not thresholds.distinguishable(rec2, "shifted", rec2["nulls"]["shifted"])

@@ -63,7 +63,7 @@ def test_the_gate_is_blind_only_where_no_metric_can_see(report):
     for c in rep["comparisons"]:
         if (c["scene"], c["method"]) in UNGATED:
             blind |= {(c["scene"], c["method"], n) for n, null in c["nulls"].items()
-                      if not null.get("equals_output") and not thresholds.distinguishable(c, null)}
+                      if not null.get("equals_output") and not thresholds.distinguishable(c, n, null)}
             assert all((c["scene"], c["method"], n) in blind for n in c["nulls"])
     assert blind == BLIND
 
