@@ -24,6 +24,7 @@ import pytest
 
 from reports import schema
 from scenes import atomic
+from scenes.registry import SCENES
 from tests.helpers import REPO, SSGI
 
 from .conftest import complete, partial_files, valid_cache_entries
@@ -39,6 +40,9 @@ REFERENCE = ["reference", "ao-corner", "--component", "ao", "--res", RES, "--spp
 EARLIER_REFERENCE = ["reference", "ao-corner", "--component", "ao", "--res", "16", "--spp", "8"]
 RENDER = ["render", "ao-corner", "--method", "ssao", "--res", RES]
 REPORT = ["report", "ao-corner", "--spp", "16"]  # as the two_reports fixture, plus --res
+#: The comparisons of an ao-corner report (direct, ssao, ssdo) and the references they share:
+#: one per component, each at the pixel centre and box-filtered.
+AO_CORNER_METHODS = next(s for s in SCENES if s.name == "ao-corner").methods
 
 
 _STARTED: list[subprocess.Popen] = []
@@ -217,7 +221,8 @@ def test_two_concurrent_reports_share_the_cache(two_reports):
     # One valid entry per key (each rendered once, by whichever process took its lock first).
     entries = valid_cache_entries(root / "cache")
     # Each comparison's own (pixel-centre) entry, and the box-filtered one its budget starts from.
-    assert keys < set(entries) and len(keys) == 2 and len(entries) == 2 * len(keys)
+    assert keys < set(entries) and len(keys) == len(AO_CORNER_METHODS)
+    assert len(entries) == 2 * len(keys)
     assert partial_files(root) == []
     a, b = (json.dumps(schema.stable_view(r), sort_keys=True) for r in reports)
     assert a == b
@@ -253,7 +258,8 @@ def _check_report_rerun(args, env, out, cache, final, tmp, res):
     _run(args, env)
     _check_after_rerun([out, cache / "references"], final, tmp)
     report = schema.load(out / "report.json")
-    assert [c["resolution"] for c in report["comparisons"]] == [[int(res)] * 2] * 2
+    assert [c["resolution"] for c in report["comparisons"]] == \
+        [[int(res)] * 2] * len(AO_CORNER_METHODS)
     assert not any(c.get("error") for c in report["comparisons"])
     assert {c["reference"]["key"] for c in report["comparisons"]} <= set(valid_cache_entries(cache))
 
