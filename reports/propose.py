@@ -1,13 +1,14 @@
 """``ssgi check --propose``: bounds measured from a report, each of which fails every broken
-output (:mod:`reports.nulls`) that its metric puts farther from the truth than the method.
+output (:mod:`reports.nulls`) that its metric puts separably farther from the truth than the
+method (:func:`reports.thresholds.separable`).
 
 The renderer is deterministic and the references are seeded, so the measured values reproduce
 exactly on one machine; the margins cover what may legitimately move them: another GL driver's
 rounding and sampling (``REL_MARGIN``), a reference re-rendered with another seed or spp
 (``FLOOR_MARGIN`` noise floors). A margin that would let a null output (:mod:`reports.nulls`)
 pass is cut to halfway between the measured value and the nearest null; where even that leaves
-less than ``MIN_MARGIN`` of room, the metric cannot tell that null from the method and the bound
-is not written (the file lists it, with the numbers, in a comment).
+less than ``MIN_MARGIN`` (or ``FLOOR_MARGIN`` floors) of room the bound is not written (the file
+lists it, with the numbers, in a comment).
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import metrics
 from . import nulls
 from .schema import ReportError
 from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, THRESHOLDS_VERSION,
-                         _metrics_of, least_room, separable)
+                         metrics_of, least_room, separable)
 
 # HDR-FLIP is not gated: its nulls are not measured (see reports.nulls), so a FLIP bound could
 # never be shown to fail a broken output. SSIM and PSNR restate what RMSE gates.
@@ -27,8 +28,8 @@ REL_MARGIN = 0.25
 
 
 def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
-    """A thresholds file (TOML text): one bound per comparison and gated metric that can fail
-    every broken output of that comparison."""
+    """A thresholds file (TOML text): one bound per comparison and gated metric, unless no
+    bound with room on both sides fits below the comparison's nearest broken output."""
     import tomli_w
 
     bounds, dropped = [], []
@@ -107,7 +108,7 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
     kept, dropped = [], []
     vs = {"reference": "", "visible": " against the visible part",
           "screen": " against the screen-bound layer"}[against]
-    for m in _metrics_of(c, against):
+    for m in metrics_of(c, against):
         if m["name"] not in metrics_to_gate:
             continue
         r = metrics.MetricResult.from_dict(m)

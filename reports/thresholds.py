@@ -120,7 +120,7 @@ class Outcome:
             self.pair = (self.bound.scene, self.bound.method)
 
 
-def _metrics_of(record: dict, against: str) -> list[dict]:
+def metrics_of(record: dict, against: str) -> list[dict]:
     if against == "visible":
         return (record.get("visible") or {}).get("metrics", [])
     if against == "screen":
@@ -139,7 +139,7 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
         if rec is None:
             outcomes.append(Outcome(b, False, None, f"{b.label}: not in the report", missing=True))
             continue
-        m = next((x for x in _metrics_of(rec, b.against) if x["name"] == b.metric), None)
+        m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is None:
             why = f" ({rec['error']})" if rec.get("error") else ""
             outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison has no "
@@ -192,7 +192,7 @@ def distinguishable(rec: dict, name: str, null: dict) -> bool:
     from . import nulls
 
     for against in AGAINST:
-        for m in _metrics_of(rec, against):
+        for m in metrics_of(rec, against):
             v = (null.get(against) or {}).get(m["name"])
             if v is None or name not in (nulls.required(m["name"]) or ()):
                 continue

@@ -80,7 +80,7 @@ def _bound_passes(b, rep) -> list[str]:
     rec = next(c for c in rep["comparisons"] if (c["scene"], c["method"]) == (b.scene, b.method))
     want = nulls.required(b.metric)
     assert want is not None, f"{b.label}: gated metric not measured on broken outputs"
-    m = next(m for m in thresholds._metrics_of(rec, b.against) if m["name"] == b.metric)
+    m = next(m for m in thresholds.metrics_of(rec, b.against) if m["name"] == b.metric)
     mine = metrics.error_form(b.metric, m["value"])
     floor = m["noise_floor"] or 0.0
     passed = []
