@@ -131,7 +131,8 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
     pixel-centre reference, ``ref_area`` the box-filtered one (None: no footprint term).
 
     Returns (the budget's JSON data, (screen-bound image, its variance) or None)."""
-    rgb = lambda a: a if a.shape[-1] == 3 else np.repeat(a, 3, axis=-1)  # noqa: E731
+    from .images import as_rgb as rgb
+
     layer = lambda name: rgb(ref.layer(name))  # noqa: E731
     area = None if ref_area is None else rgb(ref_area.layer(ms.reference))
     centre = layer(ms.reference)

@@ -6,9 +6,10 @@ The renderer is deterministic and the references are seeded, so the measured val
 exactly on one machine; the margins cover what may legitimately move them: another GL driver's
 rounding and sampling (``REL_MARGIN``), a reference re-rendered with another seed or spp
 (``FLOOR_MARGIN`` noise floors). A margin that would let a null output (:mod:`reports.nulls`)
-pass is cut to halfway between the measured value and the nearest null; where even that leaves
-less than ``MIN_MARGIN`` (or ``FLOOR_MARGIN`` floors) of room the bound is not written (the file
-lists it, with the numbers, in a comment).
+pass is cut to halfway between the measured value and the nearest null it can separate (more
+than twice the larger of ``MIN_MARGIN`` and ``FLOOR_MARGIN`` floors away); a bound that would
+reach a metric's vacuous range (:data:`metrics.VACUOUS_MAX`) is not written (the file lists it,
+with the numbers, in a comment).
 """
 from __future__ import annotations
 
@@ -18,8 +19,8 @@ import metrics
 
 from . import nulls
 from .schema import ReportError
-from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, THRESHOLDS_VERSION,
-                         metrics_of, least_room, separable)
+from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, NOISE_MARGIN,
+                         THRESHOLDS_VERSION, metrics_of, separable)
 
 # HDR-FLIP is not gated: its nulls are not measured (see reports.nulls), so a FLIP bound could
 # never be shown to fail a broken output. SSIM and PSNR restate what RMSE gates.
@@ -52,11 +53,12 @@ def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
         f"# of {REL_MARGIN:.0%} (other GL drivers, legitimate small changes) and {FLOOR_MARGIN:g} noise\n"
         "# floors (a reference re-rendered with another seed), cut to halfway to the nearest\n"
         "# broken output (black, 0.5x, 2x, shifted, effect off) so that every bound fails\n"
-        "# each one its metric puts farther from the truth than the method; where that leaves\n"
-        f"# less than {MIN_MARGIN:.0%} (or {FLOOR_MARGIN:g} noise floors) of room the bound is left out.\n"
+        "# each one its metric puts separably farther from the truth than the method (beyond\n"
+        f"# twice the larger of {MIN_MARGIN:.0%} and {FLOOR_MARGIN:g} noise floors); a bound that would pass\n"
+        "# an all-black output is left out.\n"
         "# tests/reports/test_shipped_gate.py and test_gate_mutations.py prove both.\n")
     if dropped:
-        header += "#\n# Not gated (a broken output is within the margin of the measured value):\n"
+        header += "#\n# Not gated (a bound above the measured value would pass an all-black output):\n"
         header += "".join(f"#   {line}\n" for line in dropped)
     return header + tomli_w.dumps({"version": THRESHOLDS_VERSION, "bound": bounds})
 
@@ -115,17 +117,14 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         value = abs(r.value) if r.signed else r.value
         floor = abs(r.noise_floor or 0.0)
         room = max(value * REL_MARGIN, FLOOR_MARGIN * floor, ABS_MARGIN)
-        bound = max(value + room, 2.0 * floor * 1.05)
+        bound = max(value + room, NOISE_MARGIN * floor * 1.05)  # judge()'s noise rule
         why = f"+{REL_MARGIN:.0%}, +{FLOOR_MARGIN:g} floors, +{ABS_MARGIN:g}"
         near = _nearest_null(c, against, r.name, value, floor)
         label = f"{c['scene']} {c['method']} {r.name}{vs}"
         if near is not None and bound >= near[1]:
+            # Separable means farther than twice the least room: halfway keeps it on both sides.
             bound = value + (near[1] - value) / 2
             why = f"halfway to the {near[0]} output's {near[1]:.4g}"
-            if bound - value < least_room(value, floor):
-                dropped.append(f"{label}: measured {value:.4g}, a {near[0]} output gives "
-                               f"{near[1]:.4g}")
-                continue
         limit = metrics.VACUOUS_MAX.get(r.name, (float("inf"), ""))[0]
         if bound >= limit:
             dropped.append(f"{label}: measured {value:.4g}, a bound above it reaches {limit:g}")

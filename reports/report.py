@@ -12,8 +12,9 @@ from scenes.errors import InputError
 from . import baseline as baseline_mod
 from . import schema, views
 from .compare import compare, save_images
+from .budget import footprint_spp
 from .machine import describe
-from .methods import applicable
+from .methods import applicable, spec
 
 # Each method's main cost knob: the report times these settings against the same reference, so
 # its speed-against-error plot shows the method's settings as points beside Mitsuba's curve.
@@ -31,7 +32,6 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     from renderer.pipeline import Renderer
 
     from .compare import method_settings
-    from .methods import spec
     from .sweep import output_seconds
 
     info = loaded.source.info
@@ -96,9 +96,6 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     def needs(job):
         # Both footprints: the comparison's own, and the other one its error budget starts
         # from (reports/budget.py), so a cluster renders both.
-        from .budget import footprint_spp
-        from .methods import spec
-
         ld, method = job
         if footprint == "area":  # an area comparison; its budget's chain needs the centre too
             return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint=fp)
