@@ -213,7 +213,7 @@ def render_exr_bytes(p: Prepared, progress=None) -> bytes:
 
 
 #: Key -> Reference (or the exception its render raised), resolved ahead by the task layer
-#: (:mod:`reports.tasks`); :func:`get_reference` serves these before it looks at the cache.
+#: (:mod:`groundtruth.tasks`); :func:`get_reference` serves these before it looks at the cache.
 _PROVIDED: contextvars.ContextVar[dict | None] = contextvars.ContextVar("ssgi_provided",
                                                                         default=None)
 

@@ -198,6 +198,20 @@ def check_settings(loaded, method: str, settings: dict) -> None:
         resolve(decl, routed[name])
 
 
+def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir=None,
+                      footprint=None):
+    """The reference :func:`compare` asks for, as a ``Prepared`` request
+    (the same arguments to the same function, so the keys agree), after the same checks."""
+    from groundtruth.reference import prepare
+
+
+    render_settings, method_params = method_settings(loaded, method, settings)
+    check_settings(loaded, method, render_settings)  # bad input before anything is submitted
+    return prepare(loaded, spec(method).component, spp=spp, cache_dir=cache_dir,
+                   method_params=method_params,
+                   footprint=FOOTPRINT if footprint is None else footprint)
+
+
 _FLIP_MEMO: dict[bytes, tuple] = {}
 _FLIP_MEMO_SIZE = 8
 

@@ -73,12 +73,14 @@ def check_output_dir(out: Path) -> None:
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
           spp=None, cache_dir=None, repeats: int = 3, progress=None, executor=None,
           monitor=None, footprint: str | None = None) -> dict:
-    """``executor`` (:mod:`reports.tasks`): serial in-process by default; a distributed one
+    """``executor`` (:mod:`groundtruth.tasks`): serial in-process by default; a distributed one
     renders the missing references on its cluster while this process compares.
     ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`)."""
     import scenes as lib
 
-    from .tasks import SerialExecutor, reference_request, run_jobs
+    from groundtruth.tasks import SerialExecutor, run_jobs
+
+    from .compare import reference_request
 
     check_output_dir(out)
     base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering

@@ -111,12 +111,14 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         repeats: int = 5, warmup: int = 1, with_mitsuba: bool = True, spps=MITSUBA_SPP,
         progress=None, executor=None, monitor=None, footprint: str | None = None) -> dict:
     """Every point of ``grid`` (an empty grid is the default setting alone). ``executor``
-    (:mod:`reports.tasks`) may render the points' references on a cluster; the points
+    (:mod:`groundtruth.tasks`) may render the points' references on a cluster; the points
     themselves (method timing, the Mitsuba fit's timed renders) stay in this process, so that
     the two times of the equal-error ratio are measured on the same machine."""
     import scenes
 
-    from .tasks import SerialExecutor, reference_request, run_jobs
+    from groundtruth.tasks import SerialExecutor, run_jobs
+
+    from .compare import reference_request
 
     source = scenes.resolve(scene)
     declared = scenes.source.declared_defaults(source.path)

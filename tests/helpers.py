@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SSGI = [sys.executable, "-c", "from reports.cli import main; main()"]
+SSGI = [sys.executable, "-c", "from ssgi import main; main()"]
 
 
 @dataclass

@@ -91,7 +91,7 @@ def run_ssgi(*args, env=None, timeout=300):
     full_env.pop("PYTEST_CURRENT_TEST", None)
     full_env.update(env or {})
     exe = [str(SSGI_BIN)] if SSGI_BIN.exists() else [sys.executable, "-c",
-                                                     "from reports.cli import main; main()"]
+                                                     "from ssgi import main; main()"]
     return subprocess.run([*exe, *args], capture_output=True, text=True, timeout=timeout,
                           env=full_env, cwd=REPO)
 
@@ -101,7 +101,7 @@ def popen_ssgi(*args, env=None):
     full_env.pop("PYTEST_CURRENT_TEST", None)
     full_env.update(env or {})
     exe = [str(SSGI_BIN)] if SSGI_BIN.exists() else [sys.executable, "-c",
-                                                     "from reports.cli import main; main()"]
+                                                     "from ssgi import main; main()"]
     return subprocess.Popen([*exe, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=full_env, cwd=REPO)
 

@@ -88,7 +88,7 @@ CASES = (Case("cornell", 1.0), Case("corner-bleed", 1.0), Case("glossy-ramp", 4.
 def references(tmp_path_factory):
     """{(case label, component, seed): Reference}: rendered by ``ssgi reference --component
     all``, then read back from the cache by the library's own lookup of the same request."""
-    from reports.cli import cli
+    from ssgi import cli
 
     cache = tmp_path_factory.mktemp("variance-cache")
     runner = CliRunner()

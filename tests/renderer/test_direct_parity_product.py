@@ -53,7 +53,7 @@ def _relmse(record: dict) -> dict:
 def ssgi(*args, env=None) -> subprocess.CompletedProcess:
     full_env = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
     full_env.update(env or {})
-    return subprocess.run([sys.executable, "-c", "from reports.cli import main; main()", *args],
+    return subprocess.run([sys.executable, "-c", "from ssgi import main; main()", *args],
                           capture_output=True, text=True, env=full_env, timeout=300)
 
 

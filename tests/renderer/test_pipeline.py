@@ -96,7 +96,7 @@ def test_furnace_is_rho_times_l(ctx, loaded):
 
 
 def _ssgi(*args):
-    code = "import sys; from reports.cli import main; main(sys.argv[1:])"
+    code = "import sys; from ssgi import main; main(sys.argv[1:])"
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
                           timeout=120)
 

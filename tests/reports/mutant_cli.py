@@ -14,8 +14,8 @@ NOT_APPLIED = 3
 def main() -> None:
     name, args = sys.argv[1], sys.argv[2:]
     applied = apply(name)
-    from reports.cli import cli
-    from reports.cli.common import run_guarded
+    from ssgi import cli
+    from ssgi.common import run_guarded
 
     code = run_guarded(cli, args)
     sys.stdout.flush()
@@ -23,7 +23,7 @@ def main() -> None:
         print(f"mutant: {name} never took effect", file=sys.stderr)
         code = NOT_APPLIED
     sys.stderr.flush()
-    os._exit(code)  # as reports.cli.main: skip nanobind's shutdown noise
+    os._exit(code)  # as ssgi.main: skip nanobind's shutdown noise
 
 
 if __name__ == "__main__":

@@ -10,8 +10,8 @@ import pytest
 
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS, get_prepared, get_reference, lookup, prepare
-from reports.tasks.pipeline import TaskError, resolve_references, run_jobs
-from reports.tasks.units import (ReferenceResult, ReferenceTask, SceneRef, _load, drjit_threads,
+from groundtruth.tasks.pipeline import TaskError, resolve_references, run_jobs
+from groundtruth.tasks.units import (ReferenceResult, ReferenceTask, SceneRef, _load, drjit_threads,
                                  thread_limit)
 
 RES = (16, 16)
@@ -196,7 +196,7 @@ def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypa
 
 def test_terminal_progress_follows_worker_events(capsys):
     """The rich view: a row per reference being rendered, from the workers' pass events."""
-    from reports.tasks.progress import RichMonitor
+    from groundtruth.tasks.progress import RichMonitor
 
     class T:
         key, label = "k" * 64, "cornell indirect1 32x32x16"

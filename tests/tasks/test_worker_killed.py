@@ -14,7 +14,7 @@ import pytest
 
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS, lookup, prepare
-from reports.tasks.units import PROGRESS_TOPIC
+from groundtruth.tasks.units import PROGRESS_TOPIC
 from tests.helpers import REPO, SSGI
 
 pytestmark = pytest.mark.slow

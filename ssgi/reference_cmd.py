@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import click
 
-from reports.tasks.cli import cluster_options
+from groundtruth.tasks.cli import cluster_options
 
 from .common import Failed, emit_json, is_terminal, parse_res, parse_sets, resolution_option
 
@@ -97,9 +97,9 @@ def _summary(loaded, comp: str, ref) -> dict:
 def _distributed(loaded, components, scheduler, workers, as_json, *, force, **kwargs):
     """Every component's miss on the cluster at once; lines in component order."""
     from groundtruth.reference import prepare
-    from reports.tasks import open_executor
-    from reports.tasks.pipeline import resolve_references
-    from reports.tasks.progress import monitor_for_terminal
+    from groundtruth.tasks import open_executor
+    from groundtruth.tasks.pipeline import resolve_references
+    from groundtruth.tasks.progress import monitor_for_terminal
 
     prepared = [prepare(loaded, comp, **kwargs) for comp in components]
     with open_executor(scheduler, workers) as executor:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from reports.tasks.cli import cluster_options
+from groundtruth.tasks.cli import cluster_options
 
 from .common import emit_json, is_terminal, parse_res, resolution_option
 
@@ -49,8 +49,8 @@ def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, sc
     from reports import schema
     from reports.report import check_output_dir
     from reports.sweep import parse_params, run
-    from reports.tasks import open_executor
-    from reports.tasks.progress import monitor_for_terminal
+    from groundtruth.tasks import open_executor
+    from groundtruth.tasks.progress import monitor_for_terminal
 
     if out is not None:
         check_output_dir(out.parent)  # before the sweep, not after it

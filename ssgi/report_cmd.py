@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from reports.tasks.cli import cluster_options
+from groundtruth.tasks.cli import cluster_options
 
 from .common import Failed, is_terminal, parse_res, resolution_option
 
@@ -22,8 +22,8 @@ from .common import Failed, is_terminal, parse_res, resolution_option
 def report(scene, out, baseline, res, spp, scheduler, workers):
     """Every applicable scene x method (all built-in scenes by default)."""
     from reports.report import build, failed
-    from reports.tasks import open_executor
-    from reports.tasks.progress import monitor_for_terminal
+    from groundtruth.tasks import open_executor
+    from groundtruth.tasks.progress import monitor_for_terminal
     from scenes.errors import InputError
 
     if spp is not None and spp <= 0:

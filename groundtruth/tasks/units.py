@@ -176,19 +176,3 @@ def drjit_threads(n: int | None):
         yield n
     finally:
         dr.set_thread_count(before)
-
-
-def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir=None,
-                      footprint=None):
-    """The reference :func:`reports.compare.compare` asks for, as a ``Prepared`` request
-    (the same arguments to the same function, so the keys agree), after the same checks."""
-    from groundtruth.reference import prepare
-
-    from ..compare import FOOTPRINT, check_settings, method_settings
-    from ..methods import spec
-
-    render_settings, method_params = method_settings(loaded, method, settings)
-    check_settings(loaded, method, render_settings)  # bad input before anything is submitted
-    return prepare(loaded, spec(method).component, spp=spp, cache_dir=cache_dir,
-                   method_params=method_params,
-                   footprint=FOOTPRINT if footprint is None else footprint)

@@ -35,7 +35,7 @@ one machine to be comparable.
 """
 from .executors import DaskExecutor, SerialExecutor, open_executor
 from .pipeline import run_jobs
-from .units import ReferenceResult, ReferenceTask, SceneRef, reference_request
+from .units import ReferenceResult, ReferenceTask, SceneRef
 
 __all__ = ["DaskExecutor", "SerialExecutor", "open_executor", "run_jobs", "ReferenceTask",
-           "ReferenceResult", "SceneRef", "reference_request"]
+           "ReferenceResult", "SceneRef"]

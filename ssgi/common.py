@@ -18,7 +18,7 @@ def _input_errors() -> tuple[type[BaseException], ...]:
 
 
 def _task_errors() -> tuple[type[BaseException], ...]:
-    from reports.tasks.pipeline import TaskError
+    from groundtruth.tasks.pipeline import TaskError
 
     return (TaskError,)
 
