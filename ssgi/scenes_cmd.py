@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import click
 
-from .common import emit_json, parse_sets
+from .common import emit_json, parse_res, parse_sets, resolution_option
 
 
 def _summary(loaded) -> dict:
@@ -21,19 +21,50 @@ def _summary(loaded) -> dict:
             "bbox": [lo.tolist(), hi.tolist()]}
 
 
+def _camera(loaded) -> dict:
+    from scenes.camera_export import describe
+
+    return {"scene": loaded.name, "path": str(loaded.source.path),
+            "content_hash": loaded.content_hash, "parameters": loaded.parameters,
+            **describe(loaded.data.camera)}
+
+
 @click.command("scenes")
 @click.argument("scene", nargs=-1)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a scene <default> parameter (with SCENE arguments).")
+@resolution_option
+@click.option("--camera", "camera", is_flag=True,
+              help="With exactly one SCENE: print as JSON the film size, camera and its "
+                   "view/projection matrices in OpenGL and Direct3D conventions, to render the "
+                   "same view in another engine (zero or several SCENEs is an error).")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
-def scenes(scene: tuple[str, ...], sets: tuple[str, ...], as_json: bool) -> None:
+def scenes(scene: tuple[str, ...], sets: tuple[str, ...], res: str | None, camera: bool,
+           as_json: bool) -> None:
     """List the built-in scenes; with SCENE arguments (names or XML paths), load each with
-    Mitsuba and show what the renderer will draw."""
-    import scenes as lib
+    Mitsuba and show what the renderer will draw.
 
+    \b
+    ssgi scenes cornell --camera [--res WxH] [--set K=V]
+    prints one JSON object for one scene: what your own engine needs to render the image
+    you then hand to `ssgi compare`.
+    """
+    import scenes as lib
+    from scenes.errors import InputError
+
+    if camera and len(scene) != 1:
+        raise InputError(f"--camera describes exactly one SCENE; got {len(scene)}"
+                         + (f" ({', '.join(scene)})" if scene else ""))
+    if res is not None and not scene:
+        raise InputError("--res applies to SCENE arguments; got none")
     if scene:
         params = parse_sets(sets)
-        summaries = [_summary(lib.load(s, parameters=params)) for s in scene]
+        resolution = parse_res(res)
+        loaded = [lib.load(s, resolution=resolution, parameters=params) for s in scene]
+        if camera:
+            emit_json(_camera(loaded[0]))
+            return
+        summaries = [_summary(one) for one in loaded]
         if as_json:
             emit_json({"scenes": summaries})
             return
