@@ -36,7 +36,9 @@ from .integrators import DEPTH_TOLERANCE
 from .layers import (BLAMES, COMPONENTS, DISTANCES, LOBES, indirect1_names, layer_names,
                      mean_channels, variance_channels)
 from .reference import Reference, get_reference
-from .render import DEFAULT_PASSES, DEFAULT_RADIUS, DEFAULT_SPP, MAX_SPP
+from scenes.registry import DEFAULT_RADIUS
+
+from .render import DEFAULT_PASSES, DEFAULT_SPP, MAX_SPP
 
 __all__ = ["get_reference", "Reference", "COMPONENTS", "LOBES", "BLAMES", "DISTANCES",
            "indirect1_names", "layer_names", "mean_channels", "variance_channels",

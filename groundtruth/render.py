@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenes.errors import InputError
+from scenes.registry import method_radius
 
 from . import footprint as footprints
 from . import integrators, layers
@@ -35,8 +36,6 @@ from . import integrators, layers
 #: is paid once.
 DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048}
 DEFAULT_PASSES = 8
-#: AO / near-far radius for a scene that declares none (world units).
-DEFAULT_RADIUS = 0.5
 MAX_SPP = 1 << 20
 #: Lanes of one JIT wavefront (pixels x samples of one pass); Dr.Jit's limit is 2**32.
 MAX_PASS_SAMPLES = 1 << 31
@@ -103,9 +102,7 @@ def component_params(loaded, component, method_params=None, max_depth=None) -> d
         return {"max_depth": int(depth)}
     if component == "direct":
         return {}
-    info = loaded.source.info
-    radius = given.get("radius", (info.method_params.get("radius") if info else None))
-    radius = DEFAULT_RADIUS if radius is None else radius
+    radius = given["radius"] if "radius" in given else method_radius(loaded.source.info)
     try:
         radius = float(radius)
     except (TypeError, ValueError):

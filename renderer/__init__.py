@@ -2,11 +2,11 @@
 
 Entry points (imported lazily, so ``import renderer.frame`` stays free of GL):
 ``renderer.render(scene_data, method, settings)``, ``renderer.Renderer`` (GL objects kept for
-repeated renders), ``renderer.RenderResult``, ``renderer.METHODS``.
+repeated renders), ``renderer.RenderResult``; the methods: :mod:`renderer.registry`.
 """
 
 _LAZY = {"render": "pipeline", "Renderer": "pipeline", "RenderResult": "pipeline",
-         "METHODS": "pipeline", "pass_names": "pipeline"}
+         "pass_names": "pipeline"}
 
 
 def __getattr__(name):

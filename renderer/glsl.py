@@ -1,7 +1,8 @@
 """Loading GLSL that lives beside its pass, with Python constants injected as ``#define``s.
 
-``#include "common/bsdf.glsl"`` is resolved relative to the ``renderer/`` folder, once per file,
-so shared formulas exist in one place. Constants used by both Python and GLSL are defined in
+``#include "common/bsdf.glsl"`` is resolved relative to the ``renderer/`` folder (then, for a user
+method's own files, relative to the including file), once per file, so shared formulas exist in
+one place. Constants used by both Python and GLSL are defined in
 Python and passed as ``defines``; GLSL never restates them.
 """
 from __future__ import annotations
@@ -10,6 +11,7 @@ import re
 from pathlib import Path
 
 from .context import check
+from .errors import RendererError
 
 ROOT = Path(__file__).parent
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
@@ -23,7 +25,12 @@ def _expand(path: Path, seen: set[Path]) -> str:
     text = path.read_text()
 
     def sub(m: re.Match) -> str:
-        return f"// begin {m.group(1)}\n{_expand(ROOT / m.group(1), seen)}\n// end {m.group(1)}"
+        name = m.group(1)
+        target = ROOT / name if (ROOT / name).is_file() else path.parent / name
+        if not target.is_file():
+            raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
+                                f"{ROOT} and {path.parent})")
+        return f"// begin {name}\n{_expand(target, seen)}\n// end {name}"
 
     return _INCLUDE.sub(sub, text)
 

@@ -3,42 +3,36 @@
 ``render(scene_data, method, settings)`` is the one-shot entry point; :class:`Renderer` keeps the
 GL objects of one scene for repeated renders (benchmarks time ``repeats`` after ``warmup``).
 
-Methods and the passes they build::
+The passes come from the method registry (:mod:`renderer.registry`)::
 
-    direct      gbuffer [shadows] direct composite
-    ssao        gbuffer [shadows] direct ssao composite
-    ssdo        gbuffer [shadows] direct ssdo composite
-    ssr-linear  gbuffer [shadows] direct [ssr] composite     (ssr only if the scene is glossy)
-    ssr-hiz     same, with the min-Z pyramid tracer
-    all         gbuffer [shadows] direct ssao ssdo [ssr] composite
+    gbuffer [shadows] direct  <the method's passes>  composite
 
 ``shadows`` is built only when the scene has shadow-casting lights (point, spot, directional,
-area). Outputs (float32, top row first): ``direct``, ``composite`` (H, W, 3) always; ``ao``
-(H, W, 1) from ssao; ``indirect_diffuse`` and ``environment_visible`` (H, W, 3) from ssdo;
-``specular_indirect`` (H, W, 3) plus SSR's own extras (``hit_mask``, ``iterations``, first
-channel, (H, W, 1)) from ssr. Settings are declared per pass (``SETTINGS``); ``KEY`` sets it in
-every built pass that declares it (so ``radius`` is SSAO's and SSDO's r together under
-``all``), ``PASS.KEY`` in that pass only. SSAO/SSDO ``radius`` defaults to the scene's
-ground-truth radius (SceneInfo.method_params) when the scene is built in.
+area); ``all`` runs every built-in method that is ``in_all`` and applies to the scene. Outputs
+(float32, top row first): ``direct``, ``composite`` (H, W, 3) always, plus every output the
+method's passes declare ((H, W, 1) scalars, (H, W, 3) radiance). Settings are declared per pass;
+``KEY`` sets it in every built pass that declares it (so ``radius`` is SSAO's and SSDO's r
+together under ``all``), ``PASS.KEY`` in that pass only. :func:`resolve_settings` is the one place
+they are resolved: a pass's ``radius`` defaults to the scene's (``scenes.method_radius``).
 """
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from scenes.model import SceneData
+from scenes.registry import method_radius
 
 from . import context as ctxmod
-from . import materials
+from . import materials, registry
 from .errors import NonFiniteError, RendererError
 from .frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES, Frame
 from .settings import resolve
 from .timing import PassTimer
 
-METHODS = ("direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz", "all")
-SSR_TRACERS = {"ssr-linear": "linear", "ssr-hiz": "hiz"}
+FRAME_PASSES = ("gbuffer", "shadows", "direct")
 
 
 @dataclass
@@ -78,52 +72,57 @@ def check_finite(arrays: dict, method: str = "") -> None:
             raise NonFiniteError(f"{name!r} of method {method!r} has {bad} non-finite values")
 
 
-def _check_method(method: str) -> None:
-    if method not in METHODS:
-        raise RendererError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+def _frame_settings() -> dict:
+    from .direct import DirectPass
+    from .shadows import ShadowPass
+
+    return {"shadows": ShadowPass.SETTINGS, "direct": DirectPass.SETTINGS}
+
+
+def methods_of(scene: SceneData, method: str) -> list:
+    """The registered methods one render of ``method`` runs on ``scene``."""
+    return registry.methods_of(method, scene)
 
 
 def pass_names(scene: SceneData, method: str) -> list[str]:
     """The passes ``method`` needs on ``scene``, in order."""
-    _check_method(method)
     names = ["gbuffer"]
     if scene.has_shadow_casting_lights:
         names.append("shadows")
     names.append("direct")
-    if method in ("ssao", "all"):
-        names.append("ssao")
-    if method in ("ssdo", "all"):
-        names.append("ssdo")
-    if (method in SSR_TRACERS or method == "all") and scene.has_glossy:
-        names.append("ssr")
+    for m in methods_of(scene, method):
+        names += [p.name for p in m.passes if p.name not in names]
     names.append("composite")
     return names
 
 
-def _ssr_class():
-    try:
-        from .ssr import SSRPass
-    except ImportError as exc:
-        raise RendererError(f"the SSR pass (renderer.ssr.SSRPass) is not available: {exc}") from None
-    return SSRPass
+def _method_passes(scene: SceneData, method: str) -> dict:
+    """pass name -> PassDecl of the method passes, in order."""
+    out = {}
+    for m in methods_of(scene, method):
+        for p in m.passes:
+            out.setdefault(p.name, p)
+    return out
 
 
 def declared_settings(scene: SceneData, method: str) -> dict:
     """pass -> SETTINGS declaration, for the passes ``method`` builds on ``scene``."""
-    from .direct import DirectPass
-    from .shadows import ShadowPass
-    from .ssao import SSAOPass
-    from .ssdo import SSDOPass
+    frame = _frame_settings()
+    passes = _method_passes(scene, method)
+    return {name: frame[name] if name in frame else passes[name].settings
+            for name in pass_names(scene, method) if name in frame or name in passes}
 
-    table = {"shadows": ShadowPass.SETTINGS, "direct": DirectPass.SETTINGS,
-             "ssao": SSAOPass.SETTINGS, "ssdo": SSDOPass.SETTINGS}
-    out = {}
-    for name in pass_names(scene, method):
-        if name == "ssr":
-            out[name] = _ssr_class().SETTINGS
-        elif name in table:
-            out[name] = table[name]
-    return out
+
+def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> dict:
+    """pass -> resolved settings: the overrides routed and validated, a ``radius`` the user did
+    not give taken from the scene. The one place a method's settings are decided."""
+    declared = declared_settings(scene, method)
+    routed = split_settings(declared, overrides)
+    resolved = {p: resolve(declared[p], routed[p]) for p in declared}
+    for p, decl in declared.items():
+        if "radius" in decl and "radius" not in routed[p]:
+            resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None))
+    return resolved
 
 
 def split_settings(declared: dict, overrides: dict | None) -> dict:
@@ -163,7 +162,6 @@ class Renderer:
         ctxmod.check_size(self.width, self.height)
         self.camera = scene.camera
         if (self.width, self.height) != (self.camera.width, self.camera.height):
-            from dataclasses import replace
             self.camera = replace(self.camera, width=self.width, height=self.height)
         self.material_table = materials.table(scene.materials)
         self.material_buffer = self.ctx.buffer(self.material_table.tobytes())
@@ -189,66 +187,53 @@ class Renderer:
             self._frame = f
         return self._frame
 
-    def _pass(self, name: str, settings: dict):
+    def _frame_pass(self, name: str, settings: dict):
         key = (name, tuple(sorted(settings.items())))
-        if key in self._passes:
-            return self._passes[key]
-        ctx, scene = self.ctx, self.scene
-        if name == "gbuffer":
-            from .gbuffer import GBufferPass
-            p = GBufferPass(ctx, scene, self.material_buffer)
-        elif name == "shadows":
-            from .shadows import ShadowPass
-            p = ShadowPass(ctx, scene, self.camera, settings, self._direct.records)
-        elif name == "direct":
-            from .direct import DirectPass
-            p = DirectPass(ctx, scene, self.camera, self.width, self.height, settings)
-        elif name == "ssao":
-            from .ssao import SSAOPass
-            p = SSAOPass(ctx, self.width, self.height, settings, self._default_radius())
-        elif name == "ssdo":
-            from .ssdo import SSDOPass
-            p = SSDOPass(ctx, self.width, self.height, settings, self._default_radius())
-        elif name == "composite":
-            from .composite import CompositePass
-            p = CompositePass(ctx, self.width, self.height)
-        else:
-            raise RendererError(f"no pass named {name!r}")
-        self._passes[key] = p
-        return p
+        if key not in self._passes:
+            ctx, scene = self.ctx, self.scene
+            if name == "gbuffer":
+                from .gbuffer import GBufferPass
+                p = GBufferPass(ctx, scene, self.material_buffer)
+            elif name == "shadows":
+                from .shadows import ShadowPass
+                p = ShadowPass(ctx, scene, self.camera, settings, self._direct.records)
+            elif name == "direct":
+                from .direct import DirectPass
+                p = DirectPass(ctx, scene, self.camera, self.width, self.height, settings)
+            else:
+                from .composite import CompositePass
+                p = CompositePass(ctx, self.width, self.height)
+            self._passes[key] = p
+        return self._passes[key]
 
-    def _default_radius(self) -> float | None:
-        """The scene's ground-truth AO/SSDO radius (SceneInfo.method_params) if it is built in."""
-        return scene_radius(self.scene)
+    def _method_pass(self, owner: str, decl, settings: dict, env):
+        key = (owner, decl.name, tuple(sorted(settings.items())))
+        if key not in self._passes:
+            self._passes[key] = decl.build(env, settings)
+        return self._passes[key]
 
     # -- rendering -------------------------------------------------------------------------
     def render(self, method: str, settings: dict | None = None, *, repeats: int = 1,
                warmup: int = 0) -> RenderResult:
-        _check_method(method)
         if repeats < 1 or warmup < 0:
             raise RendererError(f"repeats must be >= 1 and warmup >= 0; got {repeats}, {warmup}")
+        method = registry.resolve_name(method)
         names = pass_names(self.scene, method)
-        declared = declared_settings(self.scene, method)
-        routed = split_settings(declared, settings)
-        resolved = {p: resolve(declared[p], routed[p]) for p in declared}
-        radius = scene_radius(self.scene)
-        for p in ("ssao", "ssdo"):
-            if p in resolved and "radius" not in routed[p] and radius is not None:
-                resolved[p]["radius"] = float(radius)
+        resolved = resolve_settings(self.scene, method, settings)
+        methods = methods_of(self.scene, method)
         frame = self.frame()
-        ssr = None
-        if "ssr" in names:
-            ssr = self._ssr(method, routed["ssr"])
-            resolved["ssr"] = dict(getattr(ssr, "settings", resolve(declared["ssr"], routed["ssr"])))
         outputs: dict = {}
         timer = PassTimer(self.ctx)
+        env = registry.PassEnv(self.ctx, self.scene, self.camera, self.width, self.height, frame,
+                               self.material_buffer, timer)
         for i in range(warmup + repeats):
             timer.enabled = i >= warmup
-            outputs = self._run_once(names, resolved, frame, timer, ssr, method)
+            outputs = self._run_once(names, resolved, methods, env)
         # Outside debug runs too: one glGetError for the whole render (no per-pass cost), and
         # the outputs, already on the host, must be finite.
         ctxmod.check(self.ctx, f"render {method}")
-        arrays = {name: self._read(tex, name) for name, tex in outputs.items()}
+        channels = {o: n for m in methods for p in m.passes for o, n in p.outputs.items()}
+        arrays = {name: self._read(tex, channels.get(name, 3)) for name, tex in outputs.items()}
         if ctxmod.debug_enabled():  # every texture a pass wrote, not only the outputs
             check_finite({**{f"frame.{k}": frame.read(k) for k in frame.textures}, **arrays},
                          method)
@@ -258,28 +243,20 @@ class Renderer:
                             settings=resolved, gl_info=ctxmod.info(), method=method,
                             size=(self.width, self.height))
 
-    def _ssr(self, method, overrides):
-        cls = _ssr_class()
-        key = ("ssr", SSR_TRACERS.get(method, "hiz"), tuple(sorted(overrides.items())))
-        if key not in self._passes:
-            self._passes[key] = cls(self.ctx, self.width, self.height,
-                                    tracer=SSR_TRACERS.get(method, "hiz"), settings=overrides)
-        return self._passes[key]
-
-    def _run_once(self, names, resolved, frame, timer, ssr, method) -> dict:
-        ctx = self.ctx
+    def _run_once(self, names, resolved, methods, env) -> dict:
+        ctx, frame, timer = self.ctx, env.frame, env.timer
         out = {}
         check = ctxmod.check_debug
         with timer.measure("gbuffer"):
-            self._pass("gbuffer", {}).run(frame, self.camera, self._fbos["gbuffer"])
+            self._frame_pass("gbuffer", {}).run(frame, self.camera, self._fbos["gbuffer"])
         check(ctx, "gbuffer")
         shadows = None
-        direct = self._pass("direct", resolved["direct"])
+        direct = self._frame_pass("direct", resolved["direct"])
         self._direct = direct
         if "shadows" in names:
-            shadows = self._pass("shadows", {**resolved["shadows"],
-                                             **{k: resolved["direct"][k] for k in
-                                                ("area_samples", "area_seed")}})
+            shadows = self._frame_pass("shadows", {**resolved["shadows"],
+                                                   **{k: resolved["direct"][k] for k in
+                                                      ("area_samples", "area_seed")}})
             with timer.measure("shadows"):
                 shadows.run(frame)
             check(ctx, "shadows")
@@ -287,53 +264,29 @@ class Renderer:
             direct.run(frame, shadows, self.material_buffer)
         check(ctx, "direct")
         out["direct"] = frame.textures["direct"]
-        terms = {"direct": frame.textures["direct"], "environment": frame.textures["environment"]}
-        if "ssao" in names:
-            p = self._pass("ssao", resolved["ssao"])
-            with timer.measure("ssao"):
-                out["ao"] = p.run(frame, self.camera)
-            check(ctx, "ssao")
-            terms["ao"] = out["ao"]
-        if "ssdo" in names:
-            p = self._pass("ssdo", resolved["ssdo"])
-            with timer.measure("ssdo"):
-                res = p.run(frame, self.camera, self.scene, self.material_buffer)
-            check(ctx, "ssdo")
-            out.update(res)
-            terms.update(res)
-        if ssr is not None:
-            res = ssr.run(frame, self.camera, self.material_buffer, timer)
-            check(ctx, "ssr")
-            out.update(res)
-            terms["specular_indirect"] = res["specular_indirect"]
-        comp = self._pass("composite", {})
+        composites = []
+        for m in methods:
+            for decl in m.passes:
+                p = self._method_pass(m.name, decl, resolved[decl.name], env)
+                if decl.timers is None:
+                    with timer.measure(decl.name):
+                        res = decl.run(p, env)
+                else:  # the pass times its own stages
+                    res = decl.run(p, env)
+                check(ctx, decl.name)
+                out.update(res)
+            composites.append(m.composite)
+        comp = self._frame_pass("composite", {})
         with timer.measure("composite"):
-            out["composite"] = comp.run(terms, method)
+            out["composite"] = comp.run(frame, out, composites)
         check(ctx, "composite")
         return out
 
-    def _read(self, tex, name: str) -> np.ndarray:
+    def _read(self, tex, channels: int) -> np.ndarray:
         data = np.frombuffer(tex.read(), dtype=np.float32)
         data = data.reshape(self.height, self.width, tex.components)[::-1]
-        keep = 1 if name in SCALAR_OUTPUTS or tex.components == 1 else 3
+        keep = 1 if channels == 1 or tex.components == 1 else 3
         return np.ascontiguousarray(data[..., :keep], dtype=np.float32)
-
-
-SCALAR_OUTPUTS = ("ao", "hit_mask", "iterations")
-
-
-def scene_radius(scene: SceneData) -> float | None:
-    from pathlib import Path
-
-    from scenes import SCENES
-
-    info = (scene.info or {}).get("method_params", {})
-    if "radius" in info:
-        return float(info["radius"])
-    for s in SCENES:
-        if Path(scene.source).resolve() == s.path.resolve():
-            return s.method_params.get("radius")
-    return None
 
 
 def render(scene_data: SceneData, method: str, settings: dict | None = None, *,

@@ -13,10 +13,12 @@ MAX_SAMPLES = 256
 def common_settings() -> tuple[Setting, ...]:
     return (
         Setting("radius", 0.5, float, lo=1e-6, doc="world-space sampling radius r (default: the "
-                "scene's ground-truth radius, SceneInfo.method_params['radius'])"),
+                "scene's radius, scenes.method_radius)"),
         Setting("samples", 32, int, lo=1, hi=MAX_SAMPLES, doc="hemisphere directions per pixel"),
         Setting("steps", 8, int, lo=1, hi=64, doc="march steps per direction within r"),
-        Setting("thickness", 1.0, float, lo=1e-6, doc="assumed occluder thickness, units of r"),
+        # Not SSR's `thickness` (scene units): a separate key, so that one --set under
+        # `--method all` never means two things.
+        Setting("thickness_r", 1.0, float, lo=1e-6, doc="assumed occluder thickness, units of r"),
         Setting("bias", 1e-3, float, lo=0.0, hi=0.5, doc="behind-surface tolerance, "
                 "relative to depth"),
         Setting("seed", 0, int, lo=0, hi=2**31 - 1, doc="seed of the sample pattern"),
@@ -42,8 +44,9 @@ def sequence(samples: int, seed: int) -> np.ndarray:
 def set_uniforms(prog, camera, width, height, settings) -> None:
     prog["u_proj"].write(camera.projection_matrix().astype(np.float32).T.tobytes())
     prog["u_size"] = (float(width), float(height))
-    for key in ("radius", "thickness", "bias"):
-        prog[f"u_{key}"] = float(settings[key])
+    prog["u_radius"] = float(settings["radius"])
+    prog["u_thickness"] = float(settings["thickness_r"])
+    prog["u_bias"] = float(settings["bias"])
     prog["u_samples"] = int(settings["samples"])
     prog["u_steps"] = int(settings["steps"])
     prog["u_seed"] = int(settings["seed"])

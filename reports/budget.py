@@ -127,7 +127,7 @@ def algorithm_metrics(screen: np.ndarray, variance: np.ndarray, output: np.ndarr
 
 
 def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | None]:
-    """The budget of one comparison: ``ms`` its :class:`reports.methods.MethodSpec`, ``ref`` the
+    """The budget of one comparison: ``ms`` its :class:`renderer.registry.Method`, ``ref`` the
     pixel-centre reference, ``ref_area`` the box-filtered one (None: no footprint term).
 
     Returns (the budget's JSON data, (screen-bound image, its variance) or None)."""
@@ -143,7 +143,7 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
         return out, None
     p = ms.blame
     near = ".near" if ms.uses_radius else ""
-    screen_name = f"{p}.screen{near}"
+    screen_name = ms.screen
     screen, screen_var = layer(screen_name), rgb(ref.variance(screen_name))
     start, links = chain(area=area, centre=centre, near=layer(f"{p}.near") if near else None,
                          offscreen=layer(f"{p}.offscreen{near}"),

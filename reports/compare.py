@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 import metrics
+from renderer import registry
 from scenes.errors import InputError
+from scenes.registry import method_radius
 
 from . import budget, images, nulls
-from .methods import MethodSpec, applicable, default_radius, spec
 
 #: The reference footprint a comparison uses unless told otherwise: the rasterizer samples
 #: pixel centres, so a box-filtered reference would count every silhouette and shadow edge
@@ -45,19 +46,18 @@ def _check_finite(name: str, image: np.ndarray) -> None:
 
 
 def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, dict]:
-    """(renderer settings, ground-truth method params): the radius is shared by both."""
-    s = dict(settings or {})
-    raw = s.get("radius", default_radius(loaded))
-    try:
-        radius = float(raw)
-    except (TypeError, ValueError):
-        radius = math.nan
-    if not (math.isfinite(radius) and radius > 0):  # it also keys the ground truth
-        raise InputError(f"setting 'radius' must be a finite number > 0; got {raw!r}")
-    ms = spec(method)
-    if ms.uses_radius:
-        s.setdefault("radius", radius)
-    return s, {"radius": radius}
+    """(the renderer's resolved settings per pass, the ground truth's method params), decided
+    once by the renderer (:func:`renderer.pipeline.resolve_settings`; a bad key or value is
+    bad input before any reference is rendered). The radius keys both: a radius method's own r,
+    else the scene's."""
+    from renderer import pipeline
+
+    resolved = pipeline.resolve_settings(loaded.data, method, settings)
+    radii = {s["radius"] for s in resolved.values() if "radius" in s}
+    radius = radii.pop() if len(radii) == 1 else method_radius(loaded.data.info or None)
+    if not (math.isfinite(radius) and radius > 0):  # the passes' own bound is > 0 already
+        raise InputError(f"setting 'radius' must be a finite number > 0; got {radius!r}")
+    return resolved, {"radius": float(radius)}
 
 
 def _blame(ref, prefix: str, uses_radius: bool) -> tuple[dict, dict]:
@@ -84,7 +84,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
             spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
             metric_names=None, loaded=None, flip_floor_draws: int | None = None,
             null_outputs: bool = True, footprint: str | None = None,
-            budget_footprint: bool = True) -> Comparison:
+            budget_footprint: bool = True, image=None) -> Comparison:
     """Render ``method`` on ``scene`` and compare it with its ground-truth component.
 
     ``footprint``: the reference's pixel footprint, ``"centre"`` (the default, :data:`FOOTPRINT`:
@@ -95,25 +95,33 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     ``null_outputs``: also measure the broken outputs of :mod:`reports.nulls` (``nulls``).
     ``budget_footprint``: render the other footprint's reference too, so that the error budget
     (:mod:`reports.budget`, ``budget``) starts from the box-filtered pixel; without it the
-    budget starts at the pixel centre."""
+    budget starts at the pixel centre.
+    ``image``: a file rendered elsewhere compared as ``method``'s output (:mod:`reports.external`)
+    instead of rendering it; the record's ``output_source`` says which."""
     import groundtruth
     import scenes
     from renderer import pipeline
 
-    ms: MethodSpec = spec(method)
+    ms = registry.get(method)
+    method = ms.name
     footprint = groundtruth.check_footprint(FOOTPRINT if footprint is None else footprint)
     if loaded is None:
         loaded = scenes.load(scene, resolution=resolution, parameters=scene_params)
-    if method not in applicable(loaded):
-        raise InputError(f"method {method!r} does not apply to scene {loaded.name!r} "
-                         f"(applicable: {', '.join(applicable(loaded))})")
-    render_settings, method_params = method_settings(loaded, method, settings)
-    check_settings(loaded, method, render_settings)
+    check_applies(loaded, ms)
+    _, method_params = method_settings(loaded, method, settings)
+    if image is not None:  # checked before the reference: a bad file is bad input, at once
+        from . import external
+
+        given, source = external.read(image, ms, *loaded.resolution)
     ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
                                     method_params=method_params, footprint=footprint)
-    result = pipeline.render(loaded.data, method, render_settings, repeats=repeats,
-                             warmup=warmup)
-    output = _rgb(result.outputs[ms.output])
+    if image is None:
+        result = pipeline.render(loaded.data, method, settings, repeats=repeats, warmup=warmup)
+        given, source = result.outputs[ms.output], {"kind": "render", "origin": ms.origin}
+        passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
+    else:
+        passes, timings, used = [], {}, None
+    output = _rgb(given)
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
     _check_finite(f"{method} output '{ms.output}'", output)
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
@@ -129,7 +137,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         "scene": loaded.name, "scene_path": str(loaded.source.path),
         "scene_hash": loaded.content_hash, "scene_params": dict(loaded.parameters),
         "method": method, "output": ms.output, "resolution": list(loaded.resolution),
-        "settings": _plain(result.settings), "passes": list(result.passes),
+        "settings": used, "passes": passes, "output_source": source,
         "reference": {"component": ms.component, "layer": ms.reference,
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
                       "footprint": ref.footprint,
@@ -177,8 +185,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                 k: (None if v is None else float(v))
                 for k, v in metrics.error_by_mask(reference, output, masks).items()}
             record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
-    record["timing"] = {"passes": _plain(result.timings),
-                        "method_ms": float(sum(t["wall_ms"] for t in result.timings.values())),
+    record["timing"] = {"passes": _plain(timings),
+                        "method_ms": float(sum(t["wall_ms"] for t in timings.values())),
                         "reference_seconds": float(ref.render_seconds),
                         "reference_spp": int(ref.meta.get("spp", 0)),
                         "reference_cache_hit": bool(ref.cache_hit)}
@@ -186,16 +194,22 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                       output=output, extra=extra)
 
 
-def check_settings(loaded, method: str, settings: dict) -> None:
-    """Refuse an unknown setting or a bad value before the (slow) reference render, with the
-    renderer's own routing and parsing (its RendererError is bad input)."""
-    from renderer import pipeline
-    from renderer.settings import resolve
+def applicable(loaded, extra=()) -> tuple[str, ...]:
+    """The methods a scene calls for (:func:`renderer.registry.for_scene`), plus the ``extra``
+    (user) methods that apply to its materials."""
+    names = registry.for_scene(loaded.data)
+    more = tuple(m.name for m in map(registry.get, extra)
+                 if m.name not in names and m.applies_to(loaded.data))
+    return names + more
 
-    declared = pipeline.declared_settings(loaded.data, method)
-    routed = pipeline.split_settings(declared, settings)
-    for name, decl in declared.items():
-        resolve(decl, routed[name])
+
+def check_applies(loaded, ms) -> None:
+    """A built-in method runs on the scenes that call for it; a user method on any scene
+    with the materials it needs."""
+    names = registry.for_scene(loaded.data)
+    if ms.origin == "built-in" and ms.name not in names or not ms.applies_to(loaded.data):
+        raise InputError(f"method {ms.name!r} does not apply to scene {loaded.name!r} "
+                         f"(applicable: {', '.join(names)})")
 
 
 def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir=None,
@@ -205,9 +219,8 @@ def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir
     from groundtruth.reference import prepare
 
 
-    render_settings, method_params = method_settings(loaded, method, settings)
-    check_settings(loaded, method, render_settings)  # bad input before anything is submitted
-    return prepare(loaded, spec(method).component, spp=spp, cache_dir=cache_dir,
+    _, method_params = method_settings(loaded, method, settings)  # bad input before submitting
+    return prepare(loaded, registry.get(method).component, spp=spp, cache_dir=cache_dir,
                    method_params=method_params,
                    footprint=FOOTPRINT if footprint is None else footprint)
 

@@ -14,12 +14,10 @@ from . import schema, views
 from .compare import compare, save_images
 from .budget import footprint_spp
 from .machine import describe
-from .methods import applicable, spec
+from .compare import applicable
 
-# Each method's main cost knob: the report times these settings against the same reference, so
-# its speed-against-error plot shows the method's settings as points beside Mitsuba's curve.
-QUALITY_KNOBS = {"ssao": ("samples", (4, 16, 64)), "ssdo": ("samples", (4, 16, 64)),
-                 "ssr-linear": ("stride", (1, 4, 16)), "ssr-hiz": ("rays", (1, 4, 16))}
+# Each method's main cost knob (``Method.knob``): the report times its values against the same
+# reference, so its speed-against-error plot shows the method's settings beside Mitsuba's curve.
 KNOB_REPEATS = 1  # timed renders per knob value (after one warm-up): a trend, not a benchmark
 # HDR-FLIP runs 13 exposures (seconds at 256x256); its Monte Carlo noise floor would need several
 # more runs per comparison, so the report shows FLIP without a floor (`ssgi compare` has it).
@@ -29,21 +27,21 @@ REPORT_FLIP_FLOOR_DRAWS = 0
 def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them."""
     import metrics
+    from renderer import registry
     from renderer.pipeline import Renderer
 
-    from .compare import method_settings
     from .sweep import output_seconds
 
     info = loaded.source.info
-    if method not in QUALITY_KNOBS or (info is not None and "hard-case" in info.tags):
+    ms = registry.get(method)
+    if ms.knob is None or (info is not None and "hard-case" in info.tags):
         return []  # hard cases are there to stay finite and sane, not to be tuned
-    name, values = QUALITY_KNOBS[method]
-    settings, _ = method_settings(loaded, method, None)
     renderer = Renderer(loaded.data)
     out = []
-    for v in values:
-        res = renderer.render(method, {**settings, name: v}, repeats=repeats, warmup=1)
-        img = res.outputs[spec(method).output]
+    for v in ms.knob.values:
+        name = ms.knob.name
+        res = renderer.render(method, {name: v}, repeats=repeats, warmup=1)
+        img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append({"setting": {name: v},
                     "seconds": output_seconds(method, res.timings),
@@ -72,10 +70,13 @@ def check_output_dir(out: Path) -> None:
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
           spp=None, cache_dir=None, repeats: int = 3, progress=None, executor=None,
-          monitor=None, footprint: str | None = None) -> dict:
+          monitor=None, footprint: str | None = None, methods: list[str] | None = None) -> dict:
     """``executor`` (:mod:`groundtruth.tasks`): serial in-process by default; a distributed one
     renders the missing references on its cluster while this process compares.
-    ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`)."""
+    ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`).
+    ``methods``: only these (names or user method folders), on every scene they apply to."""
+    from renderer import registry
+
     import scenes as lib
 
     from groundtruth.tasks import SerialExecutor, run_jobs
@@ -88,7 +89,11 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
     images_dir = out / "images"
     scene_info = {}
-    jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
+    if methods:
+        chosen = [registry.get(m).name for m in methods]  # a bad name or spec: fail early
+        jobs = [(ld, m) for ld in loaded for m in applicable(ld, extra=methods) if m in chosen]
+    else:
+        jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
     for ld, _ in jobs:
         info = ld.source.info
         scene_info[ld.name] = {"description": info.description if info else str(ld.source.path),
@@ -103,7 +108,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint=fp)
                     for fp in ("area", "centre")]
         return [reference_request(ld, method, spp=spp, cache_dir=cache_dir, footprint="centre"),
-                reference_request(ld, method, spp=footprint_spp(spec(method).component, spp),
+                reference_request(ld, method, spp=footprint_spp(registry.get(method).component, spp),
                                   cache_dir=cache_dir, footprint="area")]
 
     def one(job):

@@ -20,20 +20,24 @@ import metrics
 from scenes.errors import InputError
 
 from .compare import compare
-from .methods import spec
+from renderer import registry
 
 MITSUBA_SPP = (2, 8, 32)  # independent renders for the s / sqrt(spp) fit
-# The passes the compared output depends on: the method's time is theirs, as Mitsuba's is that
-# of the one component it renders (AO needs no lighting; SSDO and SSR gather direct light).
-OUTPUT_PASSES = {"direct": ("gbuffer", "shadows", "direct"), "ssao": ("gbuffer", "ssao"),
-                 "ssdo": ("gbuffer", "shadows", "direct", "ssdo"),
-                 "ssr-linear": ("gbuffer", "shadows", "direct", "hiz", "ssr-linear"),
-                 "ssr-hiz": ("gbuffer", "shadows", "direct", "hiz", "ssr-hiz")}
+
+
+def output_passes(method: str) -> tuple[str, ...]:
+    """The timed passes the compared output depends on: the method's time is theirs, as
+    Mitsuba's is that of the one component it renders (AO reads no lighting; SSDO and SSR
+    gather direct light, so shadows and direct count)."""
+    ms = registry.get(method)
+    frame = ("gbuffer", "shadows", "direct") if ms.lit else ("gbuffer",)
+    return frame + tuple(label for p in ms.passes for label in p.timer_labels)
 
 
 def output_seconds(method: str, passes: dict) -> float:
     """Median seconds of the passes ``method``'s compared output needs."""
-    return sum(t["wall_ms"] for name, t in passes.items() if name in OUTPUT_PASSES[method]) / 1e3
+    wanted = output_passes(method)
+    return sum(t["wall_ms"] for name, t in passes.items() if name in wanted) / 1e3
 MITSUBA_SEED0 = 10_000  # far from the references' seeds, so the renders are independent
 MAX_POINTS = 64
 
@@ -77,7 +81,7 @@ def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
     as an error that no spp removes)."""
     from groundtruth import render as gt
 
-    ms = spec(method)
+    ms = registry.get(method)
     warm = gt.settings(loaded, ms.component, spp=2, seed=MITSUBA_SEED0 - 1, passes=2,
                        method_params=method_params, footprint=footprint)
     gt.render(loaded, warm)  # JIT compilation is paid once, not by the first timed point

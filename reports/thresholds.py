@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import metrics
-from scenes.registry import METHODS, names as scene_names
+from scenes.registry import names as scene_names
 
 from .schema import ReportError, find, read_user_file
 
@@ -57,8 +57,16 @@ class Bound:
         return f"{self.scene} {self.method} {self.metric}{vs} {op}"
 
 
-def load(path: Path) -> list[Bound]:
+def load(path: Path, report: dict | None = None) -> list[Bound]:
+    """The bounds of ``path``. Their scenes and methods must be known: the library's and the
+    registry's, or (given the ``report`` they judge) ones the report holds, such as a user's
+    scene or method."""
+    from renderer import registry
+
     path = Path(path)
+    held = (report or {}).get("comparisons", [])
+    known_methods = set(registry.names()) | {c.get("method") for c in held
+                                              if isinstance(c, dict)}
     text = read_user_file(path, "thresholds file")
     try:
         data = tomllib.loads(text)
@@ -67,7 +75,7 @@ def load(path: Path) -> list[Bound]:
     if data.get("version") != THRESHOLDS_VERSION:
         raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
     bounds = []
-    known_scenes = set(scene_names())
+    known_scenes = set(scene_names()) | {c.get("scene") for c in held if isinstance(c, dict)}
     for i, b in enumerate(data.get("bound", []), 1):
         where = f"{path}: bound {i}"
         extra = set(b) - _KEYS
@@ -78,8 +86,9 @@ def load(path: Path) -> list[Bound]:
                 raise ReportError(f"{where}: {key!r} must be a non-empty string")
         if b["scene"] not in known_scenes:
             raise ReportError(f"{where}: unknown scene {b['scene']!r}")
-        if b["method"] not in METHODS:
-            raise ReportError(f"{where}: unknown method {b['method']!r} (known: {', '.join(METHODS)})")
+        if b["method"] not in known_methods:
+            raise ReportError(f"{where}: unknown method {b['method']!r} (known: "
+                              f"{', '.join(sorted(m for m in known_methods if m))})")
         if b["metric"] not in metrics.METRICS:
             raise ReportError(f"{where}: unknown metric {b['metric']!r} "
                               f"(known: {', '.join(metrics.METRICS)})")

@@ -2,9 +2,9 @@
 from .errors import InputError, SceneError
 from .loader import LoadedScene, load, load_data, parse_resolution
 from .model import Camera, Material, Mesh, SceneData, Texture
-from .registry import METHODS, SCENES, SceneInfo
+from .registry import DEFAULT_RADIUS, SCENES, SceneInfo, method_radius
 from .source import SceneSource, resolve
 
 __all__ = ["InputError", "SceneError", "LoadedScene", "load", "load_data", "parse_resolution",
-           "Camera", "Material", "Mesh", "SceneData", "Texture", "METHODS",
+           "Camera", "Material", "Mesh", "SceneData", "Texture", "DEFAULT_RADIUS", "method_radius",
            "SCENES", "SceneInfo", "SceneSource", "resolve"]

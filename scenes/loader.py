@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .errors import SceneError
@@ -86,6 +86,8 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     actual = tuple(int(v) for v in sensors[0].film().size())
     digest = content_hash(source.path, params, actual)
     data = translate(scene, source.path, params, content_hash=digest)
+    if source.info is not None:  # what the renderer may know of a library scene, by value
+        data = replace(data, info=source.info.to_dict())
     return LoadedScene(source=source, mitsuba=scene, data=data, parameters=params,
                        resolution=actual)
 

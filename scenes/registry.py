@@ -12,7 +12,9 @@ from pathlib import Path
 
 BUILTIN_DIR = Path(__file__).parent / "builtin"
 
-METHODS = ("direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz")
+#: The AO / SSDO radius r (world units) of a scene that declares none. The renderer's radius
+#: methods and the ground truth's near/far split both take it from :func:`method_radius`.
+DEFAULT_RADIUS = 0.5
 
 
 @dataclass(frozen=True)
@@ -100,6 +102,14 @@ SCENES: tuple[SceneInfo, ...] = (
 )
 
 _BY_NAME = {s.name: s for s in SCENES}
+
+
+def method_radius(info: "SceneInfo | dict | None") -> float:
+    """The scene's radius r: its declared ``method_params['radius']``, else DEFAULT_RADIUS.
+    ``info`` is a :class:`SceneInfo`, its ``to_dict()`` (``SceneData.info``) or None."""
+    params = info.get("method_params", {}) if isinstance(info, dict) else (
+        info.method_params if info is not None else {})
+    return float(params.get("radius", DEFAULT_RADIUS))
 
 
 def names() -> list[str]:

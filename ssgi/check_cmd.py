@@ -43,8 +43,8 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         return
     if junit is not None:
         check_output_dir(junit.parent)
-    bounds = th.load(thresholds or th.DEFAULT_FILE)
     rep = schema.load(report_path)
+    bounds = th.load(thresholds or th.DEFAULT_FILE, rep)
     if only_present:
         present = th.present_scenes(rep)
         bounds = [b for b in bounds if b.scene in present]

@@ -73,6 +73,14 @@ def emit_json(obj) -> None:
     click.echo(json.dumps(obj, indent=2, sort_keys=False))
 
 
+def method_help(extra: str = "") -> str:
+    """``--method`` help from the registry: the built-in names, or a user method's folder."""
+    from renderer import registry
+
+    return (f"{' | '.join(registry.builtin())}{extra}, or the folder (or method.toml) of a "
+            "user method, or an installed ssgi.methods entry point's name")
+
+
 def resolution_option(f):
     return click.option("--res", "res", metavar="N|WxH", default=None,
                         help="Film size (default: the scene's own).")(f)

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from .common import emit_json, parse_res, parse_sets, resolution_option
+from .common import emit_json, method_help, parse_res, parse_sets, resolution_option
 
 FOOTPRINT_WORDS = {"centre": "pixel centres", "area": "pixel area"}
 
@@ -47,7 +47,12 @@ def _num(v) -> str:
 
 @click.command("compare")
 @click.argument("scene")
-@click.option("--method", "method", required=True, help="direct|ssao|ssdo|ssr-linear|ssr-hiz")
+@click.option("--method", "method", default=None, help=method_help())
+@click.option("--image", type=click.Path(path_type=Path), default=None,
+              help="Compare this EXR, rendered elsewhere, instead of rendering (needs --as).")
+@click.option("--as", "as_method", default=None, metavar="METHOD",
+              help="With --image: the method whose output the image is, compared exactly as "
+                   "that method's own output.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
 @click.option("--footprint", default=None, metavar="centre|area",
@@ -59,8 +64,9 @@ def _num(v) -> str:
 @click.option("--out", "out", type=click.Path(path_type=Path), default=Path("reports/out/compare"),
               help="Folder for the side-by-side image.")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison record.")
-def compare(scene, method, res, spp, footprint, sets, scene_sets, out, as_json):
-    """Render METHOD on SCENE and compare it with the ground-truth component it approximates."""
+def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_sets, out, as_json):
+    """Render METHOD on SCENE (or read --image FILE --as METHOD) and compare it with the
+    ground-truth component it approximates."""
     from groundtruth import check_footprint
     from reports.compare import compare as run, save_images
     from reports.report import check_output_dir
@@ -68,12 +74,20 @@ def compare(scene, method, res, spp, footprint, sets, scene_sets, out, as_json):
 
     if spp is not None and spp <= 0:
         raise InputError(f"--spp must be positive; got {spp}")
+    if (image is None) != (as_method is None):
+        raise InputError("--image FILE and --as METHOD go together")
+    if image is not None and (method is not None or sets):
+        raise InputError("--image compares a given image: --method and --set do not apply "
+                         "(name its method with --as)")
+    if image is None and method is None:
+        raise InputError("compare needs --method METHOD (or --image FILE --as METHOD)")
     if footprint is not None:
         check_footprint(footprint)
     check_output_dir(out)
-    cmp = run(scene, method, resolution=parse_res(res), scene_params=parse_sets(scene_sets),
-              settings=parse_sets(sets), spp=spp, footprint=footprint)
-    stem = f"{cmp.record['scene']}.{method}"
+    cmp = run(scene, method or as_method, resolution=parse_res(res),
+              scene_params=parse_sets(scene_sets), settings=parse_sets(sets), spp=spp,
+              footprint=footprint, image=image)
+    stem = f"{cmp.record['scene']}.{cmp.record['method']}"
     cmp.record["images"] = save_images(cmp, out, stem)
     if as_json:
         emit_json(cmp.record)

@@ -5,13 +5,12 @@ from pathlib import Path
 
 import click
 
-from .common import emit_json, parse_res, parse_sets, resolution_option
+from .common import emit_json, method_help, parse_res, parse_sets, resolution_option
 
 
 @click.command("render")
 @click.argument("scene")
-@click.option("--method", default="all", show_default=True,
-              type=click.Choice(["direct", "ssao", "ssdo", "ssr-linear", "ssr-hiz", "all"]))
+@click.option("--method", default="all", show_default=True, help=method_help(" | all"))
 @resolution_option
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="A method setting (see the renderer's SETTINGS), e.g. radius=0.5.")
@@ -23,11 +22,13 @@ from .common import emit_json, parse_res, parse_sets, resolution_option
 def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     """Render SCENE (a built-in name or a Mitsuba XML path) with the rasterizer."""
     import scenes
+    from renderer import registry
     from renderer.output import write_exr, write_png
     from renderer.pipeline import render as do_render
     from reports.report import check_output_dir
 
     check_output_dir(out_dir)  # an unwritable --out is bad input, found before any work
+    method = registry.resolve_name(method)
     resolution = parse_res(res)
     overrides = parse_sets(sets)
     loaded = scenes.load(scene, resolution=resolution, parameters=parse_sets(scene_sets))

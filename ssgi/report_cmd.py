@@ -7,7 +7,7 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import Failed, is_terminal, parse_res, resolution_option
+from .common import Failed, is_terminal, method_help, parse_res, resolution_option
 
 
 @click.command("report")
@@ -18,9 +18,13 @@ from .common import Failed, is_terminal, parse_res, resolution_option
               help="A previous report.json: show deltas, fail on significant regressions.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+@click.option("--method", "methods", multiple=True, metavar="METHOD",
+              help="Only these methods (repeatable), on the scenes they apply to: "
+                   + method_help())
 @cluster_options
-def report(scene, out, baseline, res, spp, scheduler, workers):
-    """Every applicable scene x method (all built-in scenes by default)."""
+def report(scene, out, baseline, res, spp, methods, scheduler, workers):
+    """Every applicable scene x method (all built-in scenes by default); with --method, those
+    methods only (a user method runs on every scene whose materials it needs)."""
     from reports.report import build, failed
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
@@ -35,7 +39,8 @@ def report(scene, out, baseline, res, spp, scheduler, workers):
     with open_executor(scheduler, workers) as executor:
         monitor = monitor_for_terminal(lambda job: f"{job[0].name} {job[1]}")
         rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
-                    progress=progress, executor=executor, monitor=monitor)
+                    progress=progress, executor=executor, monitor=monitor,
+                    methods=list(methods) or None)
     n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")

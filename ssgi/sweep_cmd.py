@@ -7,7 +7,7 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import emit_json, is_terminal, parse_res, resolution_option
+from .common import emit_json, is_terminal, method_help, parse_res, resolution_option
 
 
 def _table(result: dict) -> str:
@@ -32,7 +32,7 @@ def _table(result: dict) -> str:
 
 @click.command("sweep")
 @click.argument("scene")
-@click.option("--method", required=True, help="direct|ssao|ssdo|ssr-linear|ssr-hiz")
+@click.option("--method", required=True, help=method_help())
 @click.option("--param", "params", multiple=True, metavar="NAME=V1,V2,...",
               help="A method setting or scene parameter and its values; several give a grid.")
 @resolution_option

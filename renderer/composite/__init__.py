@@ -1,10 +1,10 @@
-"""The composite: direct light plus each method's terms.
+"""The composite: direct light plus each method's terms, as the methods declare them
+(:class:`renderer.registry.Composite`).
 
-* ``direct``: direct.
-* ``ssao``: direct with the environment term scaled by ``ao`` (delta/area light is already
-  shadowed; AO only occludes the environment).
-* ``ssdo`` / ``all``: direct - environment + environment_visible + indirect_diffuse (+ SSR).
-* ``ssr-*``: direct + specular_indirect.
+The environment term inside ``direct`` is unshadowed. A method that estimates its visibility
+replaces it: ``scale`` multiplies it by a scalar output (AO), ``replace`` swaps it for a
+radiance output (SSDO's directional occlusion). When several methods run (``all``), a
+per-direction estimate supersedes a scalar one. Every ``add`` output is added.
 """
 from __future__ import annotations
 
@@ -12,10 +12,28 @@ from pathlib import Path
 
 from .. import glsl
 from ..context import check_debug
+from ..errors import RendererError
 
 HERE = Path(__file__).parent
-INPUTS = ("direct", "environment", "ao", "environment_visible", "indirect_diffuse",
-          "specular_indirect")
+MAX_ADD = 4  # radiance terms added in one composite
+ENV_MODES = {None: 0, "scale": 1, "replace": 2}
+
+
+def defines() -> dict:
+    return {"MAX_ADD": MAX_ADD, "ENV_KEEP": ENV_MODES[None], "ENV_SCALE": ENV_MODES["scale"],
+            "ENV_REPLACE": ENV_MODES["replace"]}
+
+
+def plan(composites) -> tuple[str | None, str | None, list[str]]:
+    """(environment mode, its term, the added outputs) of several methods' declarations."""
+    mode, term, add = None, None, []
+    for c in composites:
+        if c.environment is not None and ENV_MODES[c.environment] > ENV_MODES[mode]:
+            mode, term = c.environment, c.term
+        add += [a for a in c.add if a not in add]
+    if len(add) > MAX_ADD:
+        raise RendererError(f"a composite adds at most {MAX_ADD} terms; got {len(add)}")
+    return mode, term, add
 
 
 class CompositePass:
@@ -23,22 +41,27 @@ class CompositePass:
 
     def __init__(self, ctx, width, height):
         self.ctx = ctx
-        self.program = glsl.program(ctx, HERE, fragment="composite.frag")
+        self.program = glsl.program(ctx, HERE, fragment="composite.frag", defines=defines())
         self.vao = ctx.vertex_array(self.program, [])
         self.out = ctx.texture((width, height), 4, dtype="f4")
         self.fbo = ctx.framebuffer([self.out])
 
-    def run(self, terms: dict, method: str):
+    def run(self, frame, outputs: dict, composites):
+        mode, term, add = plan(composites)
         prog = self.program
         self.fbo.use()
-        fallback = terms["direct"]
-        for unit, name in enumerate(INPUTS):
-            terms.get(name, fallback).use(unit)
-            if f"u_{name}" in prog:
-                prog[f"u_{name}"] = unit
-        prog["u_use_ao"] = int("ao" in terms)
-        prog["u_use_ssdo"] = int("indirect_diffuse" in terms)
-        prog["u_use_ssr"] = int("specular_indirect" in terms)
+        direct = frame.textures["direct"]
+        direct.use(0)
+        frame.textures["environment"].use(1)
+        (outputs[term] if term else direct).use(2)
+        prog["u_direct"], prog["u_environment"], prog["u_env_term"] = 0, 1, 2
+        units = []
+        for i in range(MAX_ADD):
+            (outputs[add[i]] if i < len(add) else direct).use(3 + i)
+            units.append(3 + i)
+        prog["u_add"].value = units
+        prog["u_add_count"] = len(add)
+        prog["u_env_mode"] = ENV_MODES[mode]
         self.vao.render(vertices=3)
         check_debug(self.ctx, "composite pass")
         return self.out

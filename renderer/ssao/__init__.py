@@ -22,7 +22,7 @@ class SSAOPass:
     name = "ssao"
     SETTINGS = declare(*screen.common_settings())
 
-    def __init__(self, ctx, width, height, settings, default_radius=None):
+    def __init__(self, ctx, width, height, settings):
         self.ctx, self.width, self.height, self.settings = ctx, width, height, settings
         self.program = glsl.program(ctx, HERE, fragment="ssao.frag", defines=screen.defines())
         self.vao = ctx.vertex_array(self.program, [])

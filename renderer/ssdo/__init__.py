@@ -39,7 +39,7 @@ class SSDOPass:
                 doc="patch estimator: distance clamp, units of r"),
     )
 
-    def __init__(self, ctx, width, height, settings, default_radius=None):
+    def __init__(self, ctx, width, height, settings):
         self.ctx, self.width, self.height, self.settings = ctx, width, height, settings
         defines = {**screen.defines(), **environment.defines(), **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()}}
         self.program = glsl.program(ctx, HERE, fragment="ssdo.frag", defines=defines)

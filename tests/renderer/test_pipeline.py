@@ -41,9 +41,10 @@ def test_only_needed_passes_are_built(ctx, loaded):
     cornell = loaded("cornell", RES).data
     assert render(cornell, "all").passes == ["gbuffer", "shadows", "direct", "ssao", "ssdo",
                                              "composite"]
-    # no glossy material: SSR is never built, even when asked for
-    res = render(cornell, "ssr-hiz")
-    assert "ssr" not in res.passes and "specular_indirect" not in res.outputs
+    # no glossy material: SSR is never built; asked for by name it is an error (an EXR without
+    # its layer and exit 0 would read as success)
+    with pytest.raises(RendererError, match="'ssr-hiz' needs glossy materials"):
+        render(cornell, "ssr-hiz")
     # a constant environment casts no shadow maps
     furnace = loaded("furnace", RES).data
     assert render(furnace, "direct").passes == ["gbuffer", "direct", "composite"]

@@ -15,7 +15,7 @@ GATE_REPORT_ENV = "SSGI_GATE_REPORT"
 def library_pairs() -> dict[tuple[str, str], str]:
     """(scene, method) -> the scene's content hash, for every built-in comparison."""
     import scenes
-    from reports.methods import applicable
+    from reports.compare import applicable
 
     out = {}
     for name in scenes.registry.names():

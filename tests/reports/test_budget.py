@@ -66,7 +66,7 @@ class _Layers:
 def test_of_comparison_takes_each_term_from_its_own_layer():
     """Which stored layer feeds which term (a swapped or mis-named layer shows here; the
     telescoping sum alone would not)."""
-    from reports.methods import spec
+    from renderer.registry import get as spec
 
     rng = np.random.default_rng(5)
     p = "indirect1.diffuse"

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import scenes
+from renderer import registry as method_registry
 from scenes import assets, registry
 from scenes.mitsuba_variant import mitsuba
 
@@ -23,7 +24,7 @@ def test_library_has_the_twelve_phenomena():
     assert expected <= set(NAMES)
     for info in registry.SCENES:
         assert info.path.is_file(), info.path
-        assert set(info.methods) <= set(registry.METHODS)
+        assert set(info.methods) <= set(method_registry.names())
         assert info.tags and info.description
 
 

@@ -1,0 +1,36 @@
+"""``ssdo``: one diffuse bounce from senders found on screen within r, compared with the
+ground truth's ``indirect1.diffuse``; its directional occlusion of the environment goes to the
+composite."""
+from ..declarations import Composite, Knob, Method, PassDecl
+
+
+def _build(env, settings):
+    from . import SSDOPass
+
+    return SSDOPass(env.ctx, env.width, env.height, settings)
+
+
+def _run(p, env):
+    return p.run(env.frame, env.camera, env.scene, env.material_buffer)
+
+
+def _settings():
+    from . import SSDOPass
+
+    return SSDOPass.SETTINGS
+
+
+PASS = PassDecl("ssdo", settings=_settings(),
+                inputs=("position", "normal", "albedo", "material", "direct_diffuse"),
+                outputs={"indirect_diffuse": 3, "environment_visible": 3}, build=_build, run=_run)
+
+METHODS = (
+    Method("ssdo", "screen-space directional occlusion: one diffuse bounce within r",
+           output="indirect_diffuse", component="indirect1", reference="indirect1.diffuse",
+           passes=(PASS,), visible="indirect1.diffuse.visible.near",
+           screen="indirect1.diffuse.screen.near", blame="indirect1.diffuse", uses_radius=True,
+           sender="diffuse-direct", needs="diffuse", knob=Knob("samples", (4, 16, 64)),
+           bench_scenes=("cornell", "corner-bleed"), bench_settings={"samples": 16},
+           composite=Composite(environment="replace", term="environment_visible",
+                               add=("indirect_diffuse",))),
+)

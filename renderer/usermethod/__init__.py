@@ -1,0 +1,204 @@
+"""A user's own method: a folder outside the repository with a spec and a fragment shader.
+
+``method.toml``::
+
+    name = "my-ao"               # 1-32 of a-z 0-9 -, not a built-in method's name
+    like = "ssao"                # the built-in method whose comparison it shares: ground-truth
+                                 # component and layer, visible / screen-bound layers, blame,
+                                 # radius, composite role, the materials it needs
+    shader = "my_ao.frag"        # beside the spec; it includes "common/ssgi_method.glsl"
+    inputs = ["position", "normal"]   # frame textures it reads (renderer/frame.py)
+    description = "..."          # optional
+
+    [settings.samples]           # optional; each one is the uniform u_<name>
+    type = "int"                 # int | float | bool (bool: an int uniform, 0 or 1)
+    default = 16
+    min = 1                      # optional bounds
+    max = 256
+    doc = "directions per pixel"
+
+    [knob]                       # optional: the cost setting a report times
+    name = "samples"
+    values = [4, 16, 64]
+
+A method ``like`` a radius method also gets the setting ``radius`` (the scene's r unless given),
+uniform ``u_radius``. The shader writes ``o_output``: the output in rgb (a scalar one in r) and
+coverage in a. Every error names the spec file, the key and the value: bad input, one line.
+"""
+from __future__ import annotations
+
+import hashlib
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .. import glsl
+from ..errors import RendererError
+from ..frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES
+from ..frame import defines as frame_defines
+from ..declarations import Knob, Method, PassDecl
+from ..settings import Setting, declare
+
+SPEC_FILE = "method.toml"
+INPUTS = GBUFFER_TEXTURES + LIGHTING_TEXTURES
+KINDS = {"int": int, "float": float, "bool": bool}
+_TOP_KEYS = {"name", "like", "shader", "inputs", "description", "settings", "knob"}
+_SETTING_KEYS = {"type", "default", "min", "max", "doc"}
+
+
+def _fail(where: Path, text: str):
+    raise RendererError(f"{where}: {text}")
+
+
+def _setting(spec: Path, name: str, table) -> Setting:
+    if not isinstance(table, dict):
+        _fail(spec, f"[settings.{name}] must be a table; got {table!r}")
+    extra = set(table) - _SETTING_KEYS
+    if extra:
+        _fail(spec, f"[settings.{name}]: unknown key {sorted(extra)[0]!r} (known: "
+                    f"{', '.join(sorted(_SETTING_KEYS))})")
+    kind = table.get("type")
+    if kind not in KINDS:
+        _fail(spec, f"[settings.{name}] type must be one of {', '.join(KINDS)}; got {kind!r}")
+    if not glsl_name(name):
+        _fail(spec, f"setting name must be a GLSL identifier (a-z, 0-9, _); got {name!r}")
+    bounds = {}
+    for key in ("min", "max"):
+        v = table.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                              or not np.isfinite(v)):
+            _fail(spec, f"[settings.{name}] {key} must be a finite number; got {v!r}")
+        bounds[key] = v
+    if bounds["min"] is not None and bounds["max"] is not None and bounds["min"] > bounds["max"]:
+        _fail(spec, f"[settings.{name}] min must be <= max; got {bounds['min']} > {bounds['max']}")
+    s = Setting(name, None, KINDS[kind], lo=bounds["min"], hi=bounds["max"],
+                doc=str(table.get("doc", "")))
+    if "default" not in table:
+        _fail(spec, f"[settings.{name}] needs a default")
+    try:
+        default = s.parse(table["default"])
+    except RendererError as exc:
+        _fail(spec, f"[settings.{name}] default: {exc}")
+    return Setting(name, default, s.kind, lo=s.lo, hi=s.hi, doc=s.doc)
+
+
+def glsl_name(name: str) -> bool:
+    return name.isidentifier() and name.isascii() and not name.startswith("gl_") and \
+        name == name.lower()
+
+
+def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
+    """The :class:`Method` a user folder (or its ``method.toml``) declares; ``builtin``: the
+    built-in methods by name (what ``like`` may name)."""
+    path = Path(path)
+    spec = path / SPEC_FILE if path.is_dir() else path
+    if not spec.is_file():
+        raise RendererError(f"{path}: a user method is a folder holding {SPEC_FILE} (or that "
+                            f"file's path); no such file")
+    try:
+        data = tomllib.loads(spec.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        _fail(spec, f"cannot read the spec: {' '.join(str(exc).split())}")
+    extra = set(data) - _TOP_KEYS
+    if extra:
+        _fail(spec, f"unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})")
+    for key in ("name", "like", "shader"):
+        if not isinstance(data.get(key), str) or not data[key].strip():
+            _fail(spec, f"{key!r} must be a non-empty string; got {data.get(key)!r}")
+    like = builtin.get(data["like"])
+    if like is None:
+        _fail(spec, f"'like' must name a built-in method ({', '.join(builtin)}); got "
+                    f"{data['like']!r}")
+    shader = (spec.parent / data["shader"]).resolve()
+    if not shader.is_file():
+        _fail(spec, f"shader {data['shader']!r} is not a file beside the spec")
+    inputs = data.get("inputs", [])
+    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
+        _fail(spec, f"'inputs' must be a list of names; got {inputs!r}")
+    for i in inputs:
+        if i not in INPUTS:
+            _fail(spec, f"unknown input {i!r} (known: {', '.join(INPUTS)})")
+    table = data.get("settings", {})
+    if not isinstance(table, dict):
+        _fail(spec, f"[settings] must be a table; got {table!r}")
+    settings = [_setting(spec, k, v) for k, v in table.items()]
+    if like.uses_radius:
+        if "radius" in table:
+            _fail(spec, "'radius' is given by the scene (a radius method's r): do not declare it")
+        settings.append(Setting("radius", 0.5, float, lo=1e-6,
+                                doc="world-space radius r (default: the scene's)"))
+    declared = declare(*settings)
+    knob = None
+    if "knob" in data:
+        k = data["knob"]
+        if not isinstance(k, dict) or set(k) != {"name", "values"}:
+            _fail(spec, f"[knob] takes name and values; got {k!r}")
+        if k["name"] not in declared:
+            _fail(spec, f"[knob] name {k['name']!r} is not a setting")
+        if not isinstance(k["values"], list) or not k["values"]:
+            _fail(spec, f"[knob] values must be a non-empty list; got {k['values']!r}")
+        try:
+            values = tuple(declared[k["name"]].parse(v) for v in k["values"])
+        except RendererError as exc:
+            _fail(spec, f"[knob] values: {exc}")
+        knob = Knob(k["name"], values)
+    output = like.output
+    decl = PassDecl(data["name"], settings=declared, inputs=tuple(inputs),
+                    outputs={output: like.output_channels()},
+                    build=lambda env, s: UserPass(env, shader, output, tuple(inputs), s,
+                                                  spec),
+                    run=lambda p, env: p.run(env))
+    digest = hashlib.sha256(spec.read_bytes() + b"\0" + shader.read_bytes()).hexdigest()[:16]
+    return Method(data["name"], str(data.get("description", f"user method like {like.name}")),
+                  output=output, component=like.component, reference=like.reference,
+                  passes=(decl,), visible=like.visible, screen=like.screen, blame=like.blame,
+                  uses_radius=like.uses_radius, off_value=like.off_value, sender=like.sender,
+                  needs=like.needs, knob=knob, bench_scenes=like.bench_scenes,
+                  composite=like.composite, in_all=False,
+                  origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name)
+
+
+class UserPass:
+    """A full-screen fragment pass running the user's shader into one RGBA32F texture."""
+
+    def __init__(self, env, shader: Path, output: str, inputs: tuple, settings: dict,
+                 spec: Path):
+        ctx = env.ctx
+        self.ctx, self.output, self.inputs, self.settings = ctx, output, inputs, settings
+        defines = {**frame_defines(), **{f"SSGI_INPUT_{i.upper()}": 1 for i in inputs}}
+        try:
+            self.program = glsl.program(ctx, shader.parent, fragment=shader.name,
+                                        defines=defines)
+        except RendererError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - moderngl reports a compile log this way
+            log = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+            first = next((ln for ln in log if "error" in ln.lower()), log[0] if log else "")
+            raise RendererError(f"{spec}: shader {shader.name} does not compile: "
+                                f"{first}") from None
+        self.vao = ctx.vertex_array(self.program, [])
+        self.out = ctx.texture((env.width, env.height), 4, dtype="f4")
+        self.out.filter = (ctx.NEAREST, ctx.NEAREST)
+        self.fbo = ctx.framebuffer([self.out])
+
+    def run(self, env) -> dict:
+        prog = self.program
+        self.fbo.use()
+        for unit, name in enumerate(self.inputs):
+            env.frame.textures[name].use(unit)
+            if f"u_{name}" in prog:
+                prog[f"u_{name}"] = unit
+        proj = np.asarray(env.camera.projection_matrix(), np.float32)
+        values = {"u_size": (env.width, env.height), "u_near": float(env.camera.near),
+                  "u_far": float(env.camera.far)}
+        for key, value in self.settings.items():
+            values[f"u_{key}"] = int(value) if isinstance(value, (bool, int)) else float(value)
+        for name, value in values.items():
+            if name in prog:
+                prog[name] = value
+        for name, m in (("u_proj", proj), ("u_inv_proj", np.linalg.inv(proj))):
+            if name in prog:
+                prog[name].write(np.asarray(m, np.float32).T.tobytes())
+        self.vao.render(vertices=3)
+        return {self.output: self.out}

@@ -1,0 +1,78 @@
+"""An image rendered elsewhere (a user's engine), read as a method's output.
+
+``ssgi compare SCENE --image FILE --as METHOD`` compares the file with METHOD's ground truth
+exactly as METHOD's own output is compared. The file must have the scene's film size and:
+
+* a layer named after METHOD's output (``ao.Y``, ``indirect_diffuse.R/G/B``...: what
+  ``ssgi render`` writes), or else
+* plain channels: ``R, G, B`` (an ``A`` is ignored) for a radiance output, ``Y`` (or one
+  unnamed channel, or R = G = B) for a scalar one,
+
+in linear float values, row 0 the image's top row. Anything else is one line of bad input.
+"""
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from scenes.errors import InputError
+
+
+def _pick(names: list[str], output: str, scalar: bool) -> list[int] | None:
+    layered = [f"{output}.Y"] if scalar else [f"{output}.{c}" for c in "RGB"]
+    if all(c in names for c in layered):
+        return [names.index(c) for c in layered]
+    for plain in (["Y"], ["R", "G", "B"]) if scalar else (["R", "G", "B"],):
+        if all(c in names for c in plain):
+            return [names.index(c) for c in plain]
+    if len(names) == 1:
+        return [0]
+    return None
+
+
+def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]:
+    """(H, W, C) float32 of ``method``'s output from ``path``, and what the record says of it."""
+    import OpenImageIO as oiio
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"--image {path}: no such file")
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise InputError(f"--image {path}: OpenImageIO cannot read it: "
+                         f"{' '.join(oiio.geterror().split())}")
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+    finally:
+        inp.close()
+    if pixels is None:
+        raise InputError(f"--image {path}: the pixels cannot be read")
+    if (spec.width, spec.height) != (width, height):
+        raise InputError(f"--image {path}: the film is {width}x{height}; the image is "
+                         f"{spec.width}x{spec.height} (render it at the scene's film size, "
+                         f"`ssgi scenes SCENE --camera`)")
+    scalar = method.output_channels() == 1
+    names = list(spec.channelnames)
+    index = _pick(names, method.output, scalar)
+    want = f"{method.output}.Y or Y" if scalar else f"{method.output}.R/G/B or R, G, B"
+    if index is None:
+        raise InputError(f"--image {path}: {method.name}'s output {method.output!r} needs "
+                         f"channels {want}; the image has {', '.join(names)}")
+    image = np.asarray(pixels, np.float32).reshape(height, width, spec.nchannels)[..., index]
+    if scalar and image.shape[-1] == 3:
+        if not np.array_equal(image[..., 0], image[..., 1]) or not np.array_equal(
+                image[..., 0], image[..., 2]):
+            raise InputError(f"--image {path}: {method.name}'s output is one channel; the "
+                             f"image's R, G and B differ (give a Y channel)")
+        image = image[..., :1]
+    bad = int((~np.isfinite(image)).any(axis=-1).sum())
+    if bad:
+        raise InputError(f"--image {path}: {bad} pixels are NaN or Inf; every output must be "
+                         f"finite")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    return np.ascontiguousarray(image), {"kind": "image", "path": str(path),
+                                         "channels": [names[i] for i in index],
+                                         "sha256": digest}

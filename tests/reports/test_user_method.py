@@ -1,0 +1,242 @@
+"""A user's own method and a user's own engine, through the real CLI, with no repository change.
+
+The user method is a folder written into a temporary directory (a spec and an AO shader that
+uses only the documented interface, ``renderer/common/ssgi_method.glsl``); it is compared,
+reported, given proposed bounds and checked exactly as a built-in method. An installed package
+offers the same folder through the ``ssgi.methods`` entry point. An engine's image comes back
+through ``ssgi compare --image FILE --as METHOD``.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.helpers import REPO, assert_bad_input, run_ssgi
+
+SHADER = Path(__file__).parent / "user_method" / "ao.frag"
+SPEC = """\
+name = "my-ao"
+like = "ssao"
+shader = "ao.frag"
+inputs = ["position", "normal"]
+description = "a user's AO"
+
+[settings.samples]
+type = "int"
+default = 16
+min = 1
+max = 64
+doc = "directions per pixel"
+
+[knob]
+name = "samples"
+values = [4, 16]
+"""
+
+
+def write_method(folder: Path, spec: str = SPEC, shader: str | None = None) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "method.toml").write_text(spec)
+    (folder / "ao.frag").write_text(shader if shader is not None else SHADER.read_text())
+    return folder
+
+
+def repo_state() -> str:
+    return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=REPO,
+                          capture_output=True, text=True, check=True).stdout
+
+
+@pytest.fixture(scope="module")
+def method_dir(tmp_path_factory) -> Path:
+    return write_method(tmp_path_factory.mktemp("user") / "my-ao")
+
+
+def _metrics(rec: dict) -> dict:
+    return {m["name"]: m["value"] for m in rec["metrics"]}
+
+
+def test_compare_report_and_check_run_a_user_method(method_dir, tmp_path):
+    before = repo_state()
+    cmp = run_ssgi("compare", "ao-corner", "--method", str(method_dir), "--json",
+                   "--out", str(tmp_path / "cmp"))
+    assert cmp.code == 0, cmp.stderr
+    rec = json.loads(cmp.stdout)
+    assert rec["method"] == "my-ao" and rec["output"] == "ao"
+    assert rec["reference"]["component"] == "ao" and rec["reference"]["layer"] == "ao"
+    assert rec["passes"] == ["gbuffer", "shadows", "direct", "my-ao", "composite"]
+    assert rec["output_source"]["kind"] == "render"
+    assert str(method_dir.resolve()) in rec["output_source"]["origin"]
+    assert rec["settings"]["my-ao"]["samples"] == 16
+    assert rec["settings"]["my-ao"]["radius"] == 0.5  # the scene's r, as for ssao
+    # A real AO: within the ground truth's range and nothing like the broken outputs.
+    m = _metrics(rec)
+    assert m["rmse"] < 0.5 * rec["nulls"]["black"]["reference"]["rmse"]
+    assert m["rmse"] < 0.5 * rec["nulls"]["off"]["reference"]["rmse"]
+
+    out = tmp_path / "report"
+    rep = run_ssgi("report", "ao-corner", "--method", str(method_dir), "--out", str(out))
+    assert rep.code == 0, rep.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert [(c["scene"], c["method"]) for c in report["comparisons"]] == [("ao-corner", "my-ao")]
+    points = report["comparisons"][0]["timing"]["quality_points"]
+    assert [p["setting"] for p in points] == [{"samples": 4}, {"samples": 16}]
+    # The shipped gate has no bound for it: ungated fails unless allowed.
+    assert run_ssgi("check", "--report", str(out / "report.json"), "--only-present").code == 1
+    bounds = tmp_path / "mine.toml"
+    prop = run_ssgi("check", "--report", str(out / "report.json"), "--propose", str(bounds))
+    assert prop.code == 0, prop.stderr
+    assert 'method = "my-ao"' in bounds.read_text()
+    ok = run_ssgi("check", "--report", str(out / "report.json"), "--thresholds", str(bounds))
+    assert ok.code == 0, ok.stdout + ok.stderr
+    assert "broken outputs caught" in ok.stdout
+    caught = ok.stdout.split("broken outputs caught ")[1].split()[0:3]
+    assert caught[0] == caught[2] and int(caught[0]) > 0, ok.stdout  # every one caught
+    assert repo_state() == before
+
+
+def test_an_entry_point_names_a_user_method(method_dir, tmp_path):
+    """An installed package's ``ssgi.methods`` entry point: its name works like a built-in's."""
+    site = tmp_path / "site"
+    pkg = site / "my_methods"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text(f"FOLDER = {str(method_dir)!r}\n")
+    dist = site / "my_methods-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-methods\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[ssgi.methods]\nmy-ao = my_methods:FOLDER\n")
+    res = run_ssgi("compare", "ao-corner", "--method", "my-ao", "--json",
+                   "--out", str(tmp_path / "cmp"), env={"PYTHONPATH": str(site)})
+    assert res.code == 0, res.stderr
+    rec = json.loads(res.stdout)
+    assert rec["method"] == "my-ao"
+    assert "entry point my_methods:FOLDER" in rec["output_source"]["origin"]
+
+
+def test_our_ssdo_fed_back_as_an_image_gives_identical_metrics(tmp_path):
+    """Round trip: ``ssgi render`` writes SSDO's outputs to EXR; the file compared
+    ``--as ssdo`` gives the very numbers of ``--method ssdo`` (float32 survives the EXR)."""
+    r = run_ssgi("render", "cornell", "--method", "ssdo", "--out", str(tmp_path))
+    assert r.code == 0, r.stderr
+    exr = tmp_path / "cornell.ssdo.exr"
+    own = run_ssgi("compare", "cornell", "--method", "ssdo", "--json", "--out", str(tmp_path))
+    given = run_ssgi("compare", "cornell", "--image", str(exr), "--as", "ssdo", "--json",
+                     "--out", str(tmp_path))
+    assert own.code == 0 and given.code == 0, own.stderr + given.stderr
+    a, b = json.loads(own.stdout), json.loads(given.stdout)
+    assert b["output_source"]["kind"] == "image"
+    assert b["output_source"]["channels"] == ["indirect_diffuse.R", "indirect_diffuse.G",
+                                              "indirect_diffuse.B"]
+    for key in ("metrics", "visible", "budget", "nulls", "blame", "mask_errors", "reference"):
+        assert a[key] == b[key], key
+
+
+def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
+    import OpenImageIO as oiio
+
+    spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], "float")
+    spec.channelnames = channels
+    out = oiio.ImageOutput.create(str(path))
+    assert out.open(str(path), spec)
+    out.write_image(np.ascontiguousarray(data, np.float32))
+    out.close()
+    return path
+
+
+@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing"])
+def test_a_bad_image_is_one_line(tmp_path, case):
+    w = h = 128  # cornell's film
+    img = np.full((h, w, 3), 0.5, np.float32)
+    path = tmp_path / "img.exr"
+    method, fragment = "ssdo", ""
+    if case == "size":
+        _write_exr(path, img[:64], ("R", "G", "B"))
+        fragment = "the film is 128x128; the image is 128x64"
+    elif case == "channels":
+        _write_exr(path, img[..., :2], ("U", "V"))
+        fragment = "needs channels indirect_diffuse.R/G/B or R, G, B"
+    elif case == "nan":
+        img[3, 4, 1] = np.nan
+        _write_exr(path, img, ("R", "G", "B"))
+        fragment = "1 pixels are NaN or Inf"
+    elif case == "grey":
+        img[..., 0] = 0.25
+        _write_exr(path, img, ("R", "G", "B"))
+        method, fragment = "ssao", "R, G and B differ"
+    else:
+        fragment = "no such file"
+    res = run_ssgi("compare", "cornell", "--image", str(path), "--as", method)
+    assert_bad_input(res, fragment)
+
+
+BAD_SPECS = {
+    "unknown key": ("colour = 1\n" + SPEC, "unknown key 'colour'"),
+    "like": (SPEC.replace('like = "ssao"', 'like = "gtao"'), "'like' must name a built-in"),
+    "input": (SPEC.replace('"normal"]', '"normals"]'), "unknown input 'normals'"),
+    "type": (SPEC.replace('type = "int"', 'type = "double"'), "type must be one of"),
+    "knob": (SPEC.replace('name = "samples"\nvalues', 'name = "steps"\nvalues'),
+             "[knob] name 'steps' is not a setting"),
+    "default": (SPEC.replace("default = 16", "default = 99"), "must be in [1, 64]; got 99"),
+    "builtin name": (SPEC.replace('name = "my-ao"', 'name = "ssao"'),
+                     "has the name of a built-in method"),
+    "name": (SPEC.replace('name = "my-ao"', 'name = "My AO"'), "a method name is 1-32"),
+    "radius": (SPEC.replace("[knob]", '[settings.radius]\ntype = "float"\ndefault = 1.0\n\n[knob]'),
+               "'radius' is given by the scene"),
+    "toml": ("name = \n", "cannot read the spec"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SPECS))
+def test_a_bad_spec_is_one_line(tmp_path, case):
+    spec, fragment = BAD_SPECS[case]
+    folder = write_method(tmp_path / "m", spec)
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)), fragment,
+                     "method.toml")
+
+
+@pytest.mark.parametrize("case", ["syntax", "undeclared input"])
+def test_a_shader_that_does_not_compile_is_one_line(tmp_path, case):
+    text = SHADER.read_text()
+    if case == "syntax":
+        text = text.replace("float ao = open", "float ao = open +")
+    else:  # the spec does not list albedo: the interface does not declare its sampler
+        text = text.replace("vec3 n = normalize(n4.xyz);",
+                            "vec3 n = normalize(n4.xyz + texelFetch(u_albedo, px, 0).xyz);")
+    folder = write_method(tmp_path / "m", shader=text)
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
+                     "ao.frag does not compile")
+
+
+def test_a_missing_folder_and_a_missing_shader_are_one_line(tmp_path):
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(tmp_path / "nope/")),
+                     "no such file")
+    folder = write_method(tmp_path / "m")
+    (folder / "ao.frag").unlink()
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
+                     "shader 'ao.frag' is not a file")
+
+
+def test_a_user_method_renders_into_an_exr(method_dir, tmp_path):
+    res = run_ssgi("render", "ao-corner", "--method", str(method_dir), "--out", str(tmp_path))
+    assert res.code == 0, res.stderr
+    assert (tmp_path / "ao-corner.my-ao.exr").is_file()
+
+
+def test_a_user_method_that_does_not_apply_is_refused(tmp_path):
+    """Like SSR it needs glossy materials; cornell has none."""
+    folder = write_method(tmp_path / "m", SPEC.replace('like = "ssao"', 'like = "ssr-hiz"'))
+    assert_bad_input(run_ssgi("compare", "cornell", "--method", str(folder)), "does not apply")
+
+
+def test_copying_the_spec_elsewhere_under_the_same_name_is_refused(method_dir, tmp_path):
+    """Two folders with one name in one run would make records ambiguous."""
+    other = write_method(tmp_path / "copy")
+    shutil.copy(method_dir / "ao.frag", other / "ao.frag")
+    res = run_ssgi("report", "ao-corner", "--method", str(method_dir), "--method", str(other),
+                   "--out", str(tmp_path / "r"))
+    assert_bad_input(res, "two user methods are named 'my-ao'")
