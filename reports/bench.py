@@ -49,7 +49,7 @@ def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
     """Fetches per ray of the walk and the stride-1 march. ``min_length`` is in pixels at the
     largest size and scales with the size, so every size traces the same rays (drawn in
     normalised screen coordinates): the growth is then the cost of resolution alone."""
-    from renderer.ssr import stats
+    from renderer.ssr_harness import stats
 
     top = max(sizes)
     rows = {}

@@ -27,7 +27,12 @@ from ..context import check, check_debug, check_size
 from ..glsl import compute
 
 HERE = Path(__file__).parent
-LOCAL_SIZE = 8  # compute work-group edge, injected into the GLSL
+LOCAL_SIZE = 8  # compute work-group edge
+# Binding points of copy_depth.comp and reduce.comp; these and LOCAL_SIZE are injected under
+# the same names.
+HIZ_POSITION_UNIT = 0  # copy_depth.comp: texture unit of the G-buffer position
+HIZ_SRC_IMAGE = 0  # reduce.comp: image unit of level k - 1 (read)
+HIZ_DST_IMAGE = 1  # both: image unit of the level written
 
 
 def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
@@ -75,7 +80,9 @@ class HiZ:
         self.texture.build_mipmaps(0, self.levels - 1)
         self.texture.filter = (ctx.NEAREST_MIPMAP_NEAREST, ctx.NEAREST)
         self.texture.repeat_x = self.texture.repeat_y = False
-        defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines()}
+        defs = {"LOCAL_SIZE": LOCAL_SIZE, "HIZ_POSITION_UNIT": HIZ_POSITION_UNIT,
+                "HIZ_SRC_IMAGE": HIZ_SRC_IMAGE, "HIZ_DST_IMAGE": HIZ_DST_IMAGE,
+                **_frame.defines()}
         self._reduce = compute(ctx, HERE, "reduce.comp", defs)
         self._copy = compute(ctx, HERE, "copy_depth.comp", defs)
         check(ctx, "hiz allocation")
@@ -86,8 +93,8 @@ class HiZ:
     def _reduce_all(self) -> None:
         for k in range(1, self.levels):
             (sw, sh), (dw, dh) = self.sizes[k - 1], self.sizes[k]
-            self.texture.bind_to_image(0, read=True, write=False, level=k - 1)
-            self.texture.bind_to_image(1, read=False, write=True, level=k)
+            self.texture.bind_to_image(HIZ_SRC_IMAGE, read=True, write=False, level=k - 1)
+            self.texture.bind_to_image(HIZ_DST_IMAGE, read=False, write=True, level=k)
             self._reduce["u_src_size"] = (sw, sh)
             self._reduce["u_dst_size"] = (dw, dh)
             self._reduce.run(*self._groups(dw, dh))
@@ -96,10 +103,10 @@ class HiZ:
 
     def build_from_position(self, position, hit_limit: float = np.inf) -> None:
         """Level 0 from the G-buffer ``position`` texture (w = linear depth), then reduce."""
-        position.use(0)
+        position.use(HIZ_POSITION_UNIT)
         self._copy["u_hit_limit"] = float(min(hit_limit, 3e38))
-        self.texture.bind_to_image(1, read=False, write=True, level=0)
-        self._copy["u_position"] = 0
+        self.texture.bind_to_image(HIZ_DST_IMAGE, read=False, write=True, level=0)
+        self._copy["u_position"] = HIZ_POSITION_UNIT
         self._copy["u_size"] = (self.width, self.height)
         self._copy.run(*self._groups(self.width, self.height))
         self.ctx.memory_barrier()

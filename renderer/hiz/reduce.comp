@@ -2,8 +2,8 @@
 // [2i, 2i+1] x [2j, 2j+1] that exist (fetches clipped to the source extent, so odd sizes keep
 // their last row/column).
 layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
-layout(rg32f, binding = 0) readonly uniform image2D u_src;
-layout(rg32f, binding = 1) writeonly uniform image2D u_dst;
+layout(rg32f, binding = HIZ_SRC_IMAGE) readonly uniform image2D u_src;
+layout(rg32f, binding = HIZ_DST_IMAGE) writeonly uniform image2D u_dst;
 uniform ivec2 u_src_size;
 uniform ivec2 u_dst_size;
 

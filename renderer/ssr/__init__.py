@@ -1,12 +1,12 @@
 """Screen-space reflections: linear DDA march and stackless min-Z walk, mirror and GGX.
 
-``SSRPass`` is the pipeline's pass; ``trace_rays`` / ``RayTracer`` run the same tracers on given
-screen-space rays; ``fetch_stats`` gives the deterministic cost counters; ``benchmark`` times
-the two tracers (wall time, reported and never asserted).
+The pass only: ``SSRPass`` (what the pipeline runs for ``ssr-linear`` and ``ssr-hiz``), its
+``SETTINGS`` and the tracer ids ``TRACERS``. The GLSL is ``ssr.comp`` with ``trace.glsl`` (the
+tracers) and ``setup.glsl`` (view ray to screen ray); ``tracers.py`` holds the defines every
+includer of ``trace.glsl`` gets. The harness that runs the same tracers on given rays, counts
+fetches and times the pass is :mod:`renderer.ssr_harness`; nothing here imports it.
 """
 from .pass_ import SETTINGS, SSRPass
-from .rays import TRACERS, RayTracer, trace_rays, trace_view_rays
-from .stats import benchmark, fetch_stats
+from .tracers import TRACERS
 
-__all__ = ["SETTINGS", "SSRPass", "TRACERS", "RayTracer", "trace_rays", "trace_view_rays", "fetch_stats",
-           "benchmark"]
+__all__ = ["SETTINGS", "SSRPass", "TRACERS"]

@@ -13,10 +13,26 @@ from ..errors import RendererError
 from ..glsl import compute
 from ..hiz import HiZ
 from ..settings import Setting, declare, resolve
-from .rays import TRACERS, defines as ray_defines
+from . import tracers
+from .tracers import SSR_BIG, SSR_HIZ_UNIT, TRACERS
 
 HERE = Path(__file__).parent
-LOCAL_SIZE = 8
+LOCAL_SIZE = 8  # compute work-group edge
+# ssr.comp's texture units (inputs) and image units (outputs); these, LOCAL_SIZE and the
+# tracers' defines are injected under the same names.
+SSR_POSITION_UNIT = 2
+SSR_NORMAL_UNIT = 3
+SSR_ALBEDO_UNIT = 4
+SSR_MATERIAL_UNIT = 5
+SSR_DIRECT_DIFFUSE_UNIT = 6
+SSR_SPECULAR_IMAGE = 0
+SSR_HIT_IMAGE = 1
+SSR_ITERATIONS_IMAGE = 2
+SSR_FIRST_HIT_IMAGE = 3
+_INPUTS = {"position": SSR_POSITION_UNIT, "normal": SSR_NORMAL_UNIT, "albedo": SSR_ALBEDO_UNIT,
+           "material": SSR_MATERIAL_UNIT, "direct_diffuse": SSR_DIRECT_DIFFUSE_UNIT}
+_OUTPUTS = {"specular_indirect": SSR_SPECULAR_IMAGE, "hit_mask": SSR_HIT_IMAGE,
+            "iterations": SSR_ITERATIONS_IMAGE}
 # Depths beyond far * HIT_DEPTH_SCALE (between far and the background's depth) are never hit.
 HIT_DEPTH_SCALE = 0.5 * (1.0 + _frame.BACKGROUND_DEPTH_SCALE)
 
@@ -46,6 +62,24 @@ SETTINGS = declare(
 )
 
 
+def _bindings() -> dict:
+    return {"SSR_POSITION_UNIT": SSR_POSITION_UNIT, "SSR_NORMAL_UNIT": SSR_NORMAL_UNIT,
+            "SSR_ALBEDO_UNIT": SSR_ALBEDO_UNIT, "SSR_MATERIAL_UNIT": SSR_MATERIAL_UNIT,
+            "SSR_DIRECT_DIFFUSE_UNIT": SSR_DIRECT_DIFFUSE_UNIT,
+            "SSR_SPECULAR_IMAGE": SSR_SPECULAR_IMAGE, "SSR_HIT_IMAGE": SSR_HIT_IMAGE,
+            "SSR_ITERATIONS_IMAGE": SSR_ITERATIONS_IMAGE,
+            "SSR_FIRST_HIT_IMAGE": SSR_FIRST_HIT_IMAGE}
+
+
+def traced_pixels(material: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the pixels ``ssr.comp`` traces, from (H, W, 4) ``material`` and ``normal``
+    arrays (``Frame.read``): covered, with the glossy lobe bit (``renderer.frame.LOBE_GLOSSY``),
+    seen from the front. The same test as ssr.comp's ``glossy``; a pixel outside it is black."""
+    lobes = np.floor(np.asarray(material)[..., 1] + 0.5).astype(int)
+    return ((np.asarray(normal)[..., 3] > 0.5) & ((lobes & _frame.LOBE_GLOSSY) != 0)
+            & (np.asarray(material)[..., 2] < 0.5))
+
+
 class SSRPass:
     """Screen-space reflections with the linear march (``tracer="linear"``) or the min-Z walk
     (``tracer="hiz"``). ``run`` returns ``specular_indirect`` (RGBA32F), ``hit_mask`` and
@@ -61,7 +95,7 @@ class SSRPass:
         self.settings = resolve(SETTINGS, settings)
         self.hiz = HiZ(ctx, width, height)
         defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
-                **ray_defines(), "SSR_TRACER": TRACERS[tracer],
+                **tracers.defines(), **_bindings(), "SSR_TRACER": TRACERS[tracer],
                 "SSR_DEBUG": bool(debug)}
         self.shader = compute(ctx, HERE, "ssr.comp", defs)
         self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
@@ -80,7 +114,7 @@ class SSRPass:
         proj = camera.projection_matrix()
         values = {
             "u_size": (self.width, self.height), "u_top": self.hiz.levels - 1,
-            "u_thickness": 1e30 if s["infinite_thickness"] else float(s["thickness"]),
+            "u_thickness": SSR_BIG if s["infinite_thickness"] else float(s["thickness"]),
             "u_max_hit": float(camera.far * HIT_DEPTH_SCALE),
             "u_proj": tuple(np.asarray(proj, np.float32).T.ravel()),
             "u_near": float(camera.near),
@@ -97,10 +131,9 @@ class SSRPass:
         for name, value in values.items():
             if name in sh:
                 sh[name] = value
-        for name, unit in (("u_hiz", 1), ("u_position", 2), ("u_normal", 3), ("u_albedo", 4),
-                           ("u_material", 5), ("u_direct_diffuse", 6)):
-            if name in sh:
-                sh[name] = unit
+        for name, unit in (("hiz", SSR_HIZ_UNIT), *_INPUTS.items()):
+            if f"u_{name}" in sh:
+                sh[f"u_{name}"] = unit
 
     def run(self, frame, camera, material_buffer, timer=None) -> dict:
         """Trace every glossy pixel of ``frame``; ``timer`` (a PassTimer) gets ``hiz`` and
@@ -117,15 +150,13 @@ class SSRPass:
         with timer.measure(f"ssr-{self.tracer}"):
             self._uniforms(camera)
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
-            self.hiz.texture.use(1)
-            for unit, name in enumerate(("position", "normal", "albedo", "material",
-                                         "direct_diffuse"), start=2):
+            self.hiz.texture.use(SSR_HIZ_UNIT)
+            for name, unit in _INPUTS.items():
                 tex[name].use(unit)
-            self.outputs["specular_indirect"].bind_to_image(0, read=False, write=True)
-            self.outputs["hit_mask"].bind_to_image(1, read=False, write=True)
-            self.outputs["iterations"].bind_to_image(2, read=False, write=True)
+            for name, unit in _OUTPUTS.items():
+                self.outputs[name].bind_to_image(unit, read=False, write=True)
             if self.debug:
-                self.first_hit.bind_to_image(3, read=False, write=True)
+                self.first_hit.bind_to_image(SSR_FIRST_HIT_IMAGE, read=False, write=True)
             groups = (math.ceil(self.width / LOCAL_SIZE), math.ceil(self.height / LOCAL_SIZE))
             self.shader.run(*groups)
             self.ctx.memory_barrier()

@@ -6,16 +6,16 @@
 layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
 #include "common/bsdf.glsl"
 
-layout(binding = 1) uniform sampler2D u_hiz;
-layout(binding = 2) uniform sampler2D u_position;
-layout(binding = 3) uniform sampler2D u_normal;
-layout(binding = 4) uniform sampler2D u_albedo;
-layout(binding = 5) uniform sampler2D u_material;
-layout(binding = 6) uniform sampler2D u_direct_diffuse;
-layout(rgba32f, binding = 0) writeonly uniform image2D o_specular;
-layout(r32f, binding = 1) writeonly uniform image2D o_hit;
-layout(r32f, binding = 2) writeonly uniform image2D o_iterations;
-layout(rgba32f, binding = 3) writeonly uniform image2D o_first_hit;  // debug: ray 0 hit x, y, flag
+// Units: renderer/ssr/pass_.py (u_hiz: trace.glsl, at SSR_HIZ_UNIT).
+layout(binding = SSR_POSITION_UNIT) uniform sampler2D u_position;
+layout(binding = SSR_NORMAL_UNIT) uniform sampler2D u_normal;
+layout(binding = SSR_ALBEDO_UNIT) uniform sampler2D u_albedo;
+layout(binding = SSR_MATERIAL_UNIT) uniform sampler2D u_material;
+layout(binding = SSR_DIRECT_DIFFUSE_UNIT) uniform sampler2D u_direct_diffuse;
+layout(rgba32f, binding = SSR_SPECULAR_IMAGE) writeonly uniform image2D o_specular;
+layout(r32f, binding = SSR_HIT_IMAGE) writeonly uniform image2D o_hit;
+layout(r32f, binding = SSR_ITERATIONS_IMAGE) writeonly uniform image2D o_iterations;
+layout(rgba32f, binding = SSR_FIRST_HIT_IMAGE) writeonly uniform image2D o_first_hit;  // debug: ray 0 hit x, y, flag
 
 uniform ivec2 u_size;
 uniform int u_top;
@@ -61,6 +61,7 @@ void main() {
     vec4 nrm = texelFetch(u_normal, px, 0);
     vec4 mat = texelFetch(u_material, px, 0);
     int lobes = int(mat.y + 0.5);
+    // The pixels traced (renderer/ssr/pass_.py's traced_pixels is the same test).
     bool glossy = nrm.w > 0.5 && (lobes & LOBE_GLOSSY) != 0 && mat.z < 0.5;
     vec3 p = pos.xyz, n = nrm.xyz;
     vec3 wo = normalize(-p + vec3(0.0, 0.0, 1e-30));

@@ -7,13 +7,18 @@
 // [x, x+1) x [y, y+1). The origin's own cell is never tested (self-intersection).
 // Thickness model: a depth sample d occludes the ray over [d, d + thickness]; a cell is hit when
 // the ray's depth span over the cell, [z_min, z_max], meets [d, d + thickness] and d <= u_max_hit
-// (background pixels are never hit). Needs: u_hiz (the RG32F min/max pyramid of renderer/hiz,
-// built with hit_limit = u_max_hit), u_size, u_top (top level), u_thickness, u_max_hit.
+// (background pixels are never hit). Declares u_hiz (the RG32F min/max pyramid of renderer/hiz,
+// built with hit_limit = u_max_hit). Needs: u_size, u_top (top level), u_thickness, u_max_hit,
+// and the defines of renderer/ssr/tracers.py (TRACER_*, SSR_HIZ_UNIT, SSR_BIG).
 #ifndef SSR_TRACE_GLSL
 #define SSR_TRACE_GLSL
 
-#define SSR_BIG 1e30
+#if !defined(SSR_BIG) || !defined(SSR_HIZ_UNIT) || !defined(TRACER_HIZ)
+#error "trace.glsl needs the defines of renderer.ssr.tracers.defines()"
+#endif
 #define SSR_MIN_D 1e-12
+
+layout(binding = SSR_HIZ_UNIT) uniform sampler2D u_hiz;
 
 struct SRay {
     vec2 o;      // origin, pixels

@@ -15,11 +15,12 @@ import pytest
 import ssr_oracle
 from renderer.context import info
 from renderer.hiz import HiZ
-from renderer.ssr import TRACERS, RayTracer
-from renderer.ssr.fields import box_field, random_rays, smooth_field, surface_rays
-from renderer.ssr.frames import scene_frame
+from renderer.ssr import TRACERS
 from renderer.ssr.pass_ import HIT_DEPTH_SCALE
-from renderer.ssr.rays import trace_view_rays
+from renderer.ssr_harness import RayTracer
+from renderer.ssr_harness.fields import box_field, random_rays, smooth_field, surface_rays
+from renderer.ssr_harness.frames import scene_frame
+from renderer.ssr_harness.rays import trace_view_rays
 from scenes.model import Camera
 from test_ssr_oracle import HAND_CASES, NEAR
 

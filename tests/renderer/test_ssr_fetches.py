@@ -1,7 +1,7 @@
 """Cost counters: exact depth-fetch counts (never wall time) of the walk against the march."""
 import pytest
 
-from renderer.ssr import fetch_stats
+from renderer.ssr_harness import fetch_stats
 
 N = 2000
 

@@ -10,8 +10,9 @@ from renderer.errors import RendererError
 from renderer.hiz import HiZ
 from renderer.settings import resolve
 from renderer.ssr import SSRPass
-from renderer.ssr.frames import read, scene_frame
-from renderer.ssr.rays import trace_view_rays
+from renderer.ssr.pass_ import traced_pixels
+from renderer.ssr_harness.frames import read, scene_frame
+from renderer.ssr_harness.rays import trace_view_rays
 from renderer.timing import PassTimer
 
 MIRROR_FLOOR = Path(scenes.resolve("mirror-floor").path)
@@ -73,8 +74,11 @@ def test_both_tracers_give_the_same_image(ctx, scene):
 def test_builtin_scenes_stay_finite_and_sane(ctx, scene):
     out = run_pass(ctx, scene, 128, 96, "hiz", rays=2)
     check_sane(out, scene)
-    glossy = (out["frame"]["material"][..., 1].round().astype(int) & 2) > 0
-    assert (out["specular_indirect"][~glossy][..., :3] == 0).all()  # only glossy pixels reflect
+    traced = traced_pixels(out["frame"]["material"], out["frame"]["normal"])
+    assert traced.any()
+    # Only the pixels ssr.comp's glossy test admits reflect, or trace at all.
+    assert (out["specular_indirect"][~traced][..., :3] == 0).all()
+    assert (out["iterations"][~traced] == 0).all()
 
 
 def _variant(tmp_path, bsdf: str) -> Path:
@@ -200,8 +204,7 @@ def test_starts_on_depth_discontinuities(ctx, scene):
     out = run_pass(ctx, scene, w, h, "hiz", rays=1)
     check_sane(out, scene)
     z = out["frame"]["position"][..., 3]
-    glossy = ((out["frame"]["material"][..., 1].round().astype(int) & 2) > 0) & \
-        (out["frame"]["normal"][..., 3] > 0.5)
+    glossy = traced_pixels(out["frame"]["material"], out["frame"]["normal"])
     edge = np.zeros_like(glossy)
     for axis in (0, 1):
         for shift in (1, -1):

@@ -27,7 +27,7 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
         for method, row in data["pass_times"][size].items():
             assert row["total_ms"] > 0 and "gbuffer" in row["passes"], method
     # Deterministic counters: the same call in this process gives the same numbers.
-    from renderer.ssr import stats
+    from renderer.ssr_harness import stats
 
     f = data["ssr_fetches"]
     for size, row in f["per_size"].items():

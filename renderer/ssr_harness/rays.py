@@ -1,8 +1,8 @@
 """The SSR tracers on given screen-space rays over any depth buffer.
 
-``trace_rays`` runs the same GLSL (``trace.glsl``) that the SSR pass runs, on an SSBO of rays,
-and returns the hit pixel, the hit flag and the exact number of depth fetches per ray. The
-equivalence tests, :func:`renderer.ssr.fetch_stats` and ``ssgi bench`` use it.
+``trace_rays`` runs the same GLSL (``renderer/ssr/trace.glsl``) that the SSR pass runs, on an
+SSBO of rays, and returns the hit pixel, the hit flag and the exact number of depth fetches per
+ray. The equivalence tests, :func:`renderer.ssr_harness.fetch_stats` and ``ssgi bench`` use it.
 """
 from __future__ import annotations
 
@@ -13,14 +13,23 @@ import numpy as np
 from ..context import check, check_debug, get_context
 from ..glsl import compute
 from ..hiz import HiZ
+from ..ssr import tracers
+from ..ssr.pass_ import HIT_DEPTH_SCALE
+from ..ssr.tracers import SSR_BIG, SSR_HIZ_UNIT, TRACERS
 
 HERE = Path(__file__).parent
-TRACERS = {"linear": 0, "hiz": 1}
-GROUP = 64
+LOCAL_SIZE = 64  # work-group size of rays.comp and view_rays.comp
+# SSBO binding points of rays.comp and view_rays.comp; these and LOCAL_SIZE are injected under
+# the same names.
+RAYS_BINDING = 2  # in: two vec4 per ray
+HITS_BINDING = 3  # out: ivec4 (hit x, hit y, fetches, hit) per ray
+SEGMENTS_BINDING = 4  # out (view_rays.comp): vec4 screen segment per ray
 
 
 def defines() -> dict:
-    return {"TRACER_LINEAR": TRACERS["linear"], "TRACER_HIZ": TRACERS["hiz"]}
+    """The ``#define``s of rays.comp and view_rays.comp (the tracers' own included)."""
+    return {**tracers.defines(), "LOCAL_SIZE": LOCAL_SIZE, "RAYS_BINDING": RAYS_BINDING,
+            "HITS_BINDING": HITS_BINDING, "SEGMENTS_BINDING": SEGMENTS_BINDING}
 
 
 class RayTracer:
@@ -54,22 +63,22 @@ class RayTracer:
         src = self.ctx.buffer(packed.tobytes())
         dst = self.ctx.buffer(reserve=n * 16)
         try:
-            src.bind_to_storage_buffer(2)
-            dst.bind_to_storage_buffer(3)
-            self.hiz.texture.use(1)
+            src.bind_to_storage_buffer(RAYS_BINDING)
+            dst.bind_to_storage_buffer(HITS_BINDING)
+            self.hiz.texture.use(SSR_HIZ_UNIT)
             s = self.shader
-            s["u_hiz"] = 1
+            s["u_hiz"] = SSR_HIZ_UNIT
             s["u_size"] = (self.hiz.width, self.hiz.height)
             s["u_top"] = self.hiz.levels - 1
-            s["u_thickness"] = float(min(thickness, 1e30))
-            s["u_max_hit"] = float(min(max_hit, 1e30))
+            s["u_thickness"] = float(min(thickness, SSR_BIG))
+            s["u_max_hit"] = float(min(max_hit, SSR_BIG))
             s["u_tracer"] = TRACERS[tracer]
             s["u_count"] = n
             s["u_stride"] = int(stride)
             s["u_jitter"] = float(jitter)
             s["u_max_steps"] = int(max_steps)
             s["u_start_level"] = int(start_level)
-            s.run((n + GROUP - 1) // GROUP)
+            s.run((n + LOCAL_SIZE - 1) // LOCAL_SIZE)
             self.ctx.memory_barrier()
             out = np.frombuffer(dst.read(), np.int32).reshape(n, 4)
             check_debug(self.ctx, f"ssr {tracer} rays")
@@ -103,8 +112,6 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
     Returns ``cell``, ``hit``, ``fetches`` as :meth:`RayTracer.trace` plus ``segment`` (N, 4):
     the clipped screen segment ``x0, y0, x1, y1`` (-1 where no part of the ray is in front of
     the near plane)."""
-    from .pass_ import HIT_DEPTH_SCALE
-
     ctx = ctx or get_context()
     o = np.asarray(origins, np.float32).reshape(-1, 3)
     d = np.asarray(directions, np.float32).reshape(-1, 3)
@@ -115,13 +122,13 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
     src = ctx.buffer(packed.tobytes())
     dst, seg = ctx.buffer(reserve=max(n, 1) * 16), ctx.buffer(reserve=max(n, 1) * 16)
     try:
-        src.bind_to_storage_buffer(2)
-        dst.bind_to_storage_buffer(3)
-        seg.bind_to_storage_buffer(4)
-        hiz.texture.use(1)
+        src.bind_to_storage_buffer(RAYS_BINDING)
+        dst.bind_to_storage_buffer(HITS_BINDING)
+        seg.bind_to_storage_buffer(SEGMENTS_BINDING)
+        hiz.texture.use(SSR_HIZ_UNIT)
         proj = camera.projection_matrix()
-        values = {"u_hiz": 1, "u_size": (hiz.width, hiz.height), "u_top": hiz.levels - 1,
-                  "u_thickness": float(min(thickness, 1e30)),
+        values = {"u_hiz": SSR_HIZ_UNIT, "u_size": (hiz.width, hiz.height),
+                  "u_top": hiz.levels - 1, "u_thickness": float(min(thickness, SSR_BIG)),
                   "u_max_hit": float(camera.far * HIT_DEPTH_SCALE if max_hit is None else max_hit),
                   "u_proj": tuple(np.asarray(proj, np.float32).T.ravel()),
                   "u_near": float(camera.near), "u_max_distance": float(max_distance),
@@ -129,7 +136,7 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
         for k, v in values.items():
             if k in shader:
                 shader[k] = v
-        shader.run((n + GROUP - 1) // GROUP)
+        shader.run((n + LOCAL_SIZE - 1) // LOCAL_SIZE)
         ctx.memory_barrier()
         out = np.frombuffer(dst.read(), np.int32).reshape(-1, 4)[:n]
         segment = np.frombuffer(seg.read(), np.float32).reshape(-1, 4)[:n]

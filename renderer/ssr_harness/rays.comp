@@ -1,7 +1,6 @@
 // The tracers on given screen-space rays over an arbitrary depth pyramid (equivalence tests,
 // fetch counts). In: (x0, y0, k0, _), (x1, y1, k1, _) per ray. Out: (hit x, hit y, fetches, hit).
-layout(local_size_x = 64) in;
-layout(binding = 1) uniform sampler2D u_hiz;
+layout(local_size_x = LOCAL_SIZE) in;
 uniform ivec2 u_size;
 uniform int u_top;
 uniform float u_thickness;
@@ -14,8 +13,8 @@ uniform int u_max_steps;
 uniform int u_start_level;
 #include "ssr/trace.glsl"
 
-layout(std430, binding = 2) readonly buffer Rays { vec4 rays[]; };
-layout(std430, binding = 3) writeonly buffer Hits { ivec4 hits[]; };
+layout(std430, binding = RAYS_BINDING) readonly buffer Rays { vec4 rays[]; };
+layout(std430, binding = HITS_BINDING) writeonly buffer Hits { ivec4 hits[]; };
 
 void main() {
     int i = int(gl_GlobalInvocationID.x);

@@ -30,8 +30,8 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
                 ctx=None) -> dict:
     """Mean depth fetches per ray of the stride-1 march and of the min-Z walk.
 
-    Depth: ``field`` (``smooth`` or ``boxes``, :mod:`renderer.ssr.fields`) at ``width x
-    height``. Rays: :func:`~renderer.ssr.fields.surface_rays` drawn in normalised
+    Depth: ``field`` (``smooth`` or ``boxes``, :mod:`renderer.ssr_harness.fields`) at ``width x
+    height``. Rays: :func:`~renderer.ssr_harness.fields.surface_rays` drawn in normalised
     coordinates (the same rays at every resolution) whose traced screen length (to the hit, or
     the whole segment) is at least ``min_length_px``; the first ``n_rays`` of those are kept.
     Returns ``{"linear": mean, "hiz": mean, "ratio": hiz/linear, "rays": n, "agree": fraction
@@ -79,13 +79,14 @@ def benchmark(width: int = 1024, height: int = 1024, scene: str = "mirror-floor"
     Both tracers run on the same frame in the same process, interleaved repeat by repeat;
     each sample is bracketed by ``ctx.finish()`` (PassTimer); the median of ``repeats`` after
     ``warmup`` is reported. Returns ``{tracer: {"hiz_ms", "trace_ms", "total_ms", "fetches",
-    "fetches_per_ray", "hit_rate"}, "speedup": linear total / hiz total, "gl": renderer string,
+    "fetches_per_pixel", "hit_rate"}, "speedup": linear total / hiz total, "gl": renderer string,
     ...}``. A benchmark, never a test: numbers depend on the machine.
     """
     from ..context import info
+    from ..ssr import SSRPass
+    from ..ssr.pass_ import traced_pixels
     from ..timing import PassTimer
     from .frames import read, scene_frame
-    from .pass_ import SSRPass
 
     ctx = ctx or get_context()
     renderer, frame = scene_frame(scene, width, height)
@@ -106,8 +107,7 @@ def benchmark(width: int = 1024, height: int = 1024, scene: str = "mirror-floor"
     for t in tracers:
         med = timers[t].medians()
         it = read(outs[t]["iterations"], width, height)
-        glossy = (frame.read("material")[..., 1].round().astype(int) & 2) > 0
-        traced = glossy & (frame.read("normal")[..., 3] > 0.5)
+        traced = traced_pixels(frame.read("material"), frame.read("normal"))
         result[t] = {"hiz_ms": med["hiz"]["wall_ms"], "trace_ms": med[f"ssr-{t}"]["wall_ms"],
                      "total_ms": statistics.median(samples[t]),
                      "fetches": int(it.sum()),

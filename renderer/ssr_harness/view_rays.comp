@@ -1,8 +1,7 @@
 // The pass's ray set-up (near-plane clip, projection, screen clip) and tracers on given
 // view-space rays: what the hard-case tests inspect. In: origin (xyz, _), direction (xyz, _).
 // Out: (hit x, hit y, fetches, hit) and the screen segment (x0, y0, x1, y1).
-layout(local_size_x = 64) in;
-layout(binding = 1) uniform sampler2D u_hiz;
+layout(local_size_x = LOCAL_SIZE) in;
 uniform ivec2 u_size;
 uniform int u_top;
 uniform float u_thickness;
@@ -16,9 +15,9 @@ uniform int u_max_steps;
 #include "ssr/trace.glsl"
 #include "ssr/setup.glsl"
 
-layout(std430, binding = 2) readonly buffer Rays { vec4 rays[]; };
-layout(std430, binding = 3) writeonly buffer Hits { ivec4 hits[]; };
-layout(std430, binding = 4) writeonly buffer Segs { vec4 segs[]; };
+layout(std430, binding = RAYS_BINDING) readonly buffer Rays { vec4 rays[]; };
+layout(std430, binding = HITS_BINDING) writeonly buffer Hits { ivec4 hits[]; };
+layout(std430, binding = SEGMENTS_BINDING) writeonly buffer Segs { vec4 segs[]; };
 
 void main() {
     int i = int(gl_GlobalInvocationID.x);
