@@ -14,34 +14,43 @@ from .machine import describe
 
 SIZES = (512, 1024)
 QUICK_SIZES = (64, 128)
-PASS_SCENES = {"direct": "cornell", "ssao": "cornell", "ssdo": "cornell",
-               "ssr-linear": "mirror-floor", "ssr-hiz": "mirror-floor"}
-# Equal sample count and radius for the SSDO / SSAO cost ratio.
-AO_DO_SETTINGS = {"samples": 16, "radius": 0.5}
-# The march the walk is measured against steps one pixel at a time.
-STRIDE1 = {"stride": 1}
-EQUAL_ERROR_SCENES = {"ssao": ("ao-corner", "cornell"), "ssdo": ("cornell", "corner-bleed"),
-                      "ssr-hiz": ("mirror-floor", "glossy-ramp"),
-                      "ssr-linear": ("mirror-floor", "glossy-ramp")}
+# Each method's scenes and settings are its registry declaration's (Method.bench_scenes: the
+# first for per-pass times, all for the equal-error points; Method.bench_settings): SSAO and
+# SSDO at 16 samples each for their cost ratio, the march at stride 1 (the exact baseline the
+# walk is measured against).
+AO_DO_SETTINGS = {"samples": 16}
 THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (256, 256), 64
 
 
+def pass_scenes() -> dict[str, str]:
+    from renderer import registry
+
+    return {name: m.bench_scenes[0] for name, m in registry.builtin().items() if m.bench_scenes}
+
+
 def pass_times(size: int, repeats: int) -> dict:
-    """Per-pass medians for each method on its representative scene at size x size."""
+    """Per-pass medians for each method on its representative scene at size x size; for the
+    methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``)."""
+    import numpy as np
+
     import scenes
+    from renderer import registry
     from renderer.pipeline import Renderer
 
     out = {}
     cache = {}
-    for method, scene in PASS_SCENES.items():
+    for method, scene in pass_scenes().items():
         if scene not in cache:
             cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data)
-        settings = dict(AO_DO_SETTINGS) if method in ("ssao", "ssdo") else {}
-        if method == "ssr-linear":
-            settings.update(STRIDE1)
+        settings = dict(registry.get(method).bench_settings)
         res = cache[scene].render(method, settings, repeats=repeats, warmup=1)
-        out[method] = {"scene": scene, "passes": res.timings,
+        out[method] = {"scene": scene, "settings": settings, "passes": res.timings,
                        "total_ms": sum(t["wall_ms"] for t in res.timings.values())}
+        if "traced" in res.outputs:  # the ray-traced GI's rays, counted as SSR's are
+            traced = float(np.sum(res.outputs["traced"], dtype=np.float64))
+            fetches = float(np.sum(res.outputs["iterations"], dtype=np.float64))
+            out[method]["rays"] = int(traced)
+            out[method]["fetches_per_ray"] = fetches / traced if traced else None
     return out
 
 
@@ -92,10 +101,13 @@ def mitsuba_throughput(variant: str, res=THROUGHPUT_RES, spp=THROUGHPUT_SPP) -> 
 
 
 def equal_error(resolution, repeats: int, quick: bool) -> list[dict]:
+    from renderer import registry
+
     from . import sweep
 
     rows = []
-    for method, scenes_ in EQUAL_ERROR_SCENES.items():
+    for method, m in registry.builtin().items():
+        scenes_ = m.bench_scenes if method != "direct" else ()
         for scene in scenes_[:1] if quick else scenes_:
             r = sweep.run(scene, method, {}, resolution=resolution, repeats=repeats,
                           spps=(2, 4) if quick else sweep.MITSUBA_SPP)
@@ -122,7 +134,7 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     walk = (hiz_p.get("ssr-hiz", {}).get("wall_ms") or 0) + (hiz_p.get("hiz", {}).get("wall_ms") or 0)
     march = hi["ssr-linear"]["passes"].get("ssr-linear", {}).get("wall_ms")
     walk = walk or None
-    result["ssr_wall"] = {"size": sizes[-1], "scene": PASS_SCENES["ssr-hiz"], "walk_ms": walk,
+    result["ssr_wall"] = {"size": sizes[-1], "scene": pass_scenes()["ssr-hiz"], "walk_ms": walk,
                           "march_stride1_ms": march,
                           "speedup": None if not (walk and march) else march / walk}
     result["ssr_fetches"] = ssr_fetches(sizes, n_rays=200 if quick else 2000,

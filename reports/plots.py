@@ -19,8 +19,10 @@ def mitsuba_curve(floor_rmse: float, spp: int, seconds: float, times: list[float
     return [s / math.sqrt(max(t / per_sample, 1e-12)) for t in times]
 
 
-def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str) -> str:
-    """points: {label, seconds, rmse}; curves: {label, floor_rmse, spp, seconds}."""
+def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str,
+                       front: list[dict] | None = None) -> str:
+    """points: {label, seconds, rmse}; curves: {label, floor_rmse, spp, seconds}; front: the
+    points on the Pareto front, in order of time (drawn as a step line)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -49,13 +51,23 @@ def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str) -> st
             ps = sorted(ps, key=lambda p: p["seconds"])
             ax.plot([p["seconds"] for p in ps], [p["rmse"] for p in ps], ".--", ms=5, lw=0.8,
                     label=f"{name}: {ps[0]['label'].split(' ', 1)[1].split('=')[0]} sweep")
+    if front and len(front) > 1:
+        xs, ys = [], []
+        for p in front:  # a step: nothing left of a front point and below it is reachable
+            if xs:
+                xs.append(p["seconds"])
+                ys.append(ys[-1])
+            xs.append(p["seconds"])
+            ys.append(p["rmse"])
+        ax.plot(xs, ys, "-", color="black", lw=0.8, alpha=0.6, label="Pareto front")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("RMSE against the reference")
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.25)
-    ax.legend(fontsize=7, loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     buf = io.StringIO()
     fig.savefig(buf, format="svg")

@@ -9,7 +9,7 @@ import jinja2
 import metrics
 
 from . import images, plots
-from .sweep import output_seconds
+from .sweep import pareto
 
 SUMMARY_METRICS = ("rmse", "relmse", "flip_hdr")
 #: The budget terms the summary tables lead with, as shares of the total signed error.
@@ -109,25 +109,40 @@ def _budget_view(b: dict | None) -> dict:
             "algorithm_text": fmt(alg["rmse"]) + ("" if floor is None else f" ({fmt(floor)})")}
 
 
-def _scene_plot(comparisons: list[dict]) -> str:
-    points, curves, seen = [], [], set()
+def _scene_plots(comparisons: list[dict]) -> list[dict]:
+    """One speed-against-error plot per ground-truth layer of the scene: every method that
+    approximates it, at its default settings and its cost knob's values, with the Pareto front
+    over all of them, beside Mitsuba's curve for that layer."""
+    groups: dict[str, list[dict]] = {}
     for c in comparisons:
-        rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
-        floor = next((m["noise_floor"] for m in c["metrics"] if m["name"] == "rmse"), None)
-        t = c["timing"]
-        # The passes the compared output needs, as `ssgi sweep` and `ssgi bench` time it.
-        points.append({"label": c["method"], "rmse": rmse,
-                       "seconds": output_seconds(c["method"], t["passes"])})
-        for q in t.get("quality_points", []):
-            (k, v), = q["setting"].items()
-            points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
-                           "rmse": q["rmse"], "series": c["method"]})
-        layer = c["reference"]["layer"]
-        if floor and layer not in seen:
-            seen.add(layer)
+        groups.setdefault(c["reference"]["layer"], []).append(c)
+    plots_ = []
+    for layer, cs in groups.items():
+        points, curves = [], []
+        for c in cs:
+            rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
+            t = c["timing"]
+            if t.get("output_seconds") is not None:
+                points.append({"label": c["method"], "rmse": rmse, "seconds": t["output_seconds"]})
+            for q in t.get("quality_points", []):
+                (k, v), = q["setting"].items()
+                points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
+                               "rmse": q["rmse"], "series": c["method"]})
+        floor = next((m["noise_floor"] for m in cs[0]["metrics"] if m["name"] == "rmse"), None)
+        if floor:
+            t = cs[0]["timing"]
             curves.append({"label": f"Mitsuba ({layer})", "floor_rmse": float(floor),
                            "spp": t["reference_spp"], "seconds": t["reference_seconds"]})
-    return plots.speed_vs_error_svg(points, curves, "speed against error (log-log)")
+        usable = [p for p in points if p["rmse"] is not None and p["seconds"] > 0]
+        pareto(usable)
+        front = sorted((p for p in usable if p["pareto"]), key=lambda p: p["seconds"])
+        methods = sorted({c["method"] for c in cs})
+        svg = plots.speed_vs_error_svg(points, curves, f"{layer}: {', '.join(methods)} "
+                                       "(log-log; the line is the Pareto front)", front=front)
+        plots_.append({"layer": layer, "svg": svg,
+                       "front": [f"{p['label']} ({p['seconds'] * 1e3:.3g} ms, RMSE "
+                                 f"{p['rmse']:.3g})" for p in front]})
+    return plots_
 
 
 def html(report: dict, folder: Path, update_command: str) -> str:
@@ -144,7 +159,7 @@ def html(report: dict, folder: Path, update_command: str) -> str:
         cs.sort(key=lambda c: c["anchor"] not in bad)  # failures first within a scene
         scenes.append({"name": name, "description": info.get("description", ""),
                        "tags": info.get("tags", []), "comparisons": cs,
-                       "plot": _scene_plot(cs), "bad": any(c["anchor"] in bad for c in cs)})
+                       "plots": _scene_plots(cs), "bad": any(c["anchor"] in bad for c in cs)})
     scenes.sort(key=lambda s: not s["bad"])
     return env.get_template("report.html.j2").render(
         report=report, comparisons=comps, scenes=scenes, problems=problems(report),

@@ -43,7 +43,8 @@ class SceneInfo:
                 "method_params": dict(self.method_params), "path": str(self.path)}
 
 
-_DIFFUSE_GI = ("direct", "ssao", "ssdo")
+# GTAO beside SSAO (the same `ao` reference), ray-traced SSGI beside SSDO (the same indirect1).
+_DIFFUSE_GI = ("direct", "ssao", "gtao", "ssdo", "ssgi")
 _SSR = ("direct", "ssr-linear", "ssr-hiz")
 
 SCENES: tuple[SceneInfo, ...] = (
@@ -78,13 +79,14 @@ SCENES: tuple[SceneInfo, ...] = (
               ("grazing", "glossy", "depth-range"), _SSR,
               series={"camera_height": (0.05, 0.25, 1.0)}),
     SceneInfo("furnace", "White furnace: convex diffuse sphere under a uniform environment",
-              ("analytic", "environment"), ("direct", "ssao", "ssdo"), resolution=(128, 128),
+              ("analytic", "environment"), ("direct", "ssao", "gtao", "ssdo"), resolution=(128, 128),
               method_params={"radius": 0.5}),
     # Two planes are an exact depth shell (no ray passes behind a surface): SSDO's algorithm
     # term must converge to the noise floor here (tests/reports/test_convergence.py).
     SceneInfo("ao-corner", "Two perpendicular planes: ambient occlusion with a closed form, "
               "and a one-bounce corner SSDO converges on",
-              ("analytic", "ao"), ("direct", "ssao", "ssdo"), method_params={"radius": 0.5}),
+              ("analytic", "ao"), ("direct", "ssao", "gtao", "ssdo", "ssgi"),
+              method_params={"radius": 0.5}),
     # Hard cases (tests/robustness): small films so the report stays fast.
     SceneInfo("hard-near-mirror", "A mirror sphere next to the eye: reflection rays cross the "
               "near plane", ("hard-case", "near-plane", "mirror"), _SSR, resolution=(64, 64)),
@@ -95,7 +97,11 @@ SCENES: tuple[SceneInfo, ...] = (
               ("hard-case", "glossy", "roughness-limits"), _SSR, resolution=(64, 64),
               series={"alpha": (0.0, 0.5, 1.0)}),
     SceneInfo("hard-albedo", "Albedo exactly 0 and 1; a spot light 1e4 times the other light",
-              ("hard-case", "albedo-limits", "dynamic-range"), _DIFFUSE_GI, resolution=(64, 64),
+              # No ssgi: at 4 rays its own noise on a 1e4:1 light gives relMSE 42 (speckles where
+              # the reference is ~0), above any bound that would fail a black output, so no
+              # bound could tell a shifted output from it (measured, `ssgi check --propose`).
+              ("hard-case", "albedo-limits", "dynamic-range"),
+              ("direct", "ssao", "gtao", "ssdo"), resolution=(64, 64),
               method_params={"radius": 0.5}),
     SceneInfo("hard-degenerate", "A mesh with degenerate and zero-area triangles on a glossy "
               "floor", ("hard-case", "degenerate-mesh"), _SSR, resolution=(64, 64)),

@@ -22,7 +22,10 @@ def _table(r: dict) -> str:
         lines.append(f"per-pass median ms at {size}x{size}:")
         for method, row in methods.items():
             passes = ", ".join(f"{k} {v['wall_ms']:.2f}" for k, v in row["passes"].items())
-            lines.append(f"  {method:<11} {row['scene']:<13} total {row['total_ms']:8.2f}  ({passes})")
+            rays = ("" if row.get("fetches_per_ray") is None else
+                    f"; {row['fetches_per_ray']:.1f} fetches per ray over {row['rays']} rays")
+            lines.append(f"  {method:<11} {row['scene']:<13} total {row['total_ms']:8.2f}  "
+                         f"({passes}{rays})")
     f = r["ssr_fetches"]
     for size, row in f["per_size"].items():
         lines.append(f"SSR fetches/ray at {size}: march {row['linear']:.1f}, walk {row['hiz']:.1f} "

@@ -43,8 +43,12 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         return
     if junit is not None:
         check_output_dir(junit.parent)
-    rep = schema.load(report_path)
+    # The thresholds file is judged first (its errors do not depend on the report); the report
+    # names the user's own scenes and methods a bound may refer to.
+    rep = schema.load(report_path) if Path(report_path).is_file() else None
     bounds = th.load(thresholds or th.DEFAULT_FILE, rep)
+    if rep is None:
+        rep = schema.load(report_path)
     if only_present:
         present = th.present_scenes(rep)
         bounds = [b for b in bounds if b.scene in present]

@@ -99,6 +99,12 @@ vec3 ggx_sample_visible(vec3 wi, float alpha, vec2 u) {
 }
 
 // An orthonormal basis around n (Duff et al. 2017), for local <-> view transforms.
+// Cosine-weighted direction about +z from u in [0, 1)^2 (pdf cos / pi).
+vec3 cosine_hemisphere(vec2 u) {
+    float r = sqrt(u.x), phi = 2.0 * M_PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
+}
+
 mat3 basis_from_normal(vec3 n) {
     float s = n.z >= 0.0 ? 1.0 : -1.0;
     float a = -1.0 / (s + n.z);

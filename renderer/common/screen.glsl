@@ -21,11 +21,6 @@ uint pcg_hash(uint v) {
 
 float hash01(uint v) { return float(pcg_hash(v) >> 8) * (1.0 / 16777216.0); }
 
-vec3 cosine_hemisphere(vec2 u) {
-    float r = sqrt(u.x), phi = 2.0 * M_PI * u.y;
-    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
-}
-
 // The pixel a view-space point projects to, or (-1, -1) when it is off screen / behind.
 ivec2 project_to_pixel(vec3 s) {
     vec4 c = u_proj * vec4(s, 1.0);

@@ -107,3 +107,10 @@ def popen_ssgi(*args, env=None):
 
 
 __all__ = ["camera_hits", "trace", "erode", "z_of_mean", "run_ssgi", "popen_ssgi"]
+
+
+def ao_closed_form(h, r):
+    """AO at distance h from an infinite perpendicular wall on an infinite floor, radius r: the
+    cosine-weighted fraction of directions that do not reach the wall within r."""
+    a = np.minimum(np.asarray(h, dtype=np.float64) / r, 1.0)
+    return 1.0 - (np.arccos(a) - a * np.sqrt(1.0 - a * a)) / np.pi

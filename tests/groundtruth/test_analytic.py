@@ -12,7 +12,7 @@ import pytest
 
 from scenes import load
 
-from .helpers import camera_hits, erode, z_of_mean
+from .helpers import ao_closed_form, camera_hits, erode, z_of_mean
 
 RES = 64
 MAX_Z = 4.0
@@ -88,11 +88,6 @@ def test_furnace_has_no_indirect_light(reference, furnace):
     loaded, _ = furnace
     ref = reference(loaded, "indirect1", spp=16)
     assert all(np.all(ref.layer(n) == 0) for n in ref.names)
-
-
-def ao_closed_form(h, r):
-    a = np.minimum(np.asarray(h, dtype=np.float64) / r, 1.0)
-    return 1.0 - (np.arccos(a) - a * np.sqrt(1.0 - a * a)) / np.pi
 
 
 def test_ao_closed_form_itself():

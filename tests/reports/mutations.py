@@ -66,6 +66,16 @@ MUTATIONS = {
         "glossy-ramp", "ssr-hiz", "SSR ignores roughness: every glossy ray is the mirror ray",
         ("ssr/ssr.comp", "vec3 mh = delta ? vec3(0.0, 0.0, 1.0) : ggx_sample_visible(wo_l, alpha, u);",
          "vec3 mh = delta ? vec3(0.0, 0.0, 1.0) : ggx_sample_visible(wo_l, alpha * 1e-4, u);")),
+    "gtao-cosine-dropped": Mutation(
+        "ao-corner", "gtao", "GTAO takes the unoccluded fraction of each slice's angle instead of "
+        "the cosine-weighted integral between its horizons",
+        ("gtao/gtao.frag", "visibility += np_len * (arc0 + arc1);",
+         "visibility += np_len * (arc0 + arc1) * 0.0 + (a1 - a0) / M_PI;")),
+    "ssgi-uniform-directions": Mutation(
+        "corner-bleed", "ssgi", "ray-traced SSGI draws its directions uniformly over the "
+        "hemisphere but still weighs them as cosine-distributed (a pdf that does not match)",
+        ("raygi/ssgi.comp", "vec3 dir = B * cosine_hemisphere(u);",
+         "vec3 dir = B * cosine_hemisphere(vec2(1.0 - u.x * u.x, u.y));")),
 }
 
 

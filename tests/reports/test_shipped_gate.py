@@ -43,7 +43,11 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 #: - hard-depth-range SSDO: it gathers 0.9 % of the one-bounce light; a half output is within
 #:   the margins of its own values by every metric (its RMSE against the screen-bound layer,
 #:   0.0019, moves by 16 % against 2 x 3 floors).
-BLIND = {("hard-depth-range", "ssao", "shifted"), ("hard-depth-range", "ssdo", "half")}
+#: - hard-depth-range GTAO, shifted: the same pixels as SSAO's (RMSE 0.1015, shifted 0.1193).
+#: - hard-depth-range SSGI, half: it gathers 6 % of the one-bounce light (mean bias -0.94); its
+#:   RMSE against the screen-bound layer, 0.0044, is 0.0043 for a half output.
+BLIND = {("hard-depth-range", "ssao", "shifted"), ("hard-depth-range", "ssdo", "half"),
+         ("hard-depth-range", "gtao", "shifted"), ("hard-depth-range", "ssgi", "half")}
 UNGATED: set = set()
 
 

@@ -1,0 +1,86 @@
+// Screen-space ray-traced diffuse GI: per diffuse pixel, `u_rays` cosine-distributed directions
+// traced through the min-Z pyramid with SSR's walk (ssr/trace.glsl, shared), each hit shaded
+// with the hit pixel's diffuse direct light: the sender model of the screen-bound layer.
+// f_r cos / pdf = rho for cosine-weighted directions, so the estimate is rho * mean(L_q) over the
+// rays, a miss contributing 0 (what the ground truth's indirect1.diffuse integrates, restricted
+// to the senders the screen holds).
+// Out: indirect_diffuse, hit_mask (fraction of traced rays that hit), iterations (depth fetches
+// summed over the pixel's rays), traced (rays traced: a ray that starts behind the near plane is
+// not).
+layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
+#include "common/bsdf.glsl"
+
+layout(binding = SSGI_POSITION_UNIT) uniform sampler2D u_position;
+layout(binding = SSGI_NORMAL_UNIT) uniform sampler2D u_normal;
+layout(binding = SSGI_ALBEDO_UNIT) uniform sampler2D u_albedo;
+layout(binding = SSGI_MATERIAL_UNIT) uniform sampler2D u_material;
+layout(binding = SSGI_DIRECT_DIFFUSE_UNIT) uniform sampler2D u_direct_diffuse;
+layout(rgba32f, binding = SSGI_INDIRECT_IMAGE) writeonly uniform image2D o_indirect;
+layout(r32f, binding = SSGI_HIT_IMAGE) writeonly uniform image2D o_hit;
+layout(r32f, binding = SSGI_ITERATIONS_IMAGE) writeonly uniform image2D o_iterations;
+layout(r32f, binding = SSGI_TRACED_IMAGE) writeonly uniform image2D o_traced;
+
+uniform ivec2 u_size;
+uniform int u_top;
+uniform float u_thickness;
+uniform float u_max_hit;
+uniform mat4 u_proj;
+uniform float u_near;
+uniform float u_footprint;
+uniform int u_rays;
+uniform float u_max_distance;
+uniform float u_start_offset;
+uniform int u_start_level;
+uniform int u_max_iterations;
+uniform uint u_seed;
+#include "ssr/trace.glsl"
+#include "ssr/setup.glsl"
+
+uint pcg(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+float u01(inout uint s) { s = pcg(s); return float(s >> 8) * (1.0 / 16777216.0); }
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (px.x >= u_size.x || px.y >= u_size.y) return;
+    vec4 pos = texelFetch(u_position, px, 0);
+    vec4 nrm = texelFetch(u_normal, px, 0);
+    vec4 mat = texelFetch(u_material, px, 0);
+    vec3 sum = vec3(0.0);
+    float hits = 0.0, traced = 0.0, fetches = 0.0;
+    // The pixels SSDO shades too: covered, seen from the front, with a diffuse lobe.
+    if (nrm.w > 0.5 && mat.z < 0.5 && (int(mat.y + 0.5) & LOBE_DIFFUSE) != 0) {
+        vec3 p = pos.xyz, n = normalize(nrm.xyz);
+        vec4 alb = texelFetch(u_albedo, px, 0);
+        Material m = materials[int(alb.w + 0.5)];
+        mat3 B = basis_from_normal(n);
+        vec3 rho = diffuse_albedo(m, alb.rgb, transpose(B) * normalize(-p));
+        uint seed = pcg(uint(px.x) + pcg(uint(px.y) + pcg(u_seed)));
+        vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
+        // Stratified in the first dimension: rays per pixel cover the disk's radii evenly.
+        for (int s = 0; s < u_rays; s++) {
+            vec2 u = vec2((float(s) + u01(seed)) / float(u_rays), u01(seed));
+            vec3 dir = B * cosine_hemisphere(u);
+            SRay r;
+            if (!view_ray(origin, dir, u_max_distance, r)) continue;
+            Hit h = trace_hiz(r, u_start_level, u_max_iterations);
+            traced += 1.0;
+            fetches += float(h.fetches);
+            if (!h.hit) continue;
+            vec3 q = texelFetch(u_position, h.cell, 0).xyz;
+            vec3 nq = texelFetch(u_normal, h.cell, 0).xyz;
+            if (dot(nq, p - q) <= 0.0) continue;  // the sender's light leaves its front side
+            hits += 1.0;
+            sum += texelFetch(u_direct_diffuse, h.cell, 0).rgb;
+        }
+        sum = rho * sum / float(u_rays);
+        hits /= max(traced, 1.0);
+    }
+    imageStore(o_indirect, px, vec4(sum, 1.0));
+    imageStore(o_hit, px, vec4(hits));
+    imageStore(o_iterations, px, vec4(fetches));
+    imageStore(o_traced, px, vec4(traced));
+}
