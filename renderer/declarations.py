@@ -94,6 +94,19 @@ class Method:
         return self.output == "direct" or any(
             t in LIGHTING_TEXTURES for p in self.passes for t in p.inputs)
 
+    @property
+    def output_timers(self) -> tuple[str, ...]:
+        """The timed passes the compared output depends on: the method's time is theirs, as
+        Mitsuba's is that of the one component it renders (AO reads no lighting; SSDO and SSR
+        gather direct light, so shadows and direct count)."""
+        frame = ("gbuffer", "shadows", "direct") if self.lit else ("gbuffer",)
+        return frame + tuple(label for p in self.passes for label in p.timer_labels)
+
+    def seconds_of(self, timings: Mapping) -> float:
+        """Median seconds of the output's passes in a render's ``timings``."""
+        wanted = self.output_timers
+        return sum(t["wall_ms"] for name, t in timings.items() if name in wanted) / 1e3
+
     def output_channels(self) -> int:
         for p in self.passes:
             if self.output in p.outputs:

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from scenes.registry import DEFAULT_RADIUS
+
 from . import frame as frame_mod
 from . import materials
 from .settings import Setting
@@ -12,8 +14,8 @@ MAX_SAMPLES = 256
 
 def common_settings() -> tuple[Setting, ...]:
     return (
-        Setting("radius", 0.5, float, lo=1e-6, doc="world-space sampling radius r (default: the "
-                "scene's radius, scenes.method_radius)"),
+        Setting("radius", DEFAULT_RADIUS, float, lo=1e-6,
+                doc="world-space sampling radius r (default: the scene's, scenes.method_radius)"),
         Setting("samples", 32, int, lo=1, hi=MAX_SAMPLES, doc="hemisphere directions per pixel"),
         Setting("steps", 8, int, lo=1, hi=64, doc="march steps per direction within r"),
         # Not SSR's `thickness` (scene units): a separate key, so that one --set under

@@ -185,12 +185,10 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                 k: (None if v is None else float(v))
                 for k, v in metrics.error_by_mask(reference, output, masks).items()}
             record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
-    from .sweep import output_seconds
-
     record["timing"] = {"passes": _plain(timings),
                         "method_ms": float(sum(t["wall_ms"] for t in timings.values())),
                         # the passes the compared output needs (what sweeps and plots time)
-                        "output_seconds": output_seconds(method, timings) if timings else None,
+                        "output_seconds": ms.seconds_of(timings) if timings else None,
                         "reference_seconds": float(ref.render_seconds),
                         "reference_spp": int(ref.meta.get("spp", 0)),
                         "reference_cache_hit": bool(ref.cache_hit)}

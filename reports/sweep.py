@@ -17,27 +17,20 @@ import time
 import numpy as np
 
 import metrics
+from renderer import registry
 from scenes.errors import InputError
 
 from .compare import compare
-from renderer import registry
 
 MITSUBA_SPP = (2, 8, 32)  # independent renders for the s / sqrt(spp) fit
 
 
-def output_passes(method: str) -> tuple[str, ...]:
-    """The timed passes the compared output depends on: the method's time is theirs, as
-    Mitsuba's is that of the one component it renders (AO reads no lighting; SSDO and SSR
-    gather direct light, so shadows and direct count)."""
-    ms = registry.get(method)
-    frame = ("gbuffer", "shadows", "direct") if ms.lit else ("gbuffer",)
-    return frame + tuple(label for p in ms.passes for label in p.timer_labels)
-
-
 def output_seconds(method: str, passes: dict) -> float:
-    """Median seconds of the passes ``method``'s compared output needs."""
-    wanted = output_passes(method)
-    return sum(t["wall_ms"] for name, t in passes.items() if name in wanted) / 1e3
+    """Median seconds of the passes ``method``'s compared output needs
+    (:attr:`renderer.registry.Method.output_timers`)."""
+    return registry.get(method).seconds_of(passes)
+
+
 MITSUBA_SEED0 = 10_000  # far from the references' seeds, so the renders are independent
 MAX_POINTS = 64
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from scenes.registry import DEFAULT_RADIUS
+
 from .. import glsl, screen
 from ..context import check_debug
 from ..settings import Setting, declare
@@ -37,7 +39,8 @@ def defines() -> dict:
 class GTAOPass:
     name = "gtao"
     SETTINGS = declare(
-        Setting("radius", 0.5, float, lo=1e-6, doc="world-space radius r (default: the scene's)"),
+        Setting("radius", DEFAULT_RADIUS, float, lo=1e-6,
+                doc="world-space radius r (default: the scene's, scenes.method_radius)"),
         Setting("slices", 4, int, lo=1, hi=64, doc="slice planes per pixel"),
         Setting("steps", 8, int, lo=1, hi=128, doc="horizon samples per side of a slice"),
         Setting("falloff", 0.0, float, lo=0.0, hi=1.0,

@@ -22,22 +22,35 @@ from ..ssr import tracers
 from ..ssr.pass_ import HIT_DEPTH_SCALE
 
 HERE = Path(__file__).parent
-LOCAL_SIZE = 8
-# ssgi.comp's texture units (inputs; the pyramid is at tracers.SSR_HIZ_UNIT) and image units.
-_INPUTS = {"position": 2, "normal": 3, "albedo": 4, "material": 5, "direct_diffuse": 6}
-_OUTPUTS = {"indirect_diffuse": 0, "hit_mask": 1, "iterations": 2, "traced": 3}
+LOCAL_SIZE = 8  # compute work-group edge
+# ssgi.comp's texture units (inputs; the pyramid is at tracers.SSR_HIZ_UNIT) and image units
+# (outputs): defined here, injected as defines of the same names.
+SSGI_POSITION_UNIT = 2
+SSGI_NORMAL_UNIT = 3
+SSGI_ALBEDO_UNIT = 4
+SSGI_MATERIAL_UNIT = 5
+SSGI_DIRECT_DIFFUSE_UNIT = 6
+SSGI_INDIRECT_IMAGE = 0
+SSGI_HIT_IMAGE = 1
+SSGI_ITERATIONS_IMAGE = 2
+SSGI_TRACED_IMAGE = 3
+_INPUTS = {"position": SSGI_POSITION_UNIT, "normal": SSGI_NORMAL_UNIT,
+           "albedo": SSGI_ALBEDO_UNIT, "material": SSGI_MATERIAL_UNIT,
+           "direct_diffuse": SSGI_DIRECT_DIFFUSE_UNIT}
+_OUTPUTS = {"indirect_diffuse": SSGI_INDIRECT_IMAGE, "hit_mask": SSGI_HIT_IMAGE,
+            "iterations": SSGI_ITERATIONS_IMAGE, "traced": SSGI_TRACED_IMAGE}
 OUTPUT_CHANNELS = {"indirect_diffuse": 3, "hit_mask": 1, "iterations": 1, "traced": 1}
 
 
 def defines() -> dict:
-    d = {"LOCAL_SIZE": LOCAL_SIZE, **frame_mod.defines(), **materials.defines(),
-         **tracers.defines(), "SSR_TRACER": tracers.TRACERS["hiz"]}
-    d.update({f"SSGI_{k.upper()}_UNIT": v for k, v in _INPUTS.items()})
-    d.update({"SSGI_INDIRECT_IMAGE": _OUTPUTS["indirect_diffuse"],
-              "SSGI_HIT_IMAGE": _OUTPUTS["hit_mask"],
-              "SSGI_ITERATIONS_IMAGE": _OUTPUTS["iterations"],
-              "SSGI_TRACED_IMAGE": _OUTPUTS["traced"]})
-    return d
+    return {"LOCAL_SIZE": LOCAL_SIZE, **frame_mod.defines(), **materials.defines(),
+            **tracers.defines(), "SSR_TRACER": tracers.TRACERS["hiz"],
+            "SSGI_POSITION_UNIT": SSGI_POSITION_UNIT, "SSGI_NORMAL_UNIT": SSGI_NORMAL_UNIT,
+            "SSGI_ALBEDO_UNIT": SSGI_ALBEDO_UNIT, "SSGI_MATERIAL_UNIT": SSGI_MATERIAL_UNIT,
+            "SSGI_DIRECT_DIFFUSE_UNIT": SSGI_DIRECT_DIFFUSE_UNIT,
+            "SSGI_INDIRECT_IMAGE": SSGI_INDIRECT_IMAGE, "SSGI_HIT_IMAGE": SSGI_HIT_IMAGE,
+            "SSGI_ITERATIONS_IMAGE": SSGI_ITERATIONS_IMAGE,
+            "SSGI_TRACED_IMAGE": SSGI_TRACED_IMAGE}
 
 
 class SSGIPass:

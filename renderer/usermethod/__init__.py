@@ -33,11 +33,13 @@ from pathlib import Path
 
 import numpy as np
 
+from scenes.registry import DEFAULT_RADIUS
+
 from .. import glsl
 from ..errors import RendererError
 from ..frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES
-from ..frame import defines as frame_defines
 from ..declarations import Knob, Method, PassDecl
+from ..frame import defines as frame_defines
 from ..settings import Setting, declare
 
 SPEC_FILE = "method.toml"
@@ -126,7 +128,7 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
     if like.uses_radius:
         if "radius" in table:
             _fail(spec, "'radius' is given by the scene (a radius method's r): do not declare it")
-        settings.append(Setting("radius", 0.5, float, lo=1e-6,
+        settings.append(Setting("radius", DEFAULT_RADIUS, float, lo=1e-6,
                                 doc="world-space radius r (default: the scene's)"))
     declared = declare(*settings)
     knob = None

@@ -35,7 +35,7 @@ def report_dir(tmp_path_factory, cache_env):
 def test_report_json_has_every_applicable_method(report_dir):
     rep = schema.load(report_dir / "report.json")
     got = {(c["scene"], c["method"]) for c in rep["comparisons"]}
-    want = {("cornell", m) for m in ("direct", "ssao", "ssdo")} | \
+    want = {("cornell", m) for m in ("direct", "ssao", "gtao", "ssdo", "ssgi")} | \
            {("mirror-floor", m) for m in ("direct", "ssr-linear", "ssr-hiz")}
     assert got == want
     for c in rep["comparisons"]:
@@ -65,7 +65,7 @@ def test_report_is_byte_stable_apart_from_timings(report_dir, cache_env, tmp_pat
 def test_markdown_summary_is_a_well_formed_table(report_dir):
     md = (report_dir / "summary.md").read_text()
     rows = [ln for ln in md.splitlines() if ln.startswith("|")]
-    assert len(rows) == 2 + 6  # header, rule, one row per comparison
+    assert len(rows) == 2 + 8  # header, rule, one row per comparison
     widths = {ln.count("|") for ln in rows}
     assert len(widths) == 1, widths
     assert "Update the baseline" in md
@@ -81,7 +81,7 @@ def test_junit_lists_one_case_per_scene_and_method(report_dir, tmp_path):
     assert r.code == 1
     suite = ET.parse(junit).getroot()
     cases = suite.findall("testcase")
-    assert len(cases) == 6
+    assert len(cases) == 8
     failed = [c for c in cases if c.find("failure") is not None]
     assert [(c.get("classname"), c.get("name")) for c in failed] == [("cornell", "ssao")]
 

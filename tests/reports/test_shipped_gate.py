@@ -175,14 +175,15 @@ def test_every_budget_sums_to_the_total_signed_error(report):
         assert abs(sum(t["mean"] for t in b["terms"]) - b["total"]["mean"]) <= \
             budget.SUM_TOLERANCE * max(abs(b["total"]["mean"]), 1e-12) + 1e-15
         names = [t["name"] for t in b["terms"]]
-        if c["method"] in ("direct", "ssao"):
+        ms = registry.get(c["method"])
+        if ms.blame is None:  # direct, AO: no screen-space split of the reference
             assert names == ["footprint", "algorithm"]
-        elif c["method"] == "ssdo":
+        elif ms.uses_radius:  # SSDO
             assert names == list(budget.TERMS)
-        else:
+        else:  # SSR, ray-traced SSGI: no radius
             assert names == ["footprint", "offscreen", "hidden", "sender", "algorithm"]
         assert c["reference"]["footprint"] == "centre"
         if "visible_residual" in b:  # the chain lands on the stored visible layer
             assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE, (c["scene"], c["method"])
         else:
-            assert c["method"] in ("direct", "ssao")
+            assert ms.blame is None

@@ -176,7 +176,7 @@ def test_a_bad_image_is_one_line(tmp_path, case):
 
 BAD_SPECS = {
     "unknown key": ("colour = 1\n" + SPEC, "unknown key 'colour'"),
-    "like": (SPEC.replace('like = "ssao"', 'like = "gtao"'), "'like' must name a built-in"),
+    "like": (SPEC.replace('like = "ssao"', 'like = "hbao"'), "'like' must name a built-in"),
     "input": (SPEC.replace('"normal"]', '"normals"]'), "unknown input 'normals'"),
     "type": (SPEC.replace('type = "int"', 'type = "double"'), "type must be one of"),
     "knob": (SPEC.replace('name = "samples"\nvalues', 'name = "steps"\nvalues'),

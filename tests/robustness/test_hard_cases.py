@@ -46,7 +46,10 @@ BEAT_OFF = 0.8
 #: - hard-depth-range SSAO: one row of pixels sees the floor 0.01 under a floating panel, fully
 #:   occluded at the pixel centre (AO ~0.1) and open to SSAO, which cannot see the panel's
 #:   underside; those pixels hold most of its error (0.88).
-NO_BETTER_THAN_OFF = {("hard-depth-range", "ssdo"): 0.9, ("hard-depth-range", "ssao"): 0.8}
+#: - hard-depth-range GTAO: the same row as SSAO's (0.88); ray-traced SSGI gathers 6 % of the
+#:   one-bounce light there, no better than black against its visible layer (0.97).
+NO_BETTER_THAN_OFF = {("hard-depth-range", "ssdo"): 0.9, ("hard-depth-range", "ssao"): 0.8,
+                      ("hard-depth-range", "gtao"): 0.8, ("hard-depth-range", "ssgi"): 0.9}
 #: HDR-FLIP costs ~1.5 s per call at 64x64 (value plus four noise-floor draws); it runs on the
 #: case where its fixed exposure range is itself the hard part (the 1e4 light).
 FAST_METRICS = ("rmse", "relmse", "ssim", "mean_bias")
