@@ -17,6 +17,7 @@ from scenes.errors import InputError
 from scenes.registry import method_radius
 
 from . import budget, images, nulls
+from .phases import phase
 
 #: The reference footprint a comparison uses unless told otherwise: the rasterizer samples
 #: pixel centres, so a box-filtered reference would count every silhouette and shadow edge
@@ -113,10 +114,13 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         from . import external
 
         given, source = external.read(image, ms, *loaded.resolution)
-    ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
-                                    method_params=method_params, footprint=footprint)
+    with phase("references"):
+        ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
+                                        method_params=method_params, footprint=footprint)
     if image is None:
-        result = pipeline.render(loaded.data, method, settings, repeats=repeats, warmup=warmup)
+        with phase("gl"):
+            result = pipeline.render(loaded.data, method, settings, repeats=repeats,
+                                     warmup=warmup)
         given, source = result.outputs[ms.output], {"kind": "render", "origin": ms.origin}
         passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
     else:
@@ -126,12 +130,15 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     _check_finite(f"{method} output '{ms.output}'", output)
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
-    names, undefined = defined_metrics(names, reference)
-    evaluated = metrics.evaluate(reference, variance, output,
-                                 metrics=[n for n in names if n != "flip_hdr"])
+    unjudged = not_judged(loaded, ms, reference)
+    names, undefined = defined_metrics(names, reference, not_judged=unjudged)
+    with phase("metrics"):
+        evaluated = metrics.evaluate(reference, variance, output,
+                                     metrics=[n for n in names if n != "flip_hdr"])
     extra = {}
     if "flip_hdr" in names:
-        flip_result, extra["flip_map"] = _flip(reference, variance, output, flip_floor_draws)
+        with phase("flip"):
+            flip_result, extra["flip_map"] = _flip(reference, variance, output, flip_floor_draws)
         evaluated.insert(list(names).index("flip_hdr"), flip_result)
     record = {
         "scene": loaded.name, "scene_path": str(loaded.source.path),
@@ -148,43 +155,48 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     }
     if undefined:
         record["undefined_metrics"] = undefined
-    vis = None
-    if ms.visible:
-        vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
-        record["visible"] = {"layer": ms.visible, "metrics": [
-            r.to_dict() for r in metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)]}
-    centre, area = ref, None
-    if budget_footprint or footprint == "area":
-        # The centre reference at full spp (the comparison's, or the budget's chain on an area
-        # comparison); the box-filtered one beside a centre comparison at a share of it.
-        other_fp = "area" if footprint == "centre" else "centre"
-        other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
-        other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
-                                          cache_dir=cache_dir, method_params=method_params,
-                                          footprint=other_fp)
-        centre, area = (ref, other) if footprint == "centre" else (other, ref)
-    record["budget"], held = budget.of_comparison(ms, centre, area if budget_footprint else None,
-                                                  output)
-    for name, r in (("centre", centre), ("area", area if budget_footprint else None)):
-        if r is not None:  # which references the chain ran through (the area one at fewer spp)
-            record["budget"][f"{name}_reference"] = {"key": r.meta.get("key"),
-                                                     "spp": int(r.meta.get("spp", 0))}
-    if null_outputs:
-        record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
-                                        visible_names=VISIBLE_METRICS,
-                                        screen=None if held is None else held[0],
-                                        off_value=ms.off_value)
-    if ms.blame:
-        summary, maps = _blame(ref, ms.blame, ms.uses_radius)
-        record["blame"] = summary
-        extra.update({f"blame_{k}": v for k, v in maps.items()})
-        if summary["energy"]:
-            parts = {p: _rgb(ref.layer(f"{ms.blame}.{p}")) for p in BLAME_PARTS}
-            masks = metrics.blame_masks(reference, parts)
-            record["mask_errors"] = {
-                k: (None if v is None else float(v))
-                for k, v in metrics.error_by_mask(reference, output, masks).items()}
-            record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
+    if unjudged:
+        record["not_judged"] = unjudged
+    # the visible layer, the budget, the broken outputs and the blame maps
+    with phase("metrics"):
+        vis = None
+        if ms.visible and not unjudged:
+            vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
+            against = metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)
+            record["visible"] = {"layer": ms.visible, "metrics": [r.to_dict() for r in against]}
+        centre, area = ref, None
+        if budget_footprint or footprint == "area":
+            # The centre reference at full spp (the comparison's, or the budget's chain on an area
+            # comparison); the box-filtered one beside a centre comparison at a share of it.
+            other_fp = "area" if footprint == "centre" else "centre"
+            other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
+            with phase("references"):
+                other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
+                                                  cache_dir=cache_dir, method_params=method_params,
+                                                  footprint=other_fp)
+            centre, area = (ref, other) if footprint == "centre" else (other, ref)
+        record["budget"], held = budget.of_comparison(
+            ms, centre, area if budget_footprint else None, output)
+        for name, r in (("centre", centre), ("area", area if budget_footprint else None)):
+            if r is not None:  # which references the chain ran through (the area one at fewer spp)
+                record["budget"][f"{name}_reference"] = {"key": r.meta.get("key"),
+                                                         "spp": int(r.meta.get("spp", 0))}
+        if null_outputs:
+            record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
+                                            visible_names=VISIBLE_METRICS,
+                                            screen=None if held is None else held[0],
+                                            off_value=ms.off_value)
+        if ms.blame:
+            summary, maps = _blame(ref, ms.blame, ms.uses_radius)
+            record["blame"] = summary
+            extra.update({f"blame_{k}": v for k, v in maps.items()})
+            if summary["energy"]:
+                parts = {p: _rgb(ref.layer(f"{ms.blame}.{p}")) for p in BLAME_PARTS}
+                masks = metrics.blame_masks(reference, parts)
+                record["mask_errors"] = {
+                    k: (None if v is None else float(v))
+                    for k, v in metrics.error_by_mask(reference, output, masks).items()}
+                record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
     record["timing"] = {"passes": _plain(timings),
                         "method_ms": float(sum(t["wall_ms"] for t in timings.values())),
                         # the passes the compared output needs (what sweeps and plots time)
@@ -263,13 +275,43 @@ def _flip(reference, variance, output, draws: int | None):
     return result, flip_map
 
 
-def defined_metrics(names, reference: np.ndarray) -> tuple[tuple, dict]:
+def not_judged(loaded, ms, reference: np.ndarray) -> str | None:
+    """Why a comparison can say nothing about the method, or None.
+
+    A scene that emits no light (no emitter, or every one of zero intensity) has a black
+    reference and, for every light-dependent method, a black output: rmse = relmse = flip = 0
+    there is no score. Nor is a direct-light comparison whose reference is black (no light
+    reaches what the camera sees). AO needs no light; a black one-bounce layer with light in
+    the scene (a convex sphere in a furnace) is judged: the method must be black too."""
+    if ms.component == "ao" or float(np.max(reference, initial=0.0)) > 0:
+        return None
+    if not any(_emits(e) for e in loaded.data.emitters):
+        return "the scene emits no light: reference and method are black by construction"
+    if ms.component in ("direct", "full"):
+        return "no light reaches what the camera sees: the reference is black"
+    return None
+
+
+def _emits(emitter) -> bool:
+    for name in ("intensity", "radiance", "irradiance"):
+        if hasattr(emitter, name) and float(np.max(np.asarray(getattr(emitter, name)))) > 0:
+            return True
+    if getattr(emitter, "kind", None) == "envmap":
+        return emitter.scale > 0 and float(np.max(emitter.data, initial=0.0)) > 0
+    return False
+
+
+def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = None
+                    ) -> tuple[tuple, dict]:
     """(the metrics defined for this reference, {metric: why not} for the others).
 
     A film of 1x64 pixels has no 7x7 SSIM window, and an all-black reference has no SSIM data
-    range and no mean to divide by: those metrics are undefined there, not the comparison."""
+    range and no mean to divide by: those metrics are undefined there, not the comparison.
+    A comparison that is not judged (:func:`not_judged`) has no metric at all."""
     from metrics.image import SSIM_WIN_SIZE
 
+    if not_judged:
+        return (), {name: f"not judged: {not_judged}" for name in names}
     h, w = reference.shape[:2]
     undefined = {}
     for name in names:

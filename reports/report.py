@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import datetime as _dt
-import os
 import shlex
+import time
 from pathlib import Path
 
 from metrics import MetricInputError
@@ -14,6 +14,7 @@ from . import schema, views
 from .compare import compare, save_images
 from .budget import footprint_spp
 from .machine import describe
+from .phases import collect, phase
 from .compare import applicable
 
 # Each method's main cost knob (``Method.knob``): the report times its values against the same
@@ -57,15 +58,41 @@ def update_command(scenes: list[str], out: Path, baseline: Path | None) -> str:
 
 
 def check_output_dir(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"output directory {out} is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise InputError(f"output directory {out} is not writable ({exc.strerror})") from None
+    """A folder the command writes into (:func:`scenes.outputs.check_output_dir`)."""
+    from scenes.outputs import check_output_dir as check
+
+    check(out)
+
+
+#: What ``build`` writes into its folder, beside images/.
+REPORT_FILES = ("report.json", "index.html", "summary.md")
+
+
+def _check_outputs(out: Path, loaded: list, inputs: list) -> None:
+    """Before any work: one name per scene, every file the report writes short enough and no
+    directory, and none of them one of the inputs (scene files, the files they reference,
+    the baseline)."""
+    from scenes.outputs import LONGEST_IMAGE_KIND, check_outputs, scene_inputs
+
+    names: dict[str, object] = {}
+    for ld in loaded:
+        if ld.name in names and names[ld.name].source.path != ld.source.path:
+            raise InputError(f"two scenes are named {ld.name!r} ({names[ld.name].source.path} "
+                             f"and {ld.source.path}); a report names each scene once: rename "
+                             "one file")
+        names[ld.name] = ld
+        inputs = inputs + scene_inputs(ld.source.path)
+    check_outputs(out, REPORT_FILES, inputs, "--out")
+    longest = max((len(m) for m in _method_names()), default=0)
+    for ld in names.values():
+        check_outputs(out / "images", [f"{ld.name}.{'m' * longest}.{LONGEST_IMAGE_KIND}.png"],
+                      [], "--out")
+
+
+def _method_names() -> list[str]:
+    from renderer import registry
+
+    return list(registry.names())
 
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
@@ -83,10 +110,15 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
 
     from .compare import reference_request
 
+    started = time.perf_counter()
     check_output_dir(out)
+    check_output_dir(out / "images")  # `out/images` being a file is found now, not at the end
     base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
     specs = scene_specs or lib.registry.names()
     loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
+    _check_outputs(out, loaded, [baseline] if baseline else [])
+    if base is not None:
+        baseline_mod.check_comparable(base, loaded, baseline)
     images_dir = out / "images"
     scene_info = {}
     if methods:
@@ -122,29 +154,39 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
                     "metrics": [], "timing": {"method_ms": 0.0}}
         stem = f"{ld.name}.{method}"
-        cmp.record["images"] = save_images(cmp, images_dir, stem)
-        cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, KNOB_REPEATS)
+        with phase("images"):
+            cmp.record["images"] = save_images(cmp, images_dir, stem)
+        with phase("gl"):
+            cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, KNOB_REPEATS)
         return cmp.record
 
     def on_start(i, job):
         if progress:
             progress(i, len(jobs), f"{job[0].name} {job[1]}")
 
-    comparisons = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
-                           on_start=on_start, monitor=monitor, step_name="comparisons")
-    if progress:
-        progress(len(jobs), len(jobs), "writing")
-    generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                 "machine": describe()}
-    report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
-    if base is not None:
-        report["baseline"] = {"path": str(baseline)}
-        report["regressions"] = baseline_mod.compare_to_baseline(report, base)
-    cmd = update_command(list(scene_specs), out, baseline)
-    for c in report["comparisons"]:
-        c.setdefault("images", {})
-    schema.write_text(out / "index.html", views.html(report, images_dir, cmd))
-    schema.write_text(out / "summary.md", views.markdown(report, cmd))
+    with collect() as tally:
+        comparisons = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
+                               on_start=on_start, monitor=monitor, step_name="comparisons")
+        if progress:
+            progress(len(jobs), len(jobs), "writing")
+        generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                     "machine": describe()}
+        report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
+        if base is not None:
+            report["baseline"] = {"path": str(baseline)}
+            report["regressions"] = baseline_mod.compare_to_baseline(report, base)
+        cmd = update_command(list(scene_specs), out, baseline)
+        for c in report["comparisons"]:
+            c.setdefault("images", {})
+        with phase("io"):
+            schema.write_text(out / "index.html", views.html(report, images_dir, cmd))
+            schema.write_text(out / "summary.md", views.markdown(report, cmd))
+    # Where the time went (wall seconds; "other": loading scenes, scheduling, the views' setup;
+    # the JSON's own write comes after and is not in it).
+    total = time.perf_counter() - started
+    generated["phases"] = {**{k: round(v, 3) for k, v in tally.items()},
+                           "other": round(total - sum(tally.values()), 3),
+                           "total": round(total, 3)}
     schema.write(out / "report.json", report)  # last: its presence means the rest is there
     return report
 

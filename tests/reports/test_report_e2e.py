@@ -48,6 +48,14 @@ def test_report_json_has_every_applicable_method(report_dir):
         assert c["timing"]["method_ms"] > 0
         for f in c["images"].values():
             assert (report_dir / "images" / f).is_file()
+    # Where the time went, by phase (reports/phases.py): every phase present, none negative,
+    # together no more than the whole.
+    from reports.phases import PHASES
+
+    ph = rep["generated"]["phases"]
+    assert set(ph) == set(PHASES) | {"other", "total"}
+    assert all(ph[k] >= 0 for k in PHASES) and ph["gl"] > 0 and ph["references"] > 0
+    assert sum(ph[k] for k in PHASES) <= ph["total"] + 1e-3
     ssdo = schema.find(rep, "cornell", "ssdo")
     b = ssdo["blame"]
     assert b["visible"] + b["offscreen"] + b["hidden"] == pytest.approx(1.0, abs=0.02)
