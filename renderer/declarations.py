@@ -87,6 +87,7 @@ class Method:
     in_all: bool = True
     origin: str = "built-in"  # or the user spec's path / entry point
     like: str | None = None  # a user method: the built-in whose comparison it shares
+    spec_path: str | None = None  # a user method: its method.toml (reloading it replaces it)
 
     @property
     def lit(self) -> bool:

@@ -89,13 +89,15 @@ def names() -> tuple[str, ...]:
 
 
 def register(method: Method) -> Method:
-    """Add a user method for this process; its name may not shadow a built-in one."""
+    """Add a user method for this process; its name may not shadow a built-in one, nor another
+    user method's (the same spec loaded again replaces its earlier version)."""
     _check(method)
     if method.name in builtin() or method.name == ALL:
         raise RendererError(f"user method {method.name!r} ({method.origin}) has the name of a "
                             f"built-in method; rename it in its spec")
     old = _USER.get(method.name)
-    if old is not None and old.origin != method.origin:
+    # The same spec loaded again (edited, say) replaces its earlier version.
+    if old is not None and old.origin != method.origin and old.spec_path != method.spec_path:
         raise RendererError(f"two user methods are named {method.name!r}: {old.origin} and "
                             f"{method.origin}")
     _USER[method.name] = method

@@ -158,7 +158,8 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
                   uses_radius=like.uses_radius, off_value=like.off_value, sender=like.sender,
                   needs=like.needs, knob=knob, bench_scenes=like.bench_scenes,
                   composite=like.composite, in_all=False,
-                  origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name)
+                  origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name,
+                  spec_path=str(spec.resolve()))
 
 
 class UserPass:
