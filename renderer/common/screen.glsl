@@ -13,13 +13,7 @@ uniform int u_steps;
 uniform uint u_seed;
 uniform vec2 u_sequence[MAX_SAMPLES];   // seeded (u1, u2) in [0, 1)^2, stratified
 
-uint pcg_hash(uint v) {
-    uint state = v * 747796405u + 2891336453u;
-    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-float hash01(uint v) { return float(pcg_hash(v) >> 8) * (1.0 / 16777216.0); }
+#include "common/random.glsl"
 
 // The pixel a view-space point projects to, or (-1, -1) when it is off screen / behind.
 ivec2 project_to_pixel(vec3 s) {

@@ -9,6 +9,7 @@
 // not).
 layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
 #include "common/bsdf.glsl"
+#include "common/random.glsl"
 
 layout(binding = SSGI_POSITION_UNIT) uniform sampler2D u_position;
 layout(binding = SSGI_NORMAL_UNIT) uniform sampler2D u_normal;
@@ -36,12 +37,6 @@ uniform uint u_seed;
 #include "ssr/trace.glsl"
 #include "ssr/setup.glsl"
 
-uint pcg(uint v) {
-    uint state = v * 747796405u + 2891336453u;
-    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-float u01(inout uint s) { s = pcg(s); return float(s >> 8) * (1.0 / 16777216.0); }
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
@@ -58,7 +53,7 @@ void main() {
         Material m = materials[int(alb.w + 0.5)];
         mat3 B = basis_from_normal(n);
         vec3 rho = diffuse_albedo(m, alb.rgb, transpose(B) * normalize(-p));
-        uint seed = pcg(uint(px.x) + pcg(uint(px.y) + pcg(u_seed)));
+        uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
         vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
         // Stratified in the first dimension: rays per pixel cover the disk's radii evenly.
         for (int s = 0; s < u_rays; s++) {

@@ -5,6 +5,7 @@
 // hit), iterations (depth fetches summed over the pixel's rays: an exact integer).
 layout(local_size_x = LOCAL_SIZE, local_size_y = LOCAL_SIZE) in;
 #include "common/bsdf.glsl"
+#include "common/random.glsl"
 
 // Units: renderer/ssr/pass_.py (u_hiz: trace.glsl, at SSR_HIZ_UNIT).
 layout(binding = SSR_POSITION_UNIT) uniform sampler2D u_position;
@@ -39,12 +40,6 @@ uniform uint u_seed;
 #include "ssr/trace.glsl"
 #include "ssr/setup.glsl"
 
-uint pcg(uint v) {
-    uint state = v * 747796405u + 2891336453u;
-    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-float u01(inout uint s) { s = pcg(s); return float(s >> 8) * (1.0 / 16777216.0); }
 
 float fade(float x, float width) {  // 0 at x <= 0, 1 at x >= width (smooth)
     return width > 0.0 ? smoothstep(0.0, 1.0, clamp(x / width, 0.0, 1.0)) : 1.0;
@@ -73,7 +68,7 @@ void main() {
         float alpha = mat.x;
         bool delta = alpha <= 0.0;
         int count = delta ? 1 : u_rays;
-        uint seed = pcg(uint(px.x) + pcg(uint(px.y) + pcg(u_seed)));
+        uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
         vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
         for (int s = 0; s < count; s++) {
             vec2 u = vec2(u01(seed), u01(seed));
