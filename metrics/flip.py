@@ -1,9 +1,18 @@
-"""HDR-FLIP and LDR-FLIP through NVIDIA's official ``flip-evaluator`` package.
+"""HDR-FLIP and LDR-FLIP: NVIDIA's official ``flip-evaluator`` package, or the same pipeline in
+numpy (:mod:`metrics.flip_numpy`, the default: 6-7x faster at 512x512 on 2 cores).
+
+Both implementations take the same validated input and return the same map to float32
+rounding: the numpy one is held to ``flip-evaluator`` in the tests (mean within 1e-4; the
+figures on the library's images are in ``reports/flip_bench.py``). ``implementation=
+"flip-evaluator"`` runs the package itself.
 
 ``flip_evaluator.evaluate`` calls ``sys.exit`` on some bad inputs and silently
 returns 0 for others (one exposure), so everything is validated here first:
 shape (H, W, 3), finite float32, non-negative (HDR) or within [0, 1] (LDR),
-ppd > 0, a fixed exposure range with at least two exposures.
+ppd >= 2 (below it the feature filters' outer taps underflow in float32 and the
+package drops its edge term), a fixed exposure range with at least two exposures,
+HDR values below 2**(63 - stop exposure) (the tone mapper squares them in float32;
+beyond, the package's clamp turns the overflow into black).
 
 HDR-FLIP always runs over a *fixed* exposure range. FLIP's own default derives
 the range from the reference, so the same test error would score differently
@@ -15,7 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import flip_numpy
 from .errors import MetricInputError
+from .reduce import stable_mean
 from .validate import as_mask, as_pair, masked, require_nonnegative, require_positive_finite, require_range
 
 #: Pixels per degree of visual angle: FLIP's default (0.7 m from a 0.7 m wide 4K display).
@@ -30,6 +41,12 @@ HDR_NUM_EXPOSURES = 13
 #: FLIP's default tone mapper for HDR-FLIP.
 TONEMAPPER = "aces"
 _TONEMAPPERS = ("aces", "hable", "reinhard")
+#: The smallest ppd FLIP is defined for here: at ppd < 1.7 the feature filters' one-pixel taps
+#: underflow in float32 and flip-evaluator's map loses its edge and point term.
+MIN_PPD = 2.0
+#: ``"numpy"`` (:mod:`metrics.flip_numpy`) or ``"flip-evaluator"`` (the package itself).
+IMPLEMENTATIONS = ("numpy", "flip-evaluator")
+IMPLEMENTATION = "numpy"
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
@@ -46,15 +63,63 @@ def _flip_inputs(reference, test):
     return ref, tst
 
 
-def _call_flip(ref, tst, mode: str, inputs_srgb: bool, parameters: dict):
+def _hdr_inputs(reference, test, params: dict):
+    """The validated HDR pair. The tone mappers square ``x * 2**stop`` in float32, so values
+    must stay below ``2**(63 - stop)`` (flip-evaluator's clamp turns the overflow's NaN into
+    black: a huge firefly would score as a dark pixel)."""
+    ref, tst = _flip_inputs(reference, test)
+    require_nonnegative(ref, "reference", "HDR-FLIP needs non-negative linear radiance")
+    require_nonnegative(tst, "test", "HDR-FLIP needs non-negative linear radiance")
+    limit = 2.0 ** (63 - params["stopExposure"])
+    for name, img in (("reference", ref), ("test", tst)):
+        top = float(img.max())
+        if top >= limit:
+            raise MetricInputError(
+                f"{name} values up to {top:.3g} overflow HDR-FLIP's tone mapper in float32 at stop "
+                f"exposure {params['stopExposure']:g}; values must be below 2**(63 - stop) = {limit:.3g}")
+    return ref, tst
+
+
+def _check_implementation(implementation) -> str:
+    if implementation not in IMPLEMENTATIONS:
+        raise MetricInputError(f"FLIP implementation {implementation!r} is not one of {IMPLEMENTATIONS}")
+    return implementation
+
+
+def _check_ppd(ppd) -> float:
+    p = require_positive_finite(ppd, "FLIP ppd")
+    if p < MIN_PPD:
+        raise MetricInputError(
+            f"FLIP ppd = {ppd!r}; it must be >= {MIN_PPD:g} (below 1.7 the edge and point filters' "
+            "outer taps underflow in float32 and flip-evaluator drops its feature term)")
+    return p
+
+
+def _call_flip(ref, tst, mode: str, inputs_srgb: bool, parameters: dict, implementation: str):
+    """The (H, W) float64 map and the parameters used, from the chosen implementation."""
+    if implementation == "numpy":
+        if mode == "HDR":
+            emap = flip_numpy.hdr_flip_map(
+                ref, tst, ppd=parameters["ppd"], start_exposure=parameters["startExposure"],
+                stop_exposure=parameters["stopExposure"], num_exposures=parameters["numExposures"],
+                tonemapper=parameters["tonemapper"])
+        else:
+            emap = flip_numpy.ldr_flip_map(ref, tst, ppd=parameters["ppd"], inputs_srgb=inputs_srgb)
+        return np.asarray(emap, dtype=np.float64), dict(parameters)
     import flip_evaluator
 
-    error_map, mean_error, used = flip_evaluator.evaluate(
+    error_map, _, used = flip_evaluator.evaluate(
         np.ascontiguousarray(ref, dtype=np.float32),
         np.ascontiguousarray(tst, dtype=np.float32),
-        mode, inputsRGB=inputs_srgb, applyMagma=False, computeMeanError=True,
+        mode, inputsRGB=inputs_srgb, applyMagma=False, computeMeanError=False,
         parameters=parameters)
-    return np.asarray(error_map, dtype=np.float64)[:, :, 0], float(mean_error), dict(used)
+    return np.asarray(error_map, dtype=np.float64)[:, :, 0], dict(used)
+
+
+def _mean(error_map, m) -> float:
+    """The map's exactly rounded mean over the mask (flip-evaluator's own mean sums in float32
+    and drifts by ~1e-4 at 512x512)."""
+    return stable_mean(error_map if m is None else masked(error_map[:, :, None], m))
 
 
 def hdr_parameters(*, ppd=PPD, start_exposure=HDR_START_EXPOSURE, stop_exposure=HDR_STOP_EXPOSURE,
@@ -64,10 +129,10 @@ def hdr_parameters(*, ppd=PPD, start_exposure=HDR_START_EXPOSURE, stop_exposure=
     Raises
     ------
     MetricInputError
-        ppd not > 0; exposures not finite or start >= stop; fewer than two
+        ppd not >= 2; exposures not finite or start >= stop; fewer than two
         exposures (FLIP then silently returns 0); an unknown tone mapper.
     """
-    p = require_positive_finite(ppd, "FLIP ppd")
+    p = _check_ppd(ppd)
     start, stop = float(start_exposure), float(stop_exposure)
     if not (np.isfinite(start) and np.isfinite(stop) and start < stop):
         raise MetricInputError(
@@ -84,7 +149,7 @@ def hdr_parameters(*, ppd=PPD, start_exposure=HDR_START_EXPOSURE, stop_exposure=
 
 def flip_hdr_map(reference, test, *, ppd=PPD, start_exposure=HDR_START_EXPOSURE,
                  stop_exposure=HDR_STOP_EXPOSURE, num_exposures=HDR_NUM_EXPOSURES,
-                 tonemapper=TONEMAPPER) -> tuple[np.ndarray, dict]:
+                 tonemapper=TONEMAPPER, implementation=IMPLEMENTATION) -> tuple[np.ndarray, dict]:
     """Per-pixel HDR-FLIP error map and the parameters FLIP reports it used.
 
     Parameters
@@ -93,12 +158,14 @@ def flip_hdr_map(reference, test, *, ppd=PPD, start_exposure=HDR_START_EXPOSURE,
         Linear-RGB HDR images of equal shape, non-negative, finite, within
         float32 range. (H, W) and (H, W, 1) images are replicated to RGB.
     ppd : float, default 67
-        Pixels per degree of visual angle.
+        Pixels per degree of visual angle, >= 2.
     start_exposure, stop_exposure : float, default -8, +4
         The fixed exposure range in stops; never derived from the reference.
     num_exposures : int, default 13
         Number of exposures in the range, >= 2.
     tonemapper : {"aces", "hable", "reinhard"}, default "aces"
+    implementation : {"numpy", "flip-evaluator"}, default "numpy"
+        :mod:`metrics.flip_numpy` or the package itself; equal to float32 rounding.
 
     Returns
     -------
@@ -106,39 +173,36 @@ def flip_hdr_map(reference, test, *, ppd=PPD, start_exposure=HDR_START_EXPOSURE,
         FLIP error per pixel in [0, 1].
     parameters : dict
         ``ppd``, ``startExposure``, ``stopExposure``, ``numExposures``,
-        ``tonemapper`` as returned by FLIP.
+        ``tonemapper`` as used.
     """
+    impl = _check_implementation(implementation)
     params = hdr_parameters(ppd=ppd, start_exposure=start_exposure, stop_exposure=stop_exposure,
                             num_exposures=num_exposures, tonemapper=tonemapper)
-    ref, tst = _flip_inputs(reference, test)
-    require_nonnegative(ref, "reference", "HDR-FLIP needs non-negative linear radiance")
-    require_nonnegative(tst, "test", "HDR-FLIP needs non-negative linear radiance")
-    error_map, _, used = _call_flip(ref, tst, "HDR", False, params)
-    return error_map, used
+    ref, tst = _hdr_inputs(reference, test, params)
+    return _call_flip(ref, tst, "HDR", False, params, impl)
 
 
 def flip_hdr(reference, test, *, ppd=PPD, start_exposure=HDR_START_EXPOSURE,
              stop_exposure=HDR_STOP_EXPOSURE, num_exposures=HDR_NUM_EXPOSURES,
-             tonemapper=TONEMAPPER, mask=None) -> float:
+             tonemapper=TONEMAPPER, implementation=IMPLEMENTATION, mask=None) -> float:
     """Mean HDR-FLIP error over a fixed exposure range (lower is better, 0 = identical).
 
     Parameters are those of :func:`flip_hdr_map`, plus `mask`, an optional
     (H, W) bool array: FLIP runs on the whole image (it is spatial) and the
-    map is averaged over the selected pixels. Without a mask the value is
-    FLIP's own mean error.
+    map is averaged over the selected pixels. The mean is the map's, exactly
+    rounded (flip-evaluator's own sums in float32).
     """
+    impl = _check_implementation(implementation)
     params = hdr_parameters(ppd=ppd, start_exposure=start_exposure, stop_exposure=stop_exposure,
                             num_exposures=num_exposures, tonemapper=tonemapper)
-    ref, tst = _flip_inputs(reference, test)
+    ref, tst = _hdr_inputs(reference, test, params)
     m = as_mask(mask, ref.shape)
-    require_nonnegative(ref, "reference", "HDR-FLIP needs non-negative linear radiance")
-    require_nonnegative(tst, "test", "HDR-FLIP needs non-negative linear radiance")
-    error_map, mean_error, _ = _call_flip(ref, tst, "HDR", False, params)
-    return mean_error if m is None else float(masked(error_map[:, :, None], m).mean())
+    error_map, _ = _call_flip(ref, tst, "HDR", False, params, impl)
+    return _mean(error_map, m)
 
 
 def _ldr_checks(ref, tst, ppd, inputs_srgb):
-    p = require_positive_finite(ppd, "FLIP ppd")
+    p = _check_ppd(ppd)
     if not isinstance(inputs_srgb, (bool, np.bool_)):
         raise MetricInputError(f"LDR-FLIP inputs_srgb = {inputs_srgb!r}; it must be a bool")
     rule = "LDR-FLIP compares display values in [0, 1]; tone-map HDR images first or use flip_hdr"
@@ -147,7 +211,8 @@ def _ldr_checks(ref, tst, ppd, inputs_srgb):
     return {"ppd": p}
 
 
-def flip_ldr_map(reference, test, *, ppd=PPD, inputs_srgb=True) -> tuple[np.ndarray, dict]:
+def flip_ldr_map(reference, test, *, ppd=PPD, inputs_srgb=True,
+                 implementation=IMPLEMENTATION) -> tuple[np.ndarray, dict]:
     """Per-pixel LDR-FLIP error map and the parameters FLIP reports it used.
 
     Parameters
@@ -156,30 +221,34 @@ def flip_ldr_map(reference, test, *, ppd=PPD, inputs_srgb=True) -> tuple[np.ndar
         Display images of equal shape with values in [0, 1]; (H, W) and
         (H, W, 1) are replicated to RGB.
     ppd : float, default 67
-        Pixels per degree of visual angle.
+        Pixels per degree of visual angle, >= 2.
     inputs_srgb : bool, default True
         Whether the values are sRGB-encoded (FLIP's default for LDR); pass
         False for linear values.
+    implementation : {"numpy", "flip-evaluator"}, default "numpy"
 
     Returns
     -------
     error_map : (H, W) float64 ndarray
     parameters : dict
     """
+    impl = _check_implementation(implementation)
     ref, tst = _flip_inputs(reference, test)
     params = _ldr_checks(ref, tst, ppd, inputs_srgb)
-    error_map, _, used = _call_flip(ref, tst, "LDR", bool(inputs_srgb), params)
+    error_map, used = _call_flip(ref, tst, "LDR", bool(inputs_srgb), params, impl)
     return error_map, {"ppd": used["ppd"], "inputs_srgb": bool(inputs_srgb)}
 
 
-def flip_ldr(reference, test, *, ppd=PPD, inputs_srgb=True, mask=None) -> float:
+def flip_ldr(reference, test, *, ppd=PPD, inputs_srgb=True, implementation=IMPLEMENTATION,
+             mask=None) -> float:
     """Mean LDR-FLIP error (lower is better, 0 = identical).
 
     Parameters are those of :func:`flip_ldr_map`, plus `mask` with the same
     meaning as in :func:`flip_hdr`.
     """
+    impl = _check_implementation(implementation)
     ref, tst = _flip_inputs(reference, test)
     m = as_mask(mask, ref.shape)
     params = _ldr_checks(ref, tst, ppd, inputs_srgb)
-    error_map, mean_error, _ = _call_flip(ref, tst, "LDR", bool(inputs_srgb), params)
-    return mean_error if m is None else float(masked(error_map[:, :, None], m).mean())
+    error_map, _ = _call_flip(ref, tst, "LDR", bool(inputs_srgb), params, impl)
+    return _mean(error_map, m)
