@@ -1,11 +1,14 @@
 """``ssgi bench``: the costs inside the renderer and against Mitsuba, in one run.
 
 Numbers only ever come from here (and ``ssgi sweep``), never from timed assertions in tests.
-Every figure records the machine it was measured on.
+Every figure records the machine it was measured on, and every timing its repeats: the median,
+the samples and their spread (:func:`spread`), which ``ssgi bench --compare``
+(:mod:`reports.bench_compare`) weighs a change against.
 """
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 import time
@@ -14,12 +17,26 @@ from .machine import describe
 
 SIZES = (512, 1024)
 QUICK_SIZES = (64, 128)
+#: HDR-FLIP (metrics.flip_hdr, the default implementation) is timed at these sizes.
+FLIP_SIZES = (256, 512)
+QUICK_FLIP_SIZES = (64, 128)
 # Each method's scenes and settings are its registry declaration's (Method.bench_scenes: the
 # first for per-pass times, all for the equal-error points; Method.bench_settings): SSAO and
 # SSDO at 16 samples each for their cost ratio, the march at stride 1 (the exact baseline the
 # walk is measured against).
 AO_DO_SETTINGS = {"samples": 16}
 THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (256, 256), 64
+
+
+def spread(samples, unit: str) -> dict:
+    """A timing's repeats: ``median``, ``min``, ``max``, ``mad`` (median absolute deviation),
+    ``spread`` (the largest distance of a repeat from the median: the half-width of the band
+    around the median that holds every repeat), ``repeats`` and the ``samples``."""
+    xs = [float(x) for x in samples]
+    med = statistics.median(xs)
+    return {"unit": unit, "median": med, "min": min(xs), "max": max(xs),
+            "mad": statistics.median(abs(x - med) for x in xs),
+            "spread": max(abs(x - med) for x in xs), "repeats": len(xs), "samples": xs}
 
 
 def pass_scenes() -> dict[str, str]:
@@ -29,8 +46,10 @@ def pass_scenes() -> dict[str, str]:
 
 
 def pass_times(size: int, repeats: int) -> dict:
-    """Per-pass medians for each method on its representative scene at size x size; for the
-    methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``)."""
+    """Per-pass times for each method on its representative scene at size x size, after one
+    warm-up render: ``wall_ms`` (median) and ``wall`` (:func:`spread` of the repeats) per pass,
+    ``total_ms`` (the sum of the medians) and ``total`` (the spread of the per-repeat sums); for
+    the methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``)."""
     import numpy as np
 
     import scenes
@@ -39,16 +58,37 @@ def pass_times(size: int, repeats: int) -> dict:
 
     out = {}
     cache = {}
-    for method, scene in pass_scenes().items():
+    jobs = pass_scenes()
+    for scene in jobs.values():
         if scene not in cache:
             cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data)
-        settings = dict(registry.get(method).bench_settings)
-        res = cache[scene].render(method, settings, repeats=repeats, warmup=1)
-        out[method] = {"scene": scene, "settings": settings, "passes": res.timings,
-                       "total_ms": sum(t["wall_ms"] for t in res.timings.values())}
-        if "traced" in res.outputs:  # the ray-traced GI's rays, counted as SSR's are
-            traced = float(np.sum(res.outputs["traced"], dtype=np.float64))
-            fetches = float(np.sum(res.outputs["iterations"], dtype=np.float64))
+    settings = {method: dict(registry.get(method).bench_settings) for method in jobs}
+    # One render per repeat (the renderer keeps medians only), round-robin over the methods:
+    # each method's repeats spread over the whole measurement, so their spread sees the
+    # machine's load change while it runs, not only from one render to the next.
+    wall: dict[str, dict[str, list[float]]] = {m: {} for m in jobs}
+    gpu: dict[str, dict[str, list[float]]] = {m: {} for m in jobs}
+    last = {}
+    for i in range(repeats):
+        for method, scene in jobs.items():
+            res = cache[scene].render(method, settings[method], repeats=1, warmup=1 if i == 0 else 0)
+            for name, t in res.timings.items():
+                wall[method].setdefault(name, []).append(t["wall_ms"])
+                if t.get("gpu_ms") is not None:
+                    gpu[method].setdefault(name, []).append(t["gpu_ms"])
+            last[method] = {k: res.outputs[k] for k in ("traced", "iterations") if k in res.outputs}
+    for method, scene in jobs.items():
+        w, g, outputs = wall[method], gpu[method], last[method]
+        passes = {name: {"wall_ms": statistics.median(ws),
+                         "gpu_ms": statistics.median(g[name]) if name in g else None,
+                         "repeats": len(ws), "wall": spread(ws, "ms")} for name, ws in w.items()}
+        totals = [sum(ws[i] for ws in w.values()) for i in range(repeats)]
+        out[method] = {"scene": scene, "settings": settings[method], "passes": passes,
+                       "total_ms": sum(p["wall_ms"] for p in passes.values()),
+                       "total": spread(totals, "ms")}
+        if "traced" in outputs:  # the ray-traced GI's rays, counted as SSR's are
+            traced = float(np.sum(outputs["traced"], dtype=np.float64))
+            fetches = float(np.sum(outputs["iterations"], dtype=np.float64))
             out[method]["rays"] = int(traced)
             out[method]["fetches_per_ray"] = fetches / traced if traced else None
     return out
@@ -118,10 +158,32 @@ def equal_error(resolution, repeats: int, quick: bool) -> list[dict]:
     return rows
 
 
+def flip_times(sizes, repeats: int) -> dict:
+    """Seconds per HDR-FLIP image (:func:`metrics.flip_hdr`, its default implementation) at
+    each size, on a log-normal HDR pair, after one warm-up call: :func:`spread` of the repeats.
+    ``python -m reports.flip_bench timings`` sets them beside flip-evaluator's."""
+    import metrics
+    from metrics import flip as mflip
+
+    from .flip_bench import synthetic_pair
+
+    out = {"implementation": mflip.IMPLEMENTATION, "sizes": {}}
+    for size in sizes:
+        ref, test = synthetic_pair(size)
+        metrics.flip_hdr(ref, test)
+        samples = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            metrics.flip_hdr(ref, test)
+            samples.append(time.perf_counter() - t0)
+        out["sizes"][str(size)] = {"seconds": spread(samples, "s")}
+    return out
+
+
 def run(*, quick: bool = False, repeats: int = 5) -> dict:
     t0 = time.perf_counter()
     sizes = QUICK_SIZES if quick else SIZES
-    result = {"machine": describe(), "quick": quick, "sizes": list(sizes)}
+    result = {"machine": describe(), "quick": quick, "sizes": list(sizes), "repeats": repeats}
     result["pass_times"] = {str(s): pass_times(s, repeats) for s in sizes}
     hi = result["pass_times"][str(sizes[-1])]
     ssdo = hi["ssdo"]["passes"].get("ssdo", {}).get("wall_ms")
@@ -147,5 +209,6 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     scalar = result["mitsuba_throughput"]["scalar_rgb"].get("samples_per_second")
     result["llvm_over_scalar"] = None if not (llvm and scalar) else llvm / scalar
     result["equal_error"] = equal_error((48, 48) if quick else (128, 128), repeats, quick)
+    result["flip"] = flip_times(QUICK_FLIP_SIZES if quick else FLIP_SIZES, repeats)
     result["seconds"] = time.perf_counter() - t0
     return result

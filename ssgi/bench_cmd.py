@@ -1,5 +1,6 @@
-"""``ssgi bench``: per-pass times, SSR fetch counts, SSDO/SSAO cost, Mitsuba throughput and the
-equal-error ratios, with the machine they were measured on."""
+"""``ssgi bench``: per-pass times, SSR fetch counts, SSDO/SSAO cost, Mitsuba throughput, the
+equal-error ratios and HDR-FLIP's cost, with the machine they were measured on; ``--compare``
+weighs every timing against an earlier run's (:mod:`reports.bench_compare`)."""
 from __future__ import annotations
 
 import json
@@ -43,27 +44,75 @@ def _table(r: dict) -> str:
         lines.append(f"equal error {e['method']:<10} {e['scene']:<13} RMSE {e['rmse']:.4g}: method "
                      f"{e['method_seconds'] * 1e3:.2f} ms, Mitsuba {_f(e['mitsuba_seconds'])} s, "
                      f"x{_f(e['speedup'])}")
+    for size, row in (r.get("flip") or {}).get("sizes", {}).items():
+        sec = row["seconds"]
+        lines.append(f"HDR-FLIP ({r['flip']['implementation']}) at {size}x{size}: "
+                     f"{sec['median']:.3f} s ± {sec['spread']:.3f} per image")
     lines.append(f"bench took {r['seconds']:.0f} s")
     return "\n".join(lines)
 
 
+COMPARE_HELP = (
+    "Compare every timing with this earlier bench JSON. Each timing holds its repeats' median and "
+    "spread (the largest distance of a repeat from the median); a timing changed when |new median "
+    "- old median| > old spread + new spread, slower or faster. Exit 1 when one is slower on the "
+    "same machine (CPU, cores, GL renderer); on another machine the differences are stated and "
+    "nothing fails. Exit 2 when the file is not a bench result with spreads.")
+
+
 @click.command("bench")
 @click.option("--quick", is_flag=True, help="Small sizes (a smoke run of every measurement).")
-@click.option("--repeats", type=click.IntRange(1, 100), default=5)
+@click.option("--repeats", type=click.IntRange(1, 100), default=5,
+              help="Repeats per timing (median and spread; --compare needs >= 2).")
 @click.option("--out", type=click.Path(path_type=Path), default=Path("reports/out/bench.json"),
               help="Where the JSON goes.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON instead of the table.")
-def bench(quick, repeats, out, as_json):
-    """Run every benchmark once; print a short table and write the JSON."""
+@click.option("--compare", "old_path", type=click.Path(path_type=Path), default=None,
+              metavar="OLD.json", help=COMPARE_HELP)
+@click.option("--new", "new_path", type=click.Path(path_type=Path), default=None,
+              metavar="NEW.json", help="With --compare: compare this earlier bench JSON instead "
+                                       "of running the bench now.")
+@click.option("--all", "all_rows", is_flag=True,
+              help="With --compare: list every timing, not only the changed ones.")
+def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
+    """Run every benchmark once; print a short table and write the JSON (with --compare, the
+    timings that changed beyond the run-to-run spread)."""
     from reports import bench as b
+    from reports import bench_compare as bc
     from reports import schema
-    from reports.report import check_output_dir
+    from scenes.errors import InputError
 
-    check_output_dir(out.parent)
-    result = b.run(quick=quick, repeats=repeats)
-    schema.write_text(out, json.dumps(result, indent=2, allow_nan=False) + "\n")
+    from .common import Failed, check_output_file
+
+    if new_path is not None and old_path is None:
+        raise InputError("--new NEW.json names the run to compare; it needs --compare OLD.json")
+    old = None if old_path is None else bc.load(old_path)  # bad input fails before the run
+    if new_path is not None:
+        result = bc.load(new_path, "--new")
+    else:
+        # Never over the run it is compared with: --out must not be OLD.json.
+        check_output_file(out, "--out", inputs=[] if old_path is None else [old_path])
+        result = b.run(quick=quick, repeats=repeats)
+        schema.write_text(out, json.dumps(result, indent=2, allow_nan=False) + "\n")
+    changes = None if old is None else bc.compare(old, result)
     if as_json:
+        if changes is not None:
+            result = {**result, "compare": {
+                "old": str(old_path), "same_machine": bc.same_machine(old, result),
+                "machine_differences": [list(d) for d in bc.machine_differences(old, result)],
+                "timings": [{"timing": c.key, "unit": c.unit, "old_median": c.old["median"],
+                             "old_spread": c.old["spread"], "new_median": c.new["median"],
+                             "new_spread": c.new["spread"], "verdict": c.verdict}
+                            for c in changes]}}
         emit_json(result)
     else:
-        click.echo(_table(result))
-        click.echo(f"-> {out}")
+        if new_path is None:
+            click.echo(_table(result))
+            click.echo(f"-> {out}")
+        if changes is not None:
+            click.echo(f"compared with {old_path}:")
+            click.echo(bc.table(old, result, changes, all_rows=all_rows))
+    if changes is not None and bc.regressed(old, result, changes):
+        slower = sum(c.verdict == "slower" for c in changes)
+        raise Failed(f"bench --compare: {slower} timing{'s' if slower != 1 else ''} slower than "
+                     f"{old_path} beyond the run-to-run spread")

@@ -1,0 +1,166 @@
+"""``ssgi bench --compare OLD.json``: which timings changed beyond the run-to-run spread.
+
+Every timing of a bench result carries its repeats (:func:`reports.bench.spread`): the median
+and the spread, the largest distance of a repeat from that median. The rule:
+
+    a timing changed when |new median - old median| > old spread + new spread
+
+(the two bands around the medians that hold every repeat do not touch), slower or faster by
+the sign. A timing with fewer than 2 repeats in either run has no spread and is never flagged.
+Measured are the per-pass wall times and each method's total per size, and HDR-FLIP's seconds
+per image; counts (fetches per ray) and single-shot figures (Mitsuba throughput) are not
+timings with repeats and are left out.
+
+Machines: the two results' ``machine`` records are compared field by field and every
+difference is stated. When the CPU, the core count or the GL renderer differ the timings
+measure the machines as much as the code: they are compared and flagged all the same, but a
+slower timing does not fail the comparison.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from scenes.errors import InputError
+
+#: Machine fields that make two results "another machine" (no failure on a slower timing).
+MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
+
+
+@dataclass(frozen=True)
+class Change:
+    """One timing in both runs."""
+
+    key: str
+    unit: str
+    old: dict
+    new: dict
+
+    @property
+    def delta(self) -> float:
+        return self.new["median"] - self.old["median"]
+
+    @property
+    def allowed(self) -> float:
+        return self.old["spread"] + self.new["spread"]
+
+    @property
+    def measurable(self) -> bool:
+        return self.old["repeats"] >= 2 and self.new["repeats"] >= 2
+
+    @property
+    def verdict(self) -> str:
+        """``"slower"``, ``"faster"``, ``"within spread"`` or ``"no spread"``."""
+        if not self.measurable:
+            return "no spread"
+        if abs(self.delta) <= self.allowed:
+            return "within spread"
+        return "slower" if self.delta > 0 else "faster"
+
+    @property
+    def ratio(self) -> float | None:
+        return self.new["median"] / self.old["median"] if self.old["median"] > 0 else None
+
+
+def _is_spread(obj) -> bool:
+    return (isinstance(obj, dict) and all(k in obj for k in ("median", "spread", "repeats", "unit"))
+            and all(isinstance(obj[k], (int, float)) and not isinstance(obj[k], bool)
+                    for k in ("median", "spread", "repeats")))
+
+
+def timings(result: dict) -> dict[str, dict]:
+    """The timings with repeats of a bench result, by a readable key."""
+    out = {}
+    for size, methods in (result.get("pass_times") or {}).items():
+        for method, row in methods.items():
+            for name, p in (row.get("passes") or {}).items():
+                if _is_spread(p.get("wall")):
+                    out[f"{size}px {method} pass {name}"] = p["wall"]
+            if _is_spread(row.get("total")):
+                out[f"{size}px {method} total"] = row["total"]
+    for size, row in ((result.get("flip") or {}).get("sizes") or {}).items():
+        if _is_spread(row.get("seconds")):
+            out[f"{size}px flip_hdr image"] = row["seconds"]
+    return out
+
+
+def load(path, option: str = "--compare") -> dict:
+    """A bench result with timings that carry spreads; anything else is bad input (one line
+    naming `option` and the file)."""
+    p, path = Path(path), f"{option} {path}"
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read it ({exc})") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("machine"), dict) \
+            or not isinstance(data.get("pass_times"), dict):
+        raise InputError(f"{path}: not an ssgi bench result (needs 'machine' and "
+                         "'pass_times' objects)")
+    if not timings(data):
+        raise InputError(f"{path}: no timing carries its repeats' spread (a bench "
+                         "from before spreads were recorded?); rerun ssgi bench on the old commit")
+    return data
+
+
+def machine_differences(old: dict, new: dict) -> list[tuple[str, object, object]]:
+    om, nm = old.get("machine", {}), new.get("machine", {})
+    return [(k, om.get(k), nm.get(k)) for k in sorted(set(om) | set(nm)) if om.get(k) != nm.get(k)]
+
+
+def same_machine(old: dict, new: dict) -> bool:
+    return not any(k in MACHINE_IDENTITY for k, _, _ in machine_differences(old, new))
+
+
+def compare(old: dict, new: dict) -> list[Change]:
+    """Every timing present in both results, in the new result's order."""
+    before, after = timings(old), timings(new)
+    common = [k for k in after if k in before and before[k]["unit"] == after[k]["unit"]]
+    if not common:
+        raise InputError(
+            f"--compare: no timing in common (old sizes {old.get('sizes')}, quick={old.get('quick')}; "
+            f"new sizes {new.get('sizes')}, quick={new.get('quick')}); compare runs of the same kind")
+    return [Change(k, after[k]["unit"], before[k], after[k]) for k in common]
+
+
+def _fmt(stats: dict) -> str:
+    return f"{stats['median']:.4g} ± {stats['spread']:.2g} (n={stats['repeats']})"
+
+
+def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False) -> str:
+    """The comparison as text: the rule, the machines, the flagged timings (every timing with
+    `all_rows`) and a count per verdict."""
+    lines = ["a timing changed when |new median - old median| > old spread + new spread "
+             "(spread: the largest distance of a repeat from its run's median)"]
+    diffs = machine_differences(old, new)
+    if not diffs:
+        lines.append(f"machine: the same ({new['machine'].get('cpu')}, "
+                     f"{new['machine'].get('cores')} cores, {new['machine'].get('gl_renderer')})")
+    else:
+        kind = "the same machine" if same_machine(old, new) else "ANOTHER MACHINE"
+        lines.append(f"machine: {kind}; differs in " + "; ".join(
+            f"{k}: {a!r} -> {b!r}" for k, a, b in diffs))
+        if kind != "the same machine":
+            lines.append("  timings across machines measure the machines too: flagged, but a "
+                         "slower one does not fail")
+    width = max(len(c.key) for c in changes)
+    lines.append(f"{'timing':<{width}}  {'old median ± spread':<24}  {'new median ± spread':<24}"
+                 f"  {'change':>8}  verdict")
+    for c in changes:
+        if all_rows or c.verdict in ("slower", "faster"):
+            ratio = "-" if c.ratio is None else f"x{c.ratio:.2f}"
+            lines.append(f"{c.key:<{width}}  {_fmt(c.old) + ' ' + c.unit:<24}  "
+                         f"{_fmt(c.new) + ' ' + c.unit:<24}  {ratio:>8}  {c.verdict}")
+    counts = {v: sum(c.verdict == v for c in changes)
+              for v in ("slower", "faster", "within spread", "no spread")}
+    lines.append(f"{len(changes)} timings: " + ", ".join(f"{n} {v}" for v, n in counts.items()))
+    return "\n".join(lines)
+
+
+def regressed(old: dict, new: dict, changes: list[Change]) -> bool:
+    """Whether the comparison fails: a timing slower beyond the spread, on the same machine."""
+    return same_machine(old, new) and any(c.verdict == "slower" for c in changes)

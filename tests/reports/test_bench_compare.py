@@ -1,0 +1,195 @@
+"""``ssgi bench --compare``: every timing carries its repeats' spread, and a change is flagged
+only beyond the combined spread of both runs.
+
+Two real quick runs are compared as they come (what they flag depends on the machine's load,
+so the test checks that each verdict follows the rule from the two files' numbers); doctored
+copies of a run make the verdicts known: a pass 3x slower is flagged, one moved within the
+spread is not, and nothing fails across machines.
+"""
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+
+from reports import bench_compare as bc
+from tests.helpers import assert_bad_input, run_ssgi
+
+PASS = ("128", "ssao", "ssao")  # size, method, pass doctored below
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bench-compare")
+    env = {"SSGI_CACHE_DIR": str(tmp_path_factory.mktemp("bench-compare-cache"))}
+    old, new = d / "old.json", d / "new.json"
+    first = run_ssgi("bench", "--quick", "--repeats", "3", "--out", str(old), env=env)
+    assert first.code == 0, first.stderr
+    second = run_ssgi("bench", "--quick", "--repeats", "3", "--out", str(new), "--compare", str(old),
+                      "--all", env=env)
+    return d, old, new, second
+
+
+def _scaled(stats: dict, factor: float) -> dict:
+    samples = [x * factor for x in stats["samples"]]
+    return {**stats, "samples": samples, "median": stats["median"] * factor,
+            "min": stats["min"] * factor, "max": stats["max"] * factor,
+            "mad": stats["mad"] * factor, "spread": stats["spread"] * factor}
+
+
+def _write(path, data):
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _fixed(stats: dict, median: float, rel: float) -> dict:
+    """`stats` with three repeats at median x (1 - rel, 1, 1 + rel): a known spread."""
+    samples = [median * (1 - rel), median, median * (1 + rel)]
+    return {**stats, "samples": samples, "median": median, "min": samples[0], "max": samples[2],
+            "mad": median * rel, "spread": median * rel, "repeats": 3}
+
+
+def _doctored_pair(old_path):
+    """A real run with two passes given known spreads (5 % and 10 %), and a copy in which
+    the first is 3x slower and the second moved by 15 % (inside 10 % + 10 %)."""
+    base = json.loads(old_path.read_text())
+    size, method, name = PASS
+    passes = base["pass_times"][size][method]["passes"]
+    passes[name]["wall"] = _fixed(passes[name]["wall"], passes[name]["wall_ms"], 0.05)
+    passes["gbuffer"]["wall"] = _fixed(passes["gbuffer"]["wall"], passes["gbuffer"]["wall_ms"], 0.10)
+    slow = copy.deepcopy(base)
+    moved = slow["pass_times"][size][method]["passes"]
+    moved[name]["wall"] = _scaled(moved[name]["wall"], 3.0)
+    moved["gbuffer"]["wall"] = _fixed(moved["gbuffer"]["wall"], moved["gbuffer"]["wall_ms"] * 1.15, 0.10)
+    return base, slow
+
+
+def test_every_timing_records_its_repeats_and_spread(two_runs):
+    _, old, _, _ = two_runs
+    data = json.loads(old.read_text())
+    assert data["repeats"] == 3
+    for size, methods in data["pass_times"].items():
+        for method, row in methods.items():
+            for name, p in row["passes"].items():
+                w = p["wall"]
+                assert w["repeats"] == len(w["samples"]) == 3 and w["unit"] == "ms"
+                assert w["min"] <= w["median"] == p["wall_ms"] <= w["max"]
+                assert w["spread"] == max(abs(x - w["median"]) for x in w["samples"])
+                assert 0 <= w["mad"] <= w["spread"]
+            assert row["total"]["repeats"] == 3
+    for size, row in data["flip"]["sizes"].items():
+        assert row["seconds"]["repeats"] == 3 and row["seconds"]["unit"] == "s"
+    assert set(data["flip"]["sizes"]) == {"64", "128"}
+
+
+def test_two_real_runs_compare_by_the_stated_rule(two_runs):
+    _, old, new, second = two_runs
+    assert second.code in (0, 1), second.stderr
+    out = second.stdout
+    assert "a timing changed when |new median - old median| > old spread + new spread" in out
+    assert "machine: the same" in out
+    a, b = json.loads(old.read_text()), json.loads(new.read_text())
+    changes = bc.compare(a, b)
+    assert len(changes) == len(bc.timings(b)) > 0
+    for c in changes:  # each verdict is the rule applied to the two files' numbers
+        delta = c.new["median"] - c.old["median"]
+        beyond = abs(delta) > c.old["spread"] + c.new["spread"]
+        assert c.verdict == ("within spread" if not beyond else "slower" if delta > 0 else "faster")
+        assert f"{c.key} " in out  # --all lists every timing
+    slower = sum(c.verdict == "slower" for c in changes)
+    assert second.code == (1 if slower else 0)
+    if slower:
+        assert "slower than" in second.stderr and "beyond the run-to-run spread" in second.stderr
+
+
+def test_a_pass_three_times_slower_is_flagged_and_one_within_spread_is_not(two_runs, tmp_path):
+    _, old, _, _ = two_runs
+    base, slow = _doctored_pair(old)
+    base_path, slow_path = _write(tmp_path / "base.json", base), _write(tmp_path / "slow.json", slow)
+    size, method, name = PASS
+    r = run_ssgi("bench", "--compare", str(base_path), "--new", str(slow_path), "--all")
+    assert r.code == 1, (r.stdout, r.stderr)
+    rows = {ln.split("  ")[0].strip(): ln for ln in r.stdout.splitlines() if ln.startswith(f"{size}px ")}
+    assert rows[f"{size}px {method} pass {name}"].rstrip().endswith("slower")
+    assert "x3.00" in rows[f"{size}px {method} pass {name}"]
+    assert rows[f"{size}px {method} pass gbuffer"].rstrip().endswith("within spread")
+    assert "x1.15" in rows[f"{size}px {method} pass gbuffer"]
+    assert "bench --compare: " in r.stderr and "slower than" in r.stderr
+    # Only the doctored timings can differ: the rest are the same numbers in both files.
+    changes = {c.key: c.verdict for c in bc.compare(base, slow)}
+    assert changes.pop(f"{size}px {method} pass {name}") == "slower"
+    assert changes.pop(f"{size}px {method} pass gbuffer") == "within spread"
+    assert set(changes.values()) == {"within spread"}
+    # The other way round: faster, and nothing fails.
+    r = run_ssgi("bench", "--compare", str(slow_path), "--new", str(base_path))
+    assert r.code == 0, r.stderr
+    assert any(ln.rstrip().endswith("faster") and "x0.33" in ln for ln in r.stdout.splitlines())
+    # A run compared with itself: every timing within its spread.
+    r = run_ssgi("bench", "--compare", str(old), "--new", str(old), "--json")
+    assert r.code == 0, r.stderr
+    verdicts = {t["verdict"] for t in json.loads(r.stdout)["compare"]["timings"]}
+    assert verdicts == {"within spread"}
+
+
+def test_another_machine_is_stated_and_does_not_fail(two_runs, tmp_path):
+    _, old, _, _ = two_runs
+    base, slow = _doctored_pair(old)
+    slow["machine"]["cpu"] = "Some Other CPU"
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "base.json", base)),
+                 "--new", str(_write(tmp_path / "other.json", slow)))
+    assert r.code == 0, r.stderr
+    assert "machine: ANOTHER MACHINE; differs in cpu:" in r.stdout
+    assert "'Some Other CPU'" in r.stdout
+    assert any(ln.rstrip().endswith("slower") for ln in r.stdout.splitlines())
+
+
+def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path):
+    _, old, _, _ = two_runs
+    one = json.loads(old.read_text())
+    for methods in one["pass_times"].values():
+        for row in methods.values():
+            for p in row["passes"].values():
+                p["wall"] = {**_scaled(p["wall"], 3.0), "repeats": 1}
+    r = run_ssgi("bench", "--compare", str(old), "--new", str(_write(tmp_path / "one.json", one)),
+                 "--json")
+    assert r.code == 0, r.stderr
+    pass_rows = [t for t in json.loads(r.stdout)["compare"]["timings"] if " pass " in t["timing"]]
+    assert pass_rows and {t["verdict"] for t in pass_rows} == {"no spread"}
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (None, "no such file"),
+    ("{not json", "not JSON"),
+    ("[1, 2]", "not an ssgi bench result"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall_ms": 1.0}}, '
+     '"total_ms": 1.0}}}}', "no timing carries its repeats' spread"),
+])
+def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
+    path = tmp_path / "old.json"
+    if content is not None:
+        path.write_text(content)
+    # Refused before the bench runs (no --new: it would otherwise run it).
+    r = run_ssgi("bench", "--quick", "--out", str(tmp_path / "new.json"), "--compare", str(path))
+    assert_bad_input(r, f"--compare {path}", fragment)
+    assert not (tmp_path / "new.json").exists()
+
+
+def test_runs_without_a_timing_in_common_are_bad_input(two_runs, tmp_path):
+    _, old, _, _ = two_runs
+    moved = json.loads(old.read_text())
+    moved["pass_times"] = {str(int(k) * 8): v for k, v in moved["pass_times"].items()}
+    moved["flip"]["sizes"] = {}
+    r = run_ssgi("bench", "--compare", str(old), "--new", str(_write(tmp_path / "big.json", moved)))
+    assert_bad_input(r, "no timing in common")
+
+
+def test_out_may_not_overwrite_the_run_it_is_compared_with(two_runs):
+    _, old, _, _ = two_runs
+    r = run_ssgi("bench", "--quick", "--out", str(old), "--compare", str(old))
+    assert_bad_input(r, "--out")
+
+
+def test_new_needs_compare(tmp_path):
+    r = run_ssgi("bench", "--new", str(tmp_path / "x.json"))
+    assert_bad_input(r, "--new NEW.json", "--compare OLD.json")
