@@ -9,7 +9,10 @@ maximum over exposures. Borders clamp to the edge, as the package does.
 What makes it fast is how the separable filters run: every 1-D pass is a product with the
 filter's band matrix (the clamped border folded into its first and last columns), taken in
 row blocks so that each product reads only the rows the block's band touches, and all
-exposures, both images and every filter of a channel go through one BLAS call per block.
+exposures of a group and every filter of a channel go through one BLAS call per block. Rows
+run in strips of whole blocks (with the rows their bands read) and exposures in groups, both
+about CHUNK_ELEMENTS elements per plane, so that a strip's planes stay in the cache; groups
+run on a thread each.
 Everything is float32, as in the package; the sums run in another order, so results agree to
 rounding, not bit for bit (``tests/metrics/test_metrics_flip_numpy.py`` holds the figures).
 
@@ -50,8 +53,8 @@ TONEMAP_COEFFICIENTS = {
 }
 #: Output rows (or columns) per BLAS product: each reads BLOCK + 2 * radius inputs.
 BLOCK = 48
-#: Elements per plane stack: exposures are processed in groups that stay near this size.
-CHUNK_ELEMENTS = 1 << 21
+#: Elements per plane stack of an exposure group, and per strip of rows within it.
+CHUNK_ELEMENTS = 1 << 16
 
 
 def _lab_f(t):
@@ -133,33 +136,35 @@ def _blocks(n: int, radius: int):
 @functools.lru_cache(maxsize=8)
 def _filters(ppd: float, h: int, w: int):
     """Per filter, spatial (Y, Cx, Cz1, Cz2) then feature (g, dg, ddg), the blocks of its band
-    matrix: along the height as (b1 - b0, hi - lo) row operators, along the width transposed,
-    as (hi - lo, b1 - b0) right operators (only the blocks: the matrix itself would be n^2);
-    and the largest radius."""
+    matrix (only the blocks: the matrix itself would be n^2): along the height as
+    (b1 - b0, hi - lo) row operators, along the width transposed, as (hi - lo, b1 - b0) right
+    operators; and both axes' blocks as (index, b0, b1, lo, hi)."""
     taps = spatial_filters(ppd) + feature_filters(ppd)
     radius = max(len(t) // 2 for t in taps)
 
     def blocks(n, transpose):
-        out = []
-        for t in taps:
-            mats = [band_matrix(n, t, slice(b0, b1), slice(lo, hi)) for b0, b1, lo, hi in _blocks(n, radius)]
-            out.append([np.ascontiguousarray(m.T if transpose else m, dtype=F32) for m in mats])
-        return tuple(out)
+        where = [(k, *b) for k, b in enumerate(_blocks(n, radius))]
+        mats = tuple([np.ascontiguousarray(m.T if transpose else m, dtype=F32)
+                      for m in (band_matrix(n, t, slice(b0, b1), slice(lo, hi))
+                                for _, b0, b1, lo, hi in where)] for t in taps)
+        return mats, where
 
-    return blocks(h, False), blocks(w, True), radius
+    (vert, vblocks), (horiz, hblocks) = blocks(h, False), blocks(w, True)
+    return vert, horiz, vblocks, hblocks
 
 
-def _filter_rows(x: np.ndarray, mats, outs, radius: int) -> None:
-    """outs[i] = M_i @ x: each filter's band matrix (as its blocks) along axis 0 of `x`."""
-    for k, (b0, b1, lo, hi) in enumerate(_blocks(x.shape[0], radius)):
-        src = x[lo:hi]
+def _filter_rows(x: np.ndarray, mats, outs, blocks, x_first: int = 0, out_first: int = 0) -> None:
+    """outs[i] = M_i @ x along axis 0, for the output rows of `blocks`; row 0 of `x` is the
+    image's row `x_first`, row 0 of each output its row `out_first`."""
+    for k, b0, b1, lo, hi in blocks:
+        src = x[lo - x_first:hi - x_first]
         for m, out in zip(mats, outs):
-            np.matmul(m[k], src, out=out[b0:b1])
+            np.matmul(m[k], src, out=out[b0 - out_first:b1 - out_first])
 
 
-def _filter_cols(x: np.ndarray, mats_t, outs, radius: int) -> None:
-    """outs[i] = x @ M_i^T: each filter's band matrix (as its transposed blocks) along axis 1."""
-    for k, (b0, b1, lo, hi) in enumerate(_blocks(x.shape[1], radius)):
+def _filter_cols(x: np.ndarray, mats_t, outs, blocks) -> None:
+    """outs[i] = x @ M_i^T along axis 1 (the transposed blocks of each band matrix)."""
+    for k, b0, b1, lo, hi in blocks:
         src = x[:, lo:hi]
         for mt, out in zip(mats_t, outs):
             np.matmul(src, mt[k], out=out[:, b0:b1])
@@ -201,45 +206,48 @@ def _norm(a, b, out):
     return np.sqrt(out, out=out)
 
 
-def _perceived(rgb: np.ndarray, ppd: float):
-    """One image's side of LDR-FLIP: `rgb` (3, H, P, W) float32 linear RGB in [0, 1] -> the
-    Hunt-adjusted CIELab of its CSF-filtered colours (3, H, P, W) and its edge and point
-    magnitudes (H, P, W). Both images go through the same products and loops of the same
+def _perceived(rgb: np.ndarray, filters, strip, first: int):
+    """One image's side of LDR-FLIP on a strip of rows. `rgb` (3, n, P, W) float32 linear RGB
+    in [0, 1] holds the image's rows from `first` on, as many as the strip's blocks (`strip`,
+    the vertical blocks of its output rows) read; returns, for the strip's rows, the
+    Hunt-adjusted CIELab of the CSF-filtered colours (3, m, P, W) and the edge and point
+    magnitudes (m, P, W). Both images go through the same products and loops of the same
     shapes, so pixels whose neighbourhoods are equal in both get bit-equal values (and an
     error of exactly 0, as in the package)."""
-    _, h, p, w = rgb.shape
-    vert, horiz, radius = _filters(float(ppd), h, w)
-    pre = _affine(*_BEFORE, rgb, np.empty((4, h, p, w), F32))  # y/Yw, Y, Cx, Cz
-    planes = np.empty((7, h, p, w), F32)
-    rows = [a.reshape(h, -1) for a in planes]
+    vert, horiz, _, hblocks = filters
+    _, n, p, w = rgb.shape
+    s0, s1 = strip[0][1], strip[-1][2]
+    m = s1 - s0
+    pre = _affine(*_BEFORE, rgb, np.empty((4, n, p, w), F32))  # y/Yw, Y, Cx, Cz
+    planes = np.empty((7, m, p, w), F32)
+    rows = [a.reshape(m, -1) for a in planes]
     # Vertical passes, every plane of a channel in one product per block: Y, Cx, both Cz
     # Gaussians, and the feature Gaussian and its derivatives on y/Yw.
-    _filter_rows(pre[1].reshape(h, -1), vert[0:1], rows[0:1], radius)
-    _filter_rows(pre[2].reshape(h, -1), vert[1:2], rows[1:2], radius)
-    _filter_rows(pre[3].reshape(h, -1), vert[2:4], rows[2:4], radius)
-    _filter_rows(pre[0].reshape(h, -1), vert[4:7], rows[4:7], radius)
+    for src, filt in ((1, slice(0, 1)), (2, slice(1, 2)), (3, slice(2, 4)), (0, slice(4, 7))):
+        _filter_rows(pre[src].reshape(n, -1), vert[filt], rows[filt], strip, first, s0)
     # Horizontal passes: the filtered (Y, Cx, Cz) into `ycc`, the derivatives into `pre`.
     cols = [a.reshape(-1, w) for a in planes]
-    ycc = np.empty((3, h, p, w), F32)
+    ycc = np.empty((3, m, p, w), F32)
     ycc_c = [a.reshape(-1, w) for a in ycc]
-    pre_c = [a.reshape(-1, w) for a in pre]
-    _filter_cols(cols[0], horiz[0:1], ycc_c[0:1], radius)
-    _filter_cols(cols[1], horiz[1:2], ycc_c[1:2], radius)
-    _filter_cols(cols[2], horiz[2:3], ycc_c[2:3], radius)
-    _filter_cols(cols[3], horiz[3:4], pre_c[1:2], radius)  # the second Cz Gaussian
-    ycc[2] += pre[1]
-    dx, dy, ddx, ddy = pre
-    _filter_cols(cols[4], (horiz[5], horiz[6]), (pre_c[0], pre_c[2]), radius)
-    _filter_cols(cols[5], horiz[4:5], pre_c[1:2], radius)
-    _filter_cols(cols[6], horiz[4:5], pre_c[3:4], radius)
+    free = pre[:, :m]  # the strip's first m rows of the pre-filter planes, free now
+    free_c = [a.reshape(-1, w) for a in free]
+    _filter_cols(cols[0], horiz[0:1], ycc_c[0:1], hblocks)
+    _filter_cols(cols[1], horiz[1:2], ycc_c[1:2], hblocks)
+    _filter_cols(cols[2], horiz[2:3], ycc_c[2:3], hblocks)
+    _filter_cols(cols[3], horiz[3:4], free_c[1:2], hblocks)  # the second Cz Gaussian
+    ycc[2] += free[1]
+    dx, dy, ddx, ddy = free
+    _filter_cols(cols[4], (horiz[5], horiz[6]), (free_c[0], free_c[2]), hblocks)
+    _filter_cols(cols[5], horiz[4:5], free_c[1:2], hblocks)
+    _filter_cols(cols[6], horiz[4:5], free_c[3:4], hblocks)
     edge, point = _norm(dx, dy, planes[0]), _norm(ddx, ddy, planes[1])
     # Back to linear RGB clamped to [0, 1], then CIELab: cbrt above (6/29)^3, its tangent
     # below (written without a branch), and the Hunt adjustment.
-    lin_rgb = _affine(*_AFTER, ycc, pre[0:3])
+    lin_rgb = _affine(*_AFTER, ycc, planes[2:5])
     np.clip(lin_rgb, F32(0), F32(1), out=lin_rgb)
     t = _affine(_TO_WHITE, (0, 0, 0), lin_rgb, ycc)
     d3 = F32((6 / 29) ** 3)
-    tangent = np.minimum(t, d3, out=pre[0:3])
+    tangent = np.minimum(t, d3, out=planes[2:5])
     tangent -= d3
     tangent *= F32(1 / (3 * (6 / 29) ** 2))
     np.maximum(t, d3, out=t)
@@ -254,28 +262,39 @@ def _perceived(rgb: np.ndarray, ppd: float):
 
 def ldr_flip_planes(ref_rgb: np.ndarray, test_rgb: np.ndarray, ppd: float) -> np.ndarray:
     """LDR-FLIP of plane pairs: `ref_rgb` and `test_rgb` are (3, H, P, W) float32 linear RGB
-    in [0, 1]; returns the (H, P, W) float32 error."""
-    lab, edge, point = _perceived(ref_rgb, ppd)
-    lab_t, edge_t, point_t = _perceived(test_rgb, ppd)
-    # Colour: HyAB, to the power GQC, then the remap, which is continuous and concave: the
-    # lower of its two lines.
-    diff = np.subtract(lab, lab_t, out=lab)
-    colour = _norm(diff[1], diff[2], lab_t[1])
-    colour += np.abs(diff[0], out=diff[0])
-    np.power(colour, F32(GQC), out=colour)
+    in [0, 1]; returns the (H, P, W) float32 error. The rows run in strips of whole filter
+    blocks of about CHUNK_ELEMENTS elements per plane stack, so that a strip's planes stay
+    in the cache."""
+    _, h, p, w = ref_rgb.shape
+    filters = _filters(float(ppd), h, w)
+    vblocks = filters[2]
+    per_strip = max(1, CHUNK_ELEMENTS // (BLOCK * p * w))
+    out = np.empty((h, p, w), F32)
     cmax, knee = colour_limits()
-    steep = np.multiply(colour, F32(GPT / knee), out=lab_t[2])
-    colour -= F32(knee)
-    colour *= F32((1 - GPT) / (cmax - knee))
-    colour += F32(GPT)
-    np.minimum(colour, steep, out=colour)
-    # Features: the larger of the edge and point differences, to the power GQF.
-    feature = np.abs(np.subtract(edge, edge_t, out=edge), out=edge)
-    np.maximum(feature, np.abs(np.subtract(point, point_t, out=point), out=point), out=feature)
-    feature *= F32(1 / np.sqrt(2))
-    np.power(feature, F32(GQF), out=feature)
-    np.subtract(F32(1), feature, out=feature)
-    return np.power(colour, feature, out=colour)
+    for i in range(0, len(vblocks), per_strip):
+        strip = vblocks[i:i + per_strip]
+        lo, hi = strip[0][3], strip[-1][4]
+        lab, edge, point = _perceived(ref_rgb[:, lo:hi], filters, strip, lo)
+        lab_t, edge_t, point_t = _perceived(test_rgb[:, lo:hi], filters, strip, lo)
+        # Colour: HyAB, to the power GQC, then the remap, which is continuous and concave:
+        # the lower of its two lines.
+        diff = np.subtract(lab, lab_t, out=lab)
+        colour = _norm(diff[1], diff[2], lab_t[1])
+        colour += np.abs(diff[0], out=diff[0])
+        np.power(colour, F32(GQC), out=colour)
+        steep = np.multiply(colour, F32(GPT / knee), out=lab_t[2])
+        colour -= F32(knee)
+        colour *= F32((1 - GPT) / (cmax - knee))
+        colour += F32(GPT)
+        np.minimum(colour, steep, out=colour)
+        # Features: the larger of the edge and point differences, to the power GQF.
+        feature = np.abs(np.subtract(edge, edge_t, out=edge), out=edge)
+        np.maximum(feature, np.abs(np.subtract(point, point_t, out=point), out=point), out=feature)
+        feature *= F32(1 / np.sqrt(2))
+        np.power(feature, F32(GQF), out=feature)
+        np.subtract(F32(1), feature, out=feature)
+        np.power(colour, feature, out=out[strip[0][1]:strip[-1][2]])
+    return out
 
 
 def _tonemap(x: np.ndarray, tonemapper: str) -> np.ndarray:

@@ -189,3 +189,19 @@ def test_hdr_map_is_the_maximum_of_the_exposure_maps():
     maps = fn.exposure_maps(ref, test, levels, ppd=67.0, tonemapper="aces")
     assert maps.shape == (13,) + ref.shape[:2]
     np.testing.assert_array_equal(maps.max(axis=0), fn.hdr_flip_map(ref, test, **FIXED))
+
+
+def test_strips_and_groups_of_any_size_give_the_same_map(monkeypatch):
+    # One filter block per strip and one exposure per group: 4 strips of 48 rows (the last
+    # short), each reading its neighbours' rows, against the package and the default split.
+    r = _rng(21)
+    ref = _scene_like(r, 150, 60)
+    test = ref * r.uniform(0.8, 1.2, ref.shape)
+    default = fn.hdr_flip_map(ref, test, **FIXED).astype(np.float64)
+    monkeypatch.setattr(fn, "CHUNK_ELEMENTS", 1)
+    small = fn.hdr_flip_map(ref, test, **FIXED).astype(np.float64)
+    assert len(fn.exposure_groups(fn.exposures(-8.0, 4.0, 13), 150, 60)) == 13
+    lib = _library_map(ref, test, "HDR", inputsRGB=False, parameters={
+        "ppd": 67.0, "startExposure": -8.0, "stopExposure": 4.0, "numExposures": 13})
+    assert np.abs(small - lib).max() <= PIXEL_TOL and abs(small.mean() - lib.mean()) <= MEAN_TOL
+    assert np.abs(small - default).max() <= PIXEL_TOL
