@@ -33,7 +33,18 @@ struct Hit {
     ivec2 cell;  // level-0 pixel that was hit (valid when hit)
     int fetches; // depth fetches, the cost counter
     bool hit;
+#ifdef SSR_COUNT_KINDS
+    int kinds[SSR_KINDS];
+#endif
 };
+
+Hit no_hit() {
+    Hit h; h.hit = false; h.fetches = 0; h.cell = ivec2(-1);
+#ifdef SSR_COUNT_KINDS
+    for (int k = 0; k < SSR_KINDS; k++) h.kinds[k] = 0;
+#endif
+    return h;
+}
 
 SRay make_ray(vec3 a, vec3 b) {  // a, b: (x_px, y_px, 1/z) of start and end
     SRay r;
@@ -110,7 +121,7 @@ bool first_cell(SRay r, out ivec2 c, out float t) {
 // one sample every `stride` pixels along the major axis, the first after jitter01 * stride;
 // each tests the pixel under the middle of its step against the ray's depth span over the step.
 Hit trace_linear(SRay r, int stride, float jitter01, int max_steps) {
-    Hit h; h.hit = false; h.fetches = 0; h.cell = ivec2(-1);
+    Hit h = no_hit();
     ivec2 c; float t;
     if (!first_cell(r, c, t)) return h;
     if (stride <= 1) {
@@ -143,42 +154,116 @@ Hit trace_linear(SRay r, int stride, float jitter01, int max_steps) {
     return h;
 }
 
+// The level-0 pixel the march is in at parameter t, when t lies strictly inside its span on both
+// axes (false otherwise, e.g. t on a grid line, or floor() rounding to a neighbour), and its entry
+// parameter: the grid line it entered through, the value the march carries (c0: the origin's).
+bool pixel_at(SRay r, float t, ivec2 c0, out ivec2 p, out float t_in) {
+    p = ivec2(floor(r.o + t * r.d));
+    float ex = p.x == c0.x ? -SSR_BIG : tb_x(r, r.s.x > 0 ? p.x : p.x + 1);
+    float ey = p.y == c0.y ? -SSR_BIG : tb_y(r, r.s.y > 0 ? p.y : p.y + 1);
+    t_in = max(ex, ey);
+    return ex < t && ey < t && t < tb_x(r, next_line(p.x, r.s.x, 0))
+        && t < tb_y(r, next_line(p.y, r.s.y, 0));
+}
+
+// Level choice of the walk (cost only, never which pixel is hit): after skipping a cell it climbs
+// unless the ray passed the cell's minimum by less than SSR_ASCENT_MARGIN of the cell's depth
+// spread (max - min: a nearby coarser cell likely holds nearer depth); after failing a cell it
+// descends two levels when the ray is already behind the cell's minimum by SSR_DEEP_DESCENT of
+// the spread (the next finer cell would most likely fail too).
+const float SSR_ASCENT_MARGIN = 0.5;
+const float SSR_DEEP_DESCENT = 0.6;
+
+// The harness's kind counters (renderer/ssr_harness/rays.py KINDS): compiled in only where
+// SSR_COUNT_KINDS is defined (rays.comp's counting build), never in a pass.
+#ifdef SSR_COUNT_KINDS
+#define SSR_KIND(h, k) h.kinds[k]++
+#else
+#define SSR_KIND(h, k)
+#endif
+
 // Stackless min-Z walk. At level L the ray is in cell (c >> L). If its depth span over that cell
 // stays in front of the cell's minimum, or behind its (hittable) maximum + thickness, no pixel in
-// the cell can be hit: it skips the cell and climbs (level++); otherwise it descends (level--).
-// At level 0 it applies the thickness test: hit, or step on (and climb).
+// the cell can be hit: it skips the cell (and climbs, see above); otherwise it descends. At level
+// 0 it applies the thickness test: hit, or step on. Two more moves that skip only pixels which
+// cannot be hit, so the hits stay the march's:
+// - It remembers the last coarse cell it failed (index, level, min, max): climbing back into it
+//   (a re-test over the ray's shorter remaining span) reads the remembered values, no fetch.
+// - On failing a cell whose depth range the ray has not reached yet at t, it moves to the pixel
+//   where the ray enters [min, max + thickness] (found by pixel_at), once the floats confirm
+//   that the ray's depth at that pixel's entry is still outside the range: every pixel before it
+//   spans depths between the current one and that one (ray_depth is monotone in t).
 Hit trace_hiz(SRay r, int start_level, int max_iterations) {
-    Hit h; h.hit = false; h.fetches = 0; h.cell = ivec2(-1);
+    Hit h = no_hit();
     ivec2 c; float t;
     if (!first_cell(r, c, t)) return h;
     ivec2 c0 = ivec2(floor(r.o));
     int level = clamp(start_level, 0, u_top);
     float za = ray_depth(r, t);  // ray depth at t, carried along (same value as recomputing)
+    bool deeper = r.dk <= 0.0;   // the ray's depth does not decrease along it
+    int kl = -1; ivec2 kc = ivec2(0); vec2 km = vec2(0.0);  // the remembered cell (kl -1: none)
+#ifdef SSR_COUNT_KINDS
+    int how = SSR_KIND_START;  // how the walk reached the cell it tests next
+#endif
     for (int i = 0; i < max_iterations; i++) {
         if (!on_screen(c)) return h;
         ivec2 cl = c >> level;
         int bx = next_line(cl.x, r.s.x, level), by = next_line(cl.y, r.s.y, level);
         float tx = tb_x(r, bx), ty = tb_y(r, by);
         float te = min(tx, ty), tc = min(te, r.t_end);
-        vec2 mm = texelFetch(u_hiz, cl, level).rg; h.fetches++;
         float zb = ray_depth(r, tc);
-        bool in_front = max(za, zb) < mm.x;
-        if (!in_front && min(za, zb) <= mm.y + u_thickness) {
-            if (level > 0) { level--; continue; }
-            if (occludes(za, zb, mm.x)) { h.hit = true; h.cell = c; return h; }
-        }
+        float lo = min(za, zb), hi = max(za, zb);
+        bool fetched = !(kl == level && all(equal(cl, kc)));
+        vec2 mm = km;
+        if (fetched) {
+            mm = texelFetch(u_hiz, cl, level).rg; h.fetches++;
+            SSR_KIND(h, how);
+        } else SSR_KIND(h, SSR_KIND_REUSED);
+        float top = mm.y + u_thickness;
+        if (level == 0) {
+            if (occludes(za, zb, mm.x)) {
+                h.hit = true; h.cell = c; SSR_KIND(h, SSR_KIND_FINAL);
+                return h;
+            }
+        } else if (hi >= mm.x && lo <= top) {
+            int down = 1;
+            if (fetched) {
+                SSR_KIND(h, SSR_KIND_FAILED);
+                kl = level; kc = cl; km = mm;
+                if (deeper ? za < mm.x : za > top) {
+                    ivec2 p; float tin;
+                    bool ok = pixel_at(r, (1.0 / (deeper ? mm.x : top) - r.k0) / r.dk, c0, p, tin);
+                    float zin = ray_depth(r, tin);
+                    if (ok && tin > t && tin < te && (deeper ? zin < mm.x : zin > top)) {
+                        c = p; t = tin; za = zin; SSR_KIND(h, SSR_KIND_ADVANCE);
+                    }
+                } else if (level >= 2 && lo - mm.x >= SSR_DEEP_DESCENT * max(mm.y - mm.x, 0.0)) {
+                    down = 2; SSR_KIND(h, SSR_KIND_DOUBLE_DESCENT);
+                }
+            }
+            level -= down;
+#ifdef SSR_COUNT_KINDS
+            how = level == 0 ? SSR_KIND_LEVEL0 : SSR_KIND_DESCENT;
+#endif
+            continue;
+        } else if (hi >= mm.x) SSR_KIND(h, SSR_KIND_BEHIND);
         if (te >= r.t_end) return h;
-        ivec2 parent = cl >> 1;
         if (level == 0) {  // plain DDA step, as the march
             if (tx < ty) c.x += r.s.x; else c.y += r.s.y;
         } else if (tx < ty) { c.x = r.s.x > 0 ? bx : bx - 1; c.y = cell_y_at(r, tx, c0.y, true); }
         else { c.y = r.s.y > 0 ? by : by - 1; c.x = cell_x_at(r, ty, c0.x, false); }
         t = te;
         za = zb;
-        // Still inside the parent cell with the ray's depth not decreasing: the parent's
-        // in-front test spans the same exit with the same maximum and would only send us back.
-        bool stay = in_front && r.dk <= 0.0 && all(equal(c >> (level + 1), parent));
-        level = min(level + (stay ? 0 : 1), u_top);
+        // Climb, unless the skip was narrow (a fetched coarse cell passed by a small margin) and
+        // the parent is not the remembered cell (whose re-test is free).
+        float margin = hi < mm.x ? mm.x - hi : lo - top;
+        bool narrow = fetched && level > 0 && margin < SSR_ASCENT_MARGIN * (mm.y - mm.x);
+        bool up = !narrow || (kl == level + 1 && all(equal(cl >> 1, kc)));
+        int next = min(level + (up ? 1 : 0), u_top);
+#ifdef SSR_COUNT_KINDS
+        how = next == 0 ? SSR_KIND_LEVEL0 : next > level ? SSR_KIND_ASCENT : SSR_KIND_LATERAL;
+#endif
+        level = next;
     }
     return h;
 }

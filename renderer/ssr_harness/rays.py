@@ -2,7 +2,9 @@
 
 ``trace_rays`` runs the same GLSL (``renderer/ssr/trace.glsl``) that the SSR pass runs, on an
 SSBO of rays, and returns the hit pixel, the hit flag and the exact number of depth fetches per
-ray. The equivalence tests, :func:`renderer.ssr_harness.fetch_stats` and ``ssgi bench`` use it.
+ray; on request also the walk's fetches by kind (a counting build of the same shader) or the
+fetches of a perfect walk (``cover.glsl``, the lower bound). The equivalence tests,
+:func:`renderer.ssr_harness.fetch_stats` and ``ssgi bench`` use it.
 """
 from __future__ import annotations
 
@@ -24,16 +26,41 @@ LOCAL_SIZE = 64  # work-group size of rays.comp and view_rays.comp
 RAYS_BINDING = 2  # in: two vec4 per ray
 HITS_BINDING = 3  # out: ivec4 (hit x, hit y, fetches, hit) per ray
 SEGMENTS_BINDING = 4  # out (view_rays.comp): vec4 screen segment per ray
+KINDS_BINDING = 5  # out (rays.comp built with SSR_COUNT_KINDS): len(KINDS) ints per ray
+# The walk's counters, in this order (trace.glsl counts into index i under SSR_KIND_<NAME> = i,
+# defines given to rays.comp's counting build only; the passes never count). The first
+# FETCH_KINDS say how the walk reached each cell it fetched (they sum to the fetches): its first
+# test, a climb after a skip, the next cell at the same level after a narrow skip, a finer
+# coarse cell after a failed test, a level-0 pixel. Then per ray: fetched coarse cells that
+# could not be skipped (the walk's overhead over a perfect cover), the level-0 test that found
+# the hit, and events that cost no fetch: re-tests answered by the remembered cell, moves to
+# where the ray enters a failed cell's depth range, descents by two levels, skips by the max
+# channel (the ray behind max + thickness).
+KINDS = ("start", "ascent", "lateral", "descent", "level0", "failed", "final", "reused",
+         "advance", "double_descent", "behind")
+FETCH_KINDS = 5
 
 
 def defines() -> dict:
     """The ``#define``s of rays.comp and view_rays.comp (the tracers' own included)."""
     return {**tracers.defines(), "LOCAL_SIZE": LOCAL_SIZE, "RAYS_BINDING": RAYS_BINDING,
-            "HITS_BINDING": HITS_BINDING, "SEGMENTS_BINDING": SEGMENTS_BINDING}
+            "HITS_BINDING": HITS_BINDING, "SEGMENTS_BINDING": SEGMENTS_BINDING,
+            "KINDS_BINDING": KINDS_BINDING}
+
+
+def counting_defines() -> dict:
+    """:func:`defines` plus the kind counters of rays.comp's counting build."""
+    return {**defines(), "SSR_COUNT_KINDS": 1, "SSR_KINDS": len(KINDS),
+            **{f"SSR_KIND_{k.upper()}": i for i, k in enumerate(KINDS)}}
+
+
+# The tracers :meth:`RayTracer.trace` runs: the pass's two, and "cover", the perfect walk of
+# cover.glsl (the fewest fetches a walk over the pyramid could make; a lower bound, no pass has it).
+HARNESS_TRACERS = (*TRACERS, "cover")
 
 
 class RayTracer:
-    """Both tracers over one pyramid; ``hiz`` is refilled by the caller or from an array. The
+    """The tracers over one pyramid; ``hiz`` is refilled by the caller or from an array. The
     pyramid's ``hit_limit`` must be >= the ``max_hit`` given to :meth:`trace` (equal: the
     walk skips the most)."""
 
@@ -41,15 +68,28 @@ class RayTracer:
         self.ctx = ctx
         self.hiz = hiz or HiZ(ctx, width, height)
         self.shader = compute(ctx, HERE, "rays.comp", defines())
+        self._variants = {}  # "kinds" / "cover": the other builds of rays.comp, made on first use
+
+    def _shader(self, variant: str | None):
+        if variant is None:
+            return self.shader
+        if variant not in self._variants:
+            extra = counting_defines() if variant == "kinds" else {**defines(), "SSR_COVER": 1}
+            self._variants[variant] = compute(self.ctx, HERE, "rays.comp", extra)
+        return self._variants[variant]
 
     def trace(self, rays: np.ndarray, *, tracer: str, thickness: float = np.inf,
               max_hit: float = np.inf, stride: int = 1, jitter: float = 0.0,
-              max_steps: int = 1 << 20, start_level: int = 0) -> dict:
+              max_steps: int = 1 << 20, start_level: int = 0, kinds: bool = False) -> dict:
         """``rays``: (N, 6) float32 ``x0, y0, k0, x1, y1, k1`` (pixels from the bottom-left
-        corner, k = 1 / linear depth > 0). Returns ``cell`` (N, 2) int, ``hit`` (N,) bool,
-        ``fetches`` (N,) int."""
-        if tracer not in TRACERS:
-            raise ValueError(f"tracer must be one of {', '.join(TRACERS)}; got {tracer!r}")
+        corner, k = 1 / linear depth > 0); ``tracer`` one of :data:`HARNESS_TRACERS`. Returns
+        ``cell`` (N, 2) int, ``hit`` (N,) bool, ``fetches`` (N,) int; with ``kinds`` (the walk,
+        ``"hiz"``, only) also ``kinds`` (N, len(KINDS)) int, from rays.comp's counting build
+        (the same walk, compiled with its counters)."""
+        if tracer not in HARNESS_TRACERS:
+            raise ValueError(f"tracer must be one of {', '.join(HARNESS_TRACERS)}; got {tracer!r}")
+        if kinds and tracer != "hiz":
+            raise ValueError(f"kinds are counted by the walk ('hiz') only; got tracer {tracer!r}")
         rays = np.asarray(rays, np.float32)
         if rays.ndim != 2 or rays.shape[1] != 6:
             raise ValueError(f"rays must be (N, 6); got {rays.shape}")
@@ -57,36 +97,54 @@ class RayTracer:
             raise ValueError("rays must be finite with k = 1/depth > 0")
         n = len(rays)
         if n == 0:
-            return {"cell": np.zeros((0, 2), int), "hit": np.zeros(0, bool), "fetches": np.zeros(0, int)}
+            out = {"cell": np.zeros((0, 2), int), "hit": np.zeros(0, bool),
+                   "fetches": np.zeros(0, int)}
+            return {**out, "kinds": np.zeros((0, len(KINDS)), int)} if kinds else out
+        s = self._shader("kinds" if kinds else "cover" if tracer == "cover" else None)
         packed = np.zeros((n, 2, 4), np.float32)
         packed[:, 0, :3], packed[:, 1, :3] = rays[:, :3], rays[:, 3:]
         src = self.ctx.buffer(packed.tobytes())
         dst = self.ctx.buffer(reserve=n * 16)
+        counts = self.ctx.buffer(reserve=n * 4 * len(KINDS)) if kinds else None
         try:
             src.bind_to_storage_buffer(RAYS_BINDING)
             dst.bind_to_storage_buffer(HITS_BINDING)
+            if kinds:
+                counts.bind_to_storage_buffer(KINDS_BINDING)
             self.hiz.texture.use(SSR_HIZ_UNIT)
-            s = self.shader
-            s["u_hiz"] = SSR_HIZ_UNIT
-            s["u_size"] = (self.hiz.width, self.hiz.height)
-            s["u_top"] = self.hiz.levels - 1
-            s["u_thickness"] = float(min(thickness, SSR_BIG))
-            s["u_max_hit"] = float(min(max_hit, SSR_BIG))
-            s["u_tracer"] = TRACERS[tracer]
-            s["u_count"] = n
-            s["u_stride"] = int(stride)
-            s["u_jitter"] = float(jitter)
-            s["u_max_steps"] = int(max_steps)
-            s["u_start_level"] = int(start_level)
+            values = {"u_hiz": SSR_HIZ_UNIT, "u_size": (self.hiz.width, self.hiz.height),
+                      "u_top": self.hiz.levels - 1, "u_thickness": float(min(thickness, SSR_BIG)),
+                      "u_max_hit": float(min(max_hit, SSR_BIG)),
+                      "u_tracer": TRACERS.get(tracer, -1), "u_count": n, "u_stride": int(stride),
+                      "u_jitter": float(jitter), "u_max_steps": int(max_steps),
+                      "u_start_level": int(start_level)}
+            for k, v in values.items():
+                if k in s:  # the cover build has no use for the tracer's own uniforms
+                    s[k] = v
             s.run((n + LOCAL_SIZE - 1) // LOCAL_SIZE)
             self.ctx.memory_barrier()
             out = np.frombuffer(dst.read(), np.int32).reshape(n, 4)
+            by_kind = (np.frombuffer(counts.read(), np.int32).reshape(n, len(KINDS))
+                       if kinds else None)
             check_debug(self.ctx, f"ssr {tracer} rays")
         finally:
             src.release()
             dst.release()
-        return {"cell": out[:, :2].astype(int), "hit": out[:, 3] == 1,
-                "fetches": out[:, 2].astype(int)}
+            if counts is not None:
+                counts.release()
+        result = {"cell": out[:, :2].astype(int), "hit": out[:, 3] == 1,
+                  "fetches": out[:, 2].astype(int)}
+        if kinds:
+            result["kinds"] = by_kind.astype(int)
+        return result
+
+    def release(self):
+        """The pyramid and every build of the shader."""
+        self.hiz.release()
+        self.shader.release()
+        for s in self._variants.values():
+            s.release()
+        self._variants.clear()
 
 
 def trace_rays(depth: np.ndarray, rays: np.ndarray, *, tracer: str, ctx=None, **options) -> dict:
@@ -99,8 +157,7 @@ def trace_rays(depth: np.ndarray, rays: np.ndarray, *, tracer: str, ctx=None, **
         rt.hiz.build_from_array(depth, hit_limit=options.get("max_hit", np.inf))
         return rt.trace(rays, tracer=tracer, **options)
     finally:
-        rt.hiz.release()
-        rt.shader.release()
+        rt.release()
         check(ctx, "trace_rays")
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..context import get_context
 from .fields import box_field, smooth_field, surface_rays
-from .rays import RayTracer
+from .rays import FETCH_KINDS, KINDS, RayTracer
 
 FIELDS = {"smooth": smooth_field, "boxes": box_field}
 
@@ -27,7 +27,7 @@ def traced_length(rays: np.ndarray, result: dict) -> np.ndarray:
 
 def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: float = 256,
                 seed: int = 0, *, field: str = "smooth", thickness: float = np.inf,
-                ctx=None) -> dict:
+                start_level: int = 0, ctx=None) -> dict:
     """Mean depth fetches per ray of the stride-1 march and of the min-Z walk.
 
     Depth: ``field`` (``smooth`` or ``boxes``, :mod:`renderer.ssr_harness.fields`) at ``width x
@@ -35,13 +35,18 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
     coordinates (the same rays at every resolution) whose traced screen length (to the hit, or
     the whole segment) is at least ``min_length_px``; the first ``n_rays`` of those are kept.
     Returns ``{"linear": mean, "hiz": mean, "ratio": hiz/linear, "rays": n, "agree": fraction
-    of rays with the same hit pixel (or both missing), "hit_rate", "mean_length_px"}``.
+    of rays with the same hit pixel (or both missing), "hit_rate", "mean_length_px", "cover":
+    mean fetches of a perfect walk (cover.glsl: the fewest any walk over the pyramid could make),
+    "kinds": {kind: mean per ray}}``: the walk's counters (:data:`~renderer.ssr_harness.rays.KINDS`;
+    the first five sum to ``hiz``), from the counting build, which must give the same hits and
+    fetches as the plain one (checked).
     """
     if field not in FIELDS:
         raise ValueError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
     ctx = ctx or get_context()
     depth = FIELDS[field](width, height, seed)
     rt = RayTracer(ctx, width, height)
+    opts = dict(thickness=thickness)
     try:
         rt.hiz.build_from_array(depth)
         kept, lin, walk, length = [], [], [], []
@@ -49,9 +54,9 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
         while sum(len(k) for k in kept) < n_rays and attempt < 64:
             rays = surface_rays(depth, batch, seed * 1000 + attempt,
                                 min_length=min_length_px / max(width, height))
-            a = rt.trace(rays, tracer="linear", thickness=thickness)
+            a = rt.trace(rays, tracer="linear", **opts)
             ok = traced_length(rays, a) >= min_length_px
-            b = rt.trace(rays[ok], tracer="hiz", thickness=thickness)
+            b = rt.trace(rays[ok], tracer="hiz", start_level=start_level, **opts)
             kept.append(rays[ok])
             lin.append({k: v[ok] for k, v in a.items()})
             walk.append(b)
@@ -62,13 +67,23 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
         hl, hh = cat(lin, "hit"), cat(walk, "hit")
         cl, ch = cat(lin, "cell"), cat(walk, "cell")
         agree = (hl == hh) & (~hl | (cl == ch).all(axis=1))
+        rays = np.concatenate(kept)[:n_rays]
+        counted = rt.trace(rays, tracer="hiz", start_level=start_level, kinds=True, **opts)
+        for key, plain in (("fetches", fh), ("hit", hh), ("cell", ch)):
+            if not np.array_equal(counted[key], plain):
+                raise RuntimeError(f"the walk's counting build differs from the plain one in "
+                                   f"{key!r} on {int((counted[key] != plain).sum())} values")
+        by_kind = counted["kinds"]
+        assert (by_kind[:, :FETCH_KINDS].sum(1) == fh).all()
+        cover = rt.trace(rays, tracer="cover", **opts)["fetches"]
         return {"linear": float(fl.mean()), "hiz": float(fh.mean()),
                 "ratio": float(fh.mean() / max(fl.mean(), 1e-12)), "rays": int(len(fl)),
                 "agree": float(agree.mean()), "hit_rate": float(hl.mean()),
-                "mean_length_px": float(np.concatenate(length)[:n_rays].mean())}
+                "mean_length_px": float(np.concatenate(length)[:n_rays].mean()),
+                "cover": float(cover.mean()),
+                "kinds": {k: float(v) for k, v in zip(KINDS, by_kind.mean(0))}}
     finally:
-        rt.hiz.release()
-        rt.shader.release()
+        rt.release()
 
 
 def benchmark(width: int = 1024, height: int = 1024, scene: str = "mirror-floor", *,

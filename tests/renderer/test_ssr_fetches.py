@@ -1,9 +1,19 @@
 """Cost counters: exact depth-fetch counts (never wall time) of the walk against the march."""
+import re
+from pathlib import Path
+
+import numpy as np
 import pytest
 
-from renderer.ssr_harness import fetch_stats
+from renderer import raygi
+from renderer.context import get_context
+from renderer.ssr import tracers
+from renderer.ssr_harness import RayTracer, fetch_stats
+from renderer.ssr_harness.fields import box_field, surface_rays
+from renderer.ssr_harness.rays import FETCH_KINDS, KINDS
 
 N = 2000
+RENDERER = Path(__file__).resolve().parents[2] / "renderer"
 
 
 @pytest.fixture(scope="module")
@@ -17,14 +27,14 @@ def stats():
     return out
 
 
-def test_walk_reads_a_tenth_of_the_march_on_long_rays(stats):
+def test_walk_reads_under_a_twelfth_of_the_march_on_long_rays(stats):
     s = stats["boxes", 1024]
     assert s["rays"] == N and s["agree"] == 1.0
     assert s["mean_length_px"] >= 256
-    assert s["hiz"] <= 0.1 * s["linear"], s
+    assert s["hiz"] <= 0.07 * s["linear"], s
     t = stats["smooth", 1024]  # rays skimming a wavy surface: the harder case
     assert t["agree"] == 1.0 and t["mean_length_px"] >= 256
-    assert t["hiz"] <= 0.1 * t["linear"], t
+    assert t["hiz"] <= 0.085 * t["linear"], t
 
 
 @pytest.mark.parametrize("field", ["boxes", "smooth"])
@@ -32,6 +42,57 @@ def test_march_doubles_and_walk_grows_little_from_512_to_1024(stats, field):
     lo, hi = stats[field, 512], stats[field, 1024]
     assert 1.8 <= hi["linear"] / lo["linear"] <= 2.2, (lo, hi)
     assert hi["hiz"] / lo["hiz"] <= 1.15, (lo, hi)
+
+
+@pytest.mark.parametrize("key", [("boxes", 512), ("boxes", 1024), ("smooth", 512),
+                                 ("smooth", 1024)])
+def test_kinds_account_for_every_fetch(stats, key):
+    s = stats[key]
+    k = s["kinds"]
+    assert list(k) == list(KINDS)
+    assert sum(list(k.values())[:FETCH_KINDS]) == pytest.approx(s["hiz"], abs=1e-9)
+    assert k["start"] == 1.0  # every kept ray is long, so each makes a first test
+    assert k["final"] == pytest.approx(s["hit_rate"], abs=1e-9)  # one hit test per hit ray
+    assert k["failed"] + k["final"] < s["hiz"]
+    # the perfect walk (cover.glsl) is the floor the walk is measured against
+    assert 0 < s["cover"] <= s["hiz"] - k["failed"]
+
+
+def test_counting_build_gives_the_plain_walk_ray_for_ray():
+    # ... and every move of the walk that costs no fetch happens here, with the march's hits
+    # (test_ssr_equivalence.py holds the walk to the march and the oracle on more rays)
+    ctx = get_context()
+    depth = box_field(257, 131, seed=5)
+    rt = RayTracer(ctx, 257, 131)
+    rt.hiz.build_from_array(depth, hit_limit=13.9)
+    rays = surface_rays(depth, 3000, seed=2)
+    try:
+        for th in (0.3, np.inf):
+            a = rt.trace(rays, tracer="hiz", thickness=th, max_hit=13.9, start_level=2)
+            b = rt.trace(rays, tracer="hiz", thickness=th, max_hit=13.9, start_level=2, kinds=True)
+            for key in ("cell", "hit", "fetches"):
+                np.testing.assert_array_equal(a[key], b[key])
+            np.testing.assert_array_equal(b["kinds"][:, :FETCH_KINDS].sum(1), a["fetches"])
+            m = rt.trace(rays, tracer="linear", thickness=th, max_hit=13.9)
+            np.testing.assert_array_equal(a["hit"], m["hit"])
+            np.testing.assert_array_equal(a["cell"][m["hit"]], m["cell"][m["hit"]])
+            for kind in ("reused", "advance", "double_descent"):
+                assert b["kinds"][:, KINDS.index(kind)].sum() > 0, (kind, th)
+            behind = b["kinds"][:, KINDS.index("behind")].sum()
+            assert behind > 0 if th < np.inf else behind == 0  # max + inf: nothing is behind
+        with pytest.raises(ValueError, match="walk"):
+            rt.trace(rays, tracer="linear", kinds=True)
+    finally:
+        rt.release()
+
+
+def test_no_pass_is_built_with_the_counters():
+    assert "SSR_COUNT_KINDS" not in tracers.defines()
+    assert "SSR_COUNT_KINDS" not in raygi.defines()
+    text = {p: p.read_text() for p in RENDERER.rglob("*") if p.suffix in (".glsl", ".comp")}
+    assert not [p for p, t in text.items() if re.search(r"#\s*define\s+SSR_COUNT_KINDS", t)]
+    users = {p.name for p, t in text.items() if "SSR_COUNT_KINDS" in t}
+    assert users == {"trace.glsl", "rays.comp"}, users
 
 
 def test_counts_are_deterministic():
