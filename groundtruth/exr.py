@@ -24,7 +24,9 @@ class ExrError(Exception):
     """The file cannot be read as a complete reference (missing, truncated, wrong layout)."""
 
 
-def write(path: Path, means: dict, variances: dict, meta: dict) -> None:
+def write(path: Path, means: dict, variances: dict, meta: dict, check=None) -> None:
+    """Write a reference atomically; it is read back to its last pixel before the rename, and
+    ``check(temp)`` (a header check against the request, say) runs on it then."""
     import OpenImageIO as oiio
 
     names = list(means)
@@ -44,7 +46,7 @@ def write(path: Path, means: dict, variances: dict, meta: dict) -> None:
         if isinstance(value, dict | list | tuple):
             value = json.dumps(value, sort_keys=True)
         spec.attribute(ATTR_PREFIX + key, value)
-    atomic.write_image(path, spec, data)
+    atomic.write_image(path, spec, data, check=check)
 
 
 def read_meta(spec, fields) -> dict:
@@ -64,6 +66,8 @@ def read(path: Path, fields) -> tuple[dict, dict, dict]:
     """(means, variances, meta) of a reference EXR; :class:`ExrError` if it is not complete."""
     import OpenImageIO as oiio
 
+    if not Path(path).is_file():
+        raise ExrError("not a regular file")
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
         raise ExrError(f"cannot open: {' '.join(oiio.geterror().split())}")
@@ -73,6 +77,8 @@ def read(path: Path, fields) -> tuple[dict, dict, dict]:
         data = inp.read_image(0, 0, 0, spec.nchannels, "float")
         if data is None:
             raise ExrError(f"cannot read pixels: {' '.join(inp.geterror().split())}")
+    except MemoryError:
+        raise ExrError("its header declares more pixels than memory holds") from None
     finally:
         inp.close()
     data = np.asarray(data, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import contextvars
 import datetime
+import errno
 import time
 import warnings
 from contextlib import contextmanager
@@ -193,6 +194,7 @@ def store_exr_bytes(p: Prepared, data: bytes) -> Reference:
         checked.append(ref)
 
     with p.cache.locked(p.key):
+        p.cache.require_writable(f"the {p.settings.component} reference of {p.loaded.name}")
         atomic.write_bytes(p.path, data, check=check)
     ref = checked[0]
     ref.path, ref.cache_hit, ref.load_seconds = p.path, False, 0.0
@@ -266,10 +268,20 @@ def get_prepared(p: Prepared, *, force: bool = False, progress=None,
             ref = lookup(p, stacklevel=_stacklevel + 1)
             if ref is not None:
                 return ref
+        p.cache.require_writable(f"the {p.settings.component} reference of {p.loaded.name}")
         out = render.render(p.loaded, p.settings, progress=progress)
         meta = _metadata(p.loaded, p.settings, p.fields, p.key, out)
-        exr.write(p.path, out.means, out.variances, meta)
+        exr.write(p.path, out.means, out.variances, meta, check=lambda tmp: _check_written(p, tmp))
     return Reference(p.path, meta, False, out.means, out.variances)
+
+
+def _check_written(p: Prepared, tmp: Path) -> None:
+    """The entry just written reads back complete and matching its key, field by field, or it
+    never reaches the cache."""
+    ref, problem = _read_checked(p, tmp)
+    if ref is None:
+        raise atomic.WriteError(errno.EIO, f"cannot write {p.path}: the entry reads back unusable "
+                                   f"({problem})", str(p.path))
 
 
 def _metadata(loaded, s, fields, key, out) -> dict:

@@ -37,6 +37,7 @@ from . import integrators, layers
 DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048}
 DEFAULT_PASSES = 8
 MAX_SPP = 1 << 20
+MAX_SEED = (1 << 31) - 1
 #: Lanes of one JIT wavefront (pixels x samples of one pass); Dr.Jit's limit is 2**32.
 MAX_PASS_SAMPLES = 1 << 31
 #: Host memory the per-layer statistics may take (float64 mean and M2 plus float32 outputs).
@@ -70,8 +71,9 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     spp = DEFAULT_SPP[component] if spp is None else spp
     if not isinstance(spp, int) or isinstance(spp, bool) or not 1 <= spp <= MAX_SPP:
         raise InputError(f"spp must be a whole number in 1..{MAX_SPP}; got {spp!r}")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise InputError(f"seed must be a whole number >= 0; got {seed!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"seed must be a whole number in 0..{MAX_SEED} (it is stored as a "
+                         f"32-bit EXR attribute); got {seed!r}")
     per_pass = -(-spp // passes)  # round up: every pass gets the same count
     w, h = loaded.resolution
     if w * h * per_pass > MAX_PASS_SAMPLES:
@@ -209,14 +211,22 @@ def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | 
             progress(k + 1, s.passes)
     seconds = time.perf_counter() - start
     K = s.passes
-    means = {n: v.astype(np.float32) for n, v in mean.items()}
-    variances = {n: (m2[n] / (K - 1) / K).astype(np.float32) for n in mean}
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is checked right below
+        means = {n: v.astype(np.float32) for n, v in mean.items()}
+        variances = {n: (m2[n] / (K - 1) / K).astype(np.float32) for n in mean}
     # Variances too: the cache refuses a non-finite variance on read, so writing one would make
     # the entry re-render on every use.
     for kind, table in (("mean", means), ("variance", variances)):
         for n, v in table.items():
             if not np.isfinite(v).all():
                 bad = int((~np.isfinite(v)).sum())
-                raise RuntimeError(f"{s.component} layer {n}: {bad} non-finite {kind} values "
-                                   "in the render")
+                raise RenderOverflowError(
+                    f"{loaded.source.path}: the {s.component} reference overflows float32 "
+                    f"({bad} non-finite {kind} values in layer {n}): the scene's light is too "
+                    "strong or too concentrated for the statistics; scale its emitters down")
     return Rendered(means, variances, seconds, mi.variant())
+
+
+class RenderOverflowError(InputError):
+    """A render whose values (or their variance) do not fit float32: caused by the scene's
+    numbers, so bad input (exit code 2) with one line naming the file, never a traceback."""

@@ -4,10 +4,17 @@ A change counts as a regression when the error (in the metric's error form, see
 :func:`metrics.error_form`) grows by more than both ``REL_TOLERANCE`` of the baseline value and
 ``FLOOR_MARGIN`` noise floors: smaller moves are within what the references' own Monte Carlo
 noise and the tolerance allow.
+
+A baseline is matched by scene, method and identity: the scene hash (the file's content, the
+files it references, its parameters and film size), the method settings and the reference's
+layer and footprint. A baseline of other scenes only is refused before any work
+(:func:`check_comparable`); a comparison whose baseline is another version is reported as not
+comparable, never given deltas across resolutions.
 """
 from __future__ import annotations
 
 import metrics
+from scenes.errors import InputError
 
 from .schema import find
 
@@ -20,13 +27,66 @@ def _error(m: dict) -> float:
     return metrics.error_form(r.name, r.value)
 
 
+def comparable(new: dict, old: dict) -> str | None:
+    """Why the baseline's comparison ``old`` cannot be compared with ``new``, or None: another
+    scene content (file, referenced files, parameters) or film size (both in the scene hash),
+    other method settings, another reference layer or pixel footprint."""
+    if not old.get("scene_hash") or old.get("scene_hash") != new.get("scene_hash"):
+        return (f"the baseline's {old.get('scene')} is another scene version or film size "
+                f"({_film(old)} against {_film(new)}; scene hashes "
+                f"{str(old.get('scene_hash'))[:12]} and {str(new.get('scene_hash'))[:12]})")
+    if old.get("settings") != new.get("settings") and None not in (old.get("settings"),
+                                                                   new.get("settings")):
+        keys = sorted(k for k in set(old["settings"]) | set(new["settings"])
+                      if old["settings"].get(k) != new["settings"].get(k))
+        return f"other method settings ({', '.join(keys) or 'passes'})"
+    for field in ("component", "layer", "footprint"):
+        a = (old.get("reference") or {}).get(field)
+        b = (new.get("reference") or {}).get(field)
+        if a != b:
+            return f"another reference {field} ({a} against {b})"
+    return None
+
+
+def _film(c: dict) -> str:
+    r = c.get("resolution")
+    return f"{r[0]}x{r[1]}" if isinstance(r, list) and len(r) == 2 else "unknown size"
+
+
+def check_comparable(baseline: dict, loaded: list, path) -> None:
+    """Before any work: a baseline must hold a comparison of at least one scene this report
+    renders, of the same content at the same film size (the scene hash); one of other scenes
+    only would check nothing and is refused."""
+    wanted = {(ld.name, ld.content_hash) for ld in loaded}
+    have = {(c["scene"], c.get("scene_hash")) for c in baseline["comparisons"]}
+    if not wanted & have:
+        held = sorted({f"{c['scene']} {_film(c)}" for c in baseline["comparisons"]})
+        asked = sorted(f"{ld.name} {ld.resolution[0]}x{ld.resolution[1]}" for ld in loaded)
+        raise InputError(f"baseline {path} holds no comparison of this report's scenes at their "
+                         f"content and film size (it holds: {', '.join(held[:6]) or 'none'}"
+                         f"{', ...' if len(held) > 6 else ''}; this report: "
+                         f"{', '.join(asked[:6])}{', ...' if len(asked) > 6 else ''})")
+
+
+def not_comparable(report: dict) -> list[str]:
+    """``scene method: why`` for each comparison whose baseline could not be compared."""
+    return [f"{c['scene']} {c['method']}: {c['baseline_not_comparable']}"
+            for c in report["comparisons"] if c.get("baseline_not_comparable")]
+
+
 def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
-    """Fill each comparison's ``baseline_delta`` and return the significant regressions."""
+    """Fill each comparison's ``baseline_delta`` and return the significant regressions. A
+    baseline comparison of another scene version, film size or settings is not compared: the
+    comparison's ``baseline_not_comparable`` says why."""
     regressions = []
     for c in report["comparisons"]:
         old = find(baseline, c["scene"], c["method"])
         c["baseline_delta"] = None
-        if old is None:
+        if old is None or c.get("error") or old.get("error"):
+            continue
+        why = comparable(c, old)
+        if why is not None:
+            c["baseline_not_comparable"] = why
             continue
         old_metrics = {m["name"]: m for m in old["metrics"]}
         deltas = {}

@@ -6,6 +6,7 @@ Volatile fields (timestamps, timings, the machine) live under ``generated`` and 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from scenes import atomic
@@ -64,9 +65,142 @@ def load(path: Path) -> dict:
     if data.get("schema_version") != SCHEMA_VERSION:
         raise ReportError(f"{path}: schema_version must be {SCHEMA_VERSION}; "
                           f"got {data.get('schema_version')!r}")
-    if not isinstance(data.get("comparisons"), list):
-        raise ReportError(f"{path}: 'comparisons' must be a list")
+    validate(data, path)
     return data
+
+
+def validate(report: dict, where) -> None:
+    """Every field a consumer of a report reads (``ssgi check``, ``--propose``, JUnit, a
+    baseline) has its type: a report of the right schema tag but the wrong structure is one
+    :class:`ReportError` naming the field, never a crash later."""
+    comparisons = report.get("comparisons")
+    if not isinstance(comparisons, list):
+        raise ReportError(f"{where}: 'comparisons' must be a list; got {_kind(comparisons)}")
+    for key, kind in (("scenes", dict), ("generated", dict), ("regressions", list)):
+        if key in report and not isinstance(report[key], kind):
+            raise ReportError(f"{where}: {key!r} must be a {kind.__name__}; "
+                              f"got {_kind(report[key])}")
+    seen = {}
+    for i, c in enumerate(comparisons):
+        at = f"{where}: comparisons[{i}]"
+        _comparison(c, at)
+        pair = (c["scene"], c["method"])
+        if pair in seen:
+            raise ReportError(f"{at}: a second comparison of {pair[0]} {pair[1]} (the first is "
+                              f"comparisons[{seen[pair]}]); a report holds one per scene and "
+                              "method")
+        seen[pair] = i
+
+
+def _kind(value) -> str:
+    return "null" if value is None else f"{type(value).__name__} {json.dumps(value)[:40]}"
+
+
+def _number(value, at: str, *, allow_inf=False, allow_none=False, low=None) -> None:
+    if value is None and allow_none:
+        return
+    if allow_inf and value in ("inf", "-inf"):
+        return
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or (low is not None and value < low):
+        rule = "a finite number" + (f" >= {low:g}" if low is not None else "")
+        rule += " (or 'inf')" if allow_inf else ""
+        rule += " or null" if allow_none else ""
+        raise ReportError(f"{at} must be {rule}; got {_kind(value)}")
+
+
+def _string(value, at: str, *, optional=False) -> None:
+    if value is None and optional:
+        return
+    if not isinstance(value, str) or not value.strip():
+        raise ReportError(f"{at} must be a non-empty string; got {_kind(value)}")
+
+
+def _metric_list(value, at: str) -> None:
+    import metrics
+
+    if not isinstance(value, list):
+        raise ReportError(f"{at} must be a list of metrics; got {_kind(value)}")
+    names = set()
+    for j, m in enumerate(value):
+        here = f"{at}[{j}]"
+        if not isinstance(m, dict):
+            raise ReportError(f"{here} must be a metric (a table with name and value); "
+                              f"got {_kind(m)}")
+        if m.get("name") not in metrics.METRICS:
+            raise ReportError(f"{here}.name must be one of {', '.join(metrics.METRICS)}; "
+                              f"got {_kind(m.get('name'))}")
+        if m["name"] in names:
+            raise ReportError(f"{here}: metric {m['name']!r} is listed twice")
+        names.add(m["name"])
+        psnr = m["name"] == "psnr"  # the one metric with an infinite value (equal images)
+        _number(m.get("value"), f"{here}.value ({m['name']})", allow_inf=psnr)
+        _number(m.get("noise_floor"), f"{here}.noise_floor ({m['name']})", allow_inf=psnr,
+                allow_none=True, low=0)
+        for key, kind in (("params", dict), ("lower_is_better", bool), ("signed", bool)):
+            if key in m and not isinstance(m[key], kind):
+                raise ReportError(f"{here}.{key} must be a {kind.__name__}; got {_kind(m[key])}")
+        if "mask_pixels" in m and (not isinstance(m["mask_pixels"], int)
+                                   or isinstance(m["mask_pixels"], bool) or m["mask_pixels"] < 0):
+            raise ReportError(f"{here}.mask_pixels must be a whole number >= 0; "
+                              f"got {_kind(m['mask_pixels'])}")
+
+
+def _comparison(c, at: str) -> None:
+    if not isinstance(c, dict):
+        raise ReportError(f"{at} must be a comparison (a table with scene, method and "
+                          f"metrics); got {_kind(c)}")
+    _string(c.get("scene"), f"{at}.scene")
+    _string(c.get("method"), f"{at}.method")
+    if "metrics" not in c:
+        raise ReportError(f"{at} ({c['scene']} {c['method']}) has no 'metrics'")
+    _metric_list(c["metrics"], f"{at}.metrics")
+    _string(c.get("error"), f"{at}.error", optional=True)
+    _string(c.get("not_judged"), f"{at}.not_judged", optional=True)
+    _string(c.get("scene_hash"), f"{at}.scene_hash", optional=True)
+    for key in ("visible", "budget"):
+        part = c.get(key)
+        if part is None:
+            continue
+        if not isinstance(part, dict):
+            raise ReportError(f"{at}.{key} must be a table or null; got {_kind(part)}")
+        inner = "metrics" if key == "visible" else "algorithm_metrics"
+        if inner in part or key == "visible":
+            _metric_list(part.get(inner), f"{at}.{key}.{inner}")
+    if "resolution" in c:
+        r = c["resolution"]
+        if not (isinstance(r, list) and len(r) == 2 and all(
+                isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in r)):
+            raise ReportError(f"{at}.resolution must be [width, height], whole numbers > 0; "
+                              f"got {_kind(r)}")
+    for key in ("scene_params", "settings", "reference", "timing", "images",
+                "undefined_metrics"):
+        if c.get(key) is not None and not isinstance(c[key], dict):
+            raise ReportError(f"{at}.{key} must be a table; got {_kind(c[key])}")
+    if isinstance(c.get("timing"), dict) and "method_ms" in c["timing"]:
+        _number(c["timing"]["method_ms"], f"{at}.timing.method_ms", low=0)
+    if "nulls" in c:
+        _nulls(c["nulls"], f"{at}.nulls")
+
+
+def _nulls(nulls, at: str) -> None:
+    if not isinstance(nulls, dict):
+        raise ReportError(f"{at} must be a table of broken outputs; got {_kind(nulls)}")
+    for name, null in nulls.items():
+        here = f"{at}.{name}"
+        if not isinstance(null, dict):
+            raise ReportError(f"{here} must be a table; got {_kind(null)}")
+        if not isinstance(null.get("equals_output", False), bool):
+            raise ReportError(f"{here}.equals_output must be true or false; "
+                              f"got {_kind(null['equals_output'])}")
+        for against, values in null.items():
+            if against == "equals_output":
+                continue
+            if not isinstance(values, dict):
+                raise ReportError(f"{here}.{against} must be a table of metric values; "
+                                  f"got {_kind(values)}")
+            for metric, v in values.items():
+                _number(v, f"{here}.{against}.{metric}", allow_none=True)
 
 
 def stable_view(report: dict) -> dict:

@@ -12,6 +12,16 @@ File format (TOML)::
                                # screen-bound layer of the error budget (the algorithm's own error)
     max = 0.12                 # or min = ... for higher-is-better metrics (psnr, ssim)
     reason = "measured 0.081 (ssgi compare cornell --method ssdo); 1.5x margin"
+    scene_hash = "..."         # optional: only the scene of this content hash (ssgi scenes
+                               # FILE --json: XML, referenced files, parameters, film size)
+
+Which comparisons a bound judges (:func:`matches`): its scene and method, and the scene's
+identity. A bound with ``scene_hash`` judges only that content at that film size (``ssgi check
+--propose`` writes one for every scene that is not a built-in one). A bound without it that
+names a built-in scene judges only the built-in scene's own file (at any film size): a user's
+file that happens to be called ``cornell.xml`` is another scene, and the library's cornell
+bounds match nothing in its report. A bound naming a user's scene without a hash judges that
+name.
 
 A bound is judged on the metric's value; it also fails when the reference's noise floor (times
 ``NOISE_MARGIN``) reaches the bound, since a result can never be judged below its floor.
@@ -23,7 +33,9 @@ broken outputs the report measured for it (:mod:`reports.nulls`).
 """
 from __future__ import annotations
 
+import functools
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,8 +48,10 @@ from .schema import ReportError, find, read_user_file
 THRESHOLDS_VERSION = 1
 NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error
 DEFAULT_FILE = Path(__file__).parent / "thresholds.toml"
-_KEYS = {"scene", "method", "metric", "against", "max", "min", "reason"}
+_KEYS = {"scene", "method", "metric", "against", "max", "min", "reason", "scene_hash"}
+_TOP_KEYS = {"version", "bound"}
 AGAINST = ("reference", "visible", "screen")
+_HEX64 = re.compile(r"[0-9a-f]{64}")
 
 
 @dataclass(frozen=True)
@@ -49,6 +63,7 @@ class Bound:
     max: float | None = None
     min: float | None = None
     against: str = "reference"
+    scene_hash: str | None = None
 
     @property
     def label(self) -> str:
@@ -57,10 +72,11 @@ class Bound:
         return f"{self.scene} {self.method} {self.metric}{vs} {op}"
 
 
-def load(path: Path, report: dict | None = None) -> list[Bound]:
+def load(path: Path, report: dict | None = None, *, check_names: bool = True) -> list[Bound]:
     """The bounds of ``path``. Their scenes and methods must be known: the library's and the
     registry's, or (given the ``report`` they judge) ones the report holds, such as a user's
-    scene or method."""
+    scene or method (``check_names=False``: not checked, when the report could not be read and
+    the file's own errors come first)."""
     from renderer import registry
 
     path = Path(path)
@@ -74,26 +90,42 @@ def load(path: Path, report: dict | None = None) -> list[Bound]:
         raise ReportError(f"{path}: malformed TOML: {exc}") from None
     if data.get("version") != THRESHOLDS_VERSION:
         raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
+    extra = set(data) - _TOP_KEYS
+    if extra:
+        raise ReportError(f"{path}: unknown top-level key {sorted(extra)[0]!r} (known: "
+                          f"{', '.join(sorted(_TOP_KEYS))})")
+    rows = data.get("bound", [])
+    if not isinstance(rows, list):
+        raise ReportError(f"{path}: 'bound' must be an array of tables ([[bound]] entries); "
+                          f"got a {type(rows).__name__}")
     bounds = []
     known_scenes = set(scene_names()) | {c.get("scene") for c in held if isinstance(c, dict)}
-    for i, b in enumerate(data.get("bound", []), 1):
+    for i, b in enumerate(rows, 1):
         where = f"{path}: bound {i}"
+        if not isinstance(b, dict):
+            raise ReportError(f"{where} must be a table ([[bound]] with scene, method, metric, "
+                              f"max or min and reason); got {b!r:.40}")
         extra = set(b) - _KEYS
         if extra:
             raise ReportError(f"{where}: unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_KEYS))})")
         for key in ("scene", "method", "metric", "reason"):
             if not isinstance(b.get(key), str) or not b[key].strip():
                 raise ReportError(f"{where}: {key!r} must be a non-empty string")
-        if b["scene"] not in known_scenes:
+        if check_names and b["scene"] not in known_scenes:
             raise ReportError(f"{where}: unknown scene {b['scene']!r}")
-        if b["method"] not in known_methods:
+        if check_names and b["method"] not in known_methods:
             raise ReportError(f"{where}: unknown method {b['method']!r} (known: "
                               f"{', '.join(sorted(m for m in known_methods if m))})")
         if b["metric"] not in metrics.METRICS:
             raise ReportError(f"{where}: unknown metric {b['metric']!r} "
                               f"(known: {', '.join(metrics.METRICS)})")
+        scene_hash = b.get("scene_hash")
+        if scene_hash is not None and not (isinstance(scene_hash, str)
+                                           and _HEX64.fullmatch(scene_hash)):
+            raise ReportError(f"{where}: 'scene_hash' must be 64 hexadecimal digits (ssgi scenes "
+                              f"FILE --json shows it); got {scene_hash!r:.80}")
         against = b.get("against", "reference")
-        if against not in AGAINST:
+        if not isinstance(against, str) or against not in AGAINST:
             raise ReportError(f"{where}: 'against' must be one of {', '.join(AGAINST)}; "
                               f"got {against!r}")
         lower = metrics.LOWER_IS_BETTER[b["metric"]]
@@ -108,7 +140,8 @@ def load(path: Path, report: dict | None = None) -> list[Bound]:
         if problem:
             raise ReportError(f"{where} ({b['scene']} {b['method']}): {problem}")
         bounds.append(Bound(scene=b["scene"], method=b["method"], metric=b["metric"],
-                            reason=b["reason"], against=against, **{want: float(value)}))
+                            reason=b["reason"], against=against, scene_hash=scene_hash,
+                            **{want: float(value)}))
     if not bounds:
         raise ReportError(f"{path}: no [[bound]] entries")
     return bounds
@@ -121,6 +154,7 @@ class Outcome:
     value: float | None
     message: str
     missing: bool = False  # the report has no comparison for the bound's scene x method
+    other_scene: bool = False  # ... it has one, of a scene of the same name but other content
     blind: bool = False  # a broken output no measured metric can tell from the method
     pair: tuple[str, str] | None = None  # (scene, method); the bound's when there is one
 
@@ -141,12 +175,69 @@ def present_scenes(report: dict) -> set[str]:
     return {c["scene"] for c in report["comparisons"]}
 
 
+@functools.lru_cache(maxsize=256)
+def _builtin_hash(name: str, params: tuple, resolution: tuple) -> str | None:
+    from scenes import registry
+    from scenes.source import content_hash
+
+    info = registry.get(name)
+    try:
+        return content_hash(info.path, dict(params), resolution)
+    except Exception:  # noqa: BLE001 - a library file that cannot be hashed matches nothing
+        return None
+
+
+def is_builtin(record: dict) -> bool:
+    """Whether ``record`` compares a built-in scene: its name is the library's and its content
+    hash is the library file's at the record's parameters and film size (a record without a
+    hash, made by hand, is taken by its name)."""
+    from scenes import registry
+
+    if registry.get(record.get("scene")) is None:
+        return False
+    if record.get("scene_hash") is None:
+        return True
+    res = record.get("resolution")
+    params = record.get("scene_params") or {}
+    if not (isinstance(res, list) and len(res) == 2 and isinstance(params, dict)):
+        return False
+    return _builtin_hash(record["scene"], tuple(sorted((str(k), str(v)) for k, v in params.items())),
+                         (int(res[0]), int(res[1]))) == record["scene_hash"]
+
+
+def matches(b: Bound, record: dict) -> bool:
+    """Whether bound ``b`` judges ``record`` (see the module docstring: name, method and the
+    scene's identity)."""
+    from scenes import registry
+
+    if record.get("scene") != b.scene or record.get("method") != b.method:
+        return False
+    if b.scene_hash is not None:
+        return record.get("scene_hash") == b.scene_hash
+    return registry.get(b.scene) is None or is_builtin(record)
+
+
+def judged_record(b: Bound, report: dict) -> dict | None:
+    rec = find(report, b.scene, b.method)
+    return rec if rec is not None and matches(b, rec) else None
+
+
 def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
     outcomes = []
     for b in bounds:
         rec = find(report, b.scene, b.method)
+        if rec is not None and not matches(b, rec):
+            why = ("another content hash" if b.scene_hash is not None else
+                   "not the built-in scene (its content hash differs)")
+            outcomes.append(Outcome(b, False, None, f"{b.label}: the report's {b.scene} is "
+                                    f"{why}", missing=True, other_scene=True))
+            continue
         if rec is None:
             outcomes.append(Outcome(b, False, None, f"{b.label}: not in the report", missing=True))
+            continue
+        if rec.get("not_judged"):
+            outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison was not judged "
+                                    f"({rec['not_judged']})"))
             continue
         m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is None:
@@ -233,8 +324,8 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
         by_pair.setdefault((b.scene, b.method), []).append(b)
     outcomes = []
     for rec in report["comparisons"]:
-        own = by_pair.get((rec["scene"], rec["method"]))
-        if rec.get("error") or not own:
+        own = [b for b in by_pair.get((rec["scene"], rec["method"]), ()) if matches(b, rec)]
+        if rec.get("error") or rec.get("not_judged") or not own:
             continue
         where = f"{rec['scene']} {rec['method']}"
         if not isinstance(rec.get("nulls"), dict):

@@ -29,14 +29,23 @@ waits until ``<path>`` is deleted, then goes on; a test kills it exactly there o
 finish; one left waiting (its test died) gives up after ``PAUSE_LIMIT_S`` with an error.
 The variables are read only at the points themselves, so unset they cost one dictionary
 lookup per point.
+
+Every file is checked before its rename: :func:`write_bytes` compares the temporary's size
+and bytes with what it meant to write, :func:`write_image` reads the image back to its last
+pixel and compares it with the pixels given. A write that does not complete (a full disk, the
+file size limit of ``ulimit -f``, a library that reports success for a truncated file) raises
+:class:`WriteError` naming the file and, where it can tell, why; the final name is left as it
+was and no temporary stays behind.
 """
 from __future__ import annotations
 
+import errno
 import fcntl
 import fnmatch
 import json
 import os
 import re
+import resource
 import secrets
 import sys
 import time
@@ -55,13 +64,22 @@ ROWS_PER_PART = 16
 
 _TEMP = re.compile(r"\.tmp-.+-\d+-[0-9a-f]{8}(\.[^.]+)?")
 _paused = False  # one pause per process: a resumed writer runs to the end
+#: A temporary keeps this much of the final stem (and a suffix up to MAX_SUFFIX characters), so
+#: that any final name the file system takes has a temporary it takes too.
+TEMP_STEM, MAX_SUFFIX = 64, 16
+
+
+class WriteError(OSError):
+    """A file could not be written completely (``errno`` says why where it is known:
+    ``ENOSPC``, ``EFBIG``, ``EIO``); ``filename`` is the final name."""
 
 
 def temp_name(final: Path) -> Path:
     """A fresh temporary sibling of ``final``: a dot-file with the final suffix (the image
     writers pick the format from it) that no lookup of a final name can mistake for it."""
-    return final.with_name(f".tmp-{final.stem}-{os.getpid()}-{secrets.token_hex(4)}"
-                           f"{final.suffix}")
+    suffix = final.suffix if len(final.suffix) <= MAX_SUFFIX else ""
+    return final.with_name(f".tmp-{final.stem[:TEMP_STEM]}-{os.getpid()}-"
+                           f"{secrets.token_hex(4)}{suffix}")
 
 
 def is_temporary(name: str) -> bool:
@@ -99,14 +117,18 @@ def remove_stale(folder: str | Path) -> list[Path]:
 
 def write_bytes(final: str | Path, data: bytes,
                 check: Callable[[Path], None] | None = None) -> Path:
-    """Write ``data`` to ``final`` atomically. ``check(temp)`` runs on the complete temporary
-    before the rename; an exception there leaves ``final`` as it was and no temporary."""
+    """Write ``data`` to ``final`` atomically. The temporary's size and bytes are compared
+    with ``data``, then ``check(temp)`` runs on it, before the rename; an exception there
+    leaves ``final`` as it was and no temporary."""
     final = Path(final)
     with _temporary(final) as (tmp, fd):
         half = len(data) // 2
         _write_all(fd, data[:half])
         mid_write(final, tmp)
         _write_all(fd, data[half:])
+        size = os.fstat(fd).st_size
+        if size != len(data) or os.pread(fd, len(data) + 1, 0) != data:
+            raise _incomplete(final, tmp, f"{size} of {len(data)} bytes read back")
         if check is not None:
             check(tmp)
     return final
@@ -116,9 +138,13 @@ def write_text(final: str | Path, text: str) -> Path:
     return write_bytes(final, text.encode("utf-8"))
 
 
-def write_image(final: str | Path, spec, pixels, *, error: type[Exception] = OSError) -> Path:
+def write_image(final: str | Path, spec, pixels, *, error: type[Exception] = OSError,
+                check: Callable[[Path], None] | None = None) -> Path:
     """Write ``pixels`` ((H, W, C), matching the OpenImageIO ``spec``) to ``final`` atomically,
-    ``ROWS_PER_PART`` rows per call; a failure raises ``error`` naming ``final``."""
+    ``ROWS_PER_PART`` rows per call, and read it back before the rename (then ``check(temp)``
+    runs, as in :func:`write_bytes`). A spec the pixels do not match or a file the library
+    refuses raises ``error`` naming ``final``; a write that does not complete (read back short
+    or different) raises :class:`WriteError`."""
     import numpy as np
     import OpenImageIO as oiio
 
@@ -127,29 +153,95 @@ def write_image(final: str | Path, spec, pixels, *, error: type[Exception] = OSE
     if pixels.shape[:2] != (spec.height, spec.width):
         raise error(f"cannot write {final}: pixels must be {spec.height}x{spec.width} to match "
                     f"the image spec; got {pixels.shape[0]}x{pixels.shape[1]}")
-    try:
-        with _temporary(final) as (tmp, _):
-            out = oiio.ImageOutput.create(str(tmp))
-            if out is None or not out.open(str(tmp), spec):
-                raise error(f"cannot write {final}: {oiio.geterror()}")
-            ok = True
-            try:
-                for y in range(0, spec.height, ROWS_PER_PART):
-                    if y:
-                        mid_write(final, tmp)
-                    ok = out.write_scanlines(y, min(y + ROWS_PER_PART, spec.height), 0,
-                                             pixels[y:y + ROWS_PER_PART])
-                    if not ok:
-                        break
-            finally:
-                ok = out.close() and ok
-            if not ok:
-                raise error(f"cannot write {final}: {out.geterror() or oiio.geterror()}")
-    except OSError as exc:  # the temporary or the rename refused: the caller's kind of error
-        if isinstance(exc, error):
-            raise
-        raise error(f"cannot write {final}: {exc.strerror or exc}") from exc
+    with _temporary(final) as (tmp, _):
+        out = oiio.ImageOutput.create(str(tmp))
+        if out is None or not out.open(str(tmp), spec):
+            message = " ".join(oiio.geterror().split())
+            _raise_if_incomplete(final, tmp, message)
+            raise error(f"cannot write {final}: {message}")
+        ok = True
+        try:
+            for y in range(0, spec.height, ROWS_PER_PART):
+                if y:
+                    mid_write(final, tmp)
+                ok = out.write_scanlines(y, min(y + ROWS_PER_PART, spec.height), 0,
+                                         pixels[y:y + ROWS_PER_PART])
+                if not ok:
+                    break
+        finally:
+            ok = out.close() and ok
+        if not ok:
+            message = " ".join((out.geterror() or oiio.geterror()).split())
+            _raise_if_incomplete(final, tmp, message)
+            raise error(f"cannot write {final}: {message}")
+        _read_back(final, tmp, spec, pixels)
+        if check is not None:
+            check(tmp)
     return final
+
+
+def _read_back(final: Path, tmp: Path, spec, pixels) -> None:
+    """The temporary, read to its last pixel, holds ``pixels`` (as the spec stores them)."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    inp = oiio.ImageInput.open(str(tmp))
+    if inp is None:
+        raise _incomplete(final, tmp, f"it cannot be opened ({' '.join(oiio.geterror().split())})")
+    try:
+        have = inp.spec()
+        names = tuple(have.channelnames)
+        got = inp.read_image(0, 0, 0, have.nchannels, spec.format)
+        problem = None if got is not None else " ".join(inp.geterror().split()) or "short"
+    finally:
+        inp.close()
+    if problem is not None:
+        raise _incomplete(final, tmp, f"its pixels cannot be read back ({problem})")
+    if (have.width, have.height) != (spec.width, spec.height) or \
+            sorted(names) != sorted(spec.channelnames):
+        raise _incomplete(final, tmp, f"it reads back as {have.width}x{have.height} with "
+                                      f"channels {', '.join(names)}")
+    kind = str(spec.format)
+    want = {"float": np.float32, "half": np.float16, "uint8": np.uint8,
+            "uint16": np.uint16}.get(kind)
+    got = np.asarray(got).reshape(spec.height, spec.width, have.nchannels)
+    # OpenEXR stores channels sorted by name: put them back in the order they were given
+    got = got[..., [names.index(n) for n in spec.channelnames]]
+    if want is not None:
+        expect = pixels.reshape(got.shape).astype(want, copy=False)
+        if not np.array_equal(got, expect, equal_nan=np.issubdtype(want, np.floating)):
+            raise _incomplete(final, tmp, "the pixels read back differ from those written")
+
+
+def _why(tmp: Path) -> tuple[int, str]:
+    """(errno, words) for a file that came out short: the file size limit, a full disk."""
+    try:
+        size = os.stat(tmp).st_size
+    except OSError:
+        size = None
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft != resource.RLIM_INFINITY and size is not None and size >= soft:
+        return errno.EFBIG, f"the file size limit (ulimit -f) of {soft} bytes was reached"
+    try:
+        st = os.statvfs(tmp.parent)
+        if st.f_bavail * st.f_frsize < (1 << 20):
+            return errno.ENOSPC, "no space left on the device"
+    except OSError:
+        pass
+    return errno.EIO, "the written file is incomplete"
+
+
+def _incomplete(final: Path, tmp: Path, what: str) -> WriteError:
+    code, why = _why(tmp)
+    return WriteError(code, f"cannot write {final}: {why} ({what})", str(final))
+
+
+def _raise_if_incomplete(final: Path, tmp: Path, message: str) -> None:
+    """A library's failure that is really the disk or the size limit is a WriteError."""
+    code, why = _why(tmp)
+    if code != errno.EIO:
+        raise WriteError(code, f"cannot write {final}: {why} ({message or 'write failed'})",
+                         str(final))
 
 
 def mid_write(final: Path, tmp: Path) -> None:
@@ -162,7 +254,10 @@ def mid_write(final: Path, tmp: Path) -> None:
 @contextmanager
 def _temporary(final: Path):
     remove_stale(final.parent)
-    tmp, fd = _create(final)
+    try:
+        tmp, fd = _create(final)
+    except OSError as exc:
+        raise _as_write_error(final, exc) from None
     try:
         yield tmp, fd
         _hold(fd)  # again: where flock is emulated by POSIX locks (NFS), closing any fd drops it
@@ -170,11 +265,30 @@ def _temporary(final: Path):
         if spec:
             _pause(spec, "before-rename", final, tmp)
         os.replace(tmp, final)
-    except BaseException:  # a failed write, a full disk, a signal: no temporary left behind
+    except OSError as exc:  # a failed write or rename: no temporary left, one clear error
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, WriteError):
+            raise
+        raise _as_write_error(final, exc) from None
+    except BaseException:  # a failed check, a signal: no temporary left behind
         tmp.unlink(missing_ok=True)
         raise
     finally:
         os.close(fd)  # the lock goes with it, after the rename
+
+
+def _as_write_error(final: Path, exc: OSError) -> WriteError:
+    words = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    if exc.errno == errno.EISDIR or (exc.errno in (errno.EEXIST, errno.ENOTEMPTY)
+                                     and final.is_dir()):
+        words = "it is a directory"
+    elif exc.errno == errno.EFBIG:
+        soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+        if soft != resource.RLIM_INFINITY:
+            words = f"the file size limit (ulimit -f) of {soft} bytes was reached ({words})"
+    elif exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        words = f"no space left on the device ({words})"
+    return WriteError(exc.errno, f"cannot write {final}: {words}", str(final))
 
 
 def _create(final: Path) -> tuple[Path, int]:

@@ -2,16 +2,56 @@
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .errors import SceneError
 from .mitsuba_variant import mitsuba
 from .model import SceneData
-from .source import SceneSource, check_parameters, content_hash, resolve
+from .source import SceneSource, check_file, check_parameters, content_hash, resolve
 from .translate import translate
 
 MAX_RESOLUTION = 16384  # larger than any GL implementation's framebuffer limit
+
+
+class MitsubaWarning(UserWarning):
+    """A warning Mitsuba logged (routed through :mod:`warnings`: one ``ssgi: warning:`` line
+    in the CLI, never raw text on stdout, where it would corrupt ``--json``)."""
+
+
+_APPENDER = []  # the one appender this process installed (kept alive here)
+
+
+def quiet_drjit() -> None:
+    """Dr.Jit's own warnings are about its kernel cache in the user's home folder (one that
+    cannot be written, a full disk), not about the scene, and it prints them straight to
+    stderr: silenced, before its first use (they are printed when its backends start)."""
+    import drjit as dr
+
+    if dr.log_level() != dr.LogLevel.Error:
+        dr.set_log_level(dr.LogLevel.Error)
+
+
+def route_native_logs(mi) -> None:
+    """Once per process: Mitsuba's log messages become :class:`MitsubaWarning` warnings
+    (Warn and above; it raises its errors itself)."""
+    if _APPENDER:
+        return
+
+    class _ToWarnings(mi.Appender):
+        def append(self, level, text):
+            if level >= mi.LogLevel.Warn:
+                warnings.warn(_mitsuba_message(text), MitsubaWarning, stacklevel=2)
+
+        def log_progress(self, *args, **kwargs):
+            pass
+
+    appender = _ToWarnings()
+    logger = mi.logger()
+    logger.clear_appenders()
+    logger.add_appender(appender)
+    _APPENDER.append(appender)
 
 
 @dataclass
@@ -49,7 +89,7 @@ def check_resolution(res: tuple[int, int]) -> None:
                          f"got {w}x{h}")
 
 
-def _mitsuba_message(exc: Exception) -> str:
+def _mitsuba_message(exc) -> str:
     # Mitsuba's messages carry a "[file.cpp:123]" prefix and may span several lines.
     text = " ".join(str(exc).split())
     return re.sub(r"\[[\w./]+:\d+\]\s*", "", text)
@@ -64,15 +104,20 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     ``parameters`` override the file's ``<default>`` values.
     """
     source = spec if isinstance(spec, SceneSource) else resolve(spec)
+    check_file(source)
     params = check_parameters(source.path, parameters or {})
     if resolution is None and source.info is not None:
         resolution = source.info.resolution  # the library's film, whatever the XML says
     if resolution is not None:
         check_resolution(resolution)
+    quiet_drjit()
     mi = mitsuba()
+    route_native_logs(mi)
     try:
         # No merging (shapes keep their ids) and serial parsing (a stable shape order).
         scene = mi.load_file(str(source.path), parallel=False, optimize=False, **params)
+    except MemoryError:
+        raise
     except Exception as exc:  # noqa: BLE001 - Mitsuba reports every parse/plugin error this way
         raise SceneError(f"{source.path}: Mitsuba cannot load the scene: "
                          f"{_mitsuba_message(exc)}") from None
@@ -84,6 +129,12 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
         film["film.size"] = list(resolution)
         film.update()
     actual = tuple(int(v) for v in sensors[0].film().size())
+    if resolution is None:  # the file's own film: the same limits as --res
+        try:
+            check_resolution(actual)
+        except SceneError as exc:
+            raise SceneError(f"{source.path}: plugin 'hdrfilm', parameter 'width/height': "
+                             f"{exc}") from None
     digest = content_hash(source.path, params, actual)
     data = translate(scene, source.path, params, content_hash=digest)
     if source.info is not None:  # what the renderer may know of a library scene, by value
@@ -96,4 +147,5 @@ def load_data(spec, **kwargs) -> SceneData:
     return load(spec, **kwargs).data
 
 
-__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution"]
+__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution",
+           "MitsubaWarning"]

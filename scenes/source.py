@@ -30,28 +30,74 @@ class SceneSource:
         return self.info.name if self.info else self.path.stem
 
 
+#: A user's scene is named by its file's stem, which names output files too
+#: (``<name>.<method>.<image>.png``): at most this many bytes, no control characters.
+MAX_NAME_BYTES = 160
+#: A scene file (the XML itself; meshes and textures are separate files) of more than this is
+#: not a scene description.
+MAX_XML_BYTES = 64 << 20
+
+
 def resolve(spec: str | Path) -> SceneSource:
     """A built-in scene name or a path to any Mitsuba 3 XML file."""
     text = str(spec)
     info = registry.get(text)
     if info is not None:
         return SceneSource(info.path, info)
+    if not text.strip() or "\0" in text:
+        raise SceneError(f"SCENE must be a built-in name ({', '.join(registry.names())}) or an "
+                         f"XML file; got {text!r}")
     path = Path(text).expanduser()
     if path.suffix.lower() == ".xml" or path.exists():
-        if not path.is_file():
+        if not path.exists():
             raise SceneError(f"scene file {path} does not exist")
+        if not path.is_file():
+            raise SceneError(f"scene file {path} is not a regular file (a directory or a device)")
+        check_name(path)
         return SceneSource(path.resolve(), None)
     raise SceneError(f"unknown scene {text!r}: not a built-in scene ({', '.join(registry.names())})"
                      " and not an XML file")
 
 
+def check_name(path: Path) -> None:
+    """A user's scene name (the file's stem) must be usable in output file names and in
+    one-line messages."""
+    stem = path.stem
+    size = len(stem.encode("utf-8", "surrogateescape"))
+    if not stem.strip() or size > MAX_NAME_BYTES:
+        raise SceneError(f"{path}: a scene is named by its file's stem, which must be 1 to "
+                         f"{MAX_NAME_BYTES} bytes; got {size}")
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in stem):
+        raise SceneError(f"{path}: the file name holds a control character; rename the file")
+    try:
+        stem.encode("utf-8")
+    except UnicodeEncodeError:
+        raise SceneError(f"{path!s}: the file name is not valid UTF-8; rename the file") from None
+
+
+def check_file(source: SceneSource) -> None:
+    """Before Mitsuba opens anything: the scene file and every file it references are regular
+    files of a sane size (a device such as /dev/zero would be read forever)."""
+    path = source.path
+    size = path.stat().st_size
+    if size > MAX_XML_BYTES:
+        raise SceneError(f"{path}: a scene file of {size} bytes (the limit is "
+                         f"{MAX_XML_BYTES >> 20} MiB; meshes belong in their own files)")
+    for ref in referenced_files(path):
+        if ref.exists() and not ref.is_file():
+            raise SceneError(f"{path}: referenced file {ref} is not a regular file (a "
+                             "directory or a device)")
+
+
 def _parse(path: Path) -> ET.Element:
+    if path.exists() and not path.is_file():
+        raise SceneError(f"{path} is not a regular file (a directory or a device)")
     try:
         return ET.parse(path).getroot()
     except ET.ParseError as exc:
         raise SceneError(f"{path}: malformed XML: {exc}") from None
-    except OSError as exc:
-        raise SceneError(f"{path}: cannot read: {exc.strerror}") from None
+    except (OSError, UnicodeError, ValueError) as exc:
+        raise SceneError(f"{path}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
 
 
 def declared_defaults(path: Path) -> dict[str, str]:
@@ -72,6 +118,8 @@ def referenced_files(path: Path, _seen: set | None = None) -> list[Path]:
             name = el.get("filename")
         else:
             continue
+        if "\0" in name:
+            raise SceneError(f"{path}: a file name holds a NUL character: {name!r}")
         p = Path(name) if Path(name).is_absolute() else path.parent / name
         files.append(p)
         if el.tag == "include" and p.suffix.lower() == ".xml" and p.is_file() and p not in seen:
@@ -104,12 +152,14 @@ def content_hash(path: Path, parameters: dict, resolution: tuple[int, int] | Non
     h = hashlib.sha256(f"ssgi-scene-v{HASH_VERSION}\n".encode())
     h.update(path.read_bytes())
     for ref in referenced_files(path):
-        h.update(f"\nfile:{ref.name}\n".encode())
+        h.update(f"\nfile:{ref.name}\n".encode("utf-8", "surrogateescape"))
         try:
+            if not ref.is_file():
+                raise OSError
             h.update(ref.read_bytes())
         except OSError:
             raise SceneError(f"{path}: referenced file {ref} cannot be read") from None
     for key in sorted(parameters):
-        h.update(f"\nparam:{key}={parameters[key]}".encode())
+        h.update(f"\nparam:{key}={parameters[key]}".encode("utf-8", "surrogateescape"))
     h.update(f"\nres:{resolution}".encode())
     return h.hexdigest()

@@ -322,6 +322,7 @@ def translate(scene, source: Path, parameters: dict | None = None,
                      materials=tuple(materials), emitters=tuple(emitters), camera=camera,
                      max_depth=max_depth, content_hash=content_hash)
     _check_finite(data, source)
+    _check_ranges(data, source)
     return data
 
 
@@ -348,3 +349,98 @@ def _check_finite(data: SceneData, source: Path) -> None:
             if bad(value):
                 raise SceneError(f"{source}: {label}, parameter '{name}': must be finite; "
                                  "got NaN or Inf")
+
+
+#: The most light any emitter may give (intensity, radiance, irradiance, an envmap texel times
+#: its scale). A reference's variance is the square of its values in float32 (at most 3.4e38)
+#: and one pixel may see a light 1e4 times brighter than it emits at unit distance: 1e9 keeps
+#: both renderers and the statistics well inside float32.
+MAX_EMISSION = 1e9
+#: Coordinates: the rasterizer works in float32 and squares distances.
+MAX_COORDINATE = 1e15
+#: The camera's far/near ratio (the G-buffer's logarithmic depth is exact to 1e8).
+MAX_DEPTH_RATIO = 1e8
+#: The indices of refraction a BSDF may take, and conductors' eta and k.
+MAX_IOR = 100.0
+
+_EMISSION = {"point": ("intensity",), "spot": ("intensity",), "directional": ("irradiance",),
+             "constant": ("radiance",), "area": ("radiance",)}
+_UNIT = {"reflectance", "diffuse_reflectance", "specular_reflectance", "alpha"}
+
+
+def _values(value) -> np.ndarray:
+    if isinstance(value, Texture):
+        return np.asarray(value.data, dtype=np.float64)
+    return np.asarray(value, dtype=np.float64)
+
+
+def _range_error(source: Path, label: str, name: str, allowed: str, got) -> SceneError:
+    return SceneError(f"{source}: {label}, parameter '{name}': must be in {allowed}; got {got:.6g}")
+
+
+def _check_ranges(data: SceneData, source: Path) -> None:
+    """Every number the translator hands on lies in the range both renderers handle: no
+    negative light, reflectances in [0, 1], roughness in [0, 1], a camera with 0 < near < far.
+    A value outside is refused at load, before any reference is rendered or cached; the error
+    names the plugin, the parameter, the file and the allowed range."""
+    for i, e in enumerate(data.emitters):
+        label = f"emitter {i} ('{e.kind}')"
+        for name in _EMISSION.get(e.kind, ()):
+            v = _values(getattr(e, name))
+            if v.size and (v.min() < 0 or v.max() > MAX_EMISSION):
+                bad = v.min() if v.min() < 0 else v.max()
+                raise _range_error(source, label, name, f"[0, {MAX_EMISSION:g}]", bad)
+        if e.kind == "envmap":
+            if not 0 <= e.scale <= MAX_EMISSION:
+                raise _range_error(source, label, "scale", f"[0, {MAX_EMISSION:g}]", e.scale)
+            v = _values(e.data)
+            if v.size and (v.min() < 0 or v.max() * e.scale > MAX_EMISSION):
+                bad = v.min() if v.min() < 0 else v.max() * e.scale
+                raise _range_error(source, label, "data (texels x scale)",
+                                   f"[0, {MAX_EMISSION:g}]", bad)
+        if e.kind == "spot":
+            if not 0 < e.cutoff_angle <= 90:
+                raise _range_error(source, label, "cutoff_angle", "(0, 90] degrees",
+                                   e.cutoff_angle)
+            if not 0 < e.beam_width <= e.cutoff_angle:
+                raise _range_error(source, label, "beam_width",
+                                   f"(0, cutoff_angle = {e.cutoff_angle:g}] degrees", e.beam_width)
+        if e.kind == "point" and np.abs(e.position).max() > MAX_COORDINATE:
+            raise _range_error(source, label, "position", f"[-{MAX_COORDINATE:g}, "
+                               f"{MAX_COORDINATE:g}]", float(np.abs(e.position).max()))
+    for m in data.materials:
+        label = f"bsdf '{m.name}' ('{m.kind}')"
+        for name, value in m.params.items():
+            if isinstance(value, bool) or value is None:
+                continue
+            v = _values(value)
+            if not v.size:
+                continue
+            if name in _UNIT and (v.min() < 0 or v.max() > 1):
+                raise _range_error(source, label, name, "[0, 1]", v.min() if v.min() < 0 else v.max())
+            if name in ("eta", "k") and (v.min() < 0 or v.max() > MAX_IOR
+                                         or (name == "eta" and v.min() <= 0
+                                             and m.kind in ("plastic", "roughplastic"))):
+                lo = "(0" if m.kind in ("plastic", "roughplastic") and name == "eta" else "[0"
+                raise _range_error(source, label, name, f"{lo}, {MAX_IOR:g}]",
+                                   v.min() if v.min() <= 0 else v.max())
+    c = data.camera
+    if not 0 < c.x_fov < 180:
+        raise _range_error(source, "sensor ('perspective')", "fov", "(0, 180) degrees", c.x_fov)
+    if not 0 < c.near < c.far:
+        raise SceneError(f"{source}: sensor ('perspective'), parameters 'near_clip'/'far_clip': "
+                         f"must satisfy 0 < near_clip < far_clip; got {c.near:.6g} and {c.far:.6g}")
+    if c.far / c.near > MAX_DEPTH_RATIO * (1 + 1e-6):
+        raise SceneError(f"{source}: sensor ('perspective'), parameters 'near_clip'/'far_clip': "
+                         f"far_clip / near_clip must be at most {MAX_DEPTH_RATIO:g}; got "
+                         f"{c.far / c.near:.6g}")
+    if np.abs(c.to_world).max() > MAX_COORDINATE:
+        raise _range_error(source, "sensor ('perspective')", "to_world",
+                           f"[-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]",
+                           float(np.abs(c.to_world).max()))
+    for mesh in data.meshes:
+        if mesh.positions.size and np.abs(mesh.positions).max() > MAX_COORDINATE:
+            raise _range_error(source, f"shape '{mesh.name}' ('{mesh.source_plugin}')",
+                               "vertex positions (to_world)",
+                               f"[-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]",
+                               float(np.abs(mesh.positions).max()))

@@ -1,7 +1,9 @@
 """The ``ssgi`` command line.
 
-Exit codes: 0 ok, 1 a threshold or regression failed, 2 bad input (one line on stderr, no
-traceback). Each command lives in its own module; ``COMMANDS`` lists them.
+Exit codes (:data:`ssgi.common.EXIT_CODES`): 0 ok, 1 a threshold or regression failed, 2 bad
+input, 3 out of resources, 70 internal error, 130 interrupted, 141 stdout closed, 143
+terminated; at most one line on stderr besides warnings, never a traceback (unless
+``SSGI_DEBUG=1``). Each command lives in its own module; ``COMMANDS`` lists them.
 """
 from __future__ import annotations
 
@@ -37,9 +39,19 @@ for _module, _attr in COMMANDS.items():
 
 
 def main(argv: list[str] | None = None) -> None:
-    code = run_guarded(cli, argv)
-    sys.stdout.flush()
-    sys.stderr.flush()
+    from .common import EXIT_INTERRUPTED, EXIT_PIPE
+
+    try:
+        code = run_guarded(cli, argv)
+    except KeyboardInterrupt:  # between the boundary's own steps
+        code = EXIT_INTERRUPTED
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:  # `ssgi scenes --json | head -1`: the reader went away
+            code = code or EXIT_PIPE
+        except (OSError, ValueError):
+            pass
     # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter
     # shutdown; every file is closed and renamed by now, so skip the shutdown entirely.
     os._exit(code)

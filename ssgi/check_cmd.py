@@ -24,36 +24,44 @@ from .common import Failed
 def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     """Exit 0 when every bound holds and the bounds fail every broken output the report
     measured (black, 0.5x, 2x, shifted, effect off) that some metric can tell from the method;
-    1 when a bound fails, a bound has no comparison in the report, a comparison has no bound,
-    or such a broken output passes; 2 on bad input."""
+    1 when a bound fails, a bound has no comparison in the report, a comparison has no bound
+    or was not judged, or such a broken output passes; 2 on bad input."""
     from reports import junit as junit_view
     from reports import schema
     from reports import thresholds as th
-    from reports.report import check_output_dir
+    from scenes.errors import InputError
 
+    from .common import check_output_file
+
+    # Outputs are checked before anything is read or judged: of the right kind, never an input.
+    if propose is not None and junit is not None:
+        raise InputError("--propose writes bounds instead of checking; --junit does not apply")
     if propose is not None:
-        from reports.propose import propose as propose_bounds
-
-        check_output_dir(propose.parent)
+        check_output_file(propose, "--propose", inputs=[report_path, thresholds])
         rep = schema.load(report_path)
-        m = rep.get("generated", {}).get("machine", {})
-        source = f"{rep.get('generated', {}).get('timestamp', '?')}, {m.get('gl_renderer', '?')}"
-        schema.write_text(propose, propose_bounds(rep, source=source))
-        click.echo(f"check: proposed bounds for {len(rep['comparisons'])} comparisons -> {propose}")
+        _propose(rep, propose)
         return
     if junit is not None:
-        check_output_dir(junit.parent)
+        check_output_file(junit, "--junit", inputs=[report_path, thresholds or th.DEFAULT_FILE])
     # The thresholds file is judged first (its errors do not depend on the report); the report
     # names the user's own scenes and methods a bound may refer to.
-    rep = schema.load(report_path) if Path(report_path).is_file() else None
-    bounds = th.load(thresholds or th.DEFAULT_FILE, rep)
-    if rep is None:
-        rep = schema.load(report_path)
+    try:
+        rep, unreadable = schema.load(report_path), None
+    except schema.ReportError as exc:
+        rep, unreadable = None, exc
+    # (an absent report names no scene: the file's names are checked against the library's;
+    # a broken one might have named them, so they are not, and the report's error follows)
+    bounds = th.load(thresholds or th.DEFAULT_FILE, rep,
+                     check_names=unreadable is None or not Path(report_path).exists())
+    if unreadable is not None:
+        raise unreadable
+    comparisons = rep["comparisons"]
     if only_present:
-        present = th.present_scenes(rep)
-        bounds = [b for b in bounds if b.scene in present]
+        bounds = [b for b in bounds if any(th.matches(b, c) for c in comparisons)]
         if not bounds:
-            raise Failed(f"check: no bound names a scene of the report ({', '.join(sorted(present))})")
+            present = th.present_scenes(rep)
+            raise Failed(f"check: no bound judges a comparison of the report (scenes: "
+                         f"{', '.join(sorted(present)) or 'none'})")
     outcomes = th.judge(bounds, rep)
     missing = [o for o in outcomes if o.missing]
     judged = [o for o in outcomes if not o.missing]
@@ -73,17 +81,62 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     click.echo(f"check: {len(judged) - len(bad)} passed, {len(bad)} failed; "
                f"broken outputs caught {caught} of {len(null_outcomes)}"
                + (f" ({blind} no metric can tell from the method)" if blind else ""))
+    problems = []  # one stderr line for all of them
     if missing:
         scenes = sorted({o.bound.scene for o in missing})
-        click.echo(f"check: {len(missing)} bounds have no comparison in the report "
-                   f"({len(scenes)} scenes: {', '.join(scenes[:6])}{', ...' if len(scenes) > 6 else ''}); "
-                   "to judge only the scenes the report holds, pass --only-present", err=True)
-    gated = {(b.scene, b.method) for b in bounds}
-    ungated = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"]
-                     if (c["scene"], c["method"]) not in gated)
+        other = sum(o.other_scene for o in missing)
+        problems.append(
+            f"{len(missing)} bounds have no comparison in the report ({len(scenes)} scenes: "
+            f"{', '.join(scenes[:6])}{', ...' if len(scenes) > 6 else ''}"
+            + (f"; {other} of them name a scene the report holds with other content (a file "
+               "of the same name is not that scene)" if other else "")
+            + "); to judge only the scenes the report holds, pass --only-present")
+    ungated = sorted(f"{c['scene']} {c['method']}" for c in comparisons
+                     if not c.get("not_judged") and not any(th.matches(b, c) for b in bounds))
     if ungated:
-        click.echo(f"check: {len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
-                   f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
-                   + ("" if allow_ungated else ", or pass --allow-ungated"), err=True)
-    if bad or weak or missing or (ungated and not allow_ungated):
+        problems.append(f"{len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
+                        f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
+                        + ("" if allow_ungated else ", or pass --allow-ungated"))
+    unjudged = sorted(f"{c['scene']} {c['method']} ({c['not_judged']})" for c in comparisons
+                      if c.get("not_judged"))
+    if unjudged:
+        problems.append(f"{len(unjudged)} comparisons were not judged: "
+                        f"{', '.join(unjudged[:3])}{', ...' if len(unjudged) > 3 else ''}"
+                        + ("" if allow_ungated else "; pass --allow-ungated to accept that"))
+    if problems:
+        click.echo("check: " + "; ".join(problems), err=True)
+    if bad or weak or missing or ((ungated or unjudged) and not allow_ungated):
         raise Failed("")
+
+
+def _propose(rep: dict, path: Path) -> None:
+    """Bounds measured from ``rep`` (:func:`reports.propose.propose`), each tied by its
+    ``scene_hash`` to the content of every scene that is not a built-in one, so that ``ssgi
+    check`` judges exactly that scene with them."""
+    import re
+    import tomllib
+
+    import tomli_w
+
+    from reports import schema
+    from reports import thresholds as th
+    from reports.propose import propose as propose_bounds
+
+    m = rep.get("generated", {}).get("machine", {})
+    m = m if isinstance(m, dict) else {}
+    source = f"{rep.get('generated', {}).get('timestamp', '?')}, {m.get('gl_renderer', '?')}"
+    # A comparison that was not judged has no score to bound.
+    judged = {**rep, "comparisons": [c for c in rep["comparisons"] if not c.get("not_judged")]}
+    text = propose_bounds(judged, source=source)
+    hashes = {(c["scene"], c["method"]): c["scene_hash"] for c in rep["comparisons"]
+              if c.get("scene_hash") and not th.is_builtin(c)}
+    if hashes:
+        data = tomllib.loads(text)
+        for b in data.get("bound", []):
+            h = hashes.get((b["scene"], b["method"]))
+            if h is not None:
+                b["scene_hash"] = h
+        start = re.search(r"^version = ", text, re.M).start()
+        text = text[:start] + tomli_w.dumps(data)
+    schema.write_text(path, text)
+    click.echo(f"check: proposed bounds for {len(rep['comparisons'])} comparisons -> {path}")

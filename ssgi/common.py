@@ -1,13 +1,54 @@
-"""What every ``ssgi`` command shares: bad-input handling, common options, output helpers."""
+"""What every ``ssgi`` command shares: the crash boundary and its exit codes, common options,
+the checks on output paths, output helpers.
+
+Exit codes (README, "Exit codes"): 0 ok; 1 a threshold or regression failed; 2 bad input;
+3 out of resources (memory, disk space, the file size limit, GPU memory); 70 an internal error
+(a bug: one line, the traceback with ``SSGI_DEBUG=1``); 130 interrupted (Ctrl-C); 141 stdout
+was closed by its reader; 143 terminated (SIGTERM). Whatever happens, stderr holds at most one line that is not a warning
+(``ssgi: warning: ...``, one line each), and never a traceback unless ``SSGI_DEBUG`` asks.
+"""
 from __future__ import annotations
 
+import errno
 import json
+import os
+import re
+import signal
 import sys
+import traceback
 import warnings
-
 import click
 
+# Output paths: of the right kind, never an input, checked before any work (re-exported).
+from scenes.outputs import (LONGEST_IMAGE_KIND, check_name_length, check_not_input,  # noqa: F401
+                            check_output_file, check_outputs, scene_inputs)
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_RESOURCES = 3
+EXIT_INTERNAL = 70  # sysexits' EX_SOFTWARE
+EXIT_INTERRUPTED = 130  # 128 + SIGINT
+EXIT_TERMINATED = 143  # 128 + SIGTERM
+EXIT_PIPE = 141  # 128 + SIGPIPE: the reader of stdout went away (`ssgi ... | head -1`)
+EXIT_CODES = {EXIT_OK: "ok", EXIT_FAILED: "a threshold or regression failed",
+              EXIT_BAD_INPUT: "bad input", EXIT_RESOURCES: "out of resources",
+              EXIT_INTERNAL: "internal error", EXIT_INTERRUPTED: "interrupted",
+              EXIT_TERMINATED: "terminated", EXIT_PIPE: "stdout closed"}
+#: Set (to anything but "" or "0") to print the full traceback of an internal error.
+DEBUG_VAR = "SSGI_DEBUG"
+
+#: errno values that mean the machine, not the input, ran out of something.
+RESOURCE_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.ENOMEM}
+#: errno values of a path the user named that cannot be used as asked.
+PATH_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.EISDIR, errno.ENOTDIR,
+               errno.EEXIST, errno.ENOENT, errno.ENAMETOOLONG, errno.ELOOP, errno.ETXTBSY}
+
+
+class Failed(Exception):
+    """A check or regression failed: exit code 1 (not bad input)."""
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C, so atomic writes remove their temporaries."""
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
@@ -23,54 +64,164 @@ def _task_errors() -> tuple[type[BaseException], ...]:
     return (TaskError,)
 
 
-def _one_line(text: str) -> str:
+def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
-def run_guarded(command: click.Command, argv: list[str] | None) -> int:
-    """Run a click command; bad input becomes one stderr line and exit code 2."""
-    # Our warnings (cache re-renders, a slower variant) reach the user; libraries' deprecation
-    # notices are for their developers.
-    warnings.filterwarnings("default")
-    warnings.filterwarnings("ignore", category=DeprecationWarning)
-    warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
-    warnings.showwarning = _show_warning
+def _debug() -> bool:
+    return os.environ.get(DEBUG_VAR, "") not in ("", "0")
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _gl_out_of_memory(exc: BaseException) -> bool:
+    return "OUT_OF_MEMORY" in str(exc).upper().replace(" ", "_")
+
+
+def _os_error(exc: OSError) -> tuple[int, str]:
+    """(exit code, message) for an OSError that reached the boundary."""
+    what = exc.strerror or _one_line(exc) or type(exc).__name__
+    where = f": {exc.filename}" if exc.filename else ""
+    if exc.errno in RESOURCE_ERRNOS:
+        return EXIT_RESOURCES, f"ssgi: out of resources: {what}{where}"
+    if exc.errno in PATH_ERRNOS or isinstance(exc, (PermissionError, IsADirectoryError,
+                                                     NotADirectoryError, FileExistsError)):
+        return EXIT_BAD_INPUT, f"ssgi: error: {what}{where}"
+    return EXIT_INTERNAL, f"ssgi: internal error: {type(exc).__name__}: {_one_line(exc)}"
+
+
+def _classify(exc: BaseException) -> tuple[int, str | None]:
+    """(exit code, the one stderr line) for anything a command raised."""
+    from renderer.errors import GLError
+    from scenes.atomic import WriteError
+
+    if isinstance(exc, click.exceptions.Abort):  # click's form of Ctrl-C (and EOF at a prompt)
+        return EXIT_INTERRUPTED, "ssgi: interrupted"
+    if isinstance(exc, click.exceptions.Exit):
+        return int(exc.exit_code or 0), None
+    if isinstance(exc, click.ClickException):
+        return EXIT_BAD_INPUT, f"ssgi: {_one_line(exc.format_message())}"
+    if isinstance(exc, WriteError):  # a write that could not complete (see scenes.atomic)
+        return (EXIT_RESOURCES if exc.errno in RESOURCE_ERRNOS else EXIT_BAD_INPUT,
+                f"ssgi: {'out of resources' if exc.errno in RESOURCE_ERRNOS else 'error'}: "
+                f"{_one_line(exc.strerror or exc)}")
+    if isinstance(exc, _input_errors()):
+        return EXIT_BAD_INPUT, f"ssgi: error: {_one_line(exc)}"
+    if isinstance(exc, Failed):
+        return EXIT_FAILED, (f"ssgi: {_one_line(exc)}" if str(exc) else None)
+    if isinstance(exc, _task_errors()):  # a cluster that stalled or lost every worker
+        return EXIT_FAILED, f"ssgi: {_one_line(exc)}"
+    if isinstance(exc, MemoryError):
+        return EXIT_RESOURCES, ("ssgi: out of resources: out of memory"
+                                + (f" ({_one_line(exc)})" if str(exc) else "")
+                                + "; try a smaller --res or --spp")
+    if isinstance(exc, BrokenPipeError):
+        return EXIT_PIPE, None
+    if isinstance(exc, OSError):
+        return _os_error(exc)
     try:
-        command.main(args=argv, prog_name="ssgi", standalone_mode=False)
-    except click.exceptions.Abort:
-        click.echo("ssgi: aborted", err=True)
-        return EXIT_FAILED
-    except click.ClickException as exc:
-        click.echo(f"ssgi: {_one_line(exc.format_message())}", err=True)
-        return EXIT_BAD_INPUT
-    except _input_errors() as exc:
-        click.echo(f"ssgi: error: {_one_line(exc)}", err=True)
-        return EXIT_BAD_INPUT
-    except PermissionError as exc:
-        click.echo(f"ssgi: error: permission denied: {exc.filename}", err=True)
-        return EXIT_BAD_INPUT
-    except Failed as exc:
-        if str(exc):
-            click.echo(f"ssgi: {_one_line(exc)}", err=True)
-        return EXIT_FAILED
-    except _task_errors() as exc:  # a cluster that stalled or lost every worker: the run failed
-        click.echo(f"ssgi: {_one_line(exc)}", err=True)
-        return EXIT_FAILED
+        import moderngl
+        gl_errors = (GLError, moderngl.Error)
+    except ImportError:  # pragma: no cover - moderngl is a dependency
+        gl_errors = (GLError,)
+    if isinstance(exc, gl_errors) and _gl_out_of_memory(exc):
+        return EXIT_RESOURCES, f"ssgi: out of resources: GPU memory ({_one_line(exc)})"
+    if isinstance(exc, RuntimeError) and re.search(r"out of memory|bad_alloc|cannot allocate",
+                                                   str(exc), re.IGNORECASE):
+        # Dr.Jit and Mitsuba report a failed allocation as a RuntimeError
+        return EXIT_RESOURCES, f"ssgi: out of resources: out of memory ({_one_line(exc)[:200]})"
+    return EXIT_INTERNAL, f"ssgi: internal error: {type(exc).__name__}: {_one_line(exc)}"
+
+
+def kernel_cache_dir() -> None:
+    """Dr.Jit keeps compiled kernels in ``$HOME/.drjit`` and, when it cannot (no HOME, a
+    read-only or full home folder), prints a line to stderr as it is imported, before any code
+    of ours can silence it. So before it is imported: where that folder cannot be used (and
+    ``DRJIT_CACHE_DIR`` is unset), the kernels go to a folder of this user's in the temporary
+    directory instead; where neither can, the kernel cache is simply not used."""
+    if "drjit" in sys.modules or os.environ.get("DRJIT_CACHE_DIR"):
+        return
+    import tempfile
+
+    home = os.environ.get("HOME")
+    candidates = ([os.path.join(home, ".drjit")] if home else []) + [
+        os.path.join(tempfile.gettempdir(), f"ssgi-drjit-{os.getuid()}")]
+    for folder in candidates:
+        try:
+            os.makedirs(folder, mode=0o700, exist_ok=True)
+            if os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+                if folder != candidates[0] or not home:
+                    os.environ["DRJIT_CACHE_DIR"] = folder
+                return
+        except OSError:
+            continue
+
+
+def run_guarded(command: click.Command, argv: list[str] | None) -> int:
+    """Run a click command inside the crash boundary: every outcome is an exit code of
+    :data:`EXIT_CODES` and at most one stderr line (warnings aside)."""
+    kernel_cache_dir()
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (an embedding caller): leave signals alone
+        previous = None
+    try:
+        with warnings.catch_warnings():
+            # Our warnings (cache re-renders, a slower variant) reach the user; libraries'
+            # deprecation notices are for their developers.
+            warnings.filterwarnings("default")
+            warnings.filterwarnings("ignore", category=DeprecationWarning)
+            warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+            warnings.showwarning = _show_warning
+            return _run(command, argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(command: click.Command, argv) -> int:
+    try:
+        rv = command.main(args=argv, prog_name="ssgi", standalone_mode=False)
     except SystemExit as exc:  # click's --help / --version
-        return int(exc.code or 0)
-    return EXIT_OK
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except KeyboardInterrupt:  # outside click's own handling (it makes most of them Abort)
+        _echo("ssgi: interrupted")
+        return EXIT_INTERRUPTED
+    except Terminated:
+        _echo("ssgi: terminated")
+        return EXIT_TERMINATED
+    except Exception as exc:  # noqa: BLE001 - the one crash boundary
+        try:
+            code, line = _classify(exc)
+        except Exception:  # noqa: BLE001 - classifying must never crash either
+            code, line = EXIT_INTERNAL, f"ssgi: internal error: {type(exc).__name__}: {_one_line(exc)}"
+        if code == EXIT_INTERNAL:
+            if _debug():
+                traceback.print_exception(exc, file=sys.stderr)
+            else:
+                line += f" (set {DEBUG_VAR}=1 for the traceback)"
+        if line:
+            _echo(line)
+        return code
+    # click returns the code of a ctx.exit() (--help: 0); commands themselves return None
+    return rv if isinstance(rv, int) and not isinstance(rv, bool) else EXIT_OK
 
 
-class Failed(Exception):
-    """A check or regression failed: exit code 1 (not bad input)."""
+def _echo(line: str) -> None:
+    try:
+        click.echo(line, err=True)
+    except (OSError, ValueError):  # stderr itself is gone (closed pipe): nothing to tell
+        pass
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    click.echo(f"ssgi: warning: {_one_line(message)}", err=True)
+    _echo(f"ssgi: warning: {_one_line(message)}")
 
 
 def emit_json(obj) -> None:
-    click.echo(json.dumps(obj, indent=2, sort_keys=False))
+    click.echo(json.dumps(obj, indent=2, sort_keys=False, allow_nan=False))
 
 
 def method_help(extra: str = "") -> str:
@@ -94,18 +245,32 @@ def parse_res(text: str | None):
     return parse_resolution(text)
 
 
-def parse_sets(items: tuple[str, ...]) -> dict[str, str]:
-    """``KEY=VALUE`` pairs; a malformed one is bad input."""
+def parse_sets(items: tuple[str, ...], flag: str = "--set") -> dict[str, str]:
+    """``KEY=VALUE`` pairs; a malformed one, or a key given twice, is bad input."""
     from scenes.errors import InputError
 
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip() or not value.strip():
-            raise InputError(f"--set takes KEY=VALUE; got {item!r}")
-        out[key.strip()] = value.strip()
+            raise InputError(f"{flag} takes KEY=VALUE; got {item!r}")
+        key = key.strip()
+        if key in out:
+            raise InputError(f"{flag} {key!r} is given twice ({out[key]!r} and "
+                             f"{value.strip()!r}); give each key once")
+        out[key] = value.strip()
     return out
+
+
+def check_count(name: str, value, low: int, high: int):
+    """A whole-number option within ``low..high`` (None passes: the default applies)."""
+    from scenes.errors import InputError
+
+    if value is not None and not low <= value <= high:
+        raise InputError(f"--{name} must be in {low}..{high}; got {value}")
+    return value
 
 
 def is_terminal() -> bool:
     return sys.stderr.isatty()
+

@@ -5,9 +5,12 @@ from pathlib import Path
 
 import click
 
-from .common import emit_json, method_help, parse_res, parse_sets, resolution_option
+from .common import (LONGEST_IMAGE_KIND, check_outputs, emit_json, method_help, parse_res,
+                     parse_sets, resolution_option, scene_inputs)
 
 FOOTPRINT_WORDS = {"centre": "pixel centres", "area": "pixel area"}
+#: The images ``save_images`` writes (and the longest of the blame maps' names).
+IMAGE_KINDS = ("reference", "method", "difference", "flip", "side_by_side", LONGEST_IMAGE_KIND)
 
 
 def _table(rec: dict) -> str:
@@ -15,6 +18,9 @@ def _table(rec: dict) -> str:
     lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {ref['layer']}, "
              f"{ref['spp']} spp, {FOOTPRINT_WORDS[ref['footprint']]}, "
              f"{rec['resolution'][0]}x{rec['resolution'][1]})"]
+    if rec.get("not_judged"):
+        lines.append(f"  not judged: {rec['not_judged']}")
+        return "\n".join(lines)
     from reports.views import budget_lines
 
     lines += budget_lines(rec.get("budget"))
@@ -84,10 +90,17 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     if footprint is not None:
         check_footprint(footprint)
     check_output_dir(out)
-    cmp = run(scene, method or as_method, resolution=parse_res(res),
-              scene_params=parse_sets(scene_sets), settings=parse_sets(sets), spp=spp,
+    import scenes
+
+    loaded = scenes.load(scene, resolution=parse_res(res),
+                         parameters=parse_sets(scene_sets, "--scene-set"))
+    from renderer import registry
+
+    stem = f"{loaded.name}.{registry.get(method or as_method).name}"
+    check_outputs(out, [f"{stem}.{kind}.png" for kind in IMAGE_KINDS],
+                  scene_inputs(scene) + ([image] if image is not None else []), "--out")
+    cmp = run(None, method or as_method, loaded=loaded, settings=parse_sets(sets), spp=spp,
               footprint=footprint, image=image)
-    stem = f"{cmp.record['scene']}.{cmp.record['method']}"
     cmp.record["images"] = save_images(cmp, out, stem)
     if as_json:
         emit_json(cmp.record)

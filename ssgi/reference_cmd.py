@@ -5,7 +5,8 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import Failed, emit_json, is_terminal, parse_res, parse_sets, resolution_option
+from .common import (Failed, check_count, emit_json, is_terminal, parse_res, parse_sets,
+                     resolution_option)
 
 COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "all")
 
@@ -59,10 +60,9 @@ def reference(scene, component, res, spp, passes, seed, footprint, radius, sets,
     _positive("radius", radius)
     resolution = parse_res(res)
     parameters = parse_sets(sets)
-    if seed < 0:
-        from scenes.errors import InputError
+    from groundtruth.render import MAX_SEED
 
-        raise InputError(f"--seed must be >= 0; got {seed}")
+    check_count("seed", seed, 0, MAX_SEED)
     loaded = load(scene, resolution=resolution, parameters=parameters)
     method_params = {"radius": radius} if radius is not None else None
     summaries = []

@@ -5,7 +5,8 @@ from pathlib import Path
 
 import click
 
-from .common import emit_json, method_help, parse_res, parse_sets, resolution_option
+from .common import (check_outputs, emit_json, method_help, parse_res, parse_sets,
+                     resolution_option, scene_inputs)
 
 
 @click.command("render")
@@ -31,10 +32,12 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     method = registry.resolve_name(method)
     resolution = parse_res(res)
     overrides = parse_sets(sets)
-    loaded = scenes.load(scene, resolution=resolution, parameters=parse_sets(scene_sets))
+    loaded = scenes.load(scene, resolution=resolution, parameters=parse_sets(scene_sets,
+                                                                            "--scene-set"))
+    stem = f"{loaded.name}.{method}"
+    check_outputs(out_dir, [f"{stem}.exr", f"{stem}.png"], scene_inputs(scene), "--out")
     result = do_render(loaded.data, method, overrides)
     out_dir.mkdir(parents=True, exist_ok=True)
-    stem = f"{loaded.name}.{method}"
     exr = write_exr(out_dir / f"{stem}.exr", result.outputs,
                     {"scene": loaded.name, "method": method, "scene_hash": loaded.content_hash,
                      "passes": " ".join(result.passes)})

@@ -25,6 +25,7 @@ from .common import Failed, is_terminal, method_help, parse_res, resolution_opti
 def report(scene, out, baseline, res, spp, methods, scheduler, workers):
     """Every applicable scene x method (all built-in scenes by default); with --method, those
     methods only (a user method runs on every scene whose materials it needs)."""
+    from reports.baseline import not_comparable
     from reports.report import build, failed
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
@@ -44,5 +45,14 @@ def report(scene, out, baseline, res, spp, methods, scheduler, workers):
     n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")
+    skipped = not_comparable(rep)
+    if skipped:
+        click.echo(f"report: {len(skipped)} comparisons not compared with the baseline (another "
+                   f"scene version, film size or settings): {'; '.join(skipped[:3])}"
+                   f"{'; ...' if len(skipped) > 3 else ''}")
+    unjudged = [f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("not_judged")]
+    if unjudged:
+        click.echo(f"report: {len(unjudged)} comparisons not judged (no light to compare): "
+                   f"{', '.join(unjudged[:6])}{', ...' if len(unjudged) > 6 else ''}")
     if failed(rep):
         raise Failed(f"{n_bad} regression(s) or failed comparison(s); see {out / 'summary.md'}")

@@ -7,7 +7,8 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import emit_json, is_terminal, method_help, parse_res, resolution_option
+from .common import (check_output_file, emit_json, is_terminal, method_help, parse_res,
+                     resolution_option, scene_inputs)
 
 
 def _table(result: dict) -> str:
@@ -47,13 +48,12 @@ def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, sc
     """For each setting: time (median of repeats) and error against the method's ground truth,
     the Pareto front, and the time Mitsuba needs for the same error."""
     from reports import schema
-    from reports.report import check_output_dir
     from reports.sweep import parse_params, run
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
 
-    if out is not None:
-        check_output_dir(out.parent)  # before the sweep, not after it
+    if out is not None:  # before the sweep, not after it; never over the scene it reads
+        check_output_file(out, "--out", inputs=scene_inputs(scene))
     grid = parse_params(params)
     progress = None
     if is_terminal() and scheduler is None and workers is None:

@@ -35,7 +35,7 @@ def write(tmp_path, text):
     ("version = 1\n[[bound]\nscene = 'x'", "malformed TOML"),
     ("version = 2\n" + GOOD_BOUND, "version must be 1"),
     ("version = 1\n" + GOOD_BOUND.replace('"cornell"', '"nowhere"'), "unknown scene 'nowhere'"),
-    ("version = 1\n" + GOOD_BOUND.replace('"ssao"', '"ssgi"'), "unknown method 'ssgi'"),
+    ("version = 1\n" + GOOD_BOUND.replace('"ssao"', '"rtgi"'), "unknown method 'rtgi'"),
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"psnrr"'), "unknown metric 'psnrr'"),
     ("version = 1\n" + GOOD_BOUND.replace('reason = "test"', ''), "'reason' must be"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "min = 0.1"), "takes 'max'"),
@@ -55,6 +55,12 @@ def write(tmp_path, text):
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"ssim"').replace("max = 0.1", "min = 1.5"),
      "ssim min 1.5 outside (0, 1]"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = true"), "finite number"),
+    # the right tag, the wrong structure
+    ("version = 1\nbound = [1, 2]\n", "bound 1 must be a table"),
+    ("version = 1\n[bound]\nscene = 'cornell'\n", "'bound' must be an array of tables"),
+    ("version = 1\nbounds = []\n" + GOOD_BOUND, "unknown top-level key 'bounds'"),
+    ("version = 1\n" + GOOD_BOUND + "scene_hash = 'abc'\n", "'scene_hash' must be 64 hexadecimal"),
+    ("version = 1\n" + GOOD_BOUND + "against = ['screen']\n", "'against' must be one of"),
 ])
 def test_bad_thresholds(tmp_path, empty_report, text, fragment):
     r = run_ssgi("check", "--thresholds", str(write(tmp_path, text)), "--report", str(empty_report))
@@ -91,3 +97,31 @@ def test_unknown_against_is_refused(tmp_path, empty_report):
     text = "version = 1\n" + GOOD_BOUND.replace('metric = "rmse"', 'metric = "rmse"\nagainst = "truth"')
     assert_bad_input(run_ssgi("check", "--thresholds", str(write(tmp_path, text)),
                               "--report", str(empty_report)), "'against' must be one of")
+
+
+@pytest.mark.parametrize("mutate, fragment", [
+    (lambda r: r.update(comparisons=[1, 2, 3]), "comparisons[0] must be a comparison"),
+    (lambda r: r.update(comparisons={}), "'comparisons' must be a list"),
+    (lambda r: r["comparisons"][0].pop("metrics"), "has no 'metrics'"),
+    (lambda r: r["comparisons"][0]["metrics"][0].update(value=None), "got null"),
+    (lambda r: r["comparisons"][0]["metrics"][0].update(value="inf"), "must be a finite number"),
+    (lambda r: r["comparisons"][0]["metrics"][0].update(name="psnrr"), ".name must be one of"),
+    (lambda r: r["comparisons"][0].update(nulls=[1]), "nulls must be a table"),
+    (lambda r: r["comparisons"][0].update(resolution=[16]), "resolution must be [width, height]"),
+    (lambda r: r["comparisons"].append(dict(r["comparisons"][0])), "a second comparison of"),
+    (lambda r: r["comparisons"][0]["metrics"].append(dict(r["comparisons"][0]["metrics"][0])),
+     "is listed twice"),
+])
+def test_reports_of_the_wrong_structure(tmp_path, mutate, fragment):
+    """A report of the right schema tag but the wrong structure: one line naming the field,
+    for ssgi check and for a baseline alike (never a traceback later)."""
+    rec = {"scene": "cornell", "method": "ssao", "resolution": [16, 16],
+           "metrics": [{"name": "rmse", "value": 0.1, "noise_floor": 0.001}]}
+    report = schema.new_report([rec], scenes={}, generated={})
+    mutate(report)
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(report))
+    t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
+    assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(path)), fragment)
+    with pytest.raises(schema.ReportError, match="comparisons"):
+        schema.load(path)

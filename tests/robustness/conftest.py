@@ -78,6 +78,8 @@ def valid_cache_entries(cache: Path) -> dict[str, dict]:
 
     out = {}
     for f in sorted((Path(cache) / "references").glob("[!.]*.exr")):
+        if not f.is_file():
+            continue  # a folder someone made at an entry's name: no entry (and never removed)
         means, _, meta = exr.read(f, META_FIELDS)
         assert meta["key"] == f.stem, f
         assert all(a.size for a in means.values()), f

@@ -1,15 +1,30 @@
-"""The bad-input catalogue: one table over every command (scenes, reference, render, compare,
-sweep, report, check). Each row runs the real ``ssgi`` CLI in a subprocess and must give exit
-code 2, exactly one line on stderr naming what was wrong, no traceback, and leave no partial
-file in the output or cache folder. Corrupt cache entries are not bad input: DESIGN says they
-are detected and re-rendered (with a warning), never silently used; they are their own rows.
+"""The bad-input and fault catalogue: one table over every command (scenes, reference, render,
+compare, sweep, report, check). Each row runs the real ``ssgi`` CLI in a subprocess (some
+under a resource limit, one machine fault of :mod:`tests.robustness.fault_cli`, a signal or
+another user) and must give its exit code (2, bad input, unless the row says otherwise: README
+"Exit codes"), exactly one line on stderr naming what was wrong (none on exit 0, where the
+fragments are in stdout), no traceback, and leave no partial file in the output or cache
+folder; a refused or interrupted command writes nothing at all. Corrupt cache entries are not
+bad input: DESIGN says they are detected and re-rendered (with a warning), never silently
+used; they are their own rows below the table.
+
+Rows marked "fuzzer" are the violations the contract fuzzer (tests/robustness/fuzz.py) found
+while it was built, each kept here as the smallest input that showed it.
 
 The subprocesses of all rows run concurrently in one module fixture (most of their time is
 interpreter and Mitsuba start-up); each row's test then judges its own result.
 """
 from __future__ import annotations
 
+import json
+import os
+import resource
 import shutil
+import signal
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,25 +35,48 @@ import pytest
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS
 from scenes.registry import BUILTIN_DIR
-from tests.helpers import assert_bad_input, run_ssgi
+from tests.helpers import REPO, SSGI, CliResult, run_ssgi
 
 from .conftest import partial_files, valid_cache_entries
 
 NO_EGL = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent.json",
           "LIBGL_DRIVERS_PATH": "/nonexistent", "EGL_PLATFORM": "surfaceless"}
+FAULT_CLI = [SSGI[0], "-m", "tests.robustness.fault_cli"]
 
 
 @dataclass
 class Case:
     id: str
     args: list  # "{d}" is replaced by the case's own folder
-    fragments: tuple  # must appear in the one stderr line
+    fragments: tuple  # must appear in the one stderr line (in stdout on exit 0)
     env: dict = field(default_factory=dict)
+    code: int = 2
+    setup: Callable | None = None  # setup(d) -> extra env, before the run
+    limits: dict = field(default_factory=dict)  # resource -> limit, in the subprocess
+    fault: str | None = None  # a tests.robustness.fault_cli fault
+    signal: int | None = None  # sent when the SSGI_FAULT_PAUSE marker appears
+    as_nobody: bool = False  # run as user nobody (root writes any folder)
+
+
+def _report(*records) -> str:
+    return json.dumps({"schema": "ssgi-validate/report", "schema_version": 1,
+                       "comparisons": list(records)}) + "\n"
+
+
+def _metric(name="rmse", value=0.1, floor=0.001) -> dict:
+    return {"name": name, "value": value, "params": {}, "noise_floor": floor, "mask_pixels": 64,
+            "lower_is_better": True, "signed": False, "floor_method": "analytic"}
+
+
+def _record(scene="base", method="ssao", **extra) -> dict:
+    return {"scene": scene, "method": method, "metrics": [_metric()], "resolution": [16, 16],
+            "nulls": {"black": {"reference": {"rmse": 0.5}}}, **extra}
 
 
 def _files(d: Path) -> None:
     """The inputs the rows refer to, written into the case folder ``d``."""
     near = (BUILTIN_DIR / "hard-near-mirror.xml").read_text()
+    cornell = (BUILTIN_DIR / "cornell.xml").read_text()
     (d / "malformed.xml").write_text('<scene version="3.0.0"><shape type="sphere"')
     (d / "unknown_plugin.xml").write_text(near.replace('<shape type="sphere"', '<shape type="teapotx"'))
     (d / "dielectric.xml").write_text(near.replace('<bsdf type="conductor"/>',
@@ -47,6 +85,29 @@ def _files(d: Path) -> None:
                                                    'name="radius" value="nan"'))
     (d / "inf_light.xml").write_text(near.replace('name="intensity" value="8"',
                                                   'name="intensity" value="inf"'))
+    (d / "huge_light.xml").write_text(cornell.replace('name="intensity" value="3.0"',
+                                                      'name="intensity" value="1e30"'))
+    (d / "negative_light.xml").write_text(cornell.replace('name="intensity" value="3.0"',
+                                                          'name="intensity" value="-5"'))
+    (d / "zero_light.xml").write_text(cornell.replace('name="intensity" value="3.0"',
+                                                      'name="intensity" value="0"'))
+    (d / "dark.xml").write_text(cornell[:cornell.index("    <emitter")] + "</scene>\n")
+    (d / "negative_point_light.xml").write_text((BUILTIN_DIR / "hard-albedo.xml").read_text()
+                                                .replace("</scene>", '<emitter type="point">'
+                                                         '<rgb name="intensity" value="1, -1e9, 1"/>'
+                                                         "</emitter></scene>"))
+    grazing = (BUILTIN_DIR / "grazing.xml").read_text()
+    (d / "added_negative_emitter.xml").write_text(grazing.replace(
+        "</scene>", '<emitter type="directional"><rgb name="irradiance" value="-1, 1, 1"/>'
+                    "</emitter></scene>"))
+    (d / "dev_zero_mesh.xml").write_text(cornell.replace(
+        "</scene>", '<shape type="obj"><string name="filename" value="/dev/zero"/></shape>'
+                    "</scene>"))
+    (d / "huge_film.xml").write_text(cornell.replace('name="width" value="128"',
+                                                     'name="width" value="100000"'))
+    (d / ("n" * 200 + ".xml")).write_text(cornell)
+    (d / "cornell.xml").write_text((BUILTIN_DIR / "ao-corner.xml").read_text())
+    (d / "copy.xml").write_text((BUILTIN_DIR / "ao-corner.xml").read_text())
     # Copied away from their meshes/ and textures/ folders: the referenced files are missing.
     shutil.copy(BUILTIN_DIR / "hard-degenerate.xml", d / "missing_mesh.xml")
     shutil.copy(BUILTIN_DIR / "normal-mapped.xml", d / "missing_texture.xml")
@@ -57,12 +118,71 @@ def _files(d: Path) -> None:
     (d / "unknown_metric.toml").write_text(bound.format(s="cornell", m="no_such_metric"))
     (d / "ok.toml").write_text(bound.format(s="cornell", m="rmse"))
     (d / "vacuous.toml").write_text(bound.format(s="cornell", m="flip_hdr").replace("0.5", "1.156"))
+    (d / "bound_list.toml").write_text("version = 1\nbound = [1, 2]\n")
+    (d / "base.toml").write_text(bound.format(s="base", m="rmse").replace("ssdo", "ssao")
+                                 .replace("0.5", "0.2"))
     (d / "no_nulls.json").write_text(
         '{"schema": "ssgi-validate/report", "schema_version": 1, "comparisons": [{"scene": '
         '"cornell", "method": "ssdo", "metrics": []}]}\n')
+    (d / "good.json").write_text(_report(_record()))
+    (d / "numbers.json").write_text(_report().replace("[]", "[1, 2, 3]"))
+    (d / "no_metrics.json").write_text(_report({"scene": "base", "method": "ssao"}))
+    (d / "null_value.json").write_text(_report(_record(metrics=[_metric(value=None)])))
+    (d / "text_value.json").write_text(_report(_record(metrics=[_metric(value="x")])))
+    (d / "scene_number.json").write_text(_report(_record(scene=1)))
+    (d / "scene_table.json").write_text(_report(_record(scene={"a": 1})))
+    (d / "null_text.json").write_text(_report(_record(nulls={"black": "x"})))
+    (d / "mask_text.json").write_text(_report(_record(metrics=[{**_metric(), "mask_pixels": "x"}])))
+    (d / "user_cornell.json").write_text(_report(_record(scene="cornell",
+                                                         scene_hash="ab" * 32)))
+    (d / "other_size_baseline.json").write_text(_report(_record(scene="ao-corner",
+                                                                scene_hash="cd" * 32)))
+    (d / "other_scenes_baseline.json").write_text(_report(_record(scene="cornell")))
     (d / "a_file").write_text("a regular file: nothing can be created below it\n")
     (d / "not_a_report.json").write_text('{"schema": "something-else"}\n')
     (d / "truncated.json").write_text('{"schema": "ssgi-validate/report", "compar')
+
+
+def _images_is_a_file(d: Path) -> dict:
+    (d / "rep").mkdir()
+    (d / "rep" / "images").write_text("not a folder\n")
+    return {}
+
+
+def _baseline_in_the_output(d: Path) -> dict:
+    (d / "rep").mkdir()
+    shutil.copy(d / "other_size_baseline.json", d / "rep" / "report.json")
+    return {}
+
+
+def _cache_name_is_a_folder(suffix: str):
+    def setup(d: Path) -> dict:
+        from groundtruth.reference import prepare
+
+        p = prepare("ao-corner", "ao", resolution=(8, 8), spp=8, cache_dir=d / "cache",
+                    footprint="centre")
+        (p.path.with_suffix(suffix) / "inside").mkdir(parents=True)
+        return {}
+    return setup
+
+
+_READ_ONLY: list[Path] = []  # folders outside pytest's 0700 one, removed at the end
+
+
+def _read_only_cache(d: Path) -> dict:
+    root = Path(tempfile.mkdtemp(prefix="ssgi-read-only-"))
+    _READ_ONLY.append(root)
+    root.chmod(0o755)
+    cache, home = root / "cache", root / "home"
+    r = run_ssgi("reference", "ao-corner", "--component", "ao", "--res", "8", "--spp", "8",
+                 env={"SSGI_CACHE_DIR": str(cache)})
+    assert r.code == 0, r.stderr
+    home.mkdir()
+    if os.geteuid() == 0:
+        os.chown(home, 65534, 65534)
+    for p in [cache, *cache.rglob("*")]:
+        p.chmod(0o555 if p.is_dir() else 0o444)
+    return {"SSGI_CACHE_DIR": str(cache), "HOME": str(home)}
 
 
 CASES = [
@@ -92,8 +212,8 @@ CASES = [
          ("unknown setting 'nope'",)),
     Case("render-malformed-set", ["render", "cornell", "--res", "8", "--set", "radius", "--out", "{d}/out"],
          ("KEY=VALUE",)),
-    Case("render-unknown-method", ["render", "cornell", "--method", "ssgi", "--res", "8", "--out", "{d}/out"],
-         ("--method", "'ssgi'")),
+    Case("render-unknown-method", ["render", "cornell", "--method", "rtgi", "--res", "8", "--out", "{d}/out"],
+         ("--method", "'rtgi'")),
     Case("render-out-below-a-file", ["render", "cornell", "--res", "8", "--out", "{d}/a_file/sub"],
          ("a_file/sub", "not writable")),
     Case("render-out-in-proc", ["render", "cornell", "--res", "8", "--out", "/proc/ssgi-out"],
@@ -158,6 +278,155 @@ CASES = [
     Case("check-junit-below-a-file", ["check", "--thresholds", "{d}/ok.toml", "--report",
                                       "{d}/truncated.json", "--junit", "{d}/a_file/j.xml"],
          ("not a directory",)),
+    # -- issue 19: tracebacks -----------------------------------------------------------------
+    Case("reference-huge-light", ["reference", "{d}/huge_light.xml", "--component", "indirect1",
+                                  "--res", "8", "--spp", "8"],
+         ("huge_light.xml", "emitter 0 ('point')", "'intensity'", "[0, 1e+09]", "1e+30")),
+    Case("reference-out-of-memory", ["reference", "cornell", "--component", "indirect1", "--res",
+                                     "1024", "--spp", "8", "--passes", "2"],
+         ("out of resources: out of memory", "--res"), code=3,
+         limits={resource.RLIMIT_AS: 2500 << 20}),
+    Case("render-gpu-out-of-memory", ["render", "cornell", "--res", "8", "--out", "{d}/out"],
+         ("out of resources: GPU memory", "GL_OUT_OF_MEMORY"), code=3, fault="gl-out-of-memory"),
+    Case("render-gl-driver-error", ["render", "cornell", "--res", "8", "--out", "{d}/out"],
+         ("internal error: Error:", "SSGI_DEBUG=1"), code=70, fault="gl-error"),
+    Case("reference-cache-entry-is-a-folder", ["reference", "ao-corner", "--component", "ao",
+                                               "--res", "8", "--spp", "8"],
+         (".exr is not a regular file", "remove it"), setup=_cache_name_is_a_folder(".exr")),
+    Case("reference-cache-lock-is-a-folder", ["reference", "ao-corner", "--component", "ao",
+                                              "--res", "8", "--spp", "8"],
+         (".lock is not a regular file", "remove it"), setup=_cache_name_is_a_folder(".lock")),
+    # -- issue 19: output paths of the wrong kind, found before the work ----------------------
+    Case("sweep-out-is-a-folder", ["sweep", "cornell", "--method", "ssao", "--param",
+                                   "radius=0.2,0.4", "--res", "8", "--spp", "8", "--no-mitsuba",
+                                   "--out", "{d}"], ("--out", "is a directory")),
+    Case("check-junit-is-a-folder", ["check", "--thresholds", "{d}/base.toml", "--report",
+                                     "{d}/good.json", "--junit", "{d}"], ("--junit", "is a directory")),
+    Case("check-propose-is-a-folder", ["check", "--report", "{d}/good.json", "--propose", "{d}"],
+         ("--propose", "is a directory")),
+    Case("report-images-is-a-file", ["report", "ao-corner", "--res", "8", "--spp", "8", "--out",
+                                     "{d}/rep"], ("rep/images", "not a directory"),
+         setup=_images_is_a_file),
+    # -- issue 19: an output over an input ----------------------------------------------------
+    Case("check-junit-over-the-report", ["check", "--thresholds", "{d}/base.toml", "--report",
+                                         "{d}/good.json", "--junit", "{d}/good.json"],
+         ("--junit", "good.json is also an input")),
+    Case("check-propose-over-the-report", ["check", "--report", "{d}/good.json", "--propose",
+                                           "{d}/good.json"], ("--propose", "also an input")),
+    Case("sweep-out-over-the-scene", ["sweep", "{d}/copy.xml", "--method", "ssao", "--param",
+                                      "radius=0.2", "--res", "8", "--spp", "8", "--no-mitsuba",
+                                      "--out", "{d}/copy.xml"], ("--out", "copy.xml is also an input")),
+    Case("report-baseline-is-the-output", ["report", "ao-corner", "--res", "8", "--spp", "8",
+                                           "--out", "{d}/rep", "--baseline", "{d}/rep/report.json"],
+         ("report.json is also an input",), setup=_baseline_in_the_output),
+    # -- issue 19: a full disk (the file size limit) ------------------------------------------
+    Case("reference-file-size-limit", ["reference", "cornell", "--component", "ao", "--res", "64",
+                                       "--spp", "8"], ("out of resources", "file size limit"),
+         code=3, limits={resource.RLIMIT_FSIZE: 8 << 10}),
+    Case("report-file-size-limit", ["report", "ao-corner", "--res", "16", "--spp", "8",
+                                    "--method", "ssao", "--out", "{d}/rep"],
+         ("out of resources", "file size limit"), code=3,
+         limits={resource.RLIMIT_FSIZE: 8 << 10}),
+    # -- issue 19: reports and thresholds of the right schema tag but the wrong structure ------
+    Case("check-comparisons-are-numbers", ["check", "--report", "{d}/numbers.json"],
+         ("comparisons[0] must be a comparison", "got int 1")),
+    Case("check-comparison-without-metrics", ["check", "--report", "{d}/no_metrics.json"],
+         ("comparisons[0] (base ssao) has no 'metrics'",)),
+    Case("check-metric-value-null", ["check", "--report", "{d}/null_value.json"],
+         ("comparisons[0].metrics[0].value (rmse) must be a finite number", "got null")),
+    Case("check-bound-is-a-number", ["check", "--thresholds", "{d}/bound_list.toml", "--report",
+                                     "{d}/good.json"], ("bound 1 must be a table",)),
+    # -- issue 19: identity: the scene's content and film size, not its file name -------------
+    Case("check-user-cornell-is-not-the-library-cornell", ["check", "--report",
+                                                           "{d}/user_cornell.json"],
+         ("bounds have no comparison", "other content", "1 comparisons have no bound"), code=1),
+    Case("check-user-scene-bounds-judge-it", ["check", "--report", "{d}/good.json", "--thresholds",
+                                              "{d}/base.toml"], ("check: 1 passed, 0 failed",),
+         code=0),
+    Case("report-baseline-of-another-film-size", ["report", "ao-corner", "--res", "8", "--spp", "8",
+                                                  "--out", "{d}/rep", "--baseline",
+                                                  "{d}/other_size_baseline.json"],
+         ("holds no comparison of this report's scenes", "ao-corner 16x16", "ao-corner 8x8")),
+    Case("report-baseline-of-other-scenes", ["report", "ao-corner", "--res", "8", "--spp", "8",
+                                             "--out", "{d}/rep", "--baseline",
+                                             "{d}/other_scenes_baseline.json"],
+         ("holds no comparison of this report's scenes", "cornell 16x16")),
+    Case("report-two-scenes-of-one-name", ["report", "cornell", "{d}/cornell.xml", "--res", "8",
+                                           "--spp", "8", "--out", "{d}/rep"],
+         ("two scenes are named 'cornell'", "rename one file")),
+    # -- issue 19: misleading success --------------------------------------------------------
+    Case("compare-no-light-is-not-judged", ["compare", "{d}/dark.xml", "--method", "direct",
+                                            "--res", "8", "--spp", "8", "--out", "{d}/cmp"],
+         ("not judged: the scene emits no light",), code=0),
+    Case("compare-zero-intensity-is-not-judged", ["compare", "{d}/zero_light.xml", "--method",
+                                                  "ssdo", "--res", "8", "--spp", "8", "--out",
+                                                  "{d}/cmp"],
+         ("not judged: the scene emits no light",), code=0),
+    Case("scenes-negative-intensity", ["scenes", "{d}/negative_light.xml"],
+         ("emitter 0 ('point')", "'intensity'", "[0, 1e+09]", "got -5")),
+    Case("reference-negative-intensity-caches-nothing", ["reference", "{d}/negative_light.xml",
+                                                         "--component", "direct", "--res", "8",
+                                                         "--spp", "8"], ("got -5",)),
+    Case("render-ssr-on-a-diffuse-scene", ["render", "cornell", "--method", "ssr-linear", "--res",
+                                           "8", "--out", "{d}/out"], ("needs glossy materials",)),
+    Case("render-set-a-key-twice", ["render", "cornell", "--res", "8", "--set", "radius=0.3",
+                                    "--set", "radius=0.4", "--out", "{d}/out"],
+         ("--set 'radius' is given twice", "'0.3' and '0.4'")),
+    Case("render-scene-set-a-key-twice", ["render", "cornell", "--res", "8", "--scene-set",
+                                          "light_y=1", "--scene-set", "light_y=2", "--out",
+                                          "{d}/out"], ("--scene-set 'light_y' is given twice",)),
+    # -- issue 19: Ctrl-C and a read-only cache ------------------------------------------------
+    Case("reference-ctrl-c", ["reference", "ao-corner", "--component", "ao", "--res", "128",
+                              "--spp", "8"], ("ssgi: interrupted",), code=130,
+         env={"SSGI_FAULT_PAUSE": "mid-write:*.exr"}, signal=signal.SIGINT),
+    Case("reference-read-only-cache-hit", ["reference", "ao-corner", "--component", "ao", "--res",
+                                           "8", "--spp", "8", "--json"], ('"cache": "hit"',),
+         code=0, setup=_read_only_cache, as_nobody=True),
+    Case("reference-read-only-cache-miss", ["reference", "ao-corner", "--component", "ao", "--res",
+                                            "8", "--spp", "16"],
+         ("not writable", "holds no valid entry"), setup=_read_only_cache, as_nobody=True),
+    # -- found by the fuzzer -----------------------------------------------------------------
+    Case("check-scene-is-a-number", ["check", "--report", "{d}/scene_number.json"],  # fuzzer
+         ("comparisons[0].scene must be a non-empty string", "got int 1")),
+    Case("check-scene-is-a-table", ["check", "--report", "{d}/scene_table.json"],  # fuzzer
+         ("comparisons[0].scene must be a non-empty string", "got dict")),
+    Case("check-null-output-is-text", ["check", "--report", "{d}/null_text.json"],  # fuzzer
+         ("comparisons[0].nulls.black must be a table", "got str")),
+    Case("check-mask-pixels-is-text", ["check", "--report", "{d}/mask_text.json"],  # fuzzer
+         ("mask_pixels must be a whole number",)),
+    Case("check-metric-value-is-text", ["check", "--report", "{d}/text_value.json"],  # fuzzer
+         ("metrics[0].value (rmse) must be a finite number", "got str")),
+    Case("check-junit-over-the-thresholds", ["check", "--thresholds", "{d}/base.toml",  # fuzzer
+                                             "--report", "{d}/good.json", "--junit",
+                                             "{d}/base.toml"], ("base.toml is also an input",)),
+    Case("reference-added-negative-emitter", ["reference", "{d}/added_negative_emitter.xml",  # fuzzer
+                                              "--component", "direct", "--res", "8", "--spp", "8",
+                                              "--footprint", "area"],
+         ("emitter 1 ('directional')", "'irradiance'", "got -1")),
+    Case("render-added-negative-point-light", ["render", "{d}/negative_point_light.xml",  # fuzzer
+                                               "--res", "8", "--method", "ssao", "--out",
+                                               "{d}/out"], ("('point')", "'intensity'", "got -1e+09")),
+    Case("render-multi-layer-exr-reads-back", ["render", "hidden-panel", "--res", "16",  # fuzzer
+                                               "--out", "{d}/out"], ("hidden-panel.all.exr",),
+         code=0),
+    Case("scenes-home-without-a-kernel-cache", ["scenes", "cornell", "--json"],  # fuzzer
+         ('"name": "cornell"',), code=0, env={"HOME": "{d}/a_file"}),
+    Case("scenes-mesh-is-a-device", ["scenes", "{d}/dev_zero_mesh.xml"],
+         ("/dev/zero is not a regular file",)),
+    Case("scenes-name-too-long", ["scenes", "{d}/" + "n" * 200 + ".xml"],
+         ("named by its file's stem", "160 bytes; got 200")),
+    Case("scenes-film-too-large", ["scenes", "{d}/huge_film.xml"],
+         ("'hdrfilm'", "between 1 and 16384", "100000x128")),
+    Case("sweep-out-name-too-long", ["sweep", "cornell", "--method", "ssao", "--param",
+                                     "radius=0.2", "--res", "8", "--no-mitsuba",
+                                     "--out", "{d}/" + "y" * 300 + ".json"],
+         ("--out", "the file name is 305 bytes; at most 255")),
+    Case("reference-seed-beyond-32-bits", ["reference", "cornell", "--res", "1x1", "--component",  # fuzzer
+                                           "ao", "--spp", "4", "--seed", "18446744073709551616"],
+         ("--seed must be in 0..2147483647",)),
+    Case("check-propose-with-junit", ["check", "--report", "{d}/good.json", "--propose",
+                                      "{d}/p.toml", "--junit", "{d}/j.xml"],
+         ("--junit does not apply",)),
 ]
 
 
@@ -165,38 +434,91 @@ def _fill(value: str, d: Path) -> str:
     return value.replace("{d}", str(d))
 
 
+def _execute(case: Case, d: Path, env: dict) -> CliResult:
+    """The row's command: under its resource limits, fault, signal and user."""
+    command = [*(FAULT_CLI + [case.fault] if case.fault else SSGI),
+               *[_fill(a, d) for a in case.args]]
+    if case.as_nobody and os.geteuid() == 0:
+        command = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", *command]
+    full = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    full.update(env)
+
+    def preexec():
+        for which, value in case.limits.items():
+            resource.setrlimit(which, (value, value))
+
+    proc = subprocess.Popen(command, cwd=REPO, env=full, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=preexec if case.limits else None)
+    if case.signal is not None:
+        marker = Path(env["SSGI_FAULT_MARKER"])
+        end = time.monotonic() + 300
+        while not marker.exists() and proc.poll() is None and time.monotonic() < end:
+            time.sleep(0.02)
+        if proc.poll() is None:
+            proc.send_signal(case.signal)
+    out, err = proc.communicate(timeout=300)
+    return CliResult(proc.returncode, out, err)
+
+
+def _listing(d: Path) -> set:
+    return {p for p in d.rglob("*") if p.is_file() and p.suffix != ".lock"}
+
+
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory, cache_dir):
-    """case id -> (CliResult, case folder, cache folder), all rows run four at a time."""
+    """case id -> (CliResult, case folder, cache folder, files before the run), all rows run
+    four at a time."""
     def run(case: Case):
         d = tmp_path_factory.mktemp(case.id)
         _files(d)
         cache = d / "cache"
         env = {"SSGI_CACHE_DIR": str(cache), **{k: _fill(v, d) for k, v in case.env.items()}}
-        return case.id, (run_ssgi(*[_fill(a, d) for a in case.args], env=env, timeout=300), d, cache)
+        if case.signal is not None:
+            env["SSGI_FAULT_MARKER"] = str(d / "paused.json")
+        if case.setup is not None:
+            env.update(case.setup(d))
+        before = _listing(d)
+        return case.id, (_execute(case, d, env), d, cache, before)
 
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        return dict(pool.map(run, CASES))
+    try:
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            yield dict(pool.map(run, CASES))
+    finally:
+        for root in _READ_ONLY:
+            for p in [root, *root.rglob("*")]:
+                p.chmod(0o755 if p.is_dir() else 0o644)
+            shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_bad_input(outcomes, case):
-    result, d, cache = outcomes[case.id]
-    assert_bad_input(result, *case.fragments)
-    assert "Traceback" not in result.stdout
-    # Nothing half-written: no temporaries, no unreadable image or JSON; no output at all.
-    assert partial_files(d, cache, ignore=("truncated.json",)) == []  # that one is an input
-    for out in ("out", "rep", "cmp"):
-        produced = [p for p in (d / out).rglob("*") if p.is_file()] if (d / out).exists() else []
+    result, d, cache, before = outcomes[case.id]
+    assert result.code == case.code, (result.code, result.stderr)
+    assert "Traceback" not in result.stderr + result.stdout, result.stderr
+    lines = [ln for ln in result.stderr_lines
+             if not ln.startswith("ssgi: warning:") and "ssgi: paused at" not in ln]
+    if case.code == 0:
+        assert lines == [], result.stderr
+        for f in case.fragments:
+            assert f in result.stdout, (f, result.stdout[-2000:])
+    else:
+        assert len(lines) == 1, result.stderr
+        for f in case.fragments:
+            assert f in lines[0], (f, lines[0])
+    # Nothing half-written: no temporaries, no unreadable image or JSON.
+    assert partial_files(d, cache, ignore=("truncated.json", "paused.json")) == []
+    valid_cache_entries(cache)  # every entry complete and matching its key
+    if case.code in (2, 70, 130):  # refused or interrupted: nothing at all was written
+        produced = sorted(str(p) for p in _listing(d) - before if p.name != "paused.json")
         assert produced == [], produced
-    assert not (cache / "references").exists() or not any((cache / "references").glob("*.exr"))
 
 
 def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 49 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 100 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from renderer import registry
 from reports import schema
 from scenes import atomic
 from scenes.registry import SCENES
@@ -43,6 +44,9 @@ REPORT = ["report", "ao-corner", "--spp", "16"]  # as the two_reports fixture, p
 #: The comparisons of an ao-corner report (direct, ssao, ssdo) and the references they share:
 #: one per component, each at the pixel centre and box-filtered.
 AO_CORNER_METHODS = next(s for s in SCENES if s.name == "ao-corner").methods
+#: Their references: one per ground-truth component (SSAO and GTAO share ``ao``, SSDO and SSGI
+#: ``indirect1``).
+AO_CORNER_COMPONENTS = {registry.get(m).component for m in AO_CORNER_METHODS}
 
 
 _STARTED: list[subprocess.Popen] = []
@@ -221,7 +225,7 @@ def test_two_concurrent_reports_share_the_cache(two_reports):
     # One valid entry per key (each rendered once, by whichever process took its lock first).
     entries = valid_cache_entries(root / "cache")
     # Each comparison's own (pixel-centre) entry, and the box-filtered one its budget starts from.
-    assert keys < set(entries) and len(keys) == len(AO_CORNER_METHODS)
+    assert keys < set(entries) and len(keys) == len(AO_CORNER_COMPONENTS)
     assert len(entries) == 2 * len(keys)
     assert partial_files(root) == []
     a, b = (json.dumps(schema.stable_view(r), sort_keys=True) for r in reports)

@@ -1,0 +1,217 @@
+"""The machine's faults through the real commands: a full disk (the file size limit of
+``ulimit -f``), out of memory (``ulimit -v``), GPU memory and driver errors, a bug, Ctrl-C and
+SIGTERM, a read-only cache, a cache entry or lock that is a directory.
+
+Each gives its own exit code (README, "Exit codes"), exactly one line on stderr besides
+warnings and no traceback, leaves no temporary or incomplete file, keeps the cache valid, and
+a rerun without the fault succeeds.
+"""
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.helpers import REPO, SSGI, CliResult, run_ssgi
+
+from .conftest import partial_files, valid_cache_entries
+
+FAULT_CLI = [SSGI[0], "-m", "tests.robustness.fault_cli"]
+AO = ["reference", "ao-corner", "--component", "ao", "--res", "64", "--spp", "8", "--json"]
+#: An entry larger than FSIZE (cornell's AO does not compress to nothing, ao-corner's does).
+BIG_AO = ["reference", "cornell", "--component", "ao", "--res", "64", "--spp", "8", "--json"]
+SMALL_REPORT = ["report", "ao-corner", "--res", "16", "--spp", "8", "--method", "ssao"]
+FSIZE = 8 << 10  # bytes: less than one 64x64 AO entry, more than any text the commands print
+#: Address space: above what the interpreter, Mitsuba, Dr.Jit and LLVM map at start-up
+#: (about 1.1 GiB), below what a 1024x1024 indirect1 reference's statistics need.
+ADDRESS_SPACE = 2500 << 20
+
+
+def run(args, *, env=None, limits=None, prefix=None, timeout=300, user=None) -> CliResult:
+    full = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    full.update(env or {})
+
+    def preexec():
+        for which, value in (limits or {}).items():
+            resource.setrlimit(which, (value, value))
+
+    command = [*(prefix or SSGI), *args]
+    if user is not None:  # (uid, gid): run as another user (a cache root cannot write)
+        command = ["setpriv", f"--reuid={user[0]}", f"--regid={user[1]}", "--clear-groups",
+                   *command]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=full,
+                          cwd=REPO, preexec_fn=preexec if limits else None)
+    return CliResult(proc.returncode, proc.stdout, proc.stderr)
+
+
+def one_line(result: CliResult, code: int, *fragments: str) -> str:
+    assert result.code == code, (result.code, result.stderr)
+    assert "Traceback" not in result.stderr + result.stdout, result.stderr
+    lines = [ln for ln in result.stderr_lines if not ln.startswith("ssgi: warning:")]
+    assert len(lines) == 1, result.stderr
+    for f in fragments:
+        assert f in lines[0], (f, lines[0])
+    return lines[0]
+
+
+def test_a_full_disk_leaves_no_entry_and_a_rerun_succeeds(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    r = run(BIG_AO, env=env, limits={resource.RLIMIT_FSIZE: FSIZE})
+    one_line(r, 3, "ssgi: out of resources:", "file size limit", f"{FSIZE} bytes")
+    assert valid_cache_entries(tmp_path / "cache") == {}
+    assert partial_files(tmp_path) == []
+    again = run(BIG_AO, env=env)
+    assert again.code == 0, again.stderr
+    assert len(valid_cache_entries(tmp_path / "cache")) == 1
+
+
+def test_a_full_disk_during_a_report(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    out = tmp_path / "out"
+    r = run([*SMALL_REPORT, "--out", str(out)], env=env, limits={resource.RLIMIT_FSIZE: FSIZE})
+    one_line(r, 3, "ssgi: out of resources:", "file size limit")
+    assert not (out / "report.json").exists()
+    valid_cache_entries(tmp_path / "cache")  # every entry written is whole
+    assert partial_files(tmp_path) == []
+    again = run([*SMALL_REPORT, "--out", str(out)], env=env)
+    assert again.code == 0, again.stderr
+    assert (out / "report.json").is_file() and partial_files(tmp_path) == []
+
+
+def test_out_of_memory_is_one_line(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    big = ["reference", "cornell", "--component", "indirect1", "--res", "1024", "--spp", "8",
+           "--passes", "2"]
+    r = run(big, env=env, limits={resource.RLIMIT_AS: ADDRESS_SPACE})
+    one_line(r, 3, "ssgi: out of resources: out of memory", "--res")
+    assert valid_cache_entries(tmp_path / "cache") == {} and partial_files(tmp_path) == []
+    small = run(AO, env=env)
+    assert small.code == 0, small.stderr
+
+
+def test_gpu_out_of_memory_and_driver_errors(tmp_path):
+    args = ["render", "cornell", "--res", "16", "--out", str(tmp_path / "out")]
+    r = run(["gl-out-of-memory", *args], prefix=FAULT_CLI)
+    one_line(r, 3, "ssgi: out of resources: GPU memory", "GL_OUT_OF_MEMORY")
+    r = run(["gl-error", *args], prefix=FAULT_CLI)
+    one_line(r, 70, "ssgi: internal error: Error: the framebuffer is not complete",
+             "SSGI_DEBUG=1")
+    assert partial_files(tmp_path) == []
+
+
+def test_a_bug_is_an_internal_error_with_its_traceback_on_request():
+    r = run(["bug", "scenes", "cornell"], prefix=FAULT_CLI)
+    line = one_line(r, 70, "ssgi: internal error: ZeroDivisionError: division by zero")
+    assert line.endswith("(set SSGI_DEBUG=1 for the traceback)")
+    debug = run(["bug", "scenes", "cornell"], prefix=FAULT_CLI, env={"SSGI_DEBUG": "1"})
+    assert debug.code == 70 and "Traceback (most recent call last)" in debug.stderr
+    assert debug.stderr_lines[-1].startswith("ssgi: internal error: ZeroDivisionError")
+
+
+def _start(args, env):
+    full = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    full.update(env)
+    return subprocess.Popen([*SSGI, *args], cwd=REPO, env=full, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"),
+                                             (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_during_a_reference_render(tmp_path, sig, code, word):
+    """Ctrl-C (or SIGTERM) while Mitsuba renders: its own exit code, one line, no entry; the
+    key's lock is free for the rerun."""
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    long = ["reference", "cornell", "--component", "indirect1", "--res", "64", "--spp", "16384",
+            "--passes", "64"]
+    proc = _start(long, env)
+    time.sleep(4.0)  # start-up is about 1 s; the render itself takes minutes
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    one_line(CliResult(proc.returncode, out, err), code, f"ssgi: {word}")
+    assert valid_cache_entries(tmp_path / "cache") == {} and partial_files(tmp_path) == []
+    again = run(AO, env=env)
+    assert again.code == 0, again.stderr
+
+
+def test_ctrl_c_in_the_middle_of_writing_an_entry(tmp_path):
+    """Interrupted with part of the entry on disk: the temporary is removed on the way out."""
+    marker = tmp_path / "paused.json"
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache"), "SSGI_FAULT_PAUSE": "mid-write:*.exr",
+           "SSGI_FAULT_MARKER": str(marker)}
+    proc = _start(["reference", "ao-corner", "--component", "ao", "--res", "128", "--spp", "8"],
+                  env)
+    end = time.monotonic() + 120
+    while not marker.exists():
+        assert proc.poll() is None and time.monotonic() < end, proc.communicate()
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert [ln for ln in err.splitlines() if ln.strip() and "paused at" not in ln] == \
+        ["ssgi: interrupted"]
+    assert valid_cache_entries(tmp_path / "cache") == {} and partial_files(tmp_path) == []
+
+
+def _nobody() -> tuple[int, int] | None:
+    """Who to run as so that a folder without write permission cannot be written: nobody
+    when these tests run as root (root writes anywhere), else the user itself."""
+    if os.geteuid() != 0:
+        return None
+    if shutil.which("setpriv") is None:
+        pytest.skip("running as root without setpriv: no user would be refused the write")
+    return 65534, 65534
+
+
+def test_a_read_only_cache_serves_its_valid_entries():
+    import tempfile
+
+    root = Path(tempfile.mkdtemp(prefix="ssgi-read-only-"))  # outside pytest's 0700 folder
+    root.chmod(0o755)
+    cache, home = root / "cache", root / "home"
+    try:
+        r = run(AO, env={"SSGI_CACHE_DIR": str(cache)})
+        assert r.code == 0, r.stderr
+        entries = valid_cache_entries(cache)
+        home.mkdir()
+        user = _nobody()
+        if user is not None:
+            os.chown(home, *user)
+        for p in [cache, *cache.rglob("*")]:
+            p.chmod(0o555 if p.is_dir() else 0o444)
+        env = {"SSGI_CACHE_DIR": str(cache), "HOME": str(home)}
+        hit = run(AO, env=env, user=user)
+        assert hit.code == 0 and hit.stderr == "", hit.stderr
+        assert '"cache": "hit"' in hit.stdout
+        miss = run([*AO[:-2], "16", "--json"], env=env, user=user)
+        one_line(miss, 2, "cache directory", "not writable", "holds no valid entry")
+        for p in [cache, *cache.rglob("*")]:
+            p.chmod(0o755 if p.is_dir() else 0o644)
+        assert valid_cache_entries(cache) == entries
+    finally:
+        for p in [root, *root.rglob("*")]:
+            p.chmod(0o755 if p.is_dir() else 0o644)
+        shutil.rmtree(root)
+
+
+@pytest.mark.parametrize("which", ["exr", "lock"])
+def test_a_cache_entry_or_lock_that_is_a_directory(tmp_path, which):
+    from groundtruth.reference import prepare
+
+    cache = tmp_path / "cache"
+    p = prepare("ao-corner", "ao", resolution=(64, 64), spp=8, cache_dir=cache,
+                footprint="centre")  # what ssgi reference renders by default
+    target = p.path if which == "exr" else p.path.with_suffix(".lock")
+    (target / "inside").mkdir(parents=True)
+    r = run(AO, env={"SSGI_CACHE_DIR": str(cache)})
+    one_line(r, 2, f"cache entry {target}", "not a regular file", "remove it")
+    assert (target / "inside").is_dir()  # never deleted
+    assert partial_files(tmp_path) == []
+    shutil.rmtree(target)
+    assert run(AO, env={"SSGI_CACHE_DIR": str(cache)}).code == 0
