@@ -70,7 +70,14 @@ def _num(v) -> str:
 @click.option("--out", "out", type=click.Path(path_type=Path), default=Path("reports/out/compare"),
               help="Folder for the side-by-side image.")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison record.")
-def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_sets, out, as_json):
+@click.option("--watch", is_flag=True,
+              help="Compare again whenever the method's GLSL, a user method's spec or shader, "
+                   "or the scene file changes (one timed render, HDR-FLIP without its floor); "
+                   "Ctrl-C stops.")
+@click.option("--watch-runs", type=click.IntRange(1, 10_000), default=None, metavar="N",
+              help="With --watch: stop after N comparisons (scripts, tests).")
+def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_sets, out, as_json,
+            watch, watch_runs):
     """Render METHOD on SCENE (or read --image FILE --as METHOD) and compare it with the
     ground-truth component it approximates."""
     from groundtruth import check_footprint
@@ -87,6 +94,10 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
                          "(name its method with --as)")
     if image is None and method is None:
         raise InputError("compare needs --method METHOD (or --image FILE --as METHOD)")
+    if watch and (image is not None or as_json):
+        raise InputError("--watch re-renders a method: it takes neither --image nor --json")
+    if watch_runs is not None and not watch:
+        raise InputError("--watch-runs N needs --watch")
     if footprint is not None:
         check_footprint(footprint)
     check_output_dir(out)
@@ -99,6 +110,17 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     stem = f"{loaded.name}.{registry.get(method or as_method).name}"
     check_outputs(out, [f"{stem}.{kind}.png" for kind in IMAGE_KINDS],
                   scene_inputs(scene) + ([image] if image is not None else []), "--out")
+    if watch:
+        from reports.watch import watch as loop, watched_files
+
+        def once() -> str:
+            cmp = run(None, method, loaded=loaded, settings=parse_sets(sets), spp=spp,
+                      footprint=footprint, repeats=1, warmup=0, flip_floor_draws=0)
+            cmp.record["images"] = save_images(cmp, out, stem)
+            return _table(cmp.record)
+
+        loop(once, lambda: watched_files(loaded, method), click.echo, runs=watch_runs)
+        return
     cmp = run(None, method or as_method, loaded=loaded, settings=parse_sets(sets), spp=spp,
               footprint=footprint, image=image)
     cmp.record["images"] = save_images(cmp, out, stem)
