@@ -1,5 +1,6 @@
 """HDR-FLIP and LDR-FLIP: NVIDIA's official ``flip-evaluator`` package, or the same pipeline in
-numpy (:mod:`metrics.flip_numpy`, the default: 6-7x faster at 512x512 on 2 cores).
+numpy (:mod:`metrics.flip_numpy`, the default: 6-11x faster at 512x512 on this 2-core
+machine; ``python -m reports.flip_bench timings`` measures both).
 
 Both implementations take the same validated input and return the same map to float32
 rounding: the numpy one is held to ``flip-evaluator`` in the tests (mean within 1e-4; the
