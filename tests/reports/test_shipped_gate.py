@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pytest
 
+from renderer import registry
 from reports import nulls, thresholds
 from reports.propose import propose
 from tests.helpers import run_ssgi
@@ -110,13 +111,15 @@ def test_every_comparison_fails_each_broken_output(report):
     _, rep = report
     outcomes = thresholds.judge_nulls(SHIPPED, rep)
     assert [o.message for o in outcomes if not o.passed] == []
-    # Each comparison has its four broken outputs, and SSAO its fifth (occlusion switched off),
-    # unless a null equals the output itself (half of a black output is that output).
+    # Each comparison has its four broken outputs, and an AO method its fifth (occlusion
+    # switched off: 1; an SSDO or SSR switched off is black already), unless a null equals the
+    # output itself (half of a black output is that output).
     # furnace SSDO is exactly black (a convex sphere has no bounce), as its reference is.
     same = {("furnace", "ssdo"): {"black", "half", "double", "shifted"}}
     for c in rep["comparisons"]:
         names = {n for n, v in c["nulls"].items() if not v.get("equals_output")}
-        expected = {"black", "half", "double", "shifted"} | ({"off"} if c["method"] == "ssao" else set())
+        off = {"off"} if registry.get(c["method"]).off_value != 0 else set()
+        expected = {"black", "half", "double", "shifted"} | off
         assert names == expected - same.get((c["scene"], c["method"]), set()), (c["scene"], c["method"])
 
 
