@@ -26,7 +26,7 @@ def corner(loaded):
 def test_gtao_on_ao_corner_converges_to_the_reference_within_twice_its_noise_floor(corner):
     """Through the product (``ssgi compare ao-corner --method gtao``, its pixel-centre reference):
     at the fine settings the RMSE is within 2 noise floors (measured 1.48); at the default ones
-    (4 slices, 8 steps) it is larger (measured 1.87 floors)."""
+    (4 slices, 8 steps, blur 1) it is larger (measured 1.65 floors)."""
     from reports.compare import compare
 
     def rmse(settings):
