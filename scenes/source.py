@@ -36,6 +36,10 @@ MAX_NAME_BYTES = 160
 #: A scene file (the XML itself; meshes and textures are separate files) of more than this is
 #: not a scene description.
 MAX_XML_BYTES = 64 << 20
+#: Elements nest a few levels in a scene (scene > shape > bsdf > bsdf > texture > rgb: the
+#: library's deepest is 5); Mitsuba's loader takes time and memory exponential in the depth of
+#: objects nested in objects (50 levels: more than 15 GB and minutes), so deeper is refused.
+MAX_NESTING = 12
 
 
 def resolve(spec: str | Path) -> SceneSource:
@@ -83,10 +87,24 @@ def check_file(source: SceneSource) -> None:
     if size > MAX_XML_BYTES:
         raise SceneError(f"{path}: a scene file of {size} bytes (the limit is "
                          f"{MAX_XML_BYTES >> 20} MiB; meshes belong in their own files)")
+    _check_nesting(path)
     for ref in referenced_files(path):
         if ref.exists() and not ref.is_file():
             raise SceneError(f"{path}: referenced file {ref} is not a regular file (a "
                              "directory or a device)")
+        if ref.suffix.lower() == ".xml" and ref.is_file():
+            _check_nesting(ref)
+
+
+def _check_nesting(path: Path) -> None:
+    deepest, stack = 0, [(_parse(path), 1)]
+    while stack:
+        el, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if deepest > MAX_NESTING:
+            raise SceneError(f"{path}: elements nest more than {MAX_NESTING} deep (at <{el.tag}>)"
+                             "; a scene's plugins nest a few levels (shape > bsdf > texture)")
+        stack.extend((child, depth + 1) for child in el)
 
 
 def _parse(path: Path) -> ET.Element:

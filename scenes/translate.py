@@ -133,6 +133,10 @@ def _material(bsdf, index: int, source: Path) -> Material:
         else:
             break
         cls = bsdf.class_name()
+    if cls in WRAPPER_BSDFS:
+        raise SceneError(f"{source}: bsdf '{name}': wrapper BSDFs nest at most 3 deep "
+                         "(twosided and normalmap, in either order) around a supported BSDF; "
+                         f"found another '{WRAPPER_BSDFS[cls]}' below them")
     if cls not in BSDF_PLUGINS:
         raise SceneError(f"{source}: BSDF plugin '{cls}' is not supported (supported: "
                          f"{', '.join(sorted(BSDF_PLUGINS.values()))}, twosided, normalmap)")

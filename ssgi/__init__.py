@@ -1,8 +1,8 @@
 """The ``ssgi`` command line.
 
 Exit codes (:data:`ssgi.common.EXIT_CODES`): 0 ok, 1 a threshold or regression failed, 2 bad
-input, 3 out of resources, 70 internal error, 130 interrupted, 141 stdout closed, 143
-terminated; at most one line on stderr besides warnings, never a traceback (unless
+input, 3 out of resources, 70 internal error, 130 interrupted, 141 stdout closed; at most one
+line on stderr besides warnings, never a traceback (unless
 ``SSGI_DEBUG=1``). Each command lives in its own module; ``COMMANDS`` lists them.
 """
 from __future__ import annotations

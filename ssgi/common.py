@@ -4,7 +4,9 @@ the checks on output paths, output helpers.
 Exit codes (README, "Exit codes"): 0 ok; 1 a threshold or regression failed; 2 bad input;
 3 out of resources (memory, disk space, the file size limit, GPU memory); 70 an internal error
 (a bug: one line, the traceback with ``SSGI_DEBUG=1``); 130 interrupted (Ctrl-C); 141 stdout
-was closed by its reader; 143 terminated (SIGTERM). Whatever happens, stderr holds at most one line that is not a warning
+was closed by its reader. Other signals keep their default action (SIGTERM ends the process at
+once, even inside Mitsuba or a GL driver; a killed writer's temporaries are removed by the next
+write into its folder, see :mod:`scenes.atomic`). Whatever happens, stderr holds at most one line that is not a warning
 (``ssgi: warning: ...``, one line each), and never a traceback unless ``SSGI_DEBUG`` asks.
 """
 from __future__ import annotations
@@ -13,7 +15,6 @@ import errno
 import json
 import os
 import re
-import signal
 import sys
 import traceback
 import warnings
@@ -27,12 +28,11 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_RESOURCES = 3
 EXIT_INTERNAL = 70  # sysexits' EX_SOFTWARE
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
-EXIT_TERMINATED = 143  # 128 + SIGTERM
 EXIT_PIPE = 141  # 128 + SIGPIPE: the reader of stdout went away (`ssgi ... | head -1`)
 EXIT_CODES = {EXIT_OK: "ok", EXIT_FAILED: "a threshold or regression failed",
               EXIT_BAD_INPUT: "bad input", EXIT_RESOURCES: "out of resources",
               EXIT_INTERNAL: "internal error", EXIT_INTERRUPTED: "interrupted",
-              EXIT_TERMINATED: "terminated", EXIT_PIPE: "stdout closed"}
+              EXIT_PIPE: "stdout closed"}
 #: Set (to anything but "" or "0") to print the full traceback of an internal error.
 DEBUG_VAR = "SSGI_DEBUG"
 
@@ -45,10 +45,6 @@ PATH_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.EISDIR, errno.ENOTD
 
 class Failed(Exception):
     """A check or regression failed: exit code 1 (not bad input)."""
-
-
-class Terminated(BaseException):
-    """SIGTERM arrived: unwinds like Ctrl-C, so atomic writes remove their temporaries."""
 
 
 def _input_errors() -> tuple[type[BaseException], ...]:
@@ -70,10 +66,6 @@ def _one_line(text) -> str:
 
 def _debug() -> bool:
     return os.environ.get(DEBUG_VAR, "") not in ("", "0")
-
-
-def _on_sigterm(signum, frame):
-    raise Terminated()
 
 
 def _gl_out_of_memory(exc: BaseException) -> bool:
@@ -163,22 +155,14 @@ def run_guarded(command: click.Command, argv: list[str] | None) -> int:
     """Run a click command inside the crash boundary: every outcome is an exit code of
     :data:`EXIT_CODES` and at most one stderr line (warnings aside)."""
     kernel_cache_dir()
-    try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread (an embedding caller): leave signals alone
-        previous = None
-    try:
-        with warnings.catch_warnings():
-            # Our warnings (cache re-renders, a slower variant) reach the user; libraries'
-            # deprecation notices are for their developers.
-            warnings.filterwarnings("default")
-            warnings.filterwarnings("ignore", category=DeprecationWarning)
-            warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
-            warnings.showwarning = _show_warning
-            return _run(command, argv)
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+    with warnings.catch_warnings():
+        # Our warnings (cache re-renders, a slower variant) reach the user; libraries'
+        # deprecation notices are for their developers.
+        warnings.filterwarnings("default")
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+        warnings.showwarning = _show_warning
+        return _run(command, argv)
 
 
 def _run(command: click.Command, argv) -> int:
@@ -189,9 +173,6 @@ def _run(command: click.Command, argv) -> int:
     except KeyboardInterrupt:  # outside click's own handling (it makes most of them Abort)
         _echo("ssgi: interrupted")
         return EXIT_INTERRUPTED
-    except Terminated:
-        _echo("ssgi: terminated")
-        return EXIT_TERMINATED
     except Exception as exc:  # noqa: BLE001 - the one crash boundary
         try:
             code, line = _classify(exc)

@@ -103,6 +103,16 @@ def _files(d: Path) -> None:
     (d / "dev_zero_mesh.xml").write_text(cornell.replace(
         "</scene>", '<shape type="obj"><string name="filename" value="/dev/zero"/></shape>'
                     "</scene>"))
+    deep, wrapped = '<bsdf type="diffuse"/>', '<bsdf type="diffuse"/>'
+    for i in range(50):  # twosided and spheres nested in turn, as the fuzzer made them
+        deep = f'<shape type="sphere">{deep}</shape>' if i % 3 else \
+            f'<bsdf type="twosided">{deep}</bsdf>'
+    for _ in range(5):
+        wrapped = f'<bsdf type="twosided">{wrapped}</bsdf>'
+    (d / "deep.xml").write_text(cornell.replace("</scene>", f'<shape type="sphere">{deep}'
+                                                            "</shape></scene>"))
+    (d / "wrappers.xml").write_text(cornell.replace("</scene>", f'<shape type="sphere">{wrapped}'
+                                                                "</shape></scene>"))
     (d / "huge_film.xml").write_text(cornell.replace('name="width" value="128"',
                                                      'name="width" value="100000"'))
     (d / ("n" * 200 + ".xml")).write_text(cornell)
@@ -424,6 +434,10 @@ CASES = [
     Case("reference-seed-beyond-32-bits", ["reference", "cornell", "--res", "1x1", "--component",  # fuzzer
                                            "ao", "--spp", "4", "--seed", "18446744073709551616"],
          ("--seed must be in 0..2147483647",)),
+    Case("scenes-nesting-too-deep", ["scenes", "{d}/deep.xml"],  # fuzzer: Mitsuba took 15 GB
+         ("elements nest more than 12 deep",)),
+    Case("scenes-wrappers-nested-too-deep", ["scenes", "{d}/wrappers.xml"],
+         ("wrapper BSDFs nest at most 3 deep", "'twosided'")),
     Case("check-propose-with-junit", ["check", "--report", "{d}/good.json", "--propose",
                                       "{d}/p.toml", "--junit", "{d}/j.xml"],
          ("--junit does not apply",)),
@@ -518,7 +532,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 100 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 102 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

@@ -121,11 +121,11 @@ def _start(args, env):
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"),
-                                             (signal.SIGTERM, 143, "terminated")])
-def test_a_signal_during_a_reference_render(tmp_path, sig, code, word):
-    """Ctrl-C (or SIGTERM) while Mitsuba renders: its own exit code, one line, no entry; the
-    key's lock is free for the rerun."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_a_signal_during_a_reference_render(tmp_path, sig):
+    """Ctrl-C while Mitsuba renders: exit 130, one line, no entry. SIGTERM keeps its default
+    action (it must end the process even inside native code): killed at once, no entry. The
+    key's lock is free for the rerun either way."""
     env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
     long = ["reference", "cornell", "--component", "indirect1", "--res", "64", "--spp", "16384",
             "--passes", "64"]
@@ -134,10 +134,14 @@ def test_a_signal_during_a_reference_render(tmp_path, sig, code, word):
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)
-    one_line(CliResult(proc.returncode, out, err), code, f"ssgi: {word}")
-    assert valid_cache_entries(tmp_path / "cache") == {} and partial_files(tmp_path) == []
+    if sig == signal.SIGINT:
+        one_line(CliResult(proc.returncode, out, err), 130, "ssgi: interrupted")
+    else:
+        assert proc.returncode == -signal.SIGTERM and "Traceback" not in err, err
+    assert valid_cache_entries(tmp_path / "cache") == {}
     again = run(AO, env=env)
     assert again.code == 0, again.stderr
+    assert partial_files(tmp_path) == []
 
 
 def test_ctrl_c_in_the_middle_of_writing_an_entry(tmp_path):
