@@ -36,6 +36,8 @@ from pathlib import Path
 from scenes import atomic
 from scenes.errors import InputError
 
+from . import integrators
+
 #: Bump when the file layout, the metadata or an integrator's estimator changes.
 CACHE_FORMAT_VERSION = 3
 ENV_VAR = "SSGI_CACHE_DIR"
@@ -62,7 +64,9 @@ def key_fields(scene_hash: str, settings, variant: str) -> dict:
     import mitsuba as mi
 
     return {"cache_format": CACHE_FORMAT_VERSION, "scene_hash": scene_hash,
-            "component": settings.component, "spp": settings.spp, "seed": settings.seed,
+            "component": settings.component,
+            "integrator_version": integrators.VERSIONS[settings.component],
+            "spp": settings.spp, "seed": settings.seed,
             "passes": settings.passes, "footprint": settings.footprint,
             "method_params": dict(sorted(settings.params.items())),
             "variant_family": variant_family(variant), "mitsuba_version": mi.__version__}

@@ -1,8 +1,9 @@
-"""Custom Mitsuba integrators: ambient occlusion and one-bounce indirect light with blame AOVs.
+"""Custom Mitsuba integrators: ambient occlusion, one-bounce indirect light with blame AOVs, and
+environment light split by what blocks it.
 
-Both are vectorised Python ``mi.SamplingIntegrator`` subclasses (no per-lane Python branching),
+All are vectorised Python ``mi.SamplingIntegrator`` subclasses (no per-lane Python branching),
 so they JIT-compile in the ``llvm``/``cuda`` variants and also run, slowly, in ``scalar_rgb``.
-They are registered under ``ssgi_ao`` and ``ssgi_indirect1`` by :func:`register` once the
+They are registered under ``ssgi_ao``, ``ssgi_indirect1`` and ``ssgi_env`` by :func:`register` once the
 variant is set.
 
 ``ssgi_ao`` (AOV ``ao.Y``)
@@ -39,15 +40,30 @@ variant is set.
       to p);
     * ``visible``: otherwise.
     Distance: ``near`` when ``|p - q| < radius``, else ``far``.
+
+``ssgi_env`` (the layers of :data:`groundtruth.layers.ENV_LAYERS`)
+    Environment light reflected at p by its diffuse lobes (``bsdf.eval`` with the diffuse
+    flags), two strategies MIS-combined with the power heuristic: the environment emitter's own
+    sampling and cosine-weighted directions. Each direction d is classified by the first
+    surface along it (q at distance t): none, the light arrives (``env.diffuse``, the truth);
+    t < radius, it is blocked near, by an occluder whose blame (visible, offscreen, hidden) is
+    q's as seen from the camera (a surface in front of q, no side test: a depth buffer holds an
+    occluder whichever side faces p); t >= radius, blocked far. The layers then say what a
+    visibility test within r would let through, and what a screen would.
+
+Blame of q is shared by ``ssgi_indirect1`` and ``ssgi_env`` (:func:`register`'s
+``camera_blame``).
 """
 from __future__ import annotations
 
-from .layers import ELEMENTARY, SCREEN, SCREEN_ELEMENTARY
+from .layers import ELEMENTARY, ENV_LAYERS, SCREEN, SCREEN_ELEMENTARY
 
 #: Relative depth tolerance of the camera-to-q visibility test (0.1 % of the distance).
 DEPTH_TOLERANCE = 1e-3
-AO_NAME, INDIRECT1_NAME = "ssgi_ao", "ssgi_indirect1"
+AO_NAME, INDIRECT1_NAME, ENV_NAME = "ssgi_ao", "ssgi_indirect1", "ssgi_env"
 AO_AOV = "ao.Y"
+#: Bumped whenever an integrator's estimate changes, so cached references re-render.
+VERSIONS = {"full": 1, "direct": 1, "ao": 1, "indirect1": 2, "env": 1}
 
 _registered: set[str] = set()
 
@@ -79,6 +95,25 @@ def register(mi) -> None:
         a2 = dr.square(pdf_a)
         w = a2 / dr.maximum(a2 + dr.square(pdf_b), 1e-30)  # 0 when both are 0
         return dr.select(dr.isfinite(w), w, 0.0)
+
+    def camera_blame(scene, q, ok, near_clip, tolerance):
+        """(in the frame, nothing in front of q from the camera, q -> camera, its length)."""
+        sensor = scene.sensors()[0]
+        it = dr.zeros(mi.Interaction3f)
+        it.p = q.p
+        ds, cam_w = sensor.sample_direction(it, mi.Point2f(0.5), ok)
+        in_frame = ok & (cam_w[0] > 0.0)
+        cam = ds.p
+        to_cam = cam - q.p
+        dist = dr.norm(to_cam)
+        d = -to_cam / dist
+        # From the near plane, as the camera's own rays: nearer geometry is clipped away.
+        forward = sensor.world_transform() @ mi.Vector3f(0.0, 0.0, 1.0)
+        t_near = near_clip / dr.maximum(dr.dot(d, forward), 1e-6)
+        probe = mi.Ray3f(cam + d * t_near, d)
+        probe.maxt = dist * (1.0 - tolerance) - t_near
+        occluded = scene.ray_test(probe, in_frame)
+        return in_frame, in_frame & NOT(occluded), to_cam, dist
 
     class AOIntegrator(mi.SamplingIntegrator):
         def __init__(self, props):
@@ -186,23 +221,10 @@ def register(mi) -> None:
             lobe_light["glossy"] = light - lobe_light["diffuse"]
 
             # Blame: where is q for the camera?
-            sensor = scene.sensors()[0]
-            it = dr.zeros(mi.Interaction3f)
-            it.p = q.p
-            ds, cam_w = sensor.sample_direction(it, mi.Point2f(0.5), ok)
-            in_frame = ok & (cam_w[0] > 0.0)
-            cam = ds.p
-            to_cam = cam - q.p
-            dist = dr.norm(to_cam)
-            d = -to_cam / dist
-            # From the near plane, as the camera's own rays: nearer geometry is clipped away.
-            forward = sensor.world_transform() @ mi.Vector3f(0.0, 0.0, 1.0)
-            t_near = self.near_clip / dr.maximum(dr.dot(d, forward), 1e-6)
-            probe = mi.Ray3f(cam + d * t_near, d)
-            probe.maxt = dist * (1.0 - self.tolerance) - t_near
-            occluded = scene.ray_test(probe, in_frame)
+            in_frame, seen, to_cam, dist = camera_blame(scene, q, ok, self.near_clip,
+                                                        self.tolerance)
             same_side = dr.dot(q.n, to_cam) * dr.dot(q.n, si.p - q.p) > 0.0
-            visible = in_frame & NOT(occluded) & same_side
+            visible = seen & same_side
             hidden = in_frame & NOT(visible)
             near = q.t < self.radius
 
@@ -225,21 +247,17 @@ def register(mi) -> None:
 
         def _screen_radiance(self, scene, sampler, q, to_cam, active):
             """The default sender model: what a rasterizer's direct pass holds at q's pixel.
-            q's diffuse lobe lit by the scene's lights (shadow ray; emitter sampling alone, which
-            is unbiased for every light kind), evaluated towards the camera; environment light
-            (an infinite emitter without a delta direction) is not on the screen, nor is q's
-            glossy direct light or its emission."""
+            q's diffuse lobe lit by the scene's lights, the environment included (the direct
+            pass shadows it too), with a shadow ray (emitter sampling alone, which is unbiased
+            for every light kind), evaluated towards the camera; q's glossy direct light and
+            its emission are not on the screen as diffuse light."""
             if scalar and not active:
                 return mi.Spectrum(0.0)
             ctx = mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse)
             bsdf = q.bsdf()
             ds, em_weight = scene.sample_emitter_direction(q, sampler.next_2d(active), True,
                                                            active)
-            if scalar:
-                environment = ds.emitter is not None and ds.emitter.is_environment()
-            else:
-                environment = ds.emitter.is_environment()  # Infinite and not a delta direction
-            active = active & (ds.pdf != 0.0) & NOT(environment)
+            active = active & (ds.pdf != 0.0)
             seen = mi.SurfaceInteraction3f(q)
             seen.wi = q.to_local(to_cam)
             val = bsdf.eval(ctx, seen, q.to_local(ds.d), active)
@@ -251,6 +269,82 @@ def register(mi) -> None:
         def to_string(self):
             return f"Indirect1Integrator[radius={self.radius}, tolerance={self.tolerance}]"
 
+    class EnvIntegrator(mi.SamplingIntegrator):
+        def __init__(self, props):
+            super().__init__(props)
+            self.radius = float(props.get("radius", 0.5))
+            self.tolerance = float(props.get("depth_tolerance", DEPTH_TOLERANCE))
+            self.near_clip = float(props.get("near_clip", 0.0))
+
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            env = scene.environment()
+            si = scene.ray_intersect(ray, active)
+            valid = active & si.is_valid()
+            zero = [0.0] * (3 * len(ENV_LAYERS))
+            if env is None or (scalar and not valid):
+                return mi.Spectrum(0.0), valid, zero
+            bsdf = si.bsdf(ray)
+            diffuse = mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse)
+            side = dr.select(si.wi.z < 0, -1.0, 1.0)  # the side of the surface the camera sees
+            # Strategy 1: the environment's own importance sampling.
+            ds, em_w = env.sample_direction(si, sampler.next_2d(valid), valid)
+            ok_em = valid & (ds.pdf > 0.0)
+            wo_em = si.to_local(ds.d)
+            pdf_cos_em = dr.maximum(wo_em.z * side, 0.0) * dr.inv_pi
+            f_em = bsdf.eval(diffuse, si, wo_em, ok_em)
+            w_em = em_w * f_em * mis_weight(ds.pdf, pdf_cos_em)
+            # Strategy 2: cosine-weighted directions on the seen side.
+            local = mi.warp.square_to_cosine_hemisphere(sampler.next_2d(valid))
+            local.z *= side
+            d_cos = si.to_world(local)
+            pdf_cos = dr.abs(local.z) * dr.inv_pi
+            seen = dr.zeros(mi.SurfaceInteraction3f)
+            seen.wi = -d_cos
+            seen.p = si.p
+            le = env.eval(seen, valid)
+            probe_ds = dr.zeros(mi.DirectionSample3f)
+            probe_ds.d = d_cos
+            pdf_env = env.pdf_direction(si, probe_ds, valid)
+            ok_cos = valid & (pdf_cos > 0.0)
+            f_cos = bsdf.eval(diffuse, si, local, ok_cos)
+            w_cos = le * f_cos / dr.maximum(pdf_cos, 1e-30) * mis_weight(pdf_cos, pdf_env)
+
+            sums = [mi.Spectrum(0.0) for _ in ENV_LAYERS]
+            truth = mi.Spectrum(0.0)
+            for d, w, ok in ((ds.d, w_em, ok_em), (d_cos, w_cos, ok_cos)):
+                w = dr.select(ok & dr.all(dr.isfinite(w)), w, mi.Spectrum(0.0))
+                q = scene.ray_intersect(si.spawn_ray(d), ok)
+                hit = ok & q.is_valid()
+                near = hit & (q.t < self.radius)
+                in_frame, seen_q, _, _ = camera_blame(scene, q, near, self.near_clip,
+                                                      self.tolerance)
+                offscreen = near & NOT(in_frame)
+                hidden = in_frame & NOT(seen_q)
+                zero_s = mi.Spectrum(0.0)
+                parts = {
+                    "env.diffuse": dr.select(NOT(hit), w, zero_s),
+                    "env.diffuse.near": dr.select(NOT(near), w, zero_s),
+                    "env.diffuse.offscreen.near": dr.select(offscreen, -w, zero_s),
+                    "env.diffuse.hidden.near": dr.select(hidden, -w, zero_s),
+                    "env.diffuse.visible.near": dr.select(NOT(near) | offscreen | hidden, w,
+                                                          zero_s),
+                    "env.diffuse.unshadowed": w,
+                }
+                for i, name in enumerate(ENV_LAYERS):
+                    sums[i] += parts[name]
+                truth += parts["env.diffuse"]
+            aovs = []
+            for part in sums:
+                aovs += [part[0], part[1], part[2]]
+            return truth, valid, aovs
+
+        def aov_names(self):
+            return [f"{name}.{c}" for name in ENV_LAYERS for c in "RGB"]
+
+        def to_string(self):
+            return f"EnvIntegrator[radius={self.radius}]"
+
     mi.register_integrator(AO_NAME, lambda props: AOIntegrator(props))
+    mi.register_integrator(ENV_NAME, lambda props: EnvIntegrator(props))
     mi.register_integrator(INDIRECT1_NAME, lambda props: Indirect1Integrator(props))
     _registered.add(variant)

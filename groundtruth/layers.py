@@ -13,8 +13,8 @@ statistics, so each has its own correct variance (the parts of one sample are co
 
 Beside that partition, ``indirect1`` has a *screen-bound* layer: the same one-bounce light with
 q's contribution replaced by what the screen holds for q under the default sender model (q's
-diffuse direct light from the scene's lights towards the camera; no glossy direct light, no
-environment light, no emission), counted only where q is visible. It is rendered as four more
+diffuse direct light from the scene's lights, the environment included, towards the camera; no
+glossy direct light, no emission), counted only where q is visible. It is rendered as four more
 elementary parts ``indirect1.<lobe>.screen.<near|far>`` with the aggregates ``indirect1.screen``,
 ``indirect1.screen.near``, ``indirect1.<lobe>.screen`` ... (9 names). The error budget
 (:mod:`reports.budget`) compares a method with it: that difference is the algorithm's own error.
@@ -28,7 +28,17 @@ import itertools
 
 from scenes.errors import InputError
 
-COMPONENTS = ("full", "direct", "ao", "indirect1")
+COMPONENTS = ("full", "direct", "ao", "indirect1", "env")
+#: The ``env`` component (groundtruth/integrators.py, ``ssgi_env``): the environment light the
+#: diffuse lobes reflect at p, by what lies along each direction. ``env.diffuse``: what arrives
+#: (the truth); ``.near``: what a visibility test within the radius lets through (blocked
+#: beyond r counts as open); ``.offscreen.near`` / ``.hidden.near``: *minus* the light occluders
+#: within r block when the camera cannot see them (off-screen, hidden), so that subtracting
+#: them, as the budget's chain does, adds that light back; ``.visible.near``: what a screen
+#: that sees only the visible occluders within r lets through (near - offscreen - hidden);
+#: ``.unshadowed``: no visibility at all (image-based light).
+ENV_LAYERS = ("env.diffuse", "env.diffuse.near", "env.diffuse.offscreen.near",
+              "env.diffuse.hidden.near", "env.diffuse.visible.near", "env.diffuse.unshadowed")
 LOBES = ("diffuse", "glossy")
 BLAMES = ("visible", "offscreen", "hidden")
 DISTANCES = ("near", "far")
@@ -93,7 +103,9 @@ def members(name: str) -> tuple[int, ...]:
 def layer_names(component: str) -> tuple[str, ...]:
     """The layers a reference of ``component`` stores."""
     check_component(component)
-    return indirect1_names() if component == "indirect1" else (component,)
+    if component == "indirect1":
+        return indirect1_names()
+    return ENV_LAYERS if component == "env" else (component,)
 
 
 def check_component(component: str) -> str:

@@ -21,7 +21,7 @@ from .cache import CACHE_FORMAT_VERSION, Cache, CacheWarning, cache_key, key_fie
 
 #: Header fields every entry carries (``ssgi:<field>`` in the EXR).
 META_FIELDS = ("key", "cache_format", "scene", "scene_path", "scene_hash", "component",
-               "width", "height", "spp", "spp_per_pass", "seed", "passes", "footprint",
+               "integrator_version", "width", "height", "spp", "spp_per_pass", "seed", "passes", "footprint",
                "method_params",
                "variant", "variant_family", "mitsuba_version", "drjit_version",
                "render_seconds", "samples_per_second", "created", "layers")

@@ -34,7 +34,7 @@ from . import integrators, layers
 #: ~9-12 % on cornell and glossy-ramp at 2048 spp (a point light near the ceiling makes the
 #: one-bounce integrand heavy-tailed: halving that needs 4x the samples). Cached, so the cost
 #: is paid once.
-DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048}
+DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048, "env": 256}
 DEFAULT_PASSES = 8
 MAX_SPP = 1 << 20
 MAX_SEED = (1 << 31) - 1
@@ -128,7 +128,7 @@ class SlowIntegratorWarning(UserWarning):
 
 def make_integrator(mi, s: RenderSettings, near_clip: float = 0.0):
     integrators.register(mi)
-    if s.component in ("ao", "indirect1") and mi.variant().startswith("scalar"):
+    if s.component in ("ao", "indirect1", "env") and mi.variant().startswith("scalar"):
         # Mitsuba logs its own warning about this to *stdout*, which would corrupt --json.
         logger = mi.logger()
         level = logger.log_level()
@@ -153,6 +153,10 @@ def _make(mi, s: RenderSettings, near_clip: float):
         return mi.load_dict({"type": "path", "max_depth": 2})
     if s.component == "ao":
         return mi.load_dict({"type": integrators.AO_NAME, "radius": s.params["radius"]})
+    if s.component == "env":
+        return mi.load_dict({"type": integrators.ENV_NAME, "radius": s.params["radius"],
+                             "depth_tolerance": s.params["depth_tolerance"],
+                             "near_clip": float(near_clip)})
     return mi.load_dict({"type": integrators.INDIRECT1_NAME, "radius": s.params["radius"],
                          "depth_tolerance": s.params["depth_tolerance"],
                          "near_clip": float(near_clip)})
@@ -166,6 +170,10 @@ def _split(component: str, img: np.ndarray) -> dict[str, np.ndarray]:
     if component == "ao":
         ao = img[..., -1:]
         return {"ao": np.repeat(ao, 3, axis=2)}
+    if component == "env":
+        n = len(layers.ENV_LAYERS)
+        parts = img[..., -3 * n:].reshape(img.shape[0], img.shape[1], n, 3)
+        return {name: parts[:, :, i] for i, name in enumerate(layers.ENV_LAYERS)}
     k, ks = len(layers.ELEMENTARY), len(layers.SCREEN_ELEMENTARY)
     parts = img[..., -3 * (k + ks):].reshape(img.shape[0], img.shape[1], k + ks, 3)
     partition, screen = parts[:, :, :k], parts[:, :, k:]

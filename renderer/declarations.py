@@ -75,7 +75,10 @@ class Method:
     passes: tuple[PassDecl, ...] = ()
     visible: str | None = None  # the part of the reference a screen-space method can see
     screen: str | None = None  # the screen-bound layer: the best this screen allows
-    blame: str | None = None  # the layer prefix whose parts explain the error
+    blame: str | None = None  # the layer prefix whose parts explain the error (senders)
+    #: the budget chain's layer prefix when there is no sender blame: environment methods,
+    #: whose chain runs through the occluders' layers (``env.diffuse.near`` ...)
+    chain: str | None = None
     uses_radius: bool = False  # gathers within the scene's radius r (the ground truth's split)
     off_value: float = 0.0  # the output with the effect switched off (a broken output)
     sender: str | None = None  # sender model of the screen-bound layer (SENDER_MODELS)
@@ -119,4 +122,7 @@ class Method:
             return any(m.has_diffuse for m in scene.materials)
         if self.needs == "glossy":
             return bool(scene.has_glossy)
+        if self.needs == "environment":
+            return any(m.has_diffuse for m in scene.materials) and bool(
+                scene.emitters_of("constant") or scene.emitters_of("envmap"))
         return True

@@ -9,22 +9,39 @@ side; :func:`strip_padding` removes it.
 
 Diffuse light from an envmap is its irradiance E(n) = int L(d) max(n.d, 0) dw, integrated here
 on a fine direction grid (Mitsuba's own lookup on every grid direction) into a small lat-long
-irradiance map; the shaders read it bilinearly. Like the constant environment it is unshadowed
-in ``direct`` (exact for convex objects); SSAO/SSDO supply visibility for it.
+irradiance map; the shaders read it bilinearly.
+
+Shadows: :func:`light_samples` cuts the environment (constant and map together) into ``count``
+regions of about equal energy (median cut on a fine lat-long grid, the most energetic region
+split first, each split at its energy median across its wider side) and turns each region into
+a directional light at its energy centroid carrying the region's whole radiance integral, so the
+lights hold all of the environment's energy (nothing is left over to add unshadowed). The
+direct pass gives each light a shadow map and uses them as a *ratio*: the exact unshadowed term
+(the irradiance map) times the lights' shadowed over unshadowed sum. Where nothing occludes, the
+ratio is exactly 1 and the term exactly the unshadowed one; the lights' own cosine error
+(:attr:`LightSamples.cosine_error`, a few regions cannot follow cos theta across a hemisphere)
+only enters where a surface is partly shadowed.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from metrics.gi import LUMINANCE_WEIGHTS
 from scenes.model import SceneData
 
 IRRADIANCE_SIZE = (64, 32)  # (W, H) of the irradiance map, texel centres at (i + 0.5) / size
 INTEGRATION_SIZE = (256, 128)  # (W, H) of the direction grid E(n) is summed over
 ENV_NONE, ENV_CONSTANT, ENV_MAP = 0, 1, 2
+MAX_LIGHTS = 1024  # directional lights one environment may be cut into (shadow tiles each)
+#: The energy a region split balances, and the glossy shadow ratio's weight in GLSL.
+LUMINANCE = np.array(LUMINANCE_WEIGHTS)
 
 
 def defines() -> dict:
-    return {"ENV_NONE": ENV_NONE, "ENV_CONSTANT": ENV_CONSTANT, "ENV_MAP": ENV_MAP}
+    return {"ENV_NONE": ENV_NONE, "ENV_CONSTANT": ENV_CONSTANT, "ENV_MAP": ENV_MAP,
+            "LUMINANCE_WEIGHTS": "vec3({:.6f}, {:.6f}, {:.6f})".format(*LUMINANCE_WEIGHTS)}
 
 
 def strip_padding(data: np.ndarray) -> np.ndarray:
@@ -71,12 +88,100 @@ def irradiance_map(image, to_world, scale) -> np.ndarray:
     dirs, d_omega = latlong_directions(*INTEGRATION_SIZE)
     radiance = lookup(image, to_world, scale, dirs) * d_omega[:, None]
     normals, _ = latlong_directions(*IRRADIANCE_SIZE)
-    out = np.zeros((normals.shape[0], 3))
-    for s in range(0, normals.shape[0], 256):
-        cos = np.maximum(normals[s:s + 256] @ dirs.T, 0.0)
-        out[s:s + 256] = cos @ radiance
+    out = irradiance_from(radiance, dirs, normals)
     w, h = IRRADIANCE_SIZE
     return out.reshape(h, w, 3).astype(np.float32)
+
+
+def has_environment(scene: SceneData) -> bool:
+    return bool(scene.emitters_of("constant") or scene.emitters_of("envmap"))
+
+
+@dataclass(frozen=True)
+class LightSamples:
+    """The environment as directional lights: ``directions`` (N, 3) world unit vectors towards
+    the environment, ``irradiance`` (N, 3) each region's radiance integrated over its solid
+    angle (the irradiance it gives a surface facing it), and ``cosine_error``: the largest
+    error of the lights' unshadowed irradiance sum against the exact one over all normals,
+    relative to the largest exact irradiance."""
+
+    directions: np.ndarray
+    irradiance: np.ndarray
+    cosine_error: float
+
+    @property
+    def count(self) -> int:
+        return len(self.directions)
+
+
+def median_cut(energy: np.ndarray, row_width: np.ndarray, count: int) -> list[tuple]:
+    """Split an (H, W) energy grid into ``count`` rectangles (r0, r1, c0, c1), most energetic
+    first. ``row_width`` is each row's angular width per column (sin theta), so a region's wider
+    side is judged on the sphere, not on the grid."""
+    h, w = energy.shape
+    regions = [(0, h, 0, w)]
+    while len(regions) < count:
+        def weight(r):
+            r0, r1, c0, c1 = r
+            splittable = (r1 - r0 > 1) or (c1 - c0 > 1)
+            return energy[r0:r1, c0:c1].sum() if splittable else -1.0
+        k = max(range(len(regions)), key=lambda i: weight(regions[i]))
+        r0, r1, c0, c1 = regions[k]
+        if weight(regions[k]) < 0:
+            break  # every region is one cell: the grid cannot be cut finer
+        block = energy[r0:r1, c0:c1]
+        tall = (r1 - r0) * np.pi / h
+        wide = (c1 - c0) * 2 * np.pi / w * float(row_width[r0:r1].max())
+        along_rows = (tall >= wide and r1 - r0 > 1) or c1 - c0 == 1
+        profile = block.sum(axis=1) if along_rows else block.sum(axis=0)
+        cum = np.cumsum(profile)
+        cut = int(np.searchsorted(cum, 0.5 * cum[-1])) + 1 if cum[-1] > 0 else len(profile) // 2
+        cut = min(max(cut, 1), len(profile) - 1)
+        if along_rows:
+            regions[k:k + 1] = [(r0, r0 + cut, c0, c1), (r0 + cut, r1, c0, c1)]
+        else:
+            regions[k:k + 1] = [(r0, r1, c0, c0 + cut), (r0, r1, c0 + cut, c1)]
+    return regions
+
+
+def light_samples(env: "Environment", count: int) -> LightSamples:
+    """The environment cut into ``count`` directional lights of about equal energy."""
+    if not 1 <= count <= MAX_LIGHTS:
+        from .errors import RendererError
+
+        raise RendererError(f"environment lights must be 1..{MAX_LIGHTS}; got {count}")
+    w, h = INTEGRATION_SIZE
+    dirs, d_omega = latlong_directions(w, h)
+    radiance = np.broadcast_to(env.constant, dirs.shape).astype(np.float64)
+    if env.kind == ENV_MAP:
+        radiance = radiance + lookup(env.image, env.to_world, env.scale, dirs)
+    flux = radiance * d_omega[:, None]  # radiance integrated over each cell's solid angle
+    energy = np.maximum(flux @ LUMINANCE, 0.0).reshape(h, w)
+    theta = np.pi * (np.arange(h) + 0.5) / h
+    out_d, out_e = [], []
+    grid_d, grid_f = dirs.reshape(h, w, 3), flux.reshape(h, w, 3)
+    for r0, r1, c0, c1 in median_cut(energy, np.sin(theta), count):
+        e = energy[r0:r1, c0:c1]
+        d = grid_d[r0:r1, c0:c1]
+        centroid = (d * (e if e.sum() > 0 else np.ones_like(e))[..., None]).sum(axis=(0, 1))
+        norm = np.linalg.norm(centroid)
+        out_d.append(centroid / norm if norm > 1e-12 else np.array([0.0, 1.0, 0.0]))
+        out_e.append(grid_f[r0:r1, c0:c1].sum(axis=(0, 1)))
+    directions, irradiance = np.array(out_d), np.array(out_e)
+    normals, _ = latlong_directions(*IRRADIANCE_SIZE)
+    exact = np.maximum(normals @ directions.T, 0.0) @ irradiance  # the lights' unshadowed sum
+    truth = irradiance_from(flux, dirs, normals)
+    err = float(np.abs(exact - truth).max() / max(float(truth.max()), 1e-30))
+    return LightSamples(directions, irradiance, err)
+
+
+def irradiance_from(flux: np.ndarray, dirs: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Unshadowed irradiance at each normal from cells of ``flux`` (radiance x solid angle)
+    arriving from ``dirs``."""
+    out = np.zeros((normals.shape[0], 3))
+    for s in range(0, normals.shape[0], 256):
+        out[s:s + 256] = np.maximum(normals[s:s + 256] @ dirs.T, 0.0) @ flux
+    return out
 
 
 class Environment:
@@ -104,6 +209,10 @@ class Environment:
             self.image = strip_padding(np.asarray(e.data, np.float32)[..., :3])
             self.to_world, self.scale = np.asarray(e.to_world, float), float(e.scale)
             self.irradiance = irradiance_map(self.image, self.to_world, self.scale)
+
+    @property
+    def present(self) -> bool:
+        return self.kind != ENV_NONE
 
     def textures(self, ctx):
         """(radiance map, irradiance map) GL textures (1x1 placeholders without an envmap)."""

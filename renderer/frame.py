@@ -18,9 +18,10 @@ texture is the image's bottom row (GL convention); `Frame.read` flips to top-fir
             component computes                    w: 1
   direct_diffuse  rgb: the view-independent diffuse part of `direct` (rho / pi * E): what a
             pixel sends to its neighbours in SSDO and SSR
-  environment     rgb: the constant environment's term inside `direct` (unshadowed cosine
-            integral; 0 without an environment emitter); methods that estimate its visibility
-            (SSAO, SSDO) replace it in the composite
+  environment     rgb: the environment's term inside `direct` (shadowed by the environment
+            lights, renderer/direct; 0 without an environment emitter); methods that estimate
+            its visibility (SSAO, SSDO) replace it in the composite
+  environment_open  rgb: the same term unshadowed (what AO scales: image-based light)
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 GBUFFER_TEXTURES = ("position", "normal", "albedo", "material", "emission")
-LIGHTING_TEXTURES = ("direct", "direct_diffuse", "environment")
+LIGHTING_TEXTURES = ("direct", "direct_diffuse", "environment", "environment_open")
 LOBE_DIFFUSE = 1
 LOBE_GLOSSY = 2
 # Background depth: beyond the far plane so no sample ever treats it as an occluder, but finite

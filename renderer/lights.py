@@ -4,7 +4,9 @@ Delta lights map one to one. An ``area`` emitter becomes ``area_samples`` shadow
 samples on its mesh (triangles chosen by area, uniform barycentrics, seeded so renders are
 deterministic); each carries radiance * area / samples and its normal, so its contribution is
 L * (A / N) * cos_light * cos_receiver / d^2 (one-sided, like Mitsuba's ``area``). Environment
-emitters are not records: the direct pass lights with them directly (see direct/).
+emitters become ``env_lights`` directional records of their equal-energy regions
+(:func:`renderer.environment.light_samples`); the direct pass uses those only for the
+visibility of the exact environment term, never as light of their own.
 """
 from __future__ import annotations
 
@@ -17,12 +19,12 @@ from scenes.model import SceneData
 
 from .errors import RendererError
 
-POINT, SPOT, DIRECTIONAL, AREA_SAMPLE = 0, 1, 2, 3
+POINT, SPOT, DIRECTIONAL, AREA_SAMPLE, ENV_SAMPLE = 0, 1, 2, 3, 4
 
 
 def defines() -> dict:
     return {"LIGHT_POINT": POINT, "LIGHT_SPOT": SPOT, "LIGHT_DIRECTIONAL": DIRECTIONAL,
-            "LIGHT_AREA_SAMPLE": AREA_SAMPLE}
+            "LIGHT_AREA_SAMPLE": AREA_SAMPLE, "LIGHT_ENV_SAMPLE": ENV_SAMPLE}
 
 
 @dataclass
@@ -64,7 +66,17 @@ def area_samples(scene: SceneData, mesh_index: int, count: int, seed: int):
     return pos, nrm, total
 
 
-def build(scene: SceneData, area_sample_count: int = 16, seed: int = 0) -> list[LightRecord]:
+def environment_records(samples) -> list[LightRecord]:
+    """One ENV_SAMPLE record per region of :class:`renderer.environment.LightSamples`: a
+    directional light travelling away from the region (``direction`` = -towards it)."""
+    return [LightRecord(ENV_SAMPLE, np.zeros(3), -np.asarray(d, float), np.asarray(e, float))
+            for d, e in zip(samples.directions, samples.irradiance)]
+
+
+def build(scene: SceneData, area_sample_count: int = 16, seed: int = 0,
+          env_samples=None) -> list[LightRecord]:
+    """The scene's light records; ``env_samples`` (LightSamples or None) appends the
+    environment's shadow-casting regions."""
     out = []
     for e in scene.emitters:
         if e.kind == "point":
@@ -87,4 +99,6 @@ def build(scene: SceneData, area_sample_count: int = 16, seed: int = 0) -> list[
             for i in range(area_sample_count):
                 out.append(LightRecord(AREA_SAMPLE, pos[i], nrm[i], color, exclude_mesh=e.mesh,
                                        spread=math.pi / 2))
+    if env_samples is not None:
+        out += environment_records(env_samples)
     return out

@@ -8,7 +8,7 @@ The passes come from the method registry (:mod:`renderer.registry`)::
     gbuffer [shadows] direct  <the method's passes>  composite
 
 ``shadows`` is built only when the scene has shadow-casting lights (point, spot, directional,
-area); ``all`` runs every built-in method that is ``in_all`` and applies to the scene. Outputs
+area, or an environment: its equal-energy regions); ``all`` runs every built-in method that is ``in_all`` and applies to the scene. Outputs
 (float32, top row first): ``direct``, ``composite`` (H, W, 3) always, plus every output the
 method's passes declare ((H, W, 1) scalars, (H, W, 3) radiance). Settings are declared per pass;
 ``KEY`` sets it in every built pass that declares it (so ``radius`` is SSAO's and SSDO's r
@@ -27,12 +27,15 @@ from scenes.registry import method_radius
 
 from . import context as ctxmod
 from . import materials, registry
+from .environment import has_environment
 from .errors import NonFiniteError, RendererError
 from .frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES, Frame
 from .settings import resolve
 from .timing import PassTimer
 
 FRAME_PASSES = ("gbuffer", "shadows", "direct")
+#: The direct pass's settings that change its light records: they key the shadow pass too.
+RECORD_SETTINGS = ("area_samples", "area_seed", "env_lights")
 
 
 @dataclass
@@ -87,7 +90,7 @@ def methods_of(scene: SceneData, method: str) -> list:
 def pass_names(scene: SceneData, method: str) -> list[str]:
     """The passes ``method`` needs on ``scene``, in order."""
     names = ["gbuffer"]
-    if scene.has_shadow_casting_lights:
+    if scene.has_shadow_casting_lights or has_environment(scene):
         names.append("shadows")
     names.append("direct")
     for m in methods_of(scene, method):
@@ -220,6 +223,9 @@ class Renderer:
         method = registry.resolve_name(method)
         names = pass_names(self.scene, method)
         resolved = resolve_settings(self.scene, method, settings)
+        if not self.scene.has_shadow_casting_lights and resolved["direct"]["env_lights"] == 0 \
+                and "shadows" in names:
+            names.remove("shadows")  # an unshadowed environment: no tile to render
         methods = methods_of(self.scene, method)
         frame = self.frame()
         outputs: dict = {}
@@ -256,7 +262,7 @@ class Renderer:
         if "shadows" in names:
             shadows = self._frame_pass("shadows", {**resolved["shadows"],
                                                    **{k: resolved["direct"][k] for k in
-                                                      ("area_samples", "area_seed")}})
+                                                      RECORD_SETTINGS}})
             with timer.measure("shadows"):
                 shadows.run(frame)
             check(ctx, "shadows")

@@ -36,7 +36,7 @@ ALL = "all"
 #: ground truth implements one: q's diffuse direct light toward the camera.
 SENDER_MODELS = ("diffuse-direct",)
 #: What a scene's materials must offer for a method to apply.
-NEEDS = ("diffuse", "glossy")
+NEEDS = ("diffuse", "glossy", "environment")  # environment: diffuse lit by one
 NAME = re.compile(r"^[a-z][a-z0-9-]{0,31}$")
 
 

@@ -30,8 +30,9 @@ from metrics.reduce import stable_mean
 TERMS = {
     "footprint": "box-filtered pixel against the pixel centre the rasterizer samples",
     "beyond_radius": "light from senders farther than the method's radius",
-    "offscreen": "light from senders outside the frame",
-    "hidden": "light from senders inside the frame but hidden from the camera",
+    "offscreen": "light from senders (or blocked by occluders) outside the frame",
+    "hidden": "light from senders (or blocked by occluders) inside the frame but hidden from "
+              "the camera",
     "sender": "what the sender sends toward p against what the screen holds for it",
     "algorithm": "the method against the best it could do with the screen it has",
 }
@@ -136,18 +137,21 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
     layer = lambda name: rgb(ref.layer(name))  # noqa: E731
     area = None if ref_area is None else rgb(ref_area.layer(ms.reference))
     centre = layer(ms.reference)
-    if ms.blame is None:
+    if ms.blame is None and ms.chain is None:
         start, links = chain(area=area, centre=centre)
         out = budget(start, output, links)
         _footprint_floor(out, ms, ref, ref_area)
         return out, None
-    p = ms.blame
+    p = ms.blame or ms.chain
     near = ".near" if ms.uses_radius else ""
-    screen_name = ms.screen
+    # Without a screen-bound layer (environment methods) the chain ends at the visible part:
+    # the algorithm term is then the method against what its visible occluders allow.
+    screen_name = ms.screen or ms.visible
     screen, screen_var = layer(screen_name), rgb(ref.variance(screen_name))
     start, links = chain(area=area, centre=centre, near=layer(f"{p}.near") if near else None,
                          offscreen=layer(f"{p}.offscreen{near}"),
-                         hidden=layer(f"{p}.hidden{near}"), screen=screen)
+                         hidden=layer(f"{p}.hidden{near}"),
+                         screen=screen if ms.screen else None)
     floor = metrics.noise_floor("rmse", screen, screen_var)
     out = budget(start, output, links, algorithm_floor=floor)
     _footprint_floor(out, ms, ref, ref_area)

@@ -11,6 +11,8 @@ uniform float u_env_scale;
 uniform sampler2D u_env_radiance_map;
 uniform sampler2D u_env_irradiance_map;
 
+float luminance(vec3 c) { return dot(c, LUMINANCE_WEIGHTS); }
+
 vec3 env_bilinear(sampler2D tex, vec2 xy, bool pole_rows) {
     ivec2 size = textureSize(tex, 0);
     vec2 f = floor(xy);

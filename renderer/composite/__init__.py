@@ -1,9 +1,10 @@
 """The composite: direct light plus each method's terms, as the methods declare them
 (:class:`renderer.registry.Composite`).
 
-The environment term inside ``direct`` is unshadowed. A method that estimates its visibility
-replaces it: ``scale`` multiplies it by a scalar output (AO), ``replace`` swaps it for a
-radiance output (SSDO's directional occlusion). When several methods run (``all``), a
+The environment term inside ``direct`` is shadowed by the environment lights. A method that
+estimates its visibility replaces it: ``scale`` puts a scalar output (AO) times the unshadowed
+term in its place (AO x image-based light), ``replace`` swaps it for a radiance output (SSDO's
+directional occlusion). When several methods run (``all``), a
 per-direction estimate supersedes a scalar one. Every ``add`` output is added.
 """
 from __future__ import annotations
@@ -54,11 +55,13 @@ class CompositePass:
         direct.use(0)
         frame.textures["environment"].use(1)
         (outputs[term] if term else direct).use(2)
+        frame.textures["environment_open"].use(3)
         prog["u_direct"], prog["u_environment"], prog["u_env_term"] = 0, 1, 2
+        prog["u_environment_open"] = 3
         units = []
         for i in range(MAX_ADD):
-            (outputs[add[i]] if i < len(add) else direct).use(3 + i)
-            units.append(3 + i)
+            (outputs[add[i]] if i < len(add) else direct).use(4 + i)
+            units.append(4 + i)
         prog["u_add"].value = units
         prog["u_add_count"] = len(add)
         prog["u_env_mode"] = ENV_MODES[mode]

@@ -1,12 +1,17 @@
 """The direct pass: emission + shadowed direct light from every emitter, Mitsuba's BSDFs.
 
 Writes ``direct`` (what Mitsuba's ``direct`` component computes), ``direct_diffuse`` (the
-diffuse lobe's share of the delta/area light, what a pixel sends to its neighbours in SSDO) and
-``environment`` (the constant environment's term, unshadowed, also inside ``direct``).
-Environment light (``constant`` and ``envmap``, renderer/environment.py) lights every pixel with
-its unshadowed cosine integral (rho * L for a diffuse surface under a constant environment:
-exact for convex objects like the furnace sphere); occlusion of it is what SSAO/SSDO estimate
-and the composite applies.
+diffuse lobe's share of it, environment light included: what a pixel sends to its neighbours in
+SSDO and SSR), ``environment`` (the environment's term as ``direct`` holds it, shadowed) and
+``environment_open`` (the same term unshadowed).
+
+Environment light (``constant`` and ``envmap``, renderer/environment.py): the exact unshadowed
+term (diffuse: reflectance x irradiance map / pi; glossy: Fresnel reflectance x the radiance
+from the mirror direction) times a shadow ratio from ``env_lights`` shadow-mapped regions of
+equal energy: sum(E_k cos_k V_k) / sum(E_k cos_k) for the diffuse lobe, the same with the glossy
+lobe's f cos as weight for the glossy one. ``env_lights = 0`` leaves it unshadowed. Methods that
+estimate the environment's visibility themselves (SSAO, SSDO) swap the shadowed term for theirs
+in the composite.
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ from ..environment import Environment
 from ..settings import Setting, declare
 
 HERE = Path(__file__).parent
+OUTPUTS = ("direct", "direct_diffuse", "environment", "environment_open")
 LIGHT_BINDING, TILE_BINDING = 1, 2
 LIGHT_VEC4 = 4
 
@@ -39,6 +45,11 @@ class DirectPass:
         Setting("area_samples", 16, int, lo=1, hi=256,
                 doc="shadowed point samples per area emitter"),
         Setting("area_seed", 0, int, lo=0, doc="seed of the area-light sample positions"),
+        Setting("env_lights", 64, int, lo=0, hi=environment.MAX_LIGHTS,
+                doc="shadow-mapped regions of equal energy the environment is cut into "
+                    "(0: unshadowed environment light)"),
+        Setting("env_pcf_taps", 1, int, lo=1, hi=8,
+                doc="PCF taps per axis of each environment light (their sum is already soft)"),
         Setting("pcf_radius", 1.0, float, lo=0.0, hi=16.0, doc="PCF footprint half-width, texels"),
         Setting("pcf_taps", 3, int, lo=1, hi=8, doc="PCF taps per axis (bilinear each)"),
         Setting("normal_offset", 1.5, float, lo=0.0, hi=16.0,
@@ -50,9 +61,11 @@ class DirectPass:
     def __init__(self, ctx, scene: SceneData, camera, width: int, height: int, settings: dict,
                  records=None):
         self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
-        self.records = records if records is not None else lights.build(
-            scene, settings["area_samples"], settings["area_seed"])
         self.environment = Environment(scene)
+        n_env = int(settings["env_lights"]) if self.environment.present else 0
+        self.env_samples = environment.light_samples(self.environment, n_env) if n_env else None
+        self.records = records if records is not None else lights.build(
+            scene, settings["area_samples"], settings["area_seed"], self.env_samples)
         self.env_textures = self.environment.textures(ctx)
         self.program = glsl.program(ctx, HERE, fragment="direct.frag", defines=defines())
         self.vao = ctx.vertex_array(self.program, [])
@@ -85,8 +98,7 @@ class DirectPass:
             self.rough_buffer = ctx.buffer(materials.rough_tables(self.scene.materials).tobytes())
             self.dummy_atlas = ctx.texture((1, 1), 1, np.full(1, 3e38, np.float32).tobytes(),
                                            dtype="f4")
-            self._fbo = ctx.framebuffer([frame.textures[n] for n in
-                                         ("direct", "direct_diffuse", "environment")])
+            self._fbo = ctx.framebuffer([frame.textures[n] for n in OUTPUTS])
         # A shadow pass rebuilt with other settings restarts its version count: key the tile
         # and light tables on the pass object too, or a reused direct pass reads a new atlas
         # through the old tile layout.
@@ -119,5 +131,6 @@ class DirectPass:
         for key in ("normal_offset", "slope_bias", "constant_bias", "pcf_radius"):
             prog[f"u_{key}"] = float(self.settings[key])
         prog["u_pcf_taps"] = int(self.settings["pcf_taps"])
+        prog["u_env_pcf_taps"] = int(self.settings["env_pcf_taps"])
         self.vao.render(vertices=3)
         check_debug(ctx, "direct pass")

@@ -18,10 +18,12 @@ uniform float u_slope_bias;        // texels per unit tan(theta)
 uniform float u_constant_bias;     // texels
 uniform float u_pcf_radius;        // texels
 uniform int u_pcf_taps;            // per axis
+uniform int u_env_pcf_taps;        // per axis, environment lights
 
 layout(location = 0) out vec4 o_direct;
 layout(location = 1) out vec4 o_direct_diffuse;
 layout(location = 2) out vec4 o_environment;
+layout(location = 3) out vec4 o_environment_open;
 
 float compare_bilinear(vec2 texel_pos, vec2 lo, vec2 hi, float ref) {
     vec2 p = texel_pos - 0.5;
@@ -37,7 +39,7 @@ float compare_bilinear(vec2 texel_pos, vec2 lo, vec2 hi, float ref) {
 }
 
 // Fraction of the PCF footprint that sees the light (1 where no tile covers the point).
-float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth) {
+float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth, int taps) {
     int count = int(l.color_tiles.w + 0.5);
     if (count == 0) return 1.0;
     int first = int(l.dir_tile.w + 0.5);
@@ -76,15 +78,15 @@ float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth) {
     vec2 origin = t.rect.xy * atlas;
     vec2 lo = origin, hi = origin + size - 1.0;
     vec2 centre = origin + uv * size;
-    if (u_pcf_taps <= 1) return compare_bilinear(centre, lo, hi, ref);
+    if (taps <= 1) return compare_bilinear(centre, lo, hi, ref);
     float sum = 0.0;
-    float step = 2.0 * u_pcf_radius / float(u_pcf_taps - 1);
-    for (int y = 0; y < u_pcf_taps; ++y)
-        for (int x = 0; x < u_pcf_taps; ++x) {
+    float step = 2.0 * u_pcf_radius / float(taps - 1);
+    for (int y = 0; y < taps; ++y)
+        for (int x = 0; x < taps; ++x) {
             vec2 o = vec2(float(x), float(y)) * step - u_pcf_radius;
             sum += compare_bilinear(centre + o, lo, hi, ref);
         }
-    return sum / float(u_pcf_taps * u_pcf_taps);
+    return sum / float(taps * taps);
 }
 
 void main() {
@@ -97,6 +99,7 @@ void main() {
         o_direct = vec4(l, 1.0);
         o_direct_diffuse = vec4(0.0);
         o_environment = vec4(l, 1.0);
+        o_environment_open = vec4(l, 1.0);
         return;
     }
     vec4 pos = texelFetch(u_position, px, 0);
@@ -110,10 +113,28 @@ void main() {
     mat3 to_local = transpose(frame);
     vec3 wi = to_local * normalize(-p);
     vec3 total = vec3(0.0), diffuse_total = vec3(0.0);
+    // The environment lights' shadowed and unshadowed sums, per lobe (the shadow ratios).
+    vec3 env_lit = vec3(0.0), env_all = vec3(0.0);
+    float glossy_lit = 0.0, glossy_all = 0.0;
     for (int i = 0; i < u_light_count; ++i) {
         Light l = lights[i];
         int kind = int(l.pos_kind.w + 0.5);
         vec3 to_light, radiance_scale;
+        if (kind == LIGHT_ENV_SAMPLE) {
+            to_light = -l.dir_tile.xyz;
+            vec3 wo = to_local * to_light;
+            if (wo.z <= 0.0) continue;
+            vec3 diff;
+            vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat.x, wi, wo, diff);
+            vec3 e = l.color_tiles.rgb;
+            float v = visibility(l, p, n, to_light, pos.w, u_env_pcf_taps);
+            env_lit += e * wo.z * v;
+            env_all += e * wo.z;
+            float g = luminance(max(f - diff, vec3(0.0)) * e);
+            glossy_lit += g * v;
+            glossy_all += g;
+            continue;
+        }
         if (kind == LIGHT_DIRECTIONAL) {
             to_light = -l.dir_tile.xyz;
             radiance_scale = l.color_tiles.rgb;
@@ -130,22 +151,30 @@ void main() {
         vec3 diff;
         vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat.x, wi, wo, diff);
         if (all(equal(f, vec3(0.0)))) continue;
-        float v = visibility(l, p, n, to_light, pos.w);
+        float v = visibility(l, p, n, to_light, pos.w, u_pcf_taps);
         total += f * radiance_scale * v;
         diffuse_total += diff * radiance_scale * v;
     }
-    // Environment, unshadowed: exact where the hemisphere sees only the environment (the
-    // furnace sphere); SSAO/SSDO supply visibility for it (see renderer/composite). Diffuse:
+    // Environment: the exact unshadowed term (exact where the hemisphere sees only the
+    // environment, the furnace sphere) times the environment lights' shadow ratio. Diffuse:
     // reflectance * E(n) / pi; glossy lobes: their Fresnel reflectance times the radiance from
     // the mirror direction (exact for smooth conductors, an approximation for rough lobes).
-    vec3 env = vec3(0.0);
+    // Without lights on this side (env_lights = 0, or none above the horizon) the ratio is 1.
+    vec3 env = vec3(0.0), env_open = vec3(0.0), env_diffuse = vec3(0.0);
     if (u_env_kind != ENV_NONE) {
         vec3 v = normalize(-p);
-        env = diffuse_albedo(m, alb.rgb, wi) * env_irradiance(n) * INV_PI
-            + glossy_albedo_approx(m, wi) * env_radiance(reflect(-v, n));
+        vec3 open_d = diffuse_albedo(m, alb.rgb, wi) * env_irradiance(n) * INV_PI;
+        vec3 open_g = glossy_albedo_approx(m, wi) * env_radiance(reflect(-v, n));
+        vec3 ratio_d = mix(vec3(1.0), env_lit / max(env_all, vec3(1e-30)),
+                           greaterThan(env_all, vec3(0.0)));
+        float ratio_g = glossy_all > 0.0 ? glossy_lit / glossy_all : luminance(ratio_d);
+        env_open = open_d + open_g;
+        env_diffuse = open_d * ratio_d;
+        env = env_diffuse + open_g * ratio_g;
     }
     vec3 direct = emission + total + env;
     o_direct = vec4(direct, 1.0);
-    o_direct_diffuse = vec4(diffuse_total, 1.0);
+    o_direct_diffuse = vec4(diffuse_total + env_diffuse, 1.0);
     o_environment = vec4(env, 1.0);
+    o_environment_open = vec4(env_open, 1.0);
 }

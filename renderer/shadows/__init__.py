@@ -6,6 +6,8 @@
 * ``directional``: ``cascades`` orthographic tiles, each fitted to a slice of the camera frustum
   (practical split scheme over the depth range the frame's pixels actually cover, read back from
   the G-buffer: sample-distribution fitting) intersected with the scene's bounding box.
+* environment regions: one orthographic tile of ``env_resolution`` texels over the scene's
+  bounding box each; many of them average into a soft shadow, so each can be coarse.
 
 Perspective tiles store the Euclidean distance to the light, orthographic tiles the depth along
 the light's direction; the direct pass compares the receiver's own value with PCF and
@@ -100,6 +102,8 @@ class ShadowPass:
         Setting("area_resolution", 256, int, lo=16, hi=4096,
                 doc="texels per side of an area-light sample's cube face"),
         Setting("cascades", 3, int, lo=1, hi=8, doc="directional-light cascades"),
+        Setting("env_resolution", 256, int, lo=16, hi=4096,
+                doc="texels per side of each environment light's shadow tile"),
     )
 
     def __init__(self, ctx, scene: SceneData, camera, settings: dict, records):
@@ -123,12 +127,22 @@ class ShadowPass:
         self.depth = ctx.depth_renderbuffer((self.width, self.height))
         self.fbo = ctx.framebuffer([self.atlas], self.depth)
         self.program = glsl.program(ctx, HERE, vertex="shadow.vert", fragment="shadow.frag")
-        self.vaos = []
+        # Every mesh in one buffer: a tile is one draw (two when it leaves out an emitter's own
+        # mesh), so hundreds of meshes times hundreds of tiles stay cheap.
+        positions, indices, self.ranges, base = [], [], [], 0
         for mesh in scene.meshes:
-            vbo = ctx.buffer(np.ascontiguousarray(mesh.positions, np.float32).tobytes())
-            ibo = ctx.buffer(np.ascontiguousarray(mesh.indices, np.uint32).tobytes())
-            self.vaos.append(ctx.vertex_array(self.program, [(vbo, "3f", "in_position")],
-                                              index_buffer=ibo, index_element_size=4))
+            positions.append(np.asarray(mesh.positions, np.float32).reshape(-1, 3))
+            idx = np.asarray(mesh.indices, np.uint32).ravel() + np.uint32(base)
+            self.ranges.append((sum(len(i) for i in indices), len(idx)))
+            indices.append(idx)
+            base += len(positions[-1])
+        self.index_count = sum(len(i) for i in indices)
+        self.vao = None
+        if self.index_count:
+            vbo = ctx.buffer(np.ascontiguousarray(np.concatenate(positions)).tobytes())
+            ibo = ctx.buffer(np.ascontiguousarray(np.concatenate(indices)).tobytes())
+            self.vao = ctx.vertex_array(self.program, [(vbo, "3f", "in_position")],
+                                        index_buffer=ibo, index_element_size=4)
         check_debug(ctx, "shadow setup")
 
     # -- tiles -----------------------------------------------------------------------------
@@ -149,6 +163,8 @@ class ShadowPass:
         res = int(self.settings["resolution"])
         if rec.kind == lights.AREA_SAMPLE:
             self._cube(i, rec, int(self.settings["area_resolution"]))
+        elif rec.kind == lights.ENV_SAMPLE:
+            self._box_tile(i, rec, int(self.settings["env_resolution"]))
         elif rec.kind == lights.POINT or (rec.kind == lights.SPOT and rec.spread > SPOT_MAX_SINGLE_TILE):
             self._cube(i, rec, res)
         elif rec.kind == lights.SPOT:
@@ -160,6 +176,19 @@ class ShadowPass:
                                    2.0 * tan_half / res, depth_range=(near, far)))
         else:
             self._cascades(i, rec, res)
+
+    def _box_tile(self, i, rec, res):
+        """One orthographic tile over the whole bounding box, square texels, PCF margin."""
+        center = 0.5 * (self.lo + self.hi)
+        lview = look_at(center - rec.direction * self.extent, rec.direction)
+        box = bbox_corners(self.lo, self.hi) @ lview[:3, :3].T + lview[:3, 3]
+        lo, hi = box.min(axis=0), box.max(axis=0)
+        w = max(hi[0] - lo[0], hi[1] - lo[1], 1e-6 * self.extent) * (
+            1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
+        cx, cy = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])
+        zn, zf = float(-hi[2]) - 0.01 * self.extent, float(-lo[2]) + 0.01 * self.extent
+        proj = ortho(cx - w / 2, cx + w / 2, cy - w / 2, cy + w / 2, zn, zf)
+        self.tiles.append(Tile(i, lview, proj, res, True, w / res, depth_range=(zn, zf)))
 
     def _cascades(self, i, rec, res, visible=None):
         """Cascade tiles of directional light ``i``; ``visible`` = (min, max) linear depth of
@@ -279,9 +308,15 @@ class ShadowPass:
             prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
             prog["u_ortho"] = int(t.ortho)
             prog["u_range"] = tuple(float(x) for x in t.depth_range)
-            for m, vao in enumerate(self.vaos):
-                if m != t.exclude:
-                    vao.render()
+            if self.vao is None:
+                continue
+            if t.exclude < 0:
+                self.vao.render(vertices=self.index_count)
+                continue
+            first, count = self.ranges[t.exclude]
+            for a, n in ((0, first), (first + count, self.index_count - first - count)):
+                if n:
+                    self.vao.render(vertices=n, first=a)
         self.fbo.viewport = (0, 0, self.width, self.height)
         ctx.disable(ctx.DEPTH_TEST)
         check_debug(ctx, "shadow pass")

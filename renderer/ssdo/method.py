@@ -1,6 +1,7 @@
 """``ssdo``: one diffuse bounce from senders found on screen within r, compared with the
-ground truth's ``indirect1.diffuse``; its directional occlusion of the environment goes to the
-composite."""
+ground truth's ``indirect1.diffuse``; ``ssdo-do``: the same pass's directional occlusion (the
+environment light of the directions no occluder blocks within r), compared with the ground
+truth's ``env.diffuse``. Both enter the composite."""
 from ..declarations import Composite, Knob, Method, PassDecl
 
 
@@ -33,4 +34,11 @@ METHODS = (
            bench_scenes=("cornell", "corner-bleed"), bench_settings={"samples": 16},
            composite=Composite(environment="replace", term="environment_visible",
                                add=("indirect_diffuse",))),
+    Method("ssdo-do", "SSDO's directional occlusion: environment light of the directions left "
+           "open within r", output="environment_visible", component="env",
+           reference="env.diffuse", passes=(PASS,), visible="env.diffuse.visible.near",
+           chain="env.diffuse", uses_radius=True, needs="environment",
+           knob=Knob("samples", (4, 16, 64)), bench_settings={"samples": 16},
+           composite=Composite(environment="replace", term="environment_visible",
+                               add=("indirect_diffuse",)), in_all=False),
 )

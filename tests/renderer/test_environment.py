@@ -75,7 +75,7 @@ def test_sphere_under_envmap_matches_mitsuba(ctx, env_scene, tmp_path_factory):
                                     cache_dir=tmp_path_factory.mktemp("gt-env"))
     gt, var = ref.layer("direct"), ref.variance("direct")
     res = render(env_scene.data, "all", width=RES * SS, height=RES * SS)
-    assert "shadows" not in res.passes
+    assert "shadows" in res.passes  # the environment's lights: a convex sphere shadows nothing
     out = res.outputs["direct"].reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
     floor = float(np.mean(var / (gt ** 2 + metrics.RELMSE_EPSILON)))
     err = metrics.relmse(gt, out)

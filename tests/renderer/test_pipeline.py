@@ -45,10 +45,12 @@ def test_only_needed_passes_are_built(ctx, loaded):
     # its layer and exit 0 would read as success)
     with pytest.raises(RendererError, match="'ssr-hiz' needs glossy materials"):
         render(cornell, "ssr-hiz")
-    # a constant environment casts no shadow maps
+    # an environment casts shadows through its regions' maps, unless it is left unshadowed
     furnace = loaded("furnace", RES).data
-    assert render(furnace, "direct").passes == ["gbuffer", "direct", "composite"]
-    assert "shadows" not in pass_names(furnace, "all")
+    assert render(furnace, "direct").passes == ["gbuffer", "shadows", "direct", "composite"]
+    assert render(furnace, "direct", {"env_lights": 0}).passes == ["gbuffer", "direct",
+                                                                   "composite"]
+    assert "shadows" in pass_names(furnace, "all")
     glossy = loaded("glossy-ramp", RES).data
     assert "ssr" in pass_names(glossy, "ssr-linear")
     assert "ssao" not in pass_names(glossy, "ssr-linear")
