@@ -104,7 +104,8 @@ def component_params(loaded, component, method_params=None, max_depth=None) -> d
         return {"max_depth": int(depth)}
     if component == "direct":
         return {}
-    radius = given["radius"] if "radius" in given else method_radius(loaded.source.info)
+    radius = given["radius"] if "radius" in given else method_radius(loaded.source.info,
+                                                                      loaded.data)
     try:
         radius = float(radius)
     except (TypeError, ValueError):

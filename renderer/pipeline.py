@@ -124,7 +124,7 @@ def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> d
     resolved = {p: resolve(declared[p], routed[p]) for p in declared}
     for p, decl in declared.items():
         if "radius" in decl and "radius" not in routed[p]:
-            resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None))
+            resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None, scene))
     return resolved
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import metrics
 from renderer import registry
 from scenes.errors import InputError
-from scenes.registry import method_radius
+from scenes.registry import method_radius, radius_origin
 
 from . import budget, images, nulls
 from .phases import phase
@@ -55,7 +55,8 @@ def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, d
 
     resolved = pipeline.resolve_settings(loaded.data, method, settings)
     radii = {s["radius"] for s in resolved.values() if "radius" in s}
-    radius = radii.pop() if len(radii) == 1 else method_radius(loaded.data.info or None)
+    radius = radii.pop() if len(radii) == 1 else method_radius(loaded.data.info or None,
+                                                               loaded.data)
     if not (math.isfinite(radius) and radius > 0):  # the passes' own bound is > 0 already
         raise InputError(f"setting 'radius' must be a finite number > 0; got {radius!r}")
     return resolved, {"radius": float(radius)}
@@ -149,7 +150,9 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
-                      "method_params": method_params},
+                      "method_params": method_params,
+                      "radius_from": ("--set radius" if "radius" in (settings or {}) else
+                                      radius_origin(loaded.data.info or None, loaded.data))},
         "metrics": [r.to_dict() for r in evaluated],
         "visible": None, "blame": None, "mask_errors": None,
     }

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 BUILTIN_DIR = Path(__file__).parent / "builtin"
 
 #: The AO / SSDO radius r (world units) of a scene that declares none. The renderer's radius
@@ -110,12 +112,48 @@ SCENES: tuple[SceneInfo, ...] = (
 _BY_NAME = {s.name: s for s in SCENES}
 
 
-def method_radius(info: "SceneInfo | dict | None") -> float:
-    """The scene's radius r: its declared ``method_params['radius']``, else DEFAULT_RADIUS.
-    ``info`` is a :class:`SceneInfo`, its ``to_dict()`` (``SceneData.info``) or None."""
+def method_radius(info: "SceneInfo | dict | None", scene=None) -> float:
+    """The scene's radius r: its declared ``method_params['radius']``; for a scene outside the
+    library (``info`` None) whose geometry is given (``scene``, a SceneData), a share of its
+    size (:func:`scaled_radius`); else DEFAULT_RADIUS. ``info`` is a :class:`SceneInfo`, its
+    ``to_dict()`` (``SceneData.info``) or None."""
     params = info.get("method_params", {}) if isinstance(info, dict) else (
         info.method_params if info is not None else {})
-    return float(params.get("radius", DEFAULT_RADIUS))
+    if "radius" in params:
+        return float(params["radius"])
+    if info is None and scene is not None and scene.meshes:
+        return scaled_radius(scene)
+    return DEFAULT_RADIUS
+
+
+#: A user's scene gets r = this share of its bounding-sphere radius: a fixed 0.5 means nothing
+#: in a scene 100 units wide. A tenth keeps r at the scale of contact and crevices in a room or
+#: an object study alike (the library's r / bounding radius: 0.07 to 0.3).
+RADIUS_FRACTION = 0.1
+
+
+def bounding_radius(scene) -> float:
+    lo, hi = scene.bbox()
+    return 0.5 * float(np.linalg.norm(np.asarray(hi, float) - np.asarray(lo, float)))
+
+
+def scaled_radius(scene) -> float:
+    """RADIUS_FRACTION x the bounding-sphere radius, to 3 significant digits (so the printed
+    value is the value used, and the references' cache keys stay stable)."""
+    r = RADIUS_FRACTION * bounding_radius(scene)
+    return float(f"{r:.3g}") if r > 0 else DEFAULT_RADIUS
+
+
+def radius_origin(info, scene=None) -> str:
+    """Where :func:`method_radius` took r from, in words."""
+    params = info.get("method_params", {}) if isinstance(info, dict) else (
+        info.method_params if info is not None else {})
+    if "radius" in params:
+        return "the scene library's"
+    if info is None and scene is not None and scene.meshes:
+        return (f"{RADIUS_FRACTION:g} x the scene's bounding-sphere radius "
+                f"{bounding_radius(scene):.3g}")
+    return "the default"
 
 
 def names() -> list[str]:

@@ -18,6 +18,11 @@ def _table(rec: dict) -> str:
     lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {ref['layer']}, "
              f"{ref['spp']} spp, {FOOTPRINT_WORDS[ref['footprint']]}, "
              f"{rec['resolution'][0]}x{rec['resolution'][1]})"]
+    from renderer import registry
+
+    if registry.get(rec["method"]).uses_radius and ref.get("radius_from"):
+        lines.append(f"  radius r = {ref['method_params']['radius']:.4g} "
+                     f"({ref['radius_from']}; --set radius=R to choose)")
     if rec.get("not_judged"):
         lines.append(f"  not judged: {rec['not_judged']}")
         return "\n".join(lines)

@@ -1,4 +1,5 @@
-"""Small helpers the test packages share: running the real ``ssgi`` CLI in a subprocess."""
+"""Small helpers the test packages share: running the real ``ssgi`` CLI in a subprocess, and a
+small environment-lit scene written into a folder."""
 from __future__ import annotations
 
 import os
@@ -39,3 +40,43 @@ def assert_bad_input(result: CliResult, *fragments: str) -> None:
     assert len(lines) == 1, result.stderr
     for f in fragments:
         assert f in lines[0], (f, lines[0])
+
+
+#: The sun of :func:`write_sky_scene`: 40 degrees from the zenith, a 4-degree disk.
+SKY_SUN = (0.5566704, 0.7660444, -0.3213938)
+SKY_XML = """<scene version="3.0.0">
+  <sensor type="perspective"><float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0, 2.0, 5" target="0, 0.4, 0" up="0, 1, 0"/></transform>
+    <film type="hdrfilm"><integer name="width" value="{res}"/><integer name="height" value="{res}"/>
+      <rfilter type="box"/></film></sensor>
+  <shape type="sphere"><point name="center" x="0" y="0.7" z="0"/><float name="radius" value="0.7"/>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.6, 0.5"/></bsdf></shape>
+  <shape type="cube"><transform name="to_world"><scale x="0.3" y="0.6" z="0.3"/>
+    <translate x="1.3" y="0.6" z="0.4"/></transform>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.5, 0.6, 0.7"/></bsdf></shape>
+  <shape type="rectangle"><transform name="to_world"><scale value="4"/><rotate x="1" angle="-90"/></transform>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.6"/></bsdf></shape>
+  <emitter type="envmap"><string name="filename" value="sky.exr"/></emitter>
+</scene>"""
+
+
+def write_sky_scene(folder: Path, res: int = 64) -> Path:
+    """A sphere and a box on the ground under a sky map with a sun (``SKY_SUN``, radiance 400
+    against a sky of about 1): shadows a direct pass must get from the environment. Returns the
+    scene file."""
+    import numpy as np
+
+    from scenes.assets import write_exr
+
+    h, w = 64, 128
+    y, x = np.mgrid[0:h, 0:w]
+    theta, phi = (y + 0.5) / h * np.pi, (x + 0.5) / w * 2 * np.pi
+    up = np.clip(np.cos(theta), 0, 1)
+    img = np.stack([0.3 + 0.5 * up, 0.45 + 0.6 * up, 0.7 + 0.9 * up], -1).astype(np.float32)
+    img[theta > np.pi / 2] = (0.15, 0.12, 0.1)
+    d = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
+    img[d @ np.asarray(SKY_SUN) > np.cos(np.radians(4))] = (400, 380, 330)
+    folder = Path(folder)
+    write_exr(folder / "sky.exr", img)
+    (folder / "scene.xml").write_text(SKY_XML.format(res=res))
+    return folder / "scene.xml"
