@@ -127,8 +127,9 @@ def method_radius(info: "SceneInfo | dict | None", scene=None) -> float:
 
 
 #: A user's scene gets r = this share of its bounding-sphere radius: a fixed 0.5 means nothing
-#: in a scene 100 units wide. A tenth keeps r at the scale of contact and crevices in a room or
-#: an object study alike (the library's r / bounding radius: 0.07 to 0.3).
+#: in a scene 100 units wide. The library's own choices, r over the bounding radius: median
+#: 0.09, middle half 0.07 to 0.16 (ground planes and far walls make the extremes, 0.002 on
+#: grazing's 100-unit floor); a tenth sits in that middle.
 RADIUS_FRACTION = 0.1
 
 
