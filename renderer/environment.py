@@ -35,13 +35,27 @@ IRRADIANCE_SIZE = (64, 32)  # (W, H) of the irradiance map, texel centres at (i 
 INTEGRATION_SIZE = (256, 128)  # (W, H) of the direction grid E(n) is summed over
 ENV_NONE, ENV_CONSTANT, ENV_MAP = 0, 1, 2
 MAX_LIGHTS = 1024  # directional lights one environment may be cut into (shadow tiles each)
+#: SSBO of a pass's environment directions: per region, (view-space direction, 0) then
+#: (irradiance, 0) (SSDO's directional occlusion marches them).
+ENV_DIRECTION_BINDING = 4
 #: The energy a region split balances, and the glossy shadow ratio's weight in GLSL.
 LUMINANCE = np.array(LUMINANCE_WEIGHTS)
 
 
 def defines() -> dict:
     return {"ENV_NONE": ENV_NONE, "ENV_CONSTANT": ENV_CONSTANT, "ENV_MAP": ENV_MAP,
-            "LUMINANCE_WEIGHTS": "vec3({:.6f}, {:.6f}, {:.6f})".format(*LUMINANCE_WEIGHTS)}
+            "LUMINANCE_WEIGHTS": "vec3({:.6f}, {:.6f}, {:.6f})".format(*LUMINANCE_WEIGHTS),
+            "ENV_DIRECTION_BINDING": ENV_DIRECTION_BINDING}
+
+
+def direction_table(samples: "LightSamples | None", view_matrix: np.ndarray) -> np.ndarray:
+    """(2N, 4) float32 for the ENV_DIRECTION_BINDING buffer (one zero row pair without)."""
+    if samples is None or samples.count == 0:
+        return np.zeros((2, 4), np.float32)
+    out = np.zeros((2 * samples.count, 4), np.float32)
+    out[0::2, :3] = samples.directions @ np.asarray(view_matrix, float)[:3, :3].T
+    out[1::2, :3] = samples.irradiance
+    return out
 
 
 def strip_padding(data: np.ndarray) -> np.ndarray:

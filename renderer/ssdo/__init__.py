@@ -13,8 +13,17 @@ Estimators (``estimator``):
 * ``patch``: Ritschel's form, each sender a patch of area pi r^2 / N with cosines at both ends
   and 1/d^2 falloff (d^2 clamped at (min_distance * r)^2): rho/pi * sum L_q A cos_s cos_r / d^2.
 
-``environment_visible`` = rho * (1/N) sum over unoccluded directions of L_env(d): the
-environment term (constant or envmap) with SSDO's directional visibility (the composite uses it in place of the direct pass's unshadowed one).
+``environment_visible``: the environment term (constant or envmap) with SSDO's directional
+visibility within r, compared with the ground truth's ``env.diffuse`` (method ``ssdo-do``) and
+used by the composite in place of the direct pass's term. ``env_directions`` chooses how:
+
+* ``0``: Ritschel's estimator, rho * (1/N) sum over the unoccluded cosine directions of
+  L_env(d). Unbiased, but a small bright source (a sun of a few degrees) is almost never among
+  N cosine directions: the estimate misses it, and flickers when it does not.
+* ``N > 0`` (default 32): the environment's N equal-energy regions
+  (:func:`renderer.environment.light_samples`) are marched instead, and their visibility within
+  r is applied to the exact irradiance as a ratio: rho E(n) / pi * sum(E_k cos_k V_k) /
+  sum(E_k cos_k). The sun is one region of its own, so its occlusion is found every time.
 """
 from __future__ import annotations
 
@@ -27,6 +36,7 @@ from ..settings import Setting, declare
 
 HERE = Path(__file__).parent
 ESTIMATORS = {"direction": 0, "patch": 1}
+MAX_ENV_DIRECTIONS = 256  # marches per pixel for the environment term at most
 
 
 class SSDOPass:
@@ -37,6 +47,9 @@ class SSDOPass:
                 doc="sender weighting: per-direction MC estimate or Ritschel's patch form"),
         Setting("min_distance", 0.1, float, lo=1e-4, hi=1.0,
                 doc="patch estimator: distance clamp, units of r"),
+        Setting("env_directions", 32, int, lo=0, hi=MAX_ENV_DIRECTIONS,
+                doc="environment term: 0 takes L_env of the cosine directions (Ritschel); N "
+                    "marches the environment's N equal-energy regions"),
     )
 
     def __init__(self, ctx, width, height, settings):
@@ -64,6 +77,13 @@ class SSDOPass:
         if self._env is None:
             self._env = Environment(scene)
             self._env_textures = self._env.textures(self.ctx)
+            n = int(self.settings["env_directions"]) if self._env.present else 0
+            samples = environment.light_samples(self._env, n) if n else None
+            self._directions = self.ctx.buffer(
+                environment.direction_table(samples, camera.view_matrix()).tobytes())
+            self._direction_count = n
+        self._directions.bind_to_storage_buffer(environment.ENV_DIRECTION_BINDING)
+        prog["u_env_directions"] = self._direction_count
         for i, tex in enumerate(self._env_textures):
             tex.use(len(names) + i)
         self._env.set_uniforms(prog, camera.view_matrix(), len(names), len(names) + 1)

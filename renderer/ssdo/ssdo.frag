@@ -11,6 +11,10 @@ uniform sampler2D u_material;
 uniform sampler2D u_direct_diffuse;
 uniform int u_estimator;     // ESTIMATOR_DIRECTION | ESTIMATOR_PATCH
 uniform float u_min_distance;  // patch estimator: d^2 >= (u_min_distance * radius)^2
+uniform int u_env_directions;  // 0: the cosine directions' L_env; N: N equal-energy regions
+layout(std430, binding = ENV_DIRECTION_BINDING) readonly buffer EnvDirections {
+    vec4 env_directions[];     // per region: (view-space direction, 0), (irradiance, 0)
+};
 
 layout(location = 0) out vec4 o_indirect;
 layout(location = 1) out vec4 o_environment;
@@ -43,7 +47,7 @@ void main() {
         float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
         ivec2 hit;
         if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) {
-            if (u_env_kind != ENV_NONE) open += env_radiance(d);
+            if (u_env_kind != ENV_NONE && u_env_directions == 0) open += env_radiance(d);
             continue;
         }
         vec3 q = texelFetch(u_position, hit, 0).xyz;
@@ -66,5 +70,23 @@ void main() {
     }
     float inv_n = 1.0 / float(max(u_samples, 1));
     o_indirect = vec4(rho * bounce * inv_n, 1.0);
-    o_environment = vec4(rho * open * inv_n, 1.0);
+    if (u_env_directions == 0 || u_env_kind == ENV_NONE) {
+        o_environment = vec4(rho * open * inv_n, 1.0);
+        return;
+    }
+    // The regions' visibility within r as a ratio on the exact irradiance.
+    vec3 lit = vec3(0.0), all = vec3(0.0);
+    for (int k = 0; k < u_env_directions; ++k) {
+        vec3 d = env_directions[2 * k].xyz;
+        float c = dot(n, d);
+        if (c <= 0.0) continue;
+        vec3 w = env_directions[2 * k + 1].rgb * c;
+        float jitter = 1.0 - hash01(pix * 523u + uint(k) * 2654435u + u_seed * 40503u + 17u);
+        ivec2 hit;
+        float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;
+        lit += w * v;
+        all += w;
+    }
+    vec3 ratio = mix(vec3(1.0), lit / max(all, vec3(1e-30)), greaterThan(all, vec3(0.0)));
+    o_environment = vec4(rho * env_irradiance(n) * INV_PI * ratio, 1.0);
 }
