@@ -245,9 +245,16 @@ class Renderer:
                          method)
         else:
             check_finite(arrays, method)
+        extras = {}
+        if self._direct.env_samples is not None:
+            # What the environment lights leave out: nothing of its energy, but the regions'
+            # cosine falls short where a surface is partly shadowed (renderer/environment.py).
+            s = self._direct.env_samples
+            extras["environment"] = {"lights": s.count, "energy_left_over": 0.0,
+                                     "cosine_error": s.cosine_error}
         return RenderResult(outputs=arrays, timings=timer.medians(), passes=names,
                             settings=resolved, gl_info=ctxmod.info(), method=method,
-                            size=(self.width, self.height))
+                            size=(self.width, self.height), extras=extras)
 
     def _run_once(self, names, resolved, methods, env) -> dict:
         ctx, frame, timer = self.ctx, env.frame, env.timer

@@ -45,9 +45,15 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     if as_json:
         emit_json({"scene": loaded.name, "method": method, "exr": str(exr), "png": str(png),
                    "passes": result.passes, "timings": result.timings,
-                   "settings": result.settings, "gl_info": result.gl_info})
+                   "settings": result.settings, "gl_info": result.gl_info,
+                   **result.extras})
         return
     click.echo(f"{exr}\n{png}")
+    env = result.extras.get("environment")
+    if env:
+        click.echo(f"  environment: {env['lights']} shadowed regions hold all of its energy; "
+                   f"their cosine is off by up to {env['cosine_error']:.1%} of the peak "
+                   "irradiance where a surface is partly shadowed")
     for name, t in result.timings.items():
         gpu = f"  gpu {t['gpu_ms']:.2f} ms" if t["gpu_ms"] is not None else ""
         click.echo(f"  {name:10s} {t['wall_ms']:8.2f} ms{gpu}")
