@@ -1,13 +1,27 @@
-"""The material table every shading pass reads: one std430 record per SceneData material.
+"""The material table every shading pass reads: one std430 record per SceneData material,
+then one per nested BSDF of each ``blendbsdf`` (:func:`rows`).
 
-Per-pixel values (textured diffuse reflectance, textured GGX alpha, the normal-mapped normal)
-are resolved by the G-buffer pass; this table carries the constants. Layout (4 x vec4):
+Per-pixel values (textured diffuse reflectance or base colour, textured GGX alpha or principled
+roughness, textured metallic or blend weight, the normal-mapped or bump-mapped normal) are
+resolved by the G-buffer pass; this table carries the constants (a texture's mean where a
+parameter is textured: what a pass without the G-buffer's per-pixel values takes). Layout
+(RECORD_VEC4 = 6 x vec4):
 
   eta_kind       rgb: conductor eta        w: kind (MATERIAL_KINDS)
-  k_alpha        rgb: conductor k          w: constant GGX alpha (0 for smooth plugins)
+  k_alpha        rgb: conductor k          w: constant GGX alpha (0 for smooth plugins;
+                                              principled: max(PRINCIPLED_MIN_ALPHA, roughness^2))
   specular_flags rgb: specular_reflectance w: flags (FLAG_*)
-  dielectric     x: plastic eta  y: fdr_int (Mitsuba's internal diffuse Fresnel reflectance)
-                 z: 1 / eta^2    w: roughplastic's internal reflectance (m_internal_reflectance)
+  dielectric     x: plastic/principled eta  y: fdr_int (Mitsuba's internal diffuse Fresnel
+                 reflectance)  z: 1 / eta^2  w: roughplastic's internal reflectance
+  colour         rgb: constant diffuse reflectance / principled base_color
+                 w: principled roughness | blendbsdf weight
+  extra          x: principled metallic  y: principled spec_tint
+                 z, w: blendbsdf's nested BSDFs (rows of this table)
+
+The G-buffer's ``material.w`` holds the per-pixel principled metallic or blend weight; its
+``material.x`` the principled alpha, with roughness below sqrt(PRINCIPLED_MIN_ALPHA) (where
+the alpha is clamped) encoded in [MIN/2, MIN) (bsdf.glsl's ``principled_encode`` and
+``principled_roughness``).
 
 roughplastic's diffuse term uses two quantities Mitsuba precomputes from (alpha, eta): the
 external transmittance t(cos theta) of the rough interface and the internal reflectance. They
@@ -21,15 +35,26 @@ from __future__ import annotations
 import numpy as np
 
 from scenes.model import Material, Texture
+from scenes.params import LUMINANCE  # Mitsuba's luminance (principled's spec_tint)
 
 MATERIAL_KINDS = {"diffuse": 0, "conductor": 1, "roughconductor": 2, "plastic": 3,
-                  "roughplastic": 4}
+                  "roughplastic": 4, "principled": 5, "blendbsdf": 6}
 FLAG_TWO_SIDED = 1
 FLAG_NONLINEAR = 2
 FLAG_ALPHA_TEXTURE = 4
 FLAG_DIFFUSE_TEXTURE = 8
 FLAG_NORMAL_MAP = 16
-RECORD_VEC4 = 4
+FLAG_EXTRA_TEXTURE = 32   # principled metallic / blendbsdf weight from a bitmap
+FLAG_BUMP_MAP = 64
+FLAG_MASK = 128           # alpha-tested: discarded where opacity < MASK_THRESHOLD
+FLAG_OPACITY_TEXTURE = 256
+FLAG_NEAREST_BASE = 512   # texture slot i (TEXTURE_SLOTS) looked up nearest: this << i
+TEXTURE_SLOTS = ("diffuse", "alpha", "normal", "extra", "opacity", "bump")
+RECORD_VEC4 = 6
+#: principled.cpp's calc_dist_params: alpha = max(0.001, roughness^2).
+PRINCIPLED_MIN_ALPHA = 0.001
+#: mask: the G-buffer keeps a pixel where the opacity is at least this.
+MASK_THRESHOLD = 0.5
 MATERIAL_BINDING = 0  # SSBO binding point of the table in every shading pass
 ROUGH_TABLE_BINDING = 3  # SSBO of roughplastic transmittance tables (passes that evaluate BSDFs)
 ROUGH_TABLE_RES = 64
@@ -41,7 +66,14 @@ def defines() -> dict:
     out.update(ROUGH_TABLE_RES=ROUGH_TABLE_RES,
                FLAG_TWO_SIDED=FLAG_TWO_SIDED, FLAG_NONLINEAR=FLAG_NONLINEAR,
                FLAG_ALPHA_TEXTURE=FLAG_ALPHA_TEXTURE, FLAG_DIFFUSE_TEXTURE=FLAG_DIFFUSE_TEXTURE,
-               FLAG_NORMAL_MAP=FLAG_NORMAL_MAP, MATERIAL_BINDING=MATERIAL_BINDING)
+               FLAG_NORMAL_MAP=FLAG_NORMAL_MAP, FLAG_EXTRA_TEXTURE=FLAG_EXTRA_TEXTURE,
+               FLAG_BUMP_MAP=FLAG_BUMP_MAP, FLAG_MASK=FLAG_MASK,
+               FLAG_OPACITY_TEXTURE=FLAG_OPACITY_TEXTURE, FLAG_NEAREST_BASE=FLAG_NEAREST_BASE,
+               MATERIAL_BINDING=MATERIAL_BINDING,
+               PRINCIPLED_MIN_ALPHA=float(PRINCIPLED_MIN_ALPHA),
+               MASK_THRESHOLD=float(MASK_THRESHOLD),
+               MI_LUMINANCE=f"vec3({LUMINANCE[0]}, {LUMINANCE[1]}, {LUMINANCE[2]})")
+    out.update({f"SLOT_{n.upper()}": i for i, n in enumerate(TEXTURE_SLOTS)})
     return out
 
 
@@ -61,6 +93,59 @@ def scalar(value) -> float:
     return float(value)
 
 
+def constant_rgb(value) -> tuple[float, float, float]:
+    """An RGB parameter's constant, a texture's per-channel mean (grey for one channel)."""
+    if isinstance(value, Texture):
+        m = value.mean()
+        return tuple(float(m[i if m.size == 3 else 0]) for i in range(3))
+    return _rgb(value)
+
+
+def constant(value) -> float:
+    """A scalar parameter's constant, a texture's mean."""
+    return float(value.mean()[0]) if isinstance(value, Texture) else scalar(value)
+
+
+def principled_alpha(roughness: float) -> float:
+    """principled.cpp's GGX alpha of a roughness."""
+    return max(PRINCIPLED_MIN_ALPHA, roughness * roughness)
+
+
+def diffuse_colour(material: Material) -> tuple[float, float, float]:
+    """The constant (or mean) diffuse reflectance Mitsuba's ``eval_diffuse_reflectance``
+    gives (aov ``albedo``): reflectance, diffuse_reflectance, base_color; 0 for conductors."""
+    p = material.params
+    if material.kind == "blendbsdf":
+        w = constant(p["weight"])
+        a, b = (np.array(diffuse_colour(c)) for c in material.children)
+        return tuple(float(x) for x in (1.0 - w) * a + w * b)
+    value = p.get("reflectance", p.get("diffuse_reflectance", p.get("base_color", 0.0)))
+    return constant_rgb(value)
+
+
+def rows(materials) -> list[tuple[Material, tuple[int, int] | None]]:
+    """The table's rows: every material, then the nested BSDFs of each blend, each with the
+    rows of its own nested BSDFs (None for other kinds)."""
+    out = [(m, None) for m in materials]
+    for i, m in enumerate(materials):
+        if m.kind == "blendbsdf":
+            out[i] = (m, (len(out), len(out) + 1))
+            out.extend((c, None) for c in m.children)
+    return out
+
+
+def texture_of(material: Material, slot: str):
+    """The bitmap the G-buffer reads in ``slot`` (TEXTURE_SLOTS), or None."""
+    p = material.params
+    value = {"diffuse": p.get("reflectance", p.get("diffuse_reflectance", p.get("base_color"))),
+             "alpha": p.get("roughness", p.get("alpha")),
+             "normal": material.normal_map,
+             "extra": p.get("metallic", p.get("weight")),
+             "opacity": material.opacity,
+             "bump": material.bump_map}[slot]
+    return value if isinstance(value, Texture) else None
+
+
 def fresnel_diffuse_reflectance(eta: float) -> float:
     """Mitsuba's fit of the hemispherical Fresnel reflectance (Egan-Hilgeman / d'Eon-Irving)."""
     if eta < 1.0:
@@ -69,7 +154,7 @@ def fresnel_diffuse_reflectance(eta: float) -> float:
     return sum(ci * eta ** i for i, ci in enumerate(c))
 
 
-def pack(material: Material) -> np.ndarray:
+def pack(material: Material, children: tuple[int, int] | None = None) -> np.ndarray:
     p = material.params
     kind = MATERIAL_KINDS[material.kind]
     flags = 0
@@ -77,17 +162,24 @@ def pack(material: Material) -> np.ndarray:
         flags |= FLAG_TWO_SIDED
     if p.get("nonlinear"):
         flags |= FLAG_NONLINEAR
-    alpha = p.get("alpha", 0.0)
-    if isinstance(alpha, Texture):
-        flags |= FLAG_ALPHA_TEXTURE
-        alpha = 0.0
-    alpha = scalar(alpha)
-    diffuse = p.get("reflectance", p.get("diffuse_reflectance"))
-    if isinstance(diffuse, Texture):
-        flags |= FLAG_DIFFUSE_TEXTURE
-    if material.normal_map is not None:
-        flags |= FLAG_NORMAL_MAP
-    eta_d = scalar(p.get("eta", 1.5)) if material.kind in ("plastic", "roughplastic") else 1.0
+    for slot, flag in (("alpha", FLAG_ALPHA_TEXTURE), ("diffuse", FLAG_DIFFUSE_TEXTURE),
+                       ("normal", FLAG_NORMAL_MAP), ("extra", FLAG_EXTRA_TEXTURE),
+                       ("bump", FLAG_BUMP_MAP), ("opacity", FLAG_OPACITY_TEXTURE)):
+        tex = texture_of(material, slot)
+        if tex is not None:
+            flags |= flag
+            if tex.filter == "nearest":
+                flags |= FLAG_NEAREST_BASE << TEXTURE_SLOTS.index(slot)
+    if material.opacity is not None:
+        flags |= FLAG_MASK
+    if material.kind == "principled":
+        roughness = constant(p["roughness"])
+        alpha = principled_alpha(roughness)
+    else:
+        alpha = p.get("alpha", 0.0)
+        alpha = 0.0 if isinstance(alpha, Texture) else scalar(alpha)
+    eta_d = (scalar(p.get("eta", 1.5)) if material.kind in ("plastic", "roughplastic",
+                                                             "principled") else 1.0)
     rec = np.zeros((RECORD_VEC4, 4), np.float32)
     rec[0, :3] = _rgb(p.get("eta", 0.0)) if kind in (1, 2) else 0.0
     rec[0, 3] = kind
@@ -98,13 +190,23 @@ def pack(material: Material) -> np.ndarray:
     rec[3, 0] = eta_d
     rec[3, 1] = fresnel_diffuse_reflectance(1.0 / eta_d) if kind in (3, 4) else 0.0
     rec[3, 2] = 1.0 / (eta_d * eta_d)
+    rec[4, :3] = diffuse_colour(material)
+    if material.kind == "principled":
+        rec[4, 3] = constant(p["roughness"])
+        rec[5, 0] = constant(p["metallic"])
+        rec[5, 1] = scalar(p.get("spec_tint", 0.0))
+    elif material.kind == "blendbsdf":
+        rec[4, 3] = constant(p["weight"])
+        rec[5, 2:4] = children
     return rec
 
 
 def table(materials) -> np.ndarray:
-    """All records, (N, 4, 4) float32, ready for ``ctx.buffer(table.tobytes())``."""
-    recs = np.stack([pack(m) for m in materials]).astype(np.float32)
-    for i, m in enumerate(materials):
+    """All records (:func:`rows`), (N, RECORD_VEC4, 4) float32, ready for
+    ``ctx.buffer(table.tobytes())``."""
+    flat = rows(materials)
+    recs = np.stack([pack(m, c) for m, c in flat]).astype(np.float32)
+    for i, (m, _) in enumerate(flat):
         if m.kind == "roughplastic":
             recs[i, 3, 3] = _rough_quantities(scalar(m.params.get("alpha", 0.1)),
                                               scalar(m.params.get("eta", 1.5)))[1]
@@ -112,10 +214,12 @@ def table(materials) -> np.ndarray:
 
 
 def rough_tables(materials) -> np.ndarray:
-    """(N, ROUGH_TABLE_RES) float32: roughplastic external transmittance t(cos) at cos =
-    i / (ROUGH_TABLE_RES - 1); zeros for other materials."""
-    out = np.zeros((max(len(materials), 1), ROUGH_TABLE_RES), np.float32)
-    for i, m in enumerate(materials):
+    """(N, ROUGH_TABLE_RES) float32, one row per table row (:func:`rows`): roughplastic
+    external transmittance t(cos) at cos = i / (ROUGH_TABLE_RES - 1); zeros for other
+    materials."""
+    flat = [m for m, _ in rows(materials)]
+    out = np.zeros((max(len(flat), 1), ROUGH_TABLE_RES), np.float32)
+    for i, m in enumerate(flat):
         if m.kind == "roughplastic":
             out[i] = _rough_quantities(scalar(m.params.get("alpha", 0.1)),
                                        scalar(m.params.get("eta", 1.5)))[0]

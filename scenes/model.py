@@ -16,10 +16,21 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Texture:
-    """A bitmap texture: linear values (H, W, C) float32, bilinear, repeat-wrapped like Mitsuba."""
+    """A bitmap texture: linear values (H, W, C) float32, repeat-wrapped like Mitsuba, looked up
+    ``bilinear`` (Mitsuba's default) or ``nearest`` (its filter_type, probed at translation)."""
 
     data: np.ndarray
     to_uv: np.ndarray  # 3x3 affine transform applied to (u, v, 1) before lookup
+    filter: str = "bilinear"
+
+    def mean(self) -> np.ndarray:
+        """The per-channel mean (what a pass without per-pixel values takes)."""
+        return np.asarray(self.data, np.float64).reshape(-1, self.channels).mean(axis=0)
+
+    def is_binary(self) -> bool:
+        """Every texel 0 or 1 (an opacity mask that needs no blending)."""
+        d = np.asarray(self.data)
+        return bool(np.all((d == 0.0) | (d == 1.0)))
 
     @property
     def channels(self) -> int:
@@ -28,12 +39,17 @@ class Texture:
 
 @dataclass(frozen=True)
 class Material:
-    """One BSDF after unwrapping ``twosided`` and ``normalmap``.
+    """One BSDF after unwrapping ``twosided``, ``normalmap``, ``bumpmap`` and ``mask``.
 
     ``kind`` is the Mitsuba plugin name of the core BSDF: ``diffuse``, ``conductor``,
-    ``roughconductor``, ``plastic`` or ``roughplastic``. ``params`` holds that plugin's
-    parameters by their Mitsuba names (``reflectance``, ``alpha``, ``eta``, ``k``,
-    ``specular_reflectance``, ``diffuse_reflectance``, ``int_ior``, ``ext_ior``, ``nonlinear``).
+    ``roughconductor``, ``plastic``, ``roughplastic``, ``principled`` or ``blendbsdf``.
+    ``params`` holds that plugin's parameters by their Mitsuba names (``reflectance``,
+    ``alpha``, ``eta``, ``k``, ``specular_reflectance``, ``diffuse_reflectance``,
+    ``nonlinear``; principled: ``base_color``, ``roughness``, ``metallic``, ``spec_tint`` and
+    ``eta``, from ``specular`` as Mitsuba derives it; blendbsdf: ``weight``). A ``blendbsdf``
+    has its two nested BSDFs in ``children`` (plain materials, constant parameters).
+    ``bump_map``/``bump_scale`` are a ``bumpmap`` wrapper's height texture and gradient scale;
+    ``opacity`` is a ``mask`` wrapper's opacity (None: no mask).
     """
 
     name: str
@@ -41,19 +57,33 @@ class Material:
     params: dict
     two_sided: bool = False
     normal_map: Texture | None = None
+    bump_map: Texture | None = None
+    bump_scale: float = 1.0
+    opacity: float | Texture | None = None
+    children: tuple = ()
 
     @property
     def is_glossy(self) -> bool:
         """Has a specular or glossy lobe (the lobe SSR approximates)."""
+        if self.kind == "blendbsdf":
+            return any(c.is_glossy for c in self.children)
         return self.kind != "diffuse"
 
     @property
     def has_diffuse(self) -> bool:
         """Has a diffuse lobe (the lobe SSAO/SSDO approximate)."""
+        if self.kind == "blendbsdf":
+            return any(c.has_diffuse for c in self.children)
+        if self.kind == "principled":
+            m = self.params.get("metallic", 0.0)
+            return isinstance(m, Texture) or float(m) < 1.0
         return self.kind in ("diffuse", "plastic", "roughplastic")
 
     def roughness_alpha(self) -> float | Texture:
-        """GGX alpha as Mitsuba defines it (0 for smooth plugins)."""
+        """GGX alpha as Mitsuba defines it (0 for smooth plugins; principled: its
+        ``roughness``, which the G-buffer maps to alpha per pixel)."""
+        if self.kind == "principled":
+            return self.params["roughness"]
         return self.params.get("alpha", 0.0)
 
 

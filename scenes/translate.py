@@ -4,185 +4,28 @@ Every value comes from the loaded Mitsuba objects (``mi.traverse`` and, for the 
 are not traversable such as the microfacet distribution, the object's description), so the
 rasterizer sees what Mitsuba path-traces. A plugin or parameter that is not understood is a
 :class:`SceneError` naming the plugin, the parameter and the file, never an approximation.
+BSDFs are translated by :mod:`scenes.bsdfs`, parameters read by :mod:`scenes.params`.
 """
 from __future__ import annotations
 
-import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import tessellate
+from .bsdfs import material as _material
 from .errors import SceneError
 from .model import (AreaLight, Camera, ConstantEnvironment, DirectionalLight, EnvironmentMap,
                     Material, Mesh, PointLight, SceneData, SpotLight, Texture)
+from .params import Params as _Params
+from .params import description_field as _description_field
 
-# Mitsuba class name -> plugin name, for the plugins the renderer implements.
-BSDF_PLUGINS = {
-    "SmoothDiffuse": "diffuse",
-    "SmoothConductor": "conductor",
-    "RoughConductor": "roughconductor",
-    "SmoothPlastic": "plastic",
-    "RoughPlastic": "roughplastic",
-}
-WRAPPER_BSDFS = {"TwoSidedBRDF": "twosided", "NormalMap": "normalmap"}
-# The parameters each plugin's traverse() exposes, and whether a texture is allowed there.
-BSDF_PARAMS = {
-    "diffuse": {"reflectance": "texture"},
-    "conductor": {"eta": "rgb", "k": "rgb", "specular_reflectance": "rgb"},
-    "roughconductor": {"alpha": "texture", "eta": "rgb", "k": "rgb",
-                       "specular_reflectance": "rgb"},
-    "plastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb", "eta": "float"},
-    "roughplastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb",
-                     "eta": "float", "alpha": "float"},
-}
-BSDF_DEFAULTS = {"specular_reflectance": (1.0, 1.0, 1.0)}
 SHAPE_PLUGINS = {"Mesh": "mesh", "OBJMesh": "obj", "PLYMesh": "ply", "SerializedMesh": "serialized",
                  "Rectangle": "rectangle", "Cube": "cube", "Sphere": "sphere", "Disk": "disk"}
 EMITTER_PLUGINS = {"PointLight": "point", "SpotLight": "spot", "DirectionalEmitter": "directional",
                    "AreaLight": "area", "ConstantBackgroundEmitter": "constant",
                    "EnvironmentMapEmitter": "envmap"}
-
-
-class _Params:
-    """Traversed parameters of one object, consumed by name; leftovers are errors."""
-
-    def __init__(self, obj, plugin: str, source: Path, prefix: str = ""):
-        import mitsuba as mi
-
-        self.plugin, self.source, self.prefix = plugin, source, prefix
-        self.items = {k[len(prefix):]: v for k, v in mi.traverse(obj).items()
-                      if k.startswith(prefix)}
-        self.used: set[str] = set()
-
-    def error(self, parameter: str, rule: str) -> SceneError:
-        return SceneError(f"{self.source}: plugin '{self.plugin}', parameter '{parameter}': {rule}")
-
-    def has(self, name: str) -> bool:
-        return any(k == name or k.startswith(name + ".") for k in self.items)
-
-    def raw(self, key: str):
-        self.used.add(key)
-        return self.items[key]
-
-    def array(self, key: str) -> np.ndarray:
-        return np.array(self.raw(key), dtype=np.float64)
-
-    def value(self, name: str, kind: str, default=None):
-        """A float, an RGB triple, or (kind == 'texture') a Texture."""
-        if name in self.items:
-            arr = np.atleast_1d(self.array(name)).ravel()
-            return float(arr[0]) if kind == "float" else _rgb(arr)
-        if f"{name}.value" in self.items:
-            arr = np.atleast_1d(self.array(f"{name}.value")).ravel()
-            return float(arr[0]) if kind == "float" else _rgb(arr)
-        if f"{name}.data" in self.items:
-            if kind != "texture":
-                raise self.error(name, "a texture is not supported here; use a constant")
-            data = np.array(self.raw(f"{name}.data"), dtype=np.float32)
-            to_uv = np.eye(3)
-            if f"{name}.to_uv" in self.items:
-                to_uv = np.array(self.raw(f"{name}.to_uv").matrix, dtype=np.float64).reshape(3, 3)
-            if data.ndim == 2:
-                data = data[..., None]
-            return Texture(data=data, to_uv=to_uv)
-        if self.has(name):
-            raise self.error(name, "only rgb/float constants and 'bitmap' textures are supported")
-        if default is not None:
-            return default
-        raise self.error(name, "expected it to be present")
-
-    def check_consumed(self):
-        left = sorted(k for k in self.items if k not in self.used and k not in _IGNORED_KEYS)
-        if left:
-            raise self.error(left[0], "not understood by the translator")
-
-
-# Bookkeeping parameters that do not change what is rendered.
-_IGNORED_KEYS = {"sampling_weight", "silhouette_sampling_weight", "specular_sampling_weight"}
-
-
-def _rgb(arr: np.ndarray) -> tuple[float, float, float]:
-    if arr.size == 1:
-        return (float(arr[0]),) * 3
-    return tuple(float(x) for x in arr[:3])
-
-
-def _description_field(obj, name: str) -> str | None:
-    m = re.search(rf"\b{name}\s*=\s*([\w.\-]+)", str(obj))
-    return m.group(1) if m else None
-
-
-def _material(bsdf, index: int, source: Path) -> Material:
-    cls = bsdf.class_name()
-    two_sided, normal_map, prefix = False, None, ""
-    name = bsdf.id() or f"bsdf{index}"
-    # Unwrap twosided / normalmap (either order) down to the core BSDF.
-    for _ in range(3):
-        if cls == "TwoSidedBRDF":
-            p = _Params(bsdf, "twosided", source)
-            if any(k.startswith("brdf_1.") for k in p.items):
-                raise p.error("brdf_1", "twosided with two different BSDFs is not supported")
-            two_sided, prefix = True, prefix + "brdf_0."
-            bsdf = _nested(bsdf, 0)
-        elif cls == "NormalMap":
-            p = _Params(bsdf, "normalmap", source, prefix)
-            normal_map = p.value("normalmap", "texture")
-            prefix += "nested_bsdf."
-            bsdf = _nested(bsdf, 0)
-        else:
-            break
-        cls = bsdf.class_name()
-    if cls in WRAPPER_BSDFS:
-        raise SceneError(f"{source}: bsdf '{name}': wrapper BSDFs nest at most 3 deep "
-                         "(twosided and normalmap, in either order) around a supported BSDF; "
-                         f"found another '{WRAPPER_BSDFS[cls]}' below them")
-    if cls not in BSDF_PLUGINS:
-        raise SceneError(f"{source}: BSDF plugin '{cls}' is not supported (supported: "
-                         f"{', '.join(sorted(BSDF_PLUGINS.values()))}, twosided, normalmap)")
-    kind = BSDF_PLUGINS[cls]
-    p = _Params(bsdf, kind, source)
-    if kind in ("roughconductor", "roughplastic"):
-        dist = _description_field(bsdf, "distribution")
-        if dist != "ggx":
-            raise p.error("distribution", f"only 'ggx' is supported; got {dist!r}")
-    if kind == "roughconductor" and "alpha_u.value" in p.items:
-        au, av = p.value("alpha_u", "float"), p.value("alpha_v", "float")
-        if au != av:
-            raise p.error("alpha_u", f"anisotropic roughness is not supported; got {au} != {av}")
-        p.used.add("alpha_v.value")
-        params = {"alpha": au}
-    else:
-        params = {}
-    for pname, pkind in BSDF_PARAMS[kind].items():
-        if pname in params:
-            continue
-        params[pname] = p.value(pname, pkind, BSDF_DEFAULTS.get(pname))
-    if kind in ("plastic", "roughplastic"):
-        params["nonlinear"] = _description_field(bsdf, "nonlinear") in ("1", "true")
-    p.check_consumed()
-    return Material(name=name, kind=kind, params=params, two_sided=two_sided,
-                    normal_map=normal_map)
-
-
-def _nested(bsdf, i: int):
-    import mitsuba as mi
-
-    # Wrapper BSDFs hand their children to the traversal callback; collect them in order.
-    children = []
-
-    class _Collector(mi.TraversalCallback):
-        def put(self, name, value, flags):
-            if isinstance(value, mi.BSDF):
-                children.append(value)
-
-        def put_value(self, name, value, flags):
-            pass
-
-    bsdf.traverse(_Collector())
-    if len(children) <= i:
-        raise SceneError(f"wrapper BSDF '{bsdf.class_name()}' has no nested BSDF")
-    return children[i]
 
 
 def _mesh_arrays(shape, plugin: str, source: Path):
@@ -259,6 +102,10 @@ def _matrix(transform) -> np.ndarray:
     return np.array(transform.matrix, dtype=np.float64).reshape(4, 4)
 
 
+class FilterWarning(UserWarning):
+    """The scene's film filters with something else than the box the references assume."""
+
+
 def _camera(sensor, source: Path) -> Camera:
     import mitsuba as mi
 
@@ -274,6 +121,14 @@ def _camera(sensor, source: Path) -> Camera:
     for k in ("principal_point_offset_x", "principal_point_offset_y"):
         if abs(float(np.ravel(p[k])[0])) > 0:
             raise SceneError(f"{source}: plugin 'perspective', parameter '{k}': must be 0")
+    rfilter = sensor.film().rfilter().class_name()
+    if rfilter != "BoxFilter":
+        # groundtruth/footprint.py: the centre sensor renders into a box-filtered film.
+        warnings.warn(f"{source}: the film's reconstruction filter is '{rfilter}', not box: the "
+                      "pixel-centre references (--footprint centre, the comparisons' default) "
+                      "use a box film with every ray through its pixel's centre, as the "
+                      f"rasterizer samples; --footprint area keeps the '{rfilter}', which spreads "
+                      "each sample over neighbouring pixels", FilterWarning, stacklevel=2)
     return Camera(to_world=_matrix(p["to_world"]), x_fov=float(np.ravel(p["x_fov"])[0]),
                   near=float(p["near_clip"]), far=float(p["far_clip"]),
                   width=size[0], height=size[1])
@@ -343,12 +198,13 @@ def _check_finite(data: SceneData, source: Path) -> None:
         return False
 
     objects = ([(f"shape '{m.name}'", m) for m in data.meshes]
-               + [(f"bsdf '{m.name}'", m) for m in data.materials]
+               + [(f"bsdf '{m.name}'", m) for m in _all_materials(data)]
                + [(f"emitter {i} ({e.kind})", e) for i, e in enumerate(data.emitters)]
                + [("sensor", data.camera)])
     for label, obj in objects:
         fields = dict(vars(obj))
         fields.update(fields.pop("params", None) or {})
+        fields.pop("children", None)  # checked as materials of their own
         for name, value in fields.items():
             if bad(value):
                 raise SceneError(f"{source}: {label}, parameter '{name}': must be finite; "
@@ -369,7 +225,16 @@ MAX_IOR = 100.0
 
 _EMISSION = {"point": ("intensity",), "spot": ("intensity",), "directional": ("irradiance",),
              "constant": ("radiance",), "area": ("radiance",)}
-_UNIT = {"reflectance", "diffuse_reflectance", "specular_reflectance", "alpha"}
+_UNIT = {"reflectance", "diffuse_reflectance", "specular_reflectance", "alpha", "base_color",
+         "roughness", "metallic", "spec_tint", "weight", "opacity"}
+
+
+_DIELECTRIC_ETA = ("plastic", "roughplastic", "principled")
+
+
+def _all_materials(data: SceneData) -> list[Material]:
+    """The scene's materials and the nested BSDFs of its blends."""
+    return [x for m in data.materials for x in (m, *m.children)]
 
 
 def _values(value) -> np.ndarray:
@@ -412,9 +277,12 @@ def _check_ranges(data: SceneData, source: Path) -> None:
         if e.kind == "point" and np.abs(e.position).max() > MAX_COORDINATE:
             raise _range_error(source, label, "position", f"[-{MAX_COORDINATE:g}, "
                                f"{MAX_COORDINATE:g}]", float(np.abs(e.position).max()))
-    for m in data.materials:
+    for m in _all_materials(data):
         label = f"bsdf '{m.name}' ('{m.kind}')"
-        for name, value in m.params.items():
+        params = dict(m.params)
+        if m.opacity is not None:
+            params["opacity"] = m.opacity
+        for name, value in params.items():
             if isinstance(value, bool) or value is None:
                 continue
             v = _values(value)
@@ -424,8 +292,8 @@ def _check_ranges(data: SceneData, source: Path) -> None:
                 raise _range_error(source, label, name, "[0, 1]", v.min() if v.min() < 0 else v.max())
             if name in ("eta", "k") and (v.min() < 0 or v.max() > MAX_IOR
                                          or (name == "eta" and v.min() <= 0
-                                             and m.kind in ("plastic", "roughplastic"))):
-                lo = "(0" if m.kind in ("plastic", "roughplastic") and name == "eta" else "[0"
+                                             and m.kind in _DIELECTRIC_ETA)):
+                lo = "(0" if m.kind in _DIELECTRIC_ETA and name == "eta" else "[0"
                 raise _range_error(source, label, name, f"{lo}, {MAX_IOR:g}]",
                                    v.min() if v.min() <= 0 else v.max())
     c = data.camera

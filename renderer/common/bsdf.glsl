@@ -7,11 +7,13 @@
 #define M_PI 3.14159265358979323846
 #define INV_PI 0.31830988618379067154
 
-struct Material {
+struct Material {       // renderer/materials.py describes every field
     vec4 eta_kind;        // rgb conductor eta, w kind
     vec4 k_alpha;         // rgb conductor k, w constant GGX alpha
     vec4 specular_flags;  // rgb specular_reflectance, w flags
-    vec4 dielectric;      // x plastic eta, y fdr_int, z 1/eta^2
+    vec4 dielectric;      // x plastic/principled eta, y fdr_int, z 1/eta^2
+    vec4 colour;          // rgb constant diffuse reflectance / base_color, w roughness | weight
+    vec4 extra;           // x metallic, y spec_tint, z w blendbsdf's nested rows
 };
 
 layout(std430, binding = MATERIAL_BINDING) readonly buffer MaterialTable {
@@ -35,8 +37,30 @@ float rough_table(int index, float cos_theta) {
 
 int material_kind(Material m) { return int(m.eta_kind.w + 0.5); }
 int material_flags(Material m) { return int(m.specular_flags.w + 0.5); }
-bool has_diffuse_lobe(int kind) { return kind == KIND_DIFFUSE || kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC; }
+// What a pass without the G-buffer's material.w takes for it: the constant (or a bitmap's
+// mean) principled metallic or blend weight.
+float table_extra(Material m) {
+    return material_kind(m) == KIND_PRINCIPLED ? m.extra.x : m.colour.w;
+}
+// By kind alone: a blendbsdf has the lobes of its nested BSDFs (material_lobes).
+bool has_diffuse_lobe(int kind) {
+    return kind == KIND_DIFFUSE || kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC
+        || kind == KIND_PRINCIPLED || kind == KIND_BLENDBSDF;
+}
 bool has_glossy_lobe(int kind) { return kind != KIND_DIFFUSE; }
+int kind_lobes(int kind) {
+    return (has_diffuse_lobe(kind) ? LOBE_DIFFUSE : 0) | (has_glossy_lobe(kind) ? LOBE_GLOSSY : 0);
+}
+// LOBE_* bits of a table row; metallic: the pixel's principled metallic (1: no diffuse lobe).
+int material_lobes(int index, float metallic) {
+    Material m = materials[index];
+    int kind = material_kind(m);
+    if (kind == KIND_BLENDBSDF)
+        return kind_lobes(material_kind(materials[int(m.extra.z + 0.5)]))
+             | kind_lobes(material_kind(materials[int(m.extra.w + 0.5)]));
+    if (kind == KIND_PRINCIPLED && metallic >= 1.0) return LOBE_GLOSSY;
+    return kind_lobes(kind);
+}
 
 // Mitsuba's fresnel_conductor (after K. D. Moeller, "Optics"): unpolarised reflectance of a
 // conductor of complex relative IOR eta + i k.
@@ -66,13 +90,13 @@ float fresnel_dielectric(float cos_i, float eta) {
 }
 
 // GGX normal distribution D(m) with Mitsuba's alpha (alpha = roughness^2 is NOT applied).
+// In microfacet.h's form, 1 / (pi a^2 ((x/a)^2 + (y/a)^2 + z^2)^2): no 1 - cos^2 cancellation,
+// so it keeps its digits at alpha 0.001.
 float ggx_d(vec3 m, float alpha) {
-    float ct = m.z;
-    if (ct <= 0.0) return 0.0;
-    float a2 = alpha * alpha, ct2 = ct * ct;
-    float t = (1.0 - ct2) / ct2 / a2;            // tan^2 / alpha^2
-    float res = 1.0 / (M_PI * a2 * ct2 * ct2 * (1.0 + t) * (1.0 + t));
-    return res * res > 1e-40 ? res : 0.0;
+    if (m.z <= 0.0) return 0.0;
+    float s = (m.x / alpha) * (m.x / alpha) + (m.y / alpha) * (m.y / alpha) + m.z * m.z;
+    float res = 1.0 / (M_PI * alpha * alpha * s * s);
+    return res * m.z > 1e-20 ? res : 0.0;
 }
 
 // Smith's G1 for GGX, Mitsuba's smith_g1(v, m).
@@ -119,18 +143,92 @@ float ggx_g(vec3 wi, vec3 wo, vec3 m, float alpha) {
     return ggx_g1(wi, m, alpha) * ggx_g1(wo, m, alpha);
 }
 
+// principled.cpp / principledhelpers.h --------------------------------------------------------
+float schlick_weight(float c) {
+    float m = clamp(1.0 - c, 0.0, 1.0);
+    return m * m * m * m * m;
+}
+
+// calc_schlick(R0, cos_theta_i, eta): R0 + (1 - R0) w, w of the transmitted angle when eta_it <= 1.
+vec3 calc_schlick(vec3 r0, float cos_i, float eta) {
+    bool outside = cos_i >= 0.0;
+    float eta_it = outside ? eta : 1.0 / eta, eta_ti = outside ? 1.0 / eta : eta;
+    float ct = sqrt(max(1.0 - (1.0 - cos_i * cos_i) * eta_ti * eta_ti, 0.0));
+    float w = eta_it > 1.0 ? schlick_weight(abs(cos_i)) : schlick_weight(ct);
+    return mix(vec3(w), vec3(1.0), r0);
+}
+
+// principled_fresnel on the front side: the dielectric Fresnel, Schlick for metal and tint.
+vec3 principled_fresnel(float f_dielectric, float metallic, float spec_tint, vec3 base,
+                        float cos_i, float eta) {
+    vec3 f_schlick = metallic * calc_schlick(base, cos_i, eta);
+    if (spec_tint > 0.0) {
+        float lum = dot(base, MI_LUMINANCE);
+        vec3 c_tint = lum > 0.0 ? base / lum : vec3(1.0);
+        float eta_it = cos_i >= 0.0 ? eta : 1.0 / eta;
+        float r0 = (eta_it - 1.0) / (eta_it + 1.0);
+        f_schlick += (1.0 - metallic) * spec_tint * calc_schlick(c_tint * (r0 * r0), cos_i, eta);
+    }
+    return (1.0 - metallic) * (1.0 - spec_tint) * f_dielectric + f_schlick;
+}
+
+// A principled roughness -> the G-buffer's material.x: its GGX alpha, max(MIN, r^2), where
+// that is above the clamp; below, r itself encoded in [MIN / 2, MIN) (renderer/materials.py).
+float principled_encode(float r) {
+    return r * r >= PRINCIPLED_MIN_ALPHA ? r * r
+         : PRINCIPLED_MIN_ALPHA * (0.5 + 0.5 * r / sqrt(PRINCIPLED_MIN_ALPHA));
+}
+
+// The G-buffer's material.x of a principled pixel -> (roughness, alpha).
+vec2 principled_roughness(float x) {
+    if (x >= PRINCIPLED_MIN_ALPHA) return vec2(sqrt(x), x);
+    return vec2((2.0 * x / PRINCIPLED_MIN_ALPHA - 1.0) * sqrt(PRINCIPLED_MIN_ALPHA), PRINCIPLED_MIN_ALPHA);
+}
+
+// principled.cpp's eval (front side, no transmission, clearcoat, sheen or flatness).
+vec3 principled_eval(Material m, vec3 base, float roughness, float alpha, float metallic,
+                     vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    diffuse_part = vec3(0.0);
+    float cos_i = wi.z, cos_o = wo.z;
+    vec3 wh = normalize(wi + wo);
+    wh *= wh.z < 0.0 ? -1.0 : 1.0;
+    float eta = m.dielectric.x;
+    float f_d = fresnel_dielectric(dot(wi, wh), eta);
+    vec3 value = vec3(0.0);
+    if (dot(wi, wh) > 0.0 && dot(wo, wh) > 0.0 && f_d > 0.0) {
+        vec3 f = principled_fresnel(f_d, metallic, m.extra.y, base, dot(wi, wh), eta);
+        value += f * (ggx_d(wh, alpha) * ggx_g(wi, wo, wh, alpha) / (4.0 * abs(cos_i)));
+    }
+    float brdf = 1.0 - metallic;
+    if (brdf > 0.0) {
+        float fo = schlick_weight(abs(cos_o)), fi = schlick_weight(abs(cos_i));
+        float f_diff = (1.0 - 0.5 * fi) * (1.0 - 0.5 * fo);
+        float cos_d = dot(wh, wo);
+        float rr = 2.0 * roughness * cos_d * cos_d;
+        float f_retro = rr * (fo + fi + fo * fi * (rr - 1.0));
+        diffuse_part = brdf * abs(cos_o) * base * INV_PI * (f_diff + f_retro);
+        value += diffuse_part;
+    }
+    return value;
+}
+
 // The BSDF value times cos(theta_o), as Mitsuba's bsdf.eval() returns it, for light arriving
 // from wo and leaving towards wi (local frame, +z = shading normal). Delta lobes (smooth
 // conductor, smooth plastic's coating) are zero here: they never meet a sampled light
 // direction. `index` is the material's row in the table; `albedo` and `alpha` are the per-pixel values of the G-buffer; `diffuse_part`
 // receives the diffuse lobe's share of the result.
-vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+vec3 eval_core(int index, vec3 albedo, float alpha, float metallic, vec3 wi, vec3 wo,
+               out vec3 diffuse_part) {
     Material m = materials[index];
     diffuse_part = vec3(0.0);
     float cos_i = wi.z, cos_o = wo.z;
     if (cos_i <= 0.0 || cos_o <= 0.0) return vec3(0.0);
     int kind = material_kind(m);
     int flags = material_flags(m);
+    if (kind == KIND_PRINCIPLED) {
+        vec2 ra = principled_roughness(alpha);
+        return principled_eval(m, albedo, ra.x, ra.y, metallic, wi, wo, diffuse_part);
+    }
     if (kind == KIND_DIFFUSE) {                       // diffuse.cpp
         diffuse_part = albedo * INV_PI * cos_o;
         return diffuse_part;
@@ -171,12 +269,46 @@ vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out ve
     return result;
 }
 
+// A table row's own constants as eval_core's per-pixel arguments (a blend's nested BSDFs).
+vec3 eval_row(int index, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    Material m = materials[index];
+    float x = material_kind(m) == KIND_PRINCIPLED ? principled_encode(m.colour.w) : m.k_alpha.w;
+    return eval_core(index, m.colour.rgb, x, m.extra.x, wi, wo, diffuse_part);
+}
+
+// Per pixel: `albedo` and `mat` are the G-buffer's albedo.rgb and material texels (x: alpha or
+// principled's encoded roughness, w: principled metallic or blendbsdf weight). blendbsdf.cpp:
+// (1 - w) f_0 + w f_1, its nested BSDFs with their constant parameters.
+vec3 bsdf_eval_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    Material m = materials[index];
+    if (material_kind(m) != KIND_BLENDBSDF)
+        return eval_core(index, albedo, mat.x, mat.w, wi, wo, diffuse_part);
+    float w = clamp(mat.w, 0.0, 1.0);
+    vec3 d0, d1;
+    vec3 f0 = eval_row(int(m.extra.z + 0.5), wi, wo, d0);
+    vec3 f1 = eval_row(int(m.extra.w + 0.5), wi, wo, d1);
+    diffuse_part = (1.0 - w) * d0 + w * d1;
+    return (1.0 - w) * f0 + w * f1;
+}
+
+// Without the pixel's material.w (passes that read only alpha): the table's constant metallic
+// or blend weight (a bitmap's mean) stands in.
+vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+    Material m = materials[index];
+    return bsdf_eval_cos(index, albedo, vec4(alpha, 0.0, 0.0, table_extra(m)), wi, wo, diffuse_part);
+}
+
 // Reflectance of the glossy/specular lobes towards wi under uniform unit radiance, as used for
 // a constant environment: exact for smooth conductors and the smooth plastic coating (F),
 // an approximation (no energy loss from masking) for the rough ones.
-vec3 glossy_albedo_approx(Material m, vec3 wi) {
+vec3 glossy_albedo_core(Material m, vec3 base, float metallic, vec3 wi) {
     int kind = material_kind(m);
     float cos_i = max(wi.z, 0.0);
+    if (kind == KIND_PRINCIPLED) {
+        float f_d = fresnel_dielectric(cos_i, m.dielectric.x);
+        return f_d > 0.0 ? principled_fresnel(f_d, metallic, m.extra.y, base, cos_i, m.dielectric.x)
+                         : vec3(0.0);
+    }
     if (kind == KIND_CONDUCTOR || kind == KIND_ROUGHCONDUCTOR)
         return fresnel_conductor(cos_i, m.eta_kind.rgb, m.k_alpha.rgb) * m.specular_flags.rgb;
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC)
@@ -187,10 +319,14 @@ vec3 glossy_albedo_approx(Material m, vec3 wi) {
 // Reflectance of the diffuse lobe towards wi under uniform unit radiance (what a constant
 // environment of radiance L gives, times L): rho for Lambert; for plastic the cosine integral of
 // (1 - F_o) / eta^2 is (1 - Fdr_ext) / eta^2 = 1 - Fdr_int (reciprocity).
-vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
+vec3 diffuse_albedo_core(Material m, vec3 albedo, float metallic, vec3 wi) {
     int kind = material_kind(m);
     if (wi.z <= 0.0) return vec3(0.0);
     if (kind == KIND_DIFFUSE) return albedo;
+    // principled: (1 - m) rho (1 - F_i / 2)(1 - 1/42): the cosine integral of its f_diff; the
+    // retro-reflection term (which needs the half vector) is left out.
+    if (kind == KIND_PRINCIPLED)
+        return (1.0 - metallic) * albedo * (1.0 - 0.5 * schlick_weight(wi.z)) * (41.0 / 42.0);
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
         float fdr = m.dielectric.y;
         vec3 diff = (material_flags(m) & FLAG_NONLINEAR) != 0 ? albedo / max(1.0 - albedo * fdr, vec3(1e-6))
@@ -199,6 +335,32 @@ vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
         return diff * (1.0 - fi) * (1.0 - fdr);
     }
     return vec3(0.0);
+}
+
+// The two environment terms per pixel (`mat` as for bsdf_eval_cos) and, for passes without
+// the pixel's material.w, from the table's constants. A blend weighs its nested BSDFs'.
+vec3 glossy_albedo_approx(Material m, vec3 albedo, vec4 mat, vec3 wi) {
+    if (material_kind(m) != KIND_BLENDBSDF) return glossy_albedo_core(m, albedo, mat.w, wi);
+    Material a = materials[int(m.extra.z + 0.5)], b = materials[int(m.extra.w + 0.5)];
+    float w = clamp(mat.w, 0.0, 1.0);
+    return (1.0 - w) * glossy_albedo_core(a, a.colour.rgb, a.extra.x, wi)
+         + w * glossy_albedo_core(b, b.colour.rgb, b.extra.x, wi);
+}
+
+vec3 diffuse_albedo(Material m, vec3 albedo, vec4 mat, vec3 wi) {
+    if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(m, albedo, mat.w, wi);
+    Material a = materials[int(m.extra.z + 0.5)], b = materials[int(m.extra.w + 0.5)];
+    float w = clamp(mat.w, 0.0, 1.0);
+    return (1.0 - w) * diffuse_albedo_core(a, a.colour.rgb, a.extra.x, wi)
+         + w * diffuse_albedo_core(b, b.colour.rgb, b.extra.x, wi);
+}
+
+vec3 glossy_albedo_approx(Material m, vec3 wi) {
+    return glossy_albedo_approx(m, m.colour.rgb, vec4(0.0, 0.0, 0.0, table_extra(m)), wi);
+}
+
+vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
+    return diffuse_albedo(m, albedo, vec4(0.0, 0.0, 0.0, table_extra(m)), wi);
 }
 
 #endif

@@ -6,10 +6,15 @@ in vec3 v_position;
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_dpdu;
+in vec3 v_dpdv;
+in vec3 v_face_normal;
 
 uniform int u_material;        // index into the material table
-uniform vec3 u_diffuse;        // constant diffuse reflectance (0 for conductors)
-uniform float u_alpha;         // constant GGX alpha
+uniform vec3 u_diffuse;        // constant diffuse reflectance / base colour (0 for conductors)
+uniform float u_alpha;         // constant GGX alpha (principled: its roughness)
+uniform float u_extra;         // constant principled metallic / blendbsdf weight
+uniform float u_opacity;       // constant mask opacity (1 without a mask)
+uniform float u_bump_scale;    // bumpmap's scale
 uniform vec3 u_emission;       // area-light radiance (0 if not an emitter)
 uniform int u_flags;           // FLAG_* of the material
 uniform vec4 u_sphere;          // view-space centre, radius (> 0: the mesh tessellates a sphere)
@@ -22,6 +27,12 @@ uniform sampler2D u_alpha_tex;
 uniform mat3 u_alpha_to_uv;
 uniform sampler2D u_normal_tex;
 uniform mat3 u_normal_to_uv;
+uniform sampler2D u_extra_tex;
+uniform mat3 u_extra_to_uv;
+uniform sampler2D u_opacity_tex;
+uniform mat3 u_opacity_to_uv;
+uniform sampler2D u_bump_tex;
+uniform mat3 u_bump_to_uv;
 
 layout(location = 0) out vec4 o_position;
 layout(location = 1) out vec4 o_normal;
@@ -34,7 +45,42 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
     return l2 > 1e-30 ? v * inversesqrt(l2) : fallback;
 }
 
+// Mitsuba's bitmap lookup in texture slot `slot` (SLOT_*): bilinear, or nearest where the
+// material's flags say so (the texel the point falls in, repeat wrap).
+vec4 lookup(sampler2D tex, mat3 to_uv, int slot) {
+    if ((u_flags & (FLAG_NEAREST_BASE << slot)) == 0) return bitmap_bilinear(tex, to_uv, v_uv);
+    ivec2 size = textureSize(tex, 0);
+    ivec2 i = ivec2(floor((to_uv * vec3(v_uv, 1.0)).xy * vec2(size)));
+    return texelFetch(tex, ((i % size) + size) % size, 0);
+}
+
+// bitmap.cpp's eval_1_grad (bilinear): the height's gradient in (u, v), the uv transform's
+// transpose applied, then scaled by the resolution per axis as Mitsuba 3.9 does.
+vec2 height_gradient() {
+    ivec2 size = textureSize(u_bump_tex, 0);
+    vec2 p = (u_bump_to_uv * vec3(v_uv, 1.0)).xy * vec2(size) - 0.5;
+    vec2 f = floor(p);
+    vec2 w1 = p - f, w0 = 1.0 - w1;
+    ivec2 i0 = ivec2(f);
+    ivec2 a = ((i0 % size) + size) % size;
+    ivec2 b = ((i0 + 1) % size + size) % size;
+    float f00 = texelFetch(u_bump_tex, ivec2(a.x, a.y), 0).r;
+    float f10 = texelFetch(u_bump_tex, ivec2(b.x, a.y), 0).r;
+    float f01 = texelFetch(u_bump_tex, ivec2(a.x, b.y), 0).r;
+    float f11 = texelFetch(u_bump_tex, ivec2(b.x, b.y), 0).r;
+    if ((u_flags & (FLAG_NEAREST_BASE << SLOT_BUMP)) != 0) return vec2(0.0);
+    vec2 df = vec2(w0.y * (f10 - f00) + w1.y * (f11 - f01), w0.x * (f01 - f00) + w1.x * (f11 - f10));
+    mat3 t = u_bump_to_uv;  // column-major: t[col][row]
+    vec2 df_uv = vec2(t[0][0] * df.x + t[0][1] * df.y, t[1][0] * df.x + t[1][1] * df.y);
+    return vec2(size) * df_uv;
+}
+
 void main() {
+    if ((u_flags & FLAG_MASK) != 0) {  // mask.cpp's opacity, alpha-tested
+        float op = (u_flags & FLAG_OPACITY_TEXTURE) != 0
+                   ? lookup(u_opacity_tex, u_opacity_to_uv, SLOT_OPACITY).r : u_opacity;
+        if (clamp(op, 0.0, 1.0) < MASK_THRESHOLD) discard;
+    }
     vec3 position = v_position;
     vec3 view_dir = safe_normalize(-v_position, vec3(0.0, 0.0, 1.0));  // towards the camera
     // Mitsuba's sh_frame.n: the normalised interpolated vertex normal.
@@ -62,8 +108,17 @@ void main() {
         // sh_frame.s is dp/du Gram-Schmidt-orthogonalised against n and t = n x s.
         vec3 s = safe_normalize(v_dpdu - n * dot(n, v_dpdu), basis_from_normal(n)[0]);
         vec3 t = cross(n, s);
-        vec3 m = bitmap_bilinear(u_normal_tex, u_normal_to_uv, v_uv).xyz * 2.0 - 1.0;
+        vec3 m = lookup(u_normal_tex, u_normal_to_uv, SLOT_NORMAL).xyz * 2.0 - 1.0;
         n = safe_normalize(m.x * s + m.y * t + m.z * n, n);
+    }
+    if ((u_flags & FLAG_BUMP_MAP) != 0) {
+        // bumpmap.cpp: dp/du and dp/dv moved along n by the scaled height gradient, their cross
+        // product, on the side of the geometric normal.
+        vec2 g = u_bump_scale * height_gradient();
+        vec3 du = v_dpdu + n * (g.x - dot(n, v_dpdu));
+        vec3 dv = v_dpdv + n * (g.y - dot(n, v_dpdv));
+        vec3 nb = safe_normalize(cross(du, dv), n);
+        n = dot(v_face_normal, nb) < 0.0 ? -nb : nb;
     }
     float back = 0.0;
     bool facing = dot(n, view_dir) > 0.0;
@@ -73,13 +128,25 @@ void main() {
     }
     vec3 diffuse = u_diffuse;
     if ((u_flags & FLAG_DIFFUSE_TEXTURE) != 0) {
-        vec4 d = bitmap_bilinear(u_diffuse_tex, u_diffuse_to_uv, v_uv);
+        vec4 d = lookup(u_diffuse_tex, u_diffuse_to_uv, SLOT_DIFFUSE);
         diffuse = u_diffuse_gray != 0 ? d.rrr : d.rgb;
     }
     float alpha = u_alpha;
-    if ((u_flags & FLAG_ALPHA_TEXTURE) != 0) alpha = bitmap_bilinear(u_alpha_tex, u_alpha_to_uv, v_uv).r;
-    int kind = material_kind(materials[u_material]);
-    int lobes = (has_diffuse_lobe(kind) ? LOBE_DIFFUSE : 0) | (has_glossy_lobe(kind) ? LOBE_GLOSSY : 0);
+    if ((u_flags & FLAG_ALPHA_TEXTURE) != 0) alpha = lookup(u_alpha_tex, u_alpha_to_uv, SLOT_ALPHA).r;
+    float extra = u_extra;
+    if ((u_flags & FLAG_EXTRA_TEXTURE) != 0) extra = lookup(u_extra_tex, u_extra_to_uv, SLOT_EXTRA).r;
+    Material mat = materials[u_material];
+    int kind = material_kind(mat);
+    if (kind == KIND_PRINCIPLED) alpha = principled_encode(alpha);
+    if (kind == KIND_BLENDBSDF) {
+        // eval_diffuse_reflectance of the blend; SSR's alpha: its glossy nested BSDF's.
+        extra = clamp(extra, 0.0, 1.0);
+        Material c0 = materials[int(mat.extra.z + 0.5)], c1 = materials[int(mat.extra.w + 0.5)];
+        diffuse = (1.0 - extra) * c0.colour.rgb + extra * c1.colour.rgb;
+        bool g0 = has_glossy_lobe(material_kind(c0)), g1 = has_glossy_lobe(material_kind(c1));
+        alpha = g1 && (!g0 || extra >= 0.5) ? c1.k_alpha.w : (g0 ? c0.k_alpha.w : 0.0);
+    }
+    int lobes = material_lobes(u_material, extra);
 
     // Logarithmic depth for the depth test: 24 bits give ~1e-6 relative precision at any
     // near/far ratio (hard-depth-range has 1e8), where the projective depth collapses to 1.
@@ -88,7 +155,8 @@ void main() {
     o_position = vec4(position, -position.z);
     o_normal = vec4(n, 1.0);
     o_albedo = vec4(has_diffuse_lobe(kind) ? max(diffuse, vec3(0.0)) : vec3(0.0), float(u_material));
-    o_material = vec4(max(alpha, 0.0), float(lobes), back, 0.0);
+    o_material = vec4(max(alpha, 0.0), float(lobes), back,
+                      kind == KIND_PRINCIPLED || kind == KIND_BLENDBSDF ? extra : 0.0);
     // Mitsuba's area emitter radiates from its front side only.
     o_emission = vec4(dot(safe_normalize(v_normal, view_dir), view_dir) > 0.0 ? u_emission : vec3(0.0), 1.0);
 }

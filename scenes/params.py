@@ -1,0 +1,179 @@
+"""Reading one loaded Mitsuba object's parameters by name (``mi.traverse``), for the translator.
+
+A parameter is a float, an RGB triple, or a ``bitmap`` texture (:class:`Texture`). Every texture
+handed on is checked against Mitsuba's own lookup at probe points inside and outside [0, 1]^2
+(:func:`probe_filter`): bilinear or nearest filtering with repeat wrap are reproduced, anything
+else (``clamp``/``mirror`` wrap) is an error naming the parameter, never a silent mismatch.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SceneError
+from .model import Texture
+
+#: Mitsuba's luminance of linear sRGB (``eval_1`` of an RGB texture): scalar parameters
+#: (roughness, metallic, weight, opacity, bump height) read an RGB bitmap through it.
+LUMINANCE = (0.212671, 0.715160, 0.072169)
+#: The largest difference between Mitsuba's lookup and ours at a probe point (float32 data).
+PROBE_TOLERANCE = 1e-4
+PROBES = 64
+
+# Bookkeeping parameters that do not change what is rendered.
+IGNORED_KEYS = {"sampling_weight", "silhouette_sampling_weight", "specular_sampling_weight"}
+
+
+class Params:
+    """Traversed parameters of one object, consumed by name; leftovers are errors."""
+
+    def __init__(self, obj, plugin: str, source: Path, prefix: str = ""):
+        import mitsuba as mi
+
+        self.plugin, self.source, self.prefix, self.obj = plugin, source, prefix, obj
+        self.items = {k[len(prefix):]: v for k, v in mi.traverse(obj).items()
+                      if k.startswith(prefix)}
+        self.used: set[str] = set()
+
+    def error(self, parameter: str, rule: str) -> SceneError:
+        return SceneError(f"{self.source}: plugin '{self.plugin}', parameter '{parameter}': {rule}")
+
+    def has(self, name: str) -> bool:
+        return any(k == name or k.startswith(name + ".") for k in self.items)
+
+    def raw(self, key: str):
+        self.used.add(key)
+        return self.items[key]
+
+    def array(self, key: str) -> np.ndarray:
+        return np.array(self.raw(key), dtype=np.float64)
+
+    def value(self, name: str, kind: str, default=None):
+        """A float, an RGB triple, or (kind 'texture': RGB or scalar, 'scalar-texture': one
+        channel, an RGB bitmap through :data:`LUMINANCE` as Mitsuba's ``eval_1``) a Texture."""
+        if name in self.items:
+            arr = np.atleast_1d(self.array(name)).ravel()
+            return float(arr[0]) if kind in ("float", "scalar-texture") else _rgb(arr)
+        if f"{name}.value" in self.items:
+            arr = np.atleast_1d(self.array(f"{name}.value")).ravel()
+            return float(arr[0]) if kind in ("float", "scalar-texture") else _rgb(arr)
+        if f"{name}.data" in self.items:
+            if kind not in ("texture", "scalar-texture"):
+                raise self.error(name, "a texture is not supported here; use a constant")
+            data = np.array(self.raw(f"{name}.data"), dtype=np.float32)
+            to_uv = np.eye(3)
+            if f"{name}.to_uv" in self.items:
+                to_uv = np.array(self.raw(f"{name}.to_uv").matrix, dtype=np.float64).reshape(3, 3)
+            if data.ndim == 2:
+                data = data[..., None]
+            texture = Texture(data=data, to_uv=to_uv)
+            texture = Texture(data=data, to_uv=to_uv, filter=self._filter(name, texture))  # probed
+            if kind == "scalar-texture" and texture.channels != 1:
+                if texture.channels != 3:
+                    raise self.error(name, f"a scalar texture needs 1 or 3 channels; got "
+                                           f"{texture.channels}")
+                lum = np.tensordot(data, np.asarray(LUMINANCE, np.float32), axes=([2], [0]))
+                texture = Texture(data=lum[..., None].astype(np.float32), to_uv=to_uv,
+                                  filter=texture.filter)
+            return texture
+        if self.has(name):
+            raise self.error(name, "only rgb/float constants and 'bitmap' textures are supported")
+        if default is not None:
+            return default
+        raise self.error(name, "expected it to be present")
+
+    def _filter(self, name: str, texture: Texture) -> str:
+        obj = child_object(self.obj, self.prefix + name)
+        if obj is None:
+            return "bilinear"
+        got = probe_filter(obj, texture)
+        if got is None:
+            raise self.error(name, "the bitmap's lookup is not reproduced: only "
+                                   "filter_type 'bilinear' or 'nearest' with wrap_mode "
+                                   "'repeat' are supported")
+        return got
+
+    def check_consumed(self):
+        left = sorted(k for k in self.items if k not in self.used and k not in IGNORED_KEYS)
+        if left:
+            raise self.error(left[0], "not understood by the translator")
+
+
+def child_object(obj, path: str):
+    """The object at the dotted traversal ``path`` below ``obj`` (``nested_bsdf.reflectance``),
+    or None."""
+    import mitsuba as mi
+
+    for part in path.split("."):
+        found = []
+
+        class _Find(mi.TraversalCallback):
+            def put(self, name, value, *_):
+                if name == part and isinstance(value, mi.Object):
+                    found.append(value)
+
+            def put_value(self, name, value, flags):
+                pass
+
+        obj.traverse(_Find())
+        if not found:
+            return None
+        obj = found[0]
+    return obj
+
+
+def lookup(texture: Texture, uv: np.ndarray, filter: str) -> np.ndarray:
+    """(N, C) values of ``texture`` at (N, 2) uvs: renderer/common/textures.glsl's lookup
+    (bilinear) or the G-buffer's nearest one, repeat wrap, v = 0 at the file's first row."""
+    data = np.asarray(texture.data, np.float64)
+    h, w = data.shape[:2]
+    p = (np.c_[uv, np.ones(len(uv))] @ np.asarray(texture.to_uv).T)[:, :2] * (w, h)
+    if filter == "nearest":
+        i = np.floor(p).astype(np.int64)
+        return data[i[:, 1] % h, i[:, 0] % w]
+    p = p - 0.5
+    f = np.floor(p)
+    t = p - f
+    i0 = f.astype(np.int64)
+    x0, y0, x1, y1 = i0[:, 0] % w, i0[:, 1] % h, (i0[:, 0] + 1) % w, (i0[:, 1] + 1) % h
+    tx, ty = t[:, :1], t[:, 1:]
+    top = data[y0, x0] * (1 - tx) + data[y0, x1] * tx
+    bottom = data[y1, x0] * (1 - tx) + data[y1, x1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+def probe_filter(obj, texture: Texture) -> str | None:
+    """'bilinear' or 'nearest': whichever of our lookups gives Mitsuba's values of the texture
+    object ``obj`` at :data:`PROBES` fixed uvs in [-1, 2]^2; None if neither does."""
+    import drjit as dr
+    import mitsuba as mi
+
+    uv = np.random.default_rng(14).uniform(-1.0, 2.0, (PROBES, 2))
+    si = dr.zeros(mi.SurfaceInteraction3f, PROBES)
+    si.uv = mi.Point2f(uv[:, 0].astype(np.float32), uv[:, 1].astype(np.float32))
+    c = texture.channels
+    if c == 3:
+        got = np.array(obj.eval_3(si)).reshape(3, -1).T
+    elif c == 1:
+        got = np.array(obj.eval_1(si)).reshape(-1, 1)
+    else:
+        return "bilinear"
+    for kind in ("bilinear", "nearest"):
+        ours = lookup(texture, uv.astype(np.float32).astype(np.float64), kind)
+        scale = max(1.0, float(np.abs(texture.data).max()))
+        if np.abs(ours - got).max() <= PROBE_TOLERANCE * scale:
+            return kind
+    return None
+
+
+def _rgb(arr: np.ndarray) -> tuple[float, float, float]:
+    if arr.size == 1:
+        return (float(arr[0]),) * 3
+    return tuple(float(x) for x in arr[:3])
+
+
+def description_field(obj, name: str) -> str | None:
+    m = re.search(rf"\b{name}\s*=\s*([\w.\-]+)", str(obj))
+    return m.group(1) if m else None
