@@ -302,9 +302,31 @@ class Renderer:
         return np.ascontiguousarray(data[..., :keep], dtype=np.float32)
 
 
+#: Renderers kept for :func:`renderer_for`: a report compares every method of a scene, then
+#: its knob values, one scene after the other; two cover a scene and the next one.
+KEEP_RENDERERS = 2
+_renderers: list = []
+
+
+def renderer_for(scene_data: SceneData, width: int | None = None,
+                 height: int | None = None) -> Renderer:
+    """A :class:`Renderer` of this scene at this size, reused while it is among the last
+    KEEP_RENDERERS asked for (its passes, shaders and shadow maps are built once)."""
+    size = (int(width or scene_data.camera.width), int(height or scene_data.camera.height))
+    for r in _renderers:
+        if r.scene is scene_data and (r.width, r.height) == size:
+            _renderers.remove(r)
+            _renderers.append(r)
+            return r
+    r = Renderer(scene_data, *size)
+    _renderers.append(r)
+    del _renderers[:-KEEP_RENDERERS]
+    return r
+
+
 def render(scene_data: SceneData, method: str, settings: dict | None = None, *,
            repeats: int = 1, warmup: int = 0, width: int | None = None,
            height: int | None = None) -> RenderResult:
     """Render ``scene_data`` with ``method`` (see the module docstring)."""
-    return Renderer(scene_data, width, height).render(method, settings, repeats=repeats,
-                                                      warmup=warmup)
+    return renderer_for(scene_data, width, height).render(method, settings, repeats=repeats,
+                                                          warmup=warmup)

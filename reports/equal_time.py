@@ -17,13 +17,18 @@ from .machine import describe
 from .sweep import run
 
 #: (scene, methods with the knob values swept). Their layers: ao for SSAO/GTAO, indirect1.diffuse
-#: for SSDO/SSGI. furnace is the environment-lit scene of the library (a convex sphere: AO only).
+#: for SSDO/SSGI, env.diffuse (the environment light that arrives) for SSDO's directional
+#: occlusion against AO x image-based light on the environment-lit scenes.
 PLAN = {
     "ao": [("ao-corner", "cornell", "furnace"),
            {"ssao": ("samples", (2, 4, 8, 16, 32, 64)), "gtao": ("slices", (1, 2, 4, 8, 16))}],
-    "indirect1.diffuse": [("cornell", "corner-bleed", "far-wall"),
+    "indirect1.diffuse": [("cornell", "corner-bleed", "far-wall", "env-sky"),
                           {"ssdo": ("samples", (4, 8, 16, 32, 64)),
                            "ssgi": ("rays", (1, 2, 4, 8, 16))}],
+    "env.diffuse": [("env-sky", "env-interior"),
+                    {"ssdo-do": ("env_directions", (4, 8, 16, 32, 64)),
+                     "ssao-ibl": ("samples", (2, 4, 8, 16, 32, 64)),
+                     "gtao-ibl": ("slices", (1, 2, 4, 8, 16))}],
 }
 
 
@@ -52,9 +57,11 @@ def at_time(fr: list[tuple[float, float]], t: float) -> float | None:
     return fr[-1][1]
 
 
-def measure(repeats: int = 5) -> dict:
+def measure(repeats: int = 5, layers=None) -> dict:
     rows = []
     for layer, (scenes_, methods) in PLAN.items():
+        if layers and layer not in layers:
+            continue
         for scene in scenes_:
             fronts, sweeps = {}, {}
             for method, (knob, values) in methods.items():
@@ -89,8 +96,11 @@ def table(result: dict) -> str:
 
 
 def main(argv: list[str]) -> int:
+    """``python -m reports.equal_time [OUT.json] [--layer LAYER ...]``"""
+    layers = argv[argv.index("--layer") + 1:] if "--layer" in argv else None
+    argv = argv[:argv.index("--layer")] if "--layer" in argv else argv
     out = Path(argv[0]) if argv else Path("reports/out/equal_time.json")
-    result = measure()
+    result = measure(layers=layers)
     from . import schema
 
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -29,7 +29,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them."""
     import metrics
     from renderer import registry
-    from renderer.pipeline import Renderer
+    from renderer.pipeline import renderer_for
 
     from .sweep import output_seconds
 
@@ -37,7 +37,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     ms = registry.get(method)
     if ms.knob is None or (info is not None and "hard-case" in info.tags):
         return []  # hard cases are there to stay finite and sane, not to be tuned
-    renderer = Renderer(loaded.data)
+    renderer = renderer_for(loaded.data)  # the one the comparison rendered with
     out = []
     for v in ms.knob.values:
         name = ms.knob.name
