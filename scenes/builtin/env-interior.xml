@@ -10,7 +10,7 @@
 <scene version="3.0.0">
     <default name="spp" value="64"/>
     <default name="max_depth" value="8"/>
-    <default name="materials" value="diffuse"/>
+    <default name="materials" value="principled"/>
 
     <integrator type="path"><integer name="max_depth" value="$max_depth"/></integrator>
     <sensor type="perspective">

@@ -48,6 +48,9 @@ def write_image(path: Path, pixels: np.ndarray) -> Path:
     pixels = as_half(pixels)
     spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], "half")
     spec.attribute("compression", "zip")
+    # OpenImageIO stamps the time of writing otherwise: every regeneration would change the
+    # committed bytes while no pixel changed.
+    spec.attribute("DateTime", "")
     return atomic.write_image(path, spec, pixels)
 
 

@@ -4,6 +4,7 @@ it, closed meshes, hundreds of shapes)."""
 from __future__ import annotations
 
 import re
+import time
 
 import numpy as np
 import pytest
@@ -39,6 +40,14 @@ def test_generation_is_deterministic():
             np.testing.assert_array_equal(again[path].content, a.content)
         else:
             assert again[path].content == a.content, path
+
+
+def test_writing_twice_gives_the_same_bytes(tmp_path):
+    """No timestamp or other state in the files: regenerating leaves git clean."""
+    exr = next(a for a in ARTEFACTS.values() if a.kind == "exr")
+    first = exr.write(tmp_path / "a").read_bytes()
+    time.sleep(1.1)  # a time stamp has one-second resolution
+    assert exr.write(tmp_path / "b").read_bytes() == first
 
 
 def test_committed_assets_stay_small():
