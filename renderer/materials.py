@@ -53,6 +53,8 @@ TEXTURE_SLOTS = ("diffuse", "alpha", "normal", "extra", "opacity", "bump")
 RECORD_VEC4 = 6
 #: principled.cpp's calc_dist_params: alpha = max(0.001, roughness^2).
 PRINCIPLED_MIN_ALPHA = 0.001
+#: principled's diffuse albedo table (bsdf.glsl's diffuse_albedo): roughness x cos(theta_i).
+PRINCIPLED_ALBEDO_ROUGHNESS, PRINCIPLED_ALBEDO_COS = 17, 33
 #: mask: the G-buffer keeps a pixel where the opacity is at least this.
 MASK_THRESHOLD = 0.5
 MATERIAL_BINDING = 0  # SSBO binding point of the table in every shading pass
@@ -74,7 +76,42 @@ def defines() -> dict:
                MASK_THRESHOLD=float(MASK_THRESHOLD),
                MI_LUMINANCE=f"vec3({LUMINANCE[0]}, {LUMINANCE[1]}, {LUMINANCE[2]})")
     out.update({f"SLOT_{n.upper()}": i for i, n in enumerate(TEXTURE_SLOTS)})
+    table = principled_diffuse_albedo()
+    out.update(PRINCIPLED_ALBEDO_ROUGHNESS=PRINCIPLED_ALBEDO_ROUGHNESS,
+               PRINCIPLED_ALBEDO_COS=PRINCIPLED_ALBEDO_COS,
+               PRINCIPLED_ALBEDO_TABLE="float[](" + ", ".join(f"{v:.7g}" for v in table.ravel())
+               + ")")
     return out
+
+
+_ALBEDO_CACHE: list = []
+
+
+def principled_diffuse_albedo() -> np.ndarray:
+    """(PRINCIPLED_ALBEDO_ROUGHNESS, PRINCIPLED_ALBEDO_COS) float64: principled.cpp's diffuse
+    lobe (f_diff + f_retro) / pi integrated against cos(theta_o) over the hemisphere, per
+    roughness i / (R - 1) and cos(theta_i) j / (C - 1) (times (1 - metallic) base_color it is
+    the lobe's reflectance under uniform light). Gauss-Legendre in cos(theta_o), 64 x 128."""
+    if _ALBEDO_CACHE:
+        return _ALBEDO_CACHE[0]
+    x, w = np.polynomial.legendre.leggauss(64)
+    mu_o, w_mu = 0.5 * (x + 1.0), 0.5 * w
+    phi = (np.arange(128) + 0.5) * (2.0 * np.pi / 128)
+    r = np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_ROUGHNESS)[:, None, None, None]
+    mu_i = np.maximum(np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_COS), 1e-4)[None, :, None, None]
+    mo, ph = mu_o[None, None, :, None], phi[None, None, None, :]
+
+    def schlick(c):
+        return np.clip(1.0 - c, 0.0, 1.0) ** 5
+
+    fi, fo = schlick(mu_i), schlick(mo)
+    cos_io = mu_i * mo + np.sqrt(1 - mu_i ** 2) * np.sqrt(1 - mo ** 2) * np.cos(ph)
+    rr = 2.0 * r * (1.0 + cos_io) / 2.0  # cos_d^2 = (1 + wi.wo) / 2
+    f = (1 - 0.5 * fi) * (1 - 0.5 * fo) + rr * (fo + fi + fo * fi * (rr - 1.0))
+    integrand = f * mo / np.pi
+    value = (integrand * w_mu[None, None, :, None]).sum(axis=2).sum(axis=-1) * (2 * np.pi / 128)
+    _ALBEDO_CACHE.append(value)
+    return value
 
 
 def _rgb(value) -> tuple[float, float, float]:

@@ -179,6 +179,11 @@ float principled_encode(float r) {
          : PRINCIPLED_MIN_ALPHA * (0.5 + 0.5 * r / sqrt(PRINCIPLED_MIN_ALPHA));
 }
 
+// What the G-buffer's material.x holds for a row's constants.
+float table_x(Material m) {
+    return material_kind(m) == KIND_PRINCIPLED ? principled_encode(m.colour.w) : m.k_alpha.w;
+}
+
 // The G-buffer's material.x of a principled pixel -> (roughness, alpha).
 vec2 principled_roughness(float x) {
     if (x >= PRINCIPLED_MIN_ALPHA) return vec2(sqrt(x), x);
@@ -272,8 +277,7 @@ vec3 eval_core(int index, vec3 albedo, float alpha, float metallic, vec3 wi, vec
 // A table row's own constants as eval_core's per-pixel arguments (a blend's nested BSDFs).
 vec3 eval_row(int index, vec3 wi, vec3 wo, out vec3 diffuse_part) {
     Material m = materials[index];
-    float x = material_kind(m) == KIND_PRINCIPLED ? principled_encode(m.colour.w) : m.k_alpha.w;
-    return eval_core(index, m.colour.rgb, x, m.extra.x, wi, wo, diffuse_part);
+    return eval_core(index, m.colour.rgb, table_x(m), m.extra.x, wi, wo, diffuse_part);
 }
 
 // Per pixel: `albedo` and `mat` are the G-buffer's albedo.rgb and material texels (x: alpha or
@@ -319,14 +323,28 @@ vec3 glossy_albedo_core(Material m, vec3 base, float metallic, vec3 wi) {
 // Reflectance of the diffuse lobe towards wi under uniform unit radiance (what a constant
 // environment of radiance L gives, times L): rho for Lambert; for plastic the cosine integral of
 // (1 - F_o) / eta^2 is (1 - Fdr_ext) / eta^2 = 1 - Fdr_int (reciprocity).
-vec3 diffuse_albedo_core(Material m, vec3 albedo, float metallic, vec3 wi) {
+const float principled_albedo_table[] = PRINCIPLED_ALBEDO_TABLE;
+
+float principled_albedo(float roughness, float cos_i) {
+    vec2 p = vec2(clamp(roughness, 0.0, 1.0) * float(PRINCIPLED_ALBEDO_ROUGHNESS - 1),
+                  clamp(cos_i, 0.0, 1.0) * float(PRINCIPLED_ALBEDO_COS - 1));
+    ivec2 i = min(ivec2(p), ivec2(PRINCIPLED_ALBEDO_ROUGHNESS - 2, PRINCIPLED_ALBEDO_COS - 2));
+    vec2 t = p - vec2(i);
+    int k = i.x * PRINCIPLED_ALBEDO_COS + i.y;
+    float a = mix(principled_albedo_table[k], principled_albedo_table[k + 1], t.y);
+    float b = mix(principled_albedo_table[k + PRINCIPLED_ALBEDO_COS],
+                  principled_albedo_table[k + PRINCIPLED_ALBEDO_COS + 1], t.y);
+    return mix(a, b, t.x);
+}
+
+vec3 diffuse_albedo_core(Material m, vec3 albedo, float x, float metallic, vec3 wi) {
+    float roughness = principled_roughness(x).x;
     int kind = material_kind(m);
     if (wi.z <= 0.0) return vec3(0.0);
     if (kind == KIND_DIFFUSE) return albedo;
-    // principled: (1 - m) rho (1 - F_i / 2)(1 - 1/42): the cosine integral of its f_diff; the
-    // retro-reflection term (which needs the half vector) is left out.
-    if (kind == KIND_PRINCIPLED)
-        return (1.0 - metallic) * albedo * (1.0 - 0.5 * schlick_weight(wi.z)) * (41.0 / 42.0);
+    // principled: (1 - m) rho times its diffuse lobe's cosine integral with retro-reflection,
+    // tabulated by renderer/materials.py over (roughness, cos_i), bilinear.
+    if (kind == KIND_PRINCIPLED) return (1.0 - metallic) * albedo * principled_albedo(roughness, wi.z);
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
         float fdr = m.dielectric.y;
         vec3 diff = (material_flags(m) & FLAG_NONLINEAR) != 0 ? albedo / max(1.0 - albedo * fdr, vec3(1e-6))
@@ -348,19 +366,19 @@ vec3 glossy_albedo_approx(Material m, vec3 albedo, vec4 mat, vec3 wi) {
 }
 
 vec3 diffuse_albedo(Material m, vec3 albedo, vec4 mat, vec3 wi) {
-    if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(m, albedo, mat.w, wi);
+    if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(m, albedo, mat.x, mat.w, wi);
     Material a = materials[int(m.extra.z + 0.5)], b = materials[int(m.extra.w + 0.5)];
     float w = clamp(mat.w, 0.0, 1.0);
-    return (1.0 - w) * diffuse_albedo_core(a, a.colour.rgb, a.extra.x, wi)
-         + w * diffuse_albedo_core(b, b.colour.rgb, b.extra.x, wi);
+    return (1.0 - w) * diffuse_albedo_core(a, a.colour.rgb, table_x(a), a.extra.x, wi)
+         + w * diffuse_albedo_core(b, b.colour.rgb, table_x(b), b.extra.x, wi);
 }
 
 vec3 glossy_albedo_approx(Material m, vec3 wi) {
-    return glossy_albedo_approx(m, m.colour.rgb, vec4(0.0, 0.0, 0.0, table_extra(m)), wi);
+    return glossy_albedo_approx(m, m.colour.rgb, vec4(table_x(m), 0.0, 0.0, table_extra(m)), wi);
 }
 
 vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
-    return diffuse_albedo(m, albedo, vec4(0.0, 0.0, 0.0, table_extra(m)), wi);
+    return diffuse_albedo(m, albedo, vec4(table_x(m), 0.0, 0.0, table_extra(m)), wi);
 }
 
 #endif

@@ -133,3 +133,36 @@ def test_bsdf_eval_is_mitsubas(ctx, program, name):
     err = np.abs(got - ref) - (rel * np.abs(ref) + ABSOLUTE)
     worst = int(np.argmax(err.max(axis=1)))
     assert err.max() <= 0.0, (name, wi[worst], wo[worst], got[worst], ref[worst])
+
+
+def test_principled_diffuse_albedo_table_is_mitsubas_integral():
+    """The table behind bsdf.glsl's principled ``diffuse_albedo`` (the environment's diffuse
+    term, SSDO's and SSGI's reflectance): Mitsuba's own ``eval`` of the diffuse lobe alone
+    (base colour 1; specular 0 gives eta 1, whose zero Fresnel switches the specular lobe
+    off: principled's eval does not read the context's lobe mask) summed over a 512 x 256 midpoint grid of the
+    hemisphere, at table nodes: measured 3e-7, bound 1e-3."""
+    import drjit as dr
+
+    mi = mitsuba()
+    table = materials.principled_diffuse_albedo()
+    nu, nphi = 512, 256
+    mu = (np.arange(nu) + 0.5) / nu
+    phi = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+    mu_o, ph = (a.ravel() for a in np.meshgrid(mu, phi, indexing="ij"))
+    s = np.sqrt(1 - mu_o ** 2)
+    wo = mi.Vector3f(*(np.stack([s * np.cos(ph), s * np.sin(ph), mu_o]).astype(np.float32)))
+    ctx = mi.BSDFContext()
+    worst = 0.0
+    for ri in (0, 8, 16):
+        bsdf = mi.load_dict({"type": "principled", "base_color": 1.0, "specular": 0.0,
+                             "roughness": ri / (materials.PRINCIPLED_ALBEDO_ROUGHNESS - 1)})
+        for ci in (4, 16, 32):
+            cos_i = ci / (materials.PRINCIPLED_ALBEDO_COS - 1)
+            si = dr.zeros(mi.SurfaceInteraction3f, mu_o.size)
+            si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+            si.wi = mi.Vector3f(float(np.sqrt(1 - cos_i ** 2)), 0.0, float(cos_i))
+            f = np.array(bsdf.eval(ctx, si, wo))[0]
+            integral = float(f.sum() * (1.0 / nu) * (2 * np.pi / nphi))  # dw = dmu dphi
+            worst = max(worst, abs(integral - table[ri, ci]))
+    print("principled diffuse albedo table: worst difference", worst)
+    assert worst <= 1e-3

@@ -11,10 +11,15 @@ temporary folder and loaded at its 64x64 film. Two comparisons per plugin:
   against Mitsuba's roughness texture there. Bound: 99 % of the covered pixels off silhouettes
   within 1e-3 (albedo, roughness) or 1 degree (normal), as tests/renderer/test_gbuffer_parity.py;
   measured 100 % (printed with ``-s``).
-* Direct light against Mitsuba's ``direct`` component at pixel centres (512 spp), per shape
-  and on the whole image: relMSE <= 0.005, test_direct_parity.py's bound, with the
-  reference's own noise at most a fifth of it (measured in ``MEASURED``; the remainder above
-  Mitsuba's noise is the shadow maps' edges).
+* Direct light against Mitsuba's ``direct`` component at pixel centres (512 spp): relMSE
+  <= 0.005 on the whole image (test_direct_parity.py's bound) and <= 0.002 per shape, with the
+  reference's own noise at most a fifth of the first. Measured (``MEASURED``, whole image)
+  3.6e-4 to 4.9e-4, of which the reference's noise alone is 2.3e-4 to 3.6e-4 (the rest:
+  shadow-map edges); the worst shape 8.4e-4, so the per-shape bound is 2.4x that. What it
+  catches, measured: principled without its retro-reflection term 3.4e-3 and 3.9e-3 on the
+  constant spheres; the blend weight applied the wrong way round 1.2e-2 to 6.5e-2 per shape.
+  (test_bsdf_eval.py checks the formulas themselves to 1e-6.) The mask scene has no noise (a
+  point light, no glossy lobe Mitsuba could sample towards an emitter) and agrees to 3e-10.
 """
 from __future__ import annotations
 
@@ -35,8 +40,12 @@ from scenes.mitsuba_variant import mitsuba
 XML = Path(__file__).parent / "xml"
 RES, SPP = 64, 512
 BOUND = 0.005
-#: relMSE at pixel centres (whole image) measured with the code of this commit, 512 spp.
-MEASURED = {"principled": 6e-4, "bumpmap": 6e-4, "blendbsdf": 6e-4, "mask": 6e-4}
+SHAPE_BOUND = 0.002
+#: relMSE at pixel centres (whole image, 512 spp; reference noise alone in brackets).
+MEASURED = {"principled": 4.1e-4,  # (2.3e-4)
+            "bumpmap": 3.6e-4,  # (3.6e-4)
+            "blendbsdf": 4.9e-4,  # (3.3e-4)
+            "mask": 2.9e-10}  # (2.9e-10)
 
 
 def _textures(d: Path) -> None:
@@ -179,7 +188,7 @@ def test_bumpmap_normal_is_mitsubas_frame(ctx, loaded):
         du = dpdu + n * (scale * grad[:, :1] - np.sum(n * dpdu, -1, keepdims=True))
         dv = dpdv + n * (scale * grad[:, 1:] - np.sum(n * dpdv, -1, keepdims=True))
         nb = np.cross(du, dv)
-        nb /= np.linalg.norm(nb, axis=-1, keepdims=True)
+        nb /= np.maximum(np.linalg.norm(nb, axis=-1, keepdims=True), 1e-30)  # misses: 0
         nb = np.where(np.sum(ng * nb, -1, keepdims=True) < 0, -nb, nb)
         m = masks[shape.id()].ravel()
         expected[m] = nb[m]
@@ -239,4 +248,4 @@ def test_direct_light_is_mitsubas(loaded, direct, name):
             per_shape[shape] = metrics.relmse(gt[mask][:, None], out[mask][:, None])
     print(name, "relMSE", whole, "noise", noise, per_shape)
     assert whole <= BOUND
-    assert max(per_shape.values()) <= BOUND, per_shape
+    assert max(per_shape.values()) <= SHAPE_BOUND, per_shape

@@ -113,6 +113,17 @@ def _files(d: Path) -> None:
                                                             "</shape></scene>"))
     (d / "wrappers.xml").write_text(cornell.replace("</scene>", f'<shape type="sphere">{wrapped}'
                                                                 "</shape></scene>"))
+    (d / "principled_missing_texture.xml").write_text(cornell.replace(
+        "</scene>", '<shape type="sphere"><bsdf type="principled"><texture type="bitmap" '
+                    'name="base_color"><string name="filename" value="textures/no_base.exr"/>'
+                    "</texture></bsdf></shape></scene>"))
+    (d / "dielectric_in_blend.xml").write_text(cornell.replace(
+        "</scene>", '<shape type="sphere"><bsdf type="blendbsdf"><float name="weight" '
+                    'value="0.5"/><bsdf type="diffuse"/><bsdf type="dielectric"/></bsdf>'
+                    "</shape></scene>"))
+    (d / "principled_clearcoat.xml").write_text(cornell.replace(
+        "</scene>", '<shape type="sphere"><bsdf type="principled"><float name="clearcoat" '
+                    'value="0.3"/></bsdf></shape></scene>'))
     (d / "huge_film.xml").write_text(cornell.replace('name="width" value="128"',
                                                      'name="width" value="100000"'))
     (d / ("n" * 200 + ".xml")).write_text(cornell)
@@ -438,6 +449,16 @@ CASES = [
          ("elements nest more than 12 deep",)),
     Case("scenes-wrappers-nested-too-deep", ["scenes", "{d}/wrappers.xml"],
          ("wrapper BSDFs nest at most 3 deep", "'twosided'")),
+    # -- issue 14: real scenes' materials --------------------------------------------------
+    Case("scenes-principled-missing-texture", ["scenes", "{d}/principled_missing_texture.xml"],
+         ("no_base.exr",)),
+    Case("render-dielectric-in-a-blendbsdf", ["render", "{d}/dielectric_in_blend.xml", "--res",
+                                              "8", "--out", "{d}/out"],
+         ("blendbsdf's nested BSDF 'bsdf_1'", "'SmoothDielectric' (dielectric) is not supported",
+          "--scene-set glass=plastic")),
+    Case("reference-principled-clearcoat", ["reference", "{d}/principled_clearcoat.xml",
+                                            "--component", "direct", "--res", "8", "--spp", "8"],
+         ("plugin 'principled', parameter 'clearcoat'", "must be 0", "got 0.3")),
     Case("check-propose-with-junit", ["check", "--report", "{d}/good.json", "--propose",
                                       "{d}/p.toml", "--junit", "{d}/j.xml"],
          ("--junit does not apply",)),
@@ -532,7 +553,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 102 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 105 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
