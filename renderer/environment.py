@@ -31,7 +31,11 @@ import numpy as np
 from metrics.gi import LUMINANCE_WEIGHTS
 from scenes.model import SceneData
 
-IRRADIANCE_SIZE = (64, 32)  # (W, H) of the irradiance map, texel centres at (i + 0.5) / size
+#: (W, H) of the irradiance map: columns at u = (i + 0.5) / W, rows at theta = pi j / (H - 1),
+#: poles included, as Mitsuba's own envmap lays out rows. A pole row holds one normal W times:
+#: with rows at (j + 0.5) / H instead, the normal straight up read a row 2.8 degrees away at an
+#: arbitrary azimuth (on the sky scene, 3 % low on every ground pixel).
+IRRADIANCE_SIZE = (64, 33)
 INTEGRATION_SIZE = (256, 128)  # (W, H) of the direction grid E(n) is summed over
 ENV_NONE, ENV_CONSTANT, ENV_MAP = 0, 1, 2
 MAX_LIGHTS = 1024  # directional lights one environment may be cut into (shadow tiles each)
@@ -97,11 +101,20 @@ def latlong_directions(w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
     return d.reshape(-1, 3), np.repeat(d_omega[:, None], w, axis=1).ravel()
 
 
+def irradiance_normals() -> np.ndarray:
+    """World normals of the irradiance map's texels (IRRADIANCE_SIZE), row-major."""
+    w, h = IRRADIANCE_SIZE
+    phi, theta = np.meshgrid(2 * np.pi * (np.arange(w) + 0.5) / w, np.pi * np.arange(h) / (h - 1),
+                             indexing="xy")
+    n = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
+    return n.reshape(-1, 3)
+
+
 def irradiance_map(image, to_world, scale) -> np.ndarray:
     """(H, W, 3) float32 irradiance E(n) on the IRRADIANCE_SIZE lat-long grid of normals."""
     dirs, d_omega = latlong_directions(*INTEGRATION_SIZE)
     radiance = lookup(image, to_world, scale, dirs) * d_omega[:, None]
-    normals, _ = latlong_directions(*IRRADIANCE_SIZE)
+    normals = irradiance_normals()
     out = irradiance_from(radiance, dirs, normals)
     w, h = IRRADIANCE_SIZE
     return out.reshape(h, w, 3).astype(np.float32)
@@ -122,23 +135,51 @@ class LightSamples:
     directions: np.ndarray
     irradiance: np.ndarray
     cosine_error: float
+    solid_angle: np.ndarray  # (N,) sr of each region
+
+    @property
+    def spread(self) -> np.ndarray:
+        """Each region's angular radius (of a cap of its solid angle): how soft its shadow is."""
+        return np.arccos(np.clip(1.0 - self.solid_angle / (2 * np.pi), -1.0, 1.0))
 
     @property
     def count(self) -> int:
         return len(self.directions)
 
 
+#: The first cut, before any by energy: upper and lower hemisphere, four quadrants each. Every
+#: surface then has regions above its horizon, whatever the energy: under a sunny sky a pure
+#: median cut leaves the dim lower hemisphere one or two regions, and a ceiling facing it saw
+#: none and took its environment light unshadowed (the ratio has nothing to say without them).
+START_CUT = tuple((r, c) for r in range(2) for c in range(4))
+
+
+#: Which region is split next: the largest share of the energy plus AREA_WEIGHT times its
+#: share of the sphere. By energy alone a sunny sky's dim half gets a few huge regions, each a
+#: single shadow direction, and a dark room lit through windows shows their window-shaped
+#: patches; with area counted too, about half the regions follow the solid angle.
+AREA_WEIGHT = 1.0
+
+
 def median_cut(energy: np.ndarray, row_width: np.ndarray, count: int) -> list[tuple]:
-    """Split an (H, W) energy grid into ``count`` rectangles (r0, r1, c0, c1), most energetic
-    first. ``row_width`` is each row's angular width per column (sin theta), so a region's wider
-    side is judged on the sphere, not on the grid."""
+    """Split an (H, W) energy grid into ``count`` rectangles (r0, r1, c0, c1): the START_CUT
+    octants when ``count`` allows, then always the region of the largest weight (AREA_WEIGHT) at
+    its energy median across its wider side. ``row_width`` is each row's angular width per column (sin theta), so
+    the wider side is judged on the sphere, not on the grid."""
     h, w = energy.shape
+    area = np.repeat(np.asarray(row_width, float)[:, None], w, axis=1)
+    total, area_total = max(float(energy.sum()), 1e-30), float(area.sum())
     regions = [(0, h, 0, w)]
+    if count >= len(START_CUT) and h % 2 == 0 and w % 4 == 0:
+        regions = [(r * h // 2, (r + 1) * h // 2, c * w // 4, (c + 1) * w // 4)
+                   for r, c in START_CUT]
     while len(regions) < count:
         def weight(r):
             r0, r1, c0, c1 = r
             splittable = (r1 - r0 > 1) or (c1 - c0 > 1)
-            return energy[r0:r1, c0:c1].sum() if splittable else -1.0
+            share = energy[r0:r1, c0:c1].sum() / total + AREA_WEIGHT * (
+                area[r0:r1, c0:c1].sum() / area_total)
+            return share if splittable else -1.0
         k = max(range(len(regions)), key=lambda i: weight(regions[i]))
         r0, r1, c0, c1 = regions[k]
         if weight(regions[k]) < 0:
@@ -159,7 +200,8 @@ def median_cut(energy: np.ndarray, row_width: np.ndarray, count: int) -> list[tu
 
 
 def light_samples(env: "Environment", count: int) -> LightSamples:
-    """The environment cut into ``count`` directional lights of about equal energy."""
+    """The environment cut into ``count`` directional lights (mostly by energy, see
+    :func:`median_cut`)."""
     if not 1 <= count <= MAX_LIGHTS:
         from .errors import RendererError
 
@@ -172,9 +214,10 @@ def light_samples(env: "Environment", count: int) -> LightSamples:
     flux = radiance * d_omega[:, None]  # radiance integrated over each cell's solid angle
     energy = np.maximum(flux @ LUMINANCE, 0.0).reshape(h, w)
     theta = np.pi * (np.arange(h) + 0.5) / h
-    out_d, out_e = [], []
-    grid_d, grid_f = dirs.reshape(h, w, 3), flux.reshape(h, w, 3)
+    out_d, out_e, out_w = [], [], []
+    grid_d, grid_f, grid_w = dirs.reshape(h, w, 3), flux.reshape(h, w, 3), d_omega.reshape(h, w)
     for r0, r1, c0, c1 in median_cut(energy, np.sin(theta), count):
+        out_w.append(float(grid_w[r0:r1, c0:c1].sum()))
         e = energy[r0:r1, c0:c1]
         d = grid_d[r0:r1, c0:c1]
         centroid = (d * (e if e.sum() > 0 else np.ones_like(e))[..., None]).sum(axis=(0, 1))
@@ -186,7 +229,7 @@ def light_samples(env: "Environment", count: int) -> LightSamples:
     exact = np.maximum(normals @ directions.T, 0.0) @ irradiance  # the lights' unshadowed sum
     truth = irradiance_from(flux, dirs, normals)
     err = float(np.abs(exact - truth).max() / max(float(truth.max()), 1e-30))
-    return LightSamples(directions, irradiance, err)
+    return LightSamples(directions, irradiance, err, np.array(out_w))
 
 
 def irradiance_from(flux: np.ndarray, dirs: np.ndarray, normals: np.ndarray) -> np.ndarray:

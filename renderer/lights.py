@@ -38,7 +38,8 @@ class LightRecord:
     inv_transition: float = 0.0
     cos_beam: float = -1.0
     exclude_mesh: int = -1  # the emitter's own mesh does not shadow its samples
-    spread: float = math.pi  # half-angle the light can reach (spot cutoff), for shadow tiles
+    spread: float = math.pi  # half-angle the light can reach (spot cutoff), for shadow tiles;
+    # an environment region's angular radius (how soft its shadow is)
 
 
 def area_samples(scene: SceneData, mesh_index: int, count: int, seed: int):
@@ -69,8 +70,9 @@ def area_samples(scene: SceneData, mesh_index: int, count: int, seed: int):
 def environment_records(samples) -> list[LightRecord]:
     """One ENV_SAMPLE record per region of :class:`renderer.environment.LightSamples`: a
     directional light travelling away from the region (``direction`` = -towards it)."""
-    return [LightRecord(ENV_SAMPLE, np.zeros(3), -np.asarray(d, float), np.asarray(e, float))
-            for d, e in zip(samples.directions, samples.irradiance)]
+    return [LightRecord(ENV_SAMPLE, np.zeros(3), -np.asarray(d, float), np.asarray(e, float),
+                        spread=float(a))
+            for d, e, a in zip(samples.directions, samples.irradiance, samples.spread)]
 
 
 def build(scene: SceneData, area_sample_count: int = 16, seed: int = 0,

@@ -49,7 +49,9 @@ vec3 env_irradiance(vec3 n_view) {
         u = u - floor(u);
         float t = acos(clamp(n.y, -1.0, 1.0)) * INV_PI;
         ivec2 size = textureSize(u_env_irradiance_map, 0);
-        e += env_bilinear(u_env_irradiance_map, vec2(u, t) * vec2(size) - 0.5, false);
+        // rows at the poles included (renderer/environment.py, IRRADIANCE_SIZE)
+        e += env_bilinear(u_env_irradiance_map,
+                          vec2(u * float(size.x) - 0.5, t * float(size.y - 1)), true);
     }
     return e;
 }

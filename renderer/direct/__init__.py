@@ -101,12 +101,14 @@ class DirectPass:
             self._fbo = ctx.framebuffer([frame.textures[n] for n in OUTPUTS])
         # A shadow pass rebuilt with other settings restarts its version count: key the tile
         # and light tables on the pass object too, or a reused direct pass reads a new atlas
-        # through the old tile layout.
+        # through the old tile layout. Its tile count may differ too (other cascades).
         version = (id(shadows), getattr(shadows, "version", 0)) if shadows else (None, 0)
         if version != self._tile_version:
             rec, tiles = self._tables(shadows)
-            self.light_buffer.write(rec.tobytes())
-            self.tile_buffer.write(tiles.tobytes())
+            for buf, data in ((self.light_buffer, rec), (self.tile_buffer, tiles)):
+                if buf.size != data.nbytes:
+                    buf.orphan(data.nbytes)
+                buf.write(data.tobytes())
             self._tile_version = version
         self._fbo.use()
         material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)

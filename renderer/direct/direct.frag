@@ -45,7 +45,7 @@ float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth, int taps) 
     int first = int(l.dir_tile.w + 0.5);
     int k = first;
     int kind = int(l.pos_kind.w + 0.5);
-    if (kind == LIGHT_DIRECTIONAL) {
+    if (kind == LIGHT_DIRECTIONAL || kind == LIGHT_ENV_SAMPLE) {
         k = first + count - 1;
         for (int j = 0; j < count; ++j) {
             if (depth <= tiles[first + j].params.z) { k = first + j; break; }

@@ -6,8 +6,11 @@
 * ``directional``: ``cascades`` orthographic tiles, each fitted to a slice of the camera frustum
   (practical split scheme over the depth range the frame's pixels actually cover, read back from
   the G-buffer: sample-distribution fitting) intersected with the scene's bounding box.
-* environment regions: one orthographic tile of ``env_resolution`` texels over the scene's
-  bounding box each; many of them average into a soft shadow, so each can be coarse.
+* environment regions: ``env_cascades`` orthographic tiles each, fitted as the directional
+  cascades are (a tile over a whole ground plane 80 units wide would lose every object on it).
+  A wide region (sky) casts a soft shadow that many regions average, so ``env_resolution``
+  texels do; a narrow one (a sun, a window's bright patch) casts a sharp one and gets texels
+  in proportion to its sharpness, up to ``resolution`` (see :func:`env_tile_size`).
 
 Perspective tiles store the Euclidean distance to the light, orthographic tiles the depth along
 the light's direction; the direct pass compares the receiver's own value with PCF and
@@ -85,6 +88,23 @@ def cascade_splits(near: float, far: float, count: int, lam: float = 0.9) -> lis
     return out
 
 
+#: An environment region this wide (angular radius) gets ``env_resolution`` texels; narrower
+#: ones get more, in proportion, up to ENV_MAX_SCALE times as many per side (and never more than
+#: ``resolution``): a 64-way cut of a uniform sky has regions of about 14 degrees, env-sky's
+#: 3-degree sun is cut into regions of 0.7 to 3 degrees. Measured on env-sky (direct relMSE,
+#: floor 0.001): 3 cascades at 256 texels for every region 0.0129; sharp regions at up to 2x
+#: 0.0053, up to 4x 0.0033 for 1.8x the shadow texels.
+ENV_REFERENCE_SPREAD = math.radians(14.0)
+ENV_MAX_SCALE = 2
+
+
+def env_tile_size(spread: float, env_resolution: int, resolution: int) -> int:
+    """Texels per side of an environment region's tiles, from its angular radius."""
+    scale = ENV_REFERENCE_SPREAD / max(spread, 1e-6)
+    return int(min(max(env_resolution * scale, env_resolution), max(resolution, env_resolution),
+                   env_resolution * ENV_MAX_SCALE))
+
+
 class Tile:
     def __init__(self, light: int, view: np.ndarray, proj: np.ndarray, size: int, ortho: bool,
                  texel: float, split=(0.0, 3.0e38), exclude: int = -1, depth_range=(0.0, 1.0)):
@@ -103,7 +123,9 @@ class ShadowPass:
                 doc="texels per side of an area-light sample's cube face"),
         Setting("cascades", 3, int, lo=1, hi=8, doc="directional-light cascades"),
         Setting("env_resolution", 256, int, lo=16, hi=4096,
-                doc="texels per side of each environment light's shadow tile"),
+                doc="texels per side of each environment light's shadow tiles"),
+        # env-sky direct relMSE with 1 / 2 / 3 cascades: 0.17 / 0.011 / 0.0053 (a ground 80 wide)
+        Setting("env_cascades", 3, int, lo=1, hi=8, doc="cascades per environment light"),
     )
 
     def __init__(self, ctx, scene: SceneData, camera, settings: dict, records):
@@ -164,7 +186,7 @@ class ShadowPass:
         if rec.kind == lights.AREA_SAMPLE:
             self._cube(i, rec, int(self.settings["area_resolution"]))
         elif rec.kind == lights.ENV_SAMPLE:
-            self._box_tile(i, rec, int(self.settings["env_resolution"]))
+            self._cascades(i, rec, self._env_size(rec), count=int(self.settings["env_cascades"]))
         elif rec.kind == lights.POINT or (rec.kind == lights.SPOT and rec.spread > SPOT_MAX_SINGLE_TILE):
             self._cube(i, rec, res)
         elif rec.kind == lights.SPOT:
@@ -177,20 +199,11 @@ class ShadowPass:
         else:
             self._cascades(i, rec, res)
 
-    def _box_tile(self, i, rec, res):
-        """One orthographic tile over the whole bounding box, square texels, PCF margin."""
-        center = 0.5 * (self.lo + self.hi)
-        lview = look_at(center - rec.direction * self.extent, rec.direction)
-        box = bbox_corners(self.lo, self.hi) @ lview[:3, :3].T + lview[:3, 3]
-        lo, hi = box.min(axis=0), box.max(axis=0)
-        w = max(hi[0] - lo[0], hi[1] - lo[1], 1e-6 * self.extent) * (
-            1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
-        cx, cy = 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])
-        zn, zf = float(-hi[2]) - 0.01 * self.extent, float(-lo[2]) + 0.01 * self.extent
-        proj = ortho(cx - w / 2, cx + w / 2, cy - w / 2, cy + w / 2, zn, zf)
-        self.tiles.append(Tile(i, lview, proj, res, True, w / res, depth_range=(zn, zf)))
+    def _env_size(self, rec) -> int:
+        return env_tile_size(rec.spread, int(self.settings["env_resolution"]),
+                             int(self.settings["resolution"]))
 
-    def _cascades(self, i, rec, res, visible=None):
+    def _cascades(self, i, rec, res, visible=None, count=None):
         """Cascade tiles of directional light ``i``; ``visible`` = (min, max) linear depth of
         the frame's covered pixels when known (the splits then span what the camera sees:
         sample-distribution fitting), else the scene's bounding box seen from the camera."""
@@ -204,7 +217,7 @@ class ShadowPass:
         else:
             near = cam.near
             far = float(np.clip(depths.max(), cam.near * 1.01, cam.far))
-        splits = cascade_splits(near, far, int(self.settings["cascades"]))
+        splits = cascade_splits(near, far, int(count or self.settings["cascades"]))
         cam_to_world = np.linalg.inv(view)
         tan_x = math.tan(math.radians(cam.x_fov) / 2)
         tan_y = tan_x / cam.aspect
@@ -268,7 +281,8 @@ class ShadowPass:
     def fit_to_frame(self, frame) -> bool:
         """Refit the directional cascades to the depth range the frame's pixels cover; True
         when any tile changed (the direct pass then re-uploads the tile table)."""
-        directional = [i for i, r in enumerate(self.records) if r.kind == lights.DIRECTIONAL]
+        directional = [i for i, r in enumerate(self.records)
+                       if r.kind in (lights.DIRECTIONAL, lights.ENV_SAMPLE)]
         if not directional:
             return False
         pos = frame.read("position")
@@ -279,11 +293,14 @@ class ShadowPass:
         if visible == getattr(self, "_visible", None):
             return False
         self._visible = visible
-        res = int(self.settings["resolution"])
         for i in directional:
             keep = self.tiles
             self.tiles = []
-            self._cascades(i, self.records[i], res, visible)
+            if self.records[i].kind == lights.ENV_SAMPLE:
+                self._cascades(i, self.records[i], self._env_size(self.records[i]), visible,
+                               count=int(self.settings["env_cascades"]))
+            else:
+                self._cascades(i, self.records[i], int(self.settings["resolution"]), visible)
             fresh, self.tiles = self.tiles, keep
             first = self.first_tile[i]
             for k, t in enumerate(fresh):
