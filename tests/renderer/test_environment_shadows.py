@@ -10,8 +10,8 @@ from tests.helpers import write_sky_scene
 
 RES = 64
 #: measured relMSE at 64x64 (pixel-centre reference, 256 spp, noise floor 0.0012): 16 lights
-#: 0.0111, 64 lights 0.0042, 256 lights 0.0033, unshadowed 1.21. The issue's bound for the
-#: product is 0.01; 64 lights (the default) sit well under it, 16 do not.
+#: 0.0080, 64 lights 0.0026, 256 lights 0.0019, unshadowed 1.23. The issue's bound for the
+#: product is 0.01; 64 lights (the default) sit at a quarter of it.
 PARITY_BOUND = 0.01
 
 
@@ -74,4 +74,4 @@ def test_direct_parity_under_a_sun(ctx, sky_scene, cache):
 
 def test_the_bound_fails_an_unshadowed_environment(ctx, sky_scene, cache):
     err, _ = _relmse(sky_scene, cache, 0)
-    assert err > 10 * PARITY_BOUND  # measured 1.21: the shadows are the whole difference
+    assert err > 10 * PARITY_BOUND  # measured 1.23: the shadows are the whole difference
