@@ -125,7 +125,7 @@ void main() {
             vec3 wo = to_local * to_light;
             if (wo.z <= 0.0) continue;
             vec3 diff;
-            vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat.x, wi, wo, diff);
+            vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, diff);
             vec3 e = l.color_tiles.rgb;
             float v = visibility(l, p, n, to_light, pos.w, u_env_pcf_taps);
             env_lit += e * wo.z * v;
@@ -149,7 +149,7 @@ void main() {
         if (all(equal(radiance_scale, vec3(0.0)))) continue;
         vec3 wo = to_local * to_light;
         vec3 diff;
-        vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat.x, wi, wo, diff);
+        vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, diff);
         if (all(equal(f, vec3(0.0)))) continue;
         float v = visibility(l, p, n, to_light, pos.w, u_pcf_taps);
         total += f * radiance_scale * v;
@@ -163,8 +163,8 @@ void main() {
     vec3 env = vec3(0.0), env_open = vec3(0.0), env_diffuse = vec3(0.0);
     if (u_env_kind != ENV_NONE) {
         vec3 v = normalize(-p);
-        vec3 open_d = diffuse_albedo(m, alb.rgb, wi) * env_irradiance(n) * INV_PI;
-        vec3 open_g = glossy_albedo_approx(m, wi) * env_radiance(reflect(-v, n));
+        vec3 open_d = diffuse_albedo(m, alb.rgb, mat, wi) * env_irradiance(n) * INV_PI;
+        vec3 open_g = glossy_albedo_approx(m, alb.rgb, mat, wi) * env_radiance(reflect(-v, n));
         vec3 ratio_d = mix(vec3(1.0), env_lit / max(env_all, vec3(1e-30)),
                            greaterThan(env_all, vec3(0.0)));
         float ratio_g = glossy_all > 0.0 ? glossy_lit / glossy_all : luminance(ratio_d);
