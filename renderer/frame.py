@@ -12,7 +12,7 @@ texture is the image's bottom row (GL convention); `Frame.read` flips to top-fir
             w: material index into the material table (renderer/materials.py); -1 background
   material  x: GGX alpha at this pixel (textures evaluated; 0 for smooth plugins)
             y: lobes (LOBE_DIFFUSE | LOBE_GLOSSY bits)  z: 1 if the surface is seen from its
-            back side, 0 otherwise   w: unused
+            back side, 0 otherwise   w: principled metallic, or blendbsdf weight (textures evaluated)
   emission  rgb: emitted radiance towards the camera (area lights)
   direct    rgb: direct + emitted radiance towards the camera, what Mitsuba's `direct`
             component computes                    w: 1

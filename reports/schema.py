@@ -127,7 +127,7 @@ def _metric_list(value, at: str) -> None:
         if not isinstance(m, dict):
             raise ReportError(f"{here} must be a metric (a table with name and value); "
                               f"got {_kind(m)}")
-        if m.get("name") not in metrics.METRICS:
+        if not isinstance(m.get("name"), str) or m["name"] not in metrics.METRICS:
             raise ReportError(f"{here}.name must be one of {', '.join(metrics.METRICS)}; "
                               f"got {_kind(m.get('name'))}")
         if m["name"] in names:

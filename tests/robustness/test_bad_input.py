@@ -149,6 +149,8 @@ def _files(d: Path) -> None:
     (d / "numbers.json").write_text(_report().replace("[]", "[1, 2, 3]"))
     (d / "no_metrics.json").write_text(_report({"scene": "base", "method": "ssao"}))
     (d / "null_value.json").write_text(_report(_record(metrics=[_metric(value=None)])))
+    # the fuzzer's case (seed 14, case 146): a list where the metric's name goes was a TypeError
+    (d / "list_name.json").write_text(_report(_record(metrics=[{**_metric(), "name": []}])))
     (d / "text_value.json").write_text(_report(_record(metrics=[_metric(value="x")])))
     (d / "scene_number.json").write_text(_report(_record(scene=1)))
     (d / "scene_table.json").write_text(_report(_record(scene={"a": 1})))
@@ -355,6 +357,8 @@ CASES = [
          ("comparisons[0] (base ssao) has no 'metrics'",)),
     Case("check-metric-value-null", ["check", "--report", "{d}/null_value.json"],
          ("comparisons[0].metrics[0].value (rmse) must be a finite number", "got null")),
+    Case("check-metric-name-a-list", ["check", "--report", "{d}/list_name.json"],
+         ("comparisons[0].metrics[0].name must be one of", "got list []")),
     Case("check-bound-is-a-number", ["check", "--thresholds", "{d}/bound_list.toml", "--report",
                                      "{d}/good.json"], ("bound 1 must be a table",)),
     # -- issue 19: identity: the scene's content and film size, not its file name -------------
@@ -553,7 +557,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 105 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 106 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
