@@ -217,7 +217,10 @@ class Renderer:
 
     # -- rendering -------------------------------------------------------------------------
     def render(self, method: str, settings: dict | None = None, *, repeats: int = 1,
-               warmup: int = 0) -> RenderResult:
+               warmup: int = 0, lighting: bool = True) -> RenderResult:
+        """``lighting=False``: when no pass of the method reads the lighting (AO methods), skip
+        shadows, direct and the composite: the method's own outputs are all a comparison reads,
+        and its time never included them (:attr:`Method.output_timers`)."""
         if repeats < 1 or warmup < 0:
             raise RendererError(f"repeats must be >= 1 and warmup >= 0; got {repeats}, {warmup}")
         method = registry.resolve_name(method)
@@ -227,6 +230,8 @@ class Renderer:
                 and "shadows" in names:
             names.remove("shadows")  # an unshadowed environment: no tile to render
         methods = methods_of(self.scene, method)
+        if not lighting and not any(m.lit for m in methods):
+            names = [n for n in names if n not in ("shadows", "direct", "composite")]
         frame = self.frame()
         outputs: dict = {}
         timer = PassTimer(self.ctx)
@@ -246,10 +251,11 @@ class Renderer:
         else:
             check_finite(arrays, method)
         extras = {}
-        if self._direct.env_samples is not None:
+        direct = self._direct if "direct" in names else None
+        if direct is not None and direct.env_samples is not None:
             # What the environment lights leave out: nothing of its energy, but the regions'
             # cosine falls short where a surface is partly shadowed (renderer/environment.py).
-            s = self._direct.env_samples
+            s = direct.env_samples
             extras["environment"] = {"lights": s.count, "energy_left_over": 0.0,
                                      "cosine_error": s.cosine_error}
         return RenderResult(outputs=arrays, timings=timer.medians(), passes=names,
@@ -263,6 +269,8 @@ class Renderer:
         with timer.measure("gbuffer"):
             self._frame_pass("gbuffer", {}).run(frame, self.camera, self._fbos["gbuffer"])
         check(ctx, "gbuffer")
+        if "direct" not in names:  # an unlit method's own outputs only (render(lighting=False))
+            return self._run_methods(methods, resolved, env, out)
         shadows = None
         direct = self._frame_pass("direct", resolved["direct"])
         self._direct = direct
@@ -277,22 +285,24 @@ class Renderer:
             direct.run(frame, shadows, self.material_buffer)
         check(ctx, "direct")
         out["direct"] = frame.textures["direct"]
-        composites = []
+        self._run_methods(methods, resolved, env, out)
+        comp = self._frame_pass("composite", {})
+        with timer.measure("composite"):
+            out["composite"] = comp.run(frame, out, [m.composite for m in methods])
+        check(ctx, "composite")
+        return out
+
+    def _run_methods(self, methods, resolved, env, out: dict) -> dict:
         for m in methods:
             for decl in m.passes:
                 p = self._method_pass(m.name, decl, resolved[decl.name], env)
                 if decl.timers is None:
-                    with timer.measure(decl.name):
+                    with env.timer.measure(decl.name):
                         res = decl.run(p, env)
                 else:  # the pass times its own stages
                     res = decl.run(p, env)
-                check(ctx, decl.name)
+                ctxmod.check_debug(self.ctx, decl.name)
                 out.update(res)
-            composites.append(m.composite)
-        comp = self._frame_pass("composite", {})
-        with timer.measure("composite"):
-            out["composite"] = comp.run(frame, out, composites)
-        check(ctx, "composite")
         return out
 
     def _read(self, tex, channels: int) -> np.ndarray:
@@ -326,7 +336,8 @@ def renderer_for(scene_data: SceneData, width: int | None = None,
 
 def render(scene_data: SceneData, method: str, settings: dict | None = None, *,
            repeats: int = 1, warmup: int = 0, width: int | None = None,
-           height: int | None = None) -> RenderResult:
-    """Render ``scene_data`` with ``method`` (see the module docstring)."""
+           height: int | None = None, lighting: bool = True) -> RenderResult:
+    """Render ``scene_data`` with ``method`` (see the module docstring and
+    :meth:`Renderer.render` for ``lighting``)."""
     return renderer_for(scene_data, width, height).render(method, settings, repeats=repeats,
-                                                          warmup=warmup)
+                                                          warmup=warmup, lighting=lighting)

@@ -121,7 +121,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     if image is None:
         with phase("gl"):
             result = pipeline.render(loaded.data, method, settings, repeats=repeats,
-                                     warmup=warmup)
+                                     warmup=warmup, lighting=False)
         given, source = result.outputs[ms.output], {"kind": "render", "origin": ms.origin}
         passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
     else:

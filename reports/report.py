@@ -41,7 +41,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     out = []
     for v in ms.knob.values:
         name = ms.knob.name
-        res = renderer.render(method, {name: v}, repeats=repeats, warmup=1)
+        res = renderer.render(method, {name: v}, repeats=repeats, warmup=1, lighting=False)
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append({"setting": {name: v},

@@ -148,7 +148,10 @@ class ShadowPass:
         self.atlas.repeat_x = self.atlas.repeat_y = False
         self.depth = ctx.depth_renderbuffer((self.width, self.height))
         self.fbo = ctx.framebuffer([self.atlas], self.depth)
-        self.program = glsl.program(ctx, HERE, vertex="shadow.vert", fragment="shadow.frag")
+        self.programs = {ortho: glsl.program(ctx, HERE, vertex="shadow.vert",
+                                             fragment="shadow.frag",
+                                             defines={"SHADOW_ORTHO": int(ortho)})
+                         for ortho in (False, True)}
         # Every mesh in one buffer: a tile is one draw (two when it leaves out an emitter's own
         # mesh), so hundreds of meshes times hundreds of tiles stay cheap.
         positions, indices, self.ranges, base = [], [], [], 0
@@ -159,12 +162,13 @@ class ShadowPass:
             indices.append(idx)
             base += len(positions[-1])
         self.index_count = sum(len(i) for i in indices)
-        self.vao = None
+        self.vaos = {}
         if self.index_count:
             vbo = ctx.buffer(np.ascontiguousarray(np.concatenate(positions)).tobytes())
             ibo = ctx.buffer(np.ascontiguousarray(np.concatenate(indices)).tobytes())
-            self.vao = ctx.vertex_array(self.program, [(vbo, "3f", "in_position")],
-                                        index_buffer=ibo, index_element_size=4)
+            self.vaos = {o: ctx.vertex_array(p, [(vbo, "3f", "in_position")], index_buffer=ibo,
+                                             index_element_size=4)
+                         for o, p in self.programs.items()}
         check_debug(ctx, "shadow setup")
 
     # -- tiles -----------------------------------------------------------------------------
@@ -311,7 +315,7 @@ class ShadowPass:
         return True
 
     def run(self, frame=None) -> None:
-        ctx, prog = self.ctx, self.program
+        ctx = self.ctx
         if frame is not None:
             self.fit_to_frame(frame)
         self.fbo.use()
@@ -321,19 +325,21 @@ class ShadowPass:
         ctx.depth_func = "<"
         for t in self.tiles:
             self.fbo.viewport = (t.x, t.y, t.size, t.size)
+            prog, vao = self.programs[t.ortho], self.vaos.get(t.ortho)
             prog["u_light_view"].write(t.view.astype(np.float32).T.tobytes())
             prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
             prog["u_ortho"] = int(t.ortho)
-            prog["u_range"] = tuple(float(x) for x in t.depth_range)
-            if self.vao is None:
+            if "u_range" in prog:
+                prog["u_range"] = tuple(float(x) for x in t.depth_range)
+            if vao is None:
                 continue
             if t.exclude < 0:
-                self.vao.render(vertices=self.index_count)
+                vao.render(vertices=self.index_count)
                 continue
             first, count = self.ranges[t.exclude]
             for a, n in ((0, first), (first + count, self.index_count - first - count)):
                 if n:
-                    self.vao.render(vertices=n, first=a)
+                    vao.render(vertices=n, first=a)
         self.fbo.viewport = (0, 0, self.width, self.height)
         ctx.disable(ctx.DEPTH_TEST)
         check_debug(ctx, "shadow pass")

@@ -7,8 +7,12 @@ layout(location = 0) out vec4 o_distance;
 void main() {
     float d = u_ortho != 0 ? -v_light.z : length(v_light);
     o_distance = vec4(d, 0.0, 0.0, 0.0);
+#if !SHADOW_ORTHO
     // The depth test orders by the stored distance itself (log-scaled for perspective tiles),
-    // so the near plane can sit very close to the light at any scene scale.
-    gl_FragDepth = u_ortho != 0 ? clamp((d - u_range.x) / (u_range.y - u_range.x), 0.0, 1.0)
-                                : clamp(log2(max(d, u_range.x) / u_range.x) / log2(u_range.y / u_range.x), 0.0, 1.0);
+    // so the near plane can sit very close to the light at any scene scale. An orthographic
+    // tile's own depth is already (d - near) / (far - near): its program leaves gl_FragDepth
+    // alone, so the early depth test skips the hidden fragments (the shadow pass's cost for
+    // hundreds of environment tiles over a room is mostly overdraw).
+    gl_FragDepth = clamp(log2(max(d, u_range.x) / u_range.x) / log2(u_range.y / u_range.x), 0.0, 1.0);
+#endif
 }

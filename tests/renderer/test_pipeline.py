@@ -128,3 +128,19 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path, args, needle):
     p = _ssgi(*args, "--out", str(tmp_path))
     assert p.returncode == 2
     assert needle in p.stderr and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_unlit_methods_skip_the_lighting_when_asked(ctx, loaded):
+    from renderer.pipeline import Renderer
+
+    cornell = loaded("cornell", RES).data
+    r = Renderer(cornell)
+    full = r.render("ssao")
+    bare = r.render("ssao", lighting=False)
+    assert bare.passes == ["gbuffer", "ssao"] and set(bare.outputs) == {"ao"}
+    assert np.array_equal(bare.outputs["ao"], full.outputs["ao"])
+    assert set(bare.timings) == {"gbuffer", "ssao"}
+    # a method that reads the lighting keeps it: its output needs it
+    lit = r.render("ssdo", lighting=False)
+    assert "direct" in lit.passes and np.array_equal(
+        lit.outputs["indirect_diffuse"], r.render("ssdo").outputs["indirect_diffuse"])
