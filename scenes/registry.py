@@ -81,7 +81,8 @@ SCENES: tuple[SceneInfo, ...] = (
               ("grazing", "glossy", "depth-range"), _SSR,
               series={"camera_height": (0.05, 0.25, 1.0)}),
     SceneInfo("furnace", "White furnace: convex diffuse sphere under a uniform environment",
-              ("analytic", "environment"), ("direct", "ssao", "gtao", "ssdo"), resolution=(128, 128),
+              ("analytic", "environment"), ("direct", "ssao", "gtao", "ssdo", "ssdo-do", "ssao-ibl"),
+              resolution=(128, 128),
               method_params={"radius": 0.5}),
     # Two planes are an exact depth shell (no ray passes behind a surface): SSDO's algorithm
     # term must converge to the noise floor here (tests/reports/test_convergence.py).
@@ -113,7 +114,8 @@ SCENES: tuple[SceneInfo, ...] = (
     # while the open ground (nothing within r) stays unoccluded.
     SceneInfo("env-sky", "A grooved vase and a dented blob on the ground under an HDR sky "
               "with a 3-degree sun (4:1 sun to sky)",
-              ("environment", "real-scene", "envmap", "ao"), ("direct", "ssao", "gtao", "ssdo"),
+              ("environment", "real-scene", "envmap", "ao"),
+              ("direct", "ssao", "gtao", "ssdo", "ssgi", "ssdo-do", "ssao-ibl", "gtao-ibl"),
               method_params={"radius": 0.25}),
     # r = 0.5 on env-interior (metres): a book compartment is 0.35 high and 0.3 deep, a chair
     # seat 0.45 up, the sofa's cushions 0.3 apart; half a metre reaches the walls of each while
@@ -121,7 +123,8 @@ SCENES: tuple[SceneInfo, ...] = (
     SceneInfo("env-interior", "A living room lit only through its windows by an HDR sky: "
               "425 shapes (books, shelves, table, chairs, sofa, lamps), textured materials",
               ("environment", "real-scene", "envmap", "interior", "textured"),
-              ("direct", "ssao", "gtao", "ssdo"), resolution=(192, 108),
+              # the environment methods and SSDO's bounce; plain AO has env-sky and the rest
+              ("direct", "ssdo", "ssdo-do", "ssao-ibl", "gtao-ibl"), resolution=(192, 108),
               method_params={"radius": 0.5}),
 )
 
