@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from scenes.model import SceneData
-from scenes.registry import method_radius
+from scenes.registry import method_radius, scene_unit_defaults
 
 from . import context as ctxmod
 from . import materials, registry
@@ -118,13 +118,19 @@ def declared_settings(scene: SceneData, method: str) -> dict:
 
 def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> dict:
     """pass -> resolved settings: the overrides routed and validated, a ``radius`` the user did
-    not give taken from the scene. The one place a method's settings are decided."""
+    not give taken from the scene, and for a scene outside the library its other lengths
+    (``thickness``, ``max_distance``) from its size. The one place a method's settings are
+    decided."""
     declared = declared_settings(scene, method)
     routed = split_settings(declared, overrides)
     resolved = {p: resolve(declared[p], routed[p]) for p in declared}
+    scaled = scene_unit_defaults(scene.info or None, scene)
     for p, decl in declared.items():
         if "radius" in decl and "radius" not in routed[p]:
             resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None, scene))
+        for key, value in scaled.items():  # a user's scene: lengths from its size
+            if key in decl and key not in routed[p]:
+                resolved[p][key] = decl[key].parse(value)
     return resolved
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import metrics
 from renderer import registry
 from scenes.errors import InputError
-from scenes.registry import method_radius, radius_origin
+from scenes.registry import method_radius, radius_origin, scene_unit_defaults
 
 from . import budget, images, nulls
 from .phases import phase
@@ -156,6 +156,10 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         "metrics": [r.to_dict() for r in evaluated],
         "visible": None, "blame": None, "mask_errors": None,
     }
+    scaled = {k: v for k, v in scene_unit_defaults(loaded.data.info or None, loaded.data).items()
+              if any(k in s for s in (used or {}).values()) and k not in (settings or {})}
+    if scaled:
+        record["scene_unit_defaults"] = scaled
     if undefined:
         record["undefined_metrics"] = undefined
     if unjudged:

@@ -164,6 +164,22 @@ def scaled_radius(scene) -> float:
     return float(f"{r:.3g}") if r > 0 else DEFAULT_RADIUS
 
 
+#: Other settings in scene units, for a scene outside the library: share of its bounding-sphere
+#: radius. The library's defaults (SSR/SSGI thickness 0.05, max_distance 100) suit its scenes
+#: of bounding radius 1 to 10: 0.05 is 3 % of cornell's 1.7, and 100 reaches across any of them.
+SCENE_UNIT_FRACTIONS = {"thickness": 0.03, "max_distance": 20.0}
+
+
+def scene_unit_defaults(info, scene=None) -> dict:
+    """Defaults of the settings in scene units (:data:`SCENE_UNIT_FRACTIONS`) for a scene
+    outside the library (``info`` None) from its size, to 3 significant digits; {} for the
+    library's scenes, which keep the passes' own defaults."""
+    if info is not None or scene is None or not scene.meshes:
+        return {}
+    r = bounding_radius(scene)
+    return {k: float(f"{f * r:.3g}") for k, f in SCENE_UNIT_FRACTIONS.items() if r > 0}
+
+
 def radius_origin(info, scene=None) -> str:
     """Where :func:`method_radius` took r from, in words."""
     params = info.get("method_params", {}) if isinstance(info, dict) else (

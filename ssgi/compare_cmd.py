@@ -23,6 +23,10 @@ def _table(rec: dict) -> str:
     if registry.get(rec["method"]).uses_radius and ref.get("radius_from"):
         lines.append(f"  radius r = {ref['method_params']['radius']:.4g} "
                      f"({ref['radius_from']}; --set radius=R to choose)")
+    scaled = rec.get("scene_unit_defaults") or {}
+    if scaled:
+        lines.append("  from the scene's size: " + ", ".join(
+            f"{k} = {v:.4g}" for k, v in scaled.items()) + " (--set KEY=VALUE to choose)")
     if rec.get("not_judged"):
         lines.append(f"  not judged: {rec['not_judged']}")
         return "\n".join(lines)

@@ -8,7 +8,7 @@ from groundtruth.tasks.cli import cluster_options
 from .common import (Failed, check_count, emit_json, is_terminal, parse_res, parse_sets,
                      resolution_option)
 
-COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "all")
+COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "env", "all")
 
 
 def _positive(name: str, value):
@@ -64,6 +64,8 @@ def reference(scene, component, res, spp, passes, seed, footprint, radius, sets,
 
     check_count("seed", seed, 0, MAX_SEED)
     loaded = load(scene, resolution=resolution, parameters=parameters)
+    if component == "all" and not loaded.data.emitters_of("constant", "envmap"):
+        components.remove("env")  # nothing to split: no environment emitter
     method_params = {"radius": radius} if radius is not None else None
     summaries = []
     if scheduler is not None or workers is not None:

@@ -106,7 +106,9 @@ def references(tmp_path_factory):
                                              "--footprint", "area", *radius])
                 assert result.exit_code == 0, (case, seed, result.output, result.exception)
                 summaries = json.loads(result.stdout)["references"]
-                assert [s["component"] for s in summaries] == list(layers.COMPONENTS)
+                lit_by_env = bool(loaded.data.emitters_of("constant", "envmap"))
+                assert [s["component"] for s in summaries] == [
+                    c for c in layers.COMPONENTS if c != "env" or lit_by_env]
                 for s in summaries:
                     assert s["cache"] == "miss" and s["seed"] == seed, s
                     # Judge what the cache stores (float32, channel layout, header), not the

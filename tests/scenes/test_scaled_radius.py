@@ -40,3 +40,24 @@ def test_radius_follows_the_scene_size(tmp_path, size):
 def test_library_scenes_keep_their_declared_radius():
     loaded = scenes.load("cornell", resolution=(16, 16))
     assert method_radius(loaded.data.info, loaded.data) == 0.5
+
+
+@pytest.mark.parametrize("size", [1.0, 100.0])
+def test_other_lengths_follow_the_scene_size(tmp_path, size):
+    from scenes.registry import SCENE_UNIT_FRACTIONS, bounding_radius
+
+    path = tmp_path / "ball.xml"
+    path.write_text(XML.format(size=size, eye=4 * size)
+                    .replace('<bsdf type="diffuse"/>', '<bsdf type="conductor"/>'))
+    loaded = scenes.load(path)
+    bound = bounding_radius(loaded.data)
+    ssr = resolve_settings(loaded.data, "ssr-hiz", None)["ssr"]
+    for key, share in SCENE_UNIT_FRACTIONS.items():
+        assert ssr[key] == pytest.approx(share * bound, rel=5e-3), key
+    assert resolve_settings(loaded.data, "ssr-hiz", {"thickness": 0.5})["ssr"]["thickness"] == 0.5
+
+
+def test_library_scenes_keep_the_passes_lengths():
+    loaded = scenes.load("glossy-ramp", resolution=(16, 16))
+    ssr = resolve_settings(loaded.data, "ssr-hiz", None)["ssr"]
+    assert (ssr["thickness"], ssr["max_distance"]) == (0.05, 100.0)
