@@ -123,8 +123,10 @@ SCENES: tuple[SceneInfo, ...] = (
     SceneInfo("env-interior", "A living room lit only through its windows by an HDR sky: "
               "425 shapes (books, shelves, table, chairs, sofa, lamps), textured materials",
               ("environment", "real-scene", "envmap", "interior", "textured"),
-              # the environment methods and SSDO's bounce; plain AO has env-sky and the rest
-              ("direct", "ssdo", "ssdo-do", "ssao-ibl", "gtao-ibl"), resolution=(192, 108),
+              # The environment methods. Not SSDO's bounce: within r = 0.5 it finds 6 % of the
+              # room's one-bounce light (mean bias -0.94), so a black output is as close to the
+              # truth as it is and no bound could fail one; env-sky shows the bounce.
+              ("direct", "ssdo-do", "ssao-ibl", "gtao-ibl"), resolution=(192, 108),
               method_params={"radius": 0.5}),
 )
 
