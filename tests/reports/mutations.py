@@ -34,8 +34,18 @@ MUTATIONS = {
         ("gbuffer/gbuffer.frag", "o_normal = vec4(n, 1.0);", "o_normal = vec4(-n, 1.0);")),
     "shadows-off": Mutation(
         "cornell", "direct", "every light unshadowed, while the shadow atlas stays bound",
-        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w);",
-         "float v = max(visibility(l, p, n, to_light, pos.w), 1.0);")),
+        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w, u_pcf_taps);",
+         "float v = max(visibility(l, p, n, to_light, pos.w, u_pcf_taps), 1.0);")),
+    "env-shadows-off": Mutation(
+        "env-sky", "direct", "the environment's regions cast no shadow (its light unshadowed), "
+        "while their tiles are still rendered",
+        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w, u_env_pcf_taps);",
+         "float v = max(visibility(l, p, n, to_light, pos.w, u_env_pcf_taps), 1.0);")),
+    "ssdo-do-regions-open": Mutation(
+        "env-sky", "ssdo-do", "SSDO's directional occlusion marches the environment's regions "
+        "but counts every one open",
+        ("ssdo/ssdo.frag", "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;",
+         "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 1.0;")),
     "ssao-radius-doubled": Mutation(
         "cornell", "ssao", "SSAO samples twice the radius the ground truth was rendered with"),
     "ssr-infinite-thickness": Mutation(
