@@ -12,10 +12,11 @@ on a fine direction grid (Mitsuba's own lookup on every grid direction) into a s
 irradiance map; the shaders read it bilinearly.
 
 Shadows: :func:`light_samples` cuts the environment (constant and map together) into ``count``
-regions of about equal energy (median cut on a fine lat-long grid, the most energetic region
-split first, each split at its energy median across its wider side) and turns each region into
-a directional light at its energy centroid carrying the region's whole radiance integral, so the
-lights hold all of the environment's energy (nothing is left over to add unshadowed). The
+regions (median cut on a fine lat-long grid: eight octants first, then always the region with
+the largest share of energy plus solid angle, at its energy median across its wider side) and
+turns each region into a directional light at its energy centroid carrying the region's whole
+radiance integral, so the lights hold all of the environment's energy (nothing is left over to
+add unshadowed). The
 direct pass gives each light a shadow map and uses them as a *ratio*: the exact unshadowed term
 (the irradiance map) times the lights' shadowed over unshadowed sum. Where nothing occludes, the
 ratio is exactly 1 and the term exactly the unshadowed one; the lights' own cosine error
@@ -163,9 +164,9 @@ AREA_WEIGHT = 1.0
 
 def median_cut(energy: np.ndarray, row_width: np.ndarray, count: int) -> list[tuple]:
     """Split an (H, W) energy grid into ``count`` rectangles (r0, r1, c0, c1): the START_CUT
-    octants when ``count`` allows, then always the region of the largest weight (AREA_WEIGHT) at
-    its energy median across its wider side. ``row_width`` is each row's angular width per column (sin theta), so
-    the wider side is judged on the sphere, not on the grid."""
+    octants when ``count`` allows, then always the region of the largest weight (AREA_WEIGHT)
+    at its energy median across its wider side. ``row_width`` is each row's angular width per
+    column (sin theta), so the wider side is judged on the sphere, not on the grid."""
     h, w = energy.shape
     area = np.repeat(np.asarray(row_width, float)[:, None], w, axis=1)
     total, area_total = max(float(energy.sum()), 1e-30), float(area.sum())

@@ -340,6 +340,12 @@ def renderer_for(scene_data: SceneData, width: int | None = None,
     return r
 
 
+def forget_renderers() -> None:
+    """Drop the kept renderers: their passes were built from the GLSL as it was (``ssgi
+    compare --watch`` calls this before each run, so an edited shader is compiled again)."""
+    _renderers.clear()
+
+
 def render(scene_data: SceneData, method: str, settings: dict | None = None, *,
            repeats: int = 1, warmup: int = 0, width: int | None = None,
            height: int | None = None, lighting: bool = True) -> RenderResult:

@@ -57,12 +57,14 @@ def at_time(fr: list[tuple[float, float]], t: float) -> float | None:
     return fr[-1][1]
 
 
-def measure(repeats: int = 5, layers=None) -> dict:
+def measure(repeats: int = 5, layers=None, scenes=None) -> dict:
     rows = []
     for layer, (scenes_, methods) in PLAN.items():
         if layers and layer not in layers:
             continue
         for scene in scenes_:
+            if scenes and scene not in scenes:
+                continue
             fronts, sweeps = {}, {}
             for method, (knob, values) in methods.items():
                 r = run(scene, method, {knob: [str(v) for v in values]}, repeats=repeats,
@@ -96,11 +98,16 @@ def table(result: dict) -> str:
 
 
 def main(argv: list[str]) -> int:
-    """``python -m reports.equal_time [OUT.json] [--layer LAYER ...]``"""
-    layers = argv[argv.index("--layer") + 1:] if "--layer" in argv else None
-    argv = argv[:argv.index("--layer")] if "--layer" in argv else argv
-    out = Path(argv[0]) if argv else Path("reports/out/equal_time.json")
-    result = measure(layers=layers)
+    """``python -m reports.equal_time [OUT.json] [--layer LAYER ...] [--scene SCENE ...]``"""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m reports.equal_time")
+    ap.add_argument("out", nargs="?", type=Path, default=Path("reports/out/equal_time.json"))
+    ap.add_argument("--layer", nargs="+", default=None)
+    ap.add_argument("--scene", nargs="+", default=None)
+    args = ap.parse_args(argv)
+    out = args.out
+    result = measure(layers=args.layer, scenes=args.scene)
     from . import schema
 
     out.parent.mkdir(parents=True, exist_ok=True)

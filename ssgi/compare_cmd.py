@@ -123,6 +123,9 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
         from reports.watch import watch as loop, watched_files
 
         def once() -> str:
+            from renderer.pipeline import forget_renderers
+
+            forget_renderers()  # build the passes from the files as they are now
             cmp = run(None, method, loaded=loaded, settings=parse_sets(sets), spp=spp,
                       footprint=footprint, repeats=1, warmup=0, flip_floor_draws=0)
             cmp.record["images"] = save_images(cmp, out, stem)

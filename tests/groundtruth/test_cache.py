@@ -95,7 +95,10 @@ def test_exr_layout_and_header(reference, corner_xml):
     assert get("ssgi:mitsuba_version") == mitsuba.__version__
     assert get("ssgi:drjit_version") == drjit.__version__
     assert get("ssgi:render_seconds") > 0
-    assert '"radius": 0.5' in get("ssgi:method_params")
+    # a scene outside the library: r from its size (scenes.registry.scaled_radius)
+    from scenes.registry import method_radius
+
+    assert f'"radius": {method_radius(None, loaded.data)}' in get("ssgi:method_params")
     assert get("compression") == "zip"
 
 

@@ -179,8 +179,10 @@ def test_every_budget_sums_to_the_total_signed_error(report):
             budget.SUM_TOLERANCE * max(abs(b["total"]["mean"]), 1e-12) + 1e-15
         names = [t["name"] for t in b["terms"]]
         ms = registry.get(c["method"])
-        if ms.blame is None:  # direct, AO: no screen-space split of the reference
+        if ms.blame is None and ms.chain is None:  # direct, AO: no split of the reference
             assert names == ["footprint", "algorithm"]
+        elif ms.chain is not None:  # environment methods: occluders, no sender term
+            assert names == ["footprint", "beyond_radius", "offscreen", "hidden", "algorithm"]
         elif ms.uses_radius:  # SSDO
             assert names == list(budget.TERMS)
         else:  # SSR, ray-traced SSGI: no radius
@@ -189,4 +191,4 @@ def test_every_budget_sums_to_the_total_signed_error(report):
         if "visible_residual" in b:  # the chain lands on the stored visible layer
             assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE, (c["scene"], c["method"])
         else:
-            assert ms.blame is None
+            assert ms.blame is None and ms.chain is None

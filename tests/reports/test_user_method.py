@@ -69,7 +69,8 @@ def test_compare_report_and_check_run_a_user_method(method_dir, tmp_path):
     rec = json.loads(cmp.stdout)
     assert rec["method"] == "my-ao" and rec["output"] == "ao"
     assert rec["reference"]["component"] == "ao" and rec["reference"]["layer"] == "ao"
-    assert rec["passes"] == ["gbuffer", "shadows", "direct", "my-ao", "composite"]
+    # an AO reads no lighting: a comparison renders only what its output needs
+    assert rec["passes"] == ["gbuffer", "my-ao"]
     assert rec["output_source"]["kind"] == "render"
     assert str(method_dir.resolve()) in rec["output_source"]["origin"]
     assert rec["settings"]["my-ao"]["samples"] == 16
