@@ -200,6 +200,32 @@ def median_cut(energy: np.ndarray, row_width: np.ndarray, count: int) -> list[tu
     return regions
 
 
+#: Results of the two costly steps (a cut, an irradiance map: 0.2 to 0.9 s each on this
+#: machine) by the content they depend on: every direct, SSDO and AO x IBL pass of a scene,
+#: in every renderer of a report, asks for the same ones.
+_MEMO: dict = {}
+MEMO_ENTRIES = 16
+
+
+def _memo(key, compute):
+    if key not in _MEMO:
+        if len(_MEMO) >= MEMO_ENTRIES:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = compute()
+    return _MEMO[key]
+
+
+def _content_key(*arrays) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype, a.shape)).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def light_samples(env: "Environment", count: int) -> LightSamples:
     """The environment cut into ``count`` directional lights (mostly by energy, see
     :func:`median_cut`)."""
@@ -207,6 +233,14 @@ def light_samples(env: "Environment", count: int) -> LightSamples:
         from .errors import RendererError
 
         raise RendererError(f"environment lights must be 1..{MAX_LIGHTS}; got {count}")
+    image = env.image if env.kind == ENV_MAP else np.zeros(0, np.float32)
+    key = ("cut", count, env.kind, _content_key(np.asarray(env.constant, float), image,
+                                                 np.asarray(env.to_world, float),
+                                                 np.asarray([env.scale], float)))
+    return _memo(key, lambda: _light_samples(env, count))
+
+
+def _light_samples(env: "Environment", count: int) -> LightSamples:
     w, h = INTEGRATION_SIZE
     dirs, d_omega = latlong_directions(w, h)
     radiance = np.broadcast_to(env.constant, dirs.shape).astype(np.float64)
@@ -266,7 +300,10 @@ class Environment:
             self.kind = ENV_MAP
             self.image = strip_padding(np.asarray(e.data, np.float32)[..., :3])
             self.to_world, self.scale = np.asarray(e.to_world, float), float(e.scale)
-            self.irradiance = irradiance_map(self.image, self.to_world, self.scale)
+            key = ("irradiance", _content_key(self.image, self.to_world,
+                                              np.asarray([self.scale], float)))
+            self.irradiance = _memo(key, lambda: irradiance_map(self.image, self.to_world,
+                                                                self.scale))
 
     @property
     def present(self) -> bool:

@@ -16,7 +16,9 @@ PARITY_BOUND = 0.01
 
 
 class _Constant:
+    """What light_samples reads of an Environment, for a constant one."""
     kind, constant = environment.ENV_CONSTANT, np.array([1.0, 0.5, 0.25])
+    image, to_world, scale = None, np.eye(4), 1.0
 
 
 @pytest.mark.parametrize("count", [1, 7, 64, 256])
