@@ -3,8 +3,8 @@ environment light split by what blocks it.
 
 All are vectorised Python ``mi.SamplingIntegrator`` subclasses (no per-lane Python branching),
 so they JIT-compile in the ``llvm``/``cuda`` variants and also run, slowly, in ``scalar_rgb``.
-They are registered under ``ssgi_ao``, ``ssgi_indirect1`` and ``ssgi_env`` by :func:`register` once the
-variant is set.
+They are registered under ``ssgi_ao``, ``ssgi_indirect1`` and ``ssgi_env`` by :func:`register`
+once the variant is set.
 
 ``ssgi_ao`` (AOV ``ao.Y``)
     At the first hit p one cosine-weighted direction about the shading normal, flipped to the

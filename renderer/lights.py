@@ -4,7 +4,7 @@ Delta lights map one to one. An ``area`` emitter becomes ``area_samples`` shadow
 samples on its mesh (triangles chosen by area, uniform barycentrics, seeded so renders are
 deterministic); each carries radiance * area / samples and its normal, so its contribution is
 L * (A / N) * cos_light * cos_receiver / d^2 (one-sided, like Mitsuba's ``area``). Environment
-emitters become ``env_lights`` directional records of their equal-energy regions
+emitters become ``env_lights`` directional records of their regions
 (:func:`renderer.environment.light_samples`); the direct pass uses those only for the
 visibility of the exact environment term, never as light of their own.
 """

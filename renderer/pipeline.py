@@ -8,7 +8,8 @@ The passes come from the method registry (:mod:`renderer.registry`)::
     gbuffer [shadows] direct  <the method's passes>  composite
 
 ``shadows`` is built only when the scene has shadow-casting lights (point, spot, directional,
-area, or an environment: its equal-energy regions); ``all`` runs every built-in method that is ``in_all`` and applies to the scene. Outputs
+area, or an environment: its regions); ``all`` runs every built-in method that is ``in_all``
+and applies to the scene. Outputs
 (float32, top row first): ``direct``, ``composite`` (H, W, 3) always, plus every output the
 method's passes declare ((H, W, 1) scalars, (H, W, 3) radiance). Settings are declared per pass;
 ``KEY`` sets it in every built pass that declares it (so ``radius`` is SSAO's and SSDO's r

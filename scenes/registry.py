@@ -81,8 +81,8 @@ SCENES: tuple[SceneInfo, ...] = (
               ("grazing", "glossy", "depth-range"), _SSR,
               series={"camera_height": (0.05, 0.25, 1.0)}),
     SceneInfo("furnace", "White furnace: convex diffuse sphere under a uniform environment",
-              ("analytic", "environment"), ("direct", "ssao", "gtao", "ssdo", "ssdo-do", "ssao-ibl"),
-              resolution=(128, 128),
+              ("analytic", "environment"),
+              ("direct", "ssao", "gtao", "ssdo", "ssdo-do", "ssao-ibl"), resolution=(128, 128),
               method_params={"radius": 0.5}),
     # Two planes are an exact depth shell (no ray passes behind a surface): SSDO's algorithm
     # term must converge to the noise floor here (tests/reports/test_convergence.py).

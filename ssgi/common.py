@@ -15,6 +15,7 @@ import errno
 import json
 import os
 import re
+import signal
 import sys
 import traceback
 import warnings
@@ -165,7 +166,31 @@ def run_guarded(command: click.Command, argv: list[str] | None) -> int:
         return _run(command, argv)
 
 
+_interrupted = False
+
+
+def _on_sigint(signum, frame):
+    global _interrupted
+    _interrupted = True
+    signal.default_int_handler(signum, frame)
+
+
+def _is_interrupt(exc: BaseException) -> bool:
+    """Ctrl-C that surfaced as another error: a KeyboardInterrupt raised inside a library's
+    callback (Dr.Jit wraps one raised in a custom operation in a RuntimeError), or any error
+    once SIGINT arrived."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return _interrupted
+
+
 def _run(command: click.Command, argv) -> int:
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
     try:
         rv = command.main(args=argv, prog_name="ssgi", standalone_mode=False)
     except SystemExit as exc:  # click's --help / --version
@@ -174,6 +199,9 @@ def _run(command: click.Command, argv) -> int:
         _echo("ssgi: interrupted")
         return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the one crash boundary
+        if _is_interrupt(exc):
+            _echo("ssgi: interrupted")
+            return EXIT_INTERRUPTED
         try:
             code, line = _classify(exc)
         except Exception:  # noqa: BLE001 - classifying must never crash either

@@ -7,9 +7,9 @@ SSDO and SSR), ``environment`` (the environment's term as ``direct`` holds it, s
 
 Environment light (``constant`` and ``envmap``, renderer/environment.py): the exact unshadowed
 term (diffuse: reflectance x irradiance map / pi; glossy: Fresnel reflectance x the radiance
-from the mirror direction) times a shadow ratio from ``env_lights`` shadow-mapped regions of
-equal energy: sum(E_k cos_k V_k) / sum(E_k cos_k) for the diffuse lobe, the same with the glossy
-lobe's f cos as weight for the glossy one. ``env_lights = 0`` leaves it unshadowed. Methods that
+from the mirror direction) times a shadow ratio from ``env_lights`` shadow-mapped regions
+(renderer/environment.py): sum(E_k cos_k V_k) / sum(E_k cos_k) for the diffuse lobe, the same
+with the glossy lobe's f cos as weight for the glossy one. ``env_lights = 0`` leaves it unshadowed. Methods that
 estimate the environment's visibility themselves (SSAO, SSDO) swap the shadowed term for theirs
 in the composite.
 """
@@ -46,7 +46,7 @@ class DirectPass:
                 doc="shadowed point samples per area emitter"),
         Setting("area_seed", 0, int, lo=0, doc="seed of the area-light sample positions"),
         Setting("env_lights", 64, int, lo=0, hi=environment.MAX_LIGHTS,
-                doc="shadow-mapped regions of equal energy the environment is cut into "
+                doc="shadow-mapped regions the environment is cut into (mostly by energy) "
                     "(0: unshadowed environment light)"),
         Setting("env_pcf_taps", 1, int, lo=1, hi=8,
                 doc="PCF taps per axis of each environment light (their sum is already soft)"),

@@ -20,10 +20,10 @@ used by the composite in place of the direct pass's term. ``env_directions`` cho
 * ``0``: Ritschel's estimator, rho * (1/N) sum over the unoccluded cosine directions of
   L_env(d). Unbiased, but a small bright source (a sun of a few degrees) is almost never among
   N cosine directions: the estimate misses it, and flickers when it does not.
-* ``N > 0`` (default 32): the environment's N equal-energy regions
-  (:func:`renderer.environment.light_samples`) are marched instead, and their visibility within
-  r is applied to the exact irradiance as a ratio: rho E(n) / pi * sum(E_k cos_k V_k) /
-  sum(E_k cos_k). The sun is one region of its own, so its occlusion is found every time.
+* ``N > 0`` (default 32): the environment's N regions (:func:`renderer.environment.
+  light_samples`, cut mostly by energy) are marched instead, and their visibility within r is
+  applied to the exact irradiance as a ratio: rho E(n) / pi * sum(E_k cos_k V_k) /
+  sum(E_k cos_k). A sun gets regions of its own, so its occlusion is found every time.
 """
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ class SSDOPass:
                 doc="patch estimator: distance clamp, units of r"),
         Setting("env_directions", 32, int, lo=0, hi=MAX_ENV_DIRECTIONS,
                 doc="environment term: 0 takes L_env of the cosine directions (Ritschel); N "
-                    "marches the environment's N equal-energy regions"),
+                    "marches the environment's N regions (cut mostly by energy)"),
     )
 
     def __init__(self, ctx, width, height, settings):

@@ -11,7 +11,7 @@ uniform sampler2D u_material;
 uniform sampler2D u_direct_diffuse;
 uniform int u_estimator;     // ESTIMATOR_DIRECTION | ESTIMATOR_PATCH
 uniform float u_min_distance;  // patch estimator: d^2 >= (u_min_distance * radius)^2
-uniform int u_env_directions;  // 0: the cosine directions' L_env; N: N equal-energy regions
+uniform int u_env_directions;  // 0: the cosine directions' L_env; N: the N environment regions
 layout(std430, binding = ENV_DIRECTION_BINDING) readonly buffer EnvDirections {
     vec4 env_directions[];     // per region: (view-space direction, 0), (irradiance, 0)
 };
