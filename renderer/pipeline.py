@@ -164,7 +164,12 @@ def _known(declared: dict) -> str:
 class Renderer:
     """GL objects of one scene at one size, for repeated renders of any method."""
 
-    def __init__(self, scene: SceneData, width: int | None = None, height: int | None = None):
+    def __init__(self, scene: SceneData, width: int | None = None, height: int | None = None,
+                 *, keep_shadow_maps: bool = True):
+        """``keep_shadow_maps``: reuse the shadow atlas from one render to the next while its
+        tiles are unchanged (its timing is then the cost of its last draw, marked ``reused``);
+        False draws it every render (``ssgi bench``: every repeat a real measurement)."""
+        self.keep_shadow_maps = keep_shadow_maps
         self.ctx = ctxmod.get_context()
         self.scene = scene
         self.width = int(width or scene.camera.width)
@@ -285,8 +290,12 @@ class Renderer:
             shadows = self._frame_pass("shadows", {**resolved["shadows"],
                                                    **{k: resolved["direct"][k] for k in
                                                       RECORD_SETTINGS}})
-            with timer.measure("shadows"):
-                shadows.run(frame)
+            with timer.measure("shadows", always=True) as sample:
+                drawn = shadows.run(frame, reuse=self.keep_shadow_maps)
+                if not drawn:
+                    sample.reused(*shadows.cost)
+            if drawn:
+                shadows.cost = timer.last["shadows"]
             check(ctx, "shadows")
         with timer.measure("direct"):
             direct.run(frame, shadows, self.material_buffer)

@@ -132,6 +132,11 @@ class ShadowPass:
         settings = {k: v for k, v in settings.items() if k in self.SETTINGS}
         self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
         self.records = records
+        # The atlas is redrawn only when its tiles change (see run): ``version`` counts the tile
+        # sets; ``cost`` is the (wall, GPU) milliseconds of the last run that drew, which the
+        # renderer measures and sets.
+        self.version, self._drawn_version, self.draws = 0, None, 0
+        self.cost: tuple[float, float | None] = (0.0, None)
         lo, hi = scene.bbox()
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.extent = float(np.linalg.norm(self.hi - self.lo)) or 1.0
@@ -311,13 +316,27 @@ class ShadowPass:
                 old = self.tiles[first + k]
                 t.x, t.y = old.x, old.y
                 self.tiles[first + k] = t
-        self.version = getattr(self, "version", 0) + 1
+        self.version += 1
         return True
 
-    def run(self, frame=None) -> None:
-        ctx = self.ctx
+    def run(self, frame=None, *, reuse: bool = False) -> bool:
+        """Fit the tiles to ``frame`` and draw the atlas; True when it was drawn. ``reuse``:
+        keep the atlas when the tiles are the ones last drawn. The scene and the camera are
+        the pass's own and never change, so equal tiles mean an equal atlas (static shadow
+        maps, as an engine caches them for static lights and geometry); :attr:`cost` then
+        still says what the atlas costs to make. It is drawn twice before it is reused, so
+        that cost is not that of a first draw (llvmpipe compiles its shader variants then)."""
         if frame is not None:
             self.fit_to_frame(frame)
+        if reuse and self._drawn_version == self.version and self.draws >= 2:
+            return False
+        self._draw()
+        self._drawn_version = self.version
+        self.draws += 1
+        return True
+
+    def _draw(self) -> None:
+        ctx = self.ctx
         self.fbo.use()
         self.fbo.clear(3.0e38, 0.0, 0.0, 0.0, depth=1.0)
         ctx.enable(ctx.DEPTH_TEST)
