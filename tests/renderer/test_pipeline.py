@@ -144,3 +144,25 @@ def test_unlit_methods_skip_the_lighting_when_asked(ctx, loaded):
     lit = r.render("ssdo", lighting=False)
     assert "direct" in lit.passes and np.array_equal(
         lit.outputs["indirect_diffuse"], r.render("ssdo").outputs["indirect_diffuse"])
+
+
+def test_a_kept_shadow_atlas_renders_what_a_fresh_one_does(ctx, loaded):
+    """Static shadow maps: a renderer reuses its atlas while the tiles are unchanged. The
+    outputs are bit-identical to drawing it every render; the reused runs are counted and carry
+    the cost of a real draw (the third draw is the first reuse: the first may pay llvmpipe's
+    shader compilation); ``keep_shadow_maps=False`` (``ssgi bench``) draws every run."""
+    data = loaded("env-sky", RES).data
+    kept, fresh = Renderer(data), Renderer(data, keep_shadow_maps=False)
+    a = kept.render("ssdo", repeats=3, warmup=1)
+    b = fresh.render("ssdo", repeats=3, warmup=1)
+    assert a.digest() == b.digest()
+    assert a.timings["shadows"]["reused"] == 2 and "reused" not in b.timings["shadows"]
+    assert a.timings["shadows"]["wall_ms"] > 0
+    (shadows,) = [p for k, p in kept._passes.items() if k[0] == "shadows"]
+    assert shadows.draws == 2
+    c = kept.render("ssdo", {"samples": 4})  # another method setting: the same tiles
+    assert c.timings["shadows"]["reused"] == 1 and shadows.draws == 2
+    d = kept.render("direct", {"env_lights": 16})  # other lights: another atlas, drawn
+    assert "reused" not in d.timings["shadows"]
+    (fresh_shadows,) = [p for k, p in fresh._passes.items() if k[0] == "shadows"]
+    assert fresh_shadows.draws == 4
