@@ -37,6 +37,9 @@ from .timing import PassTimer
 FRAME_PASSES = ("gbuffer", "shadows", "direct")
 #: The direct pass's settings that change its light records: they key the shadow pass too.
 RECORD_SETTINGS = ("area_samples", "area_seed", "env_lights")
+#: The direct pass's settings that say how far its shadow lookups reach beyond the receiver: they
+#: key the shadow pass too (a tight cascade tile keeps that margin around its pixels).
+REACH_SETTINGS = ("normal_offset", "pcf_radius")
 
 
 @dataclass
@@ -289,7 +292,7 @@ class Renderer:
         if "shadows" in names:
             shadows = self._frame_pass("shadows", {**resolved["shadows"],
                                                    **{k: resolved["direct"][k] for k in
-                                                      RECORD_SETTINGS}})
+                                                      RECORD_SETTINGS + REACH_SETTINGS}})
             with timer.measure("shadows", always=True) as sample:
                 drawn = shadows.run(frame, reuse=self.keep_shadow_maps)
                 if not drawn:

@@ -3,9 +3,11 @@
 * ``point`` lights and area-light samples: six cube faces, each a little wider than 90 degrees
   so the PCF footprint at a face edge stays inside the face.
 * ``spot``: one perspective tile covering the cutoff cone (cube faces beyond 70 degrees).
-* ``directional``: ``cascades`` orthographic tiles, each fitted to a slice of the camera frustum
-  (practical split scheme over the depth range the frame's pixels actually cover, read back from
-  the G-buffer: sample-distribution fitting) intersected with the scene's bounding box.
+* ``directional``: orthographic cascade tiles fitted to the frame (sample-distribution shadow
+  maps): logarithmic slices of the depths the frame's pixels cover, read back from the
+  G-buffer, and each tile only as wide as its slice's pixels seen from the light. At least
+  ``cascades`` slices, more when the visible depths span too much for them
+  (:func:`cascade_count`). The atlas is re-laid out when the count changes.
 * environment regions: ``env_cascades`` orthographic tiles each, fitted as the directional
   cascades are (a tile over a whole ground plane 80 units wide would lose every object on it).
   A wide region (sky) casts a soft shadow that many regions average, so ``env_resolution``
@@ -19,6 +21,7 @@ in texels, independent of scene scale.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 
@@ -92,8 +95,8 @@ def cascade_splits(near: float, far: float, count: int, lam: float = 0.9) -> lis
 #: ones get more, in proportion, up to ENV_MAX_SCALE times as many per side (and never more than
 #: ``resolution``): a 64-way cut of a uniform sky has regions of about 14 degrees, env-sky's
 #: 3-degree sun is cut into regions of 0.7 to 3 degrees. Measured on env-sky (direct relMSE,
-#: floor 0.001): 3 cascades at 256 texels for every region 0.0129; sharp regions at up to 2x
-#: 0.0053, up to 4x 0.0033 for 1.8x the shadow texels.
+#: floor 0.001), with tiles fitted to the visible points: 256 texels for every region 0.0065;
+#: sharp regions at up to 2x 0.0032, up to 4x 0.0024 for 1.8x the shadow texels.
 ENV_REFERENCE_SPREAD = math.radians(14.0)
 ENV_MAX_SCALE = 2
 
@@ -103,6 +106,45 @@ def env_tile_size(spread: float, env_resolution: int, resolution: int) -> int:
     scale = ENV_REFERENCE_SPREAD / max(spread, 1e-6)
     return int(min(max(env_resolution * scale, env_resolution), max(resolution, env_resolution),
                    env_resolution * ENV_MAX_SCALE))
+
+
+#: A tight tile is at least this many of its far end's pixel footprints wide, so a slice
+#: holding a handful of pixels (a thin sliver of a far wall) keeps texels no finer than needed.
+MIN_TILE_PIXELS = 8.0
+#: A directional light gets more than ``cascades`` slices when the visible depths span more
+#: than (resolution / film width) per slice, the ratio at which a texel of a slice's far end
+#: still covers no more than a pixel of its near end; at most MAX_CASCADES (the setting's top),
+#: and no slice narrower than MIN_SLICE_RATIO. hard-depth-range (visible depths 0.018 to 4931,
+#: 64 px): 3 log slices relMSE 0.25 (the floor seen through the panel's 1 cm gap is lit), 5
+#: slices 1.8e-4.
+MAX_CASCADES = 8
+MIN_SLICE_RATIO = 1.5
+
+
+def cascade_count(near: float, far: float, minimum: int, resolution: int, width: int) -> int:
+    per_slice = max(resolution / max(width, 1), MIN_SLICE_RATIO)
+    need = math.ceil(math.log(max(far / near, 1.0)) / math.log(per_slice) - 1e-9)
+    return int(min(max(minimum, need), MAX_CASCADES))
+
+
+class VisiblePoints:
+    """The frame's covered pixels: view-space positions and linear depths (from the G-buffer),
+    what the direct pass looks up in the shadow tiles."""
+
+    def __init__(self, position: np.ndarray, camera):
+        self.points = np.asarray(position[:, :3], np.float64)
+        self.depth = np.asarray(position[:, 3], np.float64)
+        self.near, self.far = float(self.depth.min()), float(self.depth.max())
+        tan_x = math.tan(math.radians(camera.x_fov) / 2)
+        self._pixel = 2.0 * tan_x / camera.width  # footprint per unit depth
+
+    def in_slice(self, a: float, b: float) -> np.ndarray:
+        """Points the direct pass may send to a tile whose slice is (a, b], with a relative
+        slack of 1e-4 both ways (its split is compared in float32 there)."""
+        return (self.depth >= a * (1 - 1e-4)) & (self.depth <= b * (1 + 1e-4))
+
+    def footprint(self, depth: float) -> float:
+        return depth * self._pixel
 
 
 class Tile:
@@ -121,14 +163,20 @@ class ShadowPass:
                 "light's shadow tile (cube face, spot tile, cascade)"),
         Setting("area_resolution", 256, int, lo=16, hi=4096,
                 doc="texels per side of an area-light sample's cube face"),
-        Setting("cascades", 3, int, lo=1, hi=8, doc="directional-light cascades"),
+        Setting("cascades", 3, int, lo=1, hi=MAX_CASCADES, doc="directional-light cascades "
+                "(at least; more when the visible depths need them)"),
         Setting("env_resolution", 256, int, lo=16, hi=4096,
                 doc="texels per side of each environment light's shadow tiles"),
-        # env-sky direct relMSE with 1 / 2 / 3 cascades: 0.17 / 0.011 / 0.0053 (a ground 80 wide)
+        # env-sky direct relMSE with 1 / 2 / 3 cascades: 0.053 / 0.0057 / 0.0032 (a ground 80
+        # wide; tiles fitted to the visible points)
         Setting("env_cascades", 3, int, lo=1, hi=8, doc="cascades per environment light"),
     )
 
     def __init__(self, ctx, scene: SceneData, camera, settings: dict, records):
+        # Texels a lookup reaches beyond its receiver in a cascade tile: the direct pass's
+        # normal offset and PCF radius, plus the bilinear footprint (4 at the defaults).
+        self.margin = max(EDGE_MARGIN_TEXELS, float(settings.get("normal_offset", 1.5))
+                          + float(settings.get("pcf_radius", 1.0)) + 1.5)
         settings = {k: v for k, v in settings.items() if k in self.SETTINGS}
         self.ctx, self.scene, self.camera, self.settings = ctx, scene, camera, settings
         self.records = records
@@ -136,23 +184,13 @@ class ShadowPass:
         # sets; ``cost`` is the (wall, GPU) milliseconds of the last run that drew, which the
         # renderer measures and sets.
         self.version, self._drawn_version, self.draws = 0, None, 0
+        self._fitted = None  # digest of the visible points the tiles were last fitted to
         self.cost: tuple[float, float | None] = (0.0, None)
         lo, hi = scene.bbox()
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.extent = float(np.linalg.norm(self.hi - self.lo)) or 1.0
-        self.tiles: list[Tile] = []
-        self.first_tile: list[int] = []
-        self.tile_count: list[int] = []
-        for i, rec in enumerate(records):
-            self.first_tile.append(len(self.tiles))
-            self._tiles_for(i, rec)
-            self.tile_count.append(len(self.tiles) - self.first_tile[-1])
-        self._pack()
-        self.atlas = ctx.texture((self.width, self.height), 1, dtype="f4")
-        self.atlas.filter = (ctx.NEAREST, ctx.NEAREST)
-        self.atlas.repeat_x = self.atlas.repeat_y = False
-        self.depth = ctx.depth_renderbuffer((self.width, self.height))
-        self.fbo = ctx.framebuffer([self.atlas], self.depth)
+        self.atlas = None
+        self._layout()
         self.programs = {ortho: glsl.program(ctx, HERE, vertex="shadow.vert",
                                              fragment="shadow.frag",
                                              defines={"SHADOW_ORTHO": int(ortho)})
@@ -190,12 +228,37 @@ class ShadowPass:
                                    2.0 * tan_half / size, exclude=rec.exclude_mesh,
                                    depth_range=(near, far)))
 
-    def _tiles_for(self, i, rec):
+    def _layout(self, visible=None) -> None:
+        """Every light's tiles (cascades fitted to ``visible`` when given), packed into the
+        atlas, which is reallocated when its size changes (a directional light's cascade
+        count follows the visible depths)."""
+        self.tiles, self.first_tile, self.tile_count = [], [], []
+        for i, rec in enumerate(self.records):
+            self.first_tile.append(len(self.tiles))
+            self._tiles_for(i, rec, visible)
+            self.tile_count.append(len(self.tiles) - self.first_tile[-1])
+        self._pack()
+        if self.atlas is not None and self.atlas.size == (self.width, self.height):
+            return
+        ctx = self.ctx
+        for old in (self.atlas, getattr(self, "depth", None), getattr(self, "fbo", None)):
+            if old is not None:
+                old.release()
+        self.atlas = ctx.texture((self.width, self.height), 1, dtype="f4")
+        self.atlas.filter = (ctx.NEAREST, ctx.NEAREST)
+        self.atlas.repeat_x = self.atlas.repeat_y = False
+        self.depth = ctx.depth_renderbuffer((self.width, self.height))
+        self.fbo = ctx.framebuffer([self.atlas], self.depth)
+
+    def _tiles_for(self, i, rec, visible=None):
         res = int(self.settings["resolution"])
         if rec.kind == lights.AREA_SAMPLE:
             self._cube(i, rec, int(self.settings["area_resolution"]))
         elif rec.kind == lights.ENV_SAMPLE:
-            self._cascades(i, rec, self._env_size(rec), count=int(self.settings["env_cascades"]))
+            # Environment regions keep env_cascades: their shadows are soft and averaged over
+            # every region, and each slice costs a tile per region.
+            self._cascades(i, rec, self._env_size(rec), visible,
+                           count=int(self.settings["env_cascades"]))
         elif rec.kind == lights.POINT or (rec.kind == lights.SPOT and rec.spread > SPOT_MAX_SINGLE_TILE):
             self._cube(i, rec, res)
         elif rec.kind == lights.SPOT:
@@ -206,33 +269,43 @@ class ShadowPass:
                                    perspective(tan_half, near, far), res, False,
                                    2.0 * tan_half / res, depth_range=(near, far)))
         else:
-            self._cascades(i, rec, res)
+            self._cascades(i, rec, res, visible)
 
     def _env_size(self, rec) -> int:
         return env_tile_size(rec.spread, int(self.settings["env_resolution"]),
                              int(self.settings["resolution"]))
 
     def _cascades(self, i, rec, res, visible=None, count=None):
-        """Cascade tiles of directional light ``i``; ``visible`` = (min, max) linear depth of
-        the frame's covered pixels when known (the splits then span what the camera sees:
-        sample-distribution fitting), else the scene's bounding box seen from the camera."""
+        """Cascade tiles of directional light ``i`` (``count`` of them for an environment
+        region). ``visible``: the frame's covered pixels (:class:`VisiblePoints`) when known:
+        the slices are then logarithmic over the depths the camera sees, as many as that
+        range needs (:func:`cascade_count`), and each tile covers only the points of its
+        slice (sample-distribution shadow maps, Lauritzen et al. 2010), so equal depth ratios
+        give equal texels per pixel. Without it, the practical split scheme over the scene's
+        bounding box seen from the camera."""
         cam = self.camera
         view = cam.view_matrix()
         corners = bbox_corners(self.lo, self.hi)
         depths = -(corners @ view[:3, :3].T + view[:3, 3])[:, 2]
         if visible is not None:
-            near = max(cam.near, visible[0] * 0.98)
-            far = float(np.clip(visible[1] * 1.02, near * 1.01, cam.far))
+            near = max(cam.near, visible.near * 0.98)
+            far = float(np.clip(visible.far * 1.02, near * 1.01, cam.far))
+            if count is None:
+                count = cascade_count(near, far, int(self.settings["cascades"]), res, cam.width)
+            splits = cascade_splits(near, far, count, lam=1.0)
         else:
             near = cam.near
             far = float(np.clip(depths.max(), cam.near * 1.01, cam.far))
-        splits = cascade_splits(near, far, int(count or self.settings["cascades"]))
+            splits = cascade_splits(near, far, int(count or self.settings["cascades"]))
         cam_to_world = np.linalg.inv(view)
         tan_x = math.tan(math.radians(cam.x_fov) / 2)
         tan_y = tan_x / cam.aspect
         center = 0.5 * (self.lo + self.hi)
         lview = look_at(center - rec.direction * self.extent, rec.direction)
         box_l = corners @ lview[:3, :3].T + lview[:3, 3]
+        view_to_light = lview @ cam_to_world
+        in_light = None if visible is None else \
+            visible.points @ view_to_light[:3, :3].T + view_to_light[:3, 3]
         for a, b in zip(splits[:-1], splits[1:]):
             pts = np.array([[sx * d * tan_x, sy * d * tan_y, -d, 1.0] for d in (a, b)
                             for sx in (-1, 1) for sy in (-1, 1)])
@@ -240,10 +313,23 @@ class ShadowPass:
             sl = world @ lview[:3, :3].T + lview[:3, 3]
             x0, x1 = max(sl[:, 0].min(), box_l[:, 0].min()), min(sl[:, 0].max(), box_l[:, 0].max())
             y0, y1 = max(sl[:, 1].min(), box_l[:, 1].min()), min(sl[:, 1].max(), box_l[:, 1].max())
+            if in_light is not None:
+                # The pixels this tile serves are those the direct pass sends to it (depth in
+                # the slice, which the visible depths' range brackets): their light-space box
+                # is all the tile must hold; the margin covers normal offset and PCF.
+                sel = visible.in_slice(a, b)
+                if sel.any():
+                    q = in_light[sel]
+                    x0, x1 = q[:, 0].min(), q[:, 0].max()
+                    y0, y1 = q[:, 1].min(), q[:, 1].max()
+                    floor = MIN_TILE_PIXELS * visible.footprint(min(b, visible.far))
+                    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+                    half = 0.5 * max(x1 - x0, y1 - y0, floor)
+                    x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
             if x1 <= x0 or y1 <= y0:  # the slice misses the scene: a tiny valid tile
                 x0, x1, y0, y1 = box_l[:, 0].min(), box_l[:, 0].max(), box_l[:, 1].min(), box_l[:, 1].max()
-            # square texels, with a PCF margin
-            w = max(x1 - x0, y1 - y0) * (1.0 + 2.0 * EDGE_MARGIN_TEXELS / res)
+            # square texels, with the lookups' margin
+            w = max(x1 - x0, y1 - y0) * (1.0 + 2.0 * self.margin / res)
             cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
             zn = float(-box_l[:, 2].max()) - 0.01 * self.extent
             zf = float(-box_l[:, 2].min()) + 0.01 * self.extent
@@ -288,34 +374,19 @@ class ShadowPass:
         return out
 
     def fit_to_frame(self, frame) -> bool:
-        """Refit the directional cascades to the depth range the frame's pixels cover; True
-        when any tile changed (the direct pass then re-uploads the tile table)."""
-        directional = [i for i, r in enumerate(self.records)
-                       if r.kind in (lights.DIRECTIONAL, lights.ENV_SAMPLE)]
-        if not directional:
+        """Refit the directional cascades to the points the frame's pixels cover; True when
+        any tile changed (the direct pass then re-reads the tile and light tables)."""
+        if not any(r.kind in (lights.DIRECTIONAL, lights.ENV_SAMPLE) for r in self.records):
             return False
         pos = frame.read("position")
         cov = frame.read("normal")[..., 3] > 0.5
         if not cov.any():
             return False
-        visible = (float(pos[..., 3][cov].min()), float(pos[..., 3][cov].max()))
-        if visible == getattr(self, "_visible", None):
+        digest = hashlib.blake2b(pos[cov].tobytes(), digest_size=16).digest()
+        if digest == self._fitted:
             return False
-        self._visible = visible
-        for i in directional:
-            keep = self.tiles
-            self.tiles = []
-            if self.records[i].kind == lights.ENV_SAMPLE:
-                self._cascades(i, self.records[i], self._env_size(self.records[i]), visible,
-                               count=int(self.settings["env_cascades"]))
-            else:
-                self._cascades(i, self.records[i], int(self.settings["resolution"]), visible)
-            fresh, self.tiles = self.tiles, keep
-            first = self.first_tile[i]
-            for k, t in enumerate(fresh):
-                old = self.tiles[first + k]
-                t.x, t.y = old.x, old.y
-                self.tiles[first + k] = t
+        self._fitted = digest
+        self._layout(VisiblePoints(pos[cov], self.camera))
         self.version += 1
         return True
 

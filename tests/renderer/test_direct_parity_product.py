@@ -23,19 +23,6 @@ from scenes.errors import InputError
 
 BOUND = 0.005
 DELTA_KINDS = {"point", "spot", "directional"}
-# Scenes that miss the bound at pixel centres, and why. Their error must lie on Mitsuba's
-# shadow edges (where shadow maps and shadow rays may legitimately differ) and nowhere else.
-KNOWN = {
-    # relMSE 0.252 (area 0.036), 7e-5 outside the shadow edges. The glossy panel floats 0.01
-    # above the floor; the floor seen under its front edge (one image row) is shadowed for
-    # Mitsuba and lit for the shadow map: the directional cascades span depths 0.02..5000, the
-    # practical split scheme's uniform term puts the first split at ~170, so a texel is ~0.19
-    # units and the bias several times the 0.0125 gap along the light. 8192-texel tiles,
-    # 8 cascades or zero bias alone still leave 0.21-0.25.
-    "hard-depth-range": "shadow-map cascades cannot resolve a 1 cm occluder gap at 0.02..5000",
-}
-
-
 def _emitter_kinds(path) -> set[str]:
     return {e.get("type") for e in ET.parse(path).getroot().iter("emitter")}
 
@@ -69,33 +56,19 @@ def _compare(loaded, cache):
     return cmp
 
 
-@pytest.mark.parametrize("name", [n for n in delta_lit() if n not in KNOWN])
+@pytest.mark.parametrize("name", delta_lit())
 def test_direct_parity_at_pixel_centres(ctx, gt_cache, name):
     m = _relmse(_compare(scenes.load(name), gt_cache).record)
     assert m["value"] <= BOUND, (name, m["value"], m["noise_floor"])
-
-
-@pytest.mark.parametrize("name", sorted(KNOWN))
-def test_known_misses_are_shadow_edges_only(ctx, gt_cache, name):
-    """Still a miss (once it is not, move the scene back to the test above), and within the
-    bound off Mitsuba's shadow edges."""
-    import metrics
-    import mitsuba_ref as M
-
-    loaded = scenes.load(name)
-    cmp = _compare(loaded, gt_cache)
-    assert _relmse(cmp.record)["value"] > BOUND, KNOWN[name]
-    edges = M.shadow_edges(M.shadow_visibility(loaded), M.aov_gbuffer(loaded))
-    assert edges.mean() <= 0.12
-    keep = ~edges
-    assert metrics.relmse(cmp.reference[keep], cmp.output[keep]) <= BOUND
 
 
 def test_the_scene_list_is_the_delta_lit_library():
     names = delta_lit()
     assert "glossy-ramp" in names and "cornell" in names and "furnace" not in names
     assert "offscreen-pan" not in names  # delta-lit, but it does not call for direct
-    assert set(KNOWN) <= set(names)
+    # hard-depth-range was a known miss (relMSE 0.252: a 1 cm gap under a panel at depths
+    # 0.02..5000) until the cascades were fitted to the visible points (renderer/shadows)
+    assert "hard-depth-range" in names
 
 
 def test_ssgi_compare_glossy_ramp_at_centres_and_area(ctx, gt_cache, tmp_path):
