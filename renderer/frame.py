@@ -14,6 +14,8 @@ texture is the image's bottom row (GL convention); `Frame.read` flips to top-fir
             y: lobes (LOBE_DIFFUSE | LOBE_GLOSSY bits)  z: 1 if the surface is seen from its
             back side, 0 otherwise   w: principled metallic, or blendbsdf weight (textures evaluated)
   emission  rgb: emitted radiance towards the camera (area lights)
+            w: the triangle's own (facet) normal, view space, facing the shading normal, as an
+               octahedral code (FACET_NORMAL_LEVELS; common/octahedral.glsl); 0 background
   direct    rgb: direct + emitted radiance towards the camera, what Mitsuba's `direct`
             component computes                    w: 1
   direct_diffuse  rgb: the view-independent diffuse part of `direct` (rho / pi * E): what a
@@ -38,9 +40,16 @@ LOBE_GLOSSY = 2
 BACKGROUND_DEPTH_SCALE = 2.0
 
 
+#: The facet normal in ``emission.w``: octahedral coordinates quantised to this many levels per
+#: axis, packed as u * levels + v, an integer a float32 holds exactly (12 bits each: 0.05 degree
+#: steps), so the channel is an ordinary finite number.
+FACET_NORMAL_LEVELS = 4096
+
+
 def defines() -> dict:
     return {"LOBE_DIFFUSE": LOBE_DIFFUSE, "LOBE_GLOSSY": LOBE_GLOSSY,
-            "BACKGROUND_DEPTH_SCALE": float(BACKGROUND_DEPTH_SCALE)}
+            "BACKGROUND_DEPTH_SCALE": float(BACKGROUND_DEPTH_SCALE),
+            "FACET_NORMAL_LEVELS": float(FACET_NORMAL_LEVELS)}
 
 
 @dataclass

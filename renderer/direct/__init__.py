@@ -52,9 +52,12 @@ class DirectPass:
                 doc="PCF taps per axis of each environment light (their sum is already soft)"),
         Setting("pcf_radius", 1.0, float, lo=0.0, hi=16.0, doc="PCF footprint half-width, texels"),
         Setting("pcf_taps", 3, int, lo=1, hi=8, doc="PCF taps per axis (bilinear each)"),
+        # Environment regions use neither: their lookups compare each texel with the receiver's
+        # own plane (receiver-plane depth bias; renderer/direct/direct.frag).
         Setting("normal_offset", 1.5, float, lo=0.0, hi=16.0,
-                doc="receiver offset along the normal, texels * sin(theta)"),
-        Setting("slope_bias", 1.0, float, lo=0.0, hi=16.0, doc="depth bias, texels * tan(theta)"),
+                doc="delta lights: receiver offset along the normal, texels * sin(theta)"),
+        Setting("slope_bias", 1.0, float, lo=0.0, hi=16.0,
+                doc="delta lights: depth bias, texels * tan(theta)"),
         Setting("constant_bias", 0.5, float, lo=0.0, hi=16.0, doc="depth bias, texels"),
     )
 

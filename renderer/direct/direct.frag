@@ -2,6 +2,7 @@
 #include "common/bsdf.glsl"
 #include "common/lights.glsl"
 #include "common/environment.glsl"
+#include "common/octahedral.glsl"
 
 in vec2 v_uv;
 uniform sampler2D u_position;
@@ -25,21 +26,27 @@ layout(location = 1) out vec4 o_direct_diffuse;
 layout(location = 2) out vec4 o_environment;
 layout(location = 3) out vec4 o_environment_open;
 
-float compare_bilinear(vec2 texel_pos, vec2 lo, vec2 hi, float ref) {
+// Bilinear PCF of the four texels around texel_pos. `ref` is the receiver's value at
+// texel_pos, `grad` its change per texel across the tile (receiver-plane depth bias): each
+// texel is compared with the receiver's plane where that texel's centre samples it, so a
+// tilted receiver does not shadow itself and needs no slope-scaled bias.
+float compare_bilinear(vec2 texel_pos, vec2 lo, vec2 hi, float ref, vec2 grad) {
     vec2 p = texel_pos - 0.5;
     vec2 f = floor(p);
     vec2 w = p - f;
     ivec2 i0 = ivec2(clamp(f, lo, hi));
     ivec2 i1 = ivec2(clamp(f + 1.0, lo, hi));
-    float a = texelFetch(u_atlas, ivec2(i0.x, i0.y), 0).r >= ref ? 1.0 : 0.0;
-    float b = texelFetch(u_atlas, ivec2(i1.x, i0.y), 0).r >= ref ? 1.0 : 0.0;
-    float c = texelFetch(u_atlas, ivec2(i0.x, i1.y), 0).r >= ref ? 1.0 : 0.0;
-    float d = texelFetch(u_atlas, ivec2(i1.x, i1.y), 0).r >= ref ? 1.0 : 0.0;
+    float r = ref - dot(grad, w);  // at the centre of texel i0
+    float a = texelFetch(u_atlas, ivec2(i0.x, i0.y), 0).r >= r ? 1.0 : 0.0;
+    float b = texelFetch(u_atlas, ivec2(i1.x, i0.y), 0).r >= r + grad.x ? 1.0 : 0.0;
+    float c = texelFetch(u_atlas, ivec2(i0.x, i1.y), 0).r >= r + grad.y ? 1.0 : 0.0;
+    float d = texelFetch(u_atlas, ivec2(i1.x, i1.y), 0).r >= r + grad.x + grad.y ? 1.0 : 0.0;
     return mix(mix(a, b, w.x), mix(c, d, w.x), w.y);
 }
 
-// Fraction of the PCF footprint that sees the light (1 where no tile covers the point).
-float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth, int taps) {
+// Fraction of the PCF footprint that sees the light (1 where no tile covers the point); n the
+// shading normal, ng the facet's.
+float visibility(Light l, vec3 p, vec3 n, vec3 ng, vec3 to_light, float depth, int taps) {
     int count = int(l.color_tiles.w + 0.5);
     if (count == 0) return 1.0;
     int first = int(l.dir_tile.w + 0.5);
@@ -63,28 +70,45 @@ float visibility(Light l, vec3 p, vec3 n, vec3 to_light, float depth, int taps) 
     float sin_l = sqrt(max(1.0 - cos_l * cos_l, 0.0));
     vec3 lp0 = (t.to_light * vec4(p, 1.0)).xyz;
     float texel = ortho ? t.params.x : t.params.x * max(-lp0.z, 1e-6);
+    // Environment regions: the receiver's plane (its facet's normal in light space) gives its
+    // depth at every texel the lookup reads (receiver-plane depth bias), so neither normal
+    // offset nor slope-scaled bias is needed, only the constant bias. Their coarse tiles'
+    // offset and slope bias reached past occluders a few millimetres away: light leaked along
+    // every wall-ceiling junction of env-interior and through its 15 cm walls. Delta lights
+    // keep both: with their 3x3 PCF the plane extended under the wall at a floor-wall junction
+    // darkens the floor there.
+    bool plane = kind == LIGHT_ENV_SAMPLE;
     vec3 side = dot(n, to_light) >= 0.0 ? n : -n;
-    vec3 po = p + side * (texel * u_normal_offset * sin_l);
+    vec3 po = plane ? p : p + side * (texel * u_normal_offset * sin_l);
     vec3 lp = (t.to_light * vec4(po, 1.0)).xyz;
     vec4 clip = t.proj * vec4(lp, 1.0);
     if (clip.w <= 0.0) return 1.0;
     vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
     float dist = ortho ? -lp.z : length(lp);
-    float bias = texel * (u_constant_bias + u_slope_bias * min(sin_l / cos_l, 10.0));
+    vec2 grad = vec2(0.0);
+    float bias = texel * u_constant_bias;
+    if (plane) {
+        vec3 nl = mat3(t.to_light) * ng;
+        // down to 0.6 degrees above the receiver's horizon (a cap of 0.1 left a convex sphere
+        // shadowing itself by 0.7 % under the furnace's grazing regions)
+        grad = nl.xy / max(abs(nl.z), 0.01) * texel;
+    } else {
+        bias += texel * u_slope_bias * min(sin_l / cos_l, 10.0);
+    }
     float ref = dist - bias;
     vec2 atlas = vec2(textureSize(u_atlas, 0));
     float size = t.params.w;
     vec2 origin = t.rect.xy * atlas;
     vec2 lo = origin, hi = origin + size - 1.0;
     vec2 centre = origin + uv * size;
-    if (taps <= 1) return compare_bilinear(centre, lo, hi, ref);
+    if (taps <= 1) return compare_bilinear(centre, lo, hi, ref, grad);
     float sum = 0.0;
     float step = 2.0 * u_pcf_radius / float(taps - 1);
     for (int y = 0; y < taps; ++y)
         for (int x = 0; x < taps; ++x) {
             vec2 o = vec2(float(x), float(y)) * step - u_pcf_radius;
-            sum += compare_bilinear(centre + o, lo, hi, ref);
+            sum += compare_bilinear(centre + o, lo, hi, ref + dot(grad, o), grad);
         }
     return sum / float(taps * taps);
 }
@@ -109,6 +133,7 @@ void main() {
     Material m = materials[int(alb.w + 0.5)];
     vec3 p = pos.xyz;
     vec3 n = normalize(nrm.xyz);
+    vec3 ng = unpack_unit_vector(texelFetch(u_emission, px, 0).w);  // the facet's normal
     mat3 frame = basis_from_normal(n);
     mat3 to_local = transpose(frame);
     vec3 wi = to_local * normalize(-p);
@@ -127,7 +152,7 @@ void main() {
             vec3 diff;
             vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, diff);
             vec3 e = l.color_tiles.rgb;
-            float v = visibility(l, p, n, to_light, pos.w, u_env_pcf_taps);
+            float v = visibility(l, p, n, ng, to_light, pos.w, u_env_pcf_taps);
             env_lit += e * wo.z * v;
             env_all += e * wo.z;
             float g = luminance(max(f - diff, vec3(0.0)) * e);
@@ -151,7 +176,7 @@ void main() {
         vec3 diff;
         vec3 f = bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, diff);
         if (all(equal(f, vec3(0.0)))) continue;
-        float v = visibility(l, p, n, to_light, pos.w, u_pcf_taps);
+        float v = visibility(l, p, n, ng, to_light, pos.w, u_pcf_taps);
         total += f * radiance_scale * v;
         diffuse_total += diff * radiance_scale * v;
     }

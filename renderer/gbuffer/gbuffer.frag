@@ -1,6 +1,7 @@
 // Writes the G-buffer of renderer/frame.py for one mesh (per-mesh uniforms below).
 #include "common/bsdf.glsl"
 #include "common/textures.glsl"
+#include "common/octahedral.glsl"
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -76,6 +77,9 @@ vec2 height_gradient() {
 }
 
 void main() {
+    // The triangle's own plane (exact: the position is linear across it), for the shadow
+    // lookups' receiver plane; taken before the mask's discard, where derivatives are defined.
+    vec3 facet_cross = cross(dFdx(v_position), dFdy(v_position));
     if ((u_flags & FLAG_MASK) != 0) {  // mask.cpp's opacity, alpha-tested
         float op = (u_flags & FLAG_OPACITY_TEXTURE) != 0
                    ? lookup(u_opacity_tex, u_opacity_to_uv, SLOT_OPACITY).r : u_opacity;
@@ -157,6 +161,9 @@ void main() {
     o_albedo = vec4(has_diffuse_lobe(kind) ? max(diffuse, vec3(0.0)) : vec3(0.0), float(u_material));
     o_material = vec4(max(alpha, 0.0), float(lobes), back,
                       kind == KIND_PRINCIPLED || kind == KIND_BLENDBSDF ? extra : 0.0);
+    vec3 facet = safe_normalize(facet_cross, n);  // the shading normal where it degenerates
+    if (dot(facet, n) < 0.0) facet = -facet;
     // Mitsuba's area emitter radiates from its front side only.
-    o_emission = vec4(dot(safe_normalize(v_normal, view_dir), view_dir) > 0.0 ? u_emission : vec3(0.0), 1.0);
+    o_emission = vec4(dot(safe_normalize(v_normal, view_dir), view_dir) > 0.0 ? u_emission : vec3(0.0),
+                      pack_unit_vector(facet));
 }

@@ -1,5 +1,7 @@
 """Shadowed environment light: the equal-energy regions, and direct parity under a sky with a
 sun on a scene that shadows itself (a sphere and a box on the ground), through the product."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -77,3 +79,23 @@ def test_direct_parity_under_a_sun(ctx, sky_scene, cache):
 def test_the_bound_fails_an_unshadowed_environment(ctx, sky_scene, cache):
     err, _ = _relmse(sky_scene, cache, 0)
     assert err > 10 * PARITY_BOUND  # measured 1.23: the shadows are the whole difference
+
+
+#: A sealed room's inside receives no direct light at all, so anything above zero is a leak.
+#: Measured 0 at every pixel (receiver-plane bias, no normal offset). With the delta lights'
+#: normal offset and slope bias the region lookups leaked 0.011; a constant bias of 16 texels
+#: leaks 0.15, of 4 texels 7e-4. The bound sits far below what one open region gives
+#: (its irradiance / pi, ~0.02).
+SEALED_LEAK_BOUND = 1e-3
+
+
+def test_a_sealed_room_under_the_sky_stays_dark(ctx):
+    import scenes
+    from renderer.pipeline import Renderer
+
+    L = scenes.load(Path(__file__).parent / "xml" / "sealed-room.xml")
+    r = Renderer(L.data)
+    direct = r.render("direct").outputs["direct"]
+    assert direct.max() <= SEALED_LEAK_BOUND, float(direct.max())
+    open_room = r.render("direct", {"env_lights": 0}).outputs["direct"]
+    assert open_room.min() > 0.5  # unshadowed, every wall sees the sky: the test can fail

@@ -22,7 +22,8 @@ def _shadow_pass(renderer):
 
 
 @pytest.mark.parametrize("name,res", [("hard-depth-range", None), ("grazing", None),
-                                      ("far-wall", None), ("env-sky", (64, 64))])
+                                      ("far-wall", None), ("env-sky", (64, 64)),
+                                      ("env-interior", None)])
 def test_every_pixel_looks_up_inside_its_own_tile(ctx, name, res):
     L = scenes.load(name, resolution=res)
     r = Renderer(L.data)
