@@ -1,7 +1,7 @@
 """Direct parity on the environment-lit scenes against the number of environment lights.
 
-The direct pass shadows the environment with ``env_lights`` shadow-mapped regions of equal
-energy (renderer/direct, renderer/environment.py). ``python -m reports.env_lights [SCENE ...]``
+The direct pass shadows the environment with ``env_lights`` shadow-mapped regions (cut mostly by
+energy; renderer/direct, renderer/environment.py). ``python -m reports.env_lights [SCENE ...]``
 runs ``ssgi compare SCENE --method direct --set env_lights=N`` through the product (pixel-centre
 reference, the scene's own film) for each N in :data:`COUNTS`, and prints relMSE with its noise
 floor and the median time of the shadow and direct passes; ``--json FILE`` writes the rows with

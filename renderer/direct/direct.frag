@@ -4,6 +4,11 @@
 #include "common/environment.glsl"
 #include "common/octahedral.glsl"
 
+// GGX alpha over which a glossy lobe's environment light goes from the mirror direction to the
+// regions' sum (env-interior's rough principled floor under a small sun, direct relMSE / mean
+// bias: mirror only 0.0214 / -0.065, regions only 0.0207 / +0.020, 0.1..0.3 0.0172 / -0.011,
+// 0.05..0.15 0.0188, 0.2..0.4 0.0180).
+const vec2 REGION_LOBE_ALPHA = vec2(0.1, 0.3);
 in vec2 v_uv;
 uniform sampler2D u_position;
 uniform sampler2D u_normal;
@@ -141,6 +146,7 @@ void main() {
     // The environment lights' shadowed and unshadowed sums, per lobe (the shadow ratios).
     vec3 env_lit = vec3(0.0), env_all = vec3(0.0);
     float glossy_lit = 0.0, glossy_all = 0.0;
+    vec3 glossy_regions_lit = vec3(0.0), glossy_regions_all = vec3(0.0);
     for (int i = 0; i < u_light_count; ++i) {
         Light l = lights[i];
         int kind = int(l.pos_kind.w + 0.5);
@@ -155,9 +161,12 @@ void main() {
             float v = visibility(l, p, n, ng, to_light, pos.w, u_env_pcf_taps);
             env_lit += e * wo.z * v;
             env_all += e * wo.z;
-            float g = luminance(max(f - diff, vec3(0.0)) * e);
+            vec3 fg = max(f - diff, vec3(0.0)) * e;
+            float g = luminance(fg);
             glossy_lit += g * v;
             glossy_all += g;
+            glossy_regions_lit += fg * v;
+            glossy_regions_all += fg;
             continue;
         }
         if (kind == LIGHT_DIRECTIONAL) {
@@ -183,7 +192,8 @@ void main() {
     // Environment: the exact unshadowed term (exact where the hemisphere sees only the
     // environment, the furnace sphere) times the environment lights' shadow ratio. Diffuse:
     // reflectance * E(n) / pi; glossy lobes: their Fresnel reflectance times the radiance from
-    // the mirror direction (exact for smooth conductors, an approximation for rough lobes).
+    // the mirror direction (exact for smooth conductors), going over to the regions' sum of the
+    // lobe as it gets rougher (REGION_LOBE_ALPHA).
     // Without lights on this side (env_lights = 0, or none above the horizon) the ratio is 1.
     vec3 env = vec3(0.0), env_open = vec3(0.0), env_diffuse = vec3(0.0);
     if (u_env_kind != ENV_NONE) {
@@ -193,9 +203,16 @@ void main() {
         vec3 ratio_d = mix(vec3(1.0), env_lit / max(env_all, vec3(1e-30)),
                            greaterThan(env_all, vec3(0.0)));
         float ratio_g = glossy_all > 0.0 ? glossy_lit / glossy_all : luminance(ratio_d);
+        vec3 lit_g = open_g * ratio_g;
+        // A rough lobe wider than the regions: the regions' own sum of the lobe (BSDF x region
+        // energy, shadowed per region) holds a small sun's broad highlight that the mirror
+        // direction misses.
+        float w = glossy_all > 0.0 ? smoothstep(REGION_LOBE_ALPHA.x, REGION_LOBE_ALPHA.y, mat.x) : 0.0;
+        open_g = mix(open_g, glossy_regions_all, w);
+        lit_g = mix(lit_g, glossy_regions_lit, w);
         env_open = open_d + open_g;
         env_diffuse = open_d * ratio_d;
-        env = env_diffuse + open_g * ratio_g;
+        env = env_diffuse + lit_g;
     }
     vec3 direct = emission + total + env;
     o_direct = vec4(direct, 1.0);
