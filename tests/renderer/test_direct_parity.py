@@ -29,12 +29,12 @@ def direct_refs(loaded, gt_cache):
             for n in ALL_SCENES}
 
 
-#: Not at parity yet, and why (issue 14 stays open on it): a room lit only through its windows
-#: by a sky. Each of the 64 environment regions throws one sharp window-shaped patch where the
-#: sky's light through a window is a soft gradient: relMSE 0.016 here (64x64), 0.040 at the
-#: scene's own 192x108 through ssgi compare, 0.022 with 256 regions at 13 s a frame.
+#: Not within this test's bound, and why: a room lit only through its windows by a sky. Each
+#: of the 64 environment regions throws one sharp window-shaped patch where the sky's light
+#: through a window is a soft gradient: relMSE 0.0096 here (64x64, box-filtered), 0.017 at the
+#: scene's own 192x108 through ssgi compare, 0.0079 there with 256 regions (5 s a frame).
 NOT_AT_PARITY = {"env-interior": "window-lit interior: 64 shadowed sky regions make sharp "
-                                 "window patches (measured relMSE 0.016 at 64x64)"}
+                                 "window patches (measured relMSE 0.0096 at 64x64)"}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(
