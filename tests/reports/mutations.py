@@ -34,13 +34,13 @@ MUTATIONS = {
         ("gbuffer/gbuffer.frag", "o_normal = vec4(n, 1.0);", "o_normal = vec4(-n, 1.0);")),
     "shadows-off": Mutation(
         "cornell", "direct", "every light unshadowed, while the shadow atlas stays bound",
-        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w, u_pcf_taps);",
-         "float v = max(visibility(l, p, n, to_light, pos.w, u_pcf_taps), 1.0);")),
+        ("direct/direct.frag", "float v = visibility(l, p, n, ng, to_light, pos.w, u_pcf_taps);",
+         "float v = max(visibility(l, p, n, ng, to_light, pos.w, u_pcf_taps), 1.0);")),
     "env-shadows-off": Mutation(
         "env-sky", "direct", "the environment's regions cast no shadow (its light unshadowed), "
         "while their tiles are still rendered",
-        ("direct/direct.frag", "float v = visibility(l, p, n, to_light, pos.w, u_env_pcf_taps);",
-         "float v = max(visibility(l, p, n, to_light, pos.w, u_env_pcf_taps), 1.0);")),
+        ("direct/direct.frag", "float v = visibility(l, p, n, ng, to_light, pos.w, u_env_pcf_taps);",
+         "float v = max(visibility(l, p, n, ng, to_light, pos.w, u_env_pcf_taps), 1.0);")),
     "ssdo-do-regions-open": Mutation(
         "env-sky", "ssdo-do", "SSDO's directional occlusion marches the environment's regions "
         "but counts every one open",
