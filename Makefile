@@ -23,7 +23,7 @@ test:
 	@status=0; \
 	$(SSGI) report --out $(REPORT_DIR) && \
 	$(SSGI) check --report $(REPORT_DIR)/report.json --junit $(REPORT_DIR)/junit.xml || status=1; \
-	SSGI_GATE_REPORT=$(REPORT_DIR)/report.json $(PY) -m pytest -q || status=1; \
+	SSGI_GATE_REPORT=$(REPORT_DIR)/report.json $(PY) -m pytest -q --durations=30 || status=1; \
 	exit $$status
 
 clean:
