@@ -64,20 +64,26 @@ def watch(run: Callable[[], str], files: Callable[[], list[Path]], emit: Callabl
     """Call ``run`` (which returns the text to show) now and after every settled change of
     ``files()``; stop after ``runs`` runs (None: until interrupted). Returns the runs made."""
     done = 0
-    watched = files()
-    seen = _snapshot(watched)
+    watched: list[Path] = []
+    seen: dict = {}
 
     def once() -> None:
         nonlocal done, watched, seen
+        # The files as this run reads them: a save from here on, while it renders or just
+        # after it prints, is a change the loop sees (a snapshot taken after the run would
+        # absorb it, and that edit would never be compared).
+        watched = files()
+        seen = _snapshot(watched)
         t0 = time.perf_counter()
         try:
             text = run()
         except InputError as exc:
             text = f"ssgi: error: {' '.join(str(exc).split())}"
+        later = files()  # a spec or scene may now name other files: watch those from now
+        seen = {f: seen[f] if f in seen else _snapshot([f])[f] for f in later}
+        watched = later
         emit(f"{text}\n  ({time.perf_counter() - t0:.2f} s; watching {len(watched)} files)")
         done += 1
-        watched = files()  # a spec or scene may now name other files
-        seen = _snapshot(watched)
 
     once()
     while runs is None or done < runs:

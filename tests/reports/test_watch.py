@@ -54,3 +54,30 @@ def test_an_edited_shader_is_compared_again_and_a_broken_one_is_one_line(tmp_pat
     assert rmse(runs[1]) > 2 * rmse(runs[0])  # half the AO: far from the reference
     assert "ao.frag does not compile" in runs[2]
     assert first and second
+
+
+def test_a_save_while_a_run_renders_is_compared_next(tmp_path):
+    """A file saved during a run (or just after it prints) starts the next run: the loop's
+    snapshot is the state the run read, not the state after it."""
+    import threading
+
+    from reports.watch import watch
+
+    watched = tmp_path / "shader.frag"
+    watched.write_text("v1")
+    calls = []
+
+    def run() -> str:
+        calls.append(watched.read_text())
+        if len(calls) == 1:
+            watched.write_text("v2, saved while the first run renders")
+        return f"run {len(calls)}"
+
+    out: list[str] = []
+    worker = threading.Thread(target=lambda: watch(run, lambda: [watched], out.append, runs=2,
+                                                   poll=0.01), daemon=True)
+    worker.start()
+    worker.join(timeout=10)
+    assert not worker.is_alive(), f"the save during run 1 was never compared: {out}"
+    assert calls == ["v1", "v2, saved while the first run renders"]
+    assert len(out) == 2 and "watching 1 files" in out[-1]
