@@ -52,8 +52,8 @@ class LogAxes:
         return list(range(math.ceil(rng[0]), math.floor(rng[1]) + 1))
 
     def inside(self, x: float, y: float) -> bool:
-        l, t, w, h = self.box
-        return l - 0.5 <= x <= l + w + 0.5 and t - 0.5 <= y <= t + h + 0.5
+        left, top, w, h = self.box
+        return left - 0.5 <= x <= left + w + 0.5 and top - 0.5 <= y <= top + h + 0.5
 
 
 def _decade_label(e: int) -> str:
