@@ -6,6 +6,7 @@ s / sqrt(T / t). ``s`` comes from the reference's own variance (the RMSE noise f
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 
@@ -86,7 +87,7 @@ def speed_vs_error_svg(points: list[dict], curves: list[dict], title: str,
     lo, hi = min(ts) / 10, max(ts) * 10
     grid = [lo * (hi / lo) ** (i / 60) for i in range(61)]
     lines = []  # (label, colour, [(t, rmse)], style)
-    colours = iter(PALETTE * 4)
+    colours = itertools.cycle(PALETTE)
     for c in curves:
         ys = mitsuba_curve(c["floor_rmse"], c["spp"], c["seconds"], grid)
         if ys:

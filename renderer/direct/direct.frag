@@ -145,8 +145,7 @@ void main() {
     vec3 total = vec3(0.0), diffuse_total = vec3(0.0);
     // The environment lights' shadowed and unshadowed sums, per lobe (the shadow ratios).
     vec3 env_lit = vec3(0.0), env_all = vec3(0.0);
-    float glossy_lit = 0.0, glossy_all = 0.0;
-    vec3 glossy_regions_lit = vec3(0.0), glossy_regions_all = vec3(0.0);
+    vec3 glossy_lit = vec3(0.0), glossy_all = vec3(0.0);  // the regions' sums of the lobe
     for (int i = 0; i < u_light_count; ++i) {
         Light l = lights[i];
         int kind = int(l.pos_kind.w + 0.5);
@@ -162,11 +161,8 @@ void main() {
             env_lit += e * wo.z * v;
             env_all += e * wo.z;
             vec3 fg = max(f - diff, vec3(0.0)) * e;
-            float g = luminance(fg);
-            glossy_lit += g * v;
-            glossy_all += g;
-            glossy_regions_lit += fg * v;
-            glossy_regions_all += fg;
+            glossy_lit += fg * v;
+            glossy_all += fg;
             continue;
         }
         if (kind == LIGHT_DIRECTIONAL) {
@@ -202,14 +198,15 @@ void main() {
         vec3 open_g = glossy_albedo_approx(m, alb.rgb, mat, wi) * env_radiance(reflect(-v, n));
         vec3 ratio_d = mix(vec3(1.0), env_lit / max(env_all, vec3(1e-30)),
                            greaterThan(env_all, vec3(0.0)));
-        float ratio_g = glossy_all > 0.0 ? glossy_lit / glossy_all : luminance(ratio_d);
+        float all_g = luminance(glossy_all);
+        float ratio_g = all_g > 0.0 ? luminance(glossy_lit) / all_g : luminance(ratio_d);
         vec3 lit_g = open_g * ratio_g;
         // A rough lobe wider than the regions: the regions' own sum of the lobe (BSDF x region
         // energy, shadowed per region) holds a small sun's broad highlight that the mirror
         // direction misses.
-        float w = glossy_all > 0.0 ? smoothstep(REGION_LOBE_ALPHA.x, REGION_LOBE_ALPHA.y, mat.x) : 0.0;
-        open_g = mix(open_g, glossy_regions_all, w);
-        lit_g = mix(lit_g, glossy_regions_lit, w);
+        float w = all_g > 0.0 ? smoothstep(REGION_LOBE_ALPHA.x, REGION_LOBE_ALPHA.y, mat.x) : 0.0;
+        open_g = mix(open_g, glossy_all, w);
+        lit_g = mix(lit_g, glossy_lit, w);
         env_open = open_d + open_g;
         env_diffuse = open_d * ratio_d;
         env = env_diffuse + lit_g;

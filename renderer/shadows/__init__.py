@@ -189,7 +189,7 @@ class ShadowPass:
         lo, hi = scene.bbox()
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.extent = float(np.linalg.norm(self.hi - self.lo)) or 1.0
-        self.atlas = None
+        self.atlas = self.depth = self.fbo = None
         self._layout()
         self.programs = {ortho: glsl.program(ctx, HERE, vertex="shadow.vert",
                                              fragment="shadow.frag",
@@ -241,7 +241,7 @@ class ShadowPass:
         if self.atlas is not None and self.atlas.size == (self.width, self.height):
             return
         ctx = self.ctx
-        for old in (self.atlas, getattr(self, "depth", None), getattr(self, "fbo", None)):
+        for old in (self.atlas, self.depth, self.fbo):
             if old is not None:
                 old.release()
         self.atlas = ctx.texture((self.width, self.height), 1, dtype="f4")
