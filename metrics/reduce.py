@@ -1,8 +1,14 @@
 """Sums that give the same bits for the same values, wherever the array sits in memory.
 
-numpy's SIMD reductions add in an order that depends on the buffer's alignment, so the same
-image loaded twice can give a mean that differs in the last bit, and reports would not be
-byte-stable. ``math.fsum`` is exactly rounded, hence independent of order.
+numpy's SIMD reductions along a contiguous axis add in an order that depends on the buffer's
+alignment, so the same image loaded twice can give a mean that differs in the last bit, and
+reports would not be byte-stable. ``math.fsum`` is exactly rounded, hence independent of order,
+but it walks a Python list (5 ms for a 128x128 RGB image, 10 s of a report).
+
+Long arrays are therefore laid out as rows of COLUMNS values and summed down the columns
+first: a reduction across rows adds each column's values one row after another, the same order
+whatever the alignment (SIMD lanes only run columns side by side), and ``math.fsum`` adds the
+COLUMNS partial sums. Up to EXACT_UP_TO values the whole sum is ``math.fsum``'s.
 """
 from __future__ import annotations
 
@@ -10,10 +16,18 @@ import math
 
 import numpy as np
 
+EXACT_UP_TO = 4096
+COLUMNS = 1024
+
 
 def stable_sum(x) -> float:
     a = np.asarray(x, dtype=np.float64).ravel()
-    return math.fsum(a.tolist())
+    if a.size <= EXACT_UP_TO:
+        return math.fsum(a.tolist())
+    rows = -(-a.size // COLUMNS)
+    grid = np.zeros(rows * COLUMNS)
+    grid[:a.size] = a
+    return math.fsum(grid.reshape(rows, COLUMNS).sum(axis=0).tolist())
 
 
 def stable_mean(x) -> float:

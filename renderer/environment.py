@@ -114,11 +114,11 @@ def irradiance_normals() -> np.ndarray:
 def irradiance_map(image, to_world, scale) -> np.ndarray:
     """(H, W, 3) float32 irradiance E(n) on the IRRADIANCE_SIZE lat-long grid of normals."""
     dirs, d_omega = latlong_directions(*INTEGRATION_SIZE)
-    radiance = lookup(image, to_world, scale, dirs) * d_omega[:, None]
-    normals = irradiance_normals()
-    out = irradiance_from(radiance, dirs, normals)
+    flux = lookup(image, to_world, scale, dirs) * d_omega[:, None]
     w, h = IRRADIANCE_SIZE
-    return out.reshape(h, w, 3).astype(np.float32)
+    iw, ih = INTEGRATION_SIZE
+    return latlong_irradiance(flux.reshape(ih, iw, 3), np.pi * np.arange(h) / (h - 1),
+                              w).astype(np.float32)
 
 
 def has_environment(scene: SceneData) -> bool:
@@ -262,14 +262,42 @@ def _light_samples(env: "Environment", count: int) -> LightSamples:
     directions, irradiance = np.array(out_d), np.array(out_e)
     normals, _ = latlong_directions(*IRRADIANCE_SIZE)
     exact = np.maximum(normals @ directions.T, 0.0) @ irradiance  # the lights' unshadowed sum
-    truth = irradiance_from(flux, dirs, normals)
+    nw, nh = IRRADIANCE_SIZE
+    truth = latlong_irradiance(flux.reshape(h, w, 3), np.pi * (np.arange(nh) + 0.5) / nh,
+                               nw).reshape(-1, 3)
     err = float(np.abs(exact - truth).max() / max(float(truth.max()), 1e-30))
     return LightSamples(directions, irradiance, err, np.array(out_w))
 
 
+def latlong_irradiance(flux: np.ndarray, thetas: np.ndarray, width: int) -> np.ndarray:
+    """Unshadowed irradiance (len(thetas), width, 3) at the normals of a lat-long grid (rows at
+    polar angles ``thetas``, columns at u = (i + 0.5) / width) from the (H, W, 3) ``flux`` of a
+    :func:`latlong_directions` grid (radiance x solid angle per cell); W a multiple of width.
+
+    The same sum as :func:`irradiance_from`, which costs a second per map here: n . d =
+    sin(theta_n) sin(theta_d) cos(phi_n - phi_d) + cos(theta_n) cos(theta_d) depends on the
+    azimuths only through their difference, so each pair of rows is a circular convolution
+    along the azimuth, summed over the direction rows in the Fourier domain."""
+    h, w, _ = flux.shape
+    if w % width:
+        raise ValueError(f"the direction grid's width must be a multiple of the normals'; "
+                         f"got {w} and {width}")
+    theta_d = np.pi * (np.arange(h) + 0.5) / h
+    # Output m sits at phi_n(0) + 2 pi m / W; direction j at 2 pi (j + 0.5) / W: their azimuth
+    # difference depends on (m - j) mod W only.
+    dphi = 2 * np.pi * (0.5 / width + (np.arange(w) - 0.5) / w)
+    t = np.asarray(thetas, float)[:, None, None]
+    kernel = np.maximum(np.sin(t) * np.sin(theta_d)[None, :, None] * np.cos(dphi)
+                        + np.cos(t) * np.cos(theta_d)[None, :, None], 0.0)
+    spectrum = np.einsum("tdf,dfc->tfc", np.fft.rfft(kernel, axis=2),
+                         np.fft.rfft(np.asarray(flux, float), axis=1))
+    return np.fft.irfft(spectrum, n=w, axis=1)[:, ::w // width]
+
+
 def irradiance_from(flux: np.ndarray, dirs: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Unshadowed irradiance at each normal from cells of ``flux`` (radiance x solid angle)
-    arriving from ``dirs``."""
+    arriving from ``dirs``: the direct sum, for any directions (the oracle of
+    :func:`latlong_irradiance`)."""
     out = np.zeros((normals.shape[0], 3))
     for s in range(0, normals.shape[0], 256):
         out[s:s + 256] = np.maximum(normals[s:s + 256] @ dirs.T, 0.0) @ flux

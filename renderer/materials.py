@@ -91,25 +91,29 @@ def principled_diffuse_albedo() -> np.ndarray:
     """(PRINCIPLED_ALBEDO_ROUGHNESS, PRINCIPLED_ALBEDO_COS) float64: principled.cpp's diffuse
     lobe (f_diff + f_retro) / pi integrated against cos(theta_o) over the hemisphere, per
     roughness i / (R - 1) and cos(theta_i) j / (C - 1) (times (1 - metallic) base_color it is
-    the lobe's reflectance under uniform light). Gauss-Legendre in cos(theta_o), 64 x 128."""
+    the lobe's reflectance under uniform light). Gauss-Legendre in cos(theta_o) (64 nodes),
+    the azimuth in closed form: f is quadratic in cos(wi, wo) (through cos_d^2), whose mean
+    over the azimuth is mu_i mu_o, and its square's (mu_i mu_o)^2 + (1 - mu_i^2)(1 - mu_o^2)/2
+    (a 128-point azimuth sum gave the same table to 1e-15, in 1.5 s per process)."""
     if _ALBEDO_CACHE:
         return _ALBEDO_CACHE[0]
     x, w = np.polynomial.legendre.leggauss(64)
     mu_o, w_mu = 0.5 * (x + 1.0), 0.5 * w
-    phi = (np.arange(128) + 0.5) * (2.0 * np.pi / 128)
-    r = np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_ROUGHNESS)[:, None, None, None]
-    mu_i = np.maximum(np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_COS), 1e-4)[None, :, None, None]
-    mo, ph = mu_o[None, None, :, None], phi[None, None, None, :]
+    r = np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_ROUGHNESS)[:, None, None]
+    mu_i = np.maximum(np.linspace(0.0, 1.0, PRINCIPLED_ALBEDO_COS), 1e-4)[None, :, None]
+    mo = mu_o[None, None, :]
 
     def schlick(c):
         return np.clip(1.0 - c, 0.0, 1.0) ** 5
 
     fi, fo = schlick(mu_i), schlick(mo)
-    cos_io = mu_i * mo + np.sqrt(1 - mu_i ** 2) * np.sqrt(1 - mo ** 2) * np.cos(ph)
-    rr = 2.0 * r * (1.0 + cos_io) / 2.0  # cos_d^2 = (1 + wi.wo) / 2
-    f = (1 - 0.5 * fi) * (1 - 0.5 * fo) + rr * (fo + fi + fo * fi * (rr - 1.0))
-    integrand = f * mo / np.pi
-    value = (integrand * w_mu[None, None, :, None]).sum(axis=2).sum(axis=-1) * (2 * np.pi / 128)
+    mean_cos = mu_i * mo
+    mean_cos2 = mean_cos ** 2 + 0.5 * (1 - mu_i ** 2) * (1 - mo ** 2)
+    # rr = 2 r cos_d^2 = r (1 + cos(wi, wo)); f = base + rr (fo + fi - fo fi) + rr^2 fo fi
+    mean_rr = r * (1.0 + mean_cos)
+    mean_rr2 = r ** 2 * (1.0 + 2.0 * mean_cos + mean_cos2)
+    mean_f = (1 - 0.5 * fi) * (1 - 0.5 * fo) + mean_rr * (fo + fi - fo * fi) + mean_rr2 * fo * fi
+    value = (mean_f * mo / np.pi * w_mu[None, None, :]).sum(axis=2) * (2 * np.pi)
     _ALBEDO_CACHE.append(value)
     return value
 

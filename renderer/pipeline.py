@@ -168,11 +168,16 @@ class Renderer:
     """GL objects of one scene at one size, for repeated renders of any method."""
 
     def __init__(self, scene: SceneData, width: int | None = None, height: int | None = None,
-                 *, keep_shadow_maps: bool = True):
-        """``keep_shadow_maps``: reuse the shadow atlas from one render to the next while its
-        tiles are unchanged (its timing is then the cost of its last draw, marked ``reused``);
-        False draws it every render (``ssgi bench``: every repeat a real measurement)."""
-        self.keep_shadow_maps = keep_shadow_maps
+                 *, keep_static: bool = True):
+        """``keep_static``: reuse what the frame passes left from one render to the next while
+        their inputs are unchanged: the G-buffer, the shadow atlas while its tiles are the same,
+        the direct light while its settings and atlas are (the scene and the camera are the
+        renderer's own and never change, so equal inputs mean equal textures). A reused pass's
+        timing is the cost of its last real run, marked ``reused``. False runs every pass every
+        render (``ssgi bench``: every repeat a real measurement)."""
+        self.keep_static = keep_static
+        # per frame pass: (the inputs it last ran with, how often it ran with them, its cost)
+        self._static: dict[str, tuple] = {}
         self.ctx = ctxmod.get_context()
         self.scene = scene
         self.width = int(width or scene.camera.width)
@@ -281,8 +286,9 @@ class Renderer:
         ctx, frame, timer = self.ctx, env.frame, env.timer
         out = {}
         check = ctxmod.check_debug
-        with timer.measure("gbuffer"):
-            self._frame_pass("gbuffer", {}).run(frame, self.camera, self._fbos["gbuffer"])
+        gbuffer = self._frame_pass("gbuffer", {})
+        self._run_static("gbuffer", (), timer,
+                         lambda: gbuffer.run(frame, self.camera, self._fbos["gbuffer"]))
         check(ctx, "gbuffer")
         if "direct" not in names:  # an unlit method's own outputs only (render(lighting=False))
             return self._run_methods(methods, resolved, env, out)
@@ -294,14 +300,15 @@ class Renderer:
                                                    **{k: resolved["direct"][k] for k in
                                                       RECORD_SETTINGS + REACH_SETTINGS}})
             with timer.measure("shadows", always=True) as sample:
-                drawn = shadows.run(frame, reuse=self.keep_shadow_maps)
+                drawn = shadows.run(frame, reuse=self.keep_static)
                 if not drawn:
                     sample.reused(*shadows.cost)
             if drawn:
                 shadows.cost = timer.last["shadows"]
             check(ctx, "shadows")
-        with timer.measure("direct"):
-            direct.run(frame, shadows, self.material_buffer)
+        atlas = (id(shadows), shadows.drawn_version) if shadows is not None else None
+        self._run_static("direct", (tuple(sorted(resolved["direct"].items())), atlas), timer,
+                         lambda: direct.run(frame, shadows, self.material_buffer))
         check(ctx, "direct")
         out["direct"] = frame.textures["direct"]
         self._run_methods(methods, resolved, env, out)
@@ -310,6 +317,24 @@ class Renderer:
             out["composite"] = comp.run(frame, out, [m.composite for m in methods])
         check(ctx, "composite")
         return out
+
+    def _run_static(self, name: str, inputs, timer, run) -> None:
+        """``run()`` timed as ``name``; with :attr:`keep_static`, skipped when the pass last ran
+        with the same ``inputs`` and has run twice with them (the first run may pay llvmpipe's
+        shader compilation, so the cost a reuse records is the second's or a later one's)."""
+        last = self._static.get(name)
+        same = last is not None and last[0] == inputs
+        with timer.measure(name, always=True) as sample:
+            if self.keep_static and same and last[1] >= 2:
+                sample.reused(*last[2])
+                return
+            run()
+        self._static[name] = (inputs, last[1] + 1 if same else 1, timer.last[name])
+
+    def frame_changed(self) -> None:
+        """The frame's textures were written outside :meth:`render` (a test's stand-in light):
+        the next render runs every frame pass again."""
+        self._static.clear()
 
     def _run_methods(self, methods, resolved, env, out: dict) -> dict:
         for m in methods:

@@ -62,7 +62,7 @@ def pass_times(size: int, repeats: int) -> dict:
     for scene in jobs.values():
         if scene not in cache:
             cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data,
-                                    keep_shadow_maps=False)
+                                    keep_static=False)
     settings = {method: dict(registry.get(method).bench_settings) for method in jobs}
     # One render per repeat (the renderer keeps medians only), round-robin over the methods:
     # each method's repeats spread over the whole measurement, so their spread sees the

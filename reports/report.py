@@ -26,11 +26,15 @@ REPORT_FLIP_FLOOR_DRAWS = 0
 
 
 def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
-    """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them."""
+    """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them.
+    The value the comparison itself rendered at (its settings resolve the same) takes the
+    comparison's output and timing (``"from": "comparison"``): it would render the same image
+    again, and the comparison's repeats time it better."""
     import metrics
     from renderer import registry
-    from renderer.pipeline import renderer_for
+    from renderer.pipeline import renderer_for, resolve_settings
 
+    from .compare import _plain
     from .sweep import output_seconds
 
     info = loaded.source.info
@@ -38,9 +42,16 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     if ms.knob is None or (info is not None and "hard-case" in info.tags):
         return []  # hard cases are there to stay finite and sane, not to be tuned
     renderer = renderer_for(loaded.data)  # the one the comparison rendered with
+    rendered = cmp.record["output_source"].get("kind") == "render"
     out = []
     for v in ms.knob.values:
         name = ms.knob.name
+        if rendered and _plain(resolve_settings(loaded.data, method, {name: v})) \
+                == cmp.record["settings"]:
+            out.append({"setting": {name: v}, "from": "comparison",
+                        "seconds": output_seconds(method, cmp.record["timing"]["passes"]),
+                        "rmse": metrics.rmse(cmp.reference, cmp.output)})
+            continue
         res = renderer.render(method, {name: v}, repeats=repeats, warmup=1, lighting=False)
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)

@@ -183,7 +183,7 @@ class ShadowPass:
         # The atlas is redrawn only when its tiles change (see run): ``version`` counts the tile
         # sets; ``cost`` is the (wall, GPU) milliseconds of the last run that drew, which the
         # renderer measures and sets.
-        self.version, self._drawn_version, self.draws = 0, None, 0
+        self.version, self.drawn_version, self.draws = 0, None, 0
         self._fitted = None  # digest of the visible points the tiles were last fitted to
         self.cost: tuple[float, float | None] = (0.0, None)
         lo, hi = scene.bbox()
@@ -399,10 +399,10 @@ class ShadowPass:
         that cost is not that of a first draw (llvmpipe compiles its shader variants then)."""
         if frame is not None:
             self.fit_to_frame(frame)
-        if reuse and self._drawn_version == self.version and self.draws >= 2:
+        if reuse and self.drawn_version == self.version and self.draws >= 2:
             return False
         self._draw()
-        self._drawn_version = self.version
+        self.drawn_version = self.version
         self.draws += 1
         return True
 

@@ -32,6 +32,7 @@ def scene_frame(scene, width: int, height: int, *, lighting: str = "albedo", par
     stand_in = albedo.copy()
     stand_in[..., 3] = 1.0
     frame.textures["direct_diffuse"].write(stand_in.tobytes())
+    renderer.frame_changed()
     return renderer, frame
 
 

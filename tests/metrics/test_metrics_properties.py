@@ -142,3 +142,21 @@ def test_bound_problem_names_bounds_a_black_output_passes():
     assert metrics.bound_problem("flip_hdr", "max", 1.0)
     assert metrics.bound_problem("rmse", "max", -1e-9) and not metrics.bound_problem("rmse", "max", 1e9)
     assert metrics.bound_problem("ssim", "min", 0.0) and not metrics.bound_problem("ssim", "min", 1.0)
+
+
+@pytest.mark.parametrize("size", [7, 4096, 4097, 128 * 128 * 3])
+def test_stable_sum_gives_the_same_bits_wherever_the_array_sits(size):
+    import math
+
+    from metrics.reduce import stable_sum
+
+    x = np.random.default_rng(size).lognormal(0.0, 3.0, size)
+    sums = set()
+    for offset in range(0, 17):  # aligned and misaligned float64 views of the same values
+        raw = np.empty(x.size * 8 + 32, np.uint8)
+        view = np.ndarray(x.shape, np.float64, buffer=raw, offset=offset)
+        view[:] = x
+        sums.add(stable_sum(view))
+    assert len(sums) == 1, sums
+    exact = math.fsum(x.tolist())
+    assert abs(sums.pop() - exact) <= 4 * np.spacing(exact)  # column sums then fsum: a few ulp

@@ -70,6 +70,30 @@ def test_irradiance_integrates_a_constant_exactly():
     np.testing.assert_allclose(e, np.pi * 0.5, rtol=2e-3)
 
 
+@pytest.mark.parametrize("rows", ["poles", "centres"])
+def test_the_fourier_irradiance_is_the_direct_sum(rows):
+    # A rotated log-normal map with a sun: the azimuthal convolution must give the direct sum
+    # over every cell, at both row layouts it serves (the map's, the cut's cosine check).
+    rng = np.random.default_rng(3)
+    img = rng.lognormal(0.0, 2.0, (64, 128, 3)).astype(np.float32)
+    img[10:12, 40:42] = 5e4
+    to_world = np.eye(4)
+    c, s = np.cos(0.7), np.sin(0.7)
+    to_world[:3, :3] = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+    dirs, d_omega = environment.latlong_directions(*environment.INTEGRATION_SIZE)
+    flux = environment.lookup(img, to_world, 1.5, dirs) * d_omega[:, None]
+    w, h = environment.IRRADIANCE_SIZE
+    if rows == "poles":
+        thetas, normals = np.pi * np.arange(h) / (h - 1), environment.irradiance_normals()
+    else:
+        thetas, normals = np.pi * (np.arange(h) + 0.5) / h, environment.latlong_directions(w, h)[0]
+    iw, ih = environment.INTEGRATION_SIZE
+    fast = environment.latlong_irradiance(flux.reshape(ih, iw, 3), thetas, w)
+    dense = environment.irradiance_from(flux, dirs, normals).reshape(h, w, 3)
+    # float64 FFT round-off; measured 1.7e-15 of the largest value
+    assert np.abs(fast - dense).max() <= 1e-12 * dense.max()
+
+
 def test_sphere_under_envmap_matches_mitsuba(ctx, env_scene, tmp_path_factory):
     ref = groundtruth.get_reference(env_scene, "direct", spp=1024,
                                     cache_dir=tmp_path_factory.mktemp("gt-env"))

@@ -146,23 +146,34 @@ def test_unlit_methods_skip_the_lighting_when_asked(ctx, loaded):
         lit.outputs["indirect_diffuse"], r.render("ssdo").outputs["indirect_diffuse"])
 
 
-def test_a_kept_shadow_atlas_renders_what_a_fresh_one_does(ctx, loaded):
-    """Static shadow maps: a renderer reuses its atlas while the tiles are unchanged. The
-    outputs are bit-identical to drawing it every render; the reused runs are counted and carry
-    the cost of a real draw (the third draw is the first reuse: the first may pay llvmpipe's
-    shader compilation); ``keep_shadow_maps=False`` (``ssgi bench``) draws every run."""
+def test_kept_frame_passes_render_what_fresh_ones_do(ctx, loaded):
+    """Static frame passes: a renderer reuses its G-buffer, its shadow atlas while the tiles
+    are unchanged and its direct light while its settings and atlas are. The outputs are
+    bit-identical to running every pass every render; the reused runs are counted and carry
+    the cost of a real run (the third run is the first reuse: the first may pay llvmpipe's
+    shader compilation); ``keep_static=False`` (``ssgi bench``) runs every pass every time."""
     data = loaded("env-sky", RES).data
-    kept, fresh = Renderer(data), Renderer(data, keep_shadow_maps=False)
+    kept, fresh = Renderer(data), Renderer(data, keep_static=False)
     a = kept.render("ssdo", repeats=3, warmup=1)
     b = fresh.render("ssdo", repeats=3, warmup=1)
     assert a.digest() == b.digest()
-    assert a.timings["shadows"]["reused"] == 2 and "reused" not in b.timings["shadows"]
-    assert a.timings["shadows"]["wall_ms"] > 0
+    for name in ("gbuffer", "shadows", "direct"):
+        assert a.timings[name]["reused"] == 2 and "reused" not in b.timings[name], name
+        assert a.timings[name]["wall_ms"] > 0
+    assert "reused" not in a.timings["ssdo"]  # a method pass always runs
     (shadows,) = [p for k, p in kept._passes.items() if k[0] == "shadows"]
     assert shadows.draws == 2
-    c = kept.render("ssdo", {"samples": 4})  # another method setting: the same tiles
-    assert c.timings["shadows"]["reused"] == 1 and shadows.draws == 2
+    c = kept.render("ssdo", {"samples": 4})  # another method setting: the same frame
+    assert all(c.timings[n]["reused"] == 1 for n in ("gbuffer", "shadows", "direct"))
+    assert shadows.draws == 2
+    assert c.digest() == fresh.render("ssdo", {"samples": 4}).digest()
     d = kept.render("direct", {"env_lights": 16})  # other lights: another atlas, drawn
-    assert "reused" not in d.timings["shadows"]
+    assert "reused" not in d.timings["shadows"] and "reused" not in d.timings["direct"]
+    assert d.timings["gbuffer"]["reused"] == 1
+    # Back to the first lights: their atlas is kept, but the frame holds the other lights'
+    # direct light, so it runs twice again before it is reused.
+    e = kept.render("ssdo", repeats=3)
+    assert e.timings["shadows"]["reused"] == 3 and e.timings["direct"]["reused"] == 1
+    assert e.digest() == a.digest()
     (fresh_shadows,) = [p for k, p in fresh._passes.items() if k[0] == "shadows"]
-    assert fresh_shadows.draws == 4
+    assert fresh_shadows.draws == 5
