@@ -36,6 +36,9 @@ from ..settings import Setting, declare
 
 HERE = Path(__file__).parent
 ESTIMATORS = {"direction": 0, "patch": 1}
+#: The environment term the shader is built for: none (no environment emitter), the cosine
+#: directions' radiance (env_directions 0), or the regions' visibility ratio.
+ENV_MODES = {"none": 0, "directions": 1, "regions": 2}
 MAX_ENV_DIRECTIONS = 256  # marches per pixel for the environment term at most
 
 
@@ -52,9 +55,22 @@ class SSDOPass:
                     "marches the environment's N regions (cut mostly by energy)"),
     )
 
-    def __init__(self, ctx, width, height, settings):
+    def __init__(self, ctx, width, height, settings, scene):
         self.ctx, self.width, self.height, self.settings = ctx, width, height, settings
-        defines = {**screen.defines(), **environment.defines(), **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()}}
+        self._env = Environment(scene)
+        self._env_textures = self._env.textures(ctx)
+        n = int(settings["env_directions"]) if self._env.present else 0
+        self._samples = environment.light_samples(self._env, n) if n else None
+        self._direction_count = n
+        # The environment term and the estimator are fixed per pass, so the others are compiled
+        # out: a branch never taken inside the march loop still cost SSDO 12 % here.
+        env_mode = (ENV_MODES["none"] if not self._env.present else
+                    ENV_MODES["regions"] if n else ENV_MODES["directions"])
+        defines = {**screen.defines(), **environment.defines(),
+                   **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()},
+                   **{f"SSDO_ENV_{k.upper()}": v for k, v in ENV_MODES.items()},
+                   "SSDO_ENV_MODE": env_mode,
+                   "SSDO_ESTIMATOR": ESTIMATORS[settings["estimator"]]}
         self.program = glsl.program(ctx, HERE, fragment="ssdo.frag", defines=defines)
         self.vao = ctx.vertex_array(self.program, [])
         self.indirect = ctx.texture((width, height), 4, dtype="f4")
@@ -62,9 +78,9 @@ class SSDOPass:
         self.fbo = ctx.framebuffer([self.indirect, self.environment])
         from ..denoise import Blur
         self.blur = Blur(ctx, width, height, 2)
-        self._env = None
+        self._directions = None
 
-    def run(self, frame, camera, scene, material_buffer=None):
+    def run(self, frame, camera, material_buffer=None):
         prog = self.program
         self.fbo.use()
         names = ("position", "normal", "albedo", "material", "direct_diffuse")
@@ -74,21 +90,18 @@ class SSDOPass:
         if material_buffer is not None:
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         screen.set_uniforms(prog, camera, self.width, self.height, self.settings)
-        if self._env is None:
-            self._env = Environment(scene)
-            self._env_textures = self._env.textures(self.ctx)
-            n = int(self.settings["env_directions"]) if self._env.present else 0
-            samples = environment.light_samples(self._env, n) if n else None
+        if self._directions is None:  # view space: the camera's
             self._directions = self.ctx.buffer(
-                environment.direction_table(samples, camera.view_matrix()).tobytes())
-            self._direction_count = n
+                environment.direction_table(self._samples, camera.view_matrix()).tobytes())
         self._directions.bind_to_storage_buffer(environment.ENV_DIRECTION_BINDING)
-        prog["u_env_directions"] = self._direction_count
-        for i, tex in enumerate(self._env_textures):
-            tex.use(len(names) + i)
-        self._env.set_uniforms(prog, camera.view_matrix(), len(names), len(names) + 1)
-        prog["u_estimator"] = ESTIMATORS[self.settings["estimator"]]
-        prog["u_min_distance"] = float(self.settings["min_distance"])
+        if self._env.present:
+            if self._direction_count:
+                prog["u_env_directions"] = self._direction_count
+            for i, tex in enumerate(self._env_textures):
+                tex.use(len(names) + i)
+            self._env.set_uniforms(prog, camera.view_matrix(), len(names), len(names) + 1)
+        if "u_min_distance" in prog:  # the patch estimator's
+            prog["u_min_distance"] = float(self.settings["min_distance"])
         self.vao.render(vertices=3)
         check_debug(self.ctx, "ssdo pass")
         ind, env = self.indirect, self.environment

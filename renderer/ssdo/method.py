@@ -8,11 +8,11 @@ from ..declarations import Composite, Knob, Method, PassDecl
 def _build(env, settings):
     from . import SSDOPass
 
-    return SSDOPass(env.ctx, env.width, env.height, settings)
+    return SSDOPass(env.ctx, env.width, env.height, settings, env.scene)
 
 
 def _run(p, env):
-    return p.run(env.frame, env.camera, env.scene, env.material_buffer)
+    return p.run(env.frame, env.camera, env.material_buffer)
 
 
 def _settings():

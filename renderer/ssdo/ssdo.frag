@@ -9,9 +9,8 @@ uniform sampler2D u_normal;
 uniform sampler2D u_albedo;
 uniform sampler2D u_material;
 uniform sampler2D u_direct_diffuse;
-uniform int u_estimator;     // ESTIMATOR_DIRECTION | ESTIMATOR_PATCH
 uniform float u_min_distance;  // patch estimator: d^2 >= (u_min_distance * radius)^2
-uniform int u_env_directions;  // 0: the cosine directions' L_env; N: the N environment regions
+uniform int u_env_directions;  // SSDO_ENV_MODE == SSDO_ENV_REGIONS: the regions' count
 layout(std430, binding = ENV_DIRECTION_BINDING) readonly buffer EnvDirections {
     vec4 env_directions[];     // per region: (view-space direction, 0), (irradiance, 0)
 };
@@ -46,12 +45,13 @@ void main() {
         vec3 d = frame * cosine_hemisphere(u);
         float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
         ivec2 hit;
-        if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) {
-            if (u_env_kind != ENV_NONE && u_env_directions == 0) open += env_radiance(d);
+        vec3 q, nq;
+        if (march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0) {
+#if SSDO_ENV_MODE == SSDO_ENV_DIRECTIONS
+            open += env_radiance(d);
+#endif
             continue;
         }
-        vec3 q = texelFetch(u_position, hit, 0).xyz;
-        vec3 nq = texelFetch(u_normal, hit, 0).xyz;
         vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
         vec3 qp = p - q;
         float dist2 = dot(qp, qp);
@@ -59,21 +59,20 @@ void main() {
         float dist = sqrt(dist2);
         float cos_s = dot(nq, qp) / dist;            // the sender faces p
         if (cos_s <= 0.0) continue;
-        if (u_estimator == ESTIMATOR_DIRECTION) {
-            bounce += lq;                              // rho * L_q per direction, / N below
-        } else {
-            float cos_r = max(dot(n, -qp) / dist, 0.0);
-            float md = u_min_distance * u_radius;
-            bounce += lq * (patch_area * cos_s * cos_r / max(dist2, md * md)) * INV_PI
-                      * float(u_samples);           // undo the / N below
-        }
+#if SSDO_ESTIMATOR == ESTIMATOR_DIRECTION
+        bounce += lq;                              // rho * L_q per direction, / N below
+#else
+        float cos_r = max(dot(n, -qp) / dist, 0.0);
+        float md = u_min_distance * u_radius;
+        bounce += lq * (patch_area * cos_s * cos_r / max(dist2, md * md)) * INV_PI
+                  * float(u_samples);           // undo the / N below
+#endif
     }
     float inv_n = 1.0 / float(max(u_samples, 1));
     o_indirect = vec4(rho * bounce * inv_n, 1.0);
-    if (u_env_directions == 0 || u_env_kind == ENV_NONE) {
-        o_environment = vec4(rho * open * inv_n, 1.0);
-        return;
-    }
+#if SSDO_ENV_MODE != SSDO_ENV_REGIONS
+    o_environment = vec4(rho * open * inv_n, 1.0);
+#else
     // The regions' visibility within r as a ratio on the exact irradiance.
     vec3 lit = vec3(0.0), all = vec3(0.0);
     for (int k = 0; k < u_env_directions; ++k) {
@@ -83,10 +82,12 @@ void main() {
         vec3 w = env_directions[2 * k + 1].rgb * c;
         float jitter = 1.0 - hash01(pix * 523u + uint(k) * 2654435u + u_seed * 40503u + 17u);
         ivec2 hit;
-        float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;
+        vec3 q, nq;
+        float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 0.0;
         lit += w * v;
         all += w;
     }
     vec3 ratio = mix(vec3(1.0), lit / max(all, vec3(1e-30)), greaterThan(all, vec3(0.0)));
     o_environment = vec4(rho * env_irradiance(n) * INV_PI * ratio, 1.0);
+#endif
 }

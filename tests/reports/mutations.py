@@ -44,8 +44,9 @@ MUTATIONS = {
     "ssdo-do-regions-open": Mutation(
         "env-sky", "ssdo-do", "SSDO's directional occlusion marches the environment's regions "
         "but counts every one open",
-        ("ssdo/ssdo.frag", "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;",
-         "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 1.0;")),
+        ("ssdo/ssdo.frag",
+         "float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 0.0;",
+         "float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 1.0;")),
     "ssao-radius-doubled": Mutation(
         "cornell", "ssao", "SSAO samples twice the radius the ground truth was rendered with"),
     "ssr-infinite-thickness": Mutation(
