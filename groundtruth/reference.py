@@ -4,6 +4,7 @@ from __future__ import annotations
 import contextvars
 import datetime
 import errno
+import os
 import time
 import warnings
 from contextlib import contextmanager
@@ -151,12 +152,38 @@ def prepare(spec_or_loaded, component: str, *, resolution=None, parameters=None,
     return Prepared(loaded, s, fields, cache_key(fields), cache)
 
 
-def _read_checked(p: Prepared, path: Path):
-    """(Reference, None) for a complete entry matching ``p`` field by field, else (None, why)."""
+#: Decoded entries by file identity (path, inode, size, modification time): a report reads each
+#: reference several times (every method of its component, the budget's other footprint). An
+#: entry rewritten or replaced is another identity, so it is read again; the images are
+#: read-only (Reference), so no caller can change what the next one gets.
+_DECODED: dict = {}
+DECODED_ENTRIES = 24
+
+
+def _read_entry(path: Path, memo: bool):
+    try:
+        st = os.stat(path)
+    except OSError:
+        memo = False  # exr.read says why
+    if not memo:
+        return exr.read(path, META_FIELDS)
+    key = (str(path), st.st_ino, st.st_size, st.st_mtime_ns)
+    if key not in _DECODED:
+        if len(_DECODED) >= DECODED_ENTRIES:
+            _DECODED.pop(next(iter(_DECODED)))
+        _DECODED[key] = exr.read(path, META_FIELDS)
+    means, variances, meta = _DECODED[key]
+    return dict(means), dict(variances), dict(meta)
+
+
+def _read_checked(p: Prepared, path: Path, *, memo: bool = True):
+    """(Reference, None) for a complete entry matching ``p`` field by field, else (None, why).
+    ``memo``: reuse this process's decoding of the same file (never for a temporary, which is
+    checked once and renamed)."""
     t0 = time.perf_counter()
     w, h = p.loaded.resolution
     try:
-        means, variances, meta = exr.read(path, META_FIELDS)
+        means, variances, meta = _read_entry(path, memo)
     except exr.ExrError as exc:
         return None, str(exc)
     problem = _mismatch(meta, p.expected)
@@ -187,7 +214,7 @@ def store_exr_bytes(p: Prepared, data: bytes) -> Reference:
     checked = []
 
     def check(tmp: Path) -> None:
-        ref, problem = _read_checked(p, tmp)
+        ref, problem = _read_checked(p, tmp, memo=False)
         if ref is None:
             raise RuntimeError(f"the {p.settings.component} reference of {p.loaded.name} "
                                f"that came back is unusable ({problem})")
@@ -278,7 +305,7 @@ def get_prepared(p: Prepared, *, force: bool = False, progress=None,
 def _check_written(p: Prepared, tmp: Path) -> None:
     """The entry just written reads back complete and matching its key, field by field, or it
     never reaches the cache."""
-    ref, problem = _read_checked(p, tmp)
+    ref, problem = _read_checked(p, tmp, memo=False)
     if ref is None:
         raise atomic.WriteError(errno.EIO, f"cannot write {p.path}: the entry reads back unusable "
                                    f"({problem})", str(p.path))

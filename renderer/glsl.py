@@ -54,17 +54,42 @@ def source(path: Path, defines: dict | None = None) -> str:
     return "\n".join(lines) + "\n" + _expand(Path(path), set())
 
 
+#: Linked programs by (context, shader texts): passes built from the same text share one, so a
+#: knob value's new pass (other uniforms, the same shader) compiles nothing, and llvmpipe's
+#: machine code for it, made at its first draw, is already there. Sharing is safe because every
+#: pass sets all of its uniforms and bindings in each run; an edited file is other text, hence
+#: another program (``ssgi compare --watch``).
+_PROGRAMS: dict = {}
+_compiled = 0
+
+
+def compiled() -> int:
+    """How many programs have been compiled in this process: a render that compiled one pays
+    the first draw's cost (the pipeline spends its warm-up run only then)."""
+    return _compiled
+
+
+def _cached(ctx, key, build, what: str):
+    global _compiled
+    key = (id(ctx), *key)
+    if key not in _PROGRAMS:
+        _PROGRAMS[key] = build()
+        check(ctx, what)
+        _compiled += 1
+    return _PROGRAMS[key]
+
+
 def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | None = None,
             defines: dict | None = None):
     """A vertex/fragment program from files in ``folder`` (default vertex: full-screen)."""
     vs = source(ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex, defines)
     fs = source(folder / fragment, defines) if fragment else None
-    prog = ctx.program(vertex_shader=vs, fragment_shader=fs)
-    check(ctx, f"linking {folder.name}/{fragment or vertex}")
-    return prog
+    return _cached(ctx, ("program", vs, fs),
+                   lambda: ctx.program(vertex_shader=vs, fragment_shader=fs),
+                   f"linking {folder.name}/{fragment or vertex}")
 
 
 def compute(ctx, folder: Path, name: str, defines: dict | None = None):
-    shader = ctx.compute_shader(source(folder / name, defines))
-    check(ctx, f"compiling {folder.name}/{name}")
-    return shader
+    text = source(folder / name, defines)
+    return _cached(ctx, ("compute", text), lambda: ctx.compute_shader(text),
+                   f"compiling {folder.name}/{name}")

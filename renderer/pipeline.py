@@ -27,7 +27,7 @@ from scenes.model import SceneData
 from scenes.registry import method_radius, scene_unit_defaults
 
 from . import context as ctxmod
-from . import materials, registry
+from . import glsl, materials, registry
 from .environment import has_environment
 from .errors import NonFiniteError, RendererError
 from .frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES, Frame
@@ -51,6 +51,7 @@ class RenderResult:
     passes    the passes that were built, in execution order
     settings  pass -> resolved settings of that pass
     gl_info   GL_RENDERER / GL_VENDOR / GL_VERSION
+    warmup_runs  how many runs were left out of the timings as warm-ups
     """
 
     outputs: dict
@@ -61,6 +62,7 @@ class RenderResult:
     method: str = ""
     size: tuple = (0, 0)
     extras: dict = field(default_factory=dict)
+    warmup_runs: int = 0  # untimed runs before the timed ones (Renderer.render's ``warmup``)
 
     def digest(self) -> str:
         """SHA-256 over every output's bytes (bit-identity checks)."""
@@ -189,6 +191,7 @@ class Renderer:
         self.material_table = materials.table(scene.materials)
         self.material_buffer = self.ctx.buffer(self.material_table.tobytes())
         self._passes: dict = {}
+        self._runs = 0
         self._frame: Frame | None = None
         self._fbos: dict = {}
 
@@ -240,7 +243,13 @@ class Renderer:
                warmup: int = 0, lighting: bool = True) -> RenderResult:
         """``lighting=False``: when no pass of the method reads the lighting (AO methods), skip
         shadows, direct and the composite: the method's own outputs are all a comparison reads,
-        and its time never included them (:attr:`Method.output_timers`)."""
+        and its time never included them (:attr:`Method.output_timers`).
+
+        ``warmup``: up to this many runs are left out of the timings, and only runs that had a
+        first-time cost: the renderer's first run, or one that compiled a program (llvmpipe
+        makes a shader's machine code at its first draw). A render whose programs were all
+        drawn before, a knob value's new pass among them (:func:`glsl.program` shares them),
+        times every run."""
         if repeats < 1 or warmup < 0:
             raise RendererError(f"repeats must be >= 1 and warmup >= 0; got {repeats}, {warmup}")
         method = registry.resolve_name(method)
@@ -257,9 +266,15 @@ class Renderer:
         timer = PassTimer(self.ctx)
         env = registry.PassEnv(self.ctx, self.scene, self.camera, self.width, self.height, frame,
                                self.material_buffer, timer)
-        for i in range(warmup + repeats):
-            timer.enabled = i >= warmup
+        runs = warm = 0
+        while runs - warm < repeats:
+            fresh = glsl.compiled(), self._runs == 0
             outputs = self._run_once(names, resolved, methods, env)
+            runs += 1
+            self._runs += 1
+            if warm < warmup and (glsl.compiled() != fresh[0] or fresh[1]):
+                timer.discard()  # a warm-up: see render's docstring
+                warm += 1
         # Outside debug runs too: one glGetError for the whole render (no per-pass cost), and
         # the outputs, already on the host, must be finite.
         ctxmod.check(self.ctx, f"render {method}")
@@ -280,7 +295,7 @@ class Renderer:
                                      "cosine_error": s.cosine_error}
         return RenderResult(outputs=arrays, timings=timer.medians(), passes=names,
                             settings=resolved, gl_info=ctxmod.info(), method=method,
-                            size=(self.width, self.height), extras=extras)
+                            size=(self.width, self.height), extras=extras, warmup_runs=warm)
 
     def _run_once(self, names, resolved, methods, env) -> dict:
         ctx, frame, timer = self.ctx, env.frame, env.timer

@@ -59,6 +59,12 @@ class PassTimer:
             if self.last[name][1] is not None:
                 self.gpu.setdefault(name, []).append(self.last[name][1])
 
+    def discard(self) -> None:
+        """Forget the samples so far (a warm-up run's); :attr:`last` stays, as in a warm-up."""
+        self.wall.clear()
+        self.gpu.clear()
+        self.reuses.clear()
+
     def medians(self) -> dict[str, dict[str, float]]:
         """{pass: {"wall_ms": median, "gpu_ms": median or None, "repeats": n}}, and
         ``"reused": k`` when k of the n runs reused the pass's last result at its recorded

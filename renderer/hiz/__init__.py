@@ -132,6 +132,4 @@ class HiZ:
         return data[:h, :w, channel].copy()
 
     def release(self) -> None:
-        self.texture.release()
-        self._reduce.release()
-        self._copy.release()
+        self.texture.release()  # the shaders are glsl's, shared with other pyramids

@@ -164,8 +164,7 @@ class SSRPass:
         return dict(self.outputs)
 
     def release(self) -> None:
-        self.hiz.release()
-        self.shader.release()
+        self.hiz.release()  # the shader is glsl's, shared with other passes of the same text
         for t in (*self.outputs.values(), self.first_hit):
             if t is not None:
                 t.release()

@@ -139,11 +139,8 @@ class RayTracer:
         return result
 
     def release(self):
-        """The pyramid and every build of the shader."""
+        """The pyramid (the shader's builds are glsl's, shared by every tracer of their text)."""
         self.hiz.release()
-        self.shader.release()
-        for s in self._variants.values():
-            s.release()
         self._variants.clear()
 
 
@@ -199,6 +196,6 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
         segment = np.frombuffer(seg.read(), np.float32).reshape(-1, 4)[:n]
         check_debug(ctx, f"ssr {tracer} view rays")
     finally:
-        src.release(), dst.release(), seg.release(), shader.release()
+        src.release(), dst.release(), seg.release()
     return {"cell": out[:, :2].astype(int), "hit": out[:, 3] == 1,
             "fetches": out[:, 2].astype(int), "segment": segment.copy()}

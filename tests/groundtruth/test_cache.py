@@ -1,6 +1,7 @@
 """The content-addressed cache: hits, keys, the EXR layout, corrupt and stale entries."""
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -204,3 +205,29 @@ def test_unknown_layer_is_bad_input(corner, tmp_path):
     ref = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
     with pytest.raises(InputError, match="no layer"):
         ref.layer("indirect1")
+
+
+def test_an_entry_is_decoded_once_until_its_file_changes(corner, tmp_path, monkeypatch):
+    import groundtruth.reference as reference
+
+    first = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
+    reads = []
+    real = exr.read
+    monkeypatch.setattr(exr, "read", lambda *a, **k: reads.append(a[0]) or real(*a, **k))
+    again = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
+    twice = get_reference(corner, "ao", cache_dir=tmp_path, **KW)
+    # the render checked its temporary; the entry itself is decoded once, by the first hit
+    assert again.cache_hit and twice.cache_hit and len(reads) == 1
+    assert np.array_equal(twice.layer("ao"), first.layer("ao"))
+    with pytest.raises(ValueError):
+        twice.layer("ao")[0, 0, 0] = 1.0  # shared with every later reader: read-only
+    n = len(reads)
+    data = first.path.read_bytes()
+    first.path.write_bytes(data)  # the same bytes, written again: another modification time
+    st = first.path.stat()
+    os.utime(first.path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    get_reference(corner, "ao", cache_dir=tmp_path, **KW)
+    assert len(reads) == n + 1
+    first.path.write_bytes(data[: len(data) // 2])  # a changed entry is read, and refused
+    _warns_and_rerenders(corner, tmp_path, "unusable")
+    assert len(reference._DECODED) <= reference.DECODED_ENTRIES

@@ -177,3 +177,29 @@ def test_kept_frame_passes_render_what_fresh_ones_do(ctx, loaded):
     assert e.digest() == a.digest()
     (fresh_shadows,) = [p for k, p in fresh._passes.items() if k[0] == "shadows"]
     assert fresh_shadows.draws == 5
+
+
+def test_passes_of_the_same_shader_text_share_one_program(ctx, loaded):
+    """A knob value's new pass compiles nothing (glsl.program shares programs by text), so its
+    render needs no warm-up run; a second renderer of the scene compiles nothing either. Their
+    outputs are the ones passes with programs of their own give (shared programs carry no
+    state from one pass to the next: every pass sets its uniforms in each run)."""
+    from renderer import glsl
+
+    data = loaded("cornell", RES).data
+    first = Renderer(data)
+    a = first.render("ssdo", repeats=2, warmup=1)
+    assert a.warmup_runs == 1  # the renderer's first run
+    before = glsl.compiled()
+    b = first.render("ssdo", {"samples": 4}, repeats=2, warmup=1)
+    assert glsl.compiled() == before and b.warmup_runs == 0
+    assert b.timings["ssdo"]["repeats"] == 2
+    second = Renderer(data)
+    c = second.render("ssdo", {"samples": 4}, repeats=1, warmup=1)
+    d = second.render("ssdo", repeats=1, warmup=1)
+    assert glsl.compiled() == before  # the same texts: the same programs
+    assert c.warmup_runs == 1 and d.warmup_runs == 0  # only the second renderer's first run
+    assert c.digest() == b.digest() and d.digest() == a.digest()
+    # another text (another define) is another program, compiled once
+    e = first.render("ssdo", {"estimator": "patch"}, repeats=1, warmup=1)
+    assert glsl.compiled() > before and e.warmup_runs == 1
