@@ -16,7 +16,7 @@ from renderer import registry
 from scenes.errors import InputError
 from scenes.registry import method_radius, radius_origin, scene_unit_defaults
 
-from . import budget, images, nulls
+from . import budget, images, nulls, renders
 from .phases import phase
 
 #: The reference footprint a comparison uses unless told otherwise: the rasterizer samples
@@ -86,7 +86,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
             spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
             metric_names=None, loaded=None, flip_floor_draws: int | None = None,
             null_outputs: bool = True, footprint: str | None = None,
-            budget_footprint: bool = True, image=None) -> Comparison:
+            budget_footprint: bool = True, image=None,
+            shared_renders: bool = False) -> Comparison:
     """Render ``method`` on ``scene`` and compare it with its ground-truth component.
 
     ``footprint``: the reference's pixel footprint, ``"centre"`` (the default, :data:`FOOTPRINT`:
@@ -99,7 +100,10 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     (:mod:`reports.budget`, ``budget``) starts from the box-filtered pixel; without it the
     budget starts at the pixel centre.
     ``image``: a file rendered elsewhere compared as ``method``'s output (:mod:`reports.external`)
-    instead of rendering it; the record's ``output_source`` says which."""
+    instead of rendering it; the record's ``output_source`` says which.
+    ``shared_renders``: take the result of an earlier render that did the same work
+    (:mod:`reports.renders`; a report's ``ssdo-do`` is its ``ssdo`` render); the record's
+    ``timing.render_of`` names the method that rendered it."""
     import groundtruth
     import scenes
     from renderer import pipeline
@@ -120,12 +124,17 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                                         method_params=method_params, footprint=footprint)
     if image is None:
         with phase("gl"):
-            result = pipeline.render(loaded.data, method, settings, repeats=repeats,
-                                     warmup=warmup, lighting=False)
+            if shared_renders:
+                result, render_of = renders.render(loaded.data, method, settings,
+                                                   repeats=repeats, warmup=warmup, lighting=False)
+            else:
+                result = pipeline.render(loaded.data, method, settings, repeats=repeats,
+                                         warmup=warmup, lighting=False)
+                render_of = method
         given, source = result.outputs[ms.output], {"kind": "render", "origin": ms.origin}
         passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
     else:
-        passes, timings, used = [], {}, None
+        passes, timings, used, render_of = [], {}, None, None
     output = _rgb(given)
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
     _check_finite(f"{method} output '{ms.output}'", output)
@@ -211,6 +220,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                         "reference_seconds": float(ref.render_seconds),
                         "reference_spp": int(ref.meta.get("spp", 0)),
                         "reference_cache_hit": bool(ref.cache_hit)}
+    if render_of not in (None, method):
+        record["timing"]["render_of"] = render_of
     return Comparison(record=record, reference=reference, reference_variance=variance,
                       output=output, extra=extra)
 

@@ -10,7 +10,7 @@ from metrics import MetricInputError
 from scenes.errors import InputError
 
 from . import baseline as baseline_mod
-from . import schema, views
+from . import renders, schema, views
 from .compare import compare, save_images
 from .budget import footprint_spp
 from .machine import describe
@@ -19,7 +19,7 @@ from .compare import applicable
 
 # Each method's main cost knob (``Method.knob``): the report times its values against the same
 # reference, so its speed-against-error plot shows the method's settings beside Mitsuba's curve.
-KNOB_REPEATS = 1  # timed renders per knob value (after one warm-up): a trend, not a benchmark
+KNOB_REPEATS = 1  # timed renders per knob value (after a warm-up if one is due): a trend only
 # HDR-FLIP runs 13 exposures (seconds at 256x256); its Monte Carlo noise floor would need several
 # more runs per comparison, so the report shows FLIP without a floor (`ssgi compare` has it).
 REPORT_FLIP_FLOOR_DRAWS = 0
@@ -32,7 +32,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     again, and the comparison's repeats time it better."""
     import metrics
     from renderer import registry
-    from renderer.pipeline import renderer_for, resolve_settings
+    from renderer.pipeline import resolve_settings
 
     from .compare import _plain
     from .sweep import output_seconds
@@ -41,7 +41,6 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     ms = registry.get(method)
     if ms.knob is None or (info is not None and "hard-case" in info.tags):
         return []  # hard cases are there to stay finite and sane, not to be tuned
-    renderer = renderer_for(loaded.data)  # the one the comparison rendered with
     rendered = cmp.record["output_source"].get("kind") == "render"
     out = []
     for v in ms.knob.values:
@@ -52,7 +51,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
                         "seconds": output_seconds(method, cmp.record["timing"]["passes"]),
                         "rmse": metrics.rmse(cmp.reference, cmp.output)})
             continue
-        res = renderer.render(method, {name: v}, repeats=repeats, warmup=1, lighting=False)
+        # the comparison's renderer; a method that renders the same work shares the render
+        res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
+                                lighting=False)
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append({"setting": {name: v},
@@ -158,7 +159,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         ld, method = job
         try:
             cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats,
-                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint)
+                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint,
+                          shared_renders=True)
         except (RuntimeError, MetricInputError) as exc:
             # GL errors, non-finite outputs, data no metric can judge: this comparison failed
             # (exit 1); the rest of the report still runs.
