@@ -268,11 +268,11 @@ class Renderer:
                                self.material_buffer, timer)
         runs = warm = 0
         while runs - warm < repeats:
-            fresh = glsl.compiled(), self._runs == 0
+            compiled, first = glsl.compiled(), self._runs == 0
             outputs = self._run_once(names, resolved, methods, env)
             runs += 1
             self._runs += 1
-            if warm < warmup and (glsl.compiled() != fresh[0] or fresh[1]):
+            if warm < warmup and (first or glsl.compiled() != compiled):
                 timer.discard()  # a warm-up: see render's docstring
                 warm += 1
         # Outside debug runs too: one glGetError for the whole render (no per-pass cost), and

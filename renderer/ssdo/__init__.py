@@ -77,7 +77,9 @@ class SSDOPass:
         self.environment = ctx.texture((width, height), 4, dtype="f4")
         self.fbo = ctx.framebuffer([self.indirect, self.environment])
         from ..denoise import Blur
-        self.blur = Blur(ctx, width, height, 2)
+        # Without an environment its term is 0 everywhere, and so would be its blur.
+        self._blur_environment = env_mode != ENV_MODES["none"]
+        self.blur = Blur(ctx, width, height, 2 if self._blur_environment else 1)
         self._directions = None
 
     def run(self, frame, camera, material_buffer=None):
@@ -105,6 +107,8 @@ class SSDOPass:
         self.vao.render(vertices=3)
         check_debug(self.ctx, "ssdo pass")
         ind, env = self.indirect, self.environment
-        if self.settings["blur"] > 0:
+        if self.settings["blur"] > 0 and self._blur_environment:
             ind, env = self.blur.run(frame, [ind, env], self.settings["blur"])
+        elif self.settings["blur"] > 0:
+            ind = self.blur.run(frame, [ind], self.settings["blur"])[0]
         return {"indirect_diffuse": ind, "environment_visible": env}
