@@ -485,10 +485,14 @@ def _execute(case: Case, d: Path, env: dict) -> CliResult:
     def preexec():
         for which, value in case.limits.items():
             resource.setrlimit(which, (value, value))
+        if case.signal is not None:
+            # A suite started in the background of a non-interactive shell hands its children
+            # SIGINT ignored, and a Ctrl-C could never reach the command.
+            signal.signal(case.signal, signal.SIG_DFL)
 
     proc = subprocess.Popen(command, cwd=REPO, env=full, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
-                            preexec_fn=preexec if case.limits else None)
+                            preexec_fn=preexec if case.limits or case.signal else None)
     if case.signal is not None:
         marker = Path(env["SSGI_FAULT_MARKER"])
         end = time.monotonic() + 300

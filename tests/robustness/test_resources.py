@@ -117,8 +117,11 @@ def test_a_bug_is_an_internal_error_with_its_traceback_on_request():
 def _start(args, env):
     full = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
     full.update(env)
+    # SIGINT as a terminal gives it: a suite started in the background of a non-interactive
+    # shell would hand it on ignored.
     return subprocess.Popen([*SSGI, *args], cwd=REPO, env=full, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
