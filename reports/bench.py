@@ -70,9 +70,14 @@ def pass_times(size: int, repeats: int) -> dict:
     wall: dict[str, dict[str, list[float]]] = {m: {} for m in jobs}
     gpu: dict[str, dict[str, list[float]]] = {m: {} for m in jobs}
     last = {}
+    # One untimed render of every method first, whether or not it compiles anything (a render
+    # warms up only when it does: Renderer.render): a first run at a new size was seen up to
+    # 27 % slower with programs compiled at the smaller one.
+    for method, scene in jobs.items():
+        cache[scene].render(method, settings[method], repeats=1)
     for i in range(repeats):
         for method, scene in jobs.items():
-            res = cache[scene].render(method, settings[method], repeats=1, warmup=1 if i == 0 else 0)
+            res = cache[scene].render(method, settings[method], repeats=1)
             for name, t in res.timings.items():
                 wall[method].setdefault(name, []).append(t["wall_ms"])
                 if t.get("gpu_ms") is not None:
