@@ -73,8 +73,9 @@ def _cached(ctx, key, build, what: str):
     global _compiled
     key = (id(ctx), *key)
     if key not in _PROGRAMS:
-        _PROGRAMS[key] = build()
-        check(ctx, what)
+        built = build()
+        check(ctx, what)  # before it is kept: a program GL refused is never handed out again
+        _PROGRAMS[key] = built
         _compiled += 1
     return _PROGRAMS[key]
 
