@@ -5,12 +5,18 @@ it; a report compared each by rendering it again, with the same repeats. :func:`
 the second the first's result (outputs and timings: the same measurement of the same work),
 and says whose it was. The key is everything the render depends on: the scene object itself,
 the passes and composite of the methods it runs, their resolved settings, the repeats, the
-warm-up and ``lighting``. Kept: the last KEEP renders, their images read-only.
+warm-up and ``lighting``. Kept: the last KEEP renders while their images stay under
+KEEP_BYTES together (a report at 1024x1024 holds fewer), read-only.
 """
 from __future__ import annotations
 
 KEEP = 8
+KEEP_BYTES = 256 * 2**20
 _kept: list = []  # (scene data, key, method, RenderResult), the newest last
+
+
+def _bytes(result) -> int:
+    return sum(image.nbytes for image in result.outputs.values())
 
 
 def _key(scene, method: str, settings, repeats: int, warmup: int, lighting: bool):
@@ -41,6 +47,8 @@ def render(scene, method: str, settings=None, *, repeats: int, warmup: int,
         image.flags.writeable = False  # a later comparison reads the same arrays
     _kept.append((scene, key, result.method, result))
     del _kept[:-KEEP]
+    while len(_kept) > 1 and sum(_bytes(e[3]) for e in _kept) > KEEP_BYTES:
+        del _kept[0]
     return result, result.method
 
 

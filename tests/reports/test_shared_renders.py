@@ -39,3 +39,15 @@ def test_passes_of_one_name_but_other_builds_are_not_shared(fresh):
     walk, of_walk = renders.render(data, "ssr-hiz", repeats=1, warmup=0, lighting=False)
     assert walk is not linear and (of_linear, of_walk) == ("ssr-linear", "ssr-hiz")
     assert "ssr-hiz" in walk.timings and "ssr-linear" in linear.timings
+
+
+def test_kept_renders_stay_under_their_byte_budget(fresh, monkeypatch):
+    data = scenes.load("furnace", resolution=(24, 24)).data
+    one, _ = renders.render(data, "ssdo", repeats=1, warmup=0, lighting=False)
+    size = sum(image.nbytes for image in one.outputs.values())
+    monkeypatch.setattr(renders, "KEEP_BYTES", 2 * size)  # room for two
+    for samples in (4, 8, 12):
+        renders.render(data, "ssdo", {"samples": samples}, repeats=1, warmup=0, lighting=False)
+    assert len(renders._kept) == 2
+    again, _ = renders.render(data, "ssdo", repeats=1, warmup=0, lighting=False)
+    assert again is not one  # the first was let go to stay within the budget
