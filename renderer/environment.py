@@ -291,7 +291,9 @@ def latlong_irradiance(flux: np.ndarray, thetas: np.ndarray, width: int) -> np.n
                         + np.cos(t) * np.cos(theta_d)[None, :, None], 0.0)
     spectrum = np.einsum("tdf,dfc->tfc", np.fft.rfft(kernel, axis=2),
                          np.fft.rfft(np.asarray(flux, float), axis=1))
-    return np.fft.irfft(spectrum, n=w, axis=1)[:, ::w // width]
+    # Round-off leaves about -1e-17 of the peak where the sum is exactly 0 (every cell behind
+    # the normal): irradiance is never negative.
+    return np.maximum(np.fft.irfft(spectrum, n=w, axis=1)[:, ::w // width], 0.0)
 
 
 def irradiance_from(flux: np.ndarray, dirs: np.ndarray, normals: np.ndarray) -> np.ndarray:

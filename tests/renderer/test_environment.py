@@ -94,6 +94,16 @@ def test_the_fourier_irradiance_is_the_direct_sum(rows):
     assert np.abs(fast - dense).max() <= 1e-12 * dense.max()
 
 
+def test_the_fourier_irradiance_is_never_negative():
+    # A few bright cells and black elsewhere: normals that see none of them sum to exactly 0,
+    # which the transform's round-off put at -7e-15 before it was clamped.
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        img = np.zeros((64, 128, 3), np.float32)
+        img.reshape(-1, 3)[rng.integers(0, 64 * 128, 5)] = rng.lognormal(5.0, 2.0, (5, 3))
+        assert environment.irradiance_map(img, np.eye(4), 1.0).min() >= 0.0
+
+
 def test_sphere_under_envmap_matches_mitsuba(ctx, env_scene, tmp_path_factory):
     ref = groundtruth.get_reference(env_scene, "direct", spp=1024,
                                     cache_dir=tmp_path_factory.mktemp("gt-env"))
