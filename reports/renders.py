@@ -53,5 +53,6 @@ def render(scene, method: str, settings=None, *, repeats: int, warmup: int,
 
 
 def forget() -> None:
-    """Drop the kept renders (``ssgi compare --watch``: an edited shader renders anew)."""
+    """Drop the kept renders (a test's fresh start; ``ssgi compare --watch`` never shares
+    renders, so an edited shader always renders anew)."""
     _kept.clear()
