@@ -25,15 +25,15 @@ ivec2 project_to_pixel(vec3 s) {
     return ivec2(px);
 }
 
-// March from p along unit direction d up to the radius. Returns 1 and the occluder's pixel,
-// view-space position and normal (the texels the test read: a sender needs them again) when a
-// sample point lies behind the visible surface (behind the tangent plane of the surface seen at
-// its pixel, by less than the thickness); 0 when every sample is in front, off screen or over
-// the background (unknown is treated as unoccluded).
+// March from p along unit direction d up to the radius. Returns 1 and the occluder's pixel when
+// a sample point lies behind the visible surface (behind the tangent plane of the surface seen at
+// its pixel, by less than the thickness); 0 when every sample is in front, off screen or over the
+// background (unknown is treated as unoccluded). A caller that needs the occluder's texels reads
+// them at the pixel: carrying them out of the loop cost SSDO more (a select per step) than
+// reading them once per hit.
 int march(sampler2D positions, sampler2D normals, vec3 p, vec3 n, vec3 d, float jitter,
-          out ivec2 hit, out vec3 hit_position, out vec3 hit_normal) {
+          out ivec2 hit) {
     hit = ivec2(-1);
-    hit_position = hit_normal = vec3(0.0);
     for (int k = 0; k < u_steps; ++k) {
         float t = u_radius * (float(k) + jitter) / float(u_steps);
         vec3 s = p + d * t;
@@ -46,8 +46,6 @@ int march(sampler2D positions, sampler2D normals, vec3 p, vec3 n, vec3 d, float 
         float depth_gap = -s.z - q.w;
         if (behind > u_bias * q.w && depth_gap < u_thickness * u_radius) {
             hit = px;
-            hit_position = q.xyz;
-            hit_normal = nq.xyz;
             return 1;
         }
     }

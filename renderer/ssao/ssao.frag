@@ -23,8 +23,7 @@ void main() {
         vec3 d = frame * cosine_hemisphere(u);
         float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
         ivec2 hit;
-        vec3 q, nq;
-        open += 1.0 - float(march(u_position, u_normal, p, n, d, jitter, hit, q, nq));
+        open += 1.0 - float(march(u_position, u_normal, p, n, d, jitter, hit));
     }
     float ao = open / float(max(u_samples, 1));
     o_ao = vec4(ao, ao, ao, 1.0);

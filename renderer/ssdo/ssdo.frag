@@ -45,23 +45,26 @@ void main() {
         vec3 d = frame * cosine_hemisphere(u);
         float jitter = 1.0 - hash01(pix * 131u + uint(i) * 977u + u_seed * 15485863u);
         ivec2 hit;
-        vec3 q, nq;
-        if (march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0) {
+        if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) {
 #if SSDO_ENV_MODE == SSDO_ENV_DIRECTIONS
             open += env_radiance(d);
 #endif
             continue;
         }
-        vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
+        vec3 q = texelFetch(u_position, hit, 0).xyz;
+        vec3 nq = texelFetch(u_normal, hit, 0).xyz;
         vec3 qp = p - q;
         float dist2 = dot(qp, qp);
+#if SSDO_ESTIMATOR == ESTIMATOR_DIRECTION
+        // The sender faces p (cos_s > 0: its sign needs no square root); rho * L_q per
+        // direction, / N below. L_q is read only for a sender that counts.
+        if (dist2 > 1e-12 && dot(nq, qp) > 0.0) bounce += texelFetch(u_direct_diffuse, hit, 0).rgb;
+#else
         if (dist2 <= 1e-12) continue;
         float dist = sqrt(dist2);
         float cos_s = dot(nq, qp) / dist;            // the sender faces p
         if (cos_s <= 0.0) continue;
-#if SSDO_ESTIMATOR == ESTIMATOR_DIRECTION
-        bounce += lq;                              // rho * L_q per direction, / N below
-#else
+        vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
         float cos_r = max(dot(n, -qp) / dist, 0.0);
         float md = u_min_distance * u_radius;
         bounce += lq * (patch_area * cos_s * cos_r / max(dist2, md * md)) * INV_PI
@@ -82,8 +85,7 @@ void main() {
         vec3 w = env_directions[2 * k + 1].rgb * c;
         float jitter = 1.0 - hash01(pix * 523u + uint(k) * 2654435u + u_seed * 40503u + 17u);
         ivec2 hit;
-        vec3 q, nq;
-        float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 0.0;
+        float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;
         lit += w * v;
         all += w;
     }

@@ -45,8 +45,8 @@ MUTATIONS = {
         "env-sky", "ssdo-do", "SSDO's directional occlusion marches the environment's regions "
         "but counts every one open",
         ("ssdo/ssdo.frag",
-         "float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 0.0;",
-         "float v = march(u_position, u_normal, p, n, d, jitter, hit, q, nq) == 0 ? 1.0 : 1.0;")),
+         "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 0.0;",
+         "float v = march(u_position, u_normal, p, n, d, jitter, hit) == 0 ? 1.0 : 1.0;")),
     "ssao-radius-doubled": Mutation(
         "cornell", "ssao", "SSAO samples twice the radius the ground truth was rendered with"),
     "ssr-infinite-thickness": Mutation(
@@ -55,8 +55,8 @@ MUTATIONS = {
     "ssdo-sender-read-at-receiver": Mutation(
         "cornell", "ssdo", "SSDO reads the sender's direct light at the receiver's own pixel: "
         "no colour bleeds",
-        ("ssdo/ssdo.frag", "vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;",
-         "vec3 lq = texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
+        ("ssdo/ssdo.frag", "bounce += texelFetch(u_direct_diffuse, hit, 0).rgb;",
+         "bounce += texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
     # Measured: mirror-floor's relMSE against the screen-bound layer moves 0.0372 -> 0.0383
     # (+2.8 %), far inside the gate's 25 % margin; the shading test sees every pixel.
     "ssr-hit-pixel-off-by-one": Mutation(
