@@ -10,6 +10,8 @@ floor. A threshold below it can never be met honestly, so
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from .errors import MetricInputError
@@ -30,6 +32,12 @@ ANALYTIC_FLOORS = frozenset({"mse", "rmse", "relmse", "psnr", "mean_bias", "mean
 
 #: Value ranges the Monte Carlo perturbation is clipped to, where a metric needs one.
 _DOMAINS = {"flip_hdr": (0.0, np.inf), "flip_ldr": (0.0, 1.0)}
+
+#: Monte Carlo floors kept by their inputs' content (a floor never depends on the test image):
+#: a report judges several methods against the same reference layer (ssr-linear and ssr-hiz,
+#: ssao and gtao), 30 of its 80 SSIM floors. Floats only, so the bound is on entries.
+FLOOR_MEMO_SIZE = 256
+_floor_memo: dict[bytes, float] = {}
 
 
 def mean_and_variance_of_mean(passes) -> tuple[np.ndarray, np.ndarray]:
@@ -112,6 +120,9 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     ref, var, m = _inputs(reference_mean, reference_variance, test_variance, mask)
     if not isinstance(draws, (int, np.integer)) or draws < 1:
         raise MetricInputError(f"noise floor draws = {draws!r}; it must be an integer >= 1")
+    key = _floor_key(fn, name, ref, var, m, int(draws), seed, params)
+    if key is not None and key in _floor_memo:
+        return _floor_memo[key]
     rng = np.random.default_rng(seed)
     low, high = _DOMAINS.get(name, (-np.inf, np.inf))
     std = np.sqrt(var)
@@ -119,7 +130,31 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     for _ in range(int(draws)):
         noisy = np.clip(ref + std * rng.standard_normal(ref.shape), low, high)
         values.append(fn(ref, noisy, mask=m, **params))
-    return stable_mean(values)
+    floor = stable_mean(values)
+    if key is not None:
+        if len(_floor_memo) >= FLOOR_MEMO_SIZE:
+            del _floor_memo[next(iter(_floor_memo))]  # the oldest
+        _floor_memo[key] = floor
+    return floor
+
+
+def _floor_key(fn, name, ref, var, m, draws, seed, params) -> bytes | None:
+    """Everything a Monte Carlo floor is computed from, digested (the metric function itself
+    too: a test may install another under the name); None (not kept) when a parameter is not a
+    plain number, string or bool."""
+    if not all(isinstance(v, (bool, int, float, str, np.integer, np.floating)) or v is None
+               for v in params.values()) or not isinstance(seed, (int, np.integer)):
+        return None
+    h = hashlib.blake2b(repr((name, id(fn), getattr(fn, "__qualname__", ""), draws, int(seed),
+                              sorted(params.items()))).encode())
+    for a in (ref, var, m):
+        if a is not None:
+            a = np.ascontiguousarray(a)
+            h.update(repr((a.dtype.str, a.shape)).encode())
+            h.update(a.data)
+        else:
+            h.update(b"-")
+    return h.digest()
 
 
 def noise_floor(name, reference_mean, reference_variance, *, mask=None, test_variance=None,

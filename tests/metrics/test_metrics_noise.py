@@ -52,10 +52,13 @@ def test_floor_predicts_error_of_a_simulated_reference_against_the_truth(rng):
     assert metrics.psnr(mean, truth) == pytest.approx(metrics.noise_floor("psnr", mean, var), abs=0.7)  # 15 % in MSE ~ 0.6 dB
 
 
-def test_monte_carlo_floor_is_deterministic_and_matches_direct_draws(rng):
+def test_monte_carlo_floor_is_deterministic_and_matches_direct_draws(rng, monkeypatch):
+    from metrics import noise
+
     ref = rng.uniform(0.0, 1.0, size=(32, 32, 3))
     var = np.full(ref.shape, 0.02 ** 2)
     a = metrics.noise_floor("ssim", ref, var, data_range=1.0)
+    monkeypatch.setattr(noise, "_floor_memo", {})  # computed again, not the kept value
     assert a == metrics.noise_floor("ssim", ref, var, data_range=1.0)
     assert a != metrics.noise_floor("ssim", ref, var, data_range=1.0, seed=1)
     # Independent estimate: SSIM from scikit-image over other draws, averaged.
@@ -137,3 +140,47 @@ def test_require_converged_refuses_what_it_cannot_judge():
         metrics.require_converged(0.001, 0.01, margin=0.5)
     with pytest.raises(MetricInputError, match="unknown metric"):
         metrics.require_converged(0.001, 0.01, metric="nope")
+
+
+def test_a_kept_monte_carlo_floor_is_the_computed_one_and_any_input_change_recomputes(rng,
+                                                                                    monkeypatch):
+    from metrics import noise
+
+    monkeypatch.setattr(noise, "_floor_memo", {})
+    ref = rng.uniform(0.1, 1.0, (24, 32, 3))
+    var = rng.uniform(0.0, 1e-3, ref.shape)
+    calls = []
+    ssim = noise.get_metric("ssim")
+
+    def counted(*a, **k):
+        calls.append(1)
+        return ssim(*a, **k)
+
+    monkeypatch.setitem(metrics.METRICS, "ssim", counted)
+    first = noise.monte_carlo_floor("ssim", ref, var, draws=3)
+    assert len(calls) == 3
+    assert noise.monte_carlo_floor("ssim", ref.copy(), var.copy(), draws=3) == first  # same bits
+    assert len(calls) == 3  # kept: no draw ran
+    # Each input of the floor is in its key: a pixel of the variance, of the reference, the
+    # mask, the draws, the seed and a parameter each compute it anew, to the value a fresh
+    # memo gives.
+    var2 = var.copy()
+    var2[3, 4, 1] *= 2.0
+    ref2 = ref.copy()
+    ref2[0, 0, 0] += 1e-9
+    mask = np.ones(ref.shape[:2], bool)
+    mask[:2] = False
+    changed = [dict(reference_variance=var2), dict(reference_mean=ref2), dict(mask=mask),
+               dict(draws=4), dict(seed=7), dict(data_range=2.0)]
+    for change in changed:
+        args = {"reference_mean": ref, "reference_variance": var, "draws": 3, **change}
+        before = len(calls)
+        kept = noise.monte_carlo_floor("ssim", **args)
+        assert len(calls) > before, change
+        monkeypatch.setattr(noise, "_floor_memo", {})
+        assert noise.monte_carlo_floor("ssim", **args) == kept, change
+    # another metric function under the same name is not served the first one's floor
+    monkeypatch.setattr(noise, "_floor_memo", {})
+    noise.monte_carlo_floor("ssim", ref, var, draws=3)
+    monkeypatch.setitem(metrics.METRICS, "ssim", lambda *a, **k: 0.25)
+    assert noise.monte_carlo_floor("ssim", ref, var, draws=3) == 0.25
