@@ -75,6 +75,12 @@ def strip(images: list[np.ndarray], gap: int = 4) -> np.ndarray:
     return np.concatenate(parts, axis=1)
 
 
+#: zlib level of the report's PNGs (lossless at any level). Measured on 60 report images here:
+#: OpenImageIO's default (6) 4.3 ms an image, 3: 2.4 ms and 5 % larger files, 1: 2.2 ms and
+#: 10 % larger. A report writes some 525 of them.
+PNG_COMPRESSION = 3
+
+
 def write_png(path: Path, rgb8: np.ndarray) -> Path:
     """Write an 8-bit RGB PNG atomically (temporary name in the same folder, then rename)."""
     import OpenImageIO as oiio
@@ -82,4 +88,5 @@ def write_png(path: Path, rgb8: np.ndarray) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     spec = oiio.ImageSpec(rgb8.shape[1], rgb8.shape[0], 3, "uint8")
+    spec.attribute("png:compressionLevel", PNG_COMPRESSION)
     return atomic.write_image(path, spec, rgb8)
