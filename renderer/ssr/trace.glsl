@@ -182,6 +182,21 @@ const float SSR_DEEP_DESCENT = 0.6;
 #define SSR_KIND(h, k)
 #endif
 
+// Harness only (renderer/ssr_harness/layouts.py): the same walk, counting the texel reads it
+// would make over another layout of the same pyramid. The values, and so every decision and
+// hit, stay this walk's; a cell's read counts only when its texel is not one the walk holds.
+// SSR_LAYOUT_PAIRS: a texel holds cells (2i, j) and (2i + 1, j) of a level (min and max, the
+// 128 bits of one RGBA32F texel). SSR_LAYOUT_QUADS: the parent's texel holds its 4 children
+// (256 bits: more than a GL texel, so an estimate for a quantised layout, which would fail more
+// tests) and a hit reads the exact level-0 depth once more. Held: the texel read last
+// (SSR_LAYOUT_HOLD == SSR_HOLD_LAST), or the last one read at each level (SSR_HOLD_LEVELS).
+#if defined(SSR_LAYOUT) && !(defined(SSR_LAYOUT_QUADS) && defined(SSR_LAYOUT_HOLD))
+#error "the layout build needs the defines of renderer.ssr_harness.layouts.defines()"
+#endif
+#if defined(SSR_LAYOUT) && !(defined(SSR_HOLD_LAST) && defined(SSR_LAYOUT_LEVELS) && defined(SSR_COUNT_KINDS))
+#error "the layout build needs the defines of renderer.ssr_harness.layouts.defines()"
+#endif
+
 // Stackless min-Z walk. At level L the ray is in cell (c >> L). If its depth span over that cell
 // stays in front of the cell's minimum, or behind its (hittable) maximum + thickness, no pixel in
 // the cell can be hit: it skips the cell (and climbs, see above); otherwise it descends. At level
@@ -202,6 +217,11 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
     float za = ray_depth(r, t);  // ray depth at t, carried along (same value as recomputing)
     bool deeper = r.dk <= 0.0;   // the ray's depth does not decrease along it
     int kl = -1; ivec2 kc = ivec2(0); vec2 km = vec2(0.0);  // the remembered cell (kl -1: none)
+#ifdef SSR_LAYOUT
+    int held_level = -1; ivec2 held_texel = ivec2(-1);
+    ivec2 held_at[SSR_LAYOUT_LEVELS];
+    for (int k = 0; k < SSR_LAYOUT_LEVELS; k++) held_at[k] = ivec2(-1);
+#endif
 #ifdef SSR_COUNT_KINDS
     int how = SSR_KIND_START;  // how the walk reached the cell it tests next
 #endif
@@ -216,12 +236,31 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
         bool fetched = !(kl == level && all(equal(cl, kc)));
         vec2 mm = km;
         if (fetched) {
-            mm = texelFetch(u_hiz, cl, level).rg; h.fetches++;
+            mm = texelFetch(u_hiz, cl, level).rg;
+#ifdef SSR_LAYOUT
+            int tl = level; ivec2 tt = ivec2(cl.x >> 1, cl.y);
+#if SSR_LAYOUT == SSR_LAYOUT_QUADS
+            tt = cl;  // the top level has no parent: its own texel
+            if (level < u_top) { tl = level + 1; tt = cl >> 1; }
+#endif
+#if SSR_LAYOUT_HOLD == SSR_HOLD_LAST
+            bool held = held_level == tl && all(equal(held_texel, tt));
+#else
+            bool held = all(equal(held_at[tl], tt));
+#endif
+            held_level = tl; held_texel = tt; held_at[tl] = tt;
+            if (!held) { h.fetches++; SSR_KIND(h, how); }
+#else
+            h.fetches++;
             SSR_KIND(h, how);
+#endif
         } else SSR_KIND(h, SSR_KIND_REUSED);
         float top = mm.y + u_thickness;
         if (level == 0) {
             if (occludes(za, zb, mm.x)) {
+#if defined(SSR_LAYOUT) && SSR_LAYOUT == SSR_LAYOUT_QUADS
+                h.fetches++; SSR_KIND(h, SSR_KIND_LEVEL0);  // the exact depth behind the bounds
+#endif
                 h.hit = true; h.cell = c; SSR_KIND(h, SSR_KIND_FINAL);
                 return h;
             }

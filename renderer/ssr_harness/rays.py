@@ -54,6 +54,24 @@ def counting_defines() -> dict:
             **{f"SSR_KIND_{k.upper()}": i for i, k in enumerate(KINDS)}}
 
 
+# Other layouts of the pyramid the walk's reads are counted over (trace.glsl's SSR_LAYOUT, in
+# the counting build; :mod:`renderer.ssr_harness.layouts`), and what the walk holds of them.
+LAYOUTS = {"pairs": 1, "quads": 2}
+HOLDS = {"last": 0, "levels": 1}
+LAYOUT_LEVELS = 16  # held texels per level: pyramids of up to 2^15 pixels a side
+
+
+def layout_defines(layout: str, hold: str) -> dict:
+    """:func:`counting_defines` plus those of the walk counting its reads over ``layout``."""
+    if layout not in LAYOUTS or hold not in HOLDS:
+        raise ValueError(f"layout must be one of {', '.join(LAYOUTS)} and hold one of "
+                         f"{', '.join(HOLDS)}; got {layout!r}, {hold!r}")
+    return {**counting_defines(), "SSR_LAYOUT": LAYOUTS[layout], "SSR_LAYOUT_HOLD": HOLDS[hold],
+            **{f"SSR_LAYOUT_{k.upper()}": v for k, v in LAYOUTS.items()},
+            **{f"SSR_HOLD_{k.upper()}": v for k, v in HOLDS.items()},
+            "SSR_LAYOUT_LEVELS": LAYOUT_LEVELS}
+
+
 # The tracers :meth:`RayTracer.trace` runs: the pass's two, and "cover", the perfect walk of
 # cover.glsl (the fewest fetches a walk over the pyramid could make; a lower bound, no pass has it).
 HARNESS_TRACERS = (*TRACERS, "cover")
@@ -74,22 +92,31 @@ class RayTracer:
         if variant is None:
             return self.shader
         if variant not in self._variants:
-            extra = counting_defines() if variant == "kinds" else {**defines(), "SSR_COVER": 1}
+            extra = (counting_defines() if variant == "kinds" else
+                     layout_defines(*variant[1:]) if isinstance(variant, tuple) else
+                     {**defines(), "SSR_COVER": 1})
             self._variants[variant] = compute(self.ctx, HERE, "rays.comp", extra)
         return self._variants[variant]
 
     def trace(self, rays: np.ndarray, *, tracer: str, thickness: float = np.inf,
               max_hit: float = np.inf, stride: int = 1, jitter: float = 0.0,
-              max_steps: int = 1 << 20, start_level: int = 0, kinds: bool = False) -> dict:
+              max_steps: int = 1 << 20, start_level: int = 0, kinds: bool = False,
+              layout: tuple[str, str] | None = None) -> dict:
         """``rays``: (N, 6) float32 ``x0, y0, k0, x1, y1, k1`` (pixels from the bottom-left
         corner, k = 1 / linear depth > 0); ``tracer`` one of :data:`HARNESS_TRACERS`. Returns
         ``cell`` (N, 2) int, ``hit`` (N,) bool, ``fetches`` (N,) int; with ``kinds`` (the walk,
         ``"hiz"``, only) also ``kinds`` (N, len(KINDS)) int, from rays.comp's counting build
-        (the same walk, compiled with its counters)."""
+        (the same walk, compiled with its counters). ``layout`` ((layout, hold) of
+        :data:`LAYOUTS` and :data:`HOLDS`, with ``kinds``): ``fetches`` and ``kinds`` count the
+        texels the same walk would read over that layout (:mod:`renderer.ssr_harness.layouts`)."""
         if tracer not in HARNESS_TRACERS:
             raise ValueError(f"tracer must be one of {', '.join(HARNESS_TRACERS)}; got {tracer!r}")
         if kinds and tracer != "hiz":
             raise ValueError(f"kinds are counted by the walk ('hiz') only; got tracer {tracer!r}")
+        if layout is not None and not kinds:
+            raise ValueError("a layout's reads are counted by the counting build: pass kinds=True")
+        if layout is not None:
+            layout_defines(*layout)  # a bad name fails before anything is built
         rays = np.asarray(rays, np.float32)
         if rays.ndim != 2 or rays.shape[1] != 6:
             raise ValueError(f"rays must be (N, 6); got {rays.shape}")
@@ -100,7 +127,8 @@ class RayTracer:
             out = {"cell": np.zeros((0, 2), int), "hit": np.zeros(0, bool),
                    "fetches": np.zeros(0, int)}
             return {**out, "kinds": np.zeros((0, len(KINDS)), int)} if kinds else out
-        s = self._shader("kinds" if kinds else "cover" if tracer == "cover" else None)
+        s = self._shader(("layout", *layout) if layout is not None else
+                         "kinds" if kinds else "cover" if tracer == "cover" else None)
         packed = np.zeros((n, 2, 4), np.float32)
         packed[:, 0, :3], packed[:, 1, :3] = rays[:, :3], rays[:, 3:]
         src = self.ctx.buffer(packed.tobytes())

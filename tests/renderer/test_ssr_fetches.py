@@ -99,3 +99,38 @@ def test_counts_are_deterministic():
     a = fetch_stats(256, 256, 300, 64, seed=4, field="boxes")
     b = fetch_stats(256, 256, 300, 64, seed=4, field="boxes")
     assert a == b
+
+
+@pytest.mark.parametrize("thickness", [np.inf, 0.05])
+def test_reads_over_other_layouts_keep_the_walk_and_only_drop_reads(thickness):
+    """The layout builds count the same walk: every hit and cell is the plain walk's, and per
+    ray the reads only drop (pairs: a held texel is a read saved; quads: the same, plus the one
+    exact depth of a hit), and holding one texel per level saves at least what holding the last
+    one does."""
+    from renderer.ssr_harness.rays import HOLDS, LAYOUTS
+
+    depth = box_field(256, 256, 1)
+    rt = RayTracer(get_context(), 256, 256)
+    try:
+        rt.hiz.build_from_array(depth)
+        rays = surface_rays(depth, 1500, 7, min_length=0.2)
+        plain = rt.trace(rays, tracer="hiz", thickness=thickness)
+        got = {}
+        for layout in LAYOUTS:
+            for hold in HOLDS:
+                g = got[layout, hold] = rt.trace(rays, tracer="hiz", thickness=thickness,
+                                                 kinds=True, layout=(layout, hold))
+                np.testing.assert_array_equal(g["hit"], plain["hit"])
+                np.testing.assert_array_equal(g["cell"], plain["cell"])
+                assert (g["kinds"][:, :FETCH_KINDS].sum(1) == g["fetches"]).all()
+                extra = plain["hit"].astype(int) if layout == "quads" else 0
+                assert (g["fetches"] <= plain["fetches"] + extra).all(), (layout, hold)
+            assert (got[layout, "levels"]["fetches"] <= got[layout, "last"]["fetches"]).all()
+        # holding saves reads on this ray set, or the count would not be measuring anything
+        assert got["pairs", "last"]["fetches"].mean() < 0.95 * plain["fetches"].mean()
+        with pytest.raises(ValueError, match="kinds=True"):
+            rt.trace(rays, tracer="hiz", layout=("pairs", "last"))
+        with pytest.raises(ValueError, match="layout must be one of"):
+            rt.trace(rays, tracer="hiz", kinds=True, layout=("octs", "last"))
+    finally:
+        rt.release()

@@ -1,0 +1,81 @@
+"""What the min-Z walk would read over other layouts of its pyramid: counted, not built.
+
+The walk (``trace.glsl``'s ``trace_hiz``) reads one RG32F texel, one cell's min and max, per
+fetch. A texel that holds more cells turns some of its next reads into reads of a texel it
+already holds. Counted here for the same walk, with the same values, decisions and hits (the
+counting build of ``rays.comp`` with ``SSR_LAYOUT``), over two layouts and two ways to hold:
+
+* ``pairs``: a texel holds cells ``(2i, j)`` and ``(2i + 1, j)`` of a level, min and max (one
+  RGBA32F texel, exact);
+* ``quads``: a cell's parent texel holds its 4 children, min and max. That is 256 bits, more
+  than one GL texel, so the figure estimates a layout with quantised children bounds (16 bits
+  each, rounded outwards) which would fail some more tests; a hit reads the exact depth once
+  more, counted;
+* held: the ``last`` texel read, or the last one read at each ``levels`` (a register array).
+
+``python -m renderer.ssr_harness.layouts`` prints the table on ``ssgi bench``'s ray set (2,000
+rays of at least 256 px at 1024x1024, the same rays at 512x512, smooth field) for an infinite
+thickness and for the SSR pass's default 0.05.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..context import get_context
+from .fields import smooth_field, surface_rays
+from .rays import HOLDS, LAYOUTS, RayTracer
+from .stats import traced_length
+
+
+def layout_fetches(width: int, height: int, n_rays: int = 2000, min_length_px: float = 256,
+                   seed: int = 0, *, thickness: float = np.inf, ctx=None) -> dict:
+    """Mean fetches per ray of the walk (``"rg"``) and, per ``"layout/hold"``, of the same walk
+    over that layout; the rays as :func:`renderer.ssr_harness.stats.fetch_stats` draws them.
+    Raises if a layout's count changed any hit (it must not: only the counting differs)."""
+    ctx = ctx or get_context()
+    depth = smooth_field(width, height, seed)
+    rt = RayTracer(ctx, width, height)
+    try:
+        rt.hiz.build_from_array(depth)
+        kept, attempt = [], 0
+        while sum(len(k) for k in kept) < n_rays and attempt < 64:
+            rays = surface_rays(depth, max(4 * n_rays, 1024), seed * 1000 + attempt,
+                                min_length=min_length_px / max(width, height))
+            a = rt.trace(rays, tracer="linear", thickness=thickness)
+            kept.append(rays[traced_length(rays, a) >= min_length_px])
+            attempt += 1
+        rays = np.concatenate(kept)[:n_rays]
+        plain = rt.trace(rays, tracer="hiz", thickness=thickness)
+        out = {"rays": int(len(rays)), "rg": float(plain["fetches"].mean())}
+        for layout in LAYOUTS:
+            for hold in HOLDS:
+                got = rt.trace(rays, tracer="hiz", thickness=thickness, kinds=True,
+                               layout=(layout, hold))
+                if not (np.array_equal(got["hit"], plain["hit"])
+                        and np.array_equal(got["cell"], plain["cell"])):
+                    raise RuntimeError(f"counting over {layout}/{hold} changed the walk's hits")
+                out[f"{layout}/{hold}"] = float(got["fetches"].mean())
+        return out
+    finally:
+        rt.release()
+
+
+def main() -> None:
+    rows = {}
+    for thickness in (np.inf, 0.05):
+        for size in (512, 1024):
+            rows[(thickness, size)] = layout_fetches(size, size, 2000, 256 * size / 1024,
+                                                     thickness=thickness)
+    names = ["rg"] + [f"{layout}/{hold}" for layout in LAYOUTS for hold in HOLDS]
+    print("mean fetches per ray (walk: the shipped RG32F layout)")
+    print(f"{'thickness':>9} {'size':>5} " + " ".join(f"{n:>13}" for n in names))
+    for (thickness, size), row in rows.items():
+        print(f"{thickness:>9} {size:>5} " + " ".join(f"{row[n]:>13.2f}" for n in names))
+    for thickness in (np.inf, 0.05):
+        a, b = rows[(thickness, 512)], rows[(thickness, 1024)]
+        print(f"growth 512 -> 1024 at thickness {thickness}: "
+              + ", ".join(f"{n} x{b[n] / a[n]:.3f}" for n in names))
+
+
+if __name__ == "__main__":
+    main()
