@@ -16,6 +16,11 @@ counting build of ``rays.comp`` with ``SSR_LAYOUT``), over two layouts and two w
 ``python -m renderer.ssr_harness.layouts`` prints the table on ``ssgi bench``'s ray set (2,000
 rays of at least 256 px at 1024x1024, the same rays at 512x512, smooth field) for an infinite
 thickness and for the SSR pass's default 0.05.
+
+The bench's rays are long; the SSR pass's are mostly short. A walk that read pairs was built
+and measured through the pass (mirror-floor, 1024x1024, all outputs but the fetch counts
+bit-identical): 13,874,606 fetches became 13,791,448 (-0.6 %), while the pairs' build took the
+pyramid from 12 to 28-32 ms. It was not kept: a layout has to pay for itself on the pass's rays.
 """
 from __future__ import annotations
 
