@@ -94,15 +94,18 @@ class SSRPass:
         self.ctx, self.width, self.height, self.tracer = ctx, int(width), int(height), tracer
         self.settings = resolve(SETTINGS, settings)
         self.hiz = HiZ(ctx, width, height)
-        defs = {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
-                **tracers.defines(), **_bindings(), "SSR_TRACER": TRACERS[tracer],
-                "SSR_DEBUG": bool(debug)}
-        self.shader = compute(ctx, HERE, "ssr.comp", defs)
+        self.shader = compute(ctx, HERE, "ssr.comp", self._defines(debug))
         self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
                         "iterations": self._tex(1)}
         # debug=True: the first traced ray's hit pixel (x, y, hit flag) per pixel, not an output.
         self.debug = bool(debug)
         self.first_hit = self._tex(4) if debug else None
+
+    def _defines(self, debug: bool) -> dict:
+        """The shader's ``#define``s (the harness's counting pass adds its counters to them)."""
+        return {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
+                **tracers.defines(), **_bindings(), "SSR_TRACER": TRACERS[self.tracer],
+                "SSR_DEBUG": bool(debug)}
 
     def _tex(self, components: int):
         t = self.ctx.texture((self.width, self.height), components, dtype="f4")

@@ -17,19 +17,37 @@ counting build of ``rays.comp`` with ``SSR_LAYOUT``), over two layouts and two w
 rays of at least 256 px at 1024x1024, the same rays at 512x512, smooth field) for an infinite
 thickness and for the SSR pass's default 0.05.
 
-The bench's rays are long; the SSR pass's are mostly short. A walk that read pairs was built
-and measured through the pass (mirror-floor, 1024x1024, all outputs but the fetch counts
-bit-identical): 13,874,606 fetches became 13,791,448 (-0.6 %), while the pairs' build took the
-pyramid from 12 to 28-32 ms. It was not kept: a layout has to pay for itself on the pass's rays.
+The bench's rays are long; the SSR pass's are mostly short, so the table also counts the
+pass's own rays (:func:`pass_fetches`: the pass's shader with the same counters, its fetch
+image summed over a scene's frame). A walk that read pairs was built and measured through the
+pass (mirror-floor, 1024x1024, all outputs but the fetch counts bit-identical): 13,874,606
+fetches became 13,791,448 (-0.6 %; the count here gives the same number), while the pairs'
+build took the pyramid from 12 to 28-32 ms. It was not kept: a layout has to pay for itself
+on the pass's rays.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..context import get_context
+from ..ssr import SSRPass
 from .fields import smooth_field, surface_rays
-from .rays import HOLDS, LAYOUTS, RayTracer
+from .rays import HOLDS, LAYOUTS, RayTracer, layout_defines
 from .stats import traced_length
+
+PASS_SCENES = ("mirror-floor", "glossy-ramp")  # the SSR scenes of the bench and the library
+
+
+class _CountingPass(SSRPass):
+    """The SSR pass (walk) whose fetch image counts the reads over ``layout`` = (name, hold)."""
+
+    def __init__(self, ctx, width, height, layout):
+        self._layout = layout
+        super().__init__(ctx, width, height, tracer="hiz")
+
+    def _defines(self, debug):
+        counters = {k: v for k, v in layout_defines(*self._layout).items() if k.startswith("SSR_")}
+        return {**counters, **super()._defines(debug)}
 
 
 def layout_fetches(width: int, height: int, n_rays: int = 2000, min_length_px: float = 256,
@@ -65,6 +83,33 @@ def layout_fetches(width: int, height: int, n_rays: int = 2000, min_length_px: f
         rt.release()
 
 
+def pass_fetches(scene: str, size: int, *, ctx=None) -> dict:
+    """Total fetches of the SSR pass's walk over ``scene``'s frame at ``size`` x ``size``
+    (``"walk"``), and per ``"layout/hold"`` of the same walk counted over that layout. Raises if
+    a count changed the pass's image (only the fetch image may differ)."""
+    from .frames import scene_frame
+
+    ctx = ctx or get_context()
+    renderer, frame = scene_frame(scene, size, size)
+    runs = {"walk": None, **{f"{la}/{ho}": (la, ho) for la in LAYOUTS for ho in HOLDS}}
+    out, image = {}, None
+    for name, layout in runs.items():
+        p = (SSRPass(ctx, size, size, tracer="hiz") if layout is None
+             else _CountingPass(ctx, size, size, layout))
+        try:
+            res = p.run(frame, renderer.camera, renderer.material_buffer)
+            spec = res["specular_indirect"].read()
+            if image is None:
+                image = spec
+            elif spec != image:
+                raise RuntimeError(f"counting over {name} changed the SSR pass's image")
+            out[name] = int(np.frombuffer(res["iterations"].read(), np.float32)
+                            .astype(np.float64).sum())
+        finally:
+            p.release()
+    return out
+
+
 def main() -> None:
     rows = {}
     for thickness in (np.inf, 0.05):
@@ -80,6 +125,12 @@ def main() -> None:
         a, b = rows[(thickness, 512)], rows[(thickness, 1024)]
         print(f"growth 512 -> 1024 at thickness {thickness}: "
               + ", ".join(f"{n} x{b[n] / a[n]:.3f}" for n in names))
+    print("the SSR pass's own rays at 1024x1024 (its default settings): total fetches, and "
+          "against the walk's")
+    for scene in PASS_SCENES:
+        row = pass_fetches(scene, 1024)
+        print(f"{scene:>14} " + " ".join(f"{n} {v} ({v / row['walk']:.3f})"
+                                         for n, v in row.items()))
 
 
 if __name__ == "__main__":

@@ -134,3 +134,16 @@ def test_reads_over_other_layouts_keep_the_walk_and_only_drop_reads(thickness):
             rt.trace(rays, tracer="hiz", kinds=True, layout=("octs", "last"))
     finally:
         rt.release()
+
+
+def test_the_pass_rays_counted_over_other_layouts_keep_its_image():
+    """The SSR pass's own rays, counted the same way: its image is unchanged (pass_fetches
+    raises otherwise), and the counts order as the harness's do."""
+    from renderer.ssr_harness.layouts import pass_fetches
+
+    row = pass_fetches("mirror-floor", 128)
+    assert row["walk"] > 0
+    assert row["pairs/last"] <= row["walk"]
+    for layout in ("pairs", "quads"):
+        assert row[f"{layout}/levels"] <= row[f"{layout}/last"]
+    assert row["quads/levels"] < row["walk"]
