@@ -37,7 +37,7 @@ _DOMAINS = {"flip_hdr": (0.0, np.inf), "flip_ldr": (0.0, 1.0)}
 #: a report judges several methods against the same reference layer (ssr-linear and ssr-hiz,
 #: ssao and gtao), 30 of its 80 SSIM floors. Floats only, so the bound is on entries.
 FLOOR_MEMO_SIZE = 256
-_floor_memo: dict[bytes, float] = {}
+_floor_memo: dict[bytes, tuple] = {}  # key -> (metric function, floor)
 
 
 def mean_and_variance_of_mean(passes) -> tuple[np.ndarray, np.ndarray]:
@@ -121,8 +121,9 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     if not isinstance(draws, (int, np.integer)) or draws < 1:
         raise MetricInputError(f"noise floor draws = {draws!r}; it must be an integer >= 1")
     key = _floor_key(fn, name, ref, var, m, int(draws), seed, params)
-    if key is not None and key in _floor_memo:
-        return _floor_memo[key]
+    kept = _floor_memo.get(key) if key is not None else None
+    if kept is not None and kept[0] is fn:  # the same function, not one given its id later
+        return kept[1]
     rng = np.random.default_rng(seed)
     low, high = _DOMAINS.get(name, (-np.inf, np.inf))
     std = np.sqrt(var)
@@ -134,7 +135,7 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     if key is not None:
         if len(_floor_memo) >= FLOOR_MEMO_SIZE:
             del _floor_memo[next(iter(_floor_memo))]  # the oldest
-        _floor_memo[key] = floor
+        _floor_memo[key] = (fn, floor)
     return floor
 
 

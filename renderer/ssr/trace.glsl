@@ -191,10 +191,10 @@ const float SSR_DEEP_DESCENT = 0.6;
 // tests) and a hit reads the exact level-0 depth once more. Held: the texel read last
 // (SSR_LAYOUT_HOLD == SSR_HOLD_LAST), or the last one read at each level (SSR_HOLD_LEVELS).
 #if defined(SSR_LAYOUT) && !(defined(SSR_LAYOUT_QUADS) && defined(SSR_LAYOUT_HOLD))
-#error "the layout build needs the defines of renderer.ssr_harness.layouts.defines()"
+#error "SSR_LAYOUT needs SSR_LAYOUT_<NAME> and SSR_LAYOUT_HOLD: renderer.ssr_harness.rays.layout_defines()"
 #endif
 #if defined(SSR_LAYOUT) && !(defined(SSR_HOLD_LAST) && defined(SSR_LAYOUT_LEVELS) && defined(SSR_COUNT_KINDS))
-#error "the layout build needs the defines of renderer.ssr_harness.layouts.defines()"
+#error "SSR_LAYOUT needs SSR_HOLD_<NAME>, SSR_LAYOUT_LEVELS and the counting build: renderer.ssr_harness.rays.layout_defines()"
 #endif
 
 // Stackless min-Z walk. At level L the ray is in cell (c >> L). If its depth span over that cell
@@ -240,8 +240,10 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
 #ifdef SSR_LAYOUT
             int tl = level; ivec2 tt = ivec2(cl.x >> 1, cl.y);
 #if SSR_LAYOUT == SSR_LAYOUT_QUADS
-            tt = cl;  // the top level has no parent: its own texel
-            if (level < u_top) { tl = level + 1; tt = cl >> 1; }
+            // A cell's bounds are in its parent's texel; the top's in a texel of a notional level
+            // above it (its own texel would hold 5 cells' bounds, and make a descent from the
+            // top look free).
+            tl = level + 1; tt = cl >> 1;
 #endif
 #if SSR_LAYOUT_HOLD == SSR_HOLD_LAST
             bool held = held_level == tl && all(equal(held_texel, tt));

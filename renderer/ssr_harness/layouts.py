@@ -86,7 +86,7 @@ def layout_fetches(width: int, height: int, n_rays: int = 2000, min_length_px: f
 def pass_fetches(scene: str, size: int, *, ctx=None) -> dict:
     """Total fetches of the SSR pass's walk over ``scene``'s frame at ``size`` x ``size``
     (``"walk"``), and per ``"layout/hold"`` of the same walk counted over that layout. Raises if
-    a count changed the pass's image (only the fetch image may differ)."""
+    a count changed any of the pass's outputs but the fetch image."""
     from .frames import scene_frame
 
     ctx = ctx or get_context()
@@ -98,11 +98,11 @@ def pass_fetches(scene: str, size: int, *, ctx=None) -> dict:
              else _CountingPass(ctx, size, size, layout))
         try:
             res = p.run(frame, renderer.camera, renderer.material_buffer)
-            spec = res["specular_indirect"].read()
+            images = {k: t.read() for k, t in res.items() if k != "iterations"}
             if image is None:
-                image = spec
-            elif spec != image:
-                raise RuntimeError(f"counting over {name} changed the SSR pass's image")
+                image = images
+            elif images != image:
+                raise RuntimeError(f"counting over {name} changed the SSR pass's outputs")
             out[name] = int(np.frombuffer(res["iterations"].read(), np.float32)
                             .astype(np.float64).sum())
         finally:

@@ -58,7 +58,9 @@ def counting_defines() -> dict:
 # the counting build; :mod:`renderer.ssr_harness.layouts`), and what the walk holds of them.
 LAYOUTS = {"pairs": 1, "quads": 2}
 HOLDS = {"last": 0, "levels": 1}
-LAYOUT_LEVELS = 16  # held texels per level: pyramids of up to 2^15 pixels a side
+# One held texel per level, and one for the level above the top (quads keep the top's bounds
+# there): pyramids of up to 2^15 pixels a side.
+LAYOUT_LEVELS = 17
 
 
 def layout_defines(layout: str, hold: str) -> dict:

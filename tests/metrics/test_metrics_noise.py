@@ -169,14 +169,19 @@ def test_a_kept_monte_carlo_floor_is_the_computed_one_and_any_input_change_recom
     ref2 = ref.copy()
     ref2[0, 0, 0] += 1e-9
     mask = np.ones(ref.shape[:2], bool)
-    mask[:2] = False
+    mask[10:14] = False  # inside: SSIM leaves out a border of half its window anyway
     changed = [dict(reference_variance=var2), dict(reference_mean=ref2), dict(mask=mask),
                dict(draws=4), dict(seed=7), dict(data_range=2.0)]
     for change in changed:
+        # the unchanged floor is kept before each change, so only a key that misses the
+        # changed input could serve it
+        monkeypatch.setattr(noise, "_floor_memo", {})
+        assert noise.monte_carlo_floor("ssim", ref, var, draws=3) == first
         args = {"reference_mean": ref, "reference_variance": var, "draws": 3, **change}
         before = len(calls)
         kept = noise.monte_carlo_floor("ssim", **args)
         assert len(calls) > before, change
+        assert kept != first, change
         monkeypatch.setattr(noise, "_floor_memo", {})
         assert noise.monte_carlo_floor("ssim", **args) == kept, change
     # another metric function under the same name is not served the first one's floor
