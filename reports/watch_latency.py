@@ -21,15 +21,8 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-SHADER = REPO / "tests" / "reports" / "user_method" / "ao.frag"
-SPEC = """\
-name = "watched-ao"
-like = "ssao"
-shader = "ao.frag"
-inputs = ["position", "normal"]
-description = "the AO whose shader the measurement edits"
-settings.samples = {type = "int", default = 16, min = 1, max = 64, doc = "directions per pixel"}
-"""
+METHOD = REPO / "tests" / "reports" / "user_method"  # the tests' user AO: method.toml, ao.frag
+SHADER = METHOD / "ao.frag"
 EDITED = "float ao = open / float(u_samples);"  # the line each save changes
 START_TIMEOUT_S = 120.0
 RUN_TIMEOUT_S = 60.0
@@ -55,7 +48,7 @@ def measure(scene: str = "ao-corner", saves: int = 6, pause: float = 1.0) -> dic
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "watched-ao"
         folder.mkdir()
-        (folder / "method.toml").write_text(SPEC)
+        (folder / "method.toml").write_text((METHOD / "method.toml").read_text())
         shader = folder / "ao.frag"
         shader.write_text(text)
         log = Path(tmp) / "log.txt"

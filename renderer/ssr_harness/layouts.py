@@ -31,9 +31,9 @@ import numpy as np
 
 from ..context import get_context
 from ..ssr import SSRPass
-from .fields import smooth_field, surface_rays
+from .fields import smooth_field
 from .rays import HOLDS, LAYOUTS, RayTracer, layout_defines
-from .stats import traced_length
+from .stats import long_rays
 
 PASS_SCENES = ("mirror-floor", "glossy-ramp")  # the SSR scenes of the bench and the library
 
@@ -60,14 +60,7 @@ def layout_fetches(width: int, height: int, n_rays: int = 2000, min_length_px: f
     rt = RayTracer(ctx, width, height)
     try:
         rt.hiz.build_from_array(depth)
-        kept, attempt = [], 0
-        while sum(len(k) for k in kept) < n_rays and attempt < 64:
-            rays = surface_rays(depth, max(4 * n_rays, 1024), seed * 1000 + attempt,
-                                min_length=min_length_px / max(width, height))
-            a = rt.trace(rays, tracer="linear", thickness=thickness)
-            kept.append(rays[traced_length(rays, a) >= min_length_px])
-            attempt += 1
-        rays = np.concatenate(kept)[:n_rays]
+        rays, _, _ = long_rays(rt, depth, n_rays, min_length_px, seed, thickness)
         plain = rt.trace(rays, tracer="hiz", thickness=thickness)
         out = {"rays": int(len(rays)), "rg": float(plain["fetches"].mean())}
         for layout in LAYOUTS:

@@ -25,6 +25,28 @@ def traced_length(rays: np.ndarray, result: dict) -> np.ndarray:
     return np.where(result["hit"], np.minimum(np.hypot(hx - x0, hy - y0), full), full)
 
 
+def long_rays(rt, depth: np.ndarray, n_rays: int, min_length_px: float, seed: int,
+              thickness: float) -> tuple[np.ndarray, dict, np.ndarray]:
+    """The first ``n_rays`` of :func:`~renderer.ssr_harness.fields.surface_rays` over ``depth``
+    (``rt``'s pyramid) whose traced length by the march is at least ``min_length_px``: the
+    rays, the march's result on them and those lengths (drawn in batches until enough)."""
+    height, width = depth.shape
+    kept, lin, length = [], [], []
+    batch, attempt = max(4 * n_rays, 1024), 0
+    while sum(len(k) for k in kept) < n_rays and attempt < 64:
+        rays = surface_rays(depth, batch, seed * 1000 + attempt,
+                            min_length=min_length_px / max(width, height))
+        a = rt.trace(rays, tracer="linear", thickness=thickness)
+        lengths = traced_length(rays, a)
+        ok = lengths >= min_length_px
+        kept.append(rays[ok])
+        lin.append({k: v[ok] for k, v in a.items()})
+        length.append(lengths[ok])
+        attempt += 1
+    march = {k: np.concatenate([p[k] for p in lin])[:n_rays] for k in lin[0]}
+    return np.concatenate(kept)[:n_rays], march, np.concatenate(length)[:n_rays]
+
+
 def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: float = 256,
                 seed: int = 0, *, field: str = "smooth", thickness: float = np.inf,
                 start_level: int = 0, ctx=None) -> dict:
@@ -49,25 +71,12 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
     opts = dict(thickness=thickness)
     try:
         rt.hiz.build_from_array(depth)
-        kept, lin, walk, length = [], [], [], []
-        batch, attempt = max(4 * n_rays, 1024), 0
-        while sum(len(k) for k in kept) < n_rays and attempt < 64:
-            rays = surface_rays(depth, batch, seed * 1000 + attempt,
-                                min_length=min_length_px / max(width, height))
-            a = rt.trace(rays, tracer="linear", **opts)
-            ok = traced_length(rays, a) >= min_length_px
-            b = rt.trace(rays[ok], tracer="hiz", start_level=start_level, **opts)
-            kept.append(rays[ok])
-            lin.append({k: v[ok] for k, v in a.items()})
-            walk.append(b)
-            length.append(traced_length(rays, a)[ok])
-            attempt += 1
-        cat = lambda parts, key: np.concatenate([p[key] for p in parts])[:n_rays]  # noqa: E731
-        fl, fh = cat(lin, "fetches"), cat(walk, "fetches")
-        hl, hh = cat(lin, "hit"), cat(walk, "hit")
-        cl, ch = cat(lin, "cell"), cat(walk, "cell")
+        rays, lin, length = long_rays(rt, depth, n_rays, min_length_px, seed, thickness)
+        walk = rt.trace(rays, tracer="hiz", start_level=start_level, **opts)
+        fl, fh = lin["fetches"], walk["fetches"]
+        hl, hh = lin["hit"], walk["hit"]
+        cl, ch = lin["cell"], walk["cell"]
         agree = (hl == hh) & (~hl | (cl == ch).all(axis=1))
-        rays = np.concatenate(kept)[:n_rays]
         counted = rt.trace(rays, tracer="hiz", start_level=start_level, kinds=True, **opts)
         for key, plain in (("fetches", fh), ("hit", hh), ("cell", ch)):
             if not np.array_equal(counted[key], plain):
@@ -79,7 +88,7 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
         return {"linear": float(fl.mean()), "hiz": float(fh.mean()),
                 "ratio": float(fh.mean() / max(fl.mean(), 1e-12)), "rays": int(len(fl)),
                 "agree": float(agree.mean()), "hit_rate": float(hl.mean()),
-                "mean_length_px": float(np.concatenate(length)[:n_rays].mean()),
+                "mean_length_px": float(length.mean()),
                 "cover": float(cover.mean()),
                 "kinds": {k: float(v) for k, v in zip(KINDS, by_kind.mean(0))}}
     finally:

@@ -20,24 +20,7 @@ import pytest
 from tests.helpers import REPO, assert_bad_input, run_ssgi
 
 SHADER = Path(__file__).parent / "user_method" / "ao.frag"
-SPEC = """\
-name = "my-ao"
-like = "ssao"
-shader = "ao.frag"
-inputs = ["position", "normal"]
-description = "a user's AO"
-
-[settings.samples]
-type = "int"
-default = 16
-min = 1
-max = 64
-doc = "directions per pixel"
-
-[knob]
-name = "samples"
-values = [4, 16]
-"""
+SPEC = (Path(__file__).parent / "user_method" / "method.toml").read_text()  # a user's AO
 
 
 def write_method(folder: Path, spec: str = SPEC, shader: str | None = None) -> Path:
