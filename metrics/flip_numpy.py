@@ -25,6 +25,7 @@ import contextlib
 import ctypes
 import functools
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -359,10 +360,11 @@ def _exposure_runs(reference, test, levels, ppd: float, tonemapper: str, per_exp
 
     groups = exposure_groups(np.asarray(levels, F32), h, w)
     n_threads = min(workers(), len(groups))
-    if n_threads == 1:
-        return [run(g) for g in groups]
-    with ThreadPoolExecutor(n_threads) as pool:
-        return list(pool.map(run, groups))
+    with single_blas_thread():  # held over the pool: the groups' own entries never toggle it
+        if n_threads == 1:
+            return [run(g) for g in groups]
+        with ThreadPoolExecutor(n_threads) as pool:
+            return list(pool.map(run, groups))
 
 
 def hdr_flip_map(reference: np.ndarray, test: np.ndarray, *, ppd: float, start_exposure: float,
@@ -401,12 +403,25 @@ def ldr_flip_map(reference: np.ndarray, test: np.ndarray, *, ppd: float, inputs_
         return ldr_flip_planes(planes[0], planes[1], ppd)[:, 0, :]
 
 
+# OpenBLAS's process-wide thread count, by the names its builds export (plain; numpy's and
+# scipy's wheels prefix them). The per-calling-thread setter (openblas_set_num_threads_local)
+# was tried first: with it, 1 in 5 runs of `ssgi compare cornell --method ssdo` still changed
+# HDR-FLIP in the 10th digit (a product split over threads rounds otherwise), none of 8 with
+# OPENBLAS_NUM_THREADS=1.
+_BLAS_THREADS = (("openblas_set_num_threads", "openblas_get_num_threads"),
+                 ("scipy_openblas_set_num_threads64_", "scipy_openblas_get_num_threads64_"),
+                 ("scipy_openblas_set_num_threads", "scipy_openblas_get_num_threads"))
+_blas_lock = threading.Lock()
+_blas_users = 0
+_blas_saved: list = []
+
+
 @functools.lru_cache(maxsize=1)
-def _blas_thread_setters() -> tuple:
-    """OpenBLAS's per-calling-thread thread count setters (``openblas_set_num_threads_local``)
-    of every OpenBLAS this process has loaded; empty where there is none (another BLAS, or not
-    Linux): the products then run with that BLAS's own threading."""
-    setters = []
+def _blas_thread_controls() -> tuple:
+    """(set, get) of the thread count of every OpenBLAS this process has loaded; empty where
+    there is none (another BLAS, or not Linux): the products then run with that BLAS's own
+    threading."""
+    controls = []
     try:
         with open("/proc/self/maps") as maps:
             paths = sorted({ln.split()[-1] for ln in maps if "openblas" in ln.lower()
@@ -415,23 +430,40 @@ def _blas_thread_setters() -> tuple:
         return ()
     for path in paths:
         try:
-            fn = ctypes.CDLL(path).openblas_set_num_threads_local
-        except (OSError, AttributeError):
+            lib = ctypes.CDLL(path)
+        except OSError:
             continue
-        fn.restype, fn.argtypes = ctypes.c_int, [ctypes.c_int]
-        setters.append(fn)
-    return tuple(setters)
+        for set_name, get_name in _BLAS_THREADS:
+            if hasattr(lib, set_name) and hasattr(lib, get_name):
+                set_fn, get_fn = getattr(lib, set_name), getattr(lib, get_name)
+                set_fn.restype, set_fn.argtypes = None, [ctypes.c_int]
+                get_fn.restype, get_fn.argtypes = ctypes.c_int, []
+                controls.append((set_fn, get_fn))
+                break
+    return tuple(controls)
 
 
 @contextlib.contextmanager
 def single_blas_thread():
-    """One BLAS thread for the calling thread while inside: the products here are many and
-    mid-sized, where OpenBLAS's own threads cost more than they give (on a loaded 2-core
-    machine, 4x more), and the exposure groups already run on a thread each."""
-    setters = _blas_thread_setters()
-    previous = [fn(1) for fn in setters]
+    """One BLAS thread while any caller is inside (the count is the process's: the first to
+    enter sets it, the last to leave restores it). The products here are many and mid-sized,
+    where OpenBLAS's own threads cost more than they give (on a loaded 2-core machine, 4x more),
+    the exposure groups already run on a thread each, and a product split over threads may
+    round differently from one run to the next: with one thread HDR-FLIP is the same to the
+    bit in every process."""
+    global _blas_users
+    controls = _blas_thread_controls()
+    with _blas_lock:
+        if _blas_users == 0:
+            _blas_saved[:] = [get() for _, get in controls]
+            for set_fn, _ in controls:
+                set_fn(1)
+        _blas_users += 1
     try:
         yield
     finally:
-        for fn, n in zip(setters, previous):
-            fn(n)
+        with _blas_lock:
+            _blas_users -= 1
+            if _blas_users == 0:
+                for (set_fn, _), n in zip(controls, _blas_saved):
+                    set_fn(n)

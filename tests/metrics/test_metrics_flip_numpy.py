@@ -169,18 +169,39 @@ def test_filters_are_normalised_as_flip_defines_them():
     assert knee == pytest.approx(fn.GPC * cmax)
 
 
-def test_blas_thread_count_is_restored():
-    setters = fn._blas_thread_setters()
-    if not setters:
-        pytest.skip("no OpenBLAS with openblas_set_num_threads_local in this process")
-    before = [s(1) for s in setters]
-    for s, n in zip(setters, before):
-        s(n)
+def test_blas_runs_one_thread_while_any_caller_is_inside_and_is_restored_after():
+    """The process's OpenBLAS thread count (a product split over threads may round otherwise
+    from run to run): 1 from the first caller in to the last one out, in every thread, and the
+    count before afterwards, with callers overlapping as the exposure groups' threads do."""
+    import threading
+
+    controls = fn._blas_thread_controls()
+    if not controls:
+        pytest.skip("no OpenBLAS whose thread count can be set in this process")
+    before = [get() for _, get in controls]
+    for set_fn, _ in controls:
+        set_fn(2)
+    seen, entered, leave = [], threading.Barrier(2), threading.Event()
+
+    def first():
+        with fn.single_blas_thread():
+            entered.wait()
+            leave.wait()  # the second caller leaves while this one is still inside
+            seen.append([get() for _, get in controls])
+
+    t = threading.Thread(target=first)
+    t.start()
     with fn.single_blas_thread():
-        inside = [s(1) for s in setters]
-    assert inside == [1] * len(setters)
-    after = [s(n) for s, n in zip(setters, before)]
-    assert after == before
+        entered.wait()
+        seen.append([get() for _, get in controls])
+    seen.append([get() for _, get in controls])  # the first is still inside
+    leave.set()
+    t.join()
+    after = [get() for _, get in controls]
+    for (set_fn, _), n in zip(controls, before):
+        set_fn(n)
+    assert seen == [[1] * len(controls)] * 3
+    assert after == [2] * len(controls)
 
 
 def test_hdr_map_is_the_maximum_of_the_exposure_maps():
