@@ -26,6 +26,8 @@ QUICK_FLIP_SIZES = (64, 128)
 # walk is measured against).
 AO_DO_SETTINGS = {"samples": 16}
 THROUGHPUT_SCENE, THROUGHPUT_RES, THROUGHPUT_SPP = "cornell", (256, 256), 64
+# pass_times' row of the walk over the children bounds: ssr-hiz with pyramid = "quads".
+QUADS_ROW = "ssr-hiz quads"
 
 
 def spread(samples, unit: str) -> dict:
@@ -49,7 +51,9 @@ def pass_times(size: int, repeats: int) -> dict:
     """Per-pass times for each method on its representative scene at size x size, after one
     warm-up render: ``wall_ms`` (median) and ``wall`` (:func:`spread` of the repeats) per pass,
     ``total_ms`` (the sum of the medians) and ``total`` (the spread of the per-repeat sums); for
-    the methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``)."""
+    the methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``).
+    Row :data:`QUADS_ROW` is ``ssr-hiz`` walking the children bounds; it and ``ssr-hiz`` carry
+    the frame's total ``fetches``."""
     import numpy as np
 
     import scenes
@@ -58,12 +62,17 @@ def pass_times(size: int, repeats: int) -> dict:
 
     out = {}
     cache = {}
-    jobs = pass_scenes()
-    for scene in jobs.values():
+    scene_of = pass_scenes()
+    # A row per method, plus the walk over the children bounds (the same method and scene).
+    jobs = {m: (m, scene) for m, scene in scene_of.items()}
+    settings = {m: dict(registry.get(m).bench_settings) for m in jobs}
+    if "ssr-hiz" in jobs:
+        jobs[QUADS_ROW] = jobs["ssr-hiz"]
+        settings[QUADS_ROW] = {**settings["ssr-hiz"], "pyramid": "quads"}
+    for _, scene in jobs.values():
         if scene not in cache:
             cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data,
                                     keep_static=False)
-    settings = {method: dict(registry.get(method).bench_settings) for method in jobs}
     # One render per repeat (the renderer keeps medians only), round-robin over the methods:
     # each method's repeats spread over the whole measurement, so their spread sees the
     # machine's load change while it runs, not only from one render to the next.
@@ -73,49 +82,58 @@ def pass_times(size: int, repeats: int) -> dict:
     # One untimed render of every method first, whether or not it compiles anything (a render
     # warms up only when it does: Renderer.render): a first run at a new size was seen up to
     # 27 % slower with programs compiled at the smaller one.
-    for method, scene in jobs.items():
-        cache[scene].render(method, settings[method], repeats=1)
+    for row, (method, scene) in jobs.items():
+        cache[scene].render(method, settings[row], repeats=1)
     for i in range(repeats):
-        for method, scene in jobs.items():
-            res = cache[scene].render(method, settings[method], repeats=1)
+        for row, (method, scene) in jobs.items():
+            res = cache[scene].render(method, settings[row], repeats=1)
             for name, t in res.timings.items():
-                wall[method].setdefault(name, []).append(t["wall_ms"])
+                wall[row].setdefault(name, []).append(t["wall_ms"])
                 if t.get("gpu_ms") is not None:
-                    gpu[method].setdefault(name, []).append(t["gpu_ms"])
-            last[method] = {k: res.outputs[k] for k in ("traced", "iterations") if k in res.outputs}
-    for method, scene in jobs.items():
-        w, g, outputs = wall[method], gpu[method], last[method]
+                    gpu[row].setdefault(name, []).append(t["gpu_ms"])
+            last[row] = {k: res.outputs[k] for k in ("traced", "iterations") if k in res.outputs}
+    for row, (method, scene) in jobs.items():
+        w, g, outputs = wall[row], gpu[row], last[row]
         passes = {name: {"wall_ms": statistics.median(ws),
                          "gpu_ms": statistics.median(g[name]) if name in g else None,
                          "repeats": len(ws), "wall": spread(ws, "ms")} for name, ws in w.items()}
         totals = [sum(ws[i] for ws in w.values()) for i in range(repeats)]
-        out[method] = {"scene": scene, "settings": settings[method], "passes": passes,
-                       "total_ms": sum(p["wall_ms"] for p in passes.values()),
-                       "total": spread(totals, "ms")}
+        out[row] = {"scene": scene, "settings": settings[row], "passes": passes,
+                    "total_ms": sum(p["wall_ms"] for p in passes.values()),
+                    "total": spread(totals, "ms")}
         if "traced" in outputs:  # the ray-traced GI's rays, counted as SSR's are
             traced = float(np.sum(outputs["traced"], dtype=np.float64))
             fetches = float(np.sum(outputs["iterations"], dtype=np.float64))
-            out[method]["rays"] = int(traced)
-            out[method]["fetches_per_ray"] = fetches / traced if traced else None
+            out[row]["rays"] = int(traced)
+            out[row]["fetches_per_ray"] = fetches / traced if traced else None
+        if row == QUADS_ROW:  # the same pass: its fetches over the whole frame, beside rg's
+            out[row]["fetches"] = int(np.sum(outputs["iterations"], dtype=np.float64))
+            out["ssr-hiz"]["fetches"] = int(np.sum(last["ssr-hiz"]["iterations"],
+                                                   dtype=np.float64))
     return out
 
 
 def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
-    """Fetches per ray of the walk and the stride-1 march. ``min_length`` is in pixels at the
-    largest size and scales with the size, so every size traces the same rays (drawn in
-    normalised screen coordinates): the growth is then the cost of resolution alone."""
+    """Fetches per ray of the walk and the stride-1 march; ``quads``: the same for the walk over
+    the children bounds (``pyramid = "quads"``; the same rays and hits). ``min_length`` is in
+    pixels at the largest size and scales with the size, so every size traces the same rays
+    (drawn in normalised screen coordinates): the growth is then the cost of resolution alone."""
     from renderer.ssr_harness import stats
 
     top = max(sizes)
-    rows = {}
+    rows, quads = {}, {}
     for s in sizes:
         length = min_length * s / top
         rows[str(s)] = {**stats.fetch_stats(s, s, n_rays=n_rays, min_length_px=length),
                         "min_length_px": length}
+        quads[str(s)] = stats.fetch_stats(s, s, n_rays=n_rays, min_length_px=length,
+                                          pyramid="quads")
     lo, hi = (rows[str(s)] for s in sizes)
+    qlo, qhi = (quads[str(s)] for s in sizes)
     return {"per_size": rows, "min_length_px_at_largest": min_length,
             "walk_over_march": {k: v["hiz"] / v["linear"] for k, v in rows.items()},
-            "march_growth": hi["linear"] / lo["linear"], "walk_growth": hi["hiz"] / lo["hiz"]}
+            "march_growth": hi["linear"] / lo["linear"], "walk_growth": hi["hiz"] / lo["hiz"],
+            "quads": {"per_size": quads, "walk_growth": qhi["hiz"] / qlo["hiz"]}}
 
 
 _THROUGHPUT_SNIPPET = """
@@ -202,9 +220,13 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     walk = (hiz_p.get("ssr-hiz", {}).get("wall_ms") or 0) + (hiz_p.get("hiz", {}).get("wall_ms") or 0)
     march = hi["ssr-linear"]["passes"].get("ssr-linear", {}).get("wall_ms")
     walk = walk or None
+    quads_p = hi[QUADS_ROW]["passes"]
+    quads = ((quads_p.get("ssr-hiz", {}).get("wall_ms") or 0)
+             + (quads_p.get("hiz", {}).get("wall_ms") or 0)) or None
     result["ssr_wall"] = {"size": sizes[-1], "scene": pass_scenes()["ssr-hiz"], "walk_ms": walk,
                           "march_stride1_ms": march,
-                          "speedup": None if not (walk and march) else march / walk}
+                          "speedup": None if not (walk and march) else march / walk,
+                          "walk_quads_ms": quads}
     result["ssr_fetches"] = ssr_fetches(sizes, n_rays=200 if quick else 2000,
                                         min_length=32 if quick else 256)
     tp_res = (32, 32) if quick else THROUGHPUT_RES

@@ -25,7 +25,7 @@ def _table(r: dict) -> str:
             passes = ", ".join(f"{k} {v['wall_ms']:.2f}" for k, v in row["passes"].items())
             rays = ("" if row.get("fetches_per_ray") is None else
                     f"; {row['fetches_per_ray']:.1f} fetches per ray over {row['rays']} rays")
-            lines.append(f"  {method:<11} {row['scene']:<13} total {row['total_ms']:8.2f}  "
+            lines.append(f"  {method:<13} {row['scene']:<13} total {row['total_ms']:8.2f}  "
                          f"({passes}{rays})")
     f = r["ssr_fetches"]
     for size, row in f["per_size"].items():
@@ -33,9 +33,15 @@ def _table(r: dict) -> str:
                      f"(walk/march {row['hiz'] / row['linear']:.3f}, agree {row['agree']:.4f})")
     lines.append(f"SSR growth {r['sizes'][0]}->{r['sizes'][-1]}: march x{f['march_growth']:.2f}, "
                  f"walk x{f['walk_growth']:.3f}")
+    q = f.get("quads")
+    if q:
+        lines.append("SSR walk over children bounds (pyramid quads), fetches/ray: " + ", ".join(
+            f"{size} {row['hiz']:.1f}" for size, row in q["per_size"].items())
+            + f"; growth x{q['walk_growth']:.3f}")
     w = r["ssr_wall"]
     lines.append(f"SSR wall at {w['size']}: walk {_f(w['walk_ms'])} ms, stride-1 march "
-                 f"{_f(w['march_stride1_ms'])} ms, walk faster x{_f(w['speedup'])}")
+                 f"{_f(w['march_stride1_ms'])} ms, walk faster x{_f(w['speedup'])}; "
+                 f"walk over children bounds {_f(w.get('walk_quads_ms'))} ms")
     lines.append(f"SSDO / SSAO time at {r['ssdo_over_ssao']['settings']}: {_f(r['ssdo_over_ssao']['ratio'])}")
     for v, t in r["mitsuba_throughput"].items():
         lines.append(f"Mitsuba {v}: {_f(t.get('samples_per_second'), '{:.4g}')} samples/s")

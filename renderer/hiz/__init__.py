@@ -12,6 +12,19 @@ Channels: r = the minimum depth of the footprint (the min-Z pyramid proper); g =
 depth of the footprint's *hittable* pixels (depth <= ``hit_limit``; 0 when it has none). The
 walk skips a cell when the ray stays in front of r, or behind g + thickness.
 
+Children bounds (``quads=True``, what the walk reads with ``pyramid = "quads"``): texel
+``(i, j)`` of GL mip ``k - 1`` of ``quads`` (an RGBA32F texture a quarter of the padded size,
+its 32-bit words read as bits) holds the bounds of the 4 level-``k`` children of level-``k+1``
+cell ``(i, j)``, for ``1 <= k <= top - 1``: child ``(2i + a, 2j + b)`` in component ``a + 2b``,
+min (low 16 bits) and max (high 16 bits) as half floats rounded outwards (min down, max up).
+One read answers for 4 cells, and a test on them can only fail more often than the exact one,
+never skip a pixel it would not. A child outside the level is ``QUAD_EMPTY`` (min +inf, max 0:
+never entered). Level 0 has none: its test is on the exact depth, one pixel per fetch (children
+bounds there made the walk fetch more, not less: ``renderer/ssr_harness/layouts.py``). Why
+float words: GL cannot build the mip chain of an integer texture, and these words are never NaN
+(their high half is a max, never a half NaN); one that is a float denormal has a max of 0 or
+below 2^-17 (nearer than any near plane), so a flush to zero keeps it outward.
+
 Storage: one RG32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
 ``k`` lives in the lower-left ``ceil(w/2^k) x ceil(h/2^k)`` texels of GL mip ``k`` (GL's own
 mip sizes are ``floor``, too small for odd sizes, hence the padding). The padding is never read.
@@ -33,6 +46,9 @@ LOCAL_SIZE = 8  # compute work-group edge
 HIZ_POSITION_UNIT = 0  # copy_depth.comp: texture unit of the G-buffer position
 HIZ_SRC_IMAGE = 0  # reduce.comp: image unit of level k - 1 (read)
 HIZ_DST_IMAGE = 1  # both: image unit of the level written
+HIZ_QUADS_IMAGE = 2  # reduce.comp with HIZ_QUADS: image unit of the children bounds written
+# A missing child's bounds: half +inf (0x7C00) as its min, 0 as its max.
+QUAD_EMPTY = 0x7C00
 
 
 def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
@@ -69,7 +85,7 @@ def reference(depth: np.ndarray, *, maximum: bool = False,
 class HiZ:
     """The pyramid of one render size; ``build_*`` refills it, ``texture`` is what tracers read."""
 
-    def __init__(self, ctx, width: int, height: int):
+    def __init__(self, ctx, width: int, height: int, *, quads: bool = False):
         check_size(width, height)
         self.ctx, self.width, self.height = ctx, int(width), int(height)
         self.sizes = level_sizes(width, height)
@@ -83,8 +99,19 @@ class HiZ:
         defs = {"LOCAL_SIZE": LOCAL_SIZE, "HIZ_POSITION_UNIT": HIZ_POSITION_UNIT,
                 "HIZ_SRC_IMAGE": HIZ_SRC_IMAGE, "HIZ_DST_IMAGE": HIZ_DST_IMAGE,
                 **_frame.defines()}
+        self.quads = None
+        if quads:  # allocated for any size (a sampler is bound); read only between 0 and top
+            self.quads = ctx.texture((max(1, self.padded[0] // 4), max(1, self.padded[1] // 4)),
+                                     4, dtype="f4")
+            if self.levels > 3:
+                self.quads.build_mipmaps(0, self.levels - 3)
+            self.quads.filter = (ctx.NEAREST_MIPMAP_NEAREST, ctx.NEAREST)
+            self.quads.repeat_x = self.quads.repeat_y = False
         self._reduce = compute(ctx, HERE, "reduce.comp", defs)
         self._copy = compute(ctx, HERE, "copy_depth.comp", defs)
+        self._reduce_quads = (None if self.quads is None else compute(
+            ctx, HERE, "reduce.comp", {**defs, "HIZ_QUADS": 1, "HIZ_QUADS_IMAGE": HIZ_QUADS_IMAGE,
+                                       "QUAD_EMPTY": QUAD_EMPTY}))
         check(ctx, "hiz allocation")
 
     def _groups(self, w: int, h: int) -> tuple[int, int]:
@@ -93,11 +120,15 @@ class HiZ:
     def _reduce_all(self) -> None:
         for k in range(1, self.levels):
             (sw, sh), (dw, dh) = self.sizes[k - 1], self.sizes[k]
+            # From level 2 on, the children (level k - 1) bounds too, into mip k - 2.
+            shader = self._reduce if self.quads is None or k < 2 else self._reduce_quads
             self.texture.bind_to_image(HIZ_SRC_IMAGE, read=True, write=False, level=k - 1)
             self.texture.bind_to_image(HIZ_DST_IMAGE, read=False, write=True, level=k)
-            self._reduce["u_src_size"] = (sw, sh)
-            self._reduce["u_dst_size"] = (dw, dh)
-            self._reduce.run(*self._groups(dw, dh))
+            if shader is not self._reduce:
+                self.quads.bind_to_image(HIZ_QUADS_IMAGE, read=False, write=True, level=k - 2)
+            shader["u_src_size"] = (sw, sh)
+            shader["u_dst_size"] = (dw, dh)
+            shader.run(*self._groups(dw, dh))
             self.ctx.memory_barrier()
         check_debug(self.ctx, "hiz reduction")
 
@@ -131,5 +162,30 @@ class HiZ:
         w, h = self.sizes[k]
         return data[:h, :w, channel].copy()
 
+    def read_quads(self, k: int) -> np.ndarray:
+        """The children bounds of level ``k``'s cells (``1 <= k <= top - 1``): (h_k, w_k, 2)
+        float32 (min, max) decoded from the half floats, row 0 = GL bottom row."""
+        if self.quads is None or not 1 <= k < self.levels - 1:
+            raise ValueError(f"children bounds exist for levels 1..{self.levels - 2} of a "
+                             f"pyramid built with quads=True; got level {k}")
+        pw, ph = max(1, self.padded[0] >> (k + 1)), max(1, self.padded[1] >> (k + 1))
+        words = np.frombuffer(self.quads.read(level=k - 1), np.uint32)  # float words as bits
+        texels = words.reshape(ph, pw, 2, 2)
+        halves = np.stack([texels & 0xFFFF, texels >> 16], axis=-1).astype(np.uint16)
+        # texel (j, i), component a + 2b -> child (2j + b, 2i + a)
+        cells = halves.view(np.float16).transpose(0, 2, 1, 3, 4).reshape(2 * ph, 2 * pw, 2)
+        w, h = self.sizes[k]
+        return cells[:h, :w].astype(np.float32)
+
+    def use(self, hiz_unit: int, quads_unit: int | None = None) -> None:
+        """Binds the pyramid (and, given a unit, the children bounds) for a tracer to read."""
+        self.texture.use(hiz_unit)
+        if quads_unit is not None:
+            if self.quads is None:
+                raise ValueError("this pyramid was built without children bounds (quads=True)")
+            self.quads.use(quads_unit)
+
     def release(self) -> None:
+        if self.quads is not None:
+            self.quads.release()
         self.texture.release()  # the shaders are glsl's, shared with other pyramids

@@ -103,7 +103,7 @@ class SSGIPass:
                 if name in sh:
                     sh[name] = value
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
-            self.hiz.texture.use(tracers.SSR_HIZ_UNIT)
+            tracers.bind(self.hiz)
             for name, unit in _INPUTS.items():
                 tex[name].use(unit)
             for name, unit in _OUTPUTS.items():

@@ -14,7 +14,7 @@ from ..glsl import compute
 from ..hiz import HiZ
 from ..settings import Setting, declare, resolve
 from . import tracers
-from .tracers import SSR_BIG, SSR_HIZ_UNIT, TRACERS
+from .tracers import SSR_BIG, SSR_HIZ_UNIT, SSR_QUADS_UNIT, TRACERS
 
 HERE = Path(__file__).parent
 LOCAL_SIZE = 8  # compute work-group edge
@@ -52,7 +52,11 @@ SETTINGS = declare(
             doc="linear march: most samples per ray (a ray crosses at most w + h pixels)"),
     Setting("start_level", 0, int, lo=0, hi=15, doc="min-Z walk: pyramid level it starts at"),
     Setting("max_iterations", 16384, int, lo=1, hi=1 << 20,
-            doc="min-Z walk: most iterations (one depth fetch each) per ray"),
+            doc="min-Z walk: most iterations (at most one depth fetch each) per ray"),
+    Setting("pyramid", "rg", str, choices=tracers.PYRAMIDS,
+            doc="min-Z walk: what it reads, rg (one cell per fetch) or quads (4 children's "
+                "rounded bounds per fetch: the same hits, about a quarter fewer fetches, "
+                "slower on llvmpipe)"),
     Setting("edge_fade", 0.0, float, lo=0.0, hi=0.5,
             doc="hits within this fraction of the frame's edge fade out (0: off)"),
     Setting("distance_fade", 0.0, float, lo=0.0, hi=1.0,
@@ -93,7 +97,7 @@ class SSRPass:
             raise RendererError(f"SSR tracer must be one of {', '.join(TRACERS)}; got {tracer!r}")
         self.ctx, self.width, self.height, self.tracer = ctx, int(width), int(height), tracer
         self.settings = resolve(SETTINGS, settings)
-        self.hiz = HiZ(ctx, width, height)
+        self.hiz = HiZ(ctx, width, height, quads=self.settings["pyramid"] == "quads")
         self.shader = compute(ctx, HERE, "ssr.comp", self._defines(debug))
         self.outputs = {"specular_indirect": self._tex(4), "hit_mask": self._tex(1),
                         "iterations": self._tex(1)}
@@ -104,8 +108,8 @@ class SSRPass:
     def _defines(self, debug: bool) -> dict:
         """The shader's ``#define``s (the harness's counting pass adds its counters to them)."""
         return {"LOCAL_SIZE": LOCAL_SIZE, **_frame.defines(), **materials.defines(),
-                **tracers.defines(), **_bindings(), "SSR_TRACER": TRACERS[self.tracer],
-                "SSR_DEBUG": bool(debug)}
+                **tracers.defines(self.settings["pyramid"]), **_bindings(),
+                "SSR_TRACER": TRACERS[self.tracer], "SSR_DEBUG": bool(debug)}
 
     def _tex(self, components: int):
         t = self.ctx.texture((self.width, self.height), components, dtype="f4")
@@ -134,7 +138,7 @@ class SSRPass:
         for name, value in values.items():
             if name in sh:
                 sh[name] = value
-        for name, unit in (("hiz", SSR_HIZ_UNIT), *_INPUTS.items()):
+        for name, unit in (("hiz", SSR_HIZ_UNIT), ("quads", SSR_QUADS_UNIT), *_INPUTS.items()):
             if f"u_{name}" in sh:
                 sh[f"u_{name}"] = unit
 
@@ -153,7 +157,7 @@ class SSRPass:
         with timer.measure(f"ssr-{self.tracer}"):
             self._uniforms(camera)
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
-            self.hiz.texture.use(SSR_HIZ_UNIT)
+            tracers.bind(self.hiz)
             for name, unit in _INPUTS.items():
                 tex[name].use(unit)
             for name, unit in _OUTPUTS.items():

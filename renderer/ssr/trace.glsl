@@ -8,8 +8,10 @@
 // Thickness model: a depth sample d occludes the ray over [d, d + thickness]; a cell is hit when
 // the ray's depth span over the cell, [z_min, z_max], meets [d, d + thickness] and d <= u_max_hit
 // (background pixels are never hit). Declares u_hiz (the RG32F min/max pyramid of renderer/hiz,
-// built with hit_limit = u_max_hit). Needs: u_size, u_top (top level), u_thickness, u_max_hit,
-// and the defines of renderer/ssr/tracers.py (TRACER_*, SSR_HIZ_UNIT, SSR_BIG).
+// built with hit_limit = u_max_hit) and, with SSR_QUADS, u_quads (its children bounds, which the
+// walk reads instead: one texel answers for 4 cells). Needs: u_size, u_top (top level),
+// u_thickness, u_max_hit, and the defines of renderer/ssr/tracers.py (TRACER_*, SSR_HIZ_UNIT,
+// SSR_BIG, and SSR_QUADS_UNIT / SSR_HELD_TEXELS with SSR_QUADS).
 #ifndef SSR_TRACE_GLSL
 #define SSR_TRACE_GLSL
 
@@ -19,6 +21,12 @@
 #define SSR_MIN_D 1e-12
 
 layout(binding = SSR_HIZ_UNIT) uniform sampler2D u_hiz;
+#ifdef SSR_QUADS
+#if !defined(SSR_QUADS_UNIT) || !defined(SSR_HELD_TEXELS)
+#error "SSR_QUADS needs SSR_QUADS_UNIT and SSR_HELD_TEXELS: renderer.ssr.tracers.defines()"
+#endif
+layout(binding = SSR_QUADS_UNIT) uniform sampler2D u_quads;  // float words read as bits
+#endif
 
 struct SRay {
     vec2 o;      // origin, pixels
@@ -196,6 +204,9 @@ const float SSR_DEEP_DESCENT = 0.6;
 #if defined(SSR_LAYOUT) && !(defined(SSR_HOLD_LAST) && defined(SSR_LAYOUT_LEVELS) && defined(SSR_COUNT_KINDS))
 #error "SSR_LAYOUT needs SSR_HOLD_<NAME>, SSR_LAYOUT_LEVELS and the counting build: renderer.ssr_harness.rays.layout_defines()"
 #endif
+#if defined(SSR_LAYOUT) && defined(SSR_QUADS)
+#error "SSR_LAYOUT counts over the RG32F walk's reads: build it without SSR_QUADS (layout_defines)"
+#endif
 
 // Stackless min-Z walk. At level L the ray is in cell (c >> L). If its depth span over that cell
 // stays in front of the cell's minimum, or behind its (hittable) maximum + thickness, no pixel in
@@ -208,6 +219,10 @@ const float SSR_DEEP_DESCENT = 0.6;
 //   where the ray enters [min, max + thickness] (found by pixel_at), once the floats confirm
 //   that the ray's depth at that pixel's entry is still outside the range: every pixel before it
 //   spans depths between the current one and that one (ray_depth is monotone in t).
+// With SSR_QUADS it reads a coarse cell's bounds from its parent's texel of u_quads (the top's
+// and level 0's from u_hiz), and holds the last SSR_HELD_TEXELS texels it read: a sibling's
+// test, or the parent level's again after a descent, is then free. Those bounds are
+// outward-rounded halves, so it may fail a few more cells, never skip one it would not.
 Hit trace_hiz(SRay r, int start_level, int max_iterations) {
     Hit h = no_hit();
     ivec2 c; float t;
@@ -217,6 +232,11 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
     float za = ray_depth(r, t);  // ray depth at t, carried along (same value as recomputing)
     bool deeper = r.dk <= 0.0;   // the ray's depth does not decrease along it
     int kl = -1; ivec2 kc = ivec2(0); vec2 km = vec2(0.0);  // the remembered cell (kl -1: none)
+#ifdef SSR_QUADS
+    vec4 held[SSR_HELD_TEXELS];   // the texels read last, newest first
+    ivec2 held_at[SSR_HELD_TEXELS];  // (x | level << 16, y) of each; -1: none
+    for (int k = 0; k < SSR_HELD_TEXELS; k++) { held[k] = vec4(0.0); held_at[k] = ivec2(-1); }
+#endif
 #ifdef SSR_LAYOUT
     int held_level = -1; ivec2 held_texel = ivec2(-1);
     ivec2 held_at[SSR_LAYOUT_LEVELS];
@@ -236,7 +256,29 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
         bool fetched = !(kl == level && all(equal(cl, kc)));
         vec2 mm = km;
         if (fetched) {
+#ifdef SSR_QUADS
+            if (level == 0 || level == u_top) {
+                mm = texelFetch(u_hiz, cl, level).rg; h.fetches++; SSR_KIND(h, how);
+            } else {
+                ivec2 pt = cl >> 1, q = cl & 1;
+                ivec2 key = ivec2(pt.x | (level << 16), pt.y);
+                vec4 quad = vec4(0.0);
+                bool held_now = false;  // constant indices only: the held texels stay registers
+                for (int k = 0; k < SSR_HELD_TEXELS; k++)
+                    if (all(equal(held_at[k], key))) { quad = held[k]; held_now = true; }
+                if (held_now) SSR_KIND(h, SSR_KIND_HELD);
+                else {
+                    quad = texelFetch(u_quads, pt, level - 1); h.fetches++; SSR_KIND(h, how);
+                    for (int k = SSR_HELD_TEXELS - 1; k > 0; k--) {
+                        held[k] = held[k - 1]; held_at[k] = held_at[k - 1];
+                    }
+                    held[0] = quad; held_at[0] = key;
+                }
+                mm = unpackHalf2x16(floatBitsToUint(quad[q.x + 2 * q.y]));
+            }
+#else
             mm = texelFetch(u_hiz, cl, level).rg;
+#endif
 #ifdef SSR_LAYOUT
             int tl = level; ivec2 tt = ivec2(cl.x >> 1, cl.y);
 #if SSR_LAYOUT == SSR_LAYOUT_QUADS
@@ -251,8 +293,8 @@ Hit trace_hiz(SRay r, int start_level, int max_iterations) {
             bool held = all(equal(held_at[tl], tt));
 #endif
             held_level = tl; held_texel = tt; held_at[tl] = tt;
-            if (!held) { h.fetches++; SSR_KIND(h, how); }
-#else
+            if (!held) { h.fetches++; SSR_KIND(h, how); } else SSR_KIND(h, SSR_KIND_HELD);
+#elif !defined(SSR_QUADS)
             h.fetches++;
             SSR_KIND(h, how);
 #endif

@@ -17,7 +17,7 @@ from ..glsl import compute
 from ..hiz import HiZ
 from ..ssr import tracers
 from ..ssr.pass_ import HIT_DEPTH_SCALE
-from ..ssr.tracers import SSR_BIG, SSR_HIZ_UNIT, TRACERS
+from ..ssr.tracers import SSR_BIG, SSR_HIZ_UNIT, SSR_QUADS_UNIT, TRACERS
 
 HERE = Path(__file__).parent
 LOCAL_SIZE = 64  # work-group size of rays.comp and view_rays.comp
@@ -29,28 +29,30 @@ SEGMENTS_BINDING = 4  # out (view_rays.comp): vec4 screen segment per ray
 KINDS_BINDING = 5  # out (rays.comp built with SSR_COUNT_KINDS): len(KINDS) ints per ray
 # The walk's counters, in this order (trace.glsl counts into index i under SSR_KIND_<NAME> = i,
 # defines given to rays.comp's counting build only; the passes never count). The first
-# FETCH_KINDS say how the walk reached each cell it fetched (they sum to the fetches): its first
-# test, a climb after a skip, the next cell at the same level after a narrow skip, a finer
-# coarse cell after a failed test, a level-0 pixel. Then per ray: fetched coarse cells that
-# could not be skipped (the walk's overhead over a perfect cover), the level-0 test that found
-# the hit, and events that cost no fetch: re-tests answered by the remembered cell, moves to
-# where the ray enters a failed cell's depth range, descents by two levels, skips by the max
-# channel (the ray behind max + thickness).
-KINDS = ("start", "ascent", "lateral", "descent", "level0", "failed", "final", "reused",
+# FETCH_KINDS say how the walk reached each cell whose bounds it fetched (they sum to the
+# fetches): its first test, a climb after a skip, the next cell at the same level after a
+# narrow skip, a finer coarse cell after a failed test, a level-0 pixel. Then per ray: fetched
+# coarse cells that could not be skipped (the walk's overhead over a perfect cover), the
+# level-0 test that found the hit, and events that cost no fetch: re-tests answered by the
+# remembered cell, bounds answered by a texel the walk holds (pyramid "quads", and the counted
+# layouts), moves to where the ray enters a failed cell's depth range, descents by two levels,
+# skips by the max channel (the ray behind max + thickness).
+KINDS = ("start", "ascent", "lateral", "descent", "level0", "failed", "final", "reused", "held",
          "advance", "double_descent", "behind")
 FETCH_KINDS = 5
 
 
-def defines() -> dict:
-    """The ``#define``s of rays.comp and view_rays.comp (the tracers' own included)."""
-    return {**tracers.defines(), "LOCAL_SIZE": LOCAL_SIZE, "RAYS_BINDING": RAYS_BINDING,
-            "HITS_BINDING": HITS_BINDING, "SEGMENTS_BINDING": SEGMENTS_BINDING,
-            "KINDS_BINDING": KINDS_BINDING}
+def defines(pyramid: str = "rg") -> dict:
+    """The ``#define``s of rays.comp and view_rays.comp (the tracers' own, for a walk over
+    ``pyramid``: :data:`renderer.ssr.tracers.PYRAMIDS`, included)."""
+    return {**tracers.defines(pyramid), "LOCAL_SIZE": LOCAL_SIZE,
+            "RAYS_BINDING": RAYS_BINDING, "HITS_BINDING": HITS_BINDING,
+            "SEGMENTS_BINDING": SEGMENTS_BINDING, "KINDS_BINDING": KINDS_BINDING}
 
 
-def counting_defines() -> dict:
+def counting_defines(pyramid: str = "rg") -> dict:
     """:func:`defines` plus the kind counters of rays.comp's counting build."""
-    return {**defines(), "SSR_COUNT_KINDS": 1, "SSR_KINDS": len(KINDS),
+    return {**defines(pyramid), "SSR_COUNT_KINDS": 1, "SSR_KINDS": len(KINDS),
             **{f"SSR_KIND_{k.upper()}": i for i, k in enumerate(KINDS)}}
 
 
@@ -68,7 +70,8 @@ def layout_defines(layout: str, hold: str) -> dict:
     if layout not in LAYOUTS or hold not in HOLDS:
         raise ValueError(f"layout must be one of {', '.join(LAYOUTS)} and hold one of "
                          f"{', '.join(HOLDS)}; got {layout!r}, {hold!r}")
-    return {**counting_defines(), "SSR_LAYOUT": LAYOUTS[layout], "SSR_LAYOUT_HOLD": HOLDS[hold],
+    return {**counting_defines("rg"), "SSR_LAYOUT": LAYOUTS[layout],
+            "SSR_LAYOUT_HOLD": HOLDS[hold],
             **{f"SSR_LAYOUT_{k.upper()}": v for k, v in LAYOUTS.items()},
             **{f"SSR_HOLD_{k.upper()}": v for k, v in HOLDS.items()},
             "SSR_LAYOUT_LEVELS": LAYOUT_LEVELS}
@@ -86,31 +89,32 @@ class RayTracer:
 
     def __init__(self, ctx, width: int, height: int, hiz: HiZ | None = None):
         self.ctx = ctx
-        self.hiz = hiz or HiZ(ctx, width, height)
-        self.shader = compute(ctx, HERE, "rays.comp", defines())
-        self._variants = {}  # "kinds" / "cover": the other builds of rays.comp, made on first use
+        self.hiz = hiz or HiZ(ctx, width, height, quads=True)  # either walk can read it
+        self._variants = {}  # the builds of rays.comp, made on first use
 
-    def _shader(self, variant: str | None):
-        if variant is None:
-            return self.shader
-        if variant not in self._variants:
-            extra = (counting_defines() if variant == "kinds" else
+    def _shader(self, variant, pyramid: str):
+        key = (variant, pyramid)
+        if key not in self._variants:
+            extra = (counting_defines(pyramid) if variant == "kinds" else
                      layout_defines(*variant[1:]) if isinstance(variant, tuple) else
-                     {**defines(), "SSR_COVER": 1})
-            self._variants[variant] = compute(self.ctx, HERE, "rays.comp", extra)
-        return self._variants[variant]
+                     {**defines(pyramid), "SSR_COVER": 1} if variant == "cover" else
+                     defines(pyramid))
+            self._variants[key] = compute(self.ctx, HERE, "rays.comp", extra)
+        return self._variants[key]
 
     def trace(self, rays: np.ndarray, *, tracer: str, thickness: float = np.inf,
               max_hit: float = np.inf, stride: int = 1, jitter: float = 0.0,
               max_steps: int = 1 << 20, start_level: int = 0, kinds: bool = False,
-              layout: tuple[str, str] | None = None) -> dict:
+              layout: tuple[str, str] | None = None, pyramid: str = "rg") -> dict:
         """``rays``: (N, 6) float32 ``x0, y0, k0, x1, y1, k1`` (pixels from the bottom-left
         corner, k = 1 / linear depth > 0); ``tracer`` one of :data:`HARNESS_TRACERS`. Returns
         ``cell`` (N, 2) int, ``hit`` (N,) bool, ``fetches`` (N,) int; with ``kinds`` (the walk,
         ``"hiz"``, only) also ``kinds`` (N, len(KINDS)) int, from rays.comp's counting build
         (the same walk, compiled with its counters). ``layout`` ((layout, hold) of
         :data:`LAYOUTS` and :data:`HOLDS`, with ``kinds``): ``fetches`` and ``kinds`` count the
-        texels the same walk would read over that layout (:mod:`renderer.ssr_harness.layouts`)."""
+        texels the same walk would read over that layout (:mod:`renderer.ssr_harness.layouts`;
+        the walk over the RG32F pyramid). ``pyramid``: what the walk reads
+        (:data:`renderer.ssr.tracers.PYRAMIDS`)."""
         if tracer not in HARNESS_TRACERS:
             raise ValueError(f"tracer must be one of {', '.join(HARNESS_TRACERS)}; got {tracer!r}")
         if kinds and tracer != "hiz":
@@ -119,6 +123,10 @@ class RayTracer:
             raise ValueError("a layout's reads are counted by the counting build: pass kinds=True")
         if layout is not None:
             layout_defines(*layout)  # a bad name fails before anything is built
+        defines(pyramid)
+        if pyramid == "quads" and self.hiz.quads is None:
+            raise ValueError("the quads walk reads children bounds: give the tracer a pyramid "
+                             "built with HiZ(..., quads=True)")
         rays = np.asarray(rays, np.float32)
         if rays.ndim != 2 or rays.shape[1] != 6:
             raise ValueError(f"rays must be (N, 6); got {rays.shape}")
@@ -130,7 +138,8 @@ class RayTracer:
                    "fetches": np.zeros(0, int)}
             return {**out, "kinds": np.zeros((0, len(KINDS)), int)} if kinds else out
         s = self._shader(("layout", *layout) if layout is not None else
-                         "kinds" if kinds else "cover" if tracer == "cover" else None)
+                         "kinds" if kinds else "cover" if tracer == "cover" else None,
+                         "rg" if layout is not None else pyramid)
         packed = np.zeros((n, 2, 4), np.float32)
         packed[:, 0, :3], packed[:, 1, :3] = rays[:, :3], rays[:, 3:]
         src = self.ctx.buffer(packed.tobytes())
@@ -141,9 +150,10 @@ class RayTracer:
             dst.bind_to_storage_buffer(HITS_BINDING)
             if kinds:
                 counts.bind_to_storage_buffer(KINDS_BINDING)
-            self.hiz.texture.use(SSR_HIZ_UNIT)
-            values = {"u_hiz": SSR_HIZ_UNIT, "u_size": (self.hiz.width, self.hiz.height),
-                      "u_top": self.hiz.levels - 1, "u_thickness": float(min(thickness, SSR_BIG)),
+            tracers.bind(self.hiz)
+            values = {"u_hiz": SSR_HIZ_UNIT, "u_quads": SSR_QUADS_UNIT,
+                      "u_size": (self.hiz.width, self.hiz.height), "u_top": self.hiz.levels - 1,
+                      "u_thickness": float(min(thickness, SSR_BIG)),
                       "u_max_hit": float(min(max_hit, SSR_BIG)),
                       "u_tracer": TRACERS.get(tracer, -1), "u_count": n, "u_stride": int(stride),
                       "u_jitter": float(jitter), "u_max_steps": int(max_steps),
@@ -209,9 +219,10 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
         src.bind_to_storage_buffer(RAYS_BINDING)
         dst.bind_to_storage_buffer(HITS_BINDING)
         seg.bind_to_storage_buffer(SEGMENTS_BINDING)
-        hiz.texture.use(SSR_HIZ_UNIT)
+        tracers.bind(hiz)
         proj = camera.projection_matrix()
-        values = {"u_hiz": SSR_HIZ_UNIT, "u_size": (hiz.width, hiz.height),
+        values = {"u_hiz": SSR_HIZ_UNIT, "u_quads": SSR_QUADS_UNIT,
+                  "u_size": (hiz.width, hiz.height),
                   "u_top": hiz.levels - 1, "u_thickness": float(min(thickness, SSR_BIG)),
                   "u_max_hit": float(camera.far * HIT_DEPTH_SCALE if max_hit is None else max_hit),
                   "u_proj": tuple(np.asarray(proj, np.float32).T.ravel()),

@@ -49,7 +49,7 @@ def long_rays(rt, depth: np.ndarray, n_rays: int, min_length_px: float, seed: in
 
 def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: float = 256,
                 seed: int = 0, *, field: str = "smooth", thickness: float = np.inf,
-                start_level: int = 0, ctx=None) -> dict:
+                start_level: int = 0, pyramid: str = "rg", ctx=None) -> dict:
     """Mean depth fetches per ray of the stride-1 march and of the min-Z walk.
 
     Depth: ``field`` (``smooth`` or ``boxes``, :mod:`renderer.ssr_harness.fields`) at ``width x
@@ -61,7 +61,8 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
     mean fetches of a perfect walk (cover.glsl: the fewest any walk over the pyramid could make),
     "kinds": {kind: mean per ray}}``: the walk's counters (:data:`~renderer.ssr_harness.rays.KINDS`;
     the first five sum to ``hiz``), from the counting build, which must give the same hits and
-    fetches as the plain one (checked).
+    fetches as the plain one (checked). ``pyramid``: what the walk reads
+    (:data:`renderer.ssr.tracers.PYRAMIDS`).
     """
     if field not in FIELDS:
         raise ValueError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
@@ -72,12 +73,13 @@ def fetch_stats(width: int, height: int, n_rays: int = 2000, min_length_px: floa
     try:
         rt.hiz.build_from_array(depth)
         rays, lin, length = long_rays(rt, depth, n_rays, min_length_px, seed, thickness)
-        walk = rt.trace(rays, tracer="hiz", start_level=start_level, **opts)
+        walk = rt.trace(rays, tracer="hiz", start_level=start_level, pyramid=pyramid, **opts)
         fl, fh = lin["fetches"], walk["fetches"]
         hl, hh = lin["hit"], walk["hit"]
         cl, ch = lin["cell"], walk["cell"]
         agree = (hl == hh) & (~hl | (cl == ch).all(axis=1))
-        counted = rt.trace(rays, tracer="hiz", start_level=start_level, kinds=True, **opts)
+        counted = rt.trace(rays, tracer="hiz", start_level=start_level, kinds=True,
+                           pyramid=pyramid, **opts)
         for key, plain in (("fetches", fh), ("hit", hh), ("cell", ch)):
             if not np.array_equal(counted[key], plain):
                 raise RuntimeError(f"the walk's counting build differs from the plain one in "

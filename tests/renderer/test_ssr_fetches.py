@@ -1,4 +1,5 @@
 """Cost counters: exact depth-fetch counts (never wall time) of the walk against the march."""
+import itertools
 import re
 from pathlib import Path
 
@@ -22,9 +23,31 @@ def stats():
     for field in ("boxes", "smooth"):
         for size, length in ((512, 128), (1024, 256)):
             out[field, size] = fetch_stats(size, size, N, length, seed=0, field=field)
+            out[field, size, "quads"] = fetch_stats(size, size, N, length, seed=0, field=field,
+                                                    pyramid="quads")
     for k, v in out.items():
         print(k, v)
     return out
+
+
+@pytest.mark.parametrize("field", ["boxes", "smooth"])
+def test_walk_over_children_bounds_hits_alike_with_a_quarter_fewer_fetches(stats, field):
+    """pyramid = "quads": a texel answers for a cell's 3 siblings too, and the walk holds its
+    last 3 texels. Its hits are the march's on every ray (so the RG32F walk's), and at 1024x1024
+    it reads at most 0.8 of the RG32F walk's fetches (measured: boxes 0.768, smooth 0.674; a
+    walk that held nothing would be near 1). On the smooth field, ssgi bench's ray set, it
+    stays within issue 18's 28 fetches per ray (measured 27.66)."""
+    for size in (512, 1024):
+        q, rg = stats[field, size, "quads"], stats[field, size]
+        assert q["agree"] == 1.0 and q["rays"] == rg["rays"] == N, (q, rg)
+        assert q["hit_rate"] == rg["hit_rate"]
+        assert q["kinds"]["held"] > 0
+        assert rg["kinds"]["held"] == 0  # the RG32F walk holds nothing
+    q, rg = stats[field, 1024, "quads"], stats[field, 1024]
+    assert q["hiz"] <= 0.8 * rg["hiz"], (q["hiz"], rg["hiz"])
+    assert q["cover"] == rg["cover"]  # the same rays
+    if field == "smooth":
+        assert q["hiz"] <= 28.0, q["hiz"]
 
 
 def test_walk_reads_under_a_twelfth_of_the_march_on_long_rays(stats):
@@ -45,7 +68,7 @@ def test_march_doubles_and_walk_grows_little_from_512_to_1024(stats, field):
 
 
 @pytest.mark.parametrize("key", [("boxes", 512), ("boxes", 1024), ("smooth", 512),
-                                 ("smooth", 1024)])
+                                 ("smooth", 1024), ("smooth", 1024, "quads")])
 def test_kinds_account_for_every_fetch(stats, key):
     s = stats[key]
     k = s["kinds"]
@@ -54,8 +77,9 @@ def test_kinds_account_for_every_fetch(stats, key):
     assert k["start"] == 1.0  # every kept ray is long, so each makes a first test
     assert k["final"] == pytest.approx(s["hit_rate"], abs=1e-9)  # one hit test per hit ray
     assert k["failed"] + k["final"] < s["hiz"]
-    # the perfect walk (cover.glsl) is the floor the walk is measured against
-    assert 0 < s["cover"] <= s["hiz"] - k["failed"]
+    # the perfect walk (cover.glsl) is the floor the walk is measured against, in cells tested
+    # (a fetch, or a held texel's cell for the quads walk)
+    assert 0 < s["cover"] <= s["hiz"] + k["held"] - k["failed"]
 
 
 def test_counting_build_gives_the_plain_walk_ray_for_ray():
@@ -67,9 +91,10 @@ def test_counting_build_gives_the_plain_walk_ray_for_ray():
     rt.hiz.build_from_array(depth, hit_limit=13.9)
     rays = surface_rays(depth, 3000, seed=2)
     try:
-        for th in (0.3, np.inf):
-            a = rt.trace(rays, tracer="hiz", thickness=th, max_hit=13.9, start_level=2)
-            b = rt.trace(rays, tracer="hiz", thickness=th, max_hit=13.9, start_level=2, kinds=True)
+        for th, pyramid in itertools.product((0.3, np.inf), tracers.PYRAMIDS):
+            opts = dict(thickness=th, max_hit=13.9, start_level=2, pyramid=pyramid)
+            a = rt.trace(rays, tracer="hiz", **opts)
+            b = rt.trace(rays, tracer="hiz", kinds=True, **opts)
             for key in ("cell", "hit", "fetches"):
                 np.testing.assert_array_equal(a[key], b[key])
             np.testing.assert_array_equal(b["kinds"][:, :FETCH_KINDS].sum(1), a["fetches"])
@@ -77,9 +102,11 @@ def test_counting_build_gives_the_plain_walk_ray_for_ray():
             np.testing.assert_array_equal(a["hit"], m["hit"])
             np.testing.assert_array_equal(a["cell"][m["hit"]], m["cell"][m["hit"]])
             for kind in ("reused", "advance", "double_descent"):
-                assert b["kinds"][:, KINDS.index(kind)].sum() > 0, (kind, th)
+                assert b["kinds"][:, KINDS.index(kind)].sum() > 0, (kind, th, pyramid)
             behind = b["kinds"][:, KINDS.index("behind")].sum()
             assert behind > 0 if th < np.inf else behind == 0  # max + inf: nothing is behind
+            held = b["kinds"][:, KINDS.index("held")].sum()
+            assert held > 0 if pyramid == "quads" else held == 0
         with pytest.raises(ValueError, match="walk"):
             rt.trace(rays, tracer="linear", kinds=True)
     finally:
@@ -142,8 +169,27 @@ def test_the_pass_rays_counted_over_other_layouts_keep_its_image():
     from renderer.ssr_harness.layouts import pass_fetches
 
     row = pass_fetches("mirror-floor", 128)
-    assert row["walk"] > 0
-    assert row["pairs/last"] <= row["walk"]
+    assert row["rg"] > 0
+    assert row["pairs/last"] <= row["rg"]
     for layout in ("pairs", "quads"):
         assert row[f"{layout}/levels"] <= row[f"{layout}/last"]
-    assert row["quads/levels"] < row["walk"]
+    assert row["quads/levels"] < row["rg"]
+    assert row["built"] < row["rg"]  # the quads walk through the pass, its outputs the same
+
+
+def test_the_quads_walk_refuses_a_pyramid_without_children_bounds():
+    from renderer.hiz import HiZ
+
+    ctx = get_context()
+    hiz = HiZ(ctx, 16, 16)
+    rt = RayTracer(ctx, 16, 16, hiz=hiz)
+    rays = np.array([[1.5, 1.5, 1.0, 14.5, 9.5, 0.5]], np.float32)
+    try:
+        hiz.build_from_array(np.full((16, 16), 3.0, np.float32))
+        assert rt.trace(rays, tracer="hiz")["fetches"][0] > 0  # the RG32F walk needs none
+        with pytest.raises(ValueError, match="quads=True"):
+            rt.trace(rays, tracer="hiz", pyramid="quads")
+        with pytest.raises(ValueError, match="pyramid must be one of rg, quads; got 'octs'"):
+            rt.trace(rays, tracer="hiz", pyramid="octs")
+    finally:
+        rt.release()

@@ -45,11 +45,11 @@ def test_settings_are_declared_and_validated(ctx):
     s = SSRPass.SETTINGS
     for key in ("rays", "thickness", "infinite_thickness", "max_distance", "start_offset",
                 "stride", "jitter", "max_steps", "start_level", "max_iterations", "edge_fade",
-                "distance_fade", "backface_reject", "seed"):
+                "distance_fade", "backface_reject", "seed", "pyramid"):
         assert key in s
     assert resolve(s, {"thickness": "0.5", "rays": "8"})["rays"] == 8
     for bad in ({"rays": 0}, {"thickness": -1}, {"stride": 1.5}, {"nope": 1},
-                {"thickness": "nan"}, {"infinite_thickness": "maybe"}):
+                {"thickness": "nan"}, {"infinite_thickness": "maybe"}, {"pyramid": "octs"}):
         with pytest.raises(RendererError):
             SSRPass(ctx, 8, 8, tracer="hiz", settings=bad)
     with pytest.raises(RendererError, match="tracer"):
