@@ -41,8 +41,9 @@ void main() {
                   max(max(c00.y, c10.y), max(c01.y, c11.y)));
     imageStore(u_dst, p, vec4(m, 0.0, 0.0));
 #ifdef HIZ_QUADS
+    const uint empty = uint(QUAD_EMPTY);
     imageStore(u_quads, p, uintBitsToFloat(uvec4(
-        child_bounds(c00), right ? child_bounds(c10) : QUAD_EMPTY,
-        up ? child_bounds(c01) : QUAD_EMPTY, right && up ? child_bounds(c11) : QUAD_EMPTY)));
+        child_bounds(c00), right ? child_bounds(c10) : empty,
+        up ? child_bounds(c01) : empty, right && up ? child_bounds(c11) : empty)));
 #endif
 }
