@@ -75,7 +75,9 @@ METHODS = ("direct", "ssao", "gtao", "ssdo", "ssgi", "ssr-linear", "ssr-hiz", "a
     "nope", "", "/nonexistent/method")
 SETTINGS = ("radius", "samples", "steps", "thickness_r", "bias", "seed", "blur", "rays",
             "thickness", "max_distance", "stride", "max_iterations", "slices", "estimator",
-            "ssao.radius", "nope", "")
+            "pyramid", "ssao.radius", "nope", "")
+# The choices of the string settings (ssdo's estimator, ssr's pyramid), drawn beside numbers.
+WORDS = ("direction", "quads", "rg", "Quads")
 
 
 @dataclass
@@ -230,7 +232,8 @@ def _maybe(draw, *args, p=0.3):
 
 
 def _value(draw):
-    return draw(st.sampled_from(NUMBERS) | st.integers(-10, 100).map(str))
+    return draw(st.sampled_from(NUMBERS) | st.integers(-10, 100).map(str)
+                | st.sampled_from(WORDS))
 
 
 def _out_path(draw, default: str, inputs: list[str]) -> str:
