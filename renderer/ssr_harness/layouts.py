@@ -29,12 +29,13 @@ for both); the pass's fetches x0.785 on mirror-floor, x0.757 on glossy-ramp.
 Fewer fetches are not less time on llvmpipe. The SSR pass at 1024x1024, both walks in one
 process, interleaved (medians of 5): mirror-floor 488 ms (rg) against 599 ms (built),
 glossy-ramp 2828 against 3766 ms; holding 1, 2 or 4 texels: 580, 595, 618 ms on mirror-floor
-(rg 496 in that run); one texel per level (a 16-texel array): 1.57x rg's time. A CPU runs 8 lanes in step, so a fetch is spent whenever one
-lane misses, and every test pays the decoding; a GPU's cost follows the memory traffic the
-count measures, but none was lent to time it. Hence ``rg`` stays the default. A walk that read
-pairs was built and measured through the pass too (all outputs but the fetch counts
-bit-identical): 13,874,606 fetches became 13,791,448 (-0.6 %; the count here gives the same
-number), while the pairs' build took the pyramid from 12 to 28-32 ms; it was not kept.
+(rg 496 in that run); one texel per level (a 16-texel array): 1.57x rg's time. A CPU runs 8
+lanes in step, so a fetch is spent whenever one lane misses, and every test pays the decoding;
+a GPU's cost follows the memory traffic the count measures, but none was lent to time it.
+Hence ``rg`` stays the default. A walk that read pairs was built and measured through the pass
+too (all outputs but the fetch counts bit-identical): 13,874,606 fetches became 13,791,448
+(-0.6 %; the count here gives the same number), while the pairs' build took the pyramid from
+12 to 28-32 ms; it was not kept.
 """
 from __future__ import annotations
 
@@ -125,7 +126,7 @@ def main() -> None:
             rows[(thickness, size)] = layout_fetches(size, size, 2000, 256 * size / 1024,
                                                      thickness=thickness)
     names = ["rg"] + [f"{layout}/{hold}" for layout in LAYOUTS for hold in HOLDS] + ["built"]
-    print("mean fetches per ray (rg: the walk over the RG32F pyramid; built: the passes' walk)")
+    print("mean fetches per ray (rg: the walk over the RG32F pyramid; built: pyramid = quads)")
     print(f"{'thickness':>9} {'size':>5} " + " ".join(f"{n:>13}" for n in names))
     for (thickness, size), row in rows.items():
         print(f"{thickness:>9} {size:>5} " + " ".join(f"{row[n]:>13.2f}" for n in names))
