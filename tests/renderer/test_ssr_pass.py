@@ -252,3 +252,27 @@ def test_a_mirror_pixel_shows_the_direct_light_of_the_pixel_its_ray_hit(ctx):
     rejected = ~shown.any(axis=-1)
     assert rejected.mean() < 0.05, rejected.mean()
     np.testing.assert_allclose(shown[~rejected], held[~rejected], rtol=1e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("scene,size", [("mirror-floor", (317, 211)), ("mirror-floor", (1, 64)),
+                                        ("mirror-floor", (64, 1)), ("glossy-ramp", (3, 5)),
+                                        ("glossy-ramp", (2, 2)), ("glossy-ramp", (96, 80))])
+def test_the_walk_over_children_bounds_renders_what_the_rg_walk_does(ctx, scene, size):
+    """pyramid = "quads" at odd, one-pixel and tiny sizes (children bounds of 0 or 1 level, odd
+    edges), GGX rays and mirror rays: every output but the fetch counts is the RG32F walk's to
+    the bit, and the counts are finite whole numbers."""
+    w, h = size
+    renderer, frame = scene_frame(scene, w, h)
+    out = {}
+    for pyramid in ("rg", "quads"):
+        p = SSRPass(ctx, w, h, tracer="hiz", settings={"pyramid": pyramid, "thickness": 0.2})
+        try:
+            res = p.run(frame, renderer.camera, renderer.material_buffer)
+            out[pyramid] = {k: read(t, w, h) for k, t in res.items()}
+        finally:
+            p.release()
+    for name in ("specular_indirect", "hit_mask"):
+        np.testing.assert_array_equal(out["quads"][name], out["rg"][name], err_msg=name)
+    it = out["quads"]["iterations"]
+    assert np.isfinite(it).all() and (it == np.round(it)).all() and (it >= 0).all()
+    assert out["rg"]["hit_mask"].any() or min(size) < 4  # the tiny films may hit nothing
