@@ -42,9 +42,10 @@ _OUTPUTS = {"indirect_diffuse": SSGI_INDIRECT_IMAGE, "hit_mask": SSGI_HIT_IMAGE,
 OUTPUT_CHANNELS = {"indirect_diffuse": 3, "hit_mask": 1, "iterations": 1, "traced": 1}
 
 
-def defines() -> dict:
+def defines(pyramid: str = "rg") -> dict:
+    """ssgi.comp's ``#define``s, its walk reading ``pyramid`` (``tracers.PYRAMIDS``)."""
     return {"LOCAL_SIZE": LOCAL_SIZE, **frame_mod.defines(), **materials.defines(),
-            **tracers.defines(), "SSR_TRACER": tracers.TRACERS["hiz"],
+            **tracers.defines(pyramid), "SSR_TRACER": tracers.TRACERS["hiz"],
             "SSGI_POSITION_UNIT": SSGI_POSITION_UNIT, "SSGI_NORMAL_UNIT": SSGI_NORMAL_UNIT,
             "SSGI_ALBEDO_UNIT": SSGI_ALBEDO_UNIT, "SSGI_MATERIAL_UNIT": SSGI_MATERIAL_UNIT,
             "SSGI_DIRECT_DIFFUSE_UNIT": SSGI_DIRECT_DIFFUSE_UNIT,
@@ -65,15 +66,17 @@ class SSGIPass:
                 doc="origin pushed along the normal by this many pixel footprints at its depth"),
         Setting("start_level", 0, int, lo=0, hi=15, doc="min-Z walk: pyramid level it starts at"),
         Setting("max_iterations", 16384, int, lo=1, hi=1 << 20,
-                doc="min-Z walk: most iterations (one depth fetch each) per ray"),
+                doc="min-Z walk: most iterations (at most one depth fetch each) per ray"),
+        Setting("pyramid", "rg", str, choices=tracers.PYRAMIDS,
+                doc="min-Z walk: what it reads, as SSR's setting of the same name"),
         Setting("seed", 0, int, lo=0, hi=2 ** 31 - 1, doc="random sequence of the directions"),
         Setting("blur", 1, int, lo=0, hi=8, doc="edge-aware blur radius in pixels (0: off)"),
     )
 
     def __init__(self, ctx, width: int, height: int, settings: dict):
         self.ctx, self.width, self.height, self.settings = ctx, int(width), int(height), settings
-        self.hiz = HiZ(ctx, width, height)
-        self.shader = compute(ctx, HERE, "ssgi.comp", defines())
+        self.hiz = HiZ(ctx, width, height, quads=settings["pyramid"] == "quads")
+        self.shader = compute(ctx, HERE, "ssgi.comp", defines(settings["pyramid"]))
         self.outputs = {}
         for name in _OUTPUTS:
             t = ctx.texture((width, height), 4 if OUTPUT_CHANNELS[name] == 3 else 1, dtype="f4")

@@ -70,3 +70,16 @@ def test_ssgi_is_deterministic_seeded_and_finite(ctx, loaded):
     assert np.array_equal(a, render(data, "ssgi").outputs["indirect_diffuse"])
     assert not np.array_equal(a, render(data, "ssgi", {"seed": 5}).outputs["indirect_diffuse"])
     assert np.isfinite(a).all() and a.min() >= 0.0
+
+
+def test_the_walk_over_children_bounds_gives_the_same_image_with_fewer_fetches(ctx, loaded):
+    """pyramid = "quads" (SSR's walk over the children bounds): the same hits, so every output
+    but the fetch counts is the RG32F walk's to the bit; on cornell's diffuse rays it reads
+    fewer depths in all (a texel answers for 4 cells)."""
+    rd = Renderer(loaded("cornell", 96).data)
+    out = {p: rd.render("ssgi", {"pyramid": p, "rays": 2}).outputs for p in ("rg", "quads")}
+    for name in ("indirect_diffuse", "hit_mask", "traced"):
+        np.testing.assert_array_equal(out["quads"][name], out["rg"][name], err_msg=name)
+    assert out["rg"]["hit_mask"].mean() > 0
+    fetches = {p: float(out[p]["iterations"].sum(dtype=np.float64)) for p in out}
+    assert fetches["quads"] < fetches["rg"], fetches
