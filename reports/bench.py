@@ -220,7 +220,7 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     walk = (hiz_p.get("ssr-hiz", {}).get("wall_ms") or 0) + (hiz_p.get("hiz", {}).get("wall_ms") or 0)
     march = hi["ssr-linear"]["passes"].get("ssr-linear", {}).get("wall_ms")
     walk = walk or None
-    quads_p = hi[QUADS_ROW]["passes"]
+    quads_p = (hi.get(QUADS_ROW) or {}).get("passes", {})
     quads = ((quads_p.get("ssr-hiz", {}).get("wall_ms") or 0)
              + (quads_p.get("hiz", {}).get("wall_ms") or 0)) or None
     result["ssr_wall"] = {"size": sizes[-1], "scene": pass_scenes()["ssr-hiz"], "walk_ms": walk,
