@@ -13,8 +13,8 @@ depth of the footprint's *hittable* pixels (depth <= ``hit_limit``; 0 when it ha
 walk skips a cell when the ray stays in front of r, or behind g + thickness.
 
 Children bounds (``quads=True``, what the walk reads with ``pyramid = "quads"``): texel
-``(i, j)`` of GL mip ``k - 1`` of ``quads`` (an RGBA32F texture a quarter of the padded size,
-its 32-bit words read as bits) holds the bounds of the 4 level-``k`` children of level-``k+1``
+``(i, j)`` of GL mip ``k - 1`` of ``quads`` (an RGBA32F texture a quarter of the padded width
+and height, its 32-bit words read as bits) holds the bounds of the 4 level-``k`` children of level-``k+1``
 cell ``(i, j)``, for ``1 <= k <= top - 1``: child ``(2i + a, 2j + b)`` in component ``a + 2b``,
 min (low 16 bits) and max (high 16 bits) as half floats rounded outwards (min down, max up).
 One read answers for 4 cells, and a test on them can only fail more often than the exact one,
@@ -22,8 +22,11 @@ never skip a pixel it would not. A child outside the level is ``QUAD_EMPTY`` (mi
 never entered). Level 0 has none: its test is on the exact depth, one pixel per fetch (children
 bounds there made the walk fetch more, not less: ``renderer/ssr_harness/layouts.py``). Why
 float words: GL cannot build the mip chain of an integer texture, and these words are never NaN
-(their high half is a max, never a half NaN); one that is a float denormal has a max of 0 or
-below 2^-17 (nearer than any near plane), so a flush to zero keeps it outward.
+(their high half is a max, never a half NaN). A word is a float denormal when its max is 0 or
+below 2^-17: every cell without a hittable pixel (the background) is one. Hardware that
+flushed such words to zero would read bounds (0, 0): still outward for those cells (more
+descents, the same hits); llvmpipe keeps them. A max below half's smallest normal (2^-14) is
+stored as that normal, so a device that flushes half denormals cannot round it inwards.
 
 Storage: one RG32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
 ``k`` lives in the lower-left ``ceil(w/2^k) x ceil(h/2^k)`` texels of GL mip ``k`` (GL's own

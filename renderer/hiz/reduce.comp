@@ -23,7 +23,9 @@ uint half_down(float v) {
 uint half_up(float v) {
     uint b = packHalf2x16(vec2(v, 0.0)) & 0xFFFFu;
     if (unpackHalf2x16(b).x >= v) return b;
-    return (b & 0x8000u) == 0u ? b + 1u : b == 0x8000u ? 0x0001u : b - 1u;
+    b = (b & 0x8000u) == 0u ? b + 1u : b == 0x8000u ? 0x0001u : b - 1u;
+    // A device that flushes half denormals reads that step as 0: the smallest normal is above v.
+    return unpackHalf2x16(b).x >= v ? b : 0x0400u;
 }
 uint child_bounds(vec2 m) { return half_down(m.x) | (half_up(m.y) << 16); }
 #endif

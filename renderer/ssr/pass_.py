@@ -55,8 +55,8 @@ SETTINGS = declare(
             doc="min-Z walk: most iterations (at most one depth fetch each) per ray"),
     Setting("pyramid", "rg", str, choices=tracers.PYRAMIDS,
             doc="min-Z walk: what it reads, rg (one cell per fetch) or quads (4 children's "
-                "rounded bounds per fetch: the same hits, about a quarter fewer fetches, "
-                "slower on llvmpipe)"),
+                "rounded bounds per fetch: the same hits unless max_iterations cuts a walk "
+                "short, about a quarter fewer fetches, slower on llvmpipe)"),
     Setting("edge_fade", 0.0, float, lo=0.0, hi=0.5,
             doc="hits within this fraction of the frame's edge fade out (0: off)"),
     Setting("distance_fade", 0.0, float, lo=0.0, hi=1.0,

@@ -12,10 +12,11 @@ TRACERS = {"linear": 0, "hiz": 1}  # tracer name -> TRACER_LINEAR / TRACER_HIZ
 SSR_HIZ_UNIT = 1  # texture unit of the min/max pyramid (trace.glsl's u_hiz)
 SSR_QUADS_UNIT = 7  # texture unit of its children bounds (u_quads; the passes use 2..6)
 # What the walk reads (renderer/hiz): "rg", the RG32F pyramid, one cell per fetch; "quads", the
-# children bounds, 4 cells per fetch (rounded outwards, the exact depth read behind a level-0
-# pixel they let through), holding the last SSR_HELD_TEXELS texels it read. The hits are the
-# same. "rg" is the default: on llvmpipe the quads walk makes ~21-33 % fewer fetches yet runs
-# slower (renderer/ssr_harness/layouts.py has the figures).
+# coarse cells' children bounds, 4 cells per fetch (rounded outwards; level 0 and the top read
+# exactly), holding the last SSR_HELD_TEXELS texels it read. The hits are the same while
+# max_iterations does not cut a walk short (the rounding adds iterations: at 8-32 the two
+# differ on some pixels, from 64 on none at 128x128). "rg" is the default: on llvmpipe the
+# quads walk makes ~21-33 % fewer fetches yet runs slower (renderer/ssr_harness/layouts.py).
 PYRAMIDS = ("rg", "quads")
 SSR_HELD_TEXELS = 3
 # A finite stand-in for infinity (GLSL has no Inf literal, and Inf arithmetic risks NaN): an

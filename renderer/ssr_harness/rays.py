@@ -123,6 +123,9 @@ class RayTracer:
             raise ValueError("a layout's reads are counted by the counting build: pass kinds=True")
         if layout is not None:
             layout_defines(*layout)  # a bad name fails before anything is built
+            if pyramid != "rg":
+                raise ValueError("a layout's reads are counted over the RG32F walk's: "
+                                 f"pyramid must be 'rg' with a layout; got {pyramid!r}")
         defines(pyramid)
         if pyramid == "quads" and self.hiz.quads is None:
             raise ValueError("the quads walk reads children bounds: give the tracer a pyramid "
@@ -138,8 +141,7 @@ class RayTracer:
                    "fetches": np.zeros(0, int)}
             return {**out, "kinds": np.zeros((0, len(KINDS)), int)} if kinds else out
         s = self._shader(("layout", *layout) if layout is not None else
-                         "kinds" if kinds else "cover" if tracer == "cover" else None,
-                         "rg" if layout is not None else pyramid)
+                         "kinds" if kinds else "cover" if tracer == "cover" else None, pyramid)
         packed = np.zeros((n, 2, 4), np.float32)
         packed[:, 0, :3], packed[:, 1, :3] = rays[:, :3], rays[:, 3:]
         src = self.ctx.buffer(packed.tobytes())

@@ -181,12 +181,12 @@ def test_blas_runs_one_thread_while_any_caller_is_inside_and_is_restored_after()
     before = [get() for _, get in controls]
     for set_fn, _ in controls:
         set_fn(2)
-    seen, entered, leave = [], threading.Barrier(2), threading.Event()
+    seen, entered, leave = [], threading.Barrier(2, timeout=30), threading.Event()
 
     def first():
         with fn.single_blas_thread():
             entered.wait()
-            leave.wait()  # the second caller leaves while this one is still inside
+            leave.wait(30)  # the second caller leaves while this one is still inside
             seen.append([get() for _, get in controls])
 
     t = threading.Thread(target=first)

@@ -101,7 +101,6 @@ def test_children_bounds_are_the_nearest_halves_outside_the_exact_bounds(ctx, w,
         p.build_from_array(depth, hit_limit=1e5)
     mins = reference(depth)
     maxs = reference(depth, maximum=True, hit_limit=1e5)
-    assert hiz.levels - 2 >= 0
     for k in range(hiz.levels):
         np.testing.assert_array_equal(hiz.read_level(k), plain.read_level(k))
         np.testing.assert_array_equal(hiz.read_level(k, 1), plain.read_level(k, 1))
@@ -125,25 +124,23 @@ def test_children_bounds_are_the_nearest_halves_outside_the_exact_bounds(ctx, w,
 
 def test_children_outside_an_odd_level_are_never_entered(ctx):
     """A parent on an odd level's last row or column has children past the level's edge: their
-    bounds are QUAD_EMPTY (min +inf, max 0), which no ray's depth span meets."""
+    bounds are QUAD_EMPTY (min +inf, max 0), which no ray's depth span meets; the children
+    inside hold the depth (4.0 as both halves)."""
     from renderer.hiz import QUAD_EMPTY
 
-    w, h = 11, 7  # level 1 is 6x4, level 2 3x2: odd columns at level 1's and 2's edges
+    inside = np.uint32(0x44004400)  # 4.0 as the min half and as the max half
+    w, h = 13, 5  # level 1 is 7x3 (odd both ways), level 2 4x2: mip 0 holds level 1's cells
     hiz = HiZ(ctx, w, h, quads=True)
     hiz.build_from_array(np.full((h, w), 4.0, np.float32))
-    words = np.frombuffer(hiz.quads.read(level=0), np.uint32).reshape(-1, 2, 4)
-    # mip 0 holds level 1's cells: parents are level 2's 3 x 2 cells; parent (2, j) has children
-    # (4, .) and (5, .) inside level 1 (6 wide); parent (i, 1)'s children at y = 2, 3 exist too.
-    assert hiz.sizes[1] == (6, 4) and hiz.sizes[2] == (3, 2)
-    assert (words[:2, :3] != QUAD_EMPTY).all()
-    w2, h2 = 13, 5  # level 1 is 7x3: parent column 3 has one child column, parent row 1 one row
-    # (components a + 2b: a the child column, b the child row)
-    hiz2 = HiZ(ctx, w2, h2, quads=True)
-    hiz2.build_from_array(np.full((h2, w2), 4.0, np.float32))
-    t = np.frombuffer(hiz2.quads.read(level=0), np.uint32).reshape(-1, 4, 4)
-    assert (t[0, 3, [1, 3]] == QUAD_EMPTY).all() and (t[0, 3, [0, 2]] != QUAD_EMPTY).all()
-    assert (t[1, :, 2:] == QUAD_EMPTY).all() and (t[1, :, 0] != QUAD_EMPTY).all()
-    assert (t[1, :3, 1] != QUAD_EMPTY).all() and t[1, 3, 1] == QUAD_EMPTY
-    assert (t[0, :3] == np.uint32(0x44004400)).all()  # 4.0 as both halves: min and max
-    for p in (hiz, hiz2):
-        p.release()
+    assert hiz.sizes[1] == (7, 3) and hiz.sizes[2] == (4, 2)
+    pw, ph = hiz.padded[0] // 4, hiz.padded[1] // 4
+    t = np.frombuffer(hiz.quads.read(level=0), np.uint32).reshape(ph, pw, 4)[:2, :4]
+    # component a + 2b: a the child column, b the child row. Parent column 3 has one child
+    # column (6; 7 is past the edge), parent row 1 one child row (2; 3 is past it).
+    a_in = np.array([True, True, True, False])[None, :, None]
+    b_in = np.array([True, False])[:, None, None]
+    exists = np.concatenate([np.ones((2, 4, 1), bool), a_in.repeat(2, 0),
+                             b_in.repeat(4, 1), a_in & b_in], axis=2)
+    np.testing.assert_array_equal(t == inside, exists)
+    np.testing.assert_array_equal(t == QUAD_EMPTY, ~exists)
+    hiz.release()

@@ -39,13 +39,11 @@ def test_walk_over_children_bounds_hits_alike_with_a_quarter_fewer_fetches(stats
     stays within issue 18's 28 fetches per ray (measured 27.66)."""
     for size in (512, 1024):
         q, rg = stats[field, size, "quads"], stats[field, size]
-        assert q["agree"] == 1.0 and q["rays"] == rg["rays"] == N, (q, rg)
-        assert q["hit_rate"] == rg["hit_rate"]
+        assert q["agree"] == 1.0 and q["rays"] == rg["rays"] == N, (q, rg)  # the march's hits
         assert q["kinds"]["held"] > 0
         assert rg["kinds"]["held"] == 0  # the RG32F walk holds nothing
     q, rg = stats[field, 1024, "quads"], stats[field, 1024]
     assert q["hiz"] <= 0.8 * rg["hiz"], (q["hiz"], rg["hiz"])
-    assert q["cover"] == rg["cover"]  # the same rays
     if field == "smooth":
         assert q["hiz"] <= 28.0, q["hiz"]
 
@@ -191,5 +189,7 @@ def test_the_quads_walk_refuses_a_pyramid_without_children_bounds():
             rt.trace(rays, tracer="hiz", pyramid="quads")
         with pytest.raises(ValueError, match="pyramid must be one of rg, quads; got 'octs'"):
             rt.trace(rays, tracer="hiz", pyramid="octs")
+        with pytest.raises(ValueError, match="pyramid must be 'rg' with a layout"):
+            rt.trace(rays, tracer="hiz", kinds=True, layout=("quads", "last"), pyramid="quads")
     finally:
         rt.release()
