@@ -14,19 +14,19 @@ walk skips a cell when the ray stays in front of r, or behind g + thickness.
 
 Children bounds (``quads=True``, what the walk reads with ``pyramid = "quads"``): texel
 ``(i, j)`` of GL mip ``k - 1`` of ``quads`` (an RGBA32F texture a quarter of the padded width
-and height, its 32-bit words read as bits) holds the bounds of the 4 level-``k`` children of level-``k+1``
-cell ``(i, j)``, for ``1 <= k <= top - 1``: child ``(2i + a, 2j + b)`` in component ``a + 2b``,
-min (low 16 bits) and max (high 16 bits) as half floats rounded outwards (min down, max up).
-One read answers for 4 cells, and a test on them can only fail more often than the exact one,
-never skip a pixel it would not. A child outside the level is ``QUAD_EMPTY`` (min +inf, max 0:
-never entered). Level 0 has none: its test is on the exact depth, one pixel per fetch (children
-bounds there made the walk fetch more, not less: ``renderer/ssr_harness/layouts.py``). Why
-float words: GL cannot build the mip chain of an integer texture, and these words are never NaN
-(their high half is a max, never a half NaN). A word is a float denormal when its max is 0 or
-below 2^-17: every cell without a hittable pixel (the background) is one. Hardware that
-flushed such words to zero would read bounds (0, 0): still outward for those cells (more
-descents, the same hits); llvmpipe keeps them. A max below half's smallest normal (2^-14) is
-stored as that normal, so a device that flushes half denormals cannot round it inwards.
+and height, its 32-bit words read as bits) holds the bounds of the 4 level-``k`` children of
+level-``k+1`` cell ``(i, j)``, for ``1 <= k <= top - 1``: child ``(2i + a, 2j + b)`` in
+component ``a + 2b``, min (low 16 bits) and max (high 16 bits) as half floats rounded outwards
+(min down, max up). One read answers for 4 cells, and a test on them can only fail more often
+than the exact one, never skip a pixel it would not. A child outside the level is
+``QUAD_EMPTY`` (min +inf, max 0: never entered). Level 0 has none: its test is on the exact
+depth, one pixel per fetch (children bounds there made the walk fetch more, not less:
+``renderer/ssr_harness/layouts.py``). Why float words: GL cannot build the mip chain of an
+integer texture, and these words are never NaN (their high half is a max, never a half NaN).
+A positive max below half's smallest normal (2^-14) is stored as that normal, so a word is a
+float denormal only when its max is 0: a cell without a hittable pixel (the background).
+Hardware that flushed such words to zero would read bounds (0, 0), still outward for those
+cells (more descents, the same hits); llvmpipe keeps them.
 
 Storage: one RG32F texture of ``next_pow2(w) x next_pow2(h)`` with a full GL mip chain; level
 ``k`` lives in the lower-left ``ceil(w/2^k) x ceil(h/2^k)`` texels of GL mip ``k`` (GL's own
@@ -52,6 +52,8 @@ HIZ_DST_IMAGE = 1  # both: image unit of the level written
 HIZ_QUADS_IMAGE = 2  # reduce.comp with HIZ_QUADS: image unit of the children bounds written
 # A missing child's bounds: half +inf (0x7C00) as its min, 0 as its max.
 QUAD_EMPTY = 0x7C00
+# Half's smallest normal, 2^-14, and its bits: the least positive max stored.
+HALF_MIN_NORMAL, HALF_MIN_NORMAL_BITS = 2.0 ** -14, 0x0400
 
 
 def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
@@ -112,9 +114,11 @@ class HiZ:
             self.quads.repeat_x = self.quads.repeat_y = False
         self._reduce = compute(ctx, HERE, "reduce.comp", defs)
         self._copy = compute(ctx, HERE, "copy_depth.comp", defs)
-        self._reduce_quads = (None if self.quads is None else compute(
-            ctx, HERE, "reduce.comp", {**defs, "HIZ_QUADS": 1, "HIZ_QUADS_IMAGE": HIZ_QUADS_IMAGE,
-                                       "QUAD_EMPTY": QUAD_EMPTY}))
+        quad_defs = {"HIZ_QUADS": 1, "HIZ_QUADS_IMAGE": HIZ_QUADS_IMAGE, "QUAD_EMPTY": QUAD_EMPTY,
+                     "HALF_MIN_NORMAL": HALF_MIN_NORMAL,
+                     "HALF_MIN_NORMAL_BITS": HALF_MIN_NORMAL_BITS}
+        self._reduce_quads = (None if self.quads is None else
+                              compute(ctx, HERE, "reduce.comp", {**defs, **quad_defs}))
         check(ctx, "hiz allocation")
 
     def _groups(self, w: int, h: int) -> tuple[int, int]:

@@ -21,11 +21,12 @@ uint half_down(float v) {
     return (b & 0x8000u) != 0u ? b + 1u : b == 0u ? 0x8001u : b - 1u;
 }
 uint half_up(float v) {
+    // A positive max below half's smallest normal (2^-14) is that normal: a half denormal could
+    // be flushed to 0 by the device, and the word it makes to a float 0 (renderer/hiz).
+    if (v > 0.0 && v < HALF_MIN_NORMAL) return uint(HALF_MIN_NORMAL_BITS);
     uint b = packHalf2x16(vec2(v, 0.0)) & 0xFFFFu;
     if (unpackHalf2x16(b).x >= v) return b;
-    b = (b & 0x8000u) == 0u ? b + 1u : b == 0x8000u ? 0x0001u : b - 1u;
-    // A device that flushes half denormals reads that step as 0: the smallest normal is above v.
-    return unpackHalf2x16(b).x >= v ? b : 0x0400u;
+    return (b & 0x8000u) == 0u ? b + 1u : b == 0x8000u ? 0x0001u : b - 1u;
 }
 uint child_bounds(vec2 m) { return half_down(m.x) | (half_up(m.y) << 16); }
 #endif

@@ -144,3 +144,20 @@ def test_children_outside_an_odd_level_are_never_entered(ctx):
     np.testing.assert_array_equal(t == inside, exists)
     np.testing.assert_array_equal(t == QUAD_EMPTY, ~exists)
     hiz.release()
+
+
+def test_a_positive_max_below_the_smallest_normal_half_is_stored_as_that_normal(ctx):
+    """A half denormal max could be flushed to 0 by a device (and its float word too): a cell
+    whose hittable pixels are all nearer than 2^-14 keeps the smallest normal half as its max,
+    above the exact max; its min is the nearest half below."""
+    from renderer.hiz import HALF_MIN_NORMAL
+
+    depth = np.full((8, 8), 5.0, np.float32)
+    depth[:2, :2] = 3e-5  # level 1's cell (0, 0): its bounds live in mip 0 (parent (0, 0))
+    hiz = HiZ(ctx, 8, 8, quads=True)
+    hiz.build_from_array(depth)
+    q = hiz.read_quads(1)
+    assert q[0, 0, 1] == np.float32(HALF_MIN_NORMAL) > 3e-5
+    assert 0 < q[0, 0, 0] <= np.float32(3e-5)
+    assert q[0, 1, 0] == q[0, 1, 1] == 5.0
+    hiz.release()
