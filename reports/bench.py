@@ -106,10 +106,8 @@ def pass_times(size: int, repeats: int) -> dict:
             fetches = float(np.sum(outputs["iterations"], dtype=np.float64))
             out[row]["rays"] = int(traced)
             out[row]["fetches_per_ray"] = fetches / traced if traced else None
-        if row == QUADS_ROW:  # the same pass: its fetches over the whole frame, beside rg's
+        if method == "ssr-hiz":  # both walks' fetches over the whole frame, side by side
             out[row]["fetches"] = int(np.sum(outputs["iterations"], dtype=np.float64))
-            out["ssr-hiz"]["fetches"] = int(np.sum(last["ssr-hiz"]["iterations"],
-                                                   dtype=np.float64))
     return out
 
 
