@@ -138,6 +138,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         jobs = [(ld, m) for ld in loaded for m in applicable(ld, extra=methods) if m in chosen]
     else:
         jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
+    for ld in loaded:  # a scene with no comparison too (scenes.one_scene_at_a_time)
+        ld.release_mitsuba()
     for ld, _ in jobs:
         info = ld.source.info
         scene_info[ld.name] = {"description": info.description if info else str(ld.source.path),
@@ -178,7 +180,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             progress(i, len(jobs), f"{job[0].name} {job[1]}")
 
     with collect() as tally:
-        comparisons = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
+        step = lib.one_scene_at_a_time(one, jobs, lambda job: job[0])
+        comparisons = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
                                on_start=on_start, monitor=monitor, step_name="comparisons")
         if progress:
             progress(len(jobs), len(jobs), "writing")

@@ -171,7 +171,10 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
             point["speedup"] = None if t_m is None else t_m / max(point["seconds"], 1e-12)
         return point
 
-    points = run_jobs(jobs, one, executor=executor or SerialExecutor(), needs=needs,
+    # one scene's Mitsuba objects at a time: the fit's timed renders beside the other points'
+    # scenes would run slower (scenes.LoadedScene)
+    step = scenes.one_scene_at_a_time(one, jobs, lambda job: job[3])
+    points = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
                       ordered=True, on_start=on_start, monitor=monitor, step_name="points")
     loaded = jobs[-1][3]
     pareto(points)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import re
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .errors import SceneError
@@ -56,11 +56,21 @@ def route_native_logs(mi) -> None:
 
 @dataclass
 class LoadedScene:
+    """A scene as Mitsuba loaded it and as the rasterizer sees it (:attr:`data`).
+
+    Every Mitsuba scene alive in a process slows every render of every other: Dr.Jit traces a
+    virtual call (a BSDF's ``eval``, an emitter's ``sample``) for each registered instance of
+    the class, of every scene. Measured on cornell's direct reference (llvm_ad_rgb, 2 cores):
+    0.60 s with cornell alone, 1.79 s with the other 19 built-in scenes loaded; its 64 spp
+    area reference 0.18 s against 1.35 s. So a caller that holds many scenes (``ssgi report``)
+    calls :meth:`release_mitsuba` on those it is not rendering; :attr:`mitsuba` loads the
+    file again when it is next needed, and refuses a file that changed in between."""
+
     source: SceneSource
-    mitsuba: object  # mi.Scene
     data: SceneData
     parameters: dict[str, str]
     resolution: tuple[int, int]
+    _mitsuba: object = field(default=None, repr=False)  # mi.Scene, or None once released
 
     @property
     def name(self) -> str:
@@ -69,6 +79,21 @@ class LoadedScene:
     @property
     def content_hash(self) -> str:
         return self.data.content_hash
+
+    @property
+    def mitsuba(self):
+        """The mi.Scene (loaded again after :meth:`release_mitsuba`)."""
+        if self._mitsuba is None:
+            scene, actual = _load_mitsuba(self.source, self.parameters, self.resolution)
+            if content_hash(self.source.path, self.parameters, actual) != self.content_hash:
+                raise SceneError(f"{self.source.path}: the scene or a file it references changed "
+                                 "while it was in use; run the command again")
+            self._mitsuba = scene
+        return self._mitsuba
+
+    def release_mitsuba(self) -> None:
+        """Drop the mi.Scene (see the class docstring); :attr:`data` stays."""
+        self._mitsuba = None
 
 
 def parse_resolution(text: str) -> tuple[int, int]:
@@ -95,21 +120,8 @@ def _mitsuba_message(exc) -> str:
     return re.sub(r"\[[\w./]+:\d+\]\s*", "", text)
 
 
-def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None = None,
-         parameters: dict | None = None) -> LoadedScene:
-    """Load a built-in name or XML path with Mitsuba and translate it to :class:`SceneData`.
-
-    ``resolution`` overrides the film size (the horizontal field of view is kept; built-in
-    scenes default to their registry resolution);
-    ``parameters`` override the file's ``<default>`` values.
-    """
-    source = spec if isinstance(spec, SceneSource) else resolve(spec)
-    check_file(source)
-    params = check_parameters(source.path, parameters or {})
-    if resolution is None and source.info is not None:
-        resolution = source.info.resolution  # the library's film, whatever the XML says
-    if resolution is not None:
-        check_resolution(resolution)
+def _load_mitsuba(source: SceneSource, params: dict, resolution) -> tuple[object, tuple]:
+    """(mi.Scene, its film size) of the file, the film set to ``resolution`` when given."""
     quiet_drjit()
     mi = mitsuba()
     route_native_logs(mi)
@@ -135,17 +147,54 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
         except SceneError as exc:
             raise SceneError(f"{source.path}: plugin 'hdrfilm', parameter 'width/height': "
                              f"{exc}") from None
+    return scene, actual
+
+
+def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None = None,
+         parameters: dict | None = None) -> LoadedScene:
+    """Load a built-in name or XML path with Mitsuba and translate it to :class:`SceneData`.
+
+    ``resolution`` overrides the film size (the horizontal field of view is kept; built-in
+    scenes default to their registry resolution);
+    ``parameters`` override the file's ``<default>`` values.
+    """
+    source = spec if isinstance(spec, SceneSource) else resolve(spec)
+    check_file(source)
+    params = check_parameters(source.path, parameters or {})
+    if resolution is None and source.info is not None:
+        resolution = source.info.resolution  # the library's film, whatever the XML says
+    if resolution is not None:
+        check_resolution(resolution)
+    scene, actual = _load_mitsuba(source, params, resolution)
     digest = content_hash(source.path, params, actual)
     data = translate(scene, source.path, params, content_hash=digest)
     if source.info is not None:  # what the renderer may know of a library scene, by value
         data = replace(data, info=source.info.to_dict())
-    return LoadedScene(source=source, mitsuba=scene, data=data, parameters=params,
-                       resolution=actual)
+    return LoadedScene(source=source, data=data, parameters=params, resolution=actual,
+                       _mitsuba=scene)
+
+
+def one_scene_at_a_time(step, jobs: list, scene_of):
+    """``step`` for jobs grouped by scene: first every scene's Mitsuba objects are released,
+    and each scene's are released again after its last job (a job loads them when it needs
+    them), so a render never runs beside the other scenes' (see :class:`LoadedScene`)."""
+    last = {}
+    for job in jobs:
+        scene_of(job).release_mitsuba()
+        last[id(scene_of(job))] = job
+
+    def run(job):
+        try:
+            return step(job)
+        finally:
+            if last[id(scene_of(job))] is job:
+                scene_of(job).release_mitsuba()
+    return run
 
 
 def load_data(spec, **kwargs) -> SceneData:
     return load(spec, **kwargs).data
 
 
-__all__ = ["LoadedScene", "load", "load_data", "parse_resolution", "check_resolution",
+__all__ = ["LoadedScene", "load", "load_data", "one_scene_at_a_time", "parse_resolution", "check_resolution",
            "MitsubaWarning"]
