@@ -201,12 +201,13 @@ def render(loaded, s: RenderSettings, *, progress: Callable[[int, int], None] | 
 
     mi = mitsuba()
     integrator = make_integrator(mi, s, loaded.data.camera.near)
+    scene = loaded.mitsuba  # once: the passes render one mi.Scene, even if it is released
     sensor = footprints.render_sensor(loaded, s.footprint)
     mean: dict[str, np.ndarray] = {}
     m2: dict[str, np.ndarray] = {}
     start = time.perf_counter()
     for k in range(s.passes):
-        img = np.asarray(mi.render(loaded.mitsuba, integrator=integrator, sensor=sensor,
+        img = np.asarray(mi.render(scene, integrator=integrator, sensor=sensor,
                                    seed=pass_seed(s.seed, k), spp=s.spp_per_pass),
                          dtype=np.float64)
         for name, x in _split(s.component, img).items():

@@ -192,9 +192,34 @@ def one_scene_at_a_time(step, jobs: list, scene_of):
     return run
 
 
+class SceneShelf:
+    """Loaded scenes kept for reuse by key, the ``maxsize`` asked for last (None: all); only
+    the one asked for last keeps its Mitsuba objects, the others load theirs again on use
+    (:class:`LoadedScene`: every live Mitsuba scene slows every other's renders)."""
+
+    def __init__(self, maxsize: int | None = None):
+        self.maxsize = maxsize
+        self._scenes: dict = {}  # key -> LoadedScene, the newest last
+
+    def get(self, key, load) -> LoadedScene:
+        """The scene kept under ``key``, else ``load()``'s, kept."""
+        ld = self._scenes.pop(key, None)
+        if ld is None:
+            ld = load()
+        for other in self._scenes.values():
+            other.release_mitsuba()
+        self._scenes[key] = ld
+        while self.maxsize is not None and len(self._scenes) > self.maxsize:
+            del self._scenes[next(iter(self._scenes))]
+        return ld
+
+    def clear(self) -> None:
+        self._scenes.clear()
+
+
 def load_data(spec, **kwargs) -> SceneData:
     return load(spec, **kwargs).data
 
 
-__all__ = ["LoadedScene", "load", "load_data", "one_scene_at_a_time", "parse_resolution", "check_resolution",
+__all__ = ["LoadedScene", "SceneShelf", "load", "load_data", "one_scene_at_a_time", "parse_resolution", "check_resolution",
            "MitsubaWarning"]

@@ -9,7 +9,6 @@ the header): about 12 MB for ``indirect1`` at 256x256, against 56 MB of raw floa
 """
 from __future__ import annotations
 
-import functools
 import os
 import time
 from contextlib import contextmanager
@@ -49,11 +48,23 @@ class SceneRef:
         return loaded
 
 
-@functools.lru_cache(maxsize=8)
+_SHELF = None  # scenes.SceneShelf of this worker process, made on first use
+
+
 def _load(spec, resolution, parameters):
+    global _SHELF
     import scenes
 
-    return scenes.load(spec, resolution=resolution, parameters=dict(parameters))
+    if _SHELF is None:
+        _SHELF = scenes.SceneShelf(maxsize=8)
+    return _SHELF.get((spec, resolution, parameters), lambda: scenes.load(
+        spec, resolution=resolution, parameters=dict(parameters)))
+
+
+def forget_scenes() -> None:
+    """Drop this worker's kept scenes (the next task loads its scene anew)."""
+    if _SHELF is not None:
+        _SHELF.clear()
 
 
 @dataclass(frozen=True)

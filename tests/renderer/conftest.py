@@ -3,7 +3,6 @@ and after every test, like moderngl's own tests), scenes loaded once per size, M
 references cached in a session folder."""
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
 
@@ -32,9 +31,13 @@ def gl_clean(request):
     assert c.error == "GL_NO_ERROR"
 
 
-@functools.cache
+_SHELF = scenes.SceneShelf()
+
+
 def load(name: str, res: int):
-    return scenes.load(name, resolution=(res, res))
+    """Each scene at each size loaded once; only the one asked for last keeps its Mitsuba
+    objects (the references here render in the session: scenes.SceneShelf)."""
+    return _SHELF.get((name, res), lambda: scenes.load(name, resolution=(res, res)))
 
 
 @pytest.fixture(scope="session")

@@ -57,6 +57,28 @@ def test_one_scene_at_a_time_keeps_only_the_working_scene():
     assert a._mitsuba is None and b._mitsuba is None
 
 
+def test_shelf_keeps_the_scenes_and_one_live_mitsuba_scene():
+    shelf = scenes.SceneShelf(maxsize=2)
+    loads = []
+
+    def loader(name):
+        def load():
+            loads.append(name)
+            return scenes.load(name, resolution=RES)
+        return load
+
+    a = shelf.get("a", loader("cornell"))
+    b = shelf.get("b", loader("ao-corner"))
+    assert a._mitsuba is None and b._mitsuba is not None
+    assert shelf.get("a", loader("cornell")) is a  # kept: not loaded again
+    assert a._mitsuba is None and b._mitsuba is None  # b released; a loads on use
+    a.mitsuba
+    shelf.get("c", loader("furnace"))  # over maxsize: the oldest (b) leaves the shelf
+    assert a._mitsuba is None
+    assert shelf.get("b", loader("ao-corner")) is not b
+    assert loads == ["cornell", "ao-corner", "furnace", "ao-corner"]
+
+
 def _watch_renders(monkeypatch, label):
     """[(label of the scene rendered, labels of the scenes with live Mitsuba objects)] as each
     real Mitsuba render ends, over every scene loaded from now on."""

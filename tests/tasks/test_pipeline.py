@@ -11,8 +11,8 @@ import pytest
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS, get_prepared, get_reference, lookup, prepare
 from groundtruth.tasks.pipeline import TaskError, resolve_references, run_jobs
-from groundtruth.tasks.units import (ReferenceResult, ReferenceTask, SceneRef, _load, drjit_threads,
-                                 thread_limit)
+from groundtruth.tasks.units import (ReferenceResult, ReferenceTask, SceneRef, drjit_threads,
+                                    forget_scenes, thread_limit)
 
 RES = (16, 16)
 SPP = 16
@@ -156,14 +156,14 @@ def test_one_thread_worker_loads_an_exr_textured_scene(tmp_path, monkeypatch):
     monkeypatch.setenv("SSGI_DRJIT_THREADS", "1")
     p = prepare("glossy-ramp", "direct", resolution=RES, spp=SPP, cache_dir=tmp_path)
     task = ReferenceTask(SceneRef.of(p.loaded), p.settings, p.key)
-    _load.cache_clear()
+    forget_scenes()
     out = []
     for _ in range(2):  # the second load comes after a one-thread render
         th = threading.Thread(target=lambda: out.append(task.run()), daemon=True)
         th.start()
         th.join(120)
         assert not th.is_alive(), "deadlocked"
-        _load.cache_clear()
+        forget_scenes()
     assert [r.key for r in out] == [p.key, p.key]
 
 
