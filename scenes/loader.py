@@ -60,7 +60,8 @@ class LoadedScene:
 
     Every Mitsuba scene alive in a process slows every render of every other: Dr.Jit traces a
     virtual call (a BSDF's ``eval``, an emitter's ``sample``) for each registered instance of
-    the class, of every scene. Measured on cornell's direct reference (llvm_ad_rgb, 2 cores):
+    the class, of every scene (Mitsuba issue 1700, the maintainers' advice: keep alive only
+    what renders). Measured on cornell's direct reference (llvm_ad_rgb, 2 cores):
     0.60 s with cornell alone, 1.79 s with the other 19 built-in scenes loaded; its 64 spp
     area reference 0.18 s against 1.35 s. So a caller that holds many scenes (``ssgi report``)
     calls :meth:`release_mitsuba` on those it is not rendering; :attr:`mitsuba` loads the
