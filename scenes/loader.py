@@ -71,7 +71,9 @@ class LoadedScene:
     data: SceneData
     parameters: dict[str, str]
     resolution: tuple[int, int]
-    _mitsuba: object = field(default=None, repr=False)  # mi.Scene, or None once released
+    _mitsuba: object = field(default=None, repr=False, compare=False)  # mi.Scene, or None
+    #: the film size :func:`load` asked Mitsuba for (None: the file's own), asked again on reload
+    _film: tuple[int, int] | None = field(default=None, repr=False, compare=False)
 
     @property
     def name(self) -> str:
@@ -85,7 +87,7 @@ class LoadedScene:
     def mitsuba(self):
         """The mi.Scene (loaded again after :meth:`release_mitsuba`)."""
         if self._mitsuba is None:
-            scene, actual = _load_mitsuba(self.source, self.parameters, self.resolution)
+            scene, actual = _load_mitsuba(self.source, self.parameters, self._film)
             if content_hash(self.source.path, self.parameters, actual) != self.content_hash:
                 raise SceneError(f"{self.source.path}: the scene or a file it references changed "
                                  "while it was in use; run the command again")
@@ -172,7 +174,7 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     if source.info is not None:  # what the renderer may know of a library scene, by value
         data = replace(data, info=source.info.to_dict())
     return LoadedScene(source=source, data=data, parameters=params, resolution=actual,
-                       _mitsuba=scene)
+                       _mitsuba=scene, _film=resolution)
 
 
 def one_scene_at_a_time(step, jobs: list, scene_of):

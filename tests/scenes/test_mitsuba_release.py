@@ -27,6 +27,15 @@ def test_reloaded_scene_is_the_same_scene():
     assert ld.mitsuba is again  # loaded once, then kept
 
 
+def test_a_file_at_its_own_film_reloads_at_it(tmp_path):
+    src = scenes.resolve("cornell").path
+    path = tmp_path / src.name
+    shutil.copy(src, path)
+    ld = scenes.load(path)  # not a library name: the XML's own film
+    ld.release_mitsuba()
+    assert tuple(int(v) for v in ld.mitsuba.sensors()[0].film().size()) == ld.resolution
+
+
 def test_reload_refuses_a_file_changed_in_between(tmp_path):
     src = scenes.resolve("cornell").path
     path = tmp_path / src.name
