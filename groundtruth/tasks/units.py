@@ -14,6 +14,8 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+import scenes
+
 #: Worker -> client event topic: {"key", "label", "done", "total", "pid", "worker"}.
 PROGRESS_TOPIC = "ssgi-progress"
 #: Overrides the Dr.Jit thread count of a worker process (set by ``--workers N``).
@@ -48,23 +50,17 @@ class SceneRef:
         return loaded
 
 
-_SHELF = None  # scenes.SceneShelf of this worker process, made on first use
+_SHELF = scenes.SceneShelf(maxsize=8)  # this worker process's scenes
 
 
 def _load(spec, resolution, parameters):
-    global _SHELF
-    import scenes
-
-    if _SHELF is None:
-        _SHELF = scenes.SceneShelf(maxsize=8)
     return _SHELF.get((spec, resolution, parameters), lambda: scenes.load(
         spec, resolution=resolution, parameters=dict(parameters)))
 
 
 def forget_scenes() -> None:
     """Drop this worker's kept scenes (the next task loads its scene anew)."""
-    if _SHELF is not None:
-        _SHELF.clear()
+    _SHELF.clear()
 
 
 @dataclass(frozen=True)
