@@ -111,6 +111,38 @@ def pass_times(size: int, repeats: int) -> dict:
     return out
 
 
+def ao_do_ratio(size: int, repeats: int) -> dict:
+    """SSDO's pass time over SSAO's at :data:`AO_DO_SETTINGS`, paired, at size x size.
+
+    One renderer of SSDO's bench scene keeps its frame passes (SSDO reads the lit frame, SSAO
+    none of it), and each round renders the two passes back to back, the order alternating
+    (SSAO first, then SSDO first), so that a change in the machine's load falls on both sides
+    of a round's ratio. Two medians taken over a whole bench do not pair up that way: on
+    2-core machines they gave 1.23 and, a week later on a more loaded one, 0.82 for the same
+    code. ``ratio``: the median of
+    the rounds' ratios (``ratios``: their :func:`spread`); ``minima``: the fastest SSDO over the
+    fastest SSAO, the least disturbed run of each."""
+    import scenes
+    from renderer.pipeline import Renderer
+
+    scene = pass_scenes()["ssdo"]
+    r = Renderer(scenes.load(scene, resolution=(size, size)).data, keep_static=True)
+    # Two runs each first: programs compiled, and the frame passes reused from then on
+    # (Renderer._run_static reuses a pass after its second run with the same inputs).
+    for method in ("ssao", "ssdo", "ssao", "ssdo"):
+        r.render(method, AO_DO_SETTINGS)
+    rounds = max(2, repeats + repeats % 2)  # even: each order as often
+    times: dict[str, list[float]] = {"ssao": [], "ssdo": []}
+    for i in range(rounds):
+        for method in ("ssao", "ssdo") if i % 2 == 0 else ("ssdo", "ssao"):
+            times[method].append(r.render(method, AO_DO_SETTINGS).timings[method]["wall_ms"])
+    ratios = [d / a for d, a in zip(times["ssdo"], times["ssao"])]
+    return {"size": size, "scene": scene, "settings": AO_DO_SETTINGS, "rounds": rounds,
+            "ratio": statistics.median(ratios), "ratios": spread(ratios, "ratio"),
+            "minima": min(times["ssdo"]) / min(times["ssao"]),
+            "ssao": spread(times["ssao"], "ms"), "ssdo": spread(times["ssdo"], "ms")}
+
+
 def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
     """Fetches per ray of the walk and the stride-1 march; ``quads``: the same for the walk over
     the children bounds (``pyramid = "quads"``; the same rays and hits). ``min_length`` is in
@@ -208,10 +240,7 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     result = {"machine": describe(), "quick": quick, "sizes": list(sizes), "repeats": repeats}
     result["pass_times"] = {str(s): pass_times(s, repeats) for s in sizes}
     hi = result["pass_times"][str(sizes[-1])]
-    ssdo = hi["ssdo"]["passes"].get("ssdo", {}).get("wall_ms")
-    ssao = hi["ssao"]["passes"].get("ssao", {}).get("wall_ms")
-    result["ssdo_over_ssao"] = {"size": sizes[-1], "settings": AO_DO_SETTINGS,
-                                "ratio": None if not (ssdo and ssao) else ssdo / ssao}
+    result["ssdo_over_ssao"] = ao_do_ratio(sizes[-1], repeats)
     # The tracer passes are timed under their method names; the pyramid build ("hiz") is part
     # of the walk's cost.
     hiz_p = hi["ssr-hiz"]["passes"]

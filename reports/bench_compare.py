@@ -7,8 +7,8 @@ and the spread, the largest distance of a repeat from that median. The rule:
 
 (the two bands around the medians that hold every repeat do not touch), slower or faster by
 the sign. A timing with fewer than 2 repeats in either run has no spread and is never flagged.
-Measured are the per-pass wall times and each method's total per size, and HDR-FLIP's seconds
-per image; counts (fetches per ray) and single-shot figures (Mitsuba throughput) are not
+Measured are the per-pass wall times and each method's total per size, the paired SSDO/SSAO
+pass ratio (higher is "slower") and HDR-FLIP's seconds per image; counts (fetches per ray) and single-shot figures (Mitsuba throughput) are not
 timings with repeats and are left out.
 
 Machines: the two results' ``machine`` records are compared field by field and every
@@ -79,6 +79,9 @@ def timings(result: dict) -> dict[str, dict]:
                     out[f"{size}px {method} pass {name}"] = p["wall"]
             if _is_spread(row.get("total")):
                 out[f"{size}px {method} total"] = row["total"]
+    ratio = (result.get("ssdo_over_ssao") or {}).get("ratios")
+    if _is_spread(ratio):  # higher: SSDO's pass costs more beside SSAO's ("slower")
+        out[f"{result['ssdo_over_ssao'].get('size')}px ssdo/ssao ratio"] = ratio
     for size, row in ((result.get("flip") or {}).get("sizes") or {}).items():
         if _is_spread(row.get("seconds")):
             out[f"{size}px flip_hdr image"] = row["seconds"]

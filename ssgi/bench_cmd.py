@@ -42,7 +42,10 @@ def _table(r: dict) -> str:
     lines.append(f"SSR wall at {w['size']}: walk {_f(w['walk_ms'])} ms, stride-1 march "
                  f"{_f(w['march_stride1_ms'])} ms, walk faster x{_f(w['speedup'])}; "
                  f"walk over children bounds {_f(w.get('walk_quads_ms'))} ms")
-    lines.append(f"SSDO / SSAO time at {r['ssdo_over_ssao']['settings']}: {_f(r['ssdo_over_ssao']['ratio'])}")
+    a = r["ssdo_over_ssao"]
+    lines.append(f"SSDO / SSAO pass time at {a['settings']}, {a['size']}px, {a['rounds']} paired "
+                 f"rounds: {_f(a['ratio'])} (rounds {_f(a['ratios']['min'])} to "
+                 f"{_f(a['ratios']['max'])}); fastest over fastest {_f(a['minima'])}")
     for v, t in r["mitsuba_throughput"].items():
         lines.append(f"Mitsuba {v}: {_f(t.get('samples_per_second'), '{:.4g}')} samples/s")
     lines.append(f"llvm / scalar: x{_f(r['llvm_over_scalar'])}")

@@ -81,6 +81,15 @@ def test_every_timing_records_its_repeats_and_spread(two_runs):
     for size, row in data["flip"]["sizes"].items():
         assert row["seconds"]["repeats"] == 3 and row["seconds"]["unit"] == "s"
     assert set(data["flip"]["sizes"]) == {"64", "128"}
+    # The SSDO/SSAO ratio: an even number of paired rounds (3 repeats -> 4), each round's ratio
+    # the two passes' times of that round, the ratio their median.
+    a = data["ssdo_over_ssao"]
+    assert a["rounds"] == 4 and a["size"] == 128
+    pairs = list(zip(a["ssdo"]["samples"], a["ssao"]["samples"], strict=True))
+    assert len(pairs) == 4 and a["ratios"]["samples"] == [d / s for d, s in pairs]
+    assert a["ratio"] == a["ratios"]["median"] and a["ratios"]["unit"] == "ratio"
+    assert a["minima"] == min(a["ssdo"]["samples"]) / min(a["ssao"]["samples"])
+    assert "128px ssdo/ssao ratio" in bc.timings(data)
 
 
 def test_two_real_runs_compare_by_the_stated_rule(two_runs):
@@ -180,6 +189,7 @@ def test_runs_without_a_timing_in_common_are_bad_input(two_runs, tmp_path):
     moved = json.loads(old.read_text())
     moved["pass_times"] = {str(int(k) * 8): v for k, v in moved["pass_times"].items()}
     moved["flip"]["sizes"] = {}
+    moved["ssdo_over_ssao"]["size"] *= 8
     r = run_ssgi("bench", "--compare", str(old), "--new", str(_write(tmp_path / "big.json", moved)))
     assert_bad_input(r, "no timing in common")
 

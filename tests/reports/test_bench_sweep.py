@@ -35,7 +35,8 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
                                   min_length_px=row["min_length_px"])
         assert again["linear"] == row["linear"] and again["hiz"] == row["hiz"]
         assert row["hiz"] < row["linear"]
-    assert data["ssdo_over_ssao"]["ratio"] > 0
+    ratio = data["ssdo_over_ssao"]
+    assert ratio["rounds"] == 2 and ratio["ratios"]["repeats"] == 2 and ratio["ratio"] > 0
     assert {"llvm_ad_rgb", "scalar_rgb"} <= set(data["mitsuba_throughput"])
     for e in data["equal_error"]:
         assert e["rmse"] >= 0 and e["mitsuba_fit"]["s"] > 0
