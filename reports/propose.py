@@ -7,9 +7,11 @@ exactly on one machine; the margins cover what may legitimately move them: anoth
 rounding and sampling (``REL_MARGIN``), a reference re-rendered with another seed or spp
 (``FLOOR_MARGIN`` noise floors). A margin that would let a null output (:mod:`reports.nulls`)
 pass is cut to halfway between the measured value and the nearest null it can separate (more
-than twice the larger of ``MIN_MARGIN`` and ``FLOOR_MARGIN`` floors away); a bound that would
-reach a metric's vacuous range (:data:`metrics.VACUOUS_MAX`) is not written (the file lists it,
-with the numbers, in a comment).
+than twice the larger of ``MIN_MARGIN`` and ``FLOOR_MARGIN`` floors away). A bound that an
+all-black output of its comparison would pass (the method is no closer to the truth than black
+by that metric), or one that would reach a metric's vacuous range (:data:`metrics.VACUOUS_MAX`),
+is not written: the file lists it, with the numbers, in a comment. The comparison's other
+metrics gate it (``ssgi check`` fails a comparison left with no bound as ungated).
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import metrics
 from . import nulls
 from .schema import ReportError
 from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, NOISE_MARGIN,
-                         THRESHOLDS_VERSION, metrics_of, separable)
+                         THRESHOLDS_VERSION, black_error, metrics_of, separable)
 
 # HDR-FLIP is not gated: its nulls are not measured (see reports.nulls), so a FLIP bound could
 # never be shown to fail a broken output. SSIM and PSNR restate what RMSE gates.
@@ -49,16 +51,19 @@ def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
         "# ssgi check bounds: one per scene x method x metric, each with its reason.\n"
         "# Proposed by `ssgi check --propose` from a measured `make report`, then reviewed.\n"
         "# Policy: the renderer is deterministic and references are seeded, so the measured\n"
-        "# values reproduce exactly on one machine. A bound is the measured value plus the larger\n"
-        f"# of {REL_MARGIN:.0%} (other GL drivers, legitimate small changes) and {FLOOR_MARGIN:g} noise\n"
-        "# floors (a reference re-rendered with another seed), cut to halfway to the nearest\n"
-        "# broken output (black, 0.5x, 2x, shifted, effect off) so that every bound fails\n"
-        "# each one its metric puts separably farther from the truth than the method (beyond\n"
-        f"# twice the larger of {MIN_MARGIN:.0%} and {FLOOR_MARGIN:g} noise floors); a bound that would pass\n"
-        "# an all-black output is left out.\n"
-        "# tests/reports/test_shipped_gate.py and test_gate_mutations.py prove both.\n")
+        "# values reproduce exactly on one machine. A bound is the measured value plus the largest\n"
+        f"# of {REL_MARGIN:.0%} (other GL drivers, legitimate small changes), {FLOOR_MARGIN:g} noise floors (a\n"
+        f"# reference re-rendered with another seed) and {ABS_MARGIN:g}, and at least {NOISE_MARGIN:g} x 1.05 noise\n"
+        "# floors; it is cut to halfway to the nearest broken output (black, 0.5x, 2x, shifted,\n"
+        "# effect off) so that every bound fails each one its metric puts separably farther from\n"
+        f"# the truth than the method (beyond twice the larger of {MIN_MARGIN:.0%} and {FLOOR_MARGIN:g} noise floors).\n"
+        "# A bound that an all-black output would pass is left out, and so is one that reaches\n"
+        "# its metric's vacuous range. tests/reports/test_shipped_gate.py and\n"
+        "# test_gate_mutations.py prove all of this.\n")
     if dropped:
-        header += "#\n# Not gated (a bound above the measured value would pass an all-black output):\n"
+        header += ("#\n# Not gated: a bound with its margins above the measured value would pass an\n"
+                   "# all-black output (black no farther from the truth by this metric, or within the\n"
+                   "# margins), or would reach the metric's vacuous range:\n")
         header += "".join(f"#   {line}\n" for line in dropped)
     return header + tomli_w.dumps({"version": THRESHOLDS_VERSION, "bound": bounds})
 
@@ -118,7 +123,8 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         floor = abs(r.noise_floor or 0.0)
         room = max(value * REL_MARGIN, FLOOR_MARGIN * floor, ABS_MARGIN)
         bound = max(value + room, NOISE_MARGIN * floor * 1.05)  # judge()'s noise rule
-        why = f"+{REL_MARGIN:.0%}, +{FLOOR_MARGIN:g} floors, +{ABS_MARGIN:g}"
+        why = (f"measured + the largest of {REL_MARGIN:.0%}, {FLOOR_MARGIN:g} floors and {ABS_MARGIN:g}"
+               if bound == value + room else f"{NOISE_MARGIN:g} x 1.05 floors (judge's noise rule)")
         near = _nearest_null(c, against, r.name, value, floor)
         label = f"{c['scene']} {c['method']} {r.name}{vs}"
         if near is not None and bound >= near[1]:
@@ -130,6 +136,11 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
             dropped.append(f"{label}: measured {value:.4g}, a bound above it reaches {limit:g}")
             continue
         rounded = _round_down(bound)
+        black = black_error(c, against, r.name)
+        if black is not None and black <= rounded:
+            dropped.append(f"{label}: measured {value:.4g}, bound {rounded:.4g}, an all-black "
+                           f"output {black:.4g}")
+            continue
         row = {"scene": c["scene"], "method": c["method"], "metric": r.name}
         if against != "reference":
             row["against"] = against

@@ -283,12 +283,22 @@ def separable(value: float, other: float, floor: float) -> bool:
     return abs(other - value) > 2.0 * least_room(value, floor)
 
 
-def distinguishable(rec: dict, name: str, null: dict) -> bool:
+def black_error(rec: dict, against: str, metric: str) -> float | None:
+    """The all-black output's ``metric`` (error form) in comparison ``rec``; None where black
+    is the output itself (the truth is black too, so black is right) or was not measured."""
+    black = (rec.get("nulls") or {}).get("black") or {}
+    v = None if black.get("equals_output") else (black.get(against) or {}).get(metric)
+    return None if v is None else metrics.error_form(metric, v)
+
+
+def distinguishable(rec: dict, name: str, null: dict, *, black_too: bool = True) -> bool:
     """Whether some measured metric that sees broken output ``name`` (:func:`nulls.required`:
     mean_bias is blind to a shift) puts it farther from the truth than the method, and
-    :func:`separable` from it: if none does, no upper bound can fail the null and pass the
-    method at this reference's noise and the gate's margins, and the gate is blind to it (said
-    so, not failed)."""
+    :func:`separable` from it. With ``black_too``, that metric must also put an all-black
+    output separably farther: a bound an all-black output passes is not written
+    (:mod:`reports.propose`), so only such a metric can carry a bound that fails the null. If
+    none does, no bound can fail the null and pass the method at this reference's noise and the
+    gate's margins, and the gate is blind to it (said so, not failed)."""
     from . import nulls
 
     for against in AGAINST:
@@ -298,8 +308,10 @@ def distinguishable(rec: dict, name: str, null: dict) -> bool:
                 continue
             r = metrics.MetricResult.from_dict(m)
             mine, theirs = metrics.error_form(r.name, r.value), metrics.error_form(r.name, v)
+            black = black_error(rec, against, r.name) if black_too else None
+            nearest = theirs if black is None else min(theirs, black)
             # Bounds are upper bounds: only a null separably *worse* than the method can fail one.
-            if theirs > mine and separable(mine, theirs, r.noise_floor or 0.0):
+            if nearest > mine and separable(mine, nearest, r.noise_floor or 0.0):
                 return True
     return False
 
@@ -315,10 +327,12 @@ def null_fails(b: Bound, value: float) -> bool:
 
 def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
     """One outcome per comparison x broken output: passed when the comparison's bounds fail
-    that output (at least one bound measured on it rejects it), or when no metric the report
+    that output (at least one bound on a metric that sees it rejects it), or when no metric the report
     measured puts it separably worse than the method (``blind``, :func:`distinguishable`:
     counted and named, never hidden). A comparison without bounds is not judged here; ``ssgi
     check`` fails it as ungated."""
+    from . import nulls
+
     by_pair: dict[tuple, list[Bound]] = {}
     for b in bounds:
         by_pair.setdefault((b.scene, b.method), []).append(b)
@@ -336,17 +350,22 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
         for name, null in sorted(rec["nulls"].items()):
             if null.get("equals_output"):
                 continue
+            # Only a metric that sees this output catches it, as distinguishable() counts: a
+            # shift moves mean_bias only by the edge rows nulls.shifted repeats.
             caught = [(b, v) for b in own if (v := _null_value(null, b)) is not None
-                      and null_fails(b, v)]
+                      and name in (nulls.required(b.metric) or ()) and null_fails(b, v)]
             if caught:
                 b, v = caught[0]
                 outcomes.append(Outcome(b, True, v, f"{where}: a {name} output fails the gate "
                                         f"({b.label}: {v:.4g})"))
             elif not distinguishable(rec, name, null):
-                outcomes.append(Outcome(None, True, None, f"{where}: a {name} output is not "
-                                        "separably worse than the method by any metric (noise "
-                                        "floors and margins): no bound can fail it", blind=True,
-                                        pair=(rec["scene"], rec["method"])))
+                why = (f"a {name} output is separably worse than the method only by metrics "
+                       "that put an all-black output no farther from the truth (a bound there "
+                       "would pass black)" if distinguishable(rec, name, null, black_too=False)
+                       else f"a {name} output is not separably worse than the method by any "
+                       "metric (noise floors and margins)")
+                outcomes.append(Outcome(None, True, None, f"{where}: {why}: no bound can fail "
+                                        "it", blind=True, pair=(rec["scene"], rec["method"])))
             else:
                 outcomes.append(Outcome(None, False, None, f"{where}: a {name} output passes "
                                         f"every bound; the gate cannot tell it from the method",

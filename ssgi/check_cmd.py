@@ -80,7 +80,7 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     caught = len(null_outcomes) - len(weak) - blind
     click.echo(f"check: {len(judged) - len(bad)} passed, {len(bad)} failed; "
                f"broken outputs caught {caught} of {len(null_outcomes)}"
-               + (f" ({blind} no metric can tell from the method)" if blind else ""))
+               + (f" ({blind} blind: no bound can fail them)" if blind else ""))
     problems = []  # one stderr line for all of them
     if missing:
         scenes = sorted({o.bound.scene for o in missing})

@@ -80,3 +80,60 @@ def test_the_gate_fails_a_separable_broken_output_it_lets_through_and_names_blin
                               mask_pixels=1, lower_is_better=True, signed=True).to_dict()
     rec2 = {**rec, "metrics": [mb], "nulls": {"shifted": {"reference": {"mean_bias": 0.5}}}}
     assert not thresholds.distinguishable(rec2, "shifted", rec2["nulls"]["shifted"])
+
+
+def _metric(name, value, floor, signed=False):
+    return metrics.MetricResult(name=name, value=value, params={}, noise_floor=floor,
+                                mask_pixels=1, lower_is_better=True, signed=signed).to_dict()
+
+
+def test_a_bound_on_a_metric_blind_to_a_null_does_not_catch_it():
+    """A shift moves mean_bias only by the edge rows the shifted output repeats: a mean_bias
+    bound it happens to fail is not a catch, as distinguishable() does not count it either."""
+    from reports import thresholds
+
+    rec = {"scene": "cornell", "method": "ssao", "visible": None,
+           "metrics": [_metric("mean_bias", 0.01, 0.0, signed=True)],
+           "nulls": {"shifted": {"reference": {"mean_bias": 0.5}}}}
+    bound = [thresholds.Bound("cornell", "ssao", "mean_bias", "test", max=0.02)]
+    [o] = thresholds.judge_nulls(bound, {"comparisons": [rec]})
+    assert o.passed and o.blind and o.bound is None
+
+
+def test_a_null_only_metrics_black_passes_can_see_is_blind():
+    """The method as far from the truth as black by rmse: a bound there would pass black, so a
+    double output that only rmse puts farther away cannot be failed by a bound propose writes."""
+    from reports import thresholds
+
+    rec = _rec(0.1, 0.001, {"black": 0.101, "double": 0.3})
+    assert thresholds.black_error(rec, "reference", "rmse") == 0.101
+    assert thresholds.distinguishable(rec, "double", rec["nulls"]["double"], black_too=False)
+    assert not thresholds.distinguishable(rec, "double", rec["nulls"]["double"])
+    by = {o.message.split(" a ")[1].split(" output")[0]: o
+          for o in thresholds.judge_nulls([thresholds.Bound("cornell", "ssao", "rmse", "t",
+                                                            max=0.2)], {"comparisons": [rec]})}
+    assert by["double"].passed and not by["double"].blind  # a bound given by hand still may
+    black_is_right = {**rec, "nulls": {"black": {"equals_output": True},
+                                       "double": {"reference": {"rmse": 0.3}}}}
+    assert thresholds.black_error(black_is_right, "reference", "rmse") is None
+    assert thresholds.distinguishable(black_is_right, "double", black_is_right["nulls"]["double"])
+
+
+def test_propose_leaves_out_a_bound_an_all_black_output_passes():
+    from reports import thresholds
+    from reports.propose import propose
+
+    rec = {"scene": "cornell", "method": "ssao", "visible": None,
+           "metrics": [_metric("rmse", 0.1, 0.001), _metric("relmse", 0.2, 0.001)],
+           "nulls": {"black": {"reference": {"rmse": 0.11, "relmse": 0.9}},
+                     "double": {"reference": {"rmse": 0.3, "relmse": 0.5}}}}
+    text = propose({"comparisons": [rec]}, source="test")
+    assert "#   cornell ssao rmse: measured 0.1, bound 0.125, an all-black output 0.11\n" in text
+    import tomllib
+
+    [kept] = tomllib.loads(text)["bound"]
+    assert kept["metric"] == "relmse" and kept["max"] == 0.25  # measured + 25 %
+    assert "bound = measured + the largest of 25%, 3 floors and 1e-06" in kept["reason"]
+    b = thresholds.Bound("cornell", "ssao", "relmse", "t", max=kept["max"])
+    assert all(o.passed and not o.blind
+               for o in thresholds.judge_nulls([b], {"comparisons": [rec]}))

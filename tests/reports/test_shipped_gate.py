@@ -28,7 +28,7 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
     judged = sum(1 for o in thresholds.judge(SHIPPED, rep))
     outcomes = thresholds.judge_nulls(SHIPPED, rep)
     blind = sum(o.blind for o in outcomes)
-    suffix = f" ({blind} no metric can tell from the method)" if blind else ""
+    suffix = f" ({blind} blind: no bound can fail them)" if blind else ""
     assert (f"check: {judged} passed, 0 failed; broken outputs caught {len(outcomes) - blind} of "
             f"{len(outcomes)}{suffix}") in r.stdout
     assert r.stderr == ""
@@ -43,19 +43,27 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 #:   (3 floors) and 2 x 5 %.
 #: - hard-depth-range SSDO: it gathers 0.9 % of the one-bounce light; a half output is within
 #:   the margins of its own values by every metric (its RMSE against the screen-bound layer,
-#:   0.0019, moves by 16 % against 2 x 3 floors).
+#:   0.0020, moves by 10 % against 2 x 3 floors).
 #: - hard-depth-range GTAO, shifted: the same pixels as SSAO's (RMSE 0.1015, shifted 0.1193).
 #: - hard-depth-range SSGI, half: it gathers 6 % of the one-bounce light (mean bias -0.94); its
-#:   RMSE against the screen-bound layer, 0.0044, is 0.0043 for a half output.
+#:   RMSE against the screen-bound layer, 0.0043, is 0.0043 for a half output.
+#: - glossy-ramp SSR (both tracers), shifted: RMSE moves by 0.004 where 0.032 is needed; only
+#:   mean_bias fails a shifted output, by the edge rows the shift repeats, and mean_bias is
+#:   blind to shifts (nulls.BLIND), so that is no catch.
+#: - env-sky SSDO, double: only its RMSE and relMSE against the visible part and the
+#:   screen-bound layer put a double output farther from the truth, and by each of them an
+#:   all-black output is as close as the method (RMSE against the visible part 0.00275 and
+#:   0.00273): a bound there would pass black.
 BLIND = {("hard-depth-range", "ssao", "shifted"), ("hard-depth-range", "ssdo", "half"),
-         ("hard-depth-range", "gtao", "shifted"), ("hard-depth-range", "ssgi", "half")}
-UNGATED: set = set()
+         ("hard-depth-range", "gtao", "shifted"), ("hard-depth-range", "ssgi", "half"),
+         ("glossy-ramp", "ssr-linear", "shifted"), ("glossy-ramp", "ssr-hiz", "shifted"),
+         ("env-sky", "ssdo", "double")}
 
 
 def test_every_comparison_of_the_library_is_gated_and_every_bound_judged(report):
     _, rep = report
     pairs = {(b.scene, b.method) for b in SHIPPED}
-    assert pairs == set(library_pairs()) - UNGATED
+    assert pairs == set(library_pairs())
     assert not [o for o in thresholds.judge(SHIPPED, rep) if o.missing]
 
 
@@ -63,14 +71,24 @@ def test_the_gate_is_blind_only_where_no_metric_can_see(report):
     _, rep = report
     blind = {(*o.pair, o.message.split(" a ")[1].split(" output")[0])
              for o in thresholds.judge_nulls(SHIPPED, rep) if o.blind}
-    # An ungated comparison's broken outputs are not judged by ssgi check: here every one of
-    # them must be one no metric can tell from the method (why it has no bound).
-    for c in rep["comparisons"]:
-        if (c["scene"], c["method"]) in UNGATED:
-            blind |= {(c["scene"], c["method"], n) for n, null in c["nulls"].items()
-                      if not null.get("equals_output") and not thresholds.distinguishable(c, n, null)}
-            assert all((c["scene"], c["method"], n) in blind for n in c["nulls"])
     assert blind == BLIND
+
+
+def test_no_shipped_bound_passes_an_all_black_output(report):
+    """Black fails every bound, not only some bound of each comparison; where the truth itself
+    is black (furnace SSDO) a black output is the method's own and right."""
+    _, rep = report
+    by_pair = {(c["scene"], c["method"]): c for c in rep["comparisons"]}
+    passed, judged = [], 0
+    for b in SHIPPED:
+        black = by_pair[(b.scene, b.method)]["nulls"]["black"]
+        if black.get("equals_output"):
+            continue
+        v = black[b.against][b.metric]
+        judged += 1
+        if not thresholds.null_fails(b, v):
+            passed.append(f"{b.label} passes black ({v:.4g})")
+    assert passed == [] and judged > 0.9 * len(SHIPPED)
 
 
 def _bound_passes(b, rep) -> list[str]:
