@@ -111,22 +111,35 @@ def apply(name: str) -> dict:
 
         glsl._expand = mutated
     elif name == "ssao-radius-doubled":
+        import types
+
         import renderer.ssao as ssao
 
-        original_uniforms = ssao.screen.set_uniforms
+        # SSAO's own view of renderer.screen: SSDO calls the same set_uniforms, and must not
+        # count (or double) here.
+        shared = ssao.screen
+        own = types.ModuleType(shared.__name__)
+        own.__dict__.update(vars(shared))
 
         def doubled(prog, camera, width, height, settings):
             applied["count"] += 1
-            original_uniforms(prog, camera, width, height,
-                              {**settings, "radius": 2 * settings["radius"]})
+            shared.set_uniforms(prog, camera, width, height,
+                                {**settings, "radius": 2 * settings["radius"]})
 
-        ssao.screen.set_uniforms = doubled
+        own.set_uniforms = doubled
+        ssao.screen = own
     elif name == "ssr-infinite-thickness":
         from renderer.ssr import pass_
 
         s = pass_.SETTINGS["infinite_thickness"]
         pass_.SETTINGS["infinite_thickness"] = dataclasses.replace(s, default=True)
-        applied["count"] += 1
+        original = pass_.SSRPass._uniforms
+
+        def counted(self, camera):
+            applied["count"] += bool(self.settings["infinite_thickness"])  # a pass that used it
+            return original(self, camera)
+
+        pass_.SSRPass._uniforms = counted
     else:
         raise KeyError(name)
     return applied

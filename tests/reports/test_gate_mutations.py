@@ -43,11 +43,16 @@ def test_mutation_fails_the_shipped_gate(name, tmp_path, clean):
     # 0, or 1 when the fault made a comparison's output unusable (non-finite, a GL error).
     assert made.returncode in (0, 1), made.stderr
     rep = schema.load(tmp_path / "report.json")
+    # The fault's comparison rendered and was measured: a mutation that breaks the shader's
+    # compile would fail its bounds for want of values, catching nothing of the gate's margins.
+    rec = next(c for c in rep["comparisons"] if (c["scene"], c["method"]) == (m.scene, m.method))
+    assert not rec.get("error"), f"{name}: {rec['error']}"
     r = run_ssgi("check", "--report", str(tmp_path / "report.json"), "--only-present")
     assert r.code == 1, f"{name} ({m.why}) passed the shipped gate:\n{r.stdout[-2000:]}"
     own = [b for b in SHIPPED if (b.scene, b.method) == (m.scene, m.method)]
     failed = [o for o in thresholds.judge(own, rep) if not o.passed]
-    assert failed, f"{name} failed the gate, but not on {m.scene} {m.method}"
+    assert failed and all(o.value is not None for o in failed), \
+        f"{name} failed the gate, but not on a measured value of {m.scene} {m.method}"
     # The bounds that catch the fault hold for the unmodified renderer: caught by the fault.
     again = thresholds.judge([o.bound for o in failed], clean)
     assert all(o.passed for o in again), [o.message for o in again if not o.passed]
@@ -72,3 +77,5 @@ def test_mutation_the_gate_cannot_see_fails_its_own_test(name, tmp_path):
                        timeout=600)
     assert r.returncode == 1, f"{name}: {m.caught_by} did not fail (exit {r.returncode}):\n" \
                               + r.stdout[-1500:]
+    # ... on its assertion, not on a mutated shader that no longer compiles.
+    assert "Compiler failed" not in r.stdout and "moderngl.Error" not in r.stdout, r.stdout[-1500:]
