@@ -44,7 +44,10 @@ def watched_files(loaded, method: str) -> list[Path]:
     for folder in folders:
         files.update(f for f in folder.iterdir() if f.suffix in GLSL_SUFFIXES or
                      f.name.endswith(".toml"))
+    from scenes.outputs import scene_inputs
+
     files.add(Path(loaded.source.path))
+    files.update(Path(f) for f in scene_inputs(loaded.source.path))  # meshes, textures
     return sorted(files)
 
 

@@ -112,8 +112,11 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     check_output_dir(out)
     import scenes
 
-    loaded = scenes.load(scene, resolution=parse_res(res),
-                         parameters=parse_sets(scene_sets, "--scene-set"))
+    def load():
+        return scenes.load(scene, resolution=parse_res(res),
+                           parameters=parse_sets(scene_sets, "--scene-set"))
+
+    loaded = load()
     from renderer import registry
 
     stem = f"{loaded.name}.{registry.get(method or as_method).name}"
@@ -122,16 +125,22 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     if watch:
         from reports.watch import watch as loop, watched_files
 
+        state = {"loaded": loaded}
+
         def once() -> str:
             from renderer.pipeline import forget_renderers
 
             forget_renderers()  # build the passes from the files as they are now
-            cmp = run(None, method, loaded=loaded, settings=parse_sets(sets), spp=spp,
+            # ... and the scene: an edited scene file (or a file it references) is another
+            # scene, with its own reference; a broken one is one line, and the loop waits.
+            state["loaded"].release_mitsuba()
+            state["loaded"] = load()
+            cmp = run(None, method, loaded=state["loaded"], settings=parse_sets(sets), spp=spp,
                       footprint=footprint, repeats=1, warmup=0, flip_floor_draws=0)
             cmp.record["images"] = save_images(cmp, out, stem)
             return _table(cmp.record)
 
-        loop(once, lambda: watched_files(loaded, method), click.echo, runs=watch_runs)
+        loop(once, lambda: watched_files(state["loaded"], method), click.echo, runs=watch_runs)
         return
     cmp = run(None, method or as_method, loaded=loaded, settings=parse_sets(sets), spp=spp,
               footprint=footprint, image=image)

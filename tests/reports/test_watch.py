@@ -81,3 +81,36 @@ def test_a_save_while_a_run_renders_is_compared_next(tmp_path):
     assert not worker.is_alive(), f"the save during run 1 was never compared: {out}"
     assert calls == ["v1", "v2, saved while the first run renders"]
     assert len(out) == 2 and "watching 1 files" in out[-1]
+
+
+def test_an_edited_scene_file_is_loaded_and_compared_again(tmp_path):
+    """The scene is read again for each run: a brighter light is another scene, with its own
+    reference (it was compared as the scene first loaded, with a cache hit, and exit 0)."""
+    scene = tmp_path / "room.xml"
+    text = (REPO / "scenes" / "builtin" / "cornell.xml").read_text()
+    assert text.count('<rgb name="intensity" value="3.0"/>') == 1
+    scene.write_text(text)
+    log = tmp_path / "log.txt"
+    env = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    env["SSGI_CACHE_DIR"] = str(tmp_path / "cache")
+    with open(log, "w") as out:
+        proc = subprocess.Popen([*SSGI, "compare", str(scene), "--method", "direct", "--res", "16",
+                                 "--spp", "8", "--watch", "--watch-runs", "2",
+                                 "--out", str(tmp_path / "o")],
+                                stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env)
+        try:
+            _wait_for(proc, log, 1, timeout=120)
+            light = '<rgb name="intensity" value="3.0"/>'
+            brighter = text.replace(light, '<rgb name="intensity" value="30.0"/>')
+            assert brighter != text
+            scene.write_text(brighter)
+            both = _wait_for(proc, log, 2, timeout=120)
+            assert proc.wait(timeout=60) == 0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+
+    runs = both.split("watching")
+    rmse = [float(next(ln for ln in r.splitlines() if ln.strip().startswith("rmse")).split()[1])
+            for r in runs[:2]]
+    assert rmse[1] > 5 * rmse[0], both  # 10x the light: 10x the error, against a new reference
