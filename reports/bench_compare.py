@@ -19,6 +19,7 @@ slower timing does not fail the comparison.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,22 +70,53 @@ def _is_spread(obj) -> bool:
                     for k in ("median", "spread", "repeats")))
 
 
+def _objects(parent, key: str, where: str) -> dict:
+    """``parent[key]``, an object of objects (missing: empty); else bad input naming it."""
+    value = parent.get(key) if isinstance(parent, dict) else None
+    if value is None:
+        return {}
+    if not isinstance(value, dict) or not all(isinstance(v, dict) for v in value.values()):
+        raise InputError(f"{where}{key} must be an object of objects; got {json.dumps(value)[:60]}")
+    return value
+
+
+def _checked(stats: dict, where: str) -> dict:
+    """A timing whose numbers a comparison can weigh: a finite median >= 0, a finite spread >= 0,
+    whole repeats >= 1 (a NaN median compared as "faster", a negative spread as no band)."""
+    ok = (all(math.isfinite(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
+          and float(stats["repeats"]).is_integer() and stats["repeats"] >= 1
+          and isinstance(stats["unit"], str))
+    if not ok:
+        raise InputError(f"{where}: median and spread must be finite and >= 0, repeats a whole "
+                         f"number >= 1, the unit a string; got median {stats['median']!r}, "
+                         f"spread {stats['spread']!r}, repeats {stats['repeats']!r}, "
+                         f"unit {stats['unit']!r}")
+    return stats
+
+
 def timings(result: dict) -> dict[str, dict]:
-    """The timings with repeats of a bench result, by a readable key."""
+    """The timings with repeats of a bench result, by a readable key. A result whose layout
+    or numbers are not a bench's is bad input (:class:`InputError`, naming the field)."""
     out = {}
-    for size, methods in (result.get("pass_times") or {}).items():
-        for method, row in methods.items():
-            for name, p in (row.get("passes") or {}).items():
-                if _is_spread(p.get("wall")):
-                    out[f"{size}px {method} pass {name}"] = p["wall"]
-            if _is_spread(row.get("total")):
-                out[f"{size}px {method} total"] = row["total"]
-    ratio = (result.get("ssdo_over_ssao") or {}).get("ratios")
-    if _is_spread(ratio):  # higher: SSDO's pass costs more beside SSAO's ("slower")
-        out[f"{result['ssdo_over_ssao'].get('size')}px ssdo/ssao ratio"] = ratio
-    for size, row in ((result.get("flip") or {}).get("sizes") or {}).items():
-        if _is_spread(row.get("seconds")):
-            out[f"{size}px flip_hdr image"] = row["seconds"]
+
+    def add(key, stats, where):
+        if _is_spread(stats):
+            out[key] = _checked(stats, where)
+
+    for size, methods in _objects(result, "pass_times", "").items():
+        for method, row in _objects(result["pass_times"], size, "pass_times.").items():
+            at = f"pass_times.{size}.{method}"
+            for name, p in _objects(row, "passes", f"{at}.").items():
+                add(f"{size}px {method} pass {name}", p.get("wall"), f"{at}.passes.{name}.wall")
+            add(f"{size}px {method} total", row.get("total"), f"{at}.total")
+    ratio = result.get("ssdo_over_ssao")
+    if isinstance(ratio, dict):  # higher: SSDO's pass costs more beside SSAO's ("slower")
+        add(f"{ratio.get('size')}px ssdo/ssao ratio", ratio.get("ratios"), "ssdo_over_ssao.ratios")
+    flip = result.get("flip")
+    if flip is not None and not isinstance(flip, dict):
+        raise InputError(f"flip must be an object; got {json.dumps(flip)[:60]}")
+    for size, row in _objects(flip, "sizes", "flip.").items():
+        add(f"{size}px flip_hdr image", row.get("seconds"), f"flip.sizes.{size}.seconds")
     return out
 
 
@@ -104,7 +136,11 @@ def load(path, option: str = "--compare") -> dict:
             or not isinstance(data.get("pass_times"), dict):
         raise InputError(f"{path}: not an ssgi bench result (needs 'machine' and "
                          "'pass_times' objects)")
-    if not timings(data):
+    try:
+        found = timings(data)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    if not found:
         raise InputError(f"{path}: no timing carries its repeats' spread (a bench "
                          "from before spreads were recorded?); rerun ssgi bench on the old commit")
     return data

@@ -95,6 +95,9 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
 
     if new_path is not None and old_path is None:
         raise InputError("--new NEW.json names the run to compare; it needs --compare OLD.json")
+    if old_path is not None and new_path is None and repeats < 2:
+        raise InputError(f"--compare weighs each timing against its repeats' spread, so it needs "
+                         f"--repeats >= 2; got --repeats {repeats}")
     old = None if old_path is None else bc.load(old_path)  # bad input fails before the run
     if new_path is not None:
         result = bc.load(new_path, "--new")

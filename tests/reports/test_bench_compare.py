@@ -173,6 +173,14 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
     ("[1, 2]", "not an ssgi bench result"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall_ms": 1.0}}, '
      '"total_ms": 1.0}}}}', "no timing carries its repeats' spread"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": NaN, '
+     '"spread": 1, "repeats": 3, "unit": "ms"}}}}}}}',
+     "pass_times.64.ssao.passes.ssao.wall: median and spread must be finite and >= 0"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": -1, "repeats": 3, "unit": "ms"}}}}}}}', "got median 2, spread -1"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": 3}}}}}',
+     "pass_times.64.ssao.passes must be an object of objects"),
+    ('{"machine": {}, "pass_times": {}, "flip": [1]}', "flip must be an object"),
 ])
 def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
     path = tmp_path / "old.json"
@@ -181,6 +189,15 @@ def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
     # Refused before the bench runs (no --new: it would otherwise run it).
     r = run_ssgi("bench", "--quick", "--out", str(tmp_path / "new.json"), "--compare", str(path))
     assert_bad_input(r, f"--compare {path}", fragment)
+    assert not (tmp_path / "new.json").exists()
+
+
+def test_compare_needs_repeats_to_weigh(two_runs, tmp_path):
+    """One repeat has no spread: every timing would be "no spread", a gate that cannot fail."""
+    _, old, _, _ = two_runs
+    r = run_ssgi("bench", "--quick", "--repeats", "1", "--compare", str(old),
+                 "--out", str(tmp_path / "new.json"))
+    assert_bad_input(r, "--compare", "--repeats >= 2", "got --repeats 1")
     assert not (tmp_path / "new.json").exists()
 
 
