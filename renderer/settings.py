@@ -39,18 +39,25 @@ class Setting:
                                     f"{', '.join(self.choices)}; got {text!r}")
             return text
         try:
-            number = self.kind(float(value)) if self.kind is int else float(value)
-            if self.kind is int and float(value) != int(float(value)):
-                raise ValueError
+            as_float = float(value)
         except (TypeError, ValueError):
             raise RendererError(f"setting {self.name!r} must be {self.kind.__name__}; "
                                 f"got {value!r}") from None
-        if not math.isfinite(float(number)):
+        if not math.isfinite(as_float):  # before int(): int(inf) overflows
             raise RendererError(f"setting {self.name!r} must be finite; got {value!r}")
+        if self.kind is int and not as_float.is_integer():
+            raise RendererError(f"setting {self.name!r} must be int; got {value!r}")
+        number = int(as_float) if self.kind is int else as_float
         if self.lo is not None and number < self.lo or self.hi is not None and number > self.hi:
-            raise RendererError(f"setting {self.name!r} must be in [{self.lo}, {self.hi}]; "
-                                f"got {value!r}")
+            raise RendererError(f"setting {self.name!r} must be {self._range()}; got {value!r}")
         return number
+
+    def _range(self) -> str:
+        if self.hi is None:
+            return f">= {self.lo}"
+        if self.lo is None:
+            return f"<= {self.hi}"
+        return f"in [{self.lo}, {self.hi}]"
 
 
 def declare(*settings: Setting) -> dict[str, Setting]:

@@ -9,6 +9,7 @@ Mitsuba render per process) and ``cores // N`` Dr.Jit threads each, so N x threa
 """
 from __future__ import annotations
 
+import json
 import logging
 import os
 import warnings
@@ -128,6 +129,21 @@ def _quiet_dask_logs() -> None:
             logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+def _check_scheduler_file(path: Path) -> None:
+    """A scheduler file is the JSON object ``dask scheduler --scheduler-file`` writes, with its
+    ``address``: anything else is refused here (Dask would fail on it with an assertion)."""
+    rule = "a Dask scheduler file is a JSON object with an 'address' string"
+    try:
+        info = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"--scheduler {path}: cannot read it ({exc})") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"--scheduler {path}: not JSON ({exc.msg} at line {exc.lineno}); "
+                         f"{rule}") from None
+    if not isinstance(info, dict) or not isinstance(info.get("address"), str):
+        raise InputError(f"--scheduler {path}: {rule}; got {json.dumps(info)[:60]}")
+
+
 def _address(text: str) -> dict:
     """``Client`` arguments for ``--scheduler``: a scheduler file or an address."""
     text = text.strip()
@@ -135,6 +151,7 @@ def _address(text: str) -> dict:
         raise InputError("--scheduler takes an address like tcp://127.0.0.1:8786 or a scheduler "
                          "file; got ''")
     if Path(text).is_file():
+        _check_scheduler_file(Path(text))
         return {"scheduler_file": text}
     if "://" not in text:
         text = f"tcp://{text}"

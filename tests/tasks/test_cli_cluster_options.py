@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import socket
 
+import pytest
+
 from tests.helpers import assert_bad_input, run_ssgi
 
 
@@ -33,3 +35,18 @@ def test_unreachable_scheduler_is_bad_input(tmp_path):
                  "--scheduler", f"127.0.0.1:{port}", env={"SSGI_CACHE_DIR": str(tmp_path / "c")},
                  timeout=120)
     assert_bad_input(r, "cannot reach the Dask scheduler", str(port))
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("", "not JSON"),
+    ("[1]", "got [1]"),
+    ('{"address": 5}', 'got {"address": 5}'),
+    ("{}", "got {}"),
+])
+def test_a_scheduler_file_without_an_address_is_bad_input(tmp_path, content, fragment):
+    """Dask's own reading of such a file ends in an AssertionError or a TypeError."""
+    f = tmp_path / "scheduler.json"
+    f.write_text(content)
+    r = run_ssgi("sweep", "cornell", "--method", "ssao", "--param", "samples=4", "--res", "8",
+                 "--no-mitsuba", "--scheduler", str(f), env={"SSGI_CACHE_DIR": str(tmp_path / "c")})
+    assert_bad_input(r, f"--scheduler {f}", "a JSON object with an 'address' string", fragment)
