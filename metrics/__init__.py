@@ -21,8 +21,8 @@ from .image import (RELMSE_EPSILON, SSIM_GAUSSIAN_WIN_SIZE, SSIM_WIN_SIZE, defau
 from .noise import (DEFAULT_DRAWS, DEFAULT_MARGIN, DEFAULT_SEED, mean_and_variance_of_mean,
                     monte_carlo_floor, noise_floor, require_converged)
 from .registry import (DEFAULT_METRICS, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, USEFUL_MIN,
-                       VACUOUS_MAX, bound_problem, check_metric_names, error_form, get_metric,
-                       within_threshold)
+                       VACUOUS_MAX, VALUE_RANGE, bound_problem, check_metric_names, error_form,
+                       get_metric, within_threshold)
 from .result import MetricResult
 
 __all__ = [
@@ -39,7 +39,7 @@ __all__ = [
     "DEFAULT_DRAWS", "DEFAULT_MARGIN", "DEFAULT_SEED", "mean_and_variance_of_mean",
     "monte_carlo_floor", "noise_floor", "require_converged",
     "DEFAULT_METRICS", "LOWER_IS_BETTER", "METRICS", "SIGNED_METRICS", "USEFUL_MIN",
-    "VACUOUS_MAX", "bound_problem", "check_metric_names",
+    "VACUOUS_MAX", "VALUE_RANGE", "bound_problem", "check_metric_names",
     "error_form", "get_metric", "within_threshold",
     "MetricResult",
 ]

@@ -38,6 +38,14 @@ LOWER_IS_BETTER: dict[str, bool] = {
 #: Metrics whose sign carries meaning (too dark / too bright); judge them by |value|.
 SIGNED_METRICS: frozenset[str] = frozenset({"mean_bias", "mean_difference"})
 
+#: The values a metric can take, (low, high) inclusive: a value outside is not a measurement.
+VALUE_RANGE: dict[str, tuple[float, float]] = {
+    "mse": (0.0, math.inf), "rmse": (0.0, math.inf), "relmse": (0.0, math.inf),
+    "psnr": (-math.inf, math.inf), "ssim": (-1.0, 1.0), "flip_hdr": (0.0, 1.0),
+    "flip_ldr": (0.0, 1.0), "mean_bias": (-math.inf, math.inf),
+    "mean_difference": (-math.inf, math.inf),
+}
+
 #: What :func:`metrics.evaluate` computes when not told otherwise.
 DEFAULT_METRICS: tuple[str, ...] = ("rmse", "relmse", "psnr", "ssim", "flip_hdr", "mean_bias")
 

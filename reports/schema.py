@@ -135,6 +135,10 @@ def _metric_list(value, at: str) -> None:
         names.add(m["name"])
         psnr = m["name"] == "psnr"  # the one metric with an infinite value (equal images)
         _number(m.get("value"), f"{here}.value ({m['name']})", allow_inf=psnr)
+        low, high = metrics.VALUE_RANGE[m["name"]]
+        if isinstance(m["value"], (int, float)) and not low <= m["value"] <= high:
+            raise ReportError(f"{here}.value ({m['name']}) must lie in [{low:g}, {high:g}]; "
+                              f"got {m['value']!r}")
         _number(m.get("noise_floor"), f"{here}.noise_floor ({m['name']})", allow_inf=psnr,
                 allow_none=True, low=0)
         for key, kind in (("params", dict), ("lower_is_better", bool), ("signed", bool)):
@@ -177,6 +181,8 @@ def _comparison(c, at: str) -> None:
                 "undefined_metrics"):
         if c.get(key) is not None and not isinstance(c[key], dict):
             raise ReportError(f"{at}.{key} must be a table; got {_kind(c[key])}")
+    if "timing" in c and not isinstance(c["timing"], dict):  # JUnit reads its method_ms
+        raise ReportError(f"{at}.timing must be a table; got {_kind(c['timing'])}")
     if isinstance(c.get("timing"), dict) and "method_ms" in c["timing"]:
         _number(c["timing"]["method_ms"], f"{at}.timing.method_ms", low=0)
     if "nulls" in c:

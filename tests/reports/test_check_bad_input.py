@@ -111,6 +111,12 @@ def test_unknown_against_is_refused(tmp_path, empty_report):
     (lambda r: r["comparisons"].append(dict(r["comparisons"][0])), "a second comparison of"),
     (lambda r: r["comparisons"][0]["metrics"].append(dict(r["comparisons"][0]["metrics"][0])),
      "is listed twice"),
+    # an impossible value is no measurement: a bound proposed from it would say "measured -5"
+    (lambda r: r["comparisons"][0]["metrics"][0].update(value=-5.0),
+     "value (rmse) must lie in [0, inf]; got -5.0"),
+    (lambda r: r["comparisons"][0]["metrics"].append({"name": "ssim", "value": 1.5}),
+     "value (ssim) must lie in [-1, 1]; got 1.5"),
+    (lambda r: r["comparisons"][0].update(timing=None), "timing must be a table; got null"),
 ])
 def test_reports_of_the_wrong_structure(tmp_path, mutate, fragment):
     """A report of the right schema tag but the wrong structure: one line naming the field,
