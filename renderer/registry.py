@@ -133,8 +133,8 @@ def get(name_or_path: str) -> Method:
     found = _entry_point(name)
     if found is not None:
         return found
-    raise RendererError(f"unknown method {name!r} (--method takes {', '.join((*names(), ALL))}, "
-                        f"or the path of a user method's folder)")
+    raise RendererError(f"unknown method {name!r} (--method takes {', '.join(names())}, or the "
+                        f"path of a user method's folder; `ssgi render` also takes {ALL})")
 
 
 def resolve_name(name_or_path: str) -> str:

@@ -92,6 +92,8 @@ def _check_outputs(out: Path, loaded: list, inputs: list) -> None:
             raise InputError(f"two scenes are named {ld.name!r} ({names[ld.name].source.path} "
                              f"and {ld.source.path}); a report names each scene once: rename "
                              "one file")
+        if ld.name in names:  # a report holds one comparison per scene and method
+            raise InputError(f"scene {ld.name!r} is given twice; a report names each scene once")
         names[ld.name] = ld
         inputs = inputs + scene_inputs(ld.source.path)
     check_outputs(out, REPORT_FILES, inputs, "--out")
@@ -136,6 +138,11 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     if methods:
         chosen = [registry.get(m).name for m in methods]  # a bad name or spec: fail early
         jobs = [(ld, m) for ld in loaded for m in applicable(ld, extra=methods) if m in chosen]
+        idle = [m for m in chosen if not any(m == j[1] for j in jobs)]
+        if idle:  # a report of nothing would pass for a clean one (exit 0, no problems)
+            raise InputError(f"--method {idle[0]} applies to none of the scenes "
+                             f"({', '.join(ld.name for ld in loaded)}); `ssgi scenes` lists "
+                             "which methods each scene calls for")
     else:
         jobs = [(ld, m) for ld in loaded for m in applicable(ld)]
     for ld in loaded:  # a scene with no comparison too (scenes.one_scene_at_a_time)

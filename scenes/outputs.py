@@ -19,13 +19,16 @@ LONGEST_IMAGE_KIND = "blame_offscreen"
 
 
 def check_output_dir(out: Path) -> None:
-    """A folder the command writes into: a directory (created if missing) it can write."""
+    """A folder the command writes into: a directory it can write (tried by writing a file).
+    The folders made for the try are removed again: a command refused after this check (a
+    bad scene, a bad --method) leaves nothing behind; the writers make them when they write."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"output directory {out} is not a directory")
     if any(len(os.fsencode(part)) > NAME_MAX for part in out.parts):
         raise InputError(f"output directory {out}: a name in the path is longer than "
                          f"{NAME_MAX} bytes")
+    made = [p for p in (out, *out.parents) if not p.exists()]  # deepest first
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
@@ -34,6 +37,12 @@ def check_output_dir(out: Path) -> None:
     except OSError as exc:
         raise InputError(f"output directory {out} is not writable "
                          f"({exc.strerror or type(exc).__name__})") from None
+    finally:
+        for p in made:
+            try:
+                p.rmdir()  # only while empty: another run may have written into it meanwhile
+            except OSError:
+                break
 
 
 def _same(a: Path, b: Path) -> bool:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from .common import emit_json
+from .common import NamedPath, emit_json
 
 
 def _f(v, fmt="{:.3g}") -> str:
@@ -73,12 +73,12 @@ COMPARE_HELP = (
 @click.option("--quick", is_flag=True, help="Small sizes (a smoke run of every measurement).")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5,
               help="Repeats per timing (median and spread; --compare needs >= 2).")
-@click.option("--out", type=click.Path(path_type=Path), default=Path("reports/out/bench.json"),
+@click.option("--out", type=NamedPath(path_type=Path), default=Path("reports/out/bench.json"),
               help="Where the JSON goes.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON instead of the table.")
-@click.option("--compare", "old_path", type=click.Path(path_type=Path), default=None,
+@click.option("--compare", "old_path", type=NamedPath(path_type=Path), default=None,
               metavar="OLD.json", help=COMPARE_HELP)
-@click.option("--new", "new_path", type=click.Path(path_type=Path), default=None,
+@click.option("--new", "new_path", type=NamedPath(path_type=Path), default=None,
               metavar="NEW.json", help="With --compare: compare this earlier bench JSON instead "
                                        "of running the bench now.")
 @click.option("--all", "all_rows", is_flag=True,

@@ -5,17 +5,17 @@ from pathlib import Path
 
 import click
 
-from .common import Failed
+from .common import Failed, NamedPath
 
 
 @click.command("check")
-@click.option("--thresholds", type=click.Path(path_type=Path), default=None,
+@click.option("--thresholds", type=NamedPath(path_type=Path), default=None,
               help="Bounds file (default: the project's reports/thresholds.toml).")
-@click.option("--report", "report_path", type=click.Path(path_type=Path),
+@click.option("--report", "report_path", type=NamedPath(path_type=Path),
               default=Path("reports/out/report.json"), help="The report to judge.")
-@click.option("--junit", type=click.Path(path_type=Path), default=None,
+@click.option("--junit", type=NamedPath(path_type=Path), default=None,
               help="Also write JUnit XML (one test case per scene x method).")
-@click.option("--propose", type=click.Path(path_type=Path), default=None,
+@click.option("--propose", type=NamedPath(path_type=Path), default=None,
               help="Instead of checking, write bounds measured from the report (to review).")
 @click.option("--only-present", is_flag=True,
               help="Judge only the bounds of scenes the report holds (a report of some scenes).")

@@ -25,6 +25,17 @@ import click
 from scenes.outputs import (LONGEST_IMAGE_KIND, check_name_length, check_not_input,  # noqa: F401
                             check_output_file, check_outputs, scene_inputs)
 
+
+class NamedPath(click.Path):
+    """A path option that must name something: an empty one would be the working directory
+    (``--out ""`` wrote a report into it)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and not value.strip():
+            self.fail("must name a file or folder; got an empty path", param, ctx)
+        return super().convert(value, param, ctx)
+
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_RESOURCES = 3
 EXIT_INTERNAL = 70  # sysexits' EX_SOFTWARE
@@ -87,7 +98,7 @@ def _os_error(exc: OSError) -> tuple[int, str]:
 
 def _classify(exc: BaseException) -> tuple[int, str | None]:
     """(exit code, the one stderr line) for anything a command raised."""
-    from renderer.errors import GLError
+    from renderer.errors import GLError, NonFiniteError
     from scenes.atomic import WriteError
 
     if isinstance(exc, click.exceptions.Abort):  # click's form of Ctrl-C (and EOF at a prompt)
@@ -104,6 +115,8 @@ def _classify(exc: BaseException) -> tuple[int, str | None]:
         return EXIT_BAD_INPUT, f"ssgi: error: {_one_line(exc)}"
     if isinstance(exc, Failed):
         return EXIT_FAILED, (f"ssgi: {_one_line(exc)}" if str(exc) else None)
+    if isinstance(exc, NonFiniteError):  # a method's output: failed, as a report records it
+        return EXIT_FAILED, f"ssgi: failed: {_one_line(exc)}"
     if isinstance(exc, _task_errors()):  # a cluster that stalled or lost every worker
         return EXIT_FAILED, f"ssgi: {_one_line(exc)}"
     if isinstance(exc, MemoryError):

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import click
 
-from .common import (LONGEST_IMAGE_KIND, check_outputs, emit_json, method_help, parse_res,
-                     parse_sets, resolution_option, scene_inputs)
+from .common import (LONGEST_IMAGE_KIND, NamedPath, check_outputs, emit_json, method_help,
+                     parse_res, parse_sets, resolution_option, scene_inputs)
 
 FOOTPRINT_WORDS = {"centre": "pixel centres", "area": "pixel area"}
 #: The images ``save_images`` writes (and the longest of the blame maps' names).
@@ -63,7 +63,7 @@ def _num(v) -> str:
 @click.command("compare")
 @click.argument("scene")
 @click.option("--method", "method", default=None, help=method_help())
-@click.option("--image", type=click.Path(path_type=Path), default=None,
+@click.option("--image", type=NamedPath(path_type=Path), default=None,
               help="Compare this EXR, rendered elsewhere, instead of rendering (needs --as).")
 @click.option("--as", "as_method", default=None, metavar="METHOD",
               help="With --image: the method whose output the image is, compared exactly as "
@@ -76,7 +76,7 @@ def _num(v) -> str:
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Method setting.")
 @click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
               help="Scene <default> parameter.")
-@click.option("--out", "out", type=click.Path(path_type=Path), default=Path("reports/out/compare"),
+@click.option("--out", "out", type=NamedPath(path_type=Path), default=Path("reports/out/compare"),
               help="Folder for the side-by-side image.")
 @click.option("--json", "as_json", is_flag=True, help="Print the comparison record.")
 @click.option("--watch", is_flag=True,
@@ -119,7 +119,7 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     loaded = load()
     from renderer import registry
 
-    stem = f"{loaded.name}.{registry.get(method or as_method).name}"
+    stem = f"{loaded.name}.{registry.get(method if method is not None else as_method).name}"
     check_outputs(out, [f"{stem}.{kind}.png" for kind in IMAGE_KINDS],
                   scene_inputs(scene) + ([image] if image is not None else []), "--out")
     if watch:
@@ -142,7 +142,8 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
 
         loop(once, lambda: watched_files(state["loaded"], method), click.echo, runs=watch_runs)
         return
-    cmp = run(None, method or as_method, loaded=loaded, settings=parse_sets(sets), spp=spp,
+    named = method if method is not None else as_method  # "" is a (bad) name, not a missing one
+    cmp = run(None, named, loaded=loaded, settings=parse_sets(sets), spp=spp,
               footprint=footprint, image=image)
     cmp.record["images"] = save_images(cmp, out, stem)
     if as_json:

@@ -5,8 +5,8 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import (Failed, check_count, emit_json, is_terminal, parse_res, parse_sets,
-                     resolution_option)
+from .common import (Failed, NamedPath, check_count, emit_json, is_terminal, parse_res,
+                     parse_sets, resolution_option)
 
 COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "env", "all")
 
@@ -38,7 +38,7 @@ def _positive(name: str, value):
               help="AO / near-far radius (default: the scene's method radius).")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a scene <default> parameter (repeatable).")
-@click.option("--cache-dir", type=click.Path(), default=None,
+@click.option("--cache-dir", type=NamedPath(), default=None,
               help="Cache directory (default: $SSGI_CACHE_DIR or the user cache dir).")
 @click.option("--force", is_flag=True, help="Re-render even when a valid cache entry exists.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable summary on stdout.")

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from .common import (check_outputs, emit_json, method_help, parse_res, parse_sets,
+from .common import (NamedPath, check_outputs, emit_json, method_help, parse_res, parse_sets,
                      resolution_option, scene_inputs)
 
 
@@ -18,7 +18,7 @@ from .common import (check_outputs, emit_json, method_help, parse_res, parse_set
 @click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
               help="A scene <default> parameter, e.g. d=1.0.")
 @click.option("--out", "out_dir", default=".", show_default=True,
-              type=click.Path(file_okay=False, path_type=Path), help="Output folder.")
+              type=NamedPath(file_okay=False, path_type=Path), help="Output folder.")
 @click.option("--json", "as_json", is_flag=True, help="Print timings and files as JSON.")
 def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     """Render SCENE (a built-in name or a Mitsuba XML path) with the rasterizer."""

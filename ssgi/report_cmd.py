@@ -7,14 +7,14 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import Failed, is_terminal, method_help, parse_res, resolution_option
+from .common import Failed, NamedPath, is_terminal, method_help, parse_res, resolution_option
 
 
 @click.command("report")
 @click.argument("scene", nargs=-1)
-@click.option("--out", type=click.Path(path_type=Path), default=Path("reports/out"),
+@click.option("--out", type=NamedPath(path_type=Path), default=Path("reports/out"),
               help="Output folder (report.json, index.html, summary.md, images/).")
-@click.option("--baseline", type=click.Path(path_type=Path), default=None,
+@click.option("--baseline", type=NamedPath(path_type=Path), default=None,
               help="A previous report.json: show deltas, fail on significant regressions.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")

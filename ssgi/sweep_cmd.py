@@ -7,8 +7,8 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
-from .common import (check_output_file, emit_json, is_terminal, method_help, parse_res,
-                     resolution_option, scene_inputs)
+from .common import (NamedPath, check_output_file, emit_json, is_terminal, method_help,
+                     parse_res, resolution_option, scene_inputs)
 
 
 def _table(result: dict) -> str:
@@ -40,7 +40,8 @@ def _table(result: dict) -> str:
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5, help="Timed repeats per point.")
 @click.option("--no-mitsuba", is_flag=True, help="Skip the equal-error Mitsuba fit.")
-@click.option("--out", type=click.Path(path_type=Path), default=None, help="Also write the JSON here.")
+@click.option("--out", type=NamedPath(path_type=Path), default=None,
+              help="Also write the JSON here.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @cluster_options
 def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, scheduler,

@@ -224,3 +224,18 @@ def test_copying_the_spec_elsewhere_under_the_same_name_is_refused(method_dir, t
     res = run_ssgi("report", "ao-corner", "--method", str(method_dir), "--method", str(other),
                    "--out", str(tmp_path / "r"))
     assert_bad_input(res, "two user methods are named 'my-ao'")
+
+
+def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
+    """NaN is a failure, not a statistic and not an internal error: exit 1, as a report records
+    the comparison as failed."""
+    text = SHADER.read_text()
+    nan = text.replace("o_output = vec4(ao, ao, ao, 1.0);",
+                       "float z = u_radius - u_radius; o_output = vec4(z / z);")
+    assert nan != text
+    folder = write_method(tmp_path / "nan-ao", shader=nan)
+    for args in (["compare", "ao-corner", "--spp", "8", "--out", str(tmp_path / "c")],
+                 ["render", "ao-corner", "--out", str(tmp_path / "r")]):
+        r = run_ssgi(*args, "--method", str(folder), "--res", "8")
+        assert r.code == 1 and "Traceback" not in r.stderr, (args, r.stderr)
+        assert r.stderr_lines == ["ssgi: failed: 'ao' of method 'my-ao' has 64 non-finite values"]

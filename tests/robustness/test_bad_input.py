@@ -264,6 +264,15 @@ CASES = [
     Case("compare-int-setting-infinite", ["compare", "cornell", "--method", "ssao", "--res", "8",
                                           "--spp", "8", "--set", "samples=-inf", "--out", "{d}/out"],
          ("'samples'", "finite", "'-inf'")),
+    Case("report-a-scene-twice", ["report", "ao-corner", "ao-corner", "--res", "8", "--spp", "8",
+                                  "--out", "{d}/rep"], ("'ao-corner' is given twice",)),
+    Case("report-method-for-no-scene", ["report", "ao-corner", "--method", "ssr-hiz", "--res", "8",
+                                        "--spp", "8", "--out", "{d}/rep"],
+         ("--method ssr-hiz applies to none of the scenes (ao-corner)",)),
+    Case("report-out-empty", ["report", "ao-corner", "--res", "8", "--out", ""],
+         ("'--out'", "empty path")),
+    Case("compare-method-empty", ["compare", "cornell", "--method", "", "--res", "8",
+                                  "--out", "{d}/new/folder"], ("unknown method ''",)),
     Case("compare-method-not-applicable", ["compare", "cornell", "--method", "ssr-hiz", "--res", "8"],
          ("does not apply",)),
     Case("compare-spp-zero", ["compare", "cornell", "--method", "ssao", "--res", "8", "--spp", "0",
@@ -508,7 +517,8 @@ def _execute(case: Case, d: Path, env: dict) -> CliResult:
 
 
 def _listing(d: Path) -> set:
-    return {p for p in d.rglob("*") if p.is_file() and p.suffix != ".lock"}
+    """Files and folders (a refused command leaves no empty output folder either)."""
+    return {p for p in d.rglob("*") if (p.is_file() and p.suffix != ".lock") or p.is_dir()}
 
 
 @pytest.fixture(scope="module")
@@ -556,7 +566,9 @@ def test_bad_input(outcomes, case):
     assert partial_files(d, cache, ignore=("truncated.json", "paused.json")) == []
     valid_cache_entries(cache)  # every entry complete and matching its key
     if case.code in (2, 70, 130):  # refused or interrupted: nothing at all was written
-        produced = sorted(str(p) for p in _listing(d) - before if p.name != "paused.json")
+        produced = sorted(str(p) for p in _listing(d) - before if p.name != "paused.json"
+                          # an interrupted render has made its cache folder, and may keep it
+                          and (case.code == 2 or not p.is_dir()))
         assert produced == [], produced
 
 
@@ -564,7 +576,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 106 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 111 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
