@@ -63,7 +63,7 @@ DEPTH_TOLERANCE = 1e-3
 AO_NAME, INDIRECT1_NAME, ENV_NAME = "ssgi_ao", "ssgi_indirect1", "ssgi_env"
 AO_AOV = "ao.Y"
 #: Bumped whenever an integrator's estimate changes, so cached references re-render.
-VERSIONS = {"full": 1, "direct": 1, "ao": 1, "indirect1": 2, "env": 1}
+VERSIONS = {"full": 1, "direct": 1, "ao": 1, "indirect1": 3, "env": 2}
 
 _registered: set[str] = set()
 
@@ -76,6 +76,67 @@ def elementary_aov_names() -> list[str]:
 
 
 N_AOVS = 3 * (len(ELEMENTARY) + len(SCREEN_ELEMENTARY))
+
+
+def is_principled(bsdf, active):
+    """Lanes whose BSDF is ``principled``: the one BSDF with a clearcoat, a specular
+    transmission and a flatness (principledthin has no clearcoat)."""
+    return (active & bsdf.has_attribute("clearcoat") & bsdf.has_attribute("spec_trans")
+            & bsdf.has_attribute("flatness"))
+
+
+def principled_diffuse(mi, bsdf, si, wo, active):
+    """principled's diffuse lobe times cos(theta_o) at (si.wi, wo): the Burley diffuse with
+    retro-reflection, blended to the fake subsurface by flatness, plus the sheen, as
+    principled.cpp evaluates them. Its own ``eval`` ignores the context's lobe mask
+    (``BSDFFlags.Diffuse`` and ``Glossy`` both return the whole BSDF, measured on 3.9.1),
+    so the split is made here from its attributes."""
+    import drjit as dr
+
+    def attr(name):
+        return bsdf.eval_attribute_1(name, si, active)
+
+    base = bsdf.eval_attribute("base_color", si, active)
+    roughness, metallic, spec_trans = attr("roughness"), attr("metallic"), attr("spec_trans")
+    flatness, sheen, sheen_tint = attr("flatness"), attr("sheen"), attr("sheen_tint")
+    cos_i, cos_o = si.wi.z, wo.z
+    on = active & (cos_i > 0.0) & (cos_o > 0.0)  # a front-side reflection
+    weight = (1.0 - metallic) * (1.0 - spec_trans)
+
+    def schlick(c):
+        return dr.power(dr.clip(1.0 - c, 0.0, 1.0), 5.0)
+
+    fi, fo = schlick(cos_i), schlick(cos_o)
+    cos_d = dr.dot(dr.normalize(si.wi + wo), wo)
+    rr = 2.0 * roughness * dr.square(cos_d)
+    lobe = (1.0 - 0.5 * fi) * (1.0 - 0.5 * fo) + rr * (fo + fi + fo * fi * (rr - 1.0))
+    fss = dr.lerp(1.0, 0.5 * rr, fo) * dr.lerp(1.0, 0.5 * rr, fi)
+    subsurface = 1.25 * (fss * (1.0 / (cos_o + cos_i) - 0.5) + 0.5)
+    lobe = dr.lerp(lobe, subsurface, flatness)
+    value = base * (weight * cos_o * dr.inv_pi * lobe)
+    lum = mi.luminance(base) if not mi.is_spectral else mi.luminance(base, si.wavelengths)
+    tint = dr.select(lum > 0.0, base / dr.maximum(lum, 1e-30), mi.Spectrum(1.0))
+    sheen_c = dr.lerp(mi.Spectrum(1.0), tint, sheen_tint)
+    value += sheen * (1.0 - metallic) * schlick(dr.abs(cos_d)) * sheen_c * cos_o
+    return dr.select(on & (weight + sheen > 0.0), value, mi.Spectrum(0.0))
+
+
+def lobe_split_eval(mi, bsdf, si, wo, active, lobe: str):
+    """``bsdf.eval`` of the ``"diffuse"`` or the ``"glossy"`` lobes only, principled's split
+    made by :func:`principled_diffuse`."""
+    import drjit as dr
+
+    flags = mi.BSDFFlags.Diffuse if lobe == "diffuse" else mi.BSDFFlags.Glossy
+    masked = bsdf.eval(mi.BSDFContext(mi.TransportMode.Radiance, flags), si, wo, active)
+    principled = is_principled(bsdf, active)
+    if mi.variant().startswith("scalar") and not principled:
+        return masked
+    diffuse = principled_diffuse(mi, bsdf, si, wo, principled)
+    if lobe == "diffuse":
+        split = diffuse
+    else:  # the rest of the whole: the specular reflection and transmission, the clearcoat
+        split = dr.maximum(masked - diffuse, 0.0)
+    return dr.select(principled, split, masked)
 
 
 def register(mi) -> None:
@@ -95,6 +156,9 @@ def register(mi) -> None:
         a2 = dr.square(pdf_a)
         w = a2 / dr.maximum(a2 + dr.square(pdf_b), 1e-30)  # 0 when both are 0
         return dr.select(dr.isfinite(w), w, 0.0)
+
+    def lobe_eval(bsdf, si, wo, active, lobe):
+        return lobe_split_eval(mi, bsdf, si, wo, active, lobe)
 
     def camera_blame(scene, q, ok, near_clip, tolerance):
         """(in the frame, nothing in front of q from the camera, q -> camera, its length)."""
@@ -188,10 +252,8 @@ def register(mi) -> None:
             """
             delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
             smooth = active & NOT(delta)
-            f_d = bsdf.eval(mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse),
-                            si, bs.wo, smooth)
-            f_g = bsdf.eval(mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Glossy),
-                            si, bs.wo, smooth)
+            f_d = lobe_eval(bsdf, si, bs.wo, smooth, "diffuse")
+            f_g = lobe_eval(bsdf, si, bs.wo, smooth, "glossy")
             f = f_d + f_g
             # Where both vanish the weight should too; label it by the sampled lobe so that the
             # lobes still add up to the total whatever a plugin's eval does there.
@@ -253,14 +315,13 @@ def register(mi) -> None:
             its emission are not on the screen as diffuse light."""
             if scalar and not active:
                 return mi.Spectrum(0.0)
-            ctx = mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse)
             bsdf = q.bsdf()
             ds, em_weight = scene.sample_emitter_direction(q, sampler.next_2d(active), True,
                                                            active)
             active = active & (ds.pdf != 0.0)
             seen = mi.SurfaceInteraction3f(q)
             seen.wi = q.to_local(to_cam)
-            val = bsdf.eval(ctx, seen, q.to_local(ds.d), active)
+            val = lobe_eval(bsdf, seen, q.to_local(ds.d), active, "diffuse")
             return dr.select(active, em_weight * val, mi.Spectrum(0.0))
 
         def aov_names(self):
@@ -284,14 +345,13 @@ def register(mi) -> None:
             if env is None or (scalar and not valid):
                 return mi.Spectrum(0.0), valid, zero
             bsdf = si.bsdf(ray)
-            diffuse = mi.BSDFContext(mi.TransportMode.Radiance, mi.BSDFFlags.Diffuse)
             side = dr.select(si.wi.z < 0, -1.0, 1.0)  # the side of the surface the camera sees
             # Strategy 1: the environment's own importance sampling.
             ds, em_w = env.sample_direction(si, sampler.next_2d(valid), valid)
             ok_em = valid & (ds.pdf > 0.0)
             wo_em = si.to_local(ds.d)
             pdf_cos_em = dr.maximum(wo_em.z * side, 0.0) * dr.inv_pi
-            f_em = bsdf.eval(diffuse, si, wo_em, ok_em)
+            f_em = lobe_eval(bsdf, si, wo_em, ok_em, "diffuse")
             w_em = em_w * f_em * mis_weight(ds.pdf, pdf_cos_em)
             # Strategy 2: cosine-weighted directions on the seen side.
             local = mi.warp.square_to_cosine_hemisphere(sampler.next_2d(valid))
@@ -306,7 +366,7 @@ def register(mi) -> None:
             probe_ds.d = d_cos
             pdf_env = env.pdf_direction(si, probe_ds, valid)
             ok_cos = valid & (pdf_cos > 0.0)
-            f_cos = bsdf.eval(diffuse, si, local, ok_cos)
+            f_cos = lobe_eval(bsdf, si, local, ok_cos, "diffuse")
             w_cos = le * f_cos / dr.maximum(pdf_cos, 1e-30) * mis_weight(pdf_cos, pdf_env)
 
             sums = [mi.Spectrum(0.0) for _ in ENV_LAYERS]

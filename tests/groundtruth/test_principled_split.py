@@ -1,0 +1,121 @@
+"""principled's lobes, split by the references themselves: Mitsuba's ``principled`` evaluates
+the whole BSDF whatever lobe the context asks for, so ``env.diffuse`` and the lobe layers of
+``indirect1`` took its specular reflection for diffuse light (env-interior's unshadowed
+environment term came out 2.2x the renderer's). groundtruth.integrators.principled_diffuse
+makes the split from the BSDF's attributes; Mitsuba's own whole BSDF is the check."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from groundtruth.integrators import lobe_split_eval
+from scenes.mitsuba_variant import mitsuba
+
+N = 4096
+BASE = {"type": "rgb", "value": [0.6, 0.4, 0.2]}
+
+
+def _pairs(mi, seed=3):
+    """N (wi, wo) pairs over the upper hemisphere, cosine-distributed, at a flat point."""
+    import drjit as dr
+
+    rng = np.random.default_rng(seed)
+
+    def dirs():
+        u = rng.random((2, N)).astype(np.float32)
+        return mi.warp.square_to_cosine_hemisphere(mi.Point2f(u[0], u[1]))
+
+    si = dr.zeros(mi.SurfaceInteraction3f, N)
+    si.n = mi.Normal3f(0, 0, 1)
+    si.sh_frame = mi.Frame3f(si.n)
+    si.wi = dirs()
+    return si, dirs()
+
+
+def _eval(mi, bsdf, si, wo, flags=None):
+    ctx = mi.BSDFContext() if flags is None else mi.BSDFContext(mi.TransportMode.Radiance, flags)
+    return np.asarray(bsdf.eval(ctx, si, wo))
+
+
+def test_mitsubas_principled_ignores_the_lobe_mask():
+    """Why the split exists; should Mitsuba honour the mask one day, this fails and the
+    workaround can go."""
+    mi = mitsuba()
+    b = mi.load_dict({"type": "principled", "base_color": BASE, "roughness": 0.3})
+    si, wo = _pairs(mi)
+    whole = _eval(mi, b, si, wo)
+    assert np.array_equal(_eval(mi, b, si, wo, mi.BSDFFlags.Diffuse), whole)
+    assert np.array_equal(_eval(mi, b, si, wo, mi.BSDFFlags.Glossy), whole)
+
+
+@pytest.mark.parametrize("params", [
+    {"roughness": 0.6}, {"roughness": 0.05}, {"roughness": 0.3, "flatness": 0.5},
+    {"roughness": 0.5, "sheen": 0.7, "sheen_tint": 0.4}, {"roughness": 0.5, "metallic": 0.3},
+    {"roughness": 0.9, "flatness": 1.0, "sheen": 1.0},
+])
+def test_without_a_specular_lobe_the_diffuse_lobe_is_mitsubas_whole_bsdf(params):
+    """specular = 0 (eta 1) leaves principled no specular reflection: its whole eval is then
+    its diffuse lobe, computed by Mitsuba, against which ours is checked to float rounding."""
+    mi = mitsuba()
+    b = mi.load_dict({"type": "principled", "base_color": BASE, "specular": 0.0, **params})
+    si, wo = _pairs(mi)
+    whole = _eval(mi, b, si, wo)
+    diffuse = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), "diffuse"))
+    glossy = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), "glossy"))
+    assert whole.max() > 0.1
+    assert np.abs(diffuse - whole).max() <= 1e-6 * whole.max()
+    assert 0.0 <= glossy.min() and glossy.max() <= 1e-6 * whole.max()
+
+
+@pytest.mark.parametrize("params", [{"roughness": 0.4}, {"roughness": 0.1, "clearcoat": 0.5},
+                                    {"roughness": 0.4, "metallic": 1.0}])
+def test_the_lobes_add_up_to_the_whole_bsdf(params):
+    mi = mitsuba()
+    b = mi.load_dict({"type": "principled", "base_color": BASE, **params})
+    si, wo = _pairs(mi)
+    whole = _eval(mi, b, si, wo)
+    diffuse = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), "diffuse"))
+    glossy = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), "glossy"))
+    assert np.abs(diffuse + glossy - whole).max() <= 1e-6 * whole.max()
+    assert glossy.min() >= 0.0 and glossy.max() > 0.05 * whole.max()  # the specular is there
+    if params.get("metallic") == 1.0:
+        assert not diffuse.any()  # a metal has no diffuse lobe
+
+
+@pytest.mark.parametrize("bsdf", [
+    {"type": "diffuse"}, {"type": "roughplastic", "alpha": 0.3},
+    {"type": "roughconductor", "alpha": 0.2}, {"type": "plastic"},
+])
+def test_other_bsdfs_keep_their_own_masked_eval(bsdf):
+    mi = mitsuba()
+    b = mi.load_dict(bsdf)
+    si, wo = _pairs(mi)
+    for lobe, flags in (("diffuse", mi.BSDFFlags.Diffuse), ("glossy", mi.BSDFFlags.Glossy)):
+        split = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), lobe))
+        own = _eval(mi, b, si, wo, flags)  # a lobe the BSDF lacks comes back as one zero
+        assert np.array_equal(split, np.broadcast_to(own, split.shape))
+
+
+def test_env_interiors_unshadowed_environment_is_the_renderers_image_based_light(tmp_path):
+    """Through the product: where SSAO finds nothing within r, AO x IBL divided by the AO is
+    the renderer's unshadowed diffuse environment term, and the reference's
+    ``env.diffuse.unshadowed`` is the same quantity. With principled's specular counted as
+    diffuse the reference was 2.2x the renderer's (0.88 against 0.34 in green); the split
+    leaves 1.2-2.3 % at 192x192 and 256 spp, the renderer's irradiance map and albedo table
+    (env-sky, all diffuse, agrees to 0.03 %). The bound: 5 %, the measured difference plus
+    this smaller film's noise (a 96x96, 128 spp reference: under 1 % on the mean)."""
+    import groundtruth
+    import scenes
+    from renderer import pipeline
+
+    loaded = scenes.load("env-interior", resolution=(96, 96))
+    res = pipeline.render(loaded.data, "ssao-ibl", {}, lighting=False)
+    ao, ibl = res.outputs["ao"], res.outputs["ao_ibl"]
+    ao = ao[..., 0] if ao.ndim == 3 else ao
+    ref = groundtruth.get_reference(loaded, "env", spp=128, footprint="centre",
+                                    cache_dir=tmp_path)
+    open_ = ao > 0.98
+    assert open_.sum() > 500
+    renderer = (ibl[open_] / ao[open_][:, None]).mean(axis=0)
+    mitsuba_ = ref.layer("env.diffuse.unshadowed")[open_].mean(axis=0)
+    assert np.all(np.abs(renderer / mitsuba_ - 1.0) < 0.05), (renderer, mitsuba_)
