@@ -63,7 +63,7 @@ DEPTH_TOLERANCE = 1e-3
 AO_NAME, INDIRECT1_NAME, ENV_NAME = "ssgi_ao", "ssgi_indirect1", "ssgi_env"
 AO_AOV = "ao.Y"
 #: Bumped whenever an integrator's estimate changes, so cached references re-render.
-VERSIONS = {"full": 1, "direct": 1, "ao": 1, "indirect1": 3, "env": 2}
+VERSIONS = {"full": 1, "direct": 1, "ao": 1, "indirect1": 4, "env": 3}
 
 _registered: set[str] = set()
 
@@ -99,15 +99,19 @@ def principled_diffuse(mi, bsdf, si, wo, active):
     base = bsdf.eval_attribute("base_color", si, active)
     roughness, metallic, spec_trans = attr("roughness"), attr("metallic"), attr("spec_trans")
     flatness, sheen, sheen_tint = attr("flatness"), attr("sheen"), attr("sheen_tint")
-    cos_i, cos_o = si.wi.z, wo.z
-    on = active & (cos_i > 0.0) & (cos_o > 0.0)  # a front-side reflection
+    # Reflection on either side: a twosided wrapper (which passes the attributes through)
+    # hands principled both directions mirrored to the front; a one-sided principled's back
+    # is cut to its whole BSDF, 0, in lobe_split_eval.
+    cos_i, cos_o = dr.abs(si.wi.z), dr.abs(wo.z)
+    on = active & (si.wi.z * wo.z > 0.0)
+    wi, wo = mi.Vector3f(si.wi.x, si.wi.y, cos_i), mi.Vector3f(wo.x, wo.y, cos_o)
     weight = (1.0 - metallic) * (1.0 - spec_trans)
 
     def schlick(c):
         return dr.power(dr.clip(1.0 - c, 0.0, 1.0), 5.0)
 
     fi, fo = schlick(cos_i), schlick(cos_o)
-    cos_d = dr.dot(dr.normalize(si.wi + wo), wo)
+    cos_d = dr.dot(dr.normalize(wi + wo), wo)
     rr = 2.0 * roughness * dr.square(cos_d)
     lobe = (1.0 - 0.5 * fi) * (1.0 - 0.5 * fo) + rr * (fo + fi + fo * fi * (rr - 1.0))
     fss = dr.lerp(1.0, 0.5 * rr, fo) * dr.lerp(1.0, 0.5 * rr, fi)
@@ -131,11 +135,13 @@ def lobe_split_eval(mi, bsdf, si, wo, active, lobe: str):
     principled = is_principled(bsdf, active)
     if mi.variant().startswith("scalar") and not principled:
         return masked
-    diffuse = principled_diffuse(mi, bsdf, si, wo, principled)
+    # masked is the whole BSDF here; the diffuse lobe never exceeds it (a rounding, or the
+    # back of a one-sided principled, where the whole is 0)
+    diffuse = dr.minimum(principled_diffuse(mi, bsdf, si, wo, principled), masked)
     if lobe == "diffuse":
         split = diffuse
     else:  # the rest of the whole: the specular reflection and transmission, the clearcoat
-        split = dr.maximum(masked - diffuse, 0.0)
+        split = masked - diffuse
     return dr.select(principled, split, masked)
 
 

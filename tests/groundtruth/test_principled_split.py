@@ -119,3 +119,24 @@ def test_env_interiors_unshadowed_environment_is_the_renderers_image_based_light
     renderer = (ibl[open_] / ao[open_][:, None]).mean(axis=0)
     mitsuba_ = ref.layer("env.diffuse.unshadowed")[open_].mean(axis=0)
     assert np.all(np.abs(renderer / mitsuba_ - 1.0) < 0.05), (renderer, mitsuba_)
+
+
+def test_a_twosided_principled_splits_on_its_back_too():
+    """twosided passes principled's attributes through and mirrors both directions to the
+    front: its back splits as its front does; a one-sided principled's back is all 0."""
+    import drjit as dr
+
+    mi = mitsuba()
+    inner = {"type": "principled", "base_color": BASE, "roughness": 0.4, "specular": 0.0}
+    for bsdf, back_lit in ((mi.load_dict({"type": "twosided", "b": inner}), True),
+                           (mi.load_dict(inner), False)):
+        si, wo = _pairs(mi)
+        si.wi = mi.Vector3f(si.wi.x, si.wi.y, -si.wi.z)  # both below the surface
+        wo = mi.Vector3f(wo.x, wo.y, -wo.z)
+        whole = _eval(mi, bsdf, si, wo)
+        diffuse = np.asarray(lobe_split_eval(mi, bsdf, si, wo, mi.Bool(True), "diffuse"))
+        glossy = np.asarray(lobe_split_eval(mi, bsdf, si, wo, mi.Bool(True), "glossy"))
+        assert (whole.max() > 0.1) == back_lit
+        assert np.abs(diffuse - whole).max() <= 1e-6 * max(whole.max(), 1.0)
+        assert glossy.min() >= 0.0 and glossy.max() <= 1e-6 * max(whole.max(), 1.0)
+        assert dr.width(si.wi) == N
