@@ -139,7 +139,10 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
     centre = layer(ms.reference)
     if ms.blame is None and ms.chain is None:
         start, links = chain(area=area, centre=centre)
-        out = budget(start, output, links)
+        # No blame split (AO, direct light): the algorithm term is the method against the
+        # reference itself, so its floor is the reference's own.
+        floor = metrics.noise_floor("rmse", centre, rgb(ref.variance(ms.reference)))
+        out = budget(start, output, links, algorithm_floor=floor)
         _footprint_floor(out, ms, ref, ref_area)
         return out, None
     p = ms.blame or ms.chain

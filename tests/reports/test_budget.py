@@ -94,3 +94,17 @@ def test_of_comparison_takes_each_term_from_its_own_layer():
     c[f"{p}.near"] = c[f"{p}.near"] * np.float32(1.1)
     b, _ = budget.of_comparison(spec("ssdo"), centre, area, out)
     assert b["visible_residual"] > budget.VISIBLE_TOLERANCE
+
+
+def test_a_method_without_a_blame_split_has_the_references_own_floor_on_its_algorithm_term():
+    """AO and direct light: the algorithm term is the method against the reference itself, so
+    its RMSE floor is the reference's (it had none: the report's column showed no floor)."""
+    import metrics
+    from renderer.registry import get as spec
+
+    rng = np.random.default_rng(7)
+    centre, area = _Layers(rng, ["ao"]), _Layers(rng, ["ao"])
+    b, held = budget.of_comparison(spec("ssao"), centre, area, _img(rng, 0.2))
+    assert held is None and [t["name"] for t in b["terms"]] == ["footprint", "algorithm"]
+    own = metrics.noise_floor("rmse", centre.layer("ao"), centre.variance("ao"))
+    assert b["terms"][-1]["noise_floor"] == pytest.approx(own, rel=1e-12) and own > 0
