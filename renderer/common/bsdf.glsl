@@ -33,6 +33,19 @@ float rough_table(int index, float cos_theta) {
     int base = index * ROUGH_TABLE_RES;
     return mix(rough_transmittance[base + i], rough_transmittance[base + i + 1], x - float(i));
 }
+
+// The cosine-weighted mean of t over the hemisphere, 2 * integral of t(mu) mu over [0, 1], of
+// the table's piecewise-linear t exactly: the share of a uniform radiance a rough interface
+// lets out.
+float rough_mean(int index) {
+    float h = 1.0 / float(ROUGH_TABLE_RES - 1), sum = 0.0;
+    int base = index * ROUGH_TABLE_RES;
+    for (int k = 0; k < ROUGH_TABLE_RES - 1; ++k) {
+        float t0 = rough_transmittance[base + k], t1 = rough_transmittance[base + k + 1];
+        sum += float(k) * h * 0.5 * (t0 + t1) + h * (t0 / 6.0 + t1 / 3.0);
+    }
+    return 2.0 * h * sum;
+}
 #endif
 
 int material_kind(Material m) { return int(m.eta_kind.w + 0.5); }
@@ -337,7 +350,8 @@ float principled_albedo(float roughness, float cos_i) {
     return mix(a, b, t.x);
 }
 
-vec3 diffuse_albedo_core(Material m, vec3 albedo, float x, float metallic, vec3 wi) {
+vec3 diffuse_albedo_core(int index, vec3 albedo, float x, float metallic, vec3 wi) {
+    Material m = materials[index];
     float roughness = principled_roughness(x).x;
     int kind = material_kind(m);
     if (wi.z <= 0.0) return vec3(0.0);
@@ -345,10 +359,20 @@ vec3 diffuse_albedo_core(Material m, vec3 albedo, float x, float metallic, vec3 
     // principled: (1 - m) rho times its diffuse lobe's cosine integral with retro-reflection,
     // tabulated by renderer/materials.py over (roughness, cos_i), bilinear.
     if (kind == KIND_PRINCIPLED) return (1.0 - metallic) * albedo * principled_albedo(roughness, wi.z);
+    bool nonlinear = (material_flags(m) & FLAG_NONLINEAR) != 0;
+#ifdef ROUGH_TABLE_BINDING
+    if (kind == KIND_ROUGHPLASTIC) {
+        // eval_core's roughplastic diffuse term integrated over wo: the rough interface's
+        // t(cos_i), its cosine-weighted mean t out, over 1 - its internal reflectance
+        float r = m.dielectric.w;
+        vec3 diff = nonlinear ? albedo / max(1.0 - albedo * r, vec3(1e-6)) : albedo / max(1.0 - r, 1e-6);
+        return diff * (m.dielectric.z * rough_table(index, wi.z) * rough_mean(index));
+    }
+#endif
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
+        // plastic.cpp's, and roughplastic's where a pass binds no table: the smooth Fresnel
         float fdr = m.dielectric.y;
-        vec3 diff = (material_flags(m) & FLAG_NONLINEAR) != 0 ? albedo / max(1.0 - albedo * fdr, vec3(1e-6))
-                                                             : albedo / max(1.0 - fdr, 1e-6);
+        vec3 diff = nonlinear ? albedo / max(1.0 - albedo * fdr, vec3(1e-6)) : albedo / max(1.0 - fdr, 1e-6);
         float fi = fresnel_dielectric(wi.z, m.dielectric.x);
         return diff * (1.0 - fi) * (1.0 - fdr);
     }
@@ -365,20 +389,23 @@ vec3 glossy_albedo_approx(Material m, vec3 albedo, vec4 mat, vec3 wi) {
          + w * glossy_albedo_core(b, b.colour.rgb, b.extra.x, wi);
 }
 
-vec3 diffuse_albedo(Material m, vec3 albedo, vec4 mat, vec3 wi) {
-    if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(m, albedo, mat.x, mat.w, wi);
-    Material a = materials[int(m.extra.z + 0.5)], b = materials[int(m.extra.w + 0.5)];
+vec3 diffuse_albedo(int index, vec3 albedo, vec4 mat, vec3 wi) {
+    Material m = materials[index];
+    if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(index, albedo, mat.x, mat.w, wi);
+    int ia = int(m.extra.z + 0.5), ib = int(m.extra.w + 0.5);
+    Material a = materials[ia], b = materials[ib];
     float w = clamp(mat.w, 0.0, 1.0);
-    return (1.0 - w) * diffuse_albedo_core(a, a.colour.rgb, table_x(a), a.extra.x, wi)
-         + w * diffuse_albedo_core(b, b.colour.rgb, table_x(b), b.extra.x, wi);
+    return (1.0 - w) * diffuse_albedo_core(ia, a.colour.rgb, table_x(a), a.extra.x, wi)
+         + w * diffuse_albedo_core(ib, b.colour.rgb, table_x(b), b.extra.x, wi);
 }
 
 vec3 glossy_albedo_approx(Material m, vec3 wi) {
     return glossy_albedo_approx(m, m.colour.rgb, vec4(table_x(m), 0.0, 0.0, table_extra(m)), wi);
 }
 
-vec3 diffuse_albedo(Material m, vec3 albedo, vec3 wi) {
-    return diffuse_albedo(m, albedo, vec4(table_x(m), 0.0, 0.0, table_extra(m)), wi);
+vec3 diffuse_albedo(int index, vec3 albedo, vec3 wi) {
+    Material m = materials[index];
+    return diffuse_albedo(index, albedo, vec4(table_x(m), 0.0, 0.0, table_extra(m)), wi);
 }
 
 #endif

@@ -194,7 +194,7 @@ void main() {
     vec3 env = vec3(0.0), env_open = vec3(0.0), env_diffuse = vec3(0.0);
     if (u_env_kind != ENV_NONE) {
         vec3 v = normalize(-p);
-        vec3 open_d = diffuse_albedo(m, alb.rgb, mat, wi) * env_irradiance(n) * INV_PI;
+        vec3 open_d = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi) * env_irradiance(n) * INV_PI;
         vec3 open_g = glossy_albedo_approx(m, alb.rgb, mat, wi) * env_radiance(reflect(-v, n));
         vec3 ratio_d = mix(vec3(1.0), env_lit / max(env_all, vec3(1e-30)),
                            greaterThan(env_all, vec3(0.0)));

@@ -22,6 +22,6 @@ void main() {
     vec3 n = normalize(nrm.xyz);
     Material m = materials[int(alb.w + 0.5)];
     vec3 wi = transpose(basis_from_normal(n)) * normalize(-p);
-    vec3 open_d = diffuse_albedo(m, alb.rgb, mat, wi) * env_irradiance(n) * INV_PI;
+    vec3 open_d = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi) * env_irradiance(n) * INV_PI;
     o_ao_ibl = vec4(texelFetch(u_ao, px, 0).r * open_d, 1.0);
 }

@@ -73,10 +73,13 @@ class SSGIPass:
         Setting("blur", 1, int, lo=0, hi=8, doc="edge-aware blur radius in pixels (0: off)"),
     )
 
-    def __init__(self, ctx, width: int, height: int, settings: dict):
+    def __init__(self, ctx, width: int, height: int, settings: dict, scene):
         self.ctx, self.width, self.height, self.settings = ctx, int(width), int(height), settings
         self.hiz = HiZ(ctx, width, height, quads=settings["pyramid"] == "quads")
-        self.shader = compute(ctx, HERE, "ssgi.comp", defines(settings["pyramid"]))
+        # roughplastic's transmittance tables, for the receiver's diffuse reflectance
+        self.rough_buffer = ctx.buffer(materials.rough_tables(scene.materials).tobytes())
+        self.shader = compute(ctx, HERE, "ssgi.comp", {
+            **defines(settings["pyramid"]), "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING})
         self.outputs = {}
         for name in _OUTPUTS:
             t = ctx.texture((width, height), 4 if OUTPUT_CHANNELS[name] == 3 else 1, dtype="f4")
@@ -106,6 +109,7 @@ class SSGIPass:
                 if name in sh:
                     sh[name] = value
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+            self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
             tracers.bind(self.hiz)
             for name, unit in _INPUTS.items():
                 tex[name].use(unit)

@@ -6,7 +6,7 @@ from ..declarations import Composite, Knob, Method, PassDecl
 def _build(env, settings):
     from . import SSGIPass
 
-    return SSGIPass(env.ctx, env.width, env.height, settings)
+    return SSGIPass(env.ctx, env.width, env.height, settings, env.scene)
 
 
 def _run(p, env):

@@ -52,7 +52,7 @@ void main() {
         vec4 alb = texelFetch(u_albedo, px, 0);
         Material m = materials[int(alb.w + 0.5)];
         mat3 B = basis_from_normal(n);
-        vec3 rho = diffuse_albedo(m, alb.rgb, mat, transpose(B) * normalize(-p));
+        vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, transpose(B) * normalize(-p));
         uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
         vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
         // Stratified in the first dimension: rays per pixel cover the disk's radii evenly.

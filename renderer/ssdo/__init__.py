@@ -70,7 +70,10 @@ class SSDOPass:
                    **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()},
                    **{f"SSDO_ENV_{k.upper()}": v for k, v in ENV_MODES.items()},
                    "SSDO_ENV_MODE": env_mode,
-                   "SSDO_ESTIMATOR": ESTIMATORS[settings["estimator"]]}
+                   "SSDO_ESTIMATOR": ESTIMATORS[settings["estimator"]],
+                   "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING}
+        # roughplastic's transmittance tables, for the receiver's diffuse reflectance
+        self.rough_buffer = ctx.buffer(materials.rough_tables(scene.materials).tobytes())
         self.program = glsl.program(ctx, HERE, fragment="ssdo.frag", defines=defines)
         self.vao = ctx.vertex_array(self.program, [])
         self.indirect = ctx.texture((width, height), 4, dtype="f4")
@@ -91,6 +94,7 @@ class SSDOPass:
             prog[f"u_{name}"] = unit
         if material_buffer is not None:
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
+        self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
         screen.set_uniforms(prog, camera, self.width, self.height, self.settings)
         if self._directions is None:  # view space: the camera's
             self._directions = self.ctx.buffer(

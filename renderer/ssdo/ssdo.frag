@@ -34,7 +34,7 @@ void main() {
     mat3 frame = basis_from_normal(n);
     vec3 wi = transpose(frame) * normalize(-p);
     // The diffuse lobe's reflectance: f_r cos / pdf = rho for cosine-weighted samples.
-    vec3 rho = diffuse_albedo(m, alb.rgb, mat, wi);
+    vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi);
     uint pix = uint(px.y) * uint(u_size.x) + uint(px.x);
     vec2 shift = vec2(hash01(pix * 3u + u_seed * 7919u), hash01(pix * 3u + 1u + u_seed * 7919u));
     vec3 bounce = vec3(0.0);

@@ -2,7 +2,8 @@
 the whole BSDF whatever lobe the context asks for, so ``env.diffuse`` and the lobe layers of
 ``indirect1`` took its specular reflection for diffuse light (env-interior's unshadowed
 environment term came out 2.2x the renderer's). groundtruth.integrators.principled_diffuse
-makes the split from the BSDF's attributes; Mitsuba's own whole BSDF is the check."""
+makes the split from the BSDF's attributes; Mitsuba's own whole BSDF is the check
+(tests/renderer/test_environment_albedo.py checks it through the product)."""
 from __future__ import annotations
 
 import numpy as np
@@ -94,31 +95,6 @@ def test_other_bsdfs_keep_their_own_masked_eval(bsdf):
         split = np.asarray(lobe_split_eval(mi, b, si, wo, mi.Bool(True), lobe))
         own = _eval(mi, b, si, wo, flags)  # a lobe the BSDF lacks comes back as one zero
         assert np.array_equal(split, np.broadcast_to(own, split.shape))
-
-
-def test_env_interiors_unshadowed_environment_is_the_renderers_image_based_light(tmp_path):
-    """Through the product: where SSAO finds nothing within r, AO x IBL divided by the AO is
-    the renderer's unshadowed diffuse environment term, and the reference's
-    ``env.diffuse.unshadowed`` is the same quantity. With principled's specular counted as
-    diffuse the reference was 2.2x the renderer's (0.88 against 0.34 in green); the split
-    leaves 1.2-2.3 % at 192x192 and 256 spp, the renderer's irradiance map and albedo table
-    (env-sky, all diffuse, agrees to 0.03 %). The bound: 5 %, the measured difference plus
-    this smaller film's noise (a 96x96, 128 spp reference: under 1 % on the mean)."""
-    import groundtruth
-    import scenes
-    from renderer import pipeline
-
-    loaded = scenes.load("env-interior", resolution=(96, 96))
-    res = pipeline.render(loaded.data, "ssao-ibl", {}, lighting=False)
-    ao, ibl = res.outputs["ao"], res.outputs["ao_ibl"]
-    ao = ao[..., 0] if ao.ndim == 3 else ao
-    ref = groundtruth.get_reference(loaded, "env", spp=128, footprint="centre",
-                                    cache_dir=tmp_path)
-    open_ = ao > 0.98
-    assert open_.sum() > 500
-    renderer = (ibl[open_] / ao[open_][:, None]).mean(axis=0)
-    mitsuba_ = ref.layer("env.diffuse.unshadowed")[open_].mean(axis=0)
-    assert np.all(np.abs(renderer / mitsuba_ - 1.0) < 0.05), (renderer, mitsuba_)
 
 
 def test_a_twosided_principled_splits_on_its_back_too():
