@@ -154,6 +154,15 @@ def material(bsdf, index: int, source: Path) -> Material:
             _own(p, "nested_bsdf.")
         bsdf = _nested(bsdf, 0)
     core = _core(bsdf, name, source)
+    hiding = sorted(seen - {"twosided"}) + (["blendbsdf"] if core.kind == "blendbsdf" else [])
+    if hiding and "principled" in [core.kind, *(c.kind for c in core.children or ())]:
+        # groundtruth.integrators splits principled's lobes from its attributes, which Mitsuba's
+        # twosided passes through and these wrappers do not.
+        warnings.warn(f"{source}: bsdf '{name}': a principled inside {' and '.join(hiding)}: "
+                      "the references cannot split its lobes there (Mitsuba's principled "
+                      "ignores the lobe mask), so its specular counts as diffuse light in "
+                      "their env.diffuse and indirect1 lobe layers", MaterialWarning,
+                      stacklevel=2)
     return Material(name=name, kind=core.kind, params=core.params, children=core.children,
                     **wrap)
 

@@ -160,7 +160,9 @@ def test_principled_and_wrappers_translate(tmp_path):
         f'{_bitmap("height", "h.exr")}<float name="scale" value="0.5"/>{PRINCIPLED}'
         '</bsdf></bsdf></bsdf></shape>')
     loaded, caught = _load_warnings(write_scene(tmp_path, body))
-    assert caught == []
+    # the one thing said: the references cannot split a principled under a bumpmap and a mask
+    said = [str(w.message).split(": ")[2] for w in caught]
+    assert said == ["a principled inside bumpmap and mask"]
     a, b = loaded.data.materials
     assert a.kind == b.kind == "principled"
     assert a.params["eta"] == pytest.approx(2 / (1 - np.sqrt(0.08 * 0.5)) - 1, rel=1e-6)
@@ -169,3 +171,23 @@ def test_principled_and_wrappers_translate(tmp_path):
     np.testing.assert_allclose(metal.data[0, :, 0], np.linspace(0, 1, 16), atol=1e-6)
     assert b.two_sided and b.opacity == 1.0 and b.bump_scale == 0.5
     assert b.bump_map is not None and b.params["roughness"] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("bsdf, hiding", [
+    (f'<bsdf type="mask" id="m"><float name="opacity" value="1"/>{PRINCIPLED}</bsdf>', "mask"),
+    (f'<bsdf type="blendbsdf" id="m"><float name="weight" value="0.5"/>{DIFFUSE}{PRINCIPLED}'
+     '</bsdf>', "blendbsdf"),
+    (f'<bsdf type="twosided" id="m">{PRINCIPLED}</bsdf>', None),
+    (PRINCIPLED.replace('<bsdf type="principled">', '<bsdf type="principled" id="m">'), None),
+])
+def test_a_principled_the_references_cannot_split_is_one_warning(tmp_path, bsdf, hiding):
+    """The references split principled's lobes from its attributes (Mitsuba's principled
+    ignores the lobe mask); twosided passes them through, a mask or a blend does not."""
+    loaded, caught = _load_warnings(write_scene(tmp_path, _sphere(bsdf)))
+    if hiding is None:
+        assert caught == []
+        return
+    assert len(caught) == 1, [str(w.message) for w in caught]
+    text = str(caught[0].message)
+    assert "\n" not in text and f"bsdf 'm': a principled inside {hiding}" in text
+    assert "the references cannot split its lobes there" in text
