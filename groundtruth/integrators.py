@@ -16,7 +16,8 @@ once the variant is set.
     w = f cos / pdf, f and pdf those of the whole mixture of lobes. Each lobe gets its own
     f cos over that mixture pdf: diffuse w f_d / (f_d + f_g), glossy the rest, where f_d and
     f_g are ``bsdf.eval`` at the sampled direction with ``ctx.type_mask`` set to the diffuse
-    and to the glossy flags. Labelling a sample by the lobe it sampled is wrong wherever the
+    and to the glossy flags (:func:`lobe_split_eval`: ``principled`` ignores the mask, so its
+    diffuse lobe is computed from its attributes, :func:`principled_diffuse`). Labelling a sample by the lobe it sampled is wrong wherever the
     weight mixes lobes: ``roughplastic`` returns (f_d + f_g) cos / pdf for either lobe (issue
     13: at alpha 0.3 and 60 degrees that put 8 % too much light into glossy). The ratio form
     equals f_d cos / pdf, but keeps the lobes adding up to Mitsuba's own weight exactly and a
@@ -42,8 +43,8 @@ once the variant is set.
     Distance: ``near`` when ``|p - q| < radius``, else ``far``.
 
 ``ssgi_env`` (the layers of :data:`groundtruth.layers.ENV_LAYERS`)
-    Environment light reflected at p by its diffuse lobes (``bsdf.eval`` with the diffuse
-    flags), two strategies MIS-combined with the power heuristic: the environment emitter's own
+    Environment light reflected at p by its diffuse lobes (:func:`lobe_split_eval`), two
+    strategies MIS-combined with the power heuristic: the environment emitter's own
     sampling and cosine-weighted directions. Each direction d is classified by the first
     surface along it (q at distance t): none, the light arrives (``env.diffuse``, the truth);
     t < radius, it is blocked near, by an occluder whose blame (visible, offscreen, hidden) is

@@ -23,6 +23,11 @@ from renderer import glsl, materials
 from scenes.bsdfs import material as translate_bsdf
 from scenes.mitsuba_variant import mitsuba
 
+# A principled under a wrapper is drawn here on purpose; that the references cannot split
+# its lobes there (scenes.bsdfs' MaterialWarning) is not what these tests check.
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*a principled inside:scenes.bsdfs.MaterialWarning")
+
 N = 4096
 IN_BINDING, OUT_BINDING = 5, 6
 RELATIVE, ABSOLUTE = 2e-4, 1e-6

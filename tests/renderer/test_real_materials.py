@@ -37,6 +37,11 @@ from renderer.pipeline import Renderer, render
 from scenes.assets import write_exr
 from scenes.mitsuba_variant import mitsuba
 
+# A principled under a wrapper is drawn here on purpose; that the references cannot split
+# its lobes there (scenes.bsdfs' MaterialWarning) is not what these tests check.
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*a principled inside:scenes.bsdfs.MaterialWarning")
+
 XML = Path(__file__).parent / "xml"
 RES, SPP = 64, 512
 BOUND = 0.005
