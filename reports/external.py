@@ -44,10 +44,15 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
         raise InputError(f"--image {path}: OpenImageIO cannot read it: "
                          f"{' '.join(oiio.geterror().split())}")
     try:
-        spec = inp.spec()
+        spec, kind = inp.spec(), inp.format_name()
         pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
     finally:
         inp.close()
+    stored = str(spec.format)
+    if stored not in ("half", "float", "double"):
+        # 8- and 16-bit files hold display-encoded values (an sRGB PNG), not radiance
+        raise InputError(f"--image {path}: a method's output is linear float radiance (an "
+                         f"OpenEXR, or another float format); this {kind} file stores {stored}")
     if pixels is None:
         raise InputError(f"--image {path}: the pixels cannot be read")
     if (spec.width, spec.height) != (width, height):

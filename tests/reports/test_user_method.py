@@ -132,7 +132,7 @@ def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing"])
+@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing", "png"])
 def test_a_bad_image_is_one_line(tmp_path, case):
     w = h = 128  # cornell's film
     img = np.full((h, w, 3), 0.5, np.float32)
@@ -152,6 +152,16 @@ def test_a_bad_image_is_one_line(tmp_path, case):
         img[..., 0] = 0.25
         _write_exr(path, img, ("R", "G", "B"))
         method, fragment = "ssao", "R, G and B differ"
+    elif case == "png":  # 8-bit values, display-encoded: not radiance
+        import OpenImageIO as oiio
+
+        path = tmp_path / "img.png"
+        out = oiio.ImageOutput.create(str(path))
+        assert out.open(str(path), oiio.ImageSpec(w, h, 3, "uint8"))
+        out.write_image(np.full((h, w, 3), 128, np.uint8))
+        out.close()
+        fragment = "linear float radiance (an OpenEXR, or another float format); this png " \
+                   "file stores uint8"
     else:
         fragment = "no such file"
     res = run_ssgi("compare", "cornell", "--image", str(path), "--as", method)
