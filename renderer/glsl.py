@@ -18,21 +18,53 @@ _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
 GLSL_VERSION = "#version 430 core"
 
 
-def _expand(path: Path, seen: set[Path]) -> str:
+def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str:
+    """The file's text with its includes expanded, once each. With ``files``, each file's text
+    is set off with ``#line`` directives that number its lines as its own (source string
+    ``files.index(file)``), so that a compile error names the file and line it is on
+    (:func:`locate`)."""
     if path in seen:
         return ""
     seen.add(path)
-    text = path.read_text()
-
-    def sub(m: re.Match) -> str:
+    if files is not None:
+        files.append(path)
+    own = None if files is None else files.index(path)
+    out = []
+    for number, line in enumerate(path.read_text().split("\n"), start=1):
+        m = _INCLUDE.match(line)
+        if m is None:
+            out.append(line)
+            continue
         name = m.group(1)
         target = ROOT / name if (ROOT / name).is_file() else path.parent / name
         if not target.is_file():
             raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
                                 f"{ROOT} and {path.parent})")
-        return f"// begin {name}\n{_expand(target, seen)}\n// end {name}"
+        out.append(f"// begin {name}")
+        if files is not None and target not in seen:
+            out.append(f"#line 1 {len(files)}")
+        out.append(_expand(target, seen, files))
+        out.append(f"// end {name}")
+        if files is not None:
+            out.append(f"#line {number + 1} {own}")
+    return "\n".join(out)
 
-    return _INCLUDE.sub(sub, text)
+
+_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
+
+
+def locate(log: str, path: Path) -> str:
+    """A compile log's ``source:line(column)`` as ``file:line:column`` of the files that
+    :func:`source` of ``path`` set off with ``#line`` (the shader and its includes)."""
+    files: list[Path] = []
+    _expand(Path(path), set(), files)
+
+    def name(m: re.Match) -> str:
+        k = int(m.group(1))
+        where = files[k].name if k < len(files) else f"source {k}"
+        return f"{where}:{m.group(2)}:{m.group(3)}"
+
+    return _LOCATION.sub(name, log)
 
 
 def _format(value) -> str:
@@ -50,8 +82,8 @@ def source(path: Path, defines: dict | None = None) -> str:
     lines = [GLSL_VERSION]
     for key, value in (defines or {}).items():
         lines.append(f"#define {key} {_format(value)}")
-    lines.append(f"#line 1")
-    return "\n".join(lines) + "\n" + _expand(Path(path), set())
+    lines.append("#line 1 0")
+    return "\n".join(lines) + "\n" + _expand(Path(path), set(), [])
 
 
 #: Linked programs by (context, shader texts): passes built from the same text share one, so a

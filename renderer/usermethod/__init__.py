@@ -179,7 +179,7 @@ class UserPass:
             log = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
             first = next((ln for ln in log if "error" in ln.lower()), log[0] if log else "")
             raise RendererError(f"{spec}: shader {shader.name} does not compile: "
-                                f"{first}") from None
+                                f"{glsl.locate(first, shader)}") from None
         self.vao = ctx.vertex_array(self.program, [])
         self.out = ctx.texture((env.width, env.height), 4, dtype="f4")
         self.out.filter = (ctx.NEAREST, ctx.NEAREST)

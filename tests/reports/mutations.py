@@ -102,8 +102,8 @@ def apply(name: str) -> dict:
         assert old in path.read_text(), f"mutation {name} no longer applies to {filename}"
         original = glsl._expand
 
-        def mutated(p: Path, seen: set) -> str:
-            text = original(p, seen)
+        def mutated(p: Path, seen: set, files: list | None = None) -> str:
+            text = original(p, seen, files)
             if Path(p).resolve() == path and old in text:
                 applied["count"] += 1
                 return text.replace(old, new)

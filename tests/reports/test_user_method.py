@@ -202,8 +202,11 @@ def test_a_shader_that_does_not_compile_is_one_line(tmp_path, case):
         text = text.replace("vec3 n = normalize(n4.xyz);",
                             "vec3 n = normalize(n4.xyz + texelFetch(u_albedo, px, 0).xyz);")
     folder = write_method(tmp_path / "m", shader=text)
+    # the line of the user's own file, not of the text the includes expanded into
+    marker = "float ao = open +" if case == "syntax" else "texelFetch(u_albedo"
+    line = next(i for i, ln in enumerate(text.split("\n"), 1) if marker in ln)
     assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
-                     "ao.frag does not compile")
+                     "ao.frag does not compile", f"ao.frag:{line}:")
 
 
 def test_a_missing_folder_and_a_missing_shader_are_one_line(tmp_path):
