@@ -44,6 +44,16 @@ def parse_params(items: tuple[str, ...]) -> dict[str, list[str]]:
             raise InputError(f"--param takes NAME=V1,V2,...; got {item!r}")
         if name.strip() in grid:
             raise InputError(f"--param {name.strip()!r} is given twice")
+        seen: dict = {}
+        for v in vals:  # one point per value: 0.2 and 0.20 are the same point
+            try:
+                key = float(v)
+            except ValueError:
+                key = v
+            if key in seen:
+                raise InputError(f"--param {name.strip()}: the value {v!r} repeats "
+                                 f"{seen[key]!r}; give each grid value once")
+            seen[key] = v
         grid[name.strip()] = vals
     if not grid:
         raise InputError("sweep needs at least one --param NAME=V1,V2,...")

@@ -78,6 +78,8 @@ def test_equal_error_time_follows_the_inverse_square_law():
     (("--param", "samples=4", "--param", "samples=8"), "given twice"),
     ((), "at least one --param"),
     (("--param", "nosuch=1,2"), "nosuch"),
+    (("--param", "radius=0.2,0.20"), "the value '0.20' repeats '0.2'"),
+    (("--param", "samples=4,8,4"), "the value '4' repeats '4'"),
 ])
 def test_sweep_bad_input(args, fragment, cache_env):
     assert_bad_input(run_ssgi("sweep", "cornell", "--method", "ssao", "--res", "16", *args,
