@@ -65,7 +65,24 @@ def check_comparable(baseline: dict, loaded: list, path) -> None:
         raise InputError(f"baseline {path} holds no comparison of this report's scenes at their "
                          f"content and film size (it holds: {', '.join(held[:6]) or 'none'}"
                          f"{', ...' if len(held) > 6 else ''}; this report: "
-                         f"{', '.join(asked[:6])}{', ...' if len(asked) > 6 else ''})")
+                         f"{', '.join(asked[:6])}{', ...' if len(asked) > 6 else ''})"
+                         + _why_not(baseline, loaded))
+
+
+def _why_not(baseline: dict, loaded: list) -> str:
+    """Where a scene of the same name and film is in both, why it is not the same scene (the
+    two lists alone would read the same)."""
+    by_name = {ld.name: ld for ld in loaded}
+    for c in baseline["comparisons"]:
+        ld = by_name.get(c["scene"])
+        if ld is None or _film(c) != f"{ld.resolution[0]}x{ld.resolution[1]}":
+            continue
+        if not c.get("scene_hash"):
+            return (f"; its {c['scene']} has no scene_hash, so it cannot be told to be this "
+                    "content (re-run ssgi report for a baseline)")
+        return (f"; its {c['scene']} has scene_hash {c['scene_hash'][:12]}, this one "
+                f"{ld.content_hash[:12]}: the scene file or a file it references differs")
+    return ""
 
 
 def not_comparable(report: dict) -> list[str]:

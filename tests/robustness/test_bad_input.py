@@ -161,6 +161,10 @@ def _files(d: Path) -> None:
     (d / "other_size_baseline.json").write_text(_report(_record(scene="ao-corner",
                                                                 scene_hash="cd" * 32)))
     (d / "other_scenes_baseline.json").write_text(_report(_record(scene="cornell")))
+    (d / "unhashed_baseline.json").write_text(_report(_record(scene="ao-corner",
+                                                              resolution=[8, 8])))
+    (d / "other_content_baseline.json").write_text(_report(_record(
+        scene="ao-corner", resolution=[8, 8], scene_hash="ef" * 32)))
     (d / "a_file").write_text("a regular file: nothing can be created below it\n")
     (d / "not_a_report.json").write_text('{"schema": "something-else"}\n')
     (d / "truncated.json").write_text('{"schema": "ssgi-validate/report", "compar')
@@ -384,6 +388,14 @@ CASES = [
                                                   "--out", "{d}/rep", "--baseline",
                                                   "{d}/other_size_baseline.json"],
          ("holds no comparison of this report's scenes", "ao-corner 16x16", "ao-corner 8x8")),
+    Case("report-baseline-without-scene-hash", ["report", "ao-corner", "--res", "8", "--spp",
+                                                "8", "--out", "{d}/rep", "--baseline",
+                                                "{d}/unhashed_baseline.json"],
+         ("its ao-corner has no scene_hash",)),
+    Case("report-baseline-of-other-content", ["report", "ao-corner", "--res", "8", "--spp", "8",
+                                              "--out", "{d}/rep", "--baseline",
+                                              "{d}/other_content_baseline.json"],
+         ("its ao-corner has scene_hash efefefefefef, this one", "a file it references differs")),
     Case("report-baseline-of-other-scenes", ["report", "ao-corner", "--res", "8", "--spp", "8",
                                              "--out", "{d}/rep", "--baseline",
                                              "{d}/other_scenes_baseline.json"],
@@ -576,7 +588,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 111 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 113 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
