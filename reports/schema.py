@@ -39,7 +39,11 @@ def write(path: Path, report: dict) -> Path:
 
 
 def write_text(path: Path, text: str) -> Path:
-    """Atomically (:func:`scenes.atomic.write_text`); the folder must exist."""
+    """Atomically (:func:`scenes.atomic.write_text`), making the folder if it is missing: the
+    output checks only try the folder (:func:`scenes.outputs.check_output_dir`), and leave none
+    behind."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     return atomic.write_text(path, text)
 
 

@@ -131,3 +131,22 @@ def test_reports_of_the_wrong_structure(tmp_path, mutate, fragment):
     assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(path)), fragment)
     with pytest.raises(schema.ReportError, match="comparisons"):
         schema.load(path)
+
+
+def test_outputs_into_folders_that_do_not_exist_yet(tmp_path):
+    """The output checks try a missing folder and leave none behind (a refused command writes
+    nothing); the writers then make it: --junit and --propose into new folders."""
+    rec = {"scene": "cornell", "method": "ssao", "resolution": [16, 16],
+           "metrics": [{"name": "rmse", "value": 0.1, "noise_floor": 0.001}],
+           "nulls": {"black": {"reference": {"rmse": 0.5}}}}
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(schema.new_report([rec], scenes={}, generated={})))
+    t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
+    junit = tmp_path / "new" / "deeper" / "junit.xml"
+    r = run_ssgi("check", "--thresholds", str(t), "--report", str(path), "--junit", str(junit))
+    assert r.code == 0, r.stderr
+    assert junit.is_file()
+    proposed = tmp_path / "other" / "proposed.toml"
+    r = run_ssgi("check", "--report", str(path), "--propose", str(proposed))
+    assert r.code == 0, r.stderr
+    assert proposed.is_file()
