@@ -175,6 +175,24 @@ def rows(materials) -> list[tuple[Material, tuple[int, int] | None]]:
     return out
 
 
+def kinds_present(materials) -> int:
+    """Bit k set when a row of the table (a blend's nested BSDFs included) is of kind k."""
+    bits = 0
+    for m, _ in rows(materials):
+        bits |= 1 << MATERIAL_KINDS[m.kind]
+    return bits
+
+
+def kind_defines(materials) -> dict:
+    """``MATERIAL_KINDS_PRESENT`` for a pass built for one scene's table: bsdf.glsl leaves out
+    the code of the kinds the table lacks. llvmpipe runs each branch that any of a SIMD
+    group's lanes takes, and the table is read per pixel, so every pixel of a diffuse scene
+    paid for principled's and roughplastic's branches. A pass built without it (or for a
+    table with no rows) keeps every kind."""
+    bits = kinds_present(materials)
+    return {"MATERIAL_KINDS_PRESENT": bits} if bits else {}
+
+
 def texture_of(material: Material, slot: str):
     """The bitmap the G-buffer reads in ``slot`` (TEXTURE_SLOTS), or None."""
     p = material.params

@@ -5,6 +5,12 @@
 #define BSDF_GLSL
 
 #define M_PI 3.14159265358979323846
+// The kinds of the bound table (renderer/materials.py kind_defines): the code of the others is
+// left out. Without the define, every kind.
+#ifndef MATERIAL_KINDS_PRESENT
+#define MATERIAL_KINDS_PRESENT 0x7FFFFFFF
+#endif
+#define KIND_PRESENT(k) ((MATERIAL_KINDS_PRESENT & (1 << (k))) != 0)
 #define INV_PI 0.31830988618379067154
 
 struct Material {       // renderer/materials.py describes every field
@@ -68,9 +74,11 @@ int kind_lobes(int kind) {
 int material_lobes(int index, float metallic) {
     Material m = materials[index];
     int kind = material_kind(m);
+#if KIND_PRESENT(KIND_BLENDBSDF)
     if (kind == KIND_BLENDBSDF)
         return kind_lobes(material_kind(materials[int(m.extra.z + 0.5)]))
              | kind_lobes(material_kind(materials[int(m.extra.w + 0.5)]));
+#endif
     if (kind == KIND_PRINCIPLED && metallic >= 1.0) return LOBE_GLOSSY;
     return kind_lobes(kind);
 }
@@ -243,15 +251,20 @@ vec3 eval_core(int index, vec3 albedo, float alpha, float metallic, vec3 wi, vec
     if (cos_i <= 0.0 || cos_o <= 0.0) return vec3(0.0);
     int kind = material_kind(m);
     int flags = material_flags(m);
+#if KIND_PRESENT(KIND_PRINCIPLED)
     if (kind == KIND_PRINCIPLED) {
         vec2 ra = principled_roughness(alpha);
         return principled_eval(m, albedo, ra.x, ra.y, metallic, wi, wo, diffuse_part);
     }
+#endif
+#if KIND_PRESENT(KIND_DIFFUSE)
     if (kind == KIND_DIFFUSE) {                       // diffuse.cpp
         diffuse_part = albedo * INV_PI * cos_o;
         return diffuse_part;
     }
+#endif
     vec3 result = vec3(0.0);
+#if KIND_PRESENT(KIND_ROUGHCONDUCTOR) || KIND_PRESENT(KIND_ROUGHPLASTIC)
     if ((kind == KIND_ROUGHCONDUCTOR || kind == KIND_ROUGHPLASTIC) && alpha > 0.0) {
         vec3 h = normalize(wi + wo);
         float d = ggx_d(h, alpha);
@@ -262,6 +275,8 @@ vec3 eval_core(int index, vec3 albedo, float alpha, float metallic, vec3 wi, vec
                  : vec3(fresnel_dielectric(dot(wi, h), m.dielectric.x));
         result += f * m.specular_flags.rgb * spec;
     }
+#endif
+#if KIND_PRESENT(KIND_PLASTIC) || KIND_PRESENT(KIND_ROUGHPLASTIC)
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
         // plastic.cpp: diff / (1 - fdr_int) (or diff / (1 - diff fdr_int) when nonlinear),
         // times (1 - F_i)(1 - F_o) / eta^2 / pi * cos_o. roughplastic.cpp: the same with the
@@ -284,6 +299,7 @@ vec3 eval_core(int index, vec3 albedo, float alpha, float metallic, vec3 wi, vec
         diffuse_part = diff * (m.dielectric.z * ti * to * INV_PI * cos_o);
         result += diffuse_part;
     }
+#endif
     return result;
 }
 
@@ -297,6 +313,9 @@ vec3 eval_row(int index, vec3 wi, vec3 wo, out vec3 diffuse_part) {
 // principled's encoded roughness, w: principled metallic or blendbsdf weight). blendbsdf.cpp:
 // (1 - w) f_0 + w f_1, its nested BSDFs with their constant parameters.
 vec3 bsdf_eval_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 wo, out vec3 diffuse_part) {
+#if !KIND_PRESENT(KIND_BLENDBSDF)
+    return eval_core(index, albedo, mat.x, mat.w, wi, wo, diffuse_part);
+#else
     Material m = materials[index];
     if (material_kind(m) != KIND_BLENDBSDF)
         return eval_core(index, albedo, mat.x, mat.w, wi, wo, diffuse_part);
@@ -306,6 +325,7 @@ vec3 bsdf_eval_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 wo, out vec3 
     vec3 f1 = eval_row(int(m.extra.w + 0.5), wi, wo, d1);
     diffuse_part = (1.0 - w) * d0 + w * d1;
     return (1.0 - w) * f0 + w * f1;
+#endif
 }
 
 // Without the pixel's material.w (passes that read only alpha): the table's constant metallic
@@ -321,15 +341,21 @@ vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out ve
 vec3 glossy_albedo_core(Material m, vec3 base, float metallic, vec3 wi) {
     int kind = material_kind(m);
     float cos_i = max(wi.z, 0.0);
+#if KIND_PRESENT(KIND_PRINCIPLED)
     if (kind == KIND_PRINCIPLED) {
         float f_d = fresnel_dielectric(cos_i, m.dielectric.x);
         return f_d > 0.0 ? principled_fresnel(f_d, metallic, m.extra.y, base, cos_i, m.dielectric.x)
                          : vec3(0.0);
     }
+#endif
+#if KIND_PRESENT(KIND_CONDUCTOR) || KIND_PRESENT(KIND_ROUGHCONDUCTOR)
     if (kind == KIND_CONDUCTOR || kind == KIND_ROUGHCONDUCTOR)
         return fresnel_conductor(cos_i, m.eta_kind.rgb, m.k_alpha.rgb) * m.specular_flags.rgb;
+#endif
+#if KIND_PRESENT(KIND_PLASTIC) || KIND_PRESENT(KIND_ROUGHPLASTIC)
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC)
         return vec3(fresnel_dielectric(cos_i, m.dielectric.x)) * m.specular_flags.rgb;
+#endif
     return vec3(0.0);
 }
 
@@ -351,16 +377,21 @@ float principled_albedo(float roughness, float cos_i) {
 }
 
 vec3 diffuse_albedo_core(int index, vec3 albedo, float x, float metallic, vec3 wi) {
-    Material m = materials[index];
-    float roughness = principled_roughness(x).x;
-    int kind = material_kind(m);
     if (wi.z <= 0.0) return vec3(0.0);
+#if MATERIAL_KINDS_PRESENT == (1 << KIND_DIFFUSE)
+    return albedo;                                    // nothing of the table to read
+#else
+    Material m = materials[index];
+    int kind = material_kind(m);
     if (kind == KIND_DIFFUSE) return albedo;
+#if KIND_PRESENT(KIND_PRINCIPLED)
     // principled: (1 - m) rho times its diffuse lobe's cosine integral with retro-reflection,
     // tabulated by renderer/materials.py over (roughness, cos_i), bilinear.
-    if (kind == KIND_PRINCIPLED) return (1.0 - metallic) * albedo * principled_albedo(roughness, wi.z);
+    if (kind == KIND_PRINCIPLED)
+        return (1.0 - metallic) * albedo * principled_albedo(principled_roughness(x).x, wi.z);
+#endif
     bool nonlinear = (material_flags(m) & FLAG_NONLINEAR) != 0;
-#ifdef ROUGH_TABLE_BINDING
+#if defined(ROUGH_TABLE_BINDING) && KIND_PRESENT(KIND_ROUGHPLASTIC)
     if (kind == KIND_ROUGHPLASTIC) {
         // eval_core's roughplastic diffuse term integrated over wo: the rough interface's
         // t(cos_i), its cosine-weighted mean t out, over 1 - its internal reflectance
@@ -369,6 +400,7 @@ vec3 diffuse_albedo_core(int index, vec3 albedo, float x, float metallic, vec3 w
         return diff * (m.dielectric.z * rough_table(index, wi.z) * rough_mean(index));
     }
 #endif
+#if KIND_PRESENT(KIND_PLASTIC) || KIND_PRESENT(KIND_ROUGHPLASTIC)
     if (kind == KIND_PLASTIC || kind == KIND_ROUGHPLASTIC) {
         // plastic.cpp's, and roughplastic's where a pass binds no table: the smooth Fresnel
         float fdr = m.dielectric.y;
@@ -376,13 +408,16 @@ vec3 diffuse_albedo_core(int index, vec3 albedo, float x, float metallic, vec3 w
         float fi = fresnel_dielectric(wi.z, m.dielectric.x);
         return diff * (1.0 - fi) * (1.0 - fdr);
     }
+#endif
     return vec3(0.0);
+#endif
 }
 
 // The two environment terms per pixel (`mat` as for bsdf_eval_cos) and, for passes without
 // the pixel's material.w, from the table's constants. A blend weighs its nested BSDFs'.
 vec3 glossy_albedo_approx(Material m, vec3 albedo, vec4 mat, vec3 wi) {
-    if (material_kind(m) != KIND_BLENDBSDF) return glossy_albedo_core(m, albedo, mat.w, wi);
+    if (!KIND_PRESENT(KIND_BLENDBSDF) || material_kind(m) != KIND_BLENDBSDF)
+        return glossy_albedo_core(m, albedo, mat.w, wi);
     Material a = materials[int(m.extra.z + 0.5)], b = materials[int(m.extra.w + 0.5)];
     float w = clamp(mat.w, 0.0, 1.0);
     return (1.0 - w) * glossy_albedo_core(a, a.colour.rgb, a.extra.x, wi)
@@ -390,6 +425,9 @@ vec3 glossy_albedo_approx(Material m, vec3 albedo, vec4 mat, vec3 wi) {
 }
 
 vec3 diffuse_albedo(int index, vec3 albedo, vec4 mat, vec3 wi) {
+#if !KIND_PRESENT(KIND_BLENDBSDF)
+    return diffuse_albedo_core(index, albedo, mat.x, mat.w, wi);
+#else
     Material m = materials[index];
     if (material_kind(m) != KIND_BLENDBSDF) return diffuse_albedo_core(index, albedo, mat.x, mat.w, wi);
     int ia = int(m.extra.z + 0.5), ib = int(m.extra.w + 0.5);
@@ -397,6 +435,7 @@ vec3 diffuse_albedo(int index, vec3 albedo, vec4 mat, vec3 wi) {
     float w = clamp(mat.w, 0.0, 1.0);
     return (1.0 - w) * diffuse_albedo_core(ia, a.colour.rgb, table_x(a), a.extra.x, wi)
          + w * diffuse_albedo_core(ib, b.colour.rgb, table_x(b), b.extra.x, wi);
+#endif
 }
 
 vec3 glossy_albedo_approx(Material m, vec3 wi) {

@@ -70,7 +70,8 @@ class DirectPass:
         self.records = records if records is not None else lights.build(
             scene, settings["area_samples"], settings["area_seed"], self.env_samples)
         self.env_textures = self.environment.textures(ctx)
-        self.program = glsl.program(ctx, HERE, fragment="direct.frag", defines=defines())
+        self.program = glsl.program(ctx, HERE, fragment="direct.frag",
+                                   defines={**defines(), **materials.kind_defines(scene.materials)})
         self.vao = ctx.vertex_array(self.program, [])
         self.light_buffer = None
         self._tile_version = 0
@@ -120,7 +121,8 @@ class DirectPass:
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
         for unit, name in enumerate(frame_mod.GBUFFER_TEXTURES):
             frame.textures[name].use(unit)
-            prog[f"u_{name}"] = unit
+            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
+                prog[f"u_{name}"] = unit
         atlas = shadows.atlas if shadows else self.dummy_atlas
         atlas.use(len(frame_mod.GBUFFER_TEXTURES))
         prog["u_atlas"] = len(frame_mod.GBUFFER_TEXTURES)

@@ -26,7 +26,8 @@ class IBLPass:
         self.environment = Environment(scene)
         self.env_textures = self.environment.textures(ctx)
         self.rough_buffer = ctx.buffer(materials.rough_tables(scene.materials).tobytes())
-        defines = {**materials.defines(), **frame_mod.defines(), **environment.defines(),
+        defines = {**materials.defines(), **materials.kind_defines(scene.materials),
+                   **frame_mod.defines(), **environment.defines(),
                    "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING}
         self.program = glsl.program(ctx, HERE, fragment="ibl.frag", defines=defines)
         self.vao = ctx.vertex_array(self.program, [])
@@ -42,7 +43,8 @@ class IBLPass:
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
         for unit, name in enumerate(INPUTS):
             env.frame.textures[name].use(unit)
-            prog[f"u_{name}"] = unit
+            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
+                prog[f"u_{name}"] = unit
         ao.use(len(INPUTS))
         prog["u_ao"] = len(INPUTS)
         unit = len(INPUTS) + 1

@@ -79,7 +79,8 @@ class SSGIPass:
         # roughplastic's transmittance tables, for the receiver's diffuse reflectance
         self.rough_buffer = ctx.buffer(materials.rough_tables(scene.materials).tobytes())
         self.shader = compute(ctx, HERE, "ssgi.comp", {
-            **defines(settings["pyramid"]), "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING})
+            **defines(settings["pyramid"]), **materials.kind_defines(scene.materials),
+            "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING})
         self.outputs = {}
         for name in _OUTPUTS:
             t = ctx.texture((width, height), 4 if OUTPUT_CHANNELS[name] == 3 else 1, dtype="f4")

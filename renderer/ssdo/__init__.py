@@ -67,6 +67,7 @@ class SSDOPass:
         env_mode = (ENV_MODES["none"] if not self._env.present else
                     ENV_MODES["regions"] if n else ENV_MODES["directions"])
         defines = {**screen.defines(), **environment.defines(),
+                   **materials.kind_defines(scene.materials),
                    **{f"ESTIMATOR_{k.upper()}": v for k, v in ESTIMATORS.items()},
                    **{f"SSDO_ENV_{k.upper()}": v for k, v in ENV_MODES.items()},
                    "SSDO_ENV_MODE": env_mode,
@@ -91,7 +92,8 @@ class SSDOPass:
         names = ("position", "normal", "albedo", "material", "direct_diffuse")
         for unit, name in enumerate(names):
             frame.textures[name].use(unit)
-            prog[f"u_{name}"] = unit
+            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
+                prog[f"u_{name}"] = unit
         if material_buffer is not None:
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)

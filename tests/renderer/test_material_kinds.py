@@ -1,0 +1,71 @@
+"""A pass built for one scene's material table leaves out the BSDF code of the kinds the table
+lacks (``materials.kind_defines``, bsdf.glsl's ``KIND_PRESENT``); on llvmpipe that made the
+direct pass 0.58-0.61x as long on the scenes measured (README, "What makes it that fast").
+Leaving code out may never change a pixel: each pass here renders bit-for-bit what the same
+pass built with every kind renders, on scenes that hold each kind between them (a blend's
+nested BSDFs included)."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+import scenes
+from renderer import materials
+from renderer.pipeline import Renderer
+from tests.renderer.test_real_materials import XML, _textures
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*a principled inside:scenes.bsdfs.MaterialWarning")
+
+SIZE = 48
+# scene -> methods whose passes read the material table per pixel
+CASES = {
+    "cornell": ("direct", "ssdo", "ssgi"),              # diffuse only
+    "mirror-floor": ("direct", "ssdo"),                  # diffuse, conductor
+    "hard-roughness": ("direct", "ssdo", "ssgi"),       # diffuse, roughconductor, roughplastic
+    "rough-plastic": ("direct", "ssdo"),                 # roughplastic only
+    "env-interior": ("direct", "ssdo", "ssao-ibl"),      # principled, an environment
+    "blendbsdf.xml": ("direct", "ssdo", "ssgi"),         # blends of five kinds
+}
+
+
+@pytest.fixture(scope="module")
+def loaded(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("material-kinds")
+    _textures(folder / "textures")
+    shutil.copy(XML / "blendbsdf.xml", folder / "blendbsdf.xml")
+    return {name: scenes.load(folder / name if name.endswith(".xml") else name,
+                              resolution=(SIZE, SIZE)) for name in CASES}
+
+
+def _bits(*kinds: str) -> int:
+    return sum(1 << materials.MATERIAL_KINDS[k] for k in kinds)
+
+
+def test_the_kinds_of_a_table_include_a_blends_nested_bsdfs(loaded):
+    got = materials.kinds_present(loaded["blendbsdf.xml"].data.materials)
+    assert got == _bits("blendbsdf", "diffuse", "roughplastic", "principled", "roughconductor",
+                        "plastic")
+    assert materials.kinds_present(loaded["cornell"].data.materials) == _bits("diffuse")
+    assert materials.kind_defines([]) == {}  # no table: every kind stays
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_leaving_out_absent_kinds_changes_no_pixel(ctx, loaded, name, monkeypatch):
+    data = loaded[name].data
+    lean = Renderer(data)
+    lean_outputs = {m: lean.render(m).outputs for m in CASES[name]}
+    monkeypatch.setattr(materials, "kind_defines", lambda table: {})
+    every = Renderer(data)
+    for method in CASES[name]:
+        full = every.render(method).outputs
+        assert full.keys() == lean_outputs[method].keys()
+        for key, image in full.items():
+            assert np.array_equal(image, lean_outputs[method][key]), (method, key)
+    # not vacuous: the two renderers ran different programs wherever the table lacks a kind
+    lean_programs = {id(p.program) for p in lean._passes.values() if hasattr(p, "program")}
+    every_programs = {id(p.program) for p in every._passes.values() if hasattr(p, "program")}
+    if materials.kinds_present(data.materials) != _bits(*materials.MATERIAL_KINDS):
+        assert lean_programs != every_programs
