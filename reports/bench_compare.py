@@ -29,6 +29,10 @@ from scenes.errors import InputError
 MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
 
 
+#: The key (after its size) of the paired SSDO/SSAO ratio among the timings.
+RATIO_KEY = "ssdo/ssao ratio"
+
+
 @dataclass(frozen=True)
 class Change:
     """One timing in both runs."""
@@ -83,9 +87,12 @@ def _objects(parent, key: str, where: str) -> dict:
 def _checked(stats: dict, where: str) -> dict:
     """A timing whose numbers a comparison can weigh: a finite median >= 0, a finite spread >= 0,
     whole repeats >= 1 (a NaN median compared as "faster", a negative spread as no band)."""
-    ok = (all(math.isfinite(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
-          and float(stats["repeats"]).is_integer() and stats["repeats"] >= 1
-          and isinstance(stats["unit"], str))
+    try:
+        ok = (all(math.isfinite(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
+              and float(stats["repeats"]).is_integer() and stats["repeats"] >= 1
+              and isinstance(stats["unit"], str))
+    except OverflowError:  # an integer beyond any float
+        ok = False
     if not ok:
         raise InputError(f"{where}: median and spread must be finite and >= 0, repeats a whole "
                          f"number >= 1, the unit a string; got median {stats['median']!r}, "
@@ -111,7 +118,7 @@ def timings(result: dict) -> dict[str, dict]:
             add(f"{size}px {method} total", row.get("total"), f"{at}.total")
     ratio = result.get("ssdo_over_ssao")
     if isinstance(ratio, dict):  # higher: SSDO's pass costs more beside SSAO's ("slower")
-        add(f"{ratio.get('size')}px ssdo/ssao ratio", ratio.get("ratios"), "ssdo_over_ssao.ratios")
+        add(f"{ratio.get('size')}px {RATIO_KEY}", ratio.get("ratios"), "ssdo_over_ssao.ratios")
     flip = result.get("flip")
     if flip is not None and not isinstance(flip, dict):
         raise InputError(f"flip must be an object; got {json.dumps(flip)[:60]}")
@@ -201,5 +208,8 @@ def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False
 
 
 def regressed(old: dict, new: dict, changes: list[Change]) -> bool:
-    """Whether the comparison fails: a timing slower beyond the spread, on the same machine."""
-    return same_machine(old, new) and any(c.verdict == "slower" for c in changes)
+    """Whether the comparison fails: a timing slower beyond the spread, on the same machine.
+    The SSDO/SSAO ratio is shown but never fails it: it rises when SSAO gets faster, and an
+    SSDO that got slower fails on its own pass."""
+    return same_machine(old, new) and any(c.verdict == "slower" and not c.key.endswith(RATIO_KEY)
+                                          for c in changes)

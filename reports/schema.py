@@ -194,6 +194,8 @@ def _comparison(c, at: str) -> None:
 
 
 def _nulls(nulls, at: str) -> None:
+    import metrics
+
     if not isinstance(nulls, dict):
         raise ReportError(f"{at} must be a table of broken outputs; got {_kind(nulls)}")
     for name, null in nulls.items():
@@ -210,7 +212,17 @@ def _nulls(nulls, at: str) -> None:
                 raise ReportError(f"{here}.{against} must be a table of metric values; "
                                   f"got {_kind(values)}")
             for metric, v in values.items():
-                _number(v, f"{here}.{against}.{metric}", allow_none=True)
+                # a null's values decide which broken outputs count as caught: an impossible
+                # one (a negative RMSE) turned caught outputs into "blind" ones
+                if metric not in metrics.METRICS:
+                    raise ReportError(f"{here}.{against}: metric must be one of "
+                                      f"{', '.join(metrics.METRICS)}; got {metric!r}")
+                _number(v, f"{here}.{against}.{metric}", allow_none=True,
+                        allow_inf=metric == "psnr")
+                low, high = metrics.VALUE_RANGE[metric]
+                if isinstance(v, (int, float)) and not low <= v <= high:
+                    raise ReportError(f"{here}.{against}.{metric} must lie in "
+                                      f"[{low:g}, {high:g}]; got {v!r}")
 
 
 def stable_view(report: dict) -> dict:

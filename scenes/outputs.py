@@ -28,10 +28,13 @@ def check_output_dir(out: Path) -> None:
     if any(len(os.fsencode(part)) > NAME_MAX for part in out.parts):
         raise InputError(f"output directory {out}: a name in the path is longer than "
                          f"{NAME_MAX} bytes")
-    made = [p for p in (out, *out.parents) if not p.exists()]  # deepest first
+    # The folders the try makes, from the path the kernel would reach: as typed, new/../empty
+    # counts new/.. and empty as missing while new is, and removing them removed empty.
+    real = Path(os.path.realpath(out))
+    made = [p for p in (real, *real.parents) if not p.exists()]  # deepest first
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
+        real.mkdir(parents=True, exist_ok=True)
+        probe = real / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
         probe.write_text("")
         probe.unlink()
     except OSError as exc:

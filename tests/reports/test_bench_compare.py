@@ -181,6 +181,10 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": 3}}}}}',
      "pass_times.64.ssao.passes must be an object of objects"),
     ('{"machine": {}, "pass_times": {}, "flip": [1]}', "flip must be an object"),
+    # an integer beyond any float: math.isfinite raised OverflowError (exit 70)
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 1'
+     + "0" * 400 + ', "spread": 1, "repeats": 3, "unit": "ms"}}}}}}}',
+     "median and spread must be finite and >= 0"),
 ])
 def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
     path = tmp_path / "old.json"
@@ -190,6 +194,19 @@ def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
     r = run_ssgi("bench", "--quick", "--out", str(tmp_path / "new.json"), "--compare", str(path))
     assert_bad_input(r, f"--compare {path}", fragment)
     assert not (tmp_path / "new.json").exists()
+
+
+def test_a_ratio_that_rose_because_ssao_got_faster_is_shown_and_does_not_fail(two_runs, tmp_path):
+    _, old, _, _ = two_runs
+    base = json.loads(old.read_text())
+    risen = json.loads(old.read_text())
+    risen["ssdo_over_ssao"]["ratios"] = _scaled(base["ssdo_over_ssao"]["ratios"], 3.0)
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "base.json", base)),
+                 "--new", str(_write(tmp_path / "risen.json", risen)), "--all")
+    assert r.code == 0, (r.stdout, r.stderr)
+    size = base["ssdo_over_ssao"]["size"]
+    row = next(ln for ln in r.stdout.splitlines() if ln.startswith(f"{size}px ssdo/ssao ratio"))
+    assert row.rstrip().endswith("slower") and "x3.00" in row
 
 
 def test_compare_needs_repeats_to_weigh(two_runs, tmp_path):

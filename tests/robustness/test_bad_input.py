@@ -155,6 +155,10 @@ def _files(d: Path) -> None:
     (d / "scene_number.json").write_text(_report(_record(scene=1)))
     (d / "scene_table.json").write_text(_report(_record(scene={"a": 1})))
     (d / "null_text.json").write_text(_report(_record(nulls={"black": "x"})))
+    (d / "null_negative.json").write_text(_report(_record(
+        nulls={"black": {"reference": {"rmse": -1}}})))
+    (d / "null_unknown_metric.json").write_text(_report(_record(
+        nulls={"black": {"reference": {"speed": 3}}})))
     (d / "mask_text.json").write_text(_report(_record(metrics=[{**_metric(), "mask_pixels": "x"}])))
     (d / "user_cornell.json").write_text(_report(_record(scene="cornell",
                                                          scene_hash="ab" * 32)))
@@ -168,6 +172,11 @@ def _files(d: Path) -> None:
     (d / "a_file").write_text("a regular file: nothing can be created below it\n")
     (d / "not_a_report.json").write_text('{"schema": "something-else"}\n')
     (d / "truncated.json").write_text('{"schema": "ssgi-validate/report", "compar')
+
+
+def _an_empty_folder(d: Path) -> dict:
+    (d / "empty").mkdir()
+    return {}
 
 
 def _images_is_a_file(d: Path) -> dict:
@@ -241,6 +250,10 @@ CASES = [
          ("KEY=VALUE",)),
     Case("render-unknown-method", ["render", "cornell", "--method", "rtgi", "--res", "8", "--out", "{d}/out"],
          ("--method", "'rtgi'")),
+    # the refused run must leave the user's own empty folder (reached through a missing one)
+    Case("compare-out-through-a-missing-folder", ["compare", "cornell", "--method", "rtgi",
+                                                  "--out", "{d}/new/../empty"],
+         ("--method", "'rtgi'"), setup=_an_empty_folder),
     Case("render-out-below-a-file", ["render", "cornell", "--res", "8", "--out", "{d}/a_file/sub"],
          ("a_file/sub", "not writable")),
     Case("render-out-in-proc", ["render", "cornell", "--res", "8", "--out", "/proc/ssgi-out"],
@@ -441,6 +454,11 @@ CASES = [
          ("comparisons[0].scene must be a non-empty string", "got dict")),
     Case("check-null-output-is-text", ["check", "--report", "{d}/null_text.json"],  # fuzzer
          ("comparisons[0].nulls.black must be a table", "got str")),
+    # a null's values decide what counts as caught: an impossible one made caught outputs blind
+    Case("check-null-value-out-of-range", ["check", "--report", "{d}/null_negative.json"],
+         ("comparisons[0].nulls.black.reference.rmse must lie in [0, inf]", "got -1")),
+    Case("check-null-metric-unknown", ["check", "--report", "{d}/null_unknown_metric.json"],
+         ("nulls.black.reference: metric must be one of", "got 'speed'")),
     Case("check-mask-pixels-is-text", ["check", "--report", "{d}/mask_text.json"],  # fuzzer
          ("mask_pixels must be a whole number",)),
     Case("check-metric-value-is-text", ["check", "--report", "{d}/text_value.json"],  # fuzzer
@@ -588,7 +606,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 113 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 116 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
