@@ -27,6 +27,16 @@ def defines() -> dict:
             "LIGHT_AREA_SAMPLE": AREA_SAMPLE, "LIGHT_ENV_SAMPLE": ENV_SAMPLE}
 
 
+def kind_defines(records) -> dict:
+    """``LIGHT_KINDS_PRESENT``, bit k set when a record is of kind k: the direct pass leaves out
+    the code of the other kinds (as materials.kind_defines does for BSDFs: llvmpipe runs both
+    sides of a branch its lanes may take). Without records, every kind."""
+    bits = 0
+    for r in records:
+        bits |= 1 << int(r.kind)
+    return {"LIGHT_KINDS_PRESENT": bits} if bits else {}
+
+
 @dataclass
 class LightRecord:
     kind: int

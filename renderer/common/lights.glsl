@@ -2,6 +2,15 @@
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
 
+// The kinds among the records (renderer/lights.py kind_defines): the code of the others is left
+// out. Without the define, every kind.
+#ifndef LIGHT_KINDS_PRESENT
+#define LIGHT_KINDS_PRESENT 0x7FFFFFFF
+#endif
+#define LIGHT_PRESENT(k) ((LIGHT_KINDS_PRESENT & (1 << (k))) != 0)
+#define DELTA_LIGHTS_PRESENT (LIGHT_PRESENT(LIGHT_POINT) || LIGHT_PRESENT(LIGHT_SPOT) \
+    || LIGHT_PRESENT(LIGHT_DIRECTIONAL) || LIGHT_PRESENT(LIGHT_AREA_SAMPLE))
+
 struct Light {
     vec4 pos_kind;      // xyz view-space position, w kind (LIGHT_*)
     vec4 dir_tile;      // xyz view-space spot axis / travel direction / area normal, w first tile

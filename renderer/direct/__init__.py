@@ -71,7 +71,8 @@ class DirectPass:
             scene, settings["area_samples"], settings["area_seed"], self.env_samples)
         self.env_textures = self.environment.textures(ctx)
         self.program = glsl.program(ctx, HERE, fragment="direct.frag",
-                                   defines={**defines(), **materials.kind_defines(scene.materials)})
+                                   defines={**defines(), **materials.kind_defines(scene.materials),
+                                            **lights.kind_defines(self.records)})
         self.vao = ctx.vertex_array(self.program, [])
         self.light_buffer = None
         self._tile_version = 0
@@ -123,12 +124,17 @@ class DirectPass:
             frame.textures[name].use(unit)
             if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
                 prog[f"u_{name}"] = unit
+        def put(name, value):  # a uniform only the code of an absent light kind read is gone
+            if name in prog:
+                prog[name].value = value
+
         atlas = shadows.atlas if shadows else self.dummy_atlas
         atlas.use(len(frame_mod.GBUFFER_TEXTURES))
-        prog["u_atlas"] = len(frame_mod.GBUFFER_TEXTURES)
+        put("u_atlas", len(frame_mod.GBUFFER_TEXTURES))
         prog["u_light_count"] = len(self.records)
-        inv = np.linalg.inv(self.camera.view_matrix())[:3, :3]
-        prog["u_view_to_world"].write(inv.astype(np.float32).T.tobytes())
+        if "u_view_to_world" in prog:
+            inv = np.linalg.inv(self.camera.view_matrix())[:3, :3]
+            prog["u_view_to_world"].write(inv.astype(np.float32).T.tobytes())
         unit = len(frame_mod.GBUFFER_TEXTURES) + 1
         for i, tex in enumerate(self.env_textures):
             tex.use(unit + i)
@@ -136,8 +142,8 @@ class DirectPass:
         p = self.camera.projection_matrix()
         prog["u_tan_half"] = (1.0 / p[0, 0], 1.0 / p[1, 1])
         for key in ("normal_offset", "slope_bias", "constant_bias", "pcf_radius"):
-            prog[f"u_{key}"] = float(self.settings[key])
-        prog["u_pcf_taps"] = int(self.settings["pcf_taps"])
-        prog["u_env_pcf_taps"] = int(self.settings["env_pcf_taps"])
+            put(f"u_{key}", float(self.settings[key]))
+        put("u_pcf_taps", int(self.settings["pcf_taps"]))
+        put("u_env_pcf_taps", int(self.settings["env_pcf_taps"]))
         self.vao.render(vertices=3)
         check_debug(ctx, "direct pass")

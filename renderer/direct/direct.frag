@@ -57,18 +57,25 @@ float visibility(Light l, vec3 p, vec3 n, vec3 ng, vec3 to_light, float depth, i
     int first = int(l.dir_tile.w + 0.5);
     int k = first;
     int kind = int(l.pos_kind.w + 0.5);
+#if LIGHT_PRESENT(LIGHT_DIRECTIONAL) || LIGHT_PRESENT(LIGHT_ENV_SAMPLE)
     if (kind == LIGHT_DIRECTIONAL || kind == LIGHT_ENV_SAMPLE) {
         k = first + count - 1;
         for (int j = 0; j < count; ++j) {
             if (depth <= tiles[first + j].params.z) { k = first + j; break; }
         }
-    } else if (count == 6) {
+    } else
+#endif
+#if LIGHT_PRESENT(LIGHT_POINT) || LIGHT_PRESENT(LIGHT_SPOT) || LIGHT_PRESENT(LIGHT_AREA_SAMPLE)
+    if (count == 6) {
         vec3 d = u_view_to_world * (p - l.pos_kind.xyz);
         vec3 a = abs(d);
         int face = (a.x >= a.y && a.x >= a.z) ? (d.x > 0.0 ? 0 : 1)
                  : (a.y >= a.z ? (d.y > 0.0 ? 2 : 3) : (d.z > 0.0 ? 4 : 5));
         k = first + face;
     }
+#else
+    {}
+#endif
     ShadowTile t = tiles[k];
     bool ortho = t.rect.w > 0.5;
     float cos_l = clamp(abs(dot(n, to_light)), 1e-4, 1.0);
@@ -150,6 +157,7 @@ void main() {
         Light l = lights[i];
         int kind = int(l.pos_kind.w + 0.5);
         vec3 to_light, radiance_scale;
+#if LIGHT_PRESENT(LIGHT_ENV_SAMPLE)
         if (kind == LIGHT_ENV_SAMPLE) {
             to_light = -l.dir_tile.xyz;
             vec3 wo = to_local * to_light;
@@ -165,6 +173,8 @@ void main() {
             glossy_all += fg;
             continue;
         }
+#endif
+#if DELTA_LIGHTS_PRESENT
         if (kind == LIGHT_DIRECTIONAL) {
             to_light = -l.dir_tile.xyz;
             radiance_scale = l.color_tiles.rgb;
@@ -173,8 +183,12 @@ void main() {
             float d2 = max(dot(d, d), 1e-20);
             to_light = d * inversesqrt(d2);
             radiance_scale = l.color_tiles.rgb / d2;
+#if LIGHT_PRESENT(LIGHT_SPOT)
             if (kind == LIGHT_SPOT) radiance_scale *= spot_falloff(l, -to_light);
+#endif
+#if LIGHT_PRESENT(LIGHT_AREA_SAMPLE)
             if (kind == LIGHT_AREA_SAMPLE) radiance_scale *= max(dot(l.dir_tile.xyz, -to_light), 0.0);
+#endif
         }
         if (all(equal(radiance_scale, vec3(0.0)))) continue;
         vec3 wo = to_local * to_light;
@@ -184,6 +198,7 @@ void main() {
         float v = visibility(l, p, n, ng, to_light, pos.w, u_pcf_taps);
         total += f * radiance_scale * v;
         diffuse_total += diff * radiance_scale * v;
+#endif
     }
     // Environment: the exact unshadowed term (exact where the hemisphere sees only the
     // environment, the furnace sphere) times the environment lights' shadow ratio. Diffuse:
