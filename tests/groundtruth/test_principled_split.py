@@ -81,6 +81,14 @@ def test_the_lobes_add_up_to_the_whole_bsdf(params):
     assert glossy.min() >= 0.0 and glossy.max() > 0.05 * whole.max()  # the specular is there
     if params.get("metallic") == 1.0:
         assert not diffuse.any()  # a metal has no diffuse lobe
+    else:
+        # The sum holds by construction (glossy is what the diffuse leaves); the diffuse part
+        # itself is Mitsuba's own eval of the same BSDF without its specular and clearcoat.
+        alone = mi.load_dict({"type": "principled", "base_color": BASE,
+                              **params, "specular": 0.0, "clearcoat": 0.0})
+        expected = _eval(mi, alone, si, wo)
+        assert expected.max() > 0.1
+        assert np.abs(diffuse - expected).max() <= 1e-6 * whole.max()
 
 
 @pytest.mark.parametrize("bsdf", [
