@@ -16,12 +16,17 @@ from .errors import RendererError
 ROOT = Path(__file__).parent
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
 GLSL_VERSION = "#version 430 core"
+#: The k-th file of a shader (itself, then its includes) numbers its lines from k * LINE_SPAN + 1:
+#: the file is read back from the line number alone. The source-string number of ``#line`` is
+#: not enough: Mesa 22.3 reports source 0 for an undeclared name in an included file (a
+#: correct line, the wrong file), and NVIDIA's log has no source number to read.
+LINE_SPAN = 100_000
 
 
 def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str:
     """The file's text with its includes expanded, once each. With ``files``, each file's text
-    is set off with ``#line`` directives that number its lines as its own (source string
-    ``files.index(file)``), so that a compile error names the file and line it is on
+    is set off with ``#line`` directives that number its lines as its own, offset by
+    ``files.index(file) * LINE_SPAN``, so that a compile error names the file and line it is on
     (:func:`locate`)."""
     if path in seen:
         return ""
@@ -42,27 +47,29 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
                                 f"{ROOT} and {path.parent})")
         out.append(f"// begin {name}")
         if files is not None and target not in seen:
-            out.append(f"#line 1 {len(files)}")
+            out.append(f"#line {len(files) * LINE_SPAN + 1} 0")
         out.append(_expand(target, seen, files))
         out.append(f"// end {name}")
         if files is not None:
-            out.append(f"#line {number + 1} {own}")
+            out.append(f"#line {own * LINE_SPAN + number + 1} 0")
     return "\n".join(out)
 
 
-_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
+# Mesa: "0:40(22): error"; NVIDIA: "0(40) : error"
+_LOCATION = re.compile(r"\b\d+:(\d+)\((\d+)\)|\b\d+\((\d+)\)(?= :)")
 
 
 def locate(log: str, path: Path) -> str:
-    """A compile log's ``source:line(column)`` as ``file:line:column`` of the files that
-    :func:`source` of ``path`` set off with ``#line`` (the shader and its includes)."""
+    """A compile log's locations as ``file:line:column`` (``file:line`` where the driver gives
+    no column) of the files :func:`source` of ``path`` numbered (the shader, its includes)."""
     files: list[Path] = []
     _expand(Path(path), set(), files)
 
     def name(m: re.Match) -> str:
-        k = int(m.group(1))
-        where = files[k].name if k < len(files) else f"source {k}"
-        return f"{where}:{m.group(2)}:{m.group(3)}"
+        number = int(m.group(1) or m.group(3))
+        k, line = divmod(number, LINE_SPAN)
+        where = files[k].name if k < len(files) else f"source line {number}"
+        return f"{where}:{line}" + (f":{m.group(2)}" if m.group(2) else "")
 
     return _LOCATION.sub(name, log)
 

@@ -209,6 +209,18 @@ def test_a_shader_that_does_not_compile_is_one_line(tmp_path, case):
                      "ao.frag does not compile", f"ao.frag:{line}:")
 
 
+def test_an_error_in_an_included_file_names_that_file_and_line(tmp_path):
+    """Mesa reports an undeclared name in an included file under source string 0 (the shader's
+    own): the file is read from the line number (glsl.LINE_SPAN), not from the source number."""
+    text = SHADER.read_text().replace('#include "common/ssgi_method.glsl"',
+                                      '#include "common/ssgi_method.glsl"\n#include "helpers.glsl"')
+    assert "helpers.glsl" in text
+    folder = write_method(tmp_path / "m", shader=text)
+    (folder / "helpers.glsl").write_text("// a user's helpers\n\nfloat broken() { return nope; }\n")
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
+                     "ao.frag does not compile", "helpers.glsl:3:")
+
+
 def test_a_missing_folder_and_a_missing_shader_are_one_line(tmp_path):
     assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(tmp_path / "nope/")),
                      "no such file")
