@@ -45,7 +45,7 @@ class Setting:
                                 f"got {value!r}") from None
         except OverflowError:  # an integer beyond any float (a TOML default of 400 digits)
             raise RendererError(f"setting {self.name!r} must be finite; got an integer of "
-                                f"{len(str(value))} digits") from None
+                                f"{value.bit_length()} bits") from None
         if not math.isfinite(as_float):  # before int(): int(inf) overflows
             raise RendererError(f"setting {self.name!r} must be finite; got {value!r}")
         if self.kind is int and not as_float.is_integer():

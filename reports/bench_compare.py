@@ -25,6 +25,8 @@ from pathlib import Path
 
 from scenes.errors import InputError
 
+from .schema import TOO_MANY_DIGITS
+
 #: Machine fields that make two results "another machine" (no failure on a slower timing).
 MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
 
@@ -139,6 +141,8 @@ def load(path, option: str = "--compare") -> dict:
         raise InputError(f"{path}: cannot read it ({exc})") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise InputError(f"{path}: {TOO_MANY_DIGITS}") from None
     if not isinstance(data, dict) or not isinstance(data.get("machine"), dict) \
             or not isinstance(data.get("pass_times"), dict):
         raise InputError(f"{path}: not an ssgi bench result (needs 'machine' and "
@@ -207,9 +211,14 @@ def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False
     return "\n".join(lines)
 
 
+def slower(changes: list[Change]) -> list[Change]:
+    """The timings slower beyond the spread that count against a run. The SSDO/SSAO ratio is
+    shown but never counts: it rises when SSAO gets faster, and an SSDO that got slower
+    counts on its own pass."""
+    return [c for c in changes if c.verdict == "slower" and not c.key.endswith(RATIO_KEY)]
+
+
 def regressed(old: dict, new: dict, changes: list[Change]) -> bool:
-    """Whether the comparison fails: a timing slower beyond the spread, on the same machine.
-    The SSDO/SSAO ratio is shown but never fails it: it rises when SSAO gets faster, and an
-    SSDO that got slower fails on its own pass."""
-    return same_machine(old, new) and any(c.verdict == "slower" and not c.key.endswith(RATIO_KEY)
-                                          for c in changes)
+    """Whether the comparison fails: a timing slower beyond the spread (:func:`slower`), on the
+    same machine."""
+    return same_machine(old, new) and bool(slower(changes))

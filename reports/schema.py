@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 from scenes import atomic
@@ -64,6 +65,8 @@ def load(path: Path) -> dict:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ReportError(f"report {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    except ValueError:  # an integer of more digits than Python converts (4300)
+        raise ReportError(f"report {path}: {TOO_MANY_DIGITS}") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
         raise ReportError(f"{path} is not an ssgi report (schema must be {SCHEMA!r})")
     if data.get("schema_version") != SCHEMA_VERSION:
@@ -100,12 +103,27 @@ def _kind(value) -> str:
     return "null" if value is None else f"{type(value).__name__} {json.dumps(value)[:40]}"
 
 
+#: Why a JSON or TOML file whose integer has more digits than Python converts is refused.
+TOO_MANY_DIGITS = f"a number in it has more than {sys.get_int_max_str_digits()} digits"
+
+
+def finite(value) -> bool:
+    """A number (not a bool) a float holds finitely: an integer beyond any float (a JSON or
+    TOML number of 400 digits) is not one, and math.isfinite raises on it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _number(value, at: str, *, allow_inf=False, allow_none=False, low=None) -> None:
     if value is None and allow_none:
         return
     if allow_inf and value in ("inf", "-inf"):
         return
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    ok = finite(value)
     if not ok or (low is not None and value < low):
         rule = "a finite number" + (f" >= {low:g}" if low is not None else "")
         rule += " (or 'inf')" if allow_inf else ""

@@ -34,7 +34,6 @@ broken outputs the report measured for it (:mod:`reports.nulls`).
 from __future__ import annotations
 
 import functools
-import math
 import re
 import tomllib
 from dataclasses import dataclass
@@ -43,7 +42,7 @@ from pathlib import Path
 import metrics
 from scenes.registry import names as scene_names
 
-from .schema import ReportError, find, read_user_file
+from .schema import TOO_MANY_DIGITS, ReportError, finite, find, read_user_file
 
 THRESHOLDS_VERSION = 1
 NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error
@@ -88,6 +87,8 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ReportError(f"{path}: malformed TOML: {exc}") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise ReportError(f"{path}: {TOO_MANY_DIGITS}") from None
     if data.get("version") != THRESHOLDS_VERSION:
         raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
     extra = set(data) - _TOP_KEYS
@@ -134,7 +135,7 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
             raise ReportError(f"{where}: metric {b['metric']!r} takes {want!r} "
                               f"({'lower' if lower else 'higher'} is better)")
         value = b[want]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if not finite(value):
             raise ReportError(f"{where}: {want} must be a finite number; got {value!r}")
         problem = metrics.bound_problem(b["metric"], want, float(value))
         if problem:

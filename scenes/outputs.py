@@ -28,13 +28,15 @@ def check_output_dir(out: Path) -> None:
     if any(len(os.fsencode(part)) > NAME_MAX for part in out.parts):
         raise InputError(f"output directory {out}: a name in the path is longer than "
                          f"{NAME_MAX} bytes")
-    # The folders the try makes, from the path the kernel would reach: as typed, new/../empty
-    # counts new/.. and empty as missing while new is, and removing them removed empty.
-    real = Path(os.path.realpath(out))
-    made = [p for p in (real, *real.parents) if not p.exists()]  # deepest first
+    # The folders the try makes, named by where they are: as typed, new/../empty counts
+    # new/.. and empty as missing while new is, and removing those removed the user's empty.
+    # The try itself goes by the path as typed (a dangling link is not a folder).
+    missing = [p for p in (out, *out.parents) if not p.exists()]  # deepest first
+    made = [p for p in dict.fromkeys(Path(os.path.realpath(m)) for m in missing)
+            if not os.path.lexists(p)]
     try:
-        real.mkdir(parents=True, exist_ok=True)
-        probe = real / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-probe-{os.getpid()}"  # per process: runs may share a folder
         probe.write_text("")
         probe.unlink()
     except OSError as exc:

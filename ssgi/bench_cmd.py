@@ -66,7 +66,8 @@ COMPARE_HELP = (
     "spread (the largest distance of a repeat from the median); a timing changed when |new median "
     "- old median| > old spread + new spread, slower or faster. Exit 1 when one is slower on the "
     "same machine (CPU, cores, GL renderer); on another machine the differences are stated and "
-    "nothing fails. Exit 2 when the file is not a bench result with spreads.")
+    "nothing fails. The SSDO/SSAO ratio is shown and never fails it (it rises when SSAO gets "
+    "faster). Exit 2 when the file is not a bench result with spreads.")
 
 
 @click.command("bench")
@@ -125,6 +126,6 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
             click.echo(f"compared with {old_path}:")
             click.echo(bc.table(old, result, changes, all_rows=all_rows))
     if changes is not None and bc.regressed(old, result, changes):
-        slower = sum(c.verdict == "slower" for c in changes)
+        slower = len(bc.slower(changes))
         raise Failed(f"bench --compare: {slower} timing{'s' if slower != 1 else ''} slower than "
                      f"{old_path} beyond the run-to-run spread")

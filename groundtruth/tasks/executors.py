@@ -140,6 +140,8 @@ def _check_scheduler_file(path: Path) -> None:
     except json.JSONDecodeError as exc:
         raise InputError(f"--scheduler {path}: not JSON ({exc.msg} at line {exc.lineno}); "
                          f"{rule}") from None
+    except ValueError:  # an integer of more digits than Python converts
+        raise InputError(f"--scheduler {path}: a number in it has too many digits; {rule}") from None
     if not isinstance(info, dict) or not isinstance(info.get("address"), str):
         raise InputError(f"--scheduler {path}: {rule}; got {json.dumps(info)[:60]}")
 

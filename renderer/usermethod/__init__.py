@@ -28,6 +28,7 @@ coverage in a. Every error names the spec file, the key and the value: bad input
 from __future__ import annotations
 
 import hashlib
+import sys
 import tomllib
 from pathlib import Path
 
@@ -102,6 +103,9 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
         data = tomllib.loads(spec.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         _fail(spec, f"cannot read the spec: {' '.join(str(exc).split())}")
+    except ValueError:  # an integer of more digits than Python converts
+        _fail(spec, f"cannot read the spec: a number in it has more than "
+                    f"{sys.get_int_max_str_digits()} digits")
     extra = set(data) - _TOP_KEYS
     if extra:
         _fail(spec, f"unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})")

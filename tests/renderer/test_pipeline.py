@@ -76,7 +76,7 @@ def test_settings_are_validated(ctx, loaded):
     with pytest.raises(RendererError, match="unknown method"):
         render(data, "rtx")
     # an integer beyond any float (a user method.toml's default): float() overflowed (exit 70)
-    with pytest.raises(RendererError, match="'samples' must be finite; got an integer of 401"):
+    with pytest.raises(RendererError, match="'samples' must be finite; got an integer of 1329 bits"):
         render(data, "ssao", {"samples": 10 ** 400})
     res = render(data, "all", {"ssao.radius": 0.25, "ssdo.samples": 4})
     assert res.settings["ssao"]["radius"] == 0.25 and res.settings["ssdo"]["radius"] == 0.5

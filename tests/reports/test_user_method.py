@@ -176,6 +176,11 @@ BAD_SPECS = {
     "knob": (SPEC.replace('name = "samples"\nvalues', 'name = "steps"\nvalues'),
              "[knob] name 'steps' is not a setting"),
     "default": (SPEC.replace("default = 16", "default = 99"), "must be in [1, 64]; got 99"),
+    # beyond any float (OverflowError), and beyond what Python converts (tomllib's ValueError)
+    "huge default": (SPEC.replace("default = 16", "default = 1" + "0" * 400),
+                     "'samples' must be finite; got an integer of 1329 bits"),
+    "digits": (SPEC.replace("default = 16", "default = " + "9" * 5000),
+               "a number in it has more than 4300 digits"),
     "builtin name": (SPEC.replace('name = "my-ao"', 'name = "ssao"'),
                      "has the name of a built-in method"),
     "name": (SPEC.replace('name = "my-ao"', 'name = "My AO"'), "a method name is 1-32"),

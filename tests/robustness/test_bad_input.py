@@ -155,6 +155,11 @@ def _files(d: Path) -> None:
     (d / "scene_number.json").write_text(_report(_record(scene=1)))
     (d / "scene_table.json").write_text(_report(_record(scene={"a": 1})))
     (d / "null_text.json").write_text(_report(_record(nulls={"black": "x"})))
+    # integers beyond any float, and beyond what Python converts (4300 digits): exit 70 before
+    (d / "huge_value.json").write_text(_report(_record(metrics=[_metric(value=10 ** 400)])))
+    (d / "digits_value.json").write_text(_report(_record()).replace('"value": 0.1', '"value": '
+                                                                     + "9" * 5000))
+    (d / "digits.toml").write_text(bound.format(s="cornell", m="rmse").replace("0.5", "9" * 5000))
     (d / "null_negative.json").write_text(_report(_record(
         nulls={"black": {"reference": {"rmse": -1}}})))
     (d / "null_unknown_metric.json").write_text(_report(_record(
@@ -454,6 +459,13 @@ CASES = [
          ("comparisons[0].scene must be a non-empty string", "got dict")),
     Case("check-null-output-is-text", ["check", "--report", "{d}/null_text.json"],  # fuzzer
          ("comparisons[0].nulls.black must be a table", "got str")),
+    Case("check-metric-beyond-any-float", ["check", "--report", "{d}/huge_value.json"],
+         ("metrics[0].value (rmse) must be a finite number", "got int")),
+    Case("check-report-too-many-digits", ["check", "--report", "{d}/digits_value.json"],
+         ("digits_value.json: a number in it has more than 4300 digits",)),
+    Case("check-thresholds-too-many-digits", ["check", "--thresholds", "{d}/digits.toml",
+                                              "--report", "{d}/good.json"],
+         ("digits.toml: a number in it has more than 4300 digits",)),
     # a null's values decide what counts as caught: an impossible one made caught outputs blind
     Case("check-null-value-out-of-range", ["check", "--report", "{d}/null_negative.json"],
          ("comparisons[0].nulls.black.reference.rmse must lie in [0, inf]", "got -1")),
@@ -593,7 +605,8 @@ def test_bad_input(outcomes, case):
         for f in case.fragments:
             assert f in lines[0], (f, lines[0])
     # Nothing half-written: no temporaries, no unreadable image or JSON.
-    assert partial_files(d, cache, ignore=("truncated.json", "paused.json")) == []
+    inputs = ("truncated.json", "paused.json", "digits_value.json")  # unreadable on purpose
+    assert partial_files(d, cache, ignore=inputs) == []
     valid_cache_entries(cache)  # every entry complete and matching its key
     if case.code in (2, 70, 130):  # refused or interrupted: nothing at all was written
         produced = sorted(str(p) for p in _listing(d) - before if p.name != "paused.json"
@@ -606,7 +619,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 116 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 119 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
