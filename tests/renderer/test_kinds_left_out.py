@@ -31,6 +31,9 @@ CASES = {
     "corner-bleed": ("direct",),                         # directional
     "env-interior": ("direct", "ssdo", "ssao-ibl"),      # principled; environment regions
     "blendbsdf.xml": ("direct", "ssdo", "ssgi"),         # blends of five kinds; point, spot
+    "materials.xml": ("direct", "ssdo", "ssgi"),         # diffuse, plastic, roughconductor,
+                                                         # roughplastic; point, spot
+    "principled.xml": ("direct", "ssdo", "ssgi"),        # principled only, textured
     "cornell-area.xml": ("direct",),                     # area-light samples
 }
 
@@ -39,7 +42,7 @@ CASES = {
 def loaded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("material-kinds")
     _textures(folder / "textures")
-    for name in ("blendbsdf.xml", "cornell-area.xml"):
+    for name in ("blendbsdf.xml", "cornell-area.xml", "materials.xml", "principled.xml"):
         shutil.copy(XML / name, folder / name)
     return {name: scenes.load(folder / name if name.endswith(".xml") else name,
                               resolution=(SIZE, SIZE)) for name in CASES}
