@@ -129,6 +129,21 @@ def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | Non
                    f"linking {folder.name}/{fragment or vertex}")
 
 
+def set_kept(prog, name: str, value) -> None:
+    """Set a uniform where the linked program kept it: the compiler drops one that only
+    left-out code read (a kind the scene lacks: materials.kind_defines, lights.kind_defines)."""
+    if name in prog:
+        prog[name].value = value
+
+
+def use_frame_textures(prog, frame, names) -> None:
+    """Bind the frame's textures ``names`` to units 0, 1, ... and each sampler ``u_<name>`` the
+    program kept to its unit (:func:`set_kept`)."""
+    for unit, name in enumerate(names):
+        frame.textures[name].use(unit)
+        set_kept(prog, f"u_{name}", unit)
+
+
 def compute(ctx, folder: Path, name: str, defines: dict | None = None):
     text = source(folder / name, defines)
     return _cached(ctx, ("compute", text), lambda: ctx.compute_shader(text),

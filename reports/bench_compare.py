@@ -19,13 +19,12 @@ slower timing does not fail the comparison.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from scenes.errors import InputError
+from scenes.errors import TOO_MANY_DIGITS, InputError
 
-from .schema import TOO_MANY_DIGITS
+from .schema import finite
 
 #: Machine fields that make two results "another machine" (no failure on a slower timing).
 MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
@@ -89,12 +88,9 @@ def _objects(parent, key: str, where: str) -> dict:
 def _checked(stats: dict, where: str) -> dict:
     """A timing whose numbers a comparison can weigh: a finite median >= 0, a finite spread >= 0,
     whole repeats >= 1 (a NaN median compared as "faster", a negative spread as no band)."""
-    try:
-        ok = (all(math.isfinite(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
-              and float(stats["repeats"]).is_integer() and stats["repeats"] >= 1
-              and isinstance(stats["unit"], str))
-    except OverflowError:  # an integer beyond any float
-        ok = False
+    ok = (all(finite(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
+          and finite(stats["repeats"]) and float(stats["repeats"]).is_integer()
+          and stats["repeats"] >= 1 and isinstance(stats["unit"], str))
     if not ok:
         raise InputError(f"{where}: median and spread must be finite and >= 0, repeats a whole "
                          f"number >= 1, the unit a string; got median {stats['median']!r}, "

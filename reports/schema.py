@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 from scenes import atomic
-from scenes.errors import InputError
+from scenes.errors import TOO_MANY_DIGITS, InputError
 
 SCHEMA = "ssgi-validate/report"
 SCHEMA_VERSION = 1
@@ -101,10 +100,6 @@ def validate(report: dict, where) -> None:
 
 def _kind(value) -> str:
     return "null" if value is None else f"{type(value).__name__} {json.dumps(value)[:40]}"
-
-
-#: Why a JSON or TOML file whose integer has more digits than Python converts is refused.
-TOO_MANY_DIGITS = f"a number in it has more than {sys.get_int_max_str_digits()} digits"
 
 
 def finite(value) -> bool:

@@ -42,7 +42,9 @@ from pathlib import Path
 import metrics
 from scenes.registry import names as scene_names
 
-from .schema import TOO_MANY_DIGITS, ReportError, finite, find, read_user_file
+from scenes.errors import TOO_MANY_DIGITS
+
+from .schema import ReportError, finite, find, read_user_file
 
 THRESHOLDS_VERSION = 1
 NOISE_MARGIN = 2.0  # a bound must sit at least this many noise floors above zero error

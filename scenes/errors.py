@@ -3,6 +3,11 @@
 The CLI turns any :class:`InputError` into one line on stderr and exit code 2; anything else is
 a bug and keeps its traceback.
 """
+import sys
+
+#: Why a JSON or TOML file is refused whose integer has more digits than Python converts (its
+#: parsers raise a plain ValueError there, not their decode error).
+TOO_MANY_DIGITS = f"a number in it has more than {sys.get_int_max_str_digits()} digits"
 
 
 class InputError(ValueError):

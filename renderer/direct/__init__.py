@@ -120,17 +120,10 @@ class DirectPass:
         self.light_buffer.bind_to_storage_buffer(LIGHT_BINDING)
         self.tile_buffer.bind_to_storage_buffer(TILE_BINDING)
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
-        for unit, name in enumerate(frame_mod.GBUFFER_TEXTURES):
-            frame.textures[name].use(unit)
-            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
-                prog[f"u_{name}"] = unit
-        def put(name, value):  # a uniform only the code of an absent light kind read is gone
-            if name in prog:
-                prog[name].value = value
-
+        glsl.use_frame_textures(prog, frame, frame_mod.GBUFFER_TEXTURES)
         atlas = shadows.atlas if shadows else self.dummy_atlas
         atlas.use(len(frame_mod.GBUFFER_TEXTURES))
-        put("u_atlas", len(frame_mod.GBUFFER_TEXTURES))
+        glsl.set_kept(prog, "u_atlas", len(frame_mod.GBUFFER_TEXTURES))
         prog["u_light_count"] = len(self.records)
         if "u_view_to_world" in prog:
             inv = np.linalg.inv(self.camera.view_matrix())[:3, :3]
@@ -142,8 +135,8 @@ class DirectPass:
         p = self.camera.projection_matrix()
         prog["u_tan_half"] = (1.0 / p[0, 0], 1.0 / p[1, 1])
         for key in ("normal_offset", "slope_bias", "constant_bias", "pcf_radius"):
-            put(f"u_{key}", float(self.settings[key]))
-        put("u_pcf_taps", int(self.settings["pcf_taps"]))
-        put("u_env_pcf_taps", int(self.settings["env_pcf_taps"]))
+            glsl.set_kept(prog, f"u_{key}", float(self.settings[key]))
+        glsl.set_kept(prog, "u_pcf_taps", int(self.settings["pcf_taps"]))
+        glsl.set_kept(prog, "u_env_pcf_taps", int(self.settings["env_pcf_taps"]))
         self.vao.render(vertices=3)
         check_debug(ctx, "direct pass")

@@ -41,10 +41,7 @@ class IBLPass:
         self.fbo.use()
         env.material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)
-        for unit, name in enumerate(INPUTS):
-            env.frame.textures[name].use(unit)
-            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
-                prog[f"u_{name}"] = unit
+        glsl.use_frame_textures(prog, env.frame, INPUTS)
         ao.use(len(INPUTS))
         prog["u_ao"] = len(INPUTS)
         unit = len(INPUTS) + 1

@@ -90,10 +90,7 @@ class SSDOPass:
         prog = self.program
         self.fbo.use()
         names = ("position", "normal", "albedo", "material", "direct_diffuse")
-        for unit, name in enumerate(names):
-            frame.textures[name].use(unit)
-            if f"u_{name}" in prog:  # not when only the code of a kind the scene lacks read it
-                prog[f"u_{name}"] = unit
+        glsl.use_frame_textures(prog, frame, names)
         if material_buffer is not None:
             material_buffer.bind_to_storage_buffer(materials.MATERIAL_BINDING)
         self.rough_buffer.bind_to_storage_buffer(materials.ROUGH_TABLE_BINDING)

@@ -28,12 +28,12 @@ coverage in a. Every error names the spec file, the key and the value: bad input
 from __future__ import annotations
 
 import hashlib
-import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from scenes.errors import TOO_MANY_DIGITS
 from scenes.registry import DEFAULT_RADIUS
 
 from .. import glsl
@@ -104,8 +104,7 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         _fail(spec, f"cannot read the spec: {' '.join(str(exc).split())}")
     except ValueError:  # an integer of more digits than Python converts
-        _fail(spec, f"cannot read the spec: a number in it has more than "
-                    f"{sys.get_int_max_str_digits()} digits")
+        _fail(spec, f"cannot read the spec: {TOO_MANY_DIGITS}")
     extra = set(data) - _TOP_KEYS
     if extra:
         _fail(spec, f"unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})")
