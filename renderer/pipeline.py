@@ -314,6 +314,7 @@ class Renderer:
             shadows = self._frame_pass("shadows", {**resolved["shadows"],
                                                    **{k: resolved["direct"][k] for k in
                                                       RECORD_SETTINGS + REACH_SETTINGS}})
+            shadows.prepare(frame)  # first-draw costs, outside the timing (ShadowPass.prepare)
             with timer.measure("shadows", always=True) as sample:
                 drawn = shadows.run(frame, reuse=self.keep_static)
                 if not drawn:

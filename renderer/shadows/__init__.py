@@ -184,6 +184,8 @@ class ShadowPass:
         # sets; ``cost`` is the (wall, GPU) milliseconds of the last run that drew, which the
         # renderer measures and sets.
         self.version, self.drawn_version, self.draws = 0, None, 0
+        # The atlas texture prepare() last probed, and whether the last draw came after it.
+        self._probed, self._warm = None, False
         self._fitted = None  # digest of the visible points the tiles were last fitted to
         self.cost: tuple[float, float | None] = (0.0, None)
         lo, hi = scene.bbox()
@@ -390,46 +392,73 @@ class ShadowPass:
         self.version += 1
         return True
 
+    def prepare(self, frame=None) -> None:
+        """Before a timed run: fit the tiles to ``frame`` and, on an atlas never drawn, draw each
+        program once into one texel after clearing the whole atlas. llvmpipe makes a shader's
+        machine code at its first draw, and the first write to a new atlas pays for its pages;
+        the probe pays both outside the timed draw, so the first full draw after it costs what
+        every later one does and can be reused at once (:meth:`run`)."""
+        if frame is not None:
+            self.fit_to_frame(frame)
+        if self._probed is self.atlas:
+            return
+        self._begin()
+        for ortho in sorted({t.ortho for t in self.tiles}):
+            first = next(t for t in self.tiles if t.ortho == ortho)
+            self._draw_tile(first, (first.x, first.y, 1, 1))
+        self._end()
+        self._probed = self.atlas
+
     def run(self, frame=None, *, reuse: bool = False) -> bool:
         """Fit the tiles to ``frame`` and draw the atlas; True when it was drawn. ``reuse``:
         keep the atlas when the tiles are the ones last drawn. The scene and the camera are
         the pass's own and never change, so equal tiles mean an equal atlas (static shadow
         maps, as an engine caches them for static lights and geometry); :attr:`cost` then
-        still says what the atlas costs to make. It is drawn twice before it is reused, so
-        that cost is not that of a first draw (llvmpipe compiles its shader variants then)."""
+        still says what the atlas costs to make. It is reused only after a draw that did not
+        pay llvmpipe's first-draw costs: one made after :meth:`prepare`, or the second."""
         if frame is not None:
             self.fit_to_frame(frame)
-        if reuse and self.drawn_version == self.version and self.draws >= 2:
+        if reuse and self.drawn_version == self.version and (self._warm or self.draws >= 2):
             return False
+        self._warm = self._probed is self.atlas
         self._draw()
         self.drawn_version = self.version
         self.draws += 1
         return True
 
-    def _draw(self) -> None:
+    def _begin(self) -> None:
         ctx = self.ctx
         self.fbo.use()
         self.fbo.clear(3.0e38, 0.0, 0.0, 0.0, depth=1.0)
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.CULL_FACE)
         ctx.depth_func = "<"
-        for t in self.tiles:
-            self.fbo.viewport = (t.x, t.y, t.size, t.size)
-            prog, vao = self.programs[t.ortho], self.vaos.get(t.ortho)
-            prog["u_light_view"].write(t.view.astype(np.float32).T.tobytes())
-            prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
-            prog["u_ortho"] = int(t.ortho)
-            if "u_range" in prog:
-                prog["u_range"] = tuple(float(x) for x in t.depth_range)
-            if vao is None:
-                continue
-            if t.exclude < 0:
-                vao.render(vertices=self.index_count)
-                continue
-            first, count = self.ranges[t.exclude]
-            for a, n in ((0, first), (first + count, self.index_count - first - count)):
-                if n:
-                    vao.render(vertices=n, first=a)
+
+    def _end(self) -> None:
         self.fbo.viewport = (0, 0, self.width, self.height)
-        ctx.disable(ctx.DEPTH_TEST)
-        check_debug(ctx, "shadow pass")
+        self.ctx.disable(self.ctx.DEPTH_TEST)
+        check_debug(self.ctx, "shadow pass")
+
+    def _draw(self) -> None:
+        self._begin()
+        for t in self.tiles:
+            self._draw_tile(t, (t.x, t.y, t.size, t.size))
+        self._end()
+
+    def _draw_tile(self, t: Tile, viewport) -> None:
+        self.fbo.viewport = viewport
+        prog, vao = self.programs[t.ortho], self.vaos.get(t.ortho)
+        prog["u_light_view"].write(t.view.astype(np.float32).T.tobytes())
+        prog["u_light_proj"].write(t.proj.astype(np.float32).T.tobytes())
+        prog["u_ortho"] = int(t.ortho)
+        if "u_range" in prog:
+            prog["u_range"] = tuple(float(x) for x in t.depth_range)
+        if vao is None:
+            return
+        if t.exclude < 0:
+            vao.render(vertices=self.index_count)
+            return
+        first, count = self.ranges[t.exclude]
+        for a, n in ((0, first), (first + count, self.index_count - first - count)):
+            if n:
+                vao.render(vertices=n, first=a)

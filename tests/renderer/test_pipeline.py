@@ -153,22 +153,24 @@ def test_kept_frame_passes_render_what_fresh_ones_do(ctx, loaded):
     """Static frame passes: a renderer reuses its G-buffer, its shadow atlas while the tiles
     are unchanged and its direct light while its settings and atlas are. The outputs are
     bit-identical to running every pass every render; the reused runs are counted and carry
-    the cost of a real run (the third run is the first reuse: the first may pay llvmpipe's
-    shader compilation); ``keep_static=False`` (``ssgi bench``) runs every pass every time."""
+    the cost of a real run. The G-buffer and the direct light are reused from the third run
+    on (the first may pay llvmpipe's shader compilation); the atlas from the second, since
+    its first draw came after ShadowPass.prepare's probe, which paid those costs outside the
+    timing. ``keep_static=False`` (``ssgi bench``) runs every pass every time."""
     data = loaded("env-sky", RES).data
     kept, fresh = Renderer(data), Renderer(data, keep_static=False)
     a = kept.render("ssdo", repeats=3, warmup=1)
     b = fresh.render("ssdo", repeats=3, warmup=1)
     assert a.digest() == b.digest()
-    for name in ("gbuffer", "shadows", "direct"):
-        assert a.timings[name]["reused"] == 2 and "reused" not in b.timings[name], name
+    for name, reused in (("gbuffer", 2), ("shadows", 3), ("direct", 2)):
+        assert a.timings[name]["reused"] == reused and "reused" not in b.timings[name], name
         assert a.timings[name]["wall_ms"] > 0
     assert "reused" not in a.timings["ssdo"]  # a method pass always runs
     (shadows,) = [p for k, p in kept._passes.items() if k[0] == "shadows"]
-    assert shadows.draws == 2
+    assert shadows.draws == 1
     c = kept.render("ssdo", {"samples": 4})  # another method setting: the same frame
     assert all(c.timings[n]["reused"] == 1 for n in ("gbuffer", "shadows", "direct"))
-    assert shadows.draws == 2
+    assert shadows.draws == 1
     assert c.digest() == fresh.render("ssdo", {"samples": 4}).digest()
     d = kept.render("direct", {"env_lights": 16})  # other lights: another atlas, drawn
     assert "reused" not in d.timings["shadows"] and "reused" not in d.timings["direct"]

@@ -77,3 +77,26 @@ def test_hard_depth_range_gets_the_cascades_it_needs(ctx):
     version = shadows.version
     r.render("direct")
     assert shadows.version == version
+
+
+def test_the_first_draw_probe_leaves_the_atlas_as_a_plain_draw_makes_it(ctx):
+    """ShadowPass.prepare draws each program into one texel of the cleared atlas (llvmpipe's
+    first-draw costs, outside the timing); the full draw after it clears again, so the atlas
+    is bit for bit the one a pass that never probed draws. A probed atlas is reused after that
+    one draw; an unprobed one only after its second (its first may have paid those costs)."""
+    from renderer.shadows import ShadowPass
+
+    L = scenes.load("env-sky", resolution=(48, 48))
+    r = Renderer(L.data)
+    r.render("direct")
+    shadows, frame = _shadow_pass(r), r.frame()
+    probed = ShadowPass(r.ctx, L.data, r.camera, shadows.settings, shadows.records)
+    plain = ShadowPass(r.ctx, L.data, r.camera, shadows.settings, shadows.records)
+    probed.prepare(frame)
+    assert probed.run(frame, reuse=True) and not probed.run(frame, reuse=True)
+    assert plain.run(frame, reuse=True) and plain.run(frame, reuse=True)
+    assert not plain.run(frame, reuse=True)
+    assert probed.draws == 1 and plain.draws == 2
+    a, b = (np.frombuffer(p.atlas.read(), np.float32) for p in (probed, plain))
+    assert probed.atlas.size == plain.atlas.size and np.array_equal(a, b)
+    assert np.isfinite(a).all() and (a < 3.0e38).any()  # something was drawn
