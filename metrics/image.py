@@ -10,7 +10,6 @@ channel; `mask` is an optional boolean (H, W) array selecting pixels.
 from __future__ import annotations
 
 import numpy as np
-from skimage.metrics import structural_similarity
 
 from .errors import MetricInputError
 from .reduce import stable_mean
@@ -204,6 +203,10 @@ def ssim(reference, test, *, data_range=None, win_size=None,
         scikit-image does. Both images are divided by `data_range` first (SSIM
         is invariant to that) so squares of huge HDR values cannot overflow.
     """
+    # Here, not at the top: scikit-image brings SciPy (a quarter of a second), which every
+    # `ssgi` command would otherwise pay at start-up, SSIM or not.
+    from skimage.metrics import structural_similarity
+
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
     if win_size is None:
