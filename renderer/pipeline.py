@@ -180,6 +180,7 @@ class Renderer:
         self.keep_static = keep_static
         # per frame pass: (the inputs it last ran with, how often it ran with them, its cost)
         self._static: dict[str, tuple] = {}
+        self._probed: set[int] = set()  # ids of the frame passes _run_static probed
         self.ctx = ctxmod.get_context()
         self.scene = scene
         self.width = int(width or scene.camera.width)
@@ -324,7 +325,9 @@ class Renderer:
             check(ctx, "shadows")
         atlas = (id(shadows), shadows.drawn_version) if shadows is not None else None
         self._run_static("direct", (tuple(sorted(resolved["direct"].items())), atlas), timer,
-                         lambda: direct.run(frame, shadows, self.material_buffer))
+                         lambda: direct.run(frame, shadows, self.material_buffer),
+                         probe=(direct, lambda: direct.run(frame, shadows, self.material_buffer,
+                                                           probe=True)))
         check(ctx, "direct")
         out["direct"] = frame.textures["direct"]
         self._run_methods(methods, resolved, env, out)
@@ -334,14 +337,23 @@ class Renderer:
         check(ctx, "composite")
         return out
 
-    def _run_static(self, name: str, inputs, timer, run) -> None:
+    def _run_static(self, name: str, inputs, timer, run, probe=None) -> None:
         """``run()`` timed as ``name``; with :attr:`keep_static`, skipped when the pass last ran
-        with the same ``inputs`` and has run twice with them (the first run may pay llvmpipe's
-        shader compilation, so the cost a reuse records is the second's or a later one's)."""
+        with the same ``inputs``, at the cost of a run that did not pay llvmpipe's first-draw
+        costs (a program's machine code is made at its first draw): the second run's or a
+        later one's, or, with ``probe`` = (the pass, a one-pixel run of it), the first's, the
+        probe having run before it outside the timing. Measured over the library, scene after
+        scene (first timed run over the median of 5 warm ones): the direct pass after its
+        probe 0.976 (0.69-1.67), its second run 0.987; the G-buffer after a probe of its draws
+        1.143 (0.73-2.62), its second run 1.011, so the G-buffer has none."""
+        if probe is not None and self.keep_static and id(probe[0]) not in self._probed:
+            probe[1]()
+            self._probed.add(id(probe[0]))
         last = self._static.get(name)
         same = last is not None and last[0] == inputs
+        clean = 1 if probe is not None else 2  # runs with these inputs before one is clean
         with timer.measure(name, always=True) as sample:
-            if self.keep_static and same and last[1] >= 2:
+            if self.keep_static and same and last[1] >= clean:
                 sample.reused(*last[2])
                 return
             run()

@@ -94,7 +94,9 @@ class DirectPass:
         tiles = shadows.tile_table(self.camera) if shadows else np.zeros((1, 10, 4), np.float32)
         return rec, tiles
 
-    def run(self, frame, shadows, material_buffer) -> None:
+    def run(self, frame, shadows, material_buffer, *, probe: bool = False) -> None:
+        """``probe``: clear the outputs and shade one pixel (llvmpipe's first-draw costs, paid
+        outside a timed run; see ``Renderer._run_static``)."""
         ctx, prog = self.ctx, self.program
         if self.light_buffer is None:
             rec, tiles = self._tables(shadows)
@@ -138,5 +140,12 @@ class DirectPass:
             glsl.set_kept(prog, f"u_{key}", float(self.settings[key]))
         glsl.set_kept(prog, "u_pcf_taps", int(self.settings["pcf_taps"]))
         glsl.set_kept(prog, "u_env_pcf_taps", int(self.settings["env_pcf_taps"]))
-        self.vao.render(vertices=3)
+        if not probe:
+            self.vao.render(vertices=3)
+        else:
+            full = self._fbo.viewport
+            self._fbo.clear()
+            self._fbo.viewport = (0, 0, 1, 1)
+            self.vao.render(vertices=3)
+            self._fbo.viewport = full
         check_debug(ctx, "direct pass")

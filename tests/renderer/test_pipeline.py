@@ -153,16 +153,16 @@ def test_kept_frame_passes_render_what_fresh_ones_do(ctx, loaded):
     """Static frame passes: a renderer reuses its G-buffer, its shadow atlas while the tiles
     are unchanged and its direct light while its settings and atlas are. The outputs are
     bit-identical to running every pass every render; the reused runs are counted and carry
-    the cost of a real run. The G-buffer and the direct light are reused from the third run
-    on (the first may pay llvmpipe's shader compilation); the atlas from the second, since
-    its first draw came after ShadowPass.prepare's probe, which paid those costs outside the
-    timing. ``keep_static=False`` (``ssgi bench``) runs every pass every time."""
+    the cost of a real run. The atlas and the direct light are reused from their second run
+    on (a one-pixel probe before the first paid llvmpipe's first-draw costs outside the
+    timing: ShadowPass.prepare, Renderer._run_static), the G-buffer from its third (its first
+    run may pay them). ``keep_static=False`` (``ssgi bench``) runs every pass every time."""
     data = loaded("env-sky", RES).data
     kept, fresh = Renderer(data), Renderer(data, keep_static=False)
     a = kept.render("ssdo", repeats=3, warmup=1)
     b = fresh.render("ssdo", repeats=3, warmup=1)
     assert a.digest() == b.digest()
-    for name, reused in (("gbuffer", 2), ("shadows", 3), ("direct", 2)):
+    for name, reused in (("gbuffer", 2), ("shadows", 3), ("direct", 3)):
         assert a.timings[name]["reused"] == reused and "reused" not in b.timings[name], name
         assert a.timings[name]["wall_ms"] > 0
     assert "reused" not in a.timings["ssdo"]  # a method pass always runs
@@ -176,9 +176,9 @@ def test_kept_frame_passes_render_what_fresh_ones_do(ctx, loaded):
     assert "reused" not in d.timings["shadows"] and "reused" not in d.timings["direct"]
     assert d.timings["gbuffer"]["reused"] == 1
     # Back to the first lights: their atlas is kept, but the frame holds the other lights'
-    # direct light, so it runs twice again before it is reused.
+    # direct light, so it runs again once before it is reused.
     e = kept.render("ssdo", repeats=3)
-    assert e.timings["shadows"]["reused"] == 3 and e.timings["direct"]["reused"] == 1
+    assert e.timings["shadows"]["reused"] == 3 and e.timings["direct"]["reused"] == 2
     assert e.digest() == a.digest()
     (fresh_shadows,) = [p for k, p in fresh._passes.items() if k[0] == "shadows"]
     assert fresh_shadows.draws == 5
