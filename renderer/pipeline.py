@@ -349,6 +349,7 @@ class Renderer:
         if probe is not None and self.keep_static and id(probe[0]) not in self._probed:
             probe[1]()
             self._probed.add(id(probe[0]))
+            self._static.pop(name, None)  # the probe overwrote the outputs: run, never reuse
         last = self._static.get(name)
         same = last is not None and last[0] == inputs
         clean = 1 if probe is not None else 2  # runs with these inputs before one is clean

@@ -128,7 +128,7 @@ def ao_do_ratio(size: int, repeats: int) -> dict:
     scene = pass_scenes()["ssdo"]
     r = Renderer(scenes.load(scene, resolution=(size, size)).data, keep_static=True)
     # Two runs each first: programs compiled, and the frame passes reused from then on
-    # (Renderer._run_static reuses a pass after its second run with the same inputs).
+    # (Renderer._run_static reuses the G-buffer after its second run with the same inputs).
     for method in ("ssao", "ssdo", "ssao", "ssdo"):
         r.render(method, AO_DO_SETTINGS)
     rounds = max(2, repeats + repeats % 2)  # even: each order as often

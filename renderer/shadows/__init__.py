@@ -393,8 +393,9 @@ class ShadowPass:
         return True
 
     def prepare(self, frame=None) -> None:
-        """Before a timed run: fit the tiles to ``frame`` and, on an atlas never drawn, draw each
-        program once into one texel after clearing the whole atlas. llvmpipe makes a shader's
+        """Before a timed run: fit the tiles to ``frame`` and, on an atlas never probed, draw
+        each program once into one texel after clearing the whole atlas (which the next run
+        then draws, whatever it held). llvmpipe makes a shader's
         machine code at its first draw, and the first write to a new atlas pays for its pages;
         the probe pays both outside the timed draw, so the first full draw after it costs what
         every later one does and can be reused at once (:meth:`run`). Measured over the
@@ -410,7 +411,7 @@ class ShadowPass:
             first = next(t for t in self.tiles if t.ortho == ortho)
             self._draw_tile(first, (first.x, first.y, 1, 1))
         self._end()
-        self._probed = self.atlas
+        self._probed, self.drawn_version = self.atlas, None
 
     def run(self, frame=None, *, reuse: bool = False) -> bool:
         """Fit the tiles to ``frame`` and draw the atlas; True when it was drawn. ``reuse``:

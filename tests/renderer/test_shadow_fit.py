@@ -92,7 +92,11 @@ def test_the_first_draw_probe_leaves_the_atlas_as_a_plain_draw_makes_it(ctx):
     shadows, frame = _shadow_pass(r), r.frame()
     probed = ShadowPass(r.ctx, L.data, r.camera, shadows.settings, shadows.records)
     plain = ShadowPass(r.ctx, L.data, r.camera, shadows.settings, shadows.records)
-    probed.prepare(frame)
+    with r.ctx.query(primitives=True) as drawn:
+        probed.prepare(frame)
+    # one draw of the whole mesh per program (env-sky's regions are all orthographic tiles)
+    assert {t.ortho for t in probed.tiles} == {True}
+    assert drawn.primitives == probed.index_count // 3
     assert probed.run(frame, reuse=True) and not probed.run(frame, reuse=True)
     assert plain.run(frame, reuse=True) and plain.run(frame, reuse=True)
     assert not plain.run(frame, reuse=True)
@@ -100,3 +104,8 @@ def test_the_first_draw_probe_leaves_the_atlas_as_a_plain_draw_makes_it(ctx):
     a, b = (np.frombuffer(p.atlas.read(), np.float32) for p in (probed, plain))
     assert probed.atlas.size == plain.atlas.size and np.array_equal(a, b)
     assert np.isfinite(a).all() and (a < 3.0e38).any()  # something was drawn
+    # A probe of an atlas drawn before (a new atlas after a relayout, or a caller's late
+    # prepare) clears it: the next run draws it again, never reuses what the probe left.
+    plain.prepare(frame)
+    assert plain.run(frame, reuse=True) and plain.draws == 3
+    assert np.array_equal(np.frombuffer(plain.atlas.read(), np.float32), b)
