@@ -342,10 +342,11 @@ class Renderer:
         with the same ``inputs``, at the cost of a run that did not pay llvmpipe's first-draw
         costs (a program's machine code is made at its first draw): the second run's or a
         later one's, or, with ``probe`` = (the pass, a one-pixel run of it), the first's, the
-        probe having run before it outside the timing. Measured over the library, scene after
-        scene (first timed run over the median of 5 warm ones): the direct pass after its
-        probe 0.976 (0.69-1.67), its second run 0.987; the G-buffer after a probe of its draws
-        1.143 (0.73-2.62), its second run 1.011, so the G-buffer has none."""
+        probe having run before it outside the timing. What a report records over the median
+        of 5 warm runs (``python -m reports.reuse_bias``, the library's median, two runs): the
+        direct pass after its probe 0.924 and 0.910, its second run 0.978 and 1.015; the
+        G-buffer's second run 1.014 and 0.996, its first after a probe of its draws 1.143, so
+        the G-buffer has none."""
         if probe is not None and self.keep_static and id(probe[0]) not in self._probed:
             probe[1]()
             self._probed.add(id(probe[0]))

@@ -398,10 +398,10 @@ class ShadowPass:
         then draws, whatever it held). llvmpipe makes a shader's
         machine code at its first draw, and the first write to a new atlas pays for its pages;
         the probe pays both outside the timed draw, so the first full draw after it costs what
-        every later one does and can be reused at once (:meth:`run`). Measured over the
-        library, scene after scene, as a report draws them (that draw over the median of 5
-        warm ones): 1.046 (0.86-1.46); the second draw of an atlas never probed 1.014
-        (0.74-2.07)."""
+        every later one does and can be reused at once (:meth:`run`). What a report records
+        then, over the median of 5 warm draws (``python -m reports.reuse_bias``, the library's
+        median, two runs): 1.068 and 1.065; the second draw of an atlas never probed 1.048 and
+        1.001."""
         if frame is not None:
             self.fit_to_frame(frame)
         if self._probed is self.atlas:
