@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import socket
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -165,6 +166,24 @@ def _address(text: str) -> dict:
     return {"address": text}
 
 
+def _refused(address: str) -> str | None:
+    """Why nothing accepts a TCP connection at ``address`` (tcp:// or tls://), or None. A port
+    that refuses says so at once, where Dask's ``Client`` would retry it until its timeout (10
+    s for a typo'd port); a host that does not answer is left to the ``Client``'s own
+    timeout."""
+    scheme, _, rest = address.partition("://")
+    if scheme not in ("tcp", "tls"):
+        return None
+    host, _, port = rest.rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
+            return None
+    except ConnectionRefusedError:
+        return "connection refused"
+    except OSError:  # a timeout or an unknown host: the Client says it in its own words
+        return None
+
+
 @contextmanager
 def open_executor(scheduler: str | None = None, workers: int | None = None):
     """The executor for ``--scheduler`` / ``--workers`` (neither: serial)."""
@@ -201,6 +220,9 @@ def open_executor(scheduler: str | None = None, workers: int | None = None):
             cluster.close()
         return
     kwargs = _address(scheduler)
+    refused = _refused(kwargs["address"]) if "address" in kwargs else None
+    if refused:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} ({refused})")
     try:
         client = distributed.Client(timeout=CONNECT_TIMEOUT_S, **kwargs)
     except (OSError, TimeoutError, ValueError) as exc:
