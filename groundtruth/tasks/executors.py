@@ -167,10 +167,10 @@ def _address(text: str) -> dict:
 
 
 def _refused(address: str) -> str | None:
-    """Why nothing accepts a TCP connection at ``address`` (tcp:// or tls://), or None. A port
-    that refuses says so at once, where Dask's ``Client`` would retry it until its timeout (10
-    s for a typo'd port); a host that does not answer is left to the ``Client``'s own
-    timeout."""
+    """Why no TCP connection to ``address`` (tcp:// or tls://) can be made, or None when one
+    can. Said at once for a port that refuses, where Dask's ``Client`` would retry it until
+    its timeout (10 s for a typo'd port); a host that does not answer has had that timeout
+    here already, so the Client is not given a second one."""
     scheme, _, rest = address.partition("://")
     if scheme not in ("tcp", "tls"):
         return None
@@ -180,8 +180,10 @@ def _refused(address: str) -> str | None:
             return None
     except ConnectionRefusedError:
         return "connection refused"
-    except OSError:  # a timeout or an unknown host: the Client says it in its own words
-        return None
+    except TimeoutError:
+        return f"no answer in {CONNECT_TIMEOUT_S:g} s"
+    except OSError as exc:  # an unknown host, no route
+        return " ".join(str(exc.strerror or exc).split()) or type(exc).__name__
 
 
 @contextmanager

@@ -395,10 +395,10 @@ class ShadowPass:
     def prepare(self, frame=None) -> None:
         """Before a timed run: fit the tiles to ``frame`` and, on an atlas never probed, draw
         each program once into one texel after clearing the whole atlas (which the next run
-        then draws, whatever it held). llvmpipe makes a shader's
-        machine code at its first draw, and the first write to a new atlas pays for its pages;
-        the probe pays both outside the timed draw, so the first full draw after it costs what
-        every later one does and can be reused at once (:meth:`run`). What a report records
+        then draws, whatever it held). llvmpipe makes a shader's machine code at its first
+        draw, and the first write to a new atlas pays for its pages; the probe pays both
+        outside the timed draw, so the first full draw after it costs what every later one
+        does and can be reused at once (:meth:`run`). What a report records
         then, over the median of 5 warm draws (``python -m reports.reuse_bias``, the library's
         median, two runs): 1.068 and 1.065; the second draw of an atlas never probed 1.048 and
         1.001."""

@@ -34,7 +34,15 @@ def test_unreachable_scheduler_is_bad_input(tmp_path):
     r = run_ssgi("reference", "cornell", "--res", "16", "--component", "direct",
                  "--scheduler", f"127.0.0.1:{port}", env={"SSGI_CACHE_DIR": str(tmp_path / "c")},
                  timeout=120)
-    assert_bad_input(r, "cannot reach the Dask scheduler", str(port))
+    assert_bad_input(r, "cannot reach the Dask scheduler", str(port), "connection refused")
+
+
+def test_a_scheduler_host_that_does_not_resolve_is_bad_input(tmp_path):
+    """``.invalid`` never resolves (RFC 6761): the name lookup's own reason, exit 2."""
+    r = run_ssgi("reference", "cornell", "--res", "16", "--component", "direct",
+                 "--scheduler", "no-such-host.invalid:8786",
+                 env={"SSGI_CACHE_DIR": str(tmp_path / "c")}, timeout=120)
+    assert_bad_input(r, "cannot reach the Dask scheduler at no-such-host.invalid:8786")
 
 
 @pytest.mark.parametrize("content, fragment", [
