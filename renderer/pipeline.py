@@ -344,9 +344,9 @@ class Renderer:
         later one's, or, with ``probe`` = (the pass, a one-pixel run of it), the first's, the
         probe having run before it outside the timing. What a report records over the median
         of 5 warm runs (``python -m reports.reuse_bias``, the library's median, two runs): the
-        direct pass after its probe 0.924 and 0.910, its second run 0.978 and 1.015; the
-        G-buffer's second run 1.014 and 0.996, its first after a probe of its draws 1.143, so
-        the G-buffer has none."""
+        direct pass after its probe 0.924 and 0.910, its second run 0.948 and 0.923 (0.978 and
+        1.015 before the atlas had its probe); the G-buffer's second run 1.014 and 0.996, its
+        first after a probe of its draws 1.143, so the G-buffer has none."""
         if probe is not None and self.keep_static and id(probe[0]) not in self._probed:
             probe[1]()
             self._probed.add(id(probe[0]))
