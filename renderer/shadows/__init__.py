@@ -393,19 +393,20 @@ class ShadowPass:
         return True
 
     def prepare(self, frame=None) -> None:
-        """Before a timed run: fit the tiles to ``frame`` and, on an atlas never probed, draw
-        each program once into one texel after clearing the whole atlas (which the next run
-        then draws, whatever it held). llvmpipe makes a shader's machine code at its first
-        draw, and the first write to a new atlas pays for its pages; the probe pays both
-        outside the timed draw, so the first full draw after it costs what every later one
-        does and can be reused at once (:meth:`run`). What a report records
-        then, over the median of 5 warm draws (``python -m reports.reuse_bias``, the library's
-        median, two runs): 1.068 and 1.065; the second draw of an atlas never probed 1.048 and
-        1.001."""
-        if frame is not None:
-            self.fit_to_frame(frame)
+        """Before a timed run, on an atlas never probed: fit the tiles to ``frame`` (a refit
+        may make a new atlas, the one to probe), then draw each program once into one texel
+        after clearing the whole atlas (which the next run then draws, whatever it held).
+        llvmpipe makes a shader's machine code at its first draw, and the first write to a new
+        atlas pays for its pages; the probe pays both outside the timed draw, so the first
+        full draw after it costs what every later one does and can be reused at once
+        (:meth:`run`). An atlas already probed is left to :meth:`run`'s own fit, so the frame
+        is read back once a render. What a report records then, over the median of 5 warm
+        draws (``python -m reports.reuse_bias``, the library's median, two runs): 1.068 and
+        1.065; the second draw of an atlas never probed 1.048 and 1.001."""
         if self._probed is self.atlas:
             return
+        if frame is not None:
+            self.fit_to_frame(frame)
         self._begin()
         for ortho in sorted({t.ortho for t in self.tiles}):
             first = next(t for t in self.tiles if t.ortho == ortho)
