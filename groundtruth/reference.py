@@ -265,7 +265,8 @@ def get_reference(spec_or_loaded, component: str, *, resolution=None, parameters
     """The reference of ``component`` for a scene, from the cache or rendered now.
 
     ``spec_or_loaded`` is a built-in scene name, a Mitsuba XML path or a
-    :class:`scenes.LoadedScene`. ``spp`` defaults to :data:`DEFAULT_SPP` per component and is
+    :class:`scenes.LoadedScene`. ``spp`` defaults to the library's sample plan where it
+    applies (:mod:`groundtruth.spp_plan`), else :data:`DEFAULT_SPP` per component, and is
     rounded up to a multiple of ``passes`` (default 8). ``method_params`` may set ``radius``
     (default: the scene's ``method_params['radius']``, else :data:`DEFAULT_RADIUS`); ``max_depth``
     overrides the scene integrator's for ``full``. ``footprint`` is ``"centre"`` (rays through

@@ -23,7 +23,7 @@ from scenes.errors import InputError
 from scenes.registry import method_radius
 
 from . import footprint as footprints
-from . import integrators, layers
+from . import integrators, layers, spp_plan
 
 #: Samples per pixel by default, per component, measured on the 2-core development machine
 #: (llvm_ad_rgb) at 256x256. Render times: full 512 spp 3-8 s, direct 256 spp 1-2 s, ao 256
@@ -60,7 +60,9 @@ class RenderSettings:
 
 def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_params=None,
              max_depth=None, footprint=None) -> RenderSettings:
-    """Validate the request and fix every number that goes into the render and the cache key."""
+    """Validate the request and fix every number that goes into the render and the cache key.
+    ``spp`` None: the library's sample plan where it applies (:mod:`groundtruth.spp_plan`),
+    else :data:`DEFAULT_SPP`."""
     layers.check_component(component)
     footprint = footprints.check_footprint(
         footprints.DEFAULT_FOOTPRINT if footprint is None else footprint)
@@ -68,7 +70,9 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     if not isinstance(passes, int) or isinstance(passes, bool) or not 2 <= passes <= 1024:
         raise InputError(f"passes must be a whole number in 2..1024 (the variance needs two); "
                          f"got {passes!r}")
-    spp = DEFAULT_SPP[component] if spp is None else spp
+    if spp is None:
+        plan = spp_plan.planned(loaded, component, footprint)
+        spp = DEFAULT_SPP[component] if plan is None else plan.spp
     if not isinstance(spp, int) or isinstance(spp, bool) or not 1 <= spp <= MAX_SPP:
         raise InputError(f"spp must be a whole number in 1..{MAX_SPP}; got {spp!r}")
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:

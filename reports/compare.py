@@ -106,6 +106,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     ``timing.render_of`` names the method that rendered it."""
     import groundtruth
     import scenes
+    from groundtruth import spp_plan
     from renderer import pipeline
 
     ms = registry.get(method)
@@ -160,6 +161,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
                       "method_params": method_params,
+                      "spp_from": spp_plan.spp_from(loaded, ms.component, ref.footprint, spp),
                       "radius_from": ("--set radius" if "radius" in (settings or {}) else
                                       radius_origin(loaded.data.info or None, loaded.data))},
         "metrics": [r.to_dict() for r in evaluated],

@@ -13,10 +13,17 @@ FOOTPRINT_WORDS = {"centre": "pixel centres", "area": "pixel area"}
 IMAGE_KINDS = ("reference", "method", "difference", "flip", "side_by_side", LONGEST_IMAGE_KIND)
 
 
+def _spp_origin(ref: dict) -> str:
+    """Name the sample plan where it chose the count (the default and --spp need no words)."""
+    from groundtruth.spp_plan import FROM_PLAN
+
+    return f" by {FROM_PLAN}" if ref.get("spp_from") == FROM_PLAN else ""
+
+
 def _table(rec: dict) -> str:
     ref = rec["reference"]
     lines = [f"{rec['scene']} · {rec['method']} ({rec['output']} against {ref['layer']}, "
-             f"{ref['spp']} spp, {FOOTPRINT_WORDS[ref['footprint']]}, "
+             f"{ref['spp']} spp{_spp_origin(ref)}, {FOOTPRINT_WORDS[ref['footprint']]}, "
              f"{rec['resolution'][0]}x{rec['resolution'][1]})"]
     from renderer import registry
 

@@ -25,13 +25,25 @@ def library_pairs() -> dict[tuple[str, str], str]:
     return out
 
 
+def planned_spp(scene: str, component: str) -> int:
+    """The samples a report at default settings renders this centre reference with."""
+    from groundtruth import spp_plan
+    from groundtruth.render import DEFAULT_SPP
+
+    entry = spp_plan.shipped().get((scene, component))
+    return DEFAULT_SPP[component] if entry is None else entry.spp
+
+
 def is_current(report: dict) -> bool:
-    """Every built-in comparison present, of today's scene files, none failed, nulls measured."""
+    """Every built-in comparison present, of today's scene files and sample plan, none failed,
+    nulls measured."""
     have = {(c["scene"], c["method"]): c for c in report["comparisons"]}
     want = library_pairs()
     return set(have) == set(want) and all(
         have[k].get("scene_hash") == h and not have[k].get("error")
-        and isinstance(have[k].get("nulls"), dict) for k, h in want.items())
+        and isinstance(have[k].get("nulls"), dict)
+        and have[k]["reference"].get("spp") == planned_spp(k[0], have[k]["reference"]["component"])
+        for k, h in want.items())
 
 
 def gate_report(tmp_dir: Path) -> tuple[Path, dict]:

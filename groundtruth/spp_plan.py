@@ -1,0 +1,116 @@
+"""Samples per pixel of the library's pixel-centre references where the gate needs fewer than the
+component's default (:data:`groundtruth.render.DEFAULT_SPP`).
+
+A reference's noise enters a gated bound only through its noise floor: a bound is the measured
+value plus the largest of 25 % of it and 3 noise floors (``reports/thresholds.toml``). Where 3
+floors are far below that 25 %, the samples that put them there buy the gate nothing, yet they
+are most of a cold report's time (indirect1 at 2048 spp). ``spp_plan.toml`` beside this module
+lists, per built-in scene and component, the fewer samples at which every gated bound on that
+reference still has its 3 floors within its 25 % term, each entry with its reason. It is
+proposed from a measured report by ``python -m reports.spp_plan`` and reviewed like the bounds.
+
+The plan applies only where it was measured: a built-in scene (not a file of the same name),
+its default parameters, the ``centre`` footprint, and no ``--spp`` given. The box-filtered
+(``area``) references of the budget and everything else keep the defaults.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+PLAN_FILE = Path(__file__).with_name("spp_plan.toml")
+PLAN_VERSION = 1
+#: The footprint the plan is measured for: the comparisons' (reports.compare.FOOTPRINT).
+PLAN_FOOTPRINT = "centre"
+#: At most this many halvings of the default: a reference image a person reads stays clean.
+MAX_HALVINGS = 3
+#: And never fewer samples per pixel in one pass than this. Pixel-centre rays that graze a
+#: shared triangle edge hit one side or the other by the wavefront's layout: cornell's direct
+#: reference at 4 samples per pass (32 spp) differed from 256 spp's at 5 edge pixels, by up to
+#: 0.48, where every pass agreed with the others (a zero variance: no noise floor sees it);
+#: at 8, 16 and 64 per pass (64, 128, 512 spp) every pixel was within 1e-3 of it.
+MIN_SPP_PER_PASS = 8
+
+#: What a record says of its reference's samples (``reference.spp_from``).
+FROM_GIVEN, FROM_PLAN, FROM_DEFAULT = "--spp", "the library's sample plan", "the component's default"
+
+
+@dataclass(frozen=True)
+class Entry:
+    scene: str
+    component: str
+    spp: int
+    reason: str
+
+
+class PlanError(ValueError):
+    """The plan file breaks its own rules (a shipped file: an internal error, not bad input)."""
+
+
+def allowed_spp(component: str) -> tuple[int, ...]:
+    """The counts an entry may take: the default halved 1..MAX_HALVINGS times, each pass of
+    the default pass count keeping MIN_SPP_PER_PASS samples."""
+    from .render import DEFAULT_PASSES, DEFAULT_SPP
+
+    base = DEFAULT_SPP[component]
+    return tuple(base >> k for k in range(1, MAX_HALVINGS + 1)
+                 if base >> k >= MIN_SPP_PER_PASS * DEFAULT_PASSES)
+
+
+def parse(text: str, where: str = "the sample plan") -> dict[tuple[str, str], Entry]:
+    from scenes.registry import SCENES
+
+    from .layers import COMPONENTS
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise PlanError(f"{where}: not valid TOML ({exc})") from None
+    if data.get("version") != PLAN_VERSION:
+        raise PlanError(f"{where}: version must be {PLAN_VERSION}; got {data.get('version')!r}")
+    names = {s.name for s in SCENES}
+    out: dict[tuple[str, str], Entry] = {}
+    for i, e in enumerate(data.get("reference", [])):
+        at = f"{where}, entry {i + 1}"
+        if set(e) != {"scene", "component", "spp", "reason"}:
+            raise PlanError(f"{at}: an entry has exactly scene, component, spp and reason; "
+                            f"got {', '.join(sorted(e))}")
+        if e["scene"] not in names:
+            raise PlanError(f"{at}: scene must be a built-in scene; got {e['scene']!r}")
+        if e["component"] not in COMPONENTS:
+            raise PlanError(f"{at}: component must be one of {', '.join(COMPONENTS)}; "
+                            f"got {e['component']!r}")
+        if e["spp"] not in allowed_spp(e["component"]):
+            raise PlanError(f"{at}: spp must be the default halved 1 to {MAX_HALVINGS} times, "
+                            f"{MIN_SPP_PER_PASS} or more per pass "
+                            f"({', '.join(map(str, allowed_spp(e['component']))) or 'none'}); "
+                            f"got {e['spp']!r}")
+        if not isinstance(e["reason"], str) or not e["reason"].strip():
+            raise PlanError(f"{at}: every entry states its reason")
+        key = (e["scene"], e["component"])
+        if key in out:
+            raise PlanError(f"{at}: {key[0]} {key[1]} is listed twice")
+        out[key] = Entry(e["scene"], e["component"], e["spp"], e["reason"])
+    return out
+
+
+@lru_cache(maxsize=1)
+def shipped() -> dict[tuple[str, str], Entry]:
+    return parse(PLAN_FILE.read_text(), str(PLAN_FILE))
+
+
+def planned(loaded, component: str, footprint: str) -> Entry | None:
+    """The plan's entry for this request, or None where the plan does not apply."""
+    info = loaded.source.info
+    if info is None or footprint != PLAN_FOOTPRINT or loaded.parameters:
+        return None
+    return shipped().get((info.name, component))
+
+
+def spp_from(loaded, component: str, footprint: str, given) -> str:
+    """Where a reference's sample count came from, in the words a record uses."""
+    if given is not None:
+        return FROM_GIVEN
+    return FROM_PLAN if planned(loaded, component, footprint) else FROM_DEFAULT

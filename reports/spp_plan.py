@@ -1,0 +1,174 @@
+"""``python -m reports.spp_plan``: the library's sample plan (:mod:`groundtruth.spp_plan`)
+proposed from a measured report and the shipped bounds.
+
+A pixel-centre reference of a built-in scene may take 2, 4 or 8 times fewer samples than its
+component's default (its noise floors then grow by sqrt(2), 2 or sqrt(8); never fewer than
+:data:`groundtruth.spp_plan.MIN_SPP_PER_PASS` per pass) when the gate cannot tell, which this
+module checks on every comparison that reads the reference:
+
+- every gated bound keeps its margin: ``FLOOR_MARGIN`` grown floors stay within the bound's
+  ``REL_MARGIN`` term (of the measured value less one grown floor, the value a noisier
+  reference may give), so no bound becomes one set by noise;
+- every judgement of a broken output stays: for each metric with a noise floor and each null
+  (:mod:`reports.nulls`), whether the two are :func:`reports.thresholds.separable` is the same
+  with the grown floor, and with the method's value moved by one grown floor either way, as it
+  is now. The gate's caught and blind outputs are then those of the full-sample references.
+
+The fewest samples that pass both are proposed. A report made with the plan measures its
+references at the planned counts; a proposal from it scales the floors by sqrt(measured /
+proposed) either way, so it may keep a count, halve it again (within ``MAX_HALVINGS`` of the
+default) or give it back.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import metrics
+
+from .propose import REL_MARGIN
+from .schema import ReportError
+from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, is_builtin, judged_record, load,
+                         metrics_of, separable)
+
+DEFAULT_REPORT = Path("reports/out/report.json")
+DEFAULT_THRESHOLDS = Path(__file__).with_name("thresholds.toml")
+
+
+def _reference_of(rec: dict) -> tuple[str, str] | None:
+    ref = rec.get("reference") or {}
+    if ref.get("footprint") != "centre" or rec.get("error"):
+        return None
+    return rec["scene"], ref["component"]
+
+
+def margin_share(value: float, floor: float) -> float:
+    """How much of the bound's relative margin the grown floors take (<= 1: the margin holds)."""
+    room = max(REL_MARGIN * (abs(value) - floor), ABS_MARGIN)
+    return FLOOR_MARGIN * floor / room
+
+
+def judgements_kept(rec: dict, grow: float) -> bool:
+    """Whether every (metric, broken output) pair of the record is judged separable or not as
+    now with its noise floors grown by ``grow``, at the method's value and one grown floor to
+    either side of it."""
+    for against in AGAINST:
+        for m in metrics_of(rec, against):
+            floor = m.get("noise_floor")
+            if floor is None:
+                continue
+            floor = abs(floor)
+            mine = metrics.error_form(m["name"], m["value"])
+            for null in (rec.get("nulls") or {}).values():
+                v = (null.get(against) or {}).get(m["name"])
+                if v is None or null.get("equals_output"):
+                    continue
+                theirs = metrics.error_form(m["name"], v)
+                now = separable(mine, theirs, floor)
+                grown = floor * grow
+                if any(separable(x, theirs, grown) != now
+                       for x in (mine, mine - grown, mine + grown)):
+                    return False
+    return True
+
+
+def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
+    """Per pixel-centre reference (scene, component) of the library's scenes at their default
+    parameters: the records that read it, the spp they were measured at, and its gated bounds
+    as (label, measured value, noise floor)."""
+    records: dict[tuple[str, str], list[dict]] = {}
+    spp: dict[tuple[str, str], int] = {}
+    for rec in report["comparisons"]:
+        key = _reference_of(rec)
+        if key is None or rec.get("scene_params") or not is_builtin(rec):
+            continue  # the plan is for the library's scenes at their defaults only
+        records.setdefault(key, []).append(rec)
+        spp[key] = int(rec["reference"]["spp"])
+    bounds: dict[tuple[str, str], list[tuple[str, float, float]]] = {}
+    for b in load(thresholds, report):
+        rec = judged_record(b, report)
+        key = None if rec is None else _reference_of(rec)
+        if key not in records:
+            continue
+        m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
+        if m is not None:
+            vs = "" if b.against == "reference" else f" vs {b.against}"
+            bounds.setdefault(key, []).append((f"{b.method} {b.metric}{vs}", m["value"],
+                                               abs(m.get("noise_floor") or 0.0)))
+    return records, spp, bounds
+
+
+def propose(report: dict, thresholds: Path, source: str) -> str:
+    """The plan file (TOML text) for the references the report's comparisons read."""
+    import tomli_w
+
+    from groundtruth import spp_plan
+    from groundtruth.render import DEFAULT_SPP
+
+    records, spp, bounds = references(report, thresholds)
+    entries = []
+    for key in sorted(records):
+        scene, component = key
+        base = DEFAULT_SPP[component]
+        now = spp[key]
+        best = None
+        for target in sorted(spp_plan.allowed_spp(component)):  # fewest first
+            grow = math.sqrt(now / target)
+            worst = max(((margin_share(v, f * grow), name) for name, v, f in bounds.get(key, [])),
+                        default=(0.0, None))
+            if worst[0] <= 1.0 and all(judgements_kept(r, grow) for r in records[key]):
+                best = (target, worst)
+                break
+        if best is None or best[0] >= base:
+            continue
+        target, (share, name) = best
+        n_bounds = len(bounds.get(key, []))
+        why = (f"{n_bounds} gated bound{'s' if n_bounds != 1 else ''}"
+               + (f"; the nearest its margin: {name}, {FLOOR_MARGIN:g} floors "
+                  f"{share:.2f} of its {REL_MARGIN:.0%} at {target} spp" if name else "")
+               + f"; every broken output judged as at {now} spp, on "
+               f"{len(records[key])} comparison{'s' if len(records[key]) != 1 else ''} "
+               f"({source})")
+        entries.append({"scene": scene, "component": component, "spp": target, "reason": why})
+    header = (
+        "# The library's sample plan: pixel-centre references that take fewer samples than their\n"
+        "# component's default (groundtruth/render.py DEFAULT_SPP) because the gate cannot tell.\n"
+        "# Proposed by `python -m reports.spp_plan` from a measured `make report` and the shipped\n"
+        "# bounds, then reviewed. At the planned count every gated bound on the reference keeps\n"
+        f"# {FLOOR_MARGIN:g} noise floors within its {REL_MARGIN:.0%} margin, and every broken output is judged\n"
+        "# (separable or not) as with the default's samples. groundtruth/spp_plan.py applies it;\n"
+        "# tests/reports/test_spp_plan_gate.py holds the shipped plan to this on the gate's report.\n")
+    return header + tomli_w.dumps({"version": 1, "reference": entries})
+
+
+def main(argv: list[str] | None = None) -> int:
+    from scenes import atomic
+
+    ap = argparse.ArgumentParser(prog="python -m reports.spp_plan", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--report", type=Path, default=DEFAULT_REPORT)
+    ap.add_argument("--thresholds", type=Path, default=DEFAULT_THRESHOLDS)
+    ap.add_argument("--out", type=Path, default=None, help="write the plan here (default: stdout)")
+    args = ap.parse_args(argv)
+    try:
+        try:
+            report = json.loads(args.report.read_text())
+        except (OSError, ValueError) as exc:
+            raise ReportError(f"--report must be a readable report.json; {args.report}: "
+                              f"{getattr(exc, 'strerror', None) or exc}") from None
+        text = propose(report, args.thresholds,
+                       f"the report of {report.get('generated', {}).get('timestamp', 'no date')}")
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        atomic.write_text(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

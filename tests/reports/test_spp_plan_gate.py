@@ -1,0 +1,79 @@
+"""The library's sample plan, held to its claims on the report the shipped gate judges (the one
+CI makes): the planned references were rendered at their counts and say so, every gated bound
+on them keeps its margin and every broken output its judgement at those counts, and the plan
+proposed from that report is the shipped one."""
+from __future__ import annotations
+
+import pytest
+
+from groundtruth import spp_plan
+from groundtruth.render import DEFAULT_SPP
+from reports import spp_plan as proposer
+from reports.budget import footprint_spp
+import subprocess
+import sys
+
+from tests.helpers import REPO, CliResult, assert_bad_input
+from tests.reports.gate_report import gate_report
+
+
+@pytest.fixture(scope="module")
+def gate(tmp_path_factory):
+    return gate_report(tmp_path_factory.mktemp("spp-plan-gate"))[1]
+
+
+def test_each_reference_has_its_planned_count_and_says_where_it_came_from(gate):
+    plan = spp_plan.shipped()
+    read = set()
+    for c in gate["comparisons"]:
+        ref = c["reference"]
+        key = (c["scene"], ref["component"])
+        assert ref["footprint"] == "centre"
+        if key in plan:
+            assert (ref["spp"], ref["spp_from"]) == (plan[key].spp, spp_plan.FROM_PLAN), key
+            read.add(key)
+        else:
+            assert (ref["spp"], ref["spp_from"]) == (DEFAULT_SPP[ref["component"]],
+                                                     spp_plan.FROM_DEFAULT), key
+        # the budget's box-filtered reference keeps its share of the default
+        area = (c.get("budget") or {}).get("area_reference")
+        if area:
+            assert area["spp"] == footprint_spp(ref["component"], None), key
+    assert read == set(plan), "a plan entry no comparison of the library reads"
+
+
+def test_at_the_planned_counts_every_bound_keeps_its_margin_and_every_judgement(gate):
+    records, spp, bounds = proposer.references(gate, proposer.DEFAULT_THRESHOLDS)
+    plan = spp_plan.shipped()
+    assert set(plan) <= set(records)
+    for key in plan:
+        for label, value, floor in bounds.get(key, []):
+            share = proposer.margin_share(value, floor)
+            assert share <= 1.0, (key, label, value, floor, share)
+        for rec in records[key]:
+            assert proposer.judgements_kept(rec, 1.0), (key, rec["method"])
+
+
+def test_the_plan_proposed_from_the_gate_report_is_the_shipped_one(gate):
+    proposed = spp_plan.parse(proposer.propose(gate, proposer.DEFAULT_THRESHOLDS, "the gate"))
+    assert {k: e.spp for k, e in proposed.items()} == \
+        {k: e.spp for k, e in spp_plan.shipped().items()}
+
+
+def test_a_count_whose_grown_floors_break_a_margin_or_a_judgement_is_refused():
+    # margin: 3 floors against 25 % of the value less one floor
+    assert proposer.margin_share(1.0, 0.06) == pytest.approx(0.18 / 0.235)
+    assert proposer.margin_share(1.0, 0.06 * 2 ** 0.5) > 1.0  # half the samples: no longer
+    rec = {"metrics": [{"name": "rmse", "value": 0.10, "noise_floor": 0.004}],
+           "nulls": {"half": {"reference": {"rmse": 0.15}}}}
+    # 0.15 is separable from 0.10 (2 x max(5 %, 3 floors) = 0.024 < 0.05) ...
+    assert proposer.judgements_kept(rec, 1.0)
+    # ... and no longer with floors 4x as large (2 x 3 x 0.016 = 0.096 > 0.05)
+    assert not proposer.judgements_kept(rec, 4.0)
+
+
+def test_an_unreadable_report_is_bad_input(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "reports.spp_plan", "--report",
+                        str(tmp_path / "none.json")], capture_output=True, text=True, cwd=REPO)
+    assert_bad_input(CliResult(p.returncode, p.stdout, p.stderr),
+                     "--report must be a readable report.json", "none.json")
