@@ -24,18 +24,8 @@ from scenes.registry import method_radius
 
 from . import footprint as footprints
 from . import integrators, layers, spp_plan
+from .samples import DEFAULT_PASSES, DEFAULT_SPP  # noqa: F401 - re-exported
 
-#: Samples per pixel by default, per component, measured on the 2-core development machine
-#: (llvm_ad_rgb) at 256x256. Render times: full 512 spp 3-8 s, direct 256 spp 1-2 s, ao 256
-#: spp 0.5-1.4 s, indirect1 1024 spp 7-17 s (cornell slowest), so 2048 spp is 15-35 s; the
-#: library's 128x128 films take a quarter of that. Median per-pixel relative standard error of
-#: the mean on lit pixels: full ~3-8 %, direct <= 5 %, ao <= 2.3 % (a Bernoulli per sample:
-#: the standard error is at most 0.5/sqrt(256) = 0.031), indirect1 ~2-3 % on mirror-floor and
-#: ~9-12 % on cornell and glossy-ramp at 2048 spp (a point light near the ceiling makes the
-#: one-bounce integrand heavy-tailed: halving that needs 4x the samples). Cached, so the cost
-#: is paid once.
-DEFAULT_SPP = {"full": 512, "direct": 256, "ao": 256, "indirect1": 2048, "env": 256}
-DEFAULT_PASSES = 8
 MAX_SPP = 1 << 20
 MAX_SEED = (1 << 31) - 1
 #: Lanes of one JIT wavefront (pixels x samples of one pass); Dr.Jit's limit is 2**32.
@@ -52,6 +42,8 @@ class RenderSettings:
     seed: int
     params: dict  # the component's own parameters (radius, max_depth, depth_tolerance)
     footprint: str  # "centre" | "area" (groundtruth.footprint)
+    #: where ``spp`` came from (groundtruth.spp_plan FROM_*); not part of the cache key
+    spp_from: str = spp_plan.FROM_DEFAULT
 
     @property
     def spp_per_pass(self) -> int:
@@ -61,8 +53,9 @@ class RenderSettings:
 def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_params=None,
              max_depth=None, footprint=None) -> RenderSettings:
     """Validate the request and fix every number that goes into the render and the cache key.
-    ``spp`` None: the library's sample plan where it applies (:mod:`groundtruth.spp_plan`),
-    else :data:`DEFAULT_SPP`."""
+    ``spp`` None: the library's sample plan where it applies (:mod:`groundtruth.spp_plan`: a
+    built-in scene at its own parameters, film, radius and passes, pixel centres), else
+    :data:`DEFAULT_SPP`; ``spp_from`` says which."""
     layers.check_component(component)
     footprint = footprints.check_footprint(
         footprints.DEFAULT_FOOTPRINT if footprint is None else footprint)
@@ -70,9 +63,15 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     if not isinstance(passes, int) or isinstance(passes, bool) or not 2 <= passes <= 1024:
         raise InputError(f"passes must be a whole number in 2..1024 (the variance needs two); "
                          f"got {passes!r}")
+    params = component_params(loaded, component, method_params, max_depth)
     if spp is None:
-        plan = spp_plan.planned(loaded, component, footprint)
-        spp = DEFAULT_SPP[component] if plan is None else plan.spp
+        # The plan was measured at the scene's own parameters and the default passes only.
+        own = passes == DEFAULT_PASSES and params == component_params(loaded, component)
+        plan = spp_plan.planned(loaded, component, footprint) if own else None
+        spp, spp_from = ((DEFAULT_SPP[component], spp_plan.FROM_DEFAULT) if plan is None
+                         else (plan.spp, spp_plan.FROM_PLAN))
+    else:
+        spp_from = spp_plan.FROM_GIVEN
     if not isinstance(spp, int) or isinstance(spp, bool) or not 1 <= spp <= MAX_SPP:
         raise InputError(f"spp must be a whole number in 1..{MAX_SPP}; got {spp!r}")
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
@@ -88,9 +87,8 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
         raise InputError(f"{component} at {w}x{h} needs {need / 2**30:.1f} GiB for its layer "
                          f"statistics (limit {MAX_STATISTICS_BYTES / 2**30:.0f} GiB); "
                          "lower the resolution")
-    return RenderSettings(component, per_pass * passes, passes, seed,
-                          component_params(loaded, component, method_params, max_depth),
-                          footprint)
+    return RenderSettings(component, per_pass * passes, passes, seed, params, footprint,
+                          spp_from)
 
 
 def component_params(loaded, component, method_params=None, max_depth=None) -> dict:

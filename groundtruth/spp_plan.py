@@ -1,5 +1,5 @@
 """Samples per pixel of the library's pixel-centre references where the gate needs fewer than the
-component's default (:data:`groundtruth.render.DEFAULT_SPP`).
+component's default (:data:`groundtruth.samples.DEFAULT_SPP`).
 
 A reference's noise enters a gated bound only through its noise floor: a bound is the measured
 value plus the largest of 25 % of it and 3 noise floors (``reports/thresholds.toml``). Where 3
@@ -9,9 +9,10 @@ lists, per built-in scene and component, the fewer samples at which every gated 
 reference still has its 3 floors within its 25 % term, each entry with its reason. It is
 proposed from a measured report by ``python -m reports.spp_plan`` and reviewed like the bounds.
 
-The plan applies only where it was measured: a built-in scene (not a file of the same name),
-its default parameters, the ``centre`` footprint, and no ``--spp`` given. The box-filtered
-(``area``) references of the budget and everything else keep the defaults.
+The plan applies only where it was measured: a built-in scene (not a file of the same name)
+at its default parameters, its library film size and its own radius, the ``centre`` footprint,
+the default passes, and no ``--spp`` given (:func:`groundtruth.render.settings`). The
+box-filtered (``area``) references of the budget and everything else keep the defaults.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ MAX_HALVINGS = 3
 MIN_SPP_PER_PASS = 8
 
 #: What a record says of its reference's samples (``reference.spp_from``).
-FROM_GIVEN, FROM_PLAN, FROM_DEFAULT = "--spp", "the library's sample plan", "the component's default"
+FROM_GIVEN, FROM_PLAN, FROM_DEFAULT = "asked for", "the library's sample plan", "the component's default"
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class PlanError(ValueError):
 def allowed_spp(component: str) -> tuple[int, ...]:
     """The counts an entry may take: the default halved 1..MAX_HALVINGS times, each pass of
     the default pass count keeping MIN_SPP_PER_PASS samples."""
-    from .render import DEFAULT_PASSES, DEFAULT_SPP
+    from .samples import DEFAULT_PASSES, DEFAULT_SPP
 
     base = DEFAULT_SPP[component]
     return tuple(base >> k for k in range(1, MAX_HALVINGS + 1)
@@ -70,25 +71,33 @@ def parse(text: str, where: str = "the sample plan") -> dict[tuple[str, str], En
         raise PlanError(f"{where}: not valid TOML ({exc})") from None
     if data.get("version") != PLAN_VERSION:
         raise PlanError(f"{where}: version must be {PLAN_VERSION}; got {data.get('version')!r}")
+    if set(data) - {"version", "reference"}:
+        raise PlanError(f"{where}: the file holds version and [[reference]] entries only; got "
+                        f"{', '.join(sorted(set(data) - {'version', 'reference'}))}")
+    entries = data.get("reference", [])
+    if not isinstance(entries, list):
+        raise PlanError(f"{where}: reference must be an array of tables ([[reference]]); "
+                        f"got {type(entries).__name__}")
     names = {s.name for s in SCENES}
     out: dict[tuple[str, str], Entry] = {}
-    for i, e in enumerate(data.get("reference", [])):
+    for i, e in enumerate(entries):
         at = f"{where}, entry {i + 1}"
-        if set(e) != {"scene", "component", "spp", "reason"}:
+        if not isinstance(e, dict) or set(e) != {"scene", "component", "spp", "reason"}:
+            got = ", ".join(sorted(e)) if isinstance(e, dict) else repr(e)
             raise PlanError(f"{at}: an entry has exactly scene, component, spp and reason; "
-                            f"got {', '.join(sorted(e))}")
+                            f"got {got}")
         if e["scene"] not in names:
             raise PlanError(f"{at}: scene must be a built-in scene; got {e['scene']!r}")
         if e["component"] not in COMPONENTS:
             raise PlanError(f"{at}: component must be one of {', '.join(COMPONENTS)}; "
                             f"got {e['component']!r}")
-        if e["spp"] not in allowed_spp(e["component"]):
+        allowed = allowed_spp(e["component"])
+        if type(e["spp"]) is not int or e["spp"] not in allowed:
             raise PlanError(f"{at}: spp must be the default halved 1 to {MAX_HALVINGS} times, "
                             f"{MIN_SPP_PER_PASS} or more per pass "
-                            f"({', '.join(map(str, allowed_spp(e['component']))) or 'none'}); "
-                            f"got {e['spp']!r}")
+                            f"({', '.join(map(str, allowed)) or 'none'}); got {e['spp']!r}")
         if not isinstance(e["reason"], str) or not e["reason"].strip():
-            raise PlanError(f"{at}: every entry states its reason")
+            raise PlanError(f"{at}: every entry states its reason; got {e['reason']!r}")
         key = (e["scene"], e["component"])
         if key in out:
             raise PlanError(f"{at}: {key[0]} {key[1]} is listed twice")
@@ -102,15 +111,10 @@ def shipped() -> dict[tuple[str, str], Entry]:
 
 
 def planned(loaded, component: str, footprint: str) -> Entry | None:
-    """The plan's entry for this request, or None where the plan does not apply."""
+    """The plan's entry for a built-in scene at its defaults and library film, or None (the
+    caller, :func:`groundtruth.render.settings`, checks the radius and passes)."""
     info = loaded.source.info
-    if info is None or footprint != PLAN_FOOTPRINT or loaded.parameters:
+    if info is None or footprint != PLAN_FOOTPRINT or loaded.parameters \
+            or tuple(loaded.resolution) != tuple(info.resolution):
         return None
     return shipped().get((info.name, component))
-
-
-def spp_from(loaded, component: str, footprint: str, given) -> str:
-    """Where a reference's sample count came from, in the words a record uses."""
-    if given is not None:
-        return FROM_GIVEN
-    return FROM_PLAN if planned(loaded, component, footprint) else FROM_DEFAULT

@@ -37,14 +37,16 @@ TERMS = {
     "algorithm": "the method against the best it could do with the screen it has",
 }
 #: The box-filtered reference only feeds the footprint term (no bound, no metric reads it), so
-#: it is rendered with this share of the comparison's spp: its mean is as unbiased, its noise
-#: is stated as the term's floor, and a cold report does not pay for a second full render.
+#: it is rendered with this share of the comparison's --spp, or of the component's default (not
+#: of the sample plan's count, which only the gate's bounds justify): its mean is as unbiased,
+#: its noise is stated as the term's floor, and a cold report does not pay for a second full
+#: render.
 FOOTPRINT_SPP_SHARE = 0.25
 
 
 def footprint_spp(component: str, spp: int | None) -> int:
     """Samples per pixel of the box-filtered reference beside a comparison at ``spp``."""
-    from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP
+    from groundtruth.samples import DEFAULT_PASSES, DEFAULT_SPP
 
     base = DEFAULT_SPP[component] if spp is None else spp
     return max(DEFAULT_PASSES, int(base * FOOTPRINT_SPP_SHARE))

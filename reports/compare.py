@@ -106,7 +106,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     ``timing.render_of`` names the method that rendered it."""
     import groundtruth
     import scenes
-    from groundtruth import spp_plan
+    from groundtruth.render import settings as render_settings
     from renderer import pipeline
 
     ms = registry.get(method)
@@ -161,7 +161,9 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
                       "method_params": method_params,
-                      "spp_from": spp_plan.spp_from(loaded, ms.component, ref.footprint, spp),
+                      "spp_from": render_settings(loaded, ms.component, spp=spp,
+                                                  method_params=method_params,
+                                                  footprint=ref.footprint).spp_from,
                       "radius_from": ("--set radius" if "radius" in (settings or {}) else
                                       radius_origin(loaded.data.info or None, loaded.data))},
         "metrics": [r.to_dict() for r in evaluated],
@@ -184,8 +186,9 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
             record["visible"] = {"layer": ms.visible, "metrics": [r.to_dict() for r in against]}
         centre, area = ref, None
         if budget_footprint or footprint == "area":
-            # The centre reference at full spp (the comparison's, or the budget's chain on an area
-            # comparison); the box-filtered one beside a centre comparison at a share of it.
+            # The centre reference at the comparison's spp (or, on an area comparison, the count
+            # a centre comparison would use: the sample plan's or the default); the box-filtered
+            # one beside a centre comparison at a share of the default (or of --spp).
             other_fp = "area" if footprint == "centre" else "centre"
             other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
             with phase("references"):

@@ -39,22 +39,30 @@ DEFAULT_THRESHOLDS = Path(__file__).with_name("thresholds.toml")
 
 
 def _reference_of(rec: dict) -> tuple[str, str] | None:
+    from groundtruth.spp_plan import PLAN_FOOTPRINT
+
     ref = rec.get("reference") or {}
-    if ref.get("footprint") != "centre" or rec.get("error"):
+    if ref.get("footprint") != PLAN_FOOTPRINT or rec.get("error"):
         return None
     return rec["scene"], ref["component"]
 
 
+def margin_room(value: float, floor: float) -> float:
+    """The bound's margin that is not the floors' (:mod:`reports.propose`): its relative term,
+    of the value less one floor (what a noisier reference may measure), or the absolute one."""
+    return max(REL_MARGIN * (abs(value) - floor), ABS_MARGIN)
+
+
 def margin_share(value: float, floor: float) -> float:
-    """How much of the bound's relative margin the grown floors take (<= 1: the margin holds)."""
-    room = max(REL_MARGIN * (abs(value) - floor), ABS_MARGIN)
-    return FLOOR_MARGIN * floor / room
+    """How much of that margin ``FLOOR_MARGIN`` floors take (<= 1: the margin holds)."""
+    return FLOOR_MARGIN * floor / margin_room(value, floor)
 
 
 def judgements_kept(rec: dict, grow: float) -> bool:
     """Whether every (metric, broken output) pair of the record is judged separable or not as
-    now with its noise floors grown by ``grow``, at the method's value and one grown floor to
-    either side of it."""
+    now with its noise floors grown by ``grow``, also with the method's value and the broken
+    output's each moved by one grown floor either way (both are measured against the noisier
+    reference)."""
     for against in AGAINST:
         for m in metrics_of(rec, against):
             floor = m.get("noise_floor")
@@ -69,8 +77,8 @@ def judgements_kept(rec: dict, grow: float) -> bool:
                 theirs = metrics.error_form(m["name"], v)
                 now = separable(mine, theirs, floor)
                 grown = floor * grow
-                if any(separable(x, theirs, grown) != now
-                       for x in (mine, mine - grown, mine + grown)):
+                if any(separable(mine + a * grown, theirs + b * grown, grown) != now
+                       for a in (-1, 0, 1) for b in (-1, 0, 1)):
                     return False
     return True
 
@@ -106,7 +114,7 @@ def propose(report: dict, thresholds: Path, source: str) -> str:
     import tomli_w
 
     from groundtruth import spp_plan
-    from groundtruth.render import DEFAULT_SPP
+    from groundtruth.samples import DEFAULT_SPP
 
     records, spp, bounds = references(report, thresholds)
     entries = []
@@ -126,22 +134,28 @@ def propose(report: dict, thresholds: Path, source: str) -> str:
             continue
         target, (share, name) = best
         n_bounds = len(bounds.get(key, []))
-        why = (f"{n_bounds} gated bound{'s' if n_bounds != 1 else ''}"
-               + (f"; the nearest its margin: {name}, {FLOOR_MARGIN:g} floors "
-                  f"{share:.2f} of its {REL_MARGIN:.0%} at {target} spp" if name else "")
+        nearest = ""
+        if name:
+            v, f = next((v, f * math.sqrt(now / target)) for n, v, f in bounds[key] if n == name)
+            which = (f"{REL_MARGIN:.0%}" if margin_room(v, f) > ABS_MARGIN
+                     else f"absolute {ABS_MARGIN:g}")
+            nearest = (f"; the nearest its margin: {name}, {FLOOR_MARGIN:g} floors {share:.2f} "
+                       f"of its {which} at {target} spp")
+        why = (f"{n_bounds} gated bound{'s' if n_bounds != 1 else ''}" + nearest
                + f"; every broken output judged as at {now} spp, on "
                f"{len(records[key])} comparison{'s' if len(records[key]) != 1 else ''} "
                f"({source})")
         entries.append({"scene": scene, "component": component, "spp": target, "reason": why})
     header = (
         "# The library's sample plan: pixel-centre references that take fewer samples than their\n"
-        "# component's default (groundtruth/render.py DEFAULT_SPP) because the gate cannot tell.\n"
+        "# component's default (groundtruth/samples.py DEFAULT_SPP) because the gate cannot tell.\n"
         "# Proposed by `python -m reports.spp_plan` from a measured `make report` and the shipped\n"
         "# bounds, then reviewed. At the planned count every gated bound on the reference keeps\n"
-        f"# {FLOOR_MARGIN:g} noise floors within its {REL_MARGIN:.0%} margin, and every broken output is judged\n"
-        "# (separable or not) as with the default's samples. groundtruth/spp_plan.py applies it;\n"
+        f"# {FLOOR_MARGIN:g} noise floors within its {REL_MARGIN:.0%} (or {ABS_MARGIN:g}) margin, and every\n"
+        "# broken output is judged (separable or not) as with the default's samples, also with\n"
+        "# the values moved by one floor. groundtruth/spp_plan.py applies it;\n"
         "# tests/reports/test_spp_plan_gate.py holds the shipped plan to this on the gate's report.\n")
-    return header + tomli_w.dumps({"version": 1, "reference": entries})
+    return header + tomli_w.dumps({"version": spp_plan.PLAN_VERSION, "reference": entries})
 
 
 def main(argv: list[str] | None = None) -> int:

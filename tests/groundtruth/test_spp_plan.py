@@ -10,18 +10,20 @@ import pytest
 
 import scenes
 from groundtruth import spp_plan
-from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP, settings
+from groundtruth.render import DEFAULT_SPP, settings
 
 
-def test_the_shipped_plan_keeps_its_own_rules():
-    plan = spp_plan.shipped()
+def test_the_shipped_plan_reads_and_each_entry_says_why():
+    plan = spp_plan.shipped()  # parse() enforces the rules an entry must keep
     assert plan, "the shipped plan is empty: nothing would take fewer samples"
-    for (scene, component), e in plan.items():
-        assert e.spp < DEFAULT_SPP[component]
-        assert e.spp in spp_plan.allowed_spp(component)
-        assert e.spp // DEFAULT_PASSES >= spp_plan.MIN_SPP_PER_PASS
-        assert DEFAULT_SPP[component] // e.spp <= 2 ** spp_plan.MAX_HALVINGS
-        assert "gated bound" in e.reason and "broken output" in e.reason
+    for e in plan.values():
+        assert "gated bound" in e.reason and "broken output" in e.reason, e.reason
+
+
+def test_the_plan_is_for_the_footprint_the_comparisons_use():
+    from reports.compare import FOOTPRINT
+
+    assert spp_plan.PLAN_FOOTPRINT == FOOTPRINT
 
 
 def _entry(**kw) -> str:
@@ -38,7 +40,13 @@ def _entry(**kw) -> str:
     ("version = 1\n[[reference]]\n" + _entry(spp="256"), "got 256"),       # the default itself
     ("version = 1\n[[reference]]\n" + _entry(spp="32"), "8 or more per pass (128, 64); got 32"),
     ("version = 1\n[[reference]]\n" + _entry(spp="100"), "got 100"),
-    ("version = 1\n[[reference]]\n" + _entry(reason='" "'), "every entry states its reason"),
+    ("version = 1\n[[reference]]\n" + _entry(spp="64.0"), "got 64.0"),
+    ("version = 1\n[[reference]]\n" + _entry(reason='" "'),
+     "every entry states its reason; got ' '"),
+    ("version = 1\n[[references]]\n" + _entry(),
+     "version and [[reference]] entries only; got references"),
+    ("version = 1\nreference = [1]\n", "exactly scene, component, spp and reason; got 1"),
+    ("version = 1\nreference = 1\n", "reference must be an array of tables"),
     ("version = 1\n[[reference]]\n" + _entry(reason=None),
      "exactly scene, component, spp and reason; got component, scene, spp"),
     ("version = 1\n[[reference]]\n" + _entry() + "[[reference]]\n" + _entry(),
@@ -51,31 +59,54 @@ def test_a_plan_that_breaks_a_rule_is_refused_naming_it(text, words):
     assert words in str(info.value) and str(info.value).startswith("plan.toml")
 
 
+def _standalone_entry():
+    """A plan entry whose scene file stands alone (no meshes or textures beside it)."""
+    return next((k, e) for k, e in sorted(spp_plan.shipped().items())
+                if "filename" not in scenes.load(k[0]).source.path.read_text())
+
+
 def test_the_plan_applies_only_where_it_was_measured(tmp_path):
-    # an entry whose scene file stands alone (no meshes or textures beside it), to copy below
-    (scene, component), entry = next(
-        (k, e) for k, e in sorted(spp_plan.shipped().items())
-        if "filename" not in scenes.load(k[0]).source.path.read_text())
+    (scene, component), entry = _standalone_entry()
     loaded = scenes.load(scene)
     base = DEFAULT_SPP[component]
-    assert settings(loaded, component, footprint="centre").spp == entry.spp
-    assert spp_plan.spp_from(loaded, component, "centre", None) == spp_plan.FROM_PLAN
-    # at another film size too: the floors it rests on are per-pixel
+    planned = settings(loaded, component, footprint="centre")
+    assert (planned.spp, planned.spp_from) == (entry.spp, spp_plan.FROM_PLAN)
+    plain = (base, spp_plan.FROM_DEFAULT)
+    # not at another film size (the floors it rests on were measured at the library's)
     small = scenes.load(scene, resolution=(32, 32))
-    assert settings(small, component, footprint="centre").spp == entry.spp
+    s = settings(small, component, footprint="centre")
+    assert (s.spp, s.spp_from) == plain
     # not for the box-filtered reference (the budget's), nor the default footprint (area)
-    assert settings(loaded, component, footprint="area").spp == base
-    assert settings(loaded, component).spp == base
-    # --spp wins, and the record says so
-    assert settings(loaded, component, spp=base, footprint="centre").spp == base
-    assert spp_plan.spp_from(loaded, component, "centre", base) == spp_plan.FROM_GIVEN
+    for fp in ("area", None):
+        s = settings(loaded, component, footprint=fp)
+        assert (s.spp, s.spp_from) == plain, fp
+    # not with other passes: at 64 spp, 16 passes would be 4 samples per pass
+    s = settings(loaded, component, footprint="centre", passes=16)
+    assert (s.spp, s.spp_from) == plain
+    # an explicit count wins, and says so
+    s = settings(loaded, component, spp=entry.spp * 2, footprint="centre")
+    assert (s.spp, s.spp_from) == (entry.spp * 2, spp_plan.FROM_GIVEN)
     # a file with the same name and content is not the library's scene
     mine = tmp_path / f"{scene}.xml"
     shutil.copy(loaded.source.path, mine)
     user = scenes.load(mine)
     assert user.source.info is None
-    assert settings(user, component, footprint="centre").spp == base
-    assert spp_plan.spp_from(user, component, "centre", None) == spp_plan.FROM_DEFAULT
+    s = settings(user, component, footprint="centre")
+    assert (s.spp, s.spp_from) == plain
+
+
+def test_the_plan_is_for_the_scene_s_own_radius():
+    (scene, component), entry = next((k, e) for k, e in sorted(spp_plan.shipped().items())
+                                     if k[1] in ("ao", "indirect1"))
+    loaded = scenes.load(scene)
+    own = settings(loaded, component, footprint="centre")
+    assert own.spp == entry.spp
+    same = settings(loaded, component, footprint="centre",
+                    method_params={"radius": own.params["radius"]})
+    assert same.spp == entry.spp
+    other = settings(loaded, component, footprint="centre",
+                     method_params={"radius": own.params["radius"] * 2})
+    assert (other.spp, other.spp_from) == (DEFAULT_SPP[component], spp_plan.FROM_DEFAULT)
 
 
 def test_the_plan_is_for_the_default_parameters_only():
@@ -85,5 +116,5 @@ def test_the_plan_is_for_the_default_parameters_only():
     component = next(c for s, c in sorted(plan) if s == name)
     param, series = next(iter(values.items()))
     swept = scenes.load(name, parameters={param: str(series[-1])})
-    assert settings(swept, component, footprint="centre").spp == DEFAULT_SPP[component]
-    assert spp_plan.spp_from(swept, component, "centre", None) == spp_plan.FROM_DEFAULT
+    s = settings(swept, component, footprint="centre")
+    assert (s.spp, s.spp_from) == (DEFAULT_SPP[component], spp_plan.FROM_DEFAULT)
