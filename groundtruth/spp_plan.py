@@ -86,9 +86,9 @@ def parse(text: str, where: str = "the sample plan") -> dict[tuple[str, str], En
             got = ", ".join(sorted(e)) if isinstance(e, dict) else repr(e)
             raise PlanError(f"{at}: an entry has exactly scene, component, spp and reason; "
                             f"got {got}")
-        if e["scene"] not in names:
+        if not isinstance(e["scene"], str) or e["scene"] not in names:
             raise PlanError(f"{at}: scene must be a built-in scene; got {e['scene']!r}")
-        if e["component"] not in COMPONENTS:
+        if not isinstance(e["component"], str) or e["component"] not in COMPONENTS:
             raise PlanError(f"{at}: component must be one of {', '.join(COMPONENTS)}; "
                             f"got {e['component']!r}")
         allowed = allowed_spp(e["component"])

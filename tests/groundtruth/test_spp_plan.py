@@ -35,6 +35,7 @@ def _entry(**kw) -> str:
     ("version = 2\n", "version must be 1; got 2"),
     ("version = 1\n[[reference]]\n" + _entry(scene='"kitchen"'),
      "scene must be a built-in scene; got 'kitchen'"),
+    ("version = 1\n[[reference]]\n" + _entry(scene="[1]"), "scene must be a built-in scene; got [1]"),
     ("version = 1\n[[reference]]\n" + _entry(component='"glossy"'),
      "component must be one of full, direct, ao, indirect1, env; got 'glossy'"),
     ("version = 1\n[[reference]]\n" + _entry(spp="256"), "got 256"),       # the default itself
