@@ -22,7 +22,7 @@ default) or give it back.
 from __future__ import annotations
 
 import argparse
-import json
+import errno
 import math
 import sys
 from pathlib import Path
@@ -30,6 +30,7 @@ from pathlib import Path
 import metrics
 
 from .propose import REL_MARGIN
+from . import schema
 from .schema import ReportError
 from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, is_builtin, judged_record, load,
                          metrics_of, separable)
@@ -167,20 +168,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="write the plan here (default: stdout)")
     args = ap.parse_args(argv)
     try:
-        try:
-            report = json.loads(args.report.read_text())
-        except (OSError, ValueError) as exc:
-            raise ReportError(f"--report must be a readable report.json; {args.report}: "
-                              f"{getattr(exc, 'strerror', None) or exc}") from None
+        report = schema.load(args.report)
         text = propose(report, args.thresholds,
-                       f"the report of {report.get('generated', {}).get('timestamp', 'no date')}")
+                       f"the report of {report['generated'].get('timestamp', 'no date')}")
+        if args.out is None:
+            sys.stdout.write(text)
+        else:
+            atomic.write_text(args.out, text)
     except ReportError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.out is None:
-        sys.stdout.write(text)
-    else:
-        atomic.write_text(args.out, text)
+    except OSError as exc:  # atomic.WriteError among them: it names the file and why
+        print(f"error: {exc}", file=sys.stderr)
+        return 3 if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else 2
     return 0
 
 

@@ -4,15 +4,16 @@ on them keeps its margin and every broken output its judgement at those counts, 
 proposed from that report is the shipped one."""
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import pytest
 
 from groundtruth import spp_plan
 from groundtruth.render import DEFAULT_SPP
 from reports import spp_plan as proposer
 from reports.budget import footprint_spp
-import subprocess
-import sys
-
 from tests.helpers import REPO, CliResult, assert_bad_input
 from tests.reports.gate_report import gate_report
 
@@ -72,8 +73,31 @@ def test_a_count_whose_grown_floors_break_a_margin_or_a_judgement_is_refused():
     assert not proposer.judgements_kept(rec, 4.0)
 
 
-def test_an_unreadable_report_is_bad_input(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "reports.spp_plan", "--report",
-                        str(tmp_path / "none.json")], capture_output=True, text=True, cwd=REPO)
-    assert_bad_input(CliResult(p.returncode, p.stdout, p.stderr),
-                     "--report must be a readable report.json", "none.json")
+def _plan_cli(*args: str) -> CliResult:
+    p = subprocess.run([sys.executable, "-m", "reports.spp_plan", *args], capture_output=True,
+                       text=True, cwd=REPO)
+    return CliResult(p.returncode, p.stdout, p.stderr)
+
+
+def test_a_missing_or_foreign_report_and_an_unwritable_out_are_bad_input(tmp_path):
+    assert_bad_input(_plan_cli("--report", str(tmp_path / "none.json")),
+                     "report", "none.json does not exist")
+    foreign = tmp_path / "other.json"
+    foreign.write_text("{}")
+    assert_bad_input(_plan_cli("--report", str(foreign)), "is not an ssgi report")
+    assert_bad_input(_plan_cli("--report", str(foreign), "--out", str(tmp_path)),
+                     "is not an ssgi report")  # the report is judged before anything is written
+
+
+def test_a_plan_written_to_a_folder_is_bad_input_and_leaves_it_as_it_was(gate, tmp_path):
+    from scenes import atomic
+
+    report = tmp_path / "report.json"
+    atomic.write_text(report, json.dumps(gate))
+    (tmp_path / "out").mkdir()
+    r = _plan_cli("--report", str(report), "--out", str(tmp_path / "out"))
+    assert_bad_input(r, "cannot write", "it is a directory")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "report.json"]
+    ok = _plan_cli("--report", str(report), "--out", str(tmp_path / "plan.toml"))
+    assert ok.code == 0, ok.stderr
+    assert spp_plan.parse((tmp_path / "plan.toml").read_text()).keys() == spp_plan.shipped().keys()
