@@ -11,8 +11,10 @@ module checks on every comparison that reads the reference:
   reference may give), so no bound becomes one set by noise;
 - every judgement of a broken output stays: for each metric with a noise floor and each null
   (:mod:`reports.nulls`), whether the two are :func:`reports.thresholds.separable` is the same
-  with the grown floor, and with the method's value moved by one grown floor either way, as it
-  is now. The gate's caught and blind outputs are then those of the full-sample references.
+  with the grown floor, also with the method's and the null's values each moved by one grown
+  floor either way, as in the measured report. From a report at the defaults, the gate's
+  caught and blind outputs are then those of the full-sample references; from one made with
+  the plan, those of the plan's counts, each of which was so checked when it was proposed.
 
 The fewest samples that pass both are proposed. A report made with the plan measures its
 references at the planned counts; a proposal from it scales the floors by sqrt(measured /
