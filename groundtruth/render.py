@@ -66,8 +66,9 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     params = component_params(loaded, component, method_params, max_depth)
     if spp is None:
         # The plan was measured at the scene's own parameters and the default passes only.
-        own = passes == DEFAULT_PASSES and params == component_params(loaded, component)
-        plan = spp_plan.planned(loaded, component, footprint) if own else None
+        plan = spp_plan.planned(loaded, component, footprint) if passes == DEFAULT_PASSES else None
+        if plan is not None and params != component_params(loaded, component):
+            plan = None
         spp, spp_from = ((DEFAULT_SPP[component], spp_plan.FROM_DEFAULT) if plan is None
                          else (plan.spp, spp_plan.FROM_PLAN))
     else:

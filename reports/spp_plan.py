@@ -88,16 +88,31 @@ def judgements_kept(rec: dict, grow: float) -> bool:
 
 def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
     """Per pixel-centre reference (scene, component) of the library's scenes at their default
-    parameters: the records that read it, the spp they were measured at, and its gated bounds
-    as (label, measured value, noise floor)."""
+    parameters and library film, rendered at the count a default report chooses (the plan's
+    or the default, not ``--spp``): the records that read it, the spp they were measured at,
+    and its gated bounds as (label, measured value, noise floor)."""
+    from groundtruth.spp_plan import FROM_GIVEN
+    from scenes.registry import get as library_scene
+
     records: dict[tuple[str, str], list[dict]] = {}
     spp: dict[tuple[str, str], int] = {}
+    keys: dict[tuple[str, str], str] = {}
     for rec in report["comparisons"]:
         key = _reference_of(rec)
         if key is None or rec.get("scene_params") or not is_builtin(rec):
             continue  # the plan is for the library's scenes at their defaults only
+        ref = rec["reference"]
+        if "spp_from" not in ref:
+            raise ReportError(f"{rec['scene']} {rec['method']}: the report was made before the "
+                              "sample plan (no reference.spp_from); re-run ssgi report")
+        if ref["spp_from"] == FROM_GIVEN \
+                or list(rec["resolution"]) != list(library_scene(rec["scene"]).resolution):
+            continue  # measured at another count or film than a default report renders
+        if keys.setdefault(key, ref["key"]) != ref["key"]:
+            raise ReportError(f"{key[0]} {key[1]}: the report's comparisons read two different "
+                              f"centre references ({keys[key][:12]}, {ref['key'][:12]})")
         records.setdefault(key, []).append(rec)
-        spp[key] = int(rec["reference"]["spp"])
+        spp[key] = int(ref["spp"])
     bounds: dict[tuple[str, str], list[tuple[str, float, float]]] = {}
     for b in load(thresholds, report):
         rec = judged_record(b, report)

@@ -163,7 +163,10 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                  "rmse": _rmse_vs_truth(rmse["value"], floor), "rmse_raw": rmse["value"],
                  "rmse_floor": floor,
                  "relmse": next(m["value"] for m in rec["metrics"] if m["name"] == "relmse"),
-                 "passes": rec["timing"]["passes"], "settings": rec["settings"]}
+                 "passes": rec["timing"]["passes"], "settings": rec["settings"],
+                 # a radius other than the scene's own leaves the sample plan: the floor moves
+                 "reference_spp": rec["reference"]["spp"],
+                 "reference_spp_from": rec["reference"]["spp_from"]}
         # The algorithm's own error (against the screen-bound layer, or the reference for a
         # method without one), beside its noise floor: what a setting can still improve.
         alg = rec["budget"]["terms"][-1]

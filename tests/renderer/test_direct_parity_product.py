@@ -2,8 +2,8 @@
 
 For every built-in scene lit by delta lights only (point, spot, directional: the renderer's
 shadowed direct light is then exact up to shadow maps) and calling for ``direct``, the
-comparison at default settings (the scene's own film, the library's default ``direct`` spp,
-the default method settings) against the pixel-centre reference, where the rasterizer samples,
+comparison at default settings (the scene's own film, the ``direct`` spp a report renders:
+the library's sample plan's or the default, the default method settings) against the pixel-centre reference, where the rasterizer samples,
 has relMSE <= 0.005. The scenes are read from the registry and their XML, so a new built-in
 scene is covered as soon as it exists. References render into the session's cache.
 """

@@ -61,6 +61,32 @@ def test_the_plan_proposed_from_the_gate_report_is_the_shipped_one(gate):
         {k: e.spp for k, e in spp_plan.shipped().items()}
 
 
+def test_records_a_default_report_would_not_make_are_not_measured(gate):
+    import copy
+
+    from reports.thresholds import _builtin_hash, is_builtin
+
+    records, _, _ = proposer.references(gate, proposer.DEFAULT_THRESHOLDS)
+    key = next(iter(sorted(spp_plan.shipped())))
+    for change in ({"resolution": [32, 32]}, {"reference_spp_from": spp_plan.FROM_GIVEN}):
+        report = copy.deepcopy(gate)
+        for c in report["comparisons"]:
+            if (c["scene"], c["reference"]["component"]) == key:
+                if "resolution" in change:  # with its film's content hash: still the library's
+                    c["resolution"] = change["resolution"]
+                    c["scene_hash"] = _builtin_hash(c["scene"], (), (32, 32))
+                else:
+                    c["reference"]["spp_from"] = change["reference_spp_from"]
+        assert all(is_builtin(c) for c in report["comparisons"])
+        kept, _, _ = proposer.references(report, proposer.DEFAULT_THRESHOLDS)
+        assert key not in kept and set(kept) == set(records) - {key}, change
+    old = copy.deepcopy(gate)
+    for c in old["comparisons"]:
+        del c["reference"]["spp_from"]
+    with pytest.raises(proposer.ReportError, match="made before the sample plan"):
+        proposer.references(old, proposer.DEFAULT_THRESHOLDS)
+
+
 def test_a_count_whose_grown_floors_break_a_margin_or_a_judgement_is_refused():
     # margin: 3 floors against 25 % of the value less one floor
     assert proposer.margin_share(1.0, 0.06) == pytest.approx(0.18 / 0.235)
