@@ -25,9 +25,10 @@ def _positive(name: str, value):
               help="Which component to render (default: all).")
 @resolution_option
 @click.option("--spp", type=int, default=None,
-              help="Samples per pixel in total (default per component, fewer where the "
-                   "library's sample plan says the gate needs fewer: groundtruth/spp_plan.toml; "
-                   "rounded up to a multiple of --passes).")
+              help="Samples per pixel in total (default per component; for a built-in scene "
+                   "with --footprint centre, fewer where the library's sample plan, "
+                   "groundtruth/spp_plan.toml, says the gate needs fewer; rounded up to a "
+                   "multiple of --passes).")
 @click.option("--passes", type=int, default=None,
               help="Independent passes for the variance estimate (default 8).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed.")
