@@ -24,7 +24,6 @@ default) or give it back.
 from __future__ import annotations
 
 import argparse
-import errno
 import math
 import sys
 from pathlib import Path
@@ -197,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except OSError as exc:  # atomic.WriteError among them: it names the file and why
         print(f"error: {exc}", file=sys.stderr)
-        return 3 if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG) else 2
+        return 3 if exc.errno in atomic.RESOURCE_ERRNOS else 2
     return 0
 
 

@@ -69,6 +69,11 @@ _paused = False  # one pause per process: a resumed writer runs to the end
 TEMP_STEM, MAX_SUFFIX = 64, 16
 
 
+#: errno values that mean the machine, not the input, ran out of something (exit code 3 at the
+#: command boundaries: ssgi.common, and the `python -m reports.*` tools that write files).
+RESOURCE_ERRNOS = frozenset({errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.ENOMEM})
+
+
 class WriteError(OSError):
     """A file could not be written completely (``errno`` says why where it is known:
     ``ENOSPC``, ``EFBIG``, ``EIO``); ``filename`` is the final name."""

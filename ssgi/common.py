@@ -21,6 +21,7 @@ import traceback
 import warnings
 import click
 
+from scenes.atomic import RESOURCE_ERRNOS  # errno values: the machine ran out, not the input
 # Output paths: of the right kind, never an input, checked before any work (re-exported).
 from scenes.outputs import (LONGEST_IMAGE_KIND, check_name_length, check_not_input,  # noqa: F401
                             check_output_file, check_outputs, scene_inputs)
@@ -48,8 +49,6 @@ EXIT_CODES = {EXIT_OK: "ok", EXIT_FAILED: "a threshold or regression failed",
 #: Set (to anything but "" or "0") to print the full traceback of an internal error.
 DEBUG_VAR = "SSGI_DEBUG"
 
-#: errno values that mean the machine, not the input, ran out of something.
-RESOURCE_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.ENOMEM}
 #: errno values of a path the user named that cannot be used as asked.
 PATH_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.EISDIR, errno.ENOTDIR,
                errno.EEXIST, errno.ENOENT, errno.ENAMETOOLONG, errno.ELOOP, errno.ETXTBSY}
