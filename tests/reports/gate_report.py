@@ -12,26 +12,22 @@ from tests.helpers import run_ssgi
 GATE_REPORT_ENV = "SSGI_GATE_REPORT"
 
 
-def library_pairs() -> dict[tuple[str, str], str]:
-    """(scene, method) -> the scene's content hash, for every built-in comparison."""
+def library_pairs() -> dict[tuple[str, str], tuple[str, int]]:
+    """(scene, method) -> (the scene's content hash, the samples a report at default settings
+    renders its centre reference with: the product's own choice, the sample plan's or the
+    default), for every built-in comparison."""
     import scenes
-    from reports.compare import applicable
+    from groundtruth.render import settings
+    from renderer import registry
+    from reports.compare import FOOTPRINT, applicable
 
     out = {}
     for name in scenes.registry.names():
         loaded = scenes.load(name)
         for method in applicable(loaded):
-            out[(name, method)] = loaded.content_hash
+            spp = settings(loaded, registry.get(method).component, footprint=FOOTPRINT).spp
+            out[(name, method)] = (loaded.content_hash, spp)
     return out
-
-
-def planned_spp(scene: str, component: str) -> int:
-    """The samples a report at default settings renders this centre reference with."""
-    from groundtruth import spp_plan
-    from groundtruth.render import DEFAULT_SPP
-
-    entry = spp_plan.shipped().get((scene, component))
-    return DEFAULT_SPP[component] if entry is None else entry.spp
 
 
 def is_current(report: dict) -> bool:
@@ -41,9 +37,8 @@ def is_current(report: dict) -> bool:
     want = library_pairs()
     return set(have) == set(want) and all(
         have[k].get("scene_hash") == h and not have[k].get("error")
-        and isinstance(have[k].get("nulls"), dict)
-        and have[k]["reference"].get("spp") == planned_spp(k[0], have[k]["reference"]["component"])
-        for k, h in want.items())
+        and isinstance(have[k].get("nulls"), dict) and have[k]["reference"].get("spp") == spp
+        for k, (h, spp) in want.items())
 
 
 def gate_report(tmp_dir: Path) -> tuple[Path, dict]:
