@@ -78,7 +78,9 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
         raise InputError(f"seed must be a whole number in 0..{MAX_SEED} (it is stored as a "
                          f"32-bit EXR attribute); got {seed!r}")
-    per_pass = -(-spp // passes)  # round up: every pass gets the same count
+    # Round up: every pass gets the same count, one the scene's sampler takes as it is (a
+    # multijitter pass of 32 renders 35), so that the count recorded is the count rendered.
+    per_pass = loaded.sample_count(-(-spp // passes))
     w, h = loaded.resolution
     if w * h * per_pass > MAX_PASS_SAMPLES:
         raise InputError(f"{w}x{h} pixels x {per_pass} spp per pass exceeds {MAX_PASS_SAMPLES} "

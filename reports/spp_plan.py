@@ -2,7 +2,8 @@
 proposed from a measured report and the shipped bounds.
 
 A pixel-centre reference of a built-in scene may take 2, 4 or 8 times fewer samples than its
-component's default (its noise floors then grow by sqrt(2), 2 or sqrt(8); never fewer than
+component's default (its noise floors then grow as :func:`groundtruth.spp_plan.floor_scale`
+overstates them: by 2, 4 or 8 with the library's multijitter sampler; never fewer than
 :data:`groundtruth.spp_plan.MIN_SPP_PER_PASS` per pass) when the gate cannot tell, which this
 module checks on every comparison that reads the reference:
 
@@ -17,18 +18,20 @@ module checks on every comparison that reads the reference:
   the plan, those of the plan's counts, each of which was so checked when it was proposed.
 
 The fewest samples that pass both are proposed. A report made with the plan measures its
-references at the planned counts; a proposal from it scales the floors by sqrt(measured /
-proposed) either way, so it may keep a count, halve it again (within ``MAX_HALVINGS`` of the
-default) or give it back.
+references at the planned counts; a proposal from it scales the floors from the measured
+count to each proposed one by ``floor_scale`` (growing them as a cut may at most, shrinking
+them as more samples at least do), so it may keep a count, halve it again (within
+``MAX_HALVINGS`` of the default) or give it back. A count is the one asked for; the sampler
+may render a few more (multijitter: 35 for 32 per pass), which only lowers the floors.
 """
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 import metrics
+from scenes.registry import LIBRARY_SAMPLER
 
 from .propose import REL_MARGIN
 from . import schema
@@ -141,7 +144,7 @@ def propose(report: dict, thresholds: Path, source: str) -> str:
         now = spp[key]
         best = None
         for target in sorted(spp_plan.allowed_spp(component)):  # fewest first
-            grow = math.sqrt(now / target)
+            grow = spp_plan.floor_scale(LIBRARY_SAMPLER, now, target)
             worst = max(((margin_share(v, f * grow), name) for name, v, f in bounds.get(key, [])),
                         default=(0.0, None))
             if worst[0] <= 1.0 and all(judgements_kept(r, grow) for r in records[key]):
@@ -153,7 +156,8 @@ def propose(report: dict, thresholds: Path, source: str) -> str:
         n_bounds = len(bounds.get(key, []))
         nearest = ""
         if name:
-            v, f = next((v, f * math.sqrt(now / target)) for n, v, f in bounds[key] if n == name)
+            v, f = next((v, f * spp_plan.floor_scale(LIBRARY_SAMPLER, now, target))
+                        for n, v, f in bounds[key] if n == name)
             which = (f"{REL_MARGIN:.0%}" if margin_room(v, f) > ABS_MARGIN
                      else f"absolute {ABS_MARGIN:g}")
             nearest = (f"; the nearest its margin: {name}, {FLOOR_MARGIN:g} floors {share:.2f} "

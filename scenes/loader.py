@@ -9,7 +9,8 @@ from pathlib import Path
 from .errors import SceneError
 from .mitsuba_variant import mitsuba
 from .model import SceneData
-from .source import SceneSource, check_file, check_parameters, content_hash, resolve
+from .source import (SceneSource, check_file, check_parameters, check_sample_counts,
+                     content_hash, resolve)
 from .translate import translate
 
 MAX_RESOLUTION = 16384  # larger than any GL implementation's framebuffer limit
@@ -74,6 +75,9 @@ class LoadedScene:
     _mitsuba: object = field(default=None, repr=False, compare=False)  # mi.Scene, or None
     #: the film size :func:`load` asked Mitsuba for (None: the file's own), asked again on reload
     _film: tuple[int, int] | None = field(default=None, repr=False, compare=False)
+    #: a copy of the sensor's sampler, kept when the scene is released: a sampler takes no
+    #: part in Dr.Jit's virtual calls, and :meth:`sample_count` then loads nothing
+    _sampler: object = field(default=None, repr=False, compare=False)
 
     @property
     def name(self) -> str:
@@ -93,6 +97,18 @@ class LoadedScene:
                                  "while it was in use; run the command again")
             self._mitsuba = scene
         return self._mitsuba
+
+    def sample_count(self, n: int) -> int:
+        """The samples per pixel the scene's own sampler renders when asked for ``n``: at least
+        ``n``, rounded up to what its pattern takes (``multijitter``: a whole grid, so 32 gives
+        35, 5 x 7; ``ldsampler``, ``stratified``: a square; ``independent``: ``n``)."""
+        if self._sampler is None:
+            self._sampler = self.mitsuba.sensors()[0].sampler().clone()
+        probe = self._sampler.clone()
+        with warnings.catch_warnings():  # the rounding is stated by the caller, not logged
+            warnings.simplefilter("ignore", MitsubaWarning)
+            probe.set_sample_count(int(n))
+        return int(probe.sample_count())
 
     def release_mitsuba(self) -> None:
         """Drop the mi.Scene (see the class docstring); :attr:`data` stays."""
@@ -164,6 +180,7 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     source = spec if isinstance(spec, SceneSource) else resolve(spec)
     check_file(source)
     params = check_parameters(source.path, parameters or {})
+    check_sample_counts(source.path, params)
     if resolution is None and source.info is not None:
         resolution = source.info.resolution  # the library's film, whatever the XML says
     if resolution is not None:
@@ -174,7 +191,8 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     if source.info is not None:  # what the renderer may know of a library scene, by value
         data = replace(data, info=source.info.to_dict())
     return LoadedScene(source=source, data=data, parameters=params, resolution=actual,
-                       _mitsuba=scene, _film=resolution)
+                       _mitsuba=scene, _film=resolution,
+                       _sampler=scene.sensors()[0].sampler().clone())
 
 
 def one_scene_at_a_time(step, jobs: list, scene_of):

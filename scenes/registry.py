@@ -17,6 +17,12 @@ BUILTIN_DIR = Path(__file__).parent / "builtin"
 #: The AO / SSDO radius r (world units) of a scene that declares none. The renderer's radius
 #: methods and the ground truth's near/far split both take it from :func:`method_radius`.
 DEFAULT_RADIUS = 0.5
+#: The Mitsuba sampler every built-in scene's sensor declares. Correlated multi-jittered
+#: samples (stratified in each 2D dimension pair, scrambled anew for each pass's seed) keep the
+#: passes independent and each pixel's mean unbiased, so the references' variance estimate
+#: stays honest, at 1.3-65x less variance than ``independent`` at equal samples and time on the
+#: library's indirect1 references (tests/groundtruth/test_library_sampler.py checks honesty).
+LIBRARY_SAMPLER = "multijitter"
 
 
 @dataclass(frozen=True)

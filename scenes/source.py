@@ -124,6 +124,28 @@ def declared_defaults(path: Path) -> dict[str, str]:
             if el.get("name") is not None}
 
 
+def check_sample_counts(path: Path, parameters: dict[str, str]) -> None:
+    """Before Mitsuba loads the scene: every sampler's ``sample_count`` (a number, or a ``$name``
+    of a default or of ``parameters``) is at least 1. Mitsuba 3.9's ``multijitter`` divides by
+    it: a count of 0 kills the process (SIGFPE) as it loads."""
+    values = {**declared_defaults(path), **parameters}
+    files = [path] + [p for p in referenced_files(path) if p.suffix.lower() == ".xml" and p.is_file()]
+    for f in files:
+        for sampler in _parse(f).iter("sampler"):
+            for el in sampler:
+                if el.tag != "integer" or el.get("name") != "sample_count":
+                    continue
+                text = (el.get("value") or "").strip()
+                text = values.get(text[1:], text) if text.startswith("$") else text
+                try:
+                    count = int(text)
+                except ValueError:
+                    continue  # not a number: Mitsuba refuses it with its own message
+                if count < 1:
+                    raise SceneError(f"{f}: a sampler's sample_count must be at least 1; got "
+                                     f"{text} (sampler {sampler.get('type')!r})")
+
+
 def referenced_files(path: Path, _seen: set | None = None) -> list[Path]:
     """Files named by ``filename`` parameters and ``<include>`` elements (followed into the
     included files), resolved as Mitsuba does: relative to the XML that names them."""

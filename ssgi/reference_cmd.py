@@ -27,8 +27,10 @@ def _positive(name: str, value):
 @click.option("--spp", type=int, default=None,
               help="Samples per pixel in total (default per component; for a built-in scene "
                    "with --footprint centre, fewer where the library's sample plan, "
-                   "groundtruth/spp_plan.toml, says the gate needs fewer; rounded up to a "
-                   "multiple of --passes).")
+                   "groundtruth/spp_plan.toml, says the gate needs fewer; rounded up to "
+                   "equal passes of a count the scene's sampler takes: the library's "
+                   "multijitter renders 35 for 32 per pass, and the count printed is the "
+                   "count rendered).")
 @click.option("--passes", type=int, default=None,
               help="Independent passes for the variance estimate (default 8).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Base seed.")

@@ -80,3 +80,12 @@ def write_sky_scene(folder: Path, res: int = 64) -> Path:
     write_exr(folder / "sky.exr", img)
     (folder / "scene.xml").write_text(SKY_XML.format(res=res))
     return folder / "scene.xml"
+
+
+def residual_beyond_noise(rmse_few: float, n_few: int, rmse_many: float, n_many: int) -> float:
+    """The error a stochastic method keeps however many samples it takes, from its RMSE at two
+    sample counts: its own noise falls as 1 / n in squared error (rmse^2 = c / n + B), the rest
+    (B: bias, and the reference's own noise) does not. sqrt(B), 0 when the error falls at least
+    as fast as noise would."""
+    b = (n_many * rmse_many ** 2 - n_few * rmse_few ** 2) / (n_many - n_few)
+    return max(b, 0.0) ** 0.5

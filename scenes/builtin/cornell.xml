@@ -11,7 +11,7 @@
         <float name="near_clip" value="0.1"/>
         <float name="far_clip" value="20"/>
         <transform name="to_world"><lookat origin="0, 1, 3.9" target="0, 1, 0" up="0, 1, 0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="multijitter"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
             <integer name="width" value="128"/><integer name="height" value="128"/>
             <rfilter type="box"/>

@@ -18,7 +18,7 @@
         <float name="near_clip" value="0.05"/>
         <float name="far_clip" value="20"/>
         <transform name="to_world"><lookat origin="2.65, 1.55, 2.3" target="-1.4, 0.7, -1.5" up="0, 1, 0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="multijitter"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
             <integer name="width" value="192"/><integer name="height" value="108"/>
             <rfilter type="box"/>

@@ -12,7 +12,7 @@
         <float name="near_clip" value="0.1"/>
         <float name="far_clip" value="30"/>
         <transform name="to_world"><lookat origin="1.8, 1.6, 4.2" target="-0.6, 0.4, 0" up="0, 1, 0"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="multijitter"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
             <integer name="width" value="128"/><integer name="height" value="128"/>
             <rfilter type="box"/>

@@ -16,7 +16,7 @@
             <!-- tilt down about the camera's own position -->
             <translate y="-1.2" z="-4"/><rotate x="1" angle="-$pan"/><translate y="1.2" z="4"/>
         </transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="multijitter"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm">
             <integer name="width" value="128"/><integer name="height" value="128"/>
             <rfilter type="box"/>

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from scenes.registry import LIBRARY_SAMPLER
+
 
 def num(x: float) -> str:
     """A number as the XML holds it: 5 significant digits, no '-0'."""
@@ -33,7 +35,8 @@ def sensor(origin, target, fov: float, size: tuple[int, int], near: float, far: 
         f'        <float name="far_clip" value="{num(far)}"/>',
         f'        <transform name="to_world"><lookat origin="{vec(origin)}" '
         f'target="{vec(target)}" up="0, 1, 0"/></transform>',
-        '        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>',
+        f'        <sampler type="{LIBRARY_SAMPLER}"><integer name="sample_count" value="$spp"/>'
+        '</sampler>',
         '        <film type="hdrfilm">',
         f'            <integer name="width" value="{w}"/><integer name="height" value="{h}"/>',
         '            <rfilter type="box"/>',

@@ -23,22 +23,41 @@ def corner(loaded):
     return loaded("ao-corner", 128)
 
 
+#: Columns at each side of the frame where ao-corner's occluders lie beyond it: the planes'
+#: corner runs out of the frame left and right, and a horizon search cannot see the occluders
+#: past the film's edge (the off-screen loss). 8 columns hold 90 % of the fine settings' squared
+#: error in 12.5 % of the pixels; at 16 the rest is within 1.02 floors.
+OFFSCREEN_BAND = 8
+
+
 def test_gtao_on_ao_corner_converges_to_the_reference_within_twice_its_noise_floor(corner):
     """Through the product (``ssgi compare ao-corner --method gtao``, its pixel-centre reference):
-    at the fine settings the RMSE is within 2 noise floors (measured 1.48); at the default ones
-    (4 slices, 8 steps, blur 1) it is larger (measured 1.65 floors)."""
+    away from the frame's sides, at the fine settings the RMSE is within 2 noise floors
+    (measured 1.31) and at the default ones (4 slices, 8 steps, blur 1) it is larger (1.90).
+    Over the whole frame it is not (4.13 floors at the fine settings): the band beside the
+    frame's sides holds what is left, occlusion from beyond the frame. A reference noisy enough
+    to hide that (the independent sampler's floor was 3.6x this one) would let the
+    whole frame pass; this test fails then."""
+    import metrics
     from reports.compare import compare
 
-    def rmse(settings):
-        rec = compare(None, "gtao", loaded=corner, settings=settings, repeats=1, warmup=0,
-                      metric_names=("rmse",), null_outputs=False, budget_footprint=False).record
-        m = rec["metrics"][0]
-        return m["value"], m["noise_floor"]
+    def errors(settings):
+        c = compare(None, "gtao", loaded=corner, settings=settings, repeats=1, warmup=0,
+                    metric_names=("rmse",), null_outputs=False, budget_footprint=False)
+        inside = np.zeros(c.output.shape[:2], bool)
+        inside[:, OFFSCREEN_BAND:-OFFSCREEN_BAND] = True
+        whole = c.record["metrics"][0]
+        part = metrics.evaluate(c.reference, c.reference_variance, c.output, metrics=("rmse",),
+                                mask=inside)[0]
+        return (whole["value"], whole["noise_floor"]), (part.value, part.noise_floor)
 
-    fine, floor = rmse(FINE)
-    default, _ = rmse(None)
+    (fine_all, floor_all), (fine, floor) = errors(FINE)
+    _, (default, _) = errors(None)
     assert fine <= 2.0 * floor, (fine, floor)
     assert fine < default
+    # the band beside the frame's sides holds most of the rest: 90 % of the squared error
+    inside_share = (fine ** 2 * (1 - 2 * OFFSCREEN_BAND / corner.resolution[0])) / fine_all ** 2
+    assert fine_all > 3.0 * floor_all and inside_share < 0.25, (fine_all, floor_all, inside_share)
 
 
 def test_gtao_matches_the_closed_form_on_the_floor_near_the_wall(ctx, corner):

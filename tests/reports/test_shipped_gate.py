@@ -37,25 +37,23 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 #: Broken outputs that no metric the report measures can tell from the method's own output, at
 #: the library's reference noise and the gate's margins (thresholds.separable: a bound halfway
 #: keeps 5 % or 3 noise floors from each side), as measured by `make report`:
-#: - hard-depth-range SSAO: 49 pixels of one row see the floor 0.01 under the floating panel,
-#:   fully occluded in the pixel-centre reference (AO ~0.1) and open to SSAO (~1.0); they hold
-#:   most of the error, so a 4-pixel shift moves RMSE by 18 % and relMSE by 2 %, within 2 x
-#:   (3 floors) and 2 x 5 %.
 #: - hard-depth-range SSDO: it gathers 0.9 % of the one-bounce light; a half output is within
 #:   the margins of its own values by every metric (its RMSE against the screen-bound layer,
-#:   0.0020, moves by 10 % against 2 x 3 floors).
-#: - hard-depth-range GTAO, shifted: the same pixels as SSAO's (RMSE 0.1015, shifted 0.1193).
+#:   0.00199, is 0.00216 for a half output: 8.5 % where 2 x 5 % is needed).
 #: - hard-depth-range SSGI, half: it gathers 6 % of the one-bounce light (mean bias -0.94); its
-#:   RMSE against the screen-bound layer, 0.0043, is 0.0043 for a half output.
-#: - glossy-ramp SSR (both tracers), shifted: RMSE moves by 0.004 where 0.032 is needed; only
+#:   RMSE against the screen-bound layer, 0.00426, is 0.00423 for a half output.
+#: - glossy-ramp SSR (both tracers), shifted: RMSE moves by 0.004 where 0.023 is needed; only
 #:   mean_bias fails a shifted output, by the edge rows the shift repeats, and mean_bias is
 #:   blind to shifts (nulls.BLIND), so that is no catch.
 #: - env-sky SSDO, double: only its RMSE and relMSE against the visible part and the
 #:   screen-bound layer put a double output farther from the truth, and by each of them an
-#:   all-black output is as close as the method (RMSE against the visible part 0.00275 and
-#:   0.00273): a bound there would pass black.
-BLIND = {("hard-depth-range", "ssao", "shifted"), ("hard-depth-range", "ssdo", "half"),
-         ("hard-depth-range", "gtao", "shifted"), ("hard-depth-range", "ssgi", "half"),
+#:   all-black output is as close as the method (RMSE against the visible part 0.00274 and
+#:   0.00276): a bound there would pass black.
+#: A 4-pixel shift of hard-depth-range's SSAO and GTAO was blind with independent samples in
+#: the AO reference: its 49 pixels of one row under the floating panel hold most of the error,
+#: and the shift's 18 % in RMSE (0.102 to 0.119) was within 2 x 3 floors of 0.0055 (256
+#: independent samples); at 280 multijitter samples the floor is 0.0020 and the shift is caught.
+BLIND = {("hard-depth-range", "ssdo", "half"), ("hard-depth-range", "ssgi", "half"),
          ("glossy-ramp", "ssr-linear", "shifted"), ("glossy-ramp", "ssr-hiz", "shifted"),
          ("env-sky", "ssdo", "double")}
 

@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from groundtruth import spp_plan
-from groundtruth.render import DEFAULT_SPP
+from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP
 from reports import spp_plan as proposer
 from reports.budget import footprint_spp
 from tests.helpers import REPO, CliResult, assert_bad_input
@@ -24,22 +24,31 @@ def gate(tmp_path_factory):
 
 
 def test_each_reference_has_its_planned_count_and_says_where_it_came_from(gate):
+    import scenes
+
     plan = spp_plan.shipped()
     read = set()
+    loaded = {}
+
+    def rendered(scene, spp):  # equal passes of a count the scene's sampler takes as it is
+        ld = loaded[scene] if scene in loaded else loaded.setdefault(scene, scenes.load(scene))
+        return DEFAULT_PASSES * ld.sample_count(-(-spp // DEFAULT_PASSES))
+
     for c in gate["comparisons"]:
         ref = c["reference"]
         key = (c["scene"], ref["component"])
         assert ref["footprint"] == "centre"
         if key in plan:
-            assert (ref["spp"], ref["spp_from"]) == (plan[key].spp, spp_plan.FROM_PLAN), key
+            assert (ref["spp"], ref["spp_from"]) == (rendered(c["scene"], plan[key].spp),
+                                                     spp_plan.FROM_PLAN), key
             read.add(key)
         else:
-            assert (ref["spp"], ref["spp_from"]) == (DEFAULT_SPP[ref["component"]],
-                                                     spp_plan.FROM_DEFAULT), key
+            assert (ref["spp"], ref["spp_from"]) == (
+                rendered(c["scene"], DEFAULT_SPP[ref["component"]]), spp_plan.FROM_DEFAULT), key
         # the budget's box-filtered reference keeps its share of the default
         area = (c.get("budget") or {}).get("area_reference")
         if area:
-            assert area["spp"] == footprint_spp(ref["component"], None), key
+            assert area["spp"] == rendered(c["scene"], footprint_spp(ref["component"], None)), key
     assert read == set(plan), "a plan entry no comparison of the library reads"
 
 
@@ -97,6 +106,17 @@ def test_a_count_whose_grown_floors_break_a_margin_or_a_judgement_is_refused():
     assert proposer.judgements_kept(rec, 1.0)
     # ... and no longer with floors 4x as large (2 x 3 x 0.016 = 0.096 > 0.05)
     assert not proposer.judgements_kept(rec, 4.0)
+
+
+def test_a_cut_grows_the_floors_at_least_as_the_library_sampler_s_were_measured_to():
+    from scenes.registry import LIBRARY_SAMPLER
+
+    # multijitter's variance grew by 2.1-3.2x per halving (reports.sampler_gain): floors are
+    # grown by 2 per halving, more than sqrt(3.2); given back, they shrink by sqrt(2) only
+    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 2048, 512) == pytest.approx(4.0)
+    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 2048, 1024) > 3.2 ** 0.5
+    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 512, 2048) == pytest.approx(0.5)
+    assert spp_plan.floor_scale("independent", 2048, 512) == pytest.approx(2.0)
 
 
 def _plan_cli(*args: str) -> CliResult:

@@ -78,6 +78,8 @@ def _files(d: Path) -> None:
     near = (BUILTIN_DIR / "hard-near-mirror.xml").read_text()
     cornell = (BUILTIN_DIR / "cornell.xml").read_text()
     (d / "malformed.xml").write_text('<scene version="3.0.0"><shape type="sphere"')
+    (d / "zero_samples.xml").write_text(cornell.replace('<default name="spp" value="64"/>',
+                                                        '<default name="spp" value="0"/>'))
     (d / "unknown_plugin.xml").write_text(near.replace('<shape type="sphere"', '<shape type="teapotx"'))
     (d / "dielectric.xml").write_text(near.replace('<bsdf type="conductor"/>',
                                                    '<bsdf type="dielectric"/>', 1))
@@ -237,6 +239,12 @@ CASES = [
     Case("scenes-inf-in-file", ["scenes", "{d}/inf_light.xml"], ("emitter", "intensity", "finite")),
     Case("scenes-unknown-scene", ["scenes", "no-such-scene"], ("unknown scene 'no-such-scene'",)),
     Case("scenes-missing-file", ["scenes", "{d}/absent.xml"], ("does not exist",)),
+    # Mitsuba's multijitter divides by the file's count: 0 would kill the process (SIGFPE)
+    Case("scenes-zero-sample-count", ["scenes", "{d}/zero_samples.xml"],
+         ("sample_count must be at least 1", "got 0", "multijitter")),
+    Case("render-zero-sample-count-parameter", ["render", "cornell", "--res", "8", "--scene-set",
+                                                "spp=0", "--out", "{d}/out"],
+         ("sample_count must be at least 1", "got 0")),
     # render: sizes, parameters, settings, output folder, EGL
     Case("render-res-zero", ["render", "cornell", "--res", "0", "--out", "{d}/out"], ("got 0x0",)),
     Case("render-res-negative", ["render", "cornell", "--res", "-8x8", "--out", "{d}/out"], ("got -8x8",)),
@@ -619,7 +627,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 119 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 121 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
