@@ -24,7 +24,7 @@ from scenes.registry import method_radius
 
 from . import footprint as footprints
 from . import integrators, layers, spp_plan
-from .samples import DEFAULT_PASSES, DEFAULT_SPP  # noqa: F401 - re-exported
+from .samples import DEFAULT_PASSES, DEFAULT_SPP  # noqa: F401 - DEFAULT_SPP re-exported
 
 MAX_SPP = 1 << 20
 MAX_SEED = (1 << 31) - 1
@@ -78,9 +78,7 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
         raise InputError(f"seed must be a whole number in 0..{MAX_SEED} (it is stored as a "
                          f"32-bit EXR attribute); got {seed!r}")
-    # Round up: every pass gets the same count, one the scene's sampler takes as it is (a
-    # multijitter pass of 32 renders 35), so that the count recorded is the count rendered.
-    per_pass = loaded.sample_count(-(-spp // passes))
+    per_pass = rendered_spp(loaded, spp, passes) // passes
     w, h = loaded.resolution
     if w * h * per_pass > MAX_PASS_SAMPLES:
         raise InputError(f"{w}x{h} pixels x {per_pass} spp per pass exceeds {MAX_PASS_SAMPLES} "
@@ -92,6 +90,12 @@ def settings(loaded, component: str, *, spp=None, seed=0, passes=None, method_pa
                          "lower the resolution")
     return RenderSettings(component, per_pass * passes, passes, seed, params, footprint,
                           spp_from)
+
+
+def rendered_spp(loaded, spp: int, passes: int = DEFAULT_PASSES) -> int:
+    """The samples per pixel a request for ``spp`` renders, and so records: rounded up to equal
+    passes of a count the scene's sampler takes as it is (a multijitter pass of 32 renders 35)."""
+    return passes * loaded.sample_count(-(-spp // passes))
 
 
 def component_params(loaded, component, method_params=None, max_depth=None) -> dict:

@@ -34,21 +34,24 @@ MAX_HALVINGS = 3
 #: at 8, 16 and 64 per pass (64, 128, 512 spp) every pixel was within 1e-3 of it.
 MIN_SPP_PER_PASS = 8
 
-#: How a reference's noise floors grow when its samples are cut from ``now`` to ``fewer``:
-#: by (now / fewer) ** FLOOR_GROWTH[sampler]. Independent samples: 0.5 exactly (variance ~ 1/N).
-#: Stratified samples converge faster where the integrand is smooth, so a cut costs them more:
-#: with the library's multijitter sampler the variance of indirect1 references grew by 2.1-3.2x
-#: per halving from 2048 to 128 spp (mirror-floor, cornell, glossy-ramp, env-sky:
-#: ``python -m reports.sampler_gain``), so 1.0 (4x per halving) is taken. Giving samples back,
-#: floors are taken to shrink as independent ones do (0.5), less than any measured one did.
-FLOOR_GROWTH = {"independent": 0.5, "multijitter": 1.0}
-FLOOR_SHRINK = 0.5
+#: How a reference's noise (the standard deviation of its mean) grows when its samples are cut
+#: from ``now`` to ``fewer``: by (now / fewer) ** NOISE_GROWTH[sampler]; each metric's floor
+#: then grows by that to its power (:data:`metrics.FLOOR_NOISE_POWER`: RMSE's as the noise,
+#: relMSE's as its square). Independent samples: 0.5 exactly (variance ~ 1/N). Stratified
+#: samples converge faster where the integrand is smooth, so a cut costs them more: with the
+#: library's multijitter sampler the variance of indirect1 references grew by 2.1-3.2x per
+#: halving from 2048 to 128 spp (mirror-floor, cornell, glossy-ramp, env-sky:
+#: ``python -m reports.sampler_gain``), so 1.0 (noise x2, variance x4 per halving) is taken. A
+#: sampler without a measured entry is a KeyError, not another's figure. Giving samples back,
+#: the noise is taken to shrink as independent samples' does (0.5), less than any measured one.
+NOISE_GROWTH = {"independent": 0.5, "multijitter": 1.0}
+NOISE_SHRINK = 0.5
 
 
-def floor_scale(sampler: str, now: int, target: int) -> float:
-    """What a noise floor measured at ``now`` spp is multiplied by at ``target`` spp, taken on
-    the side that overstates it."""
-    exponent = FLOOR_GROWTH[sampler] if target < now else FLOOR_SHRINK
+def noise_scale(sampler: str, now: int, target: int) -> float:
+    """What the noise of a reference measured at ``now`` spp is multiplied by at ``target`` spp
+    (both counts as rendered), taken on the side that overstates it."""
+    exponent = NOISE_GROWTH[sampler] if target < now else NOISE_SHRINK
     return (now / target) ** exponent
 
 

@@ -20,7 +20,7 @@ from .image import (RELMSE_EPSILON, SSIM_GAUSSIAN_WIN_SIZE, SSIM_WIN_SIZE, defau
                     squared_error_map, ssim)
 from .noise import (DEFAULT_DRAWS, DEFAULT_MARGIN, DEFAULT_SEED, mean_and_variance_of_mean,
                     monte_carlo_floor, noise_floor, require_converged)
-from .registry import (DEFAULT_METRICS, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, USEFUL_MIN,
+from .registry import (DEFAULT_METRICS, FLOOR_NOISE_POWER, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, USEFUL_MIN,
                        VACUOUS_MAX, VALUE_RANGE, bound_problem, check_metric_names, error_form,
                        get_metric, within_threshold)
 from .result import MetricResult
@@ -38,7 +38,7 @@ __all__ = [
     "squared_error_map", "ssim",
     "DEFAULT_DRAWS", "DEFAULT_MARGIN", "DEFAULT_SEED", "mean_and_variance_of_mean",
     "monte_carlo_floor", "noise_floor", "require_converged",
-    "DEFAULT_METRICS", "LOWER_IS_BETTER", "METRICS", "SIGNED_METRICS", "USEFUL_MIN",
+    "DEFAULT_METRICS", "FLOOR_NOISE_POWER", "LOWER_IS_BETTER", "METRICS", "SIGNED_METRICS", "USEFUL_MIN",
     "VACUOUS_MAX", "VALUE_RANGE", "bound_problem", "check_metric_names",
     "error_form", "get_metric", "within_threshold",
     "MetricResult",

@@ -38,6 +38,14 @@ LOWER_IS_BETTER: dict[str, bool] = {
 #: Metrics whose sign carries meaning (too dark / too bright); judge them by |value|.
 SIGNED_METRICS: frozenset[str] = frozenset({"mean_bias", "mean_difference"})
 
+#: The power of the reference's noise (the standard deviation of its mean) that each metric's
+#: analytic noise floor is proportional to (:mod:`metrics.noise`): the squared errors' floors
+#: go as its variance, RMSE's and the signed means' as itself. Half a reference's samples give
+#: sqrt(2) x its noise with independent samples: its RMSE floor grows by sqrt(2), its relMSE
+#: floor by 2. SSIM's and PSNR's floors are not proportional to it (Monte Carlo, decibels).
+FLOOR_NOISE_POWER: dict[str, int] = {"mse": 2, "relmse": 2, "rmse": 1, "mean_bias": 1,
+                                     "mean_difference": 1}
+
 #: The values a metric can take, (low, high) inclusive: a value outside is not a measurement.
 VALUE_RANGE: dict[str, tuple[float, float]] = {
     "mse": (0.0, math.inf), "rmse": (0.0, math.inf), "relmse": (0.0, math.inf),

@@ -3,6 +3,10 @@
 A screen-space method is a point (its time, its error against the reference); Mitsuba is a
 curve: its RMSE falls as s / sqrt(spp), so with t seconds per sample the error after time T is
 s / sqrt(T / t). ``s`` comes from the reference's own variance (the RMSE noise floor at its spp).
+That is the independent-sample rate. The library's multijitter references converge faster than
+it (their variance grows by 2.1-3.2x per halving of the samples, not 2x), so back from the
+reference's count their error at a shorter time is at least the curve's: the curve favours
+Mitsuba, never the screen-space method. ``ssgi sweep`` fits the rate instead.
 """
 from __future__ import annotations
 

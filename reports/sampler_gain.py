@@ -10,13 +10,17 @@ samples, from a copy of the scene file that differs in the sampler's name only (
 to the scene's meshes and textures, at the library's radius and film). It prints:
 
 - ``gain``: the independent reference's summed variance over the library sampler's, at equal
-  samples (both estimates are the passes' own, so both are honest or the next figure says not);
+  samples (both estimates are the passes' own, so both are honest or the next figure says not;
+  where the two samplers render different counts, the independent one's is scaled to the
+  other's by 1 / N, exact for independent samples);
 - ``chi``: the two means' summed squared difference over their summed variances. Two unbiased
   references with honest variances give 1; a biased pixel or a variance estimated too low
   gives more;
 - ``growth``: the library sampler's variance growth per halving of the samples, from ``--spp``
   down ``--cuts`` times by 4 (its counts stay whole grids: 256, 64, 16 per pass). Independent
-  samples grow by 2 exactly; :data:`groundtruth.spp_plan.FLOOR_GROWTH` must bound the figure.
+  samples grow by 2 exactly. The sample plan takes the noise to grow by
+  2 ** :data:`groundtruth.spp_plan.NOISE_GROWTH` per halving, the variance by its square (4
+  for multijitter): a growth above that is printed as such and the exit code is 1.
 
 Timings are the renders' own and are not the point: both samplers cost the same to within
 this machine's spread.
@@ -82,18 +86,19 @@ def measure(name: str, component: str, spp: int, footprint: str, cuts: int) -> d
             _, v, _, n = _render(own, name, component, spp >> (2 * k), footprint)
             variances.append(v.sum())
             counts.append(n)
-    growth = [float((variances[i + 1] / variances[i]) ** (1 / np.log2(counts[i] / counts[i + 1])))
-              for i in range(cuts)]
+    growth = [float((variances[i + 1] / variances[i])
+                    ** (1 / np.log2(counts[i] / counts[i + 1]))) for i in range(cuts)]
     return {"scene": name, "component": component, "footprint": footprint,
             "sampler": LIBRARY_SAMPLER, "spp": n1, "independent_spp": n0,
-            "gain": float(v0.sum() / max(v1.sum(), 1e-300)),
+            "gain": float(v0.sum() * n0 / n1 / max(v1.sum(), 1e-300)),
             "chi": float(((m1 - m0) ** 2).sum() / max((v1 + v0).sum(), 1e-300)),
             "seconds": t1, "independent_seconds": t0,
             "growth_counts": counts, "growth_per_halving": growth}
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m reports.sampler_gain", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m reports.sampler_gain",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("scenes", nargs="*", default=list(DEFAULT_SCENES))
     ap.add_argument("--component", default="indirect1")
     ap.add_argument("--spp", type=int, default=2048)
@@ -101,18 +106,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cuts", type=int, default=2, help="halvings by 4 for the growth (default 2)")
     ap.add_argument("--json", type=Path, help="also write the rows here")
     args = ap.parse_args(argv)
+    from groundtruth.spp_plan import NOISE_GROWTH
+    from scenes.registry import LIBRARY_SAMPLER
+
     warnings.simplefilter("ignore")  # Mitsuba's notes on the copies are not the figures
-    rows = []
+    bound = 4.0 ** NOISE_GROWTH[LIBRARY_SAMPLER]  # the variance growth the plan allows for
+    rows, beyond = [], 0
     for name in args.scenes:
         r = measure(name, args.component, args.spp, args.footprint, args.cuts)
         rows.append(r)
-        print(f"{name:14s} {r['component']} {r['footprint']} {r['spp']} spp: gain x{r['gain']:.2f} "
-              f"({r['seconds']:.1f} s against {r['independent_seconds']:.1f} s), chi {r['chi']:.3f}, "
-              f"growth per halving {', '.join(f'{g:.2f}' for g in r['growth_per_halving'])} "
-              f"(at {', '.join(map(str, r['growth_counts']))} spp)", flush=True)
+        over = [g for g in r["growth_per_halving"] if g > bound]
+        beyond += bool(over)
+        print(f"{name:14s} {r['component']} {r['footprint']} {r['spp']} spp: "
+              f"gain x{r['gain']:.2f} ({r['seconds']:.1f} s against "
+              f"{r['independent_seconds']:.1f} s), chi {r['chi']:.3f}, growth per halving "
+              f"{', '.join(f'{g:.2f}' for g in r['growth_per_halving'])} "
+              f"(at {', '.join(map(str, r['growth_counts']))} spp)"
+              + (f": above the plan's {bound:g}" if over else ""), flush=True)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
-    return 0
+    return 1 if beyond else 0
 
 
 if __name__ == "__main__":

@@ -2,10 +2,11 @@
 proposed from a measured report and the shipped bounds.
 
 A pixel-centre reference of a built-in scene may take 2, 4 or 8 times fewer samples than its
-component's default (its noise floors then grow as :func:`groundtruth.spp_plan.floor_scale`
-overstates them: by 2, 4 or 8 with the library's multijitter sampler; never fewer than
-:data:`groundtruth.spp_plan.MIN_SPP_PER_PASS` per pass) when the gate cannot tell, which this
-module checks on every comparison that reads the reference:
+component's default (its noise then grows as :func:`groundtruth.spp_plan.noise_scale`
+overstates it: by 2, 4 or 8 with the library's multijitter sampler, and each metric's floor by
+that to the power :data:`metrics.FLOOR_NOISE_POWER` gives it, relMSE's as the square; never
+fewer than :data:`groundtruth.spp_plan.MIN_SPP_PER_PASS` per pass) when the gate cannot tell,
+which this module checks on every comparison that reads the reference:
 
 - every gated bound keeps its margin: ``FLOOR_MARGIN`` grown floors stay within the bound's
   ``REL_MARGIN`` term (of the measured value less one grown floor, the value a noisier
@@ -18,16 +19,18 @@ module checks on every comparison that reads the reference:
   the plan, those of the plan's counts, each of which was so checked when it was proposed.
 
 The fewest samples that pass both are proposed. A report made with the plan measures its
-references at the planned counts; a proposal from it scales the floors from the measured
-count to each proposed one by ``floor_scale`` (growing them as a cut may at most, shrinking
-them as more samples at least do), so it may keep a count, halve it again (within
-``MAX_HALVINGS`` of the default) or give it back. A count is the one asked for; the sampler
-may render a few more (multijitter: 35 for 32 per pass), which only lowers the floors.
+references at the planned counts; a proposal from it scales the noise from the measured
+count to each proposed one by ``noise_scale`` (growing it as a cut may at most, shrinking it
+as more samples at least do), so it may keep a count, halve it again (within ``MAX_HALVINGS``
+of the default) or give it back. Both counts are the ones rendered
+(:func:`groundtruth.render.rendered_spp`: multijitter renders 35 for 32 per pass); the plan
+file holds the count asked for.
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from functools import lru_cache
 from pathlib import Path
 
 import metrics
@@ -63,11 +66,16 @@ def margin_share(value: float, floor: float) -> float:
     return FLOOR_MARGIN * floor / margin_room(value, floor)
 
 
-def judgements_kept(rec: dict, grow: float) -> bool:
+def grown_floor(metric: str, floor: float, noise: float) -> float:
+    """A noise floor once the reference's noise is ``noise`` times what it was measured at."""
+    return floor * noise ** metrics.FLOOR_NOISE_POWER.get(metric, 1)
+
+
+def judgements_kept(rec: dict, noise: float) -> bool:
     """Whether every (metric, broken output) pair of the record is judged separable or not as
-    now with its noise floors grown by ``grow``, also with the method's value and the broken
-    output's each moved by one grown floor either way (both are measured against the noisier
-    reference)."""
+    now with the reference's noise ``noise`` times as large (each floor grown by
+    :func:`grown_floor`), also with the method's value and the broken output's each moved by
+    one grown floor either way (both are measured against the noisier reference)."""
     for against in AGAINST:
         for m in metrics_of(rec, against):
             floor = m.get("noise_floor")
@@ -81,7 +89,7 @@ def judgements_kept(rec: dict, grow: float) -> bool:
                     continue
                 theirs = metrics.error_form(m["name"], v)
                 now = separable(mine, theirs, floor)
-                grown = floor * grow
+                grown = grown_floor(m["name"], floor, noise)
                 if any(separable(mine + a * grown, theirs + b * grown, grown) != now
                        for a in (-1, 0, 1) for b in (-1, 0, 1)):
                     return False
@@ -92,7 +100,7 @@ def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
     """Per pixel-centre reference (scene, component) of the library's scenes at their default
     parameters and library film, rendered at the count a default report chooses (the plan's
     or the default, not ``--spp``): the records that read it, the spp they were measured at,
-    and its gated bounds as (label, measured value, noise floor)."""
+    and its gated bounds as (label, metric, measured value, noise floor)."""
     from groundtruth.spp_plan import FROM_GIVEN
     from scenes.registry import get as library_scene
 
@@ -115,7 +123,7 @@ def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
                               f"centre references ({keys[key][:12]}, {ref['key'][:12]})")
         records.setdefault(key, []).append(rec)
         spp[key] = int(ref["spp"])
-    bounds: dict[tuple[str, str], list[tuple[str, float, float]]] = {}
+    bounds: dict[tuple[str, str], list[tuple[str, str, float, float]]] = {}
     for b in load(thresholds, report):
         rec = judged_record(b, report)
         key = None if rec is None else _reference_of(rec)
@@ -124,9 +132,26 @@ def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
         m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is not None:
             vs = "" if b.against == "reference" else f" vs {b.against}"
-            bounds.setdefault(key, []).append((f"{b.method} {b.metric}{vs}", m["value"],
-                                               abs(m.get("noise_floor") or 0.0)))
+            bounds.setdefault(key, []).append((f"{b.method} {b.metric}{vs}", b.metric,
+                                               m["value"], abs(m.get("noise_floor") or 0.0)))
     return records, spp, bounds
+
+
+@lru_cache(maxsize=None)
+def _library_scene(name: str):
+    import scenes
+
+    loaded = scenes.load(name)
+    loaded.release_mitsuba()  # only its sampler is asked, and that is kept
+    return loaded
+
+
+def _rendered(scene: str, spp: int) -> int:
+    """What a default report renders for ``spp`` asked on a library scene (its sampler's
+    rounding, :func:`groundtruth.render.rendered_spp`)."""
+    from groundtruth.render import rendered_spp
+
+    return rendered_spp(_library_scene(scene), spp)
 
 
 def propose(report: dict, thresholds: Path, source: str) -> str:
@@ -144,24 +169,25 @@ def propose(report: dict, thresholds: Path, source: str) -> str:
         now = spp[key]
         best = None
         for target in sorted(spp_plan.allowed_spp(component)):  # fewest first
-            grow = spp_plan.floor_scale(LIBRARY_SAMPLER, now, target)
-            worst = max(((margin_share(v, f * grow), name) for name, v, f in bounds.get(key, [])),
+            noise = spp_plan.noise_scale(LIBRARY_SAMPLER, now, _rendered(scene, target))
+            grown = [(label, v, grown_floor(metric, f, noise))
+                     for label, metric, v, f in bounds.get(key, [])]
+            worst = max(((margin_share(v, f), label) for label, v, f in grown),
                         default=(0.0, None))
-            if worst[0] <= 1.0 and all(judgements_kept(r, grow) for r in records[key]):
-                best = (target, worst)
+            if worst[0] <= 1.0 and all(judgements_kept(r, noise) for r in records[key]):
+                best = (target, worst, {label: (v, f) for label, v, f in grown})
                 break
         if best is None or best[0] >= base:
             continue
-        target, (share, name) = best
+        target, (share, name), grown = best
         n_bounds = len(bounds.get(key, []))
         nearest = ""
         if name:
-            v, f = next((v, f * spp_plan.floor_scale(LIBRARY_SAMPLER, now, target))
-                        for n, v, f in bounds[key] if n == name)
+            v, f = grown[name]
             which = (f"{REL_MARGIN:.0%}" if margin_room(v, f) > ABS_MARGIN
                      else f"absolute {ABS_MARGIN:g}")
             nearest = (f"; the nearest its margin: {name}, {FLOOR_MARGIN:g} floors {share:.2f} "
-                       f"of its {which} at {target} spp")
+                       f"of its {which} at {_rendered(scene, target)} spp")
         why = (f"{n_bounds} gated bound{'s' if n_bounds != 1 else ''}" + nearest
                + f"; every broken output judged as at {now} spp, on "
                f"{len(records[key])} comparison{'s' if len(records[key]) != 1 else ''} "

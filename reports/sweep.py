@@ -1,11 +1,13 @@
 """``ssgi sweep``: a method's settings against time and error, and Mitsuba's equal-error time.
 
 A screen-space method is biased: its error stops falling at some floor however much it runs,
-while a path tracer's RMSE falls as s / sqrt(spp). For each setting we measure the method's time
-(median of repeats after warm-up) and its RMSE against the reference (with the reference's own
-noise removed in quadrature), fit Mitsuba's s and seconds-per-spp from independent renders at a
-few spp on the same machine in the same run, and solve the Mitsuba time that reaches the same
-error: ``t_M = t0 + c * (s / E)^2``. The ratio t_M / t_method is the honest speed-up, and the
+while a path tracer's RMSE falls as s * spp^-rate: rate 0.5 with independent samples, more
+where stratified ones (the library's multijitter) converge faster on smooth light, so the rate
+is fitted, not assumed. For each setting we measure the method's time (median of repeats after
+warm-up) and its RMSE against the reference (with the reference's own noise removed in
+quadrature), fit Mitsuba's s, rate and seconds-per-spp from independent renders at a few spp
+on the same machine in the same run, and solve the Mitsuba time that reaches the same error:
+``t_M = t0 + c * (s / E)^(1 / rate)``. The ratio t_M / t_method is the honest speed-up, and the
 smallest E over the settings is the error below which the method cannot go.
 """
 from __future__ import annotations
@@ -22,7 +24,11 @@ from scenes.errors import InputError
 
 from .compare import compare
 
-MITSUBA_SPP = (2, 8, 32)  # independent renders for the s / sqrt(spp) fit
+MITSUBA_SPP = (2, 8, 32)  # independent renders for the s * spp^-rate fit
+#: The fitted rate is kept within this range (3 noisy points may give anything): from half the
+#: independent-sample rate to three times it.
+RATE_RANGE = (0.25, 1.5)
+INDEPENDENT_RATE = 0.5
 
 
 def output_seconds(method: str, passes: dict) -> float:
@@ -79,7 +85,7 @@ def pareto(points: list[dict], x: str = "seconds", y: str = "rmse") -> None:
 
 def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
                 method_params: dict, spps=MITSUBA_SPP, *, footprint: str) -> dict:
-    """Fit RMSE(spp) = s / sqrt(spp) and t(spp) = t0 + c * spp from independent renders at
+    """Fit RMSE(spp) = s * spp^-rate and t(spp) = t0 + c * spp from independent renders at
     the reference's ``footprint`` (at another one the fit would see the footprint's difference
     as an error that no spp removes)."""
     from groundtruth import render as gt
@@ -100,18 +106,31 @@ def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
         rows.append({"spp": s.spp, "seconds": seconds, "rmse": rmse,
                      "rmse_vs_truth": _rmse_vs_truth(rmse, ref_floor)})
     spp = np.array([r["spp"] for r in rows], float)
-    e2 = np.array([r["rmse_vs_truth"] ** 2 for r in rows])
-    s2 = float(np.sum(e2 / spp) / np.sum(1.0 / spp ** 2))  # least squares of e2 = s2 / spp
+    e = np.array([r["rmse_vs_truth"] for r in rows])
+    s, rate = error_law(spp, e)
     t = np.array([r["seconds"] for r in rows])
     c, t0 = np.polyfit(spp, t, 1) if len(rows) > 1 else (t[0] / spp[0], 0.0)
-    return {"points": rows, "s": math.sqrt(max(s2, 0.0)), "seconds_per_spp": float(max(c, 1e-12)),
+    return {"points": rows, "s": s, "rate": rate, "seconds_per_spp": float(max(c, 1e-12)),
             "t0": float(max(t0, 0.0)), "variant": rows and out.variant}
 
 
+def error_law(spp: np.ndarray, rmse: np.ndarray) -> tuple[float, float]:
+    """(s, rate) of RMSE = s * spp^-rate, least squares in log-log over the points with an
+    error (the rate within :data:`RATE_RANGE`; one point: the independent-sample rate)."""
+    ok = rmse > 0
+    if ok.sum() == 0:
+        return 0.0, INDEPENDENT_RATE
+    x, y = np.log(spp[ok]), np.log(rmse[ok])
+    rate = (INDEPENDENT_RATE if ok.sum() == 1
+            else float(np.clip(-np.polyfit(x, y, 1)[0], *RATE_RANGE)))
+    return float(np.exp(np.mean(y + rate * x))), rate
+
+
 def equal_error_seconds(fit: dict, error: float) -> float | None:
+    """Mitsuba's seconds to reach RMSE ``error`` by the fit: t0 + c * (s / error)^(1 / rate)."""
     if error <= 0 or fit["s"] <= 0:
         return None
-    return fit["t0"] + fit["seconds_per_spp"] * (fit["s"] / error) ** 2
+    return fit["t0"] + fit["seconds_per_spp"] * (fit["s"] / error) ** (1.0 / fit["rate"])
 
 
 def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,

@@ -141,6 +141,7 @@ def _mitsuba_message(exc) -> str:
 
 def _load_mitsuba(source: SceneSource, params: dict, resolution) -> tuple[object, tuple]:
     """(mi.Scene, its film size) of the file, the film set to ``resolution`` when given."""
+    check_sample_counts(source.path, params)  # on every load, a reload of a changed file too
     quiet_drjit()
     mi = mitsuba()
     route_native_logs(mi)
@@ -180,7 +181,6 @@ def load(spec: str | Path | SceneSource, *, resolution: tuple[int, int] | None =
     source = spec if isinstance(spec, SceneSource) else resolve(spec)
     check_file(source)
     params = check_parameters(source.path, parameters or {})
-    check_sample_counts(source.path, params)
     if resolution is None and source.info is not None:
         resolution = source.info.resolution  # the library's film, whatever the XML says
     if resolution is not None:

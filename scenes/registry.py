@@ -20,8 +20,9 @@ DEFAULT_RADIUS = 0.5
 #: The Mitsuba sampler every built-in scene's sensor declares. Correlated multi-jittered
 #: samples (stratified in each 2D dimension pair, scrambled anew for each pass's seed) keep the
 #: passes independent and each pixel's mean unbiased, so the references' variance estimate
-#: stays honest, at 1.3-65x less variance than ``independent`` at equal samples and time on the
-#: library's indirect1 references (tests/groundtruth/test_library_sampler.py checks honesty).
+#: stays honest, at 1.5-65x less variance than ``independent`` at equal samples and time on the
+#: indirect1 references ``python -m reports.sampler_gain`` measures
+#: (tests/groundtruth/test_library_sampler.py checks the honesty).
 LIBRARY_SAMPLER = "multijitter"
 
 

@@ -125,25 +125,37 @@ def declared_defaults(path: Path) -> dict[str, str]:
 
 
 def check_sample_counts(path: Path, parameters: dict[str, str]) -> None:
-    """Before Mitsuba loads the scene: every sampler's ``sample_count`` (a number, or a ``$name``
-    of a default or of ``parameters``) is at least 1. Mitsuba 3.9's ``multijitter`` divides by
-    it: a count of 0 kills the process (SIGFPE) as it loads."""
-    values = {**declared_defaults(path), **parameters}
-    files = [path] + [p for p in referenced_files(path) if p.suffix.lower() == ".xml" and p.is_file()]
-    for f in files:
-        for sampler in _parse(f).iter("sampler"):
+    """Before Mitsuba loads the scene: every sampler's ``sample_count`` is at least 1. Mitsuba
+    3.9's ``multijitter`` divides by it: a count of 0 kills the process (SIGFPE) as it loads.
+    A ``$name`` count is checked at each value it may take: ``parameters[name]`` when given,
+    else every ``<default>`` of that name in the file and the files it includes (which one
+    Mitsuba takes is its business; none of them may be 0)."""
+    files = [path] + [p for p in referenced_files(path)
+                      if p.suffix.lower() == ".xml" and p.is_file()]
+    trees = [(f, _parse(f)) for f in files]
+    for f, root in trees:
+        for sampler in root.iter("sampler"):
             for el in sampler:
                 if el.tag != "integer" or el.get("name") != "sample_count":
                     continue
                 text = (el.get("value") or "").strip()
-                text = values.get(text[1:], text) if text.startswith("$") else text
-                try:
-                    count = int(text)
-                except ValueError:
-                    continue  # not a number: Mitsuba refuses it with its own message
-                if count < 1:
-                    raise SceneError(f"{f}: a sampler's sample_count must be at least 1; got "
-                                     f"{text} (sampler {sampler.get('type')!r})")
+                name = text[1:] if text.startswith("$") else None
+                if name is None:
+                    values = [(text, "")]
+                elif name in parameters:
+                    values = [(str(parameters[name]), f" (scene parameter {name!r})")]
+                else:
+                    values = [(d.get("value") or "", f" (default {name!r})") for _, r in trees
+                              for d in r.iter("default") if d.get("name") == name]
+                for value, origin in values:
+                    try:
+                        count = int(value.strip())
+                    except ValueError:
+                        continue  # not a number: Mitsuba refuses it with its own message
+                    if count < 1:
+                        raise SceneError(f"{f}: a sampler's sample_count must be at least 1; "
+                                         f"got {value.strip()}{origin}, sampler "
+                                         f"{sampler.get('type')!r}")
 
 
 def referenced_files(path: Path, _seen: set | None = None) -> list[Path]:

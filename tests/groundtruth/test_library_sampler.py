@@ -69,8 +69,9 @@ def test_library_sampler_references_are_unbiased_with_honest_variance(tmp_path):
     """Two seeds of the library sampler, and the library sampler against independent samples,
     differ as their own variances say. The bounds: the figure's spread over 3,072 pixel
     channels of skewed light is about 0.08 (measured 0.96-1.07 between the samplers at 128x128,
-    ``python -m reports.sampler_gain``); a sampler whose passes shared their pattern would have no variance between them
-    (chi far above 2), and a biased pixel pattern would add its squared bias."""
+    ``python -m reports.sampler_gain``); a sampler whose passes shared their pattern would have
+    no variance between them (chi far above 2), and a biased pixel pattern would add its squared
+    bias."""
     own0 = _cornell_indirect1(tmp_path, LIBRARY_SAMPLER, 0)
     own1 = _cornell_indirect1(tmp_path, LIBRARY_SAMPLER, 1)
     ind = _cornell_indirect1(tmp_path, "independent", 2)

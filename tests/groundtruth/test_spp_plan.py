@@ -10,7 +10,7 @@ import pytest
 
 import scenes
 from groundtruth import spp_plan
-from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP, settings
+from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP, rendered_spp, settings
 
 
 def test_the_shipped_plan_reads_and_each_entry_says_why():
@@ -66,20 +66,15 @@ def _standalone_entry():
                 if "filename" not in scenes.load(k[0]).source.path.read_text())
 
 
-def _rendered(loaded, spp: int, passes: int = DEFAULT_PASSES) -> int:
-    """What ``spp`` renders as: equal passes of a count the scene's sampler takes."""
-    return passes * loaded.sample_count(-(-spp // passes))
-
-
 def _default(loaded, component, passes: int = DEFAULT_PASSES) -> tuple[int, str]:
-    return _rendered(loaded, DEFAULT_SPP[component], passes), spp_plan.FROM_DEFAULT
+    return rendered_spp(loaded, DEFAULT_SPP[component], passes), spp_plan.FROM_DEFAULT
 
 
 def test_the_plan_applies_only_where_it_was_measured(tmp_path):
     (scene, component), entry = _standalone_entry()
     loaded = scenes.load(scene)
     planned = settings(loaded, component, footprint="centre")
-    assert (planned.spp, planned.spp_from) == (_rendered(loaded, entry.spp), spp_plan.FROM_PLAN)
+    assert (planned.spp, planned.spp_from) == (rendered_spp(loaded, entry.spp), spp_plan.FROM_PLAN)
     plain = _default(loaded, component)
     # not at another film size (the floors it rests on were measured at the library's)
     small = scenes.load(scene, resolution=(32, 32))
@@ -94,7 +89,7 @@ def test_the_plan_applies_only_where_it_was_measured(tmp_path):
     assert (s.spp, s.spp_from) == _default(loaded, component, passes=16)
     # an explicit count wins, and says so
     s = settings(loaded, component, spp=entry.spp * 2, footprint="centre")
-    assert (s.spp, s.spp_from) == (_rendered(loaded, entry.spp * 2), spp_plan.FROM_GIVEN)
+    assert (s.spp, s.spp_from) == (rendered_spp(loaded, entry.spp * 2), spp_plan.FROM_GIVEN)
     # a file with the same name and content is not the library's scene
     mine = tmp_path / f"{scene}.xml"
     shutil.copy(loaded.source.path, mine)
@@ -109,7 +104,7 @@ def test_the_plan_is_for_the_scene_s_own_radius():
                                      if k[1] in ("ao", "indirect1"))
     loaded = scenes.load(scene)
     own = settings(loaded, component, footprint="centre")
-    assert own.spp == _rendered(loaded, entry.spp)
+    assert own.spp == rendered_spp(loaded, entry.spp)
     same = settings(loaded, component, footprint="centre",
                     method_params={"radius": own.params["radius"]})
     assert same.spp == own.spp

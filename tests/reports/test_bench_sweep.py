@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from reports import sweep
@@ -66,11 +67,23 @@ def test_pareto_marks_exactly_the_undominated_points():
     assert [p["pareto"] for p in pts] == [True, True, False, True, True]
 
 
-def test_equal_error_time_follows_the_inverse_square_law():
-    fit = {"s": 0.2, "seconds_per_spp": 0.01, "t0": 0.5}
+def test_equal_error_time_follows_the_fitted_error_law():
+    fit = {"s": 0.2, "rate": 0.5, "seconds_per_spp": 0.01, "t0": 0.5}
     # RMSE 0.02 needs (0.2 / 0.02)^2 = 100 spp: 0.5 s + 100 * 0.01 s.
     assert sweep.equal_error_seconds(fit, 0.02) == pytest.approx(1.5)
     assert sweep.equal_error_seconds(fit, 0.0) is None
+    # a sampler converging as 1 / spp needs (0.2 / 0.02)^1 = 10 spp
+    assert sweep.equal_error_seconds({**fit, "rate": 1.0}, 0.02) == pytest.approx(0.6)
+
+
+def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
+    spp = np.array([2.0, 8.0, 32.0])
+    for rate in (0.5, 0.8):
+        s, r = sweep.error_law(spp, 0.3 * spp ** -rate)
+        assert (s, r) == (pytest.approx(0.3), pytest.approx(rate))
+    assert sweep.error_law(spp, np.array([0.1, 0.1, 0.1]))[1] == sweep.RATE_RANGE[0]
+    assert sweep.error_law(spp, np.array([0.0, 0.05, 0.0])) == (pytest.approx(0.05 * 8 ** 0.5),
+                                                                 sweep.INDEPENDENT_RATE)
 
 
 @pytest.mark.parametrize("args, fragment", [

@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from groundtruth import spp_plan
-from groundtruth.render import DEFAULT_PASSES, DEFAULT_SPP
+from groundtruth.render import DEFAULT_SPP, rendered_spp
 from reports import spp_plan as proposer
 from reports.budget import footprint_spp
 from tests.helpers import REPO, CliResult, assert_bad_input
@@ -30,9 +30,9 @@ def test_each_reference_has_its_planned_count_and_says_where_it_came_from(gate):
     read = set()
     loaded = {}
 
-    def rendered(scene, spp):  # equal passes of a count the scene's sampler takes as it is
+    def rendered(scene, spp):  # what the product renders for spp asked
         ld = loaded[scene] if scene in loaded else loaded.setdefault(scene, scenes.load(scene))
-        return DEFAULT_PASSES * ld.sample_count(-(-spp // DEFAULT_PASSES))
+        return rendered_spp(ld, spp)
 
     for c in gate["comparisons"]:
         ref = c["reference"]
@@ -57,7 +57,7 @@ def test_at_the_planned_counts_every_bound_keeps_its_margin_and_every_judgement(
     plan = spp_plan.shipped()
     assert set(plan) <= set(records)
     for key in plan:
-        for label, value, floor in bounds.get(key, []):
+        for label, _, value, floor in bounds.get(key, []):
             share = proposer.margin_share(value, floor)
             assert share <= 1.0, (key, label, value, floor, share)
         for rec in records[key]:
@@ -111,12 +111,16 @@ def test_a_count_whose_grown_floors_break_a_margin_or_a_judgement_is_refused():
 def test_a_cut_grows_the_floors_at_least_as_the_library_sampler_s_were_measured_to():
     from scenes.registry import LIBRARY_SAMPLER
 
-    # multijitter's variance grew by 2.1-3.2x per halving (reports.sampler_gain): floors are
-    # grown by 2 per halving, more than sqrt(3.2); given back, they shrink by sqrt(2) only
-    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 2048, 512) == pytest.approx(4.0)
-    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 2048, 1024) > 3.2 ** 0.5
-    assert spp_plan.floor_scale(LIBRARY_SAMPLER, 512, 2048) == pytest.approx(0.5)
-    assert spp_plan.floor_scale("independent", 2048, 512) == pytest.approx(2.0)
+    # multijitter's variance grew by 2.1-3.2x per halving (reports.sampler_gain): its noise is
+    # grown by 2 per halving (variance 4x); given back, it shrinks by sqrt(2) only
+    assert spp_plan.noise_scale(LIBRARY_SAMPLER, 2048, 512) == pytest.approx(4.0)
+    assert spp_plan.noise_scale(LIBRARY_SAMPLER, 2048, 1024) ** 2 > 3.2
+    assert spp_plan.noise_scale(LIBRARY_SAMPLER, 512, 2048) == pytest.approx(0.5)
+    assert spp_plan.noise_scale("independent", 2048, 512) == pytest.approx(2.0)
+    # a floor grows with the noise as its metric does: relMSE's as the variance
+    assert proposer.grown_floor("rmse", 0.01, 2.0) == pytest.approx(0.02)
+    assert proposer.grown_floor("mean_bias", 0.01, 2.0) == pytest.approx(0.02)
+    assert proposer.grown_floor("relmse", 0.01, 2.0) == pytest.approx(0.04)
 
 
 def _plan_cli(*args: str) -> CliResult:

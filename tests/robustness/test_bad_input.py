@@ -80,6 +80,10 @@ def _files(d: Path) -> None:
     (d / "malformed.xml").write_text('<scene version="3.0.0"><shape type="sphere"')
     (d / "zero_samples.xml").write_text(cornell.replace('<default name="spp" value="64"/>',
                                                         '<default name="spp" value="0"/>'))
+    # Mitsuba takes the first of two defaults of one name
+    (d / "zero_samples_first.xml").write_text(cornell.replace(
+        '<default name="spp" value="64"/>', '<default name="spp" value="0"/>'
+                                            '<default name="spp" value="5"/>'))
     (d / "unknown_plugin.xml").write_text(near.replace('<shape type="sphere"', '<shape type="teapotx"'))
     (d / "dielectric.xml").write_text(near.replace('<bsdf type="conductor"/>',
                                                    '<bsdf type="dielectric"/>', 1))
@@ -242,6 +246,8 @@ CASES = [
     # Mitsuba's multijitter divides by the file's count: 0 would kill the process (SIGFPE)
     Case("scenes-zero-sample-count", ["scenes", "{d}/zero_samples.xml"],
          ("sample_count must be at least 1", "got 0", "multijitter")),
+    Case("scenes-zero-sample-count-first-default", ["scenes", "{d}/zero_samples_first.xml"],
+         ("sample_count must be at least 1", "got 0 (default 'spp')")),
     Case("render-zero-sample-count-parameter", ["render", "cornell", "--res", "8", "--scene-set",
                                                 "spp=0", "--out", "{d}/out"],
          ("sample_count must be at least 1", "got 0")),
@@ -627,7 +633,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 121 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 122 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
