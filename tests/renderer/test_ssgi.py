@@ -46,7 +46,11 @@ def test_infinite_thickness_hits_at_least_as_often(ctx, loaded):
 
 #: Columns at each side of the frame kept out of the convergence claim: there SSGI keeps an
 #: error against the screen-bound layer that more rays do not remove (at 1024 rays 41 % of the
-#: squared error in these 12.5 % of the pixels), the walk at the film's edge.
+#: squared error in these 12.5 % of the pixels). Most of it is the outermost column: the start
+#: offset (2 pixel footprints along the normal) moves its rays' origins off the film far enough
+#: that the walk, which starts at the pixel after the origin's, starts outside it and ends at
+#: once. That column gets 0.011 of the screen-bound layer's 0.029 (at 256 rays); with
+#: start_offset 1 it gets 0.028, with 0 0.0295, and with 4 the next column loses too.
 EDGE_BAND = 8
 
 
