@@ -106,8 +106,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cuts", type=int, default=2, help="halvings by 4 for the growth (default 2)")
     ap.add_argument("--json", type=Path, help="also write the rows here")
     args = ap.parse_args(argv)
+    from groundtruth.layers import COMPONENTS
+    from groundtruth.samples import DEFAULT_PASSES
     from groundtruth.spp_plan import NOISE_GROWTH
-    from scenes.registry import LIBRARY_SAMPLER
+    from scenes.registry import LIBRARY_SAMPLER, names
+
+    unknown = [n for n in args.scenes if n not in names()]
+    problem = (f"unknown scene(s) {', '.join(map(repr, unknown))}: built-in names only "
+               f"({', '.join(names())})" if unknown else
+               f"--component must be one of {', '.join(COMPONENTS)}; got {args.component!r}"
+               if args.component not in COMPONENTS else
+               f"--spp must leave {DEFAULT_PASSES} or more samples after {args.cuts} cuts by 4 "
+               f"(at least {DEFAULT_PASSES << (2 * args.cuts)}); got {args.spp}"
+               if args.cuts < 0 or args.spp >> (2 * args.cuts) < DEFAULT_PASSES else None)
+    if problem:
+        print(f"sampler_gain: {problem}", file=sys.stderr)
+        return 2
 
     warnings.simplefilter("ignore")  # Mitsuba's notes on the copies are not the figures
     bound = 4.0 ** NOISE_GROWTH[LIBRARY_SAMPLER]  # the variance growth the plan allows for

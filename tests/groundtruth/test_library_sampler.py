@@ -79,3 +79,19 @@ def test_library_sampler_references_are_unbiased_with_honest_variance(tmp_path):
     assert 0.75 < _chi(own0, ind) < 1.33
     # And it is the point of it: less variance at equal samples (x5.5 at 128x128, 2048 spp).
     assert ind[1].sum() > 2.0 * own0[1].sum()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["no-such-scene"], ("unknown scene(s) 'no-such-scene'", "cornell")),
+    (["cornell", "--spp", "16"], ("--spp must leave 8", "got 16")),
+    (["cornell", "--component", "glow"], ("--component must be one of", "'glow'")),
+])
+def test_the_gain_tool_refuses_bad_input_in_one_line(args, words):
+    import subprocess
+    import sys
+
+    from tests.helpers import REPO, CliResult, assert_bad_input
+
+    p = subprocess.run([sys.executable, "-m", "reports.sampler_gain", *args],
+                       capture_output=True, text=True, cwd=REPO)
+    assert_bad_input(CliResult(p.returncode, p.stdout, p.stderr), *words)
