@@ -22,8 +22,11 @@ horizontal pixel line first (trace.glsl's "ties: y before x"): it visits the pix
 line for the zero-length span [s, s] before the diagonal one, so the walk is 4-connected and a
 ray cannot slip between two diagonal neighbours (a thin diagonal wall). The origin's pixel (the
 one holding the projected origin) is never tested: self-intersection. The walk ends at the
-first visited pixel outside the image (the origin's own pixel may lie outside: the pass's
-start offset can push an edge pixel's origin just off the frame).
+first visited pixel outside the image. An origin outside the image (the pass's start offset can
+push an edge pixel's just off the frame) moves to where the path enters the image (its first
+point in the closed rectangle [0, W] x [0, H]): the ray is walked from there, and the image
+pixel holding that point (its right limit, as above) counts as the origin's. A path that never
+enters the image visits no pixel.
 
 Hit. The first visited pixel q whose depth D = depth(q) satisfies D <= max_hit (deeper is
 background, never hit) and whose span of ray depths [min(z_in, z_out), max(z_in, z_out)]
@@ -40,7 +43,8 @@ import numpy as np
 @dataclass
 class Rays:
     """View-space rays in clip-space form: c(s) = co + s * cd (x, y, w columns); depth(s) =
-    z0 - s * dz. ``ok``: the ray has a part in front of the near plane."""
+    z0 - s * dz. ``ok``: the ray has a part in front of the near plane and in the image;
+    ``s_start``: where its walk starts (0, or where a path from outside enters the image)."""
     co: np.ndarray
     cd: np.ndarray
     z0: np.ndarray
@@ -48,6 +52,14 @@ class Rays:
     s_end: np.ndarray
     ok: np.ndarray
     size: tuple[int, int]
+    s_start: np.ndarray
+
+    def start_pixel(self, idx=slice(None)):
+        """(n, 2) the origin's pixel: the one holding the start point (for an entry point on
+        the image's edge, the image pixel there)."""
+        cell = np.floor(self.pixel(self.s_start[idx], idx)).astype(np.int64)
+        entered = (self.s_start[idx] > 0)[:, None]
+        return np.where(entered, np.clip(cell, 0, np.array(self.size) - 1), cell)
 
     def pixel(self, s, idx=slice(None)):
         """(n, 2) pixel position of the projected point at s."""
@@ -90,7 +102,29 @@ def view_rays(origins, directions, *, proj, near, max_distance, size) -> Rays:
         to_near = np.where(dz > 0, (z0 - near) / dz, np.inf)
     s_end = np.minimum(float(max_distance), to_near)
     ok = (z0 > near) & (s_end > 0)
-    return Rays(co, cd, z0, dz, s_end, ok, (int(size[0]), int(size[1])))
+    size = (int(size[0]), int(size[1]))
+    s_start = np.zeros(len(o))
+    rays = Rays(co, cd, z0, dz, s_end, ok, size, s_start)
+    # An origin outside the image: where the path enters the closed rectangle, the largest of
+    # the per-axis entries (the projection moves monotonically along each axis), if that is
+    # before the path leaves it on either axis.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p0 = rays.pixel(s_start)
+    lim = np.array(size, float)
+    outside = ok & ((p0 < 0) | (p0 > lim)).any(axis=1)
+    if outside.any():
+        move = rays.motion()[outside]
+        at0 = _crossings(co[outside], cd[outside], np.zeros((outside.sum(), 2)), size)
+        atw = _crossings(co[outside], cd[outside], np.broadcast_to(lim, (outside.sum(), 2)), size)
+        q = p0[outside]
+        enter = np.where(q < 0, np.where(move > 0, at0, np.inf),
+                         np.where(q > lim, np.where(move < 0, atw, np.inf), 0.0))
+        leave = np.where(move > 0, atw, np.where(move < 0, at0, np.inf))
+        first = enter.max(axis=1)
+        last = np.minimum(leave.min(axis=1), s_end[outside])
+        s_start[outside] = np.where(first < last, first, 0.0)
+        ok[outside] = first < last
+    return rays
 
 
 def walk(rays: Rays, stop) -> None:
@@ -99,8 +133,8 @@ def walk(rays: Rays, stop) -> None:
     w, h = rays.size
     idx = np.flatnonzero(rays.ok)
     co, cd, end, move = rays.co[idx], rays.cd[idx], rays.s_end[idx], rays.motion()[idx]
-    s = np.zeros(len(idx))
-    cell = np.floor(rays.pixel(s, idx)).astype(np.int64)
+    s = rays.s_start[idx]
+    cell = rays.start_pixel(idx)
     tested = False  # the origin's pixel is left, not tested
     for _ in range(w + h + 4):  # each step crosses a pixel line: at most w + h + 2 on screen
         if not len(idx):
@@ -147,7 +181,7 @@ def trace(depth, origins, directions, *, proj, near, max_distance, thickness=np.
 def visits(rays: Rays, i: int) -> list[tuple[tuple[int, int], float, float]]:
     """Every tested visit ``(cell, s_in, s_out)`` of ray ``i``, in order (diagnostics)."""
     one = Rays(*(getattr(rays, f)[i:i + 1] for f in ("co", "cd", "z0", "dz", "s_end", "ok")),
-               rays.size)
+               rays.size, rays.s_start[i:i + 1])
     seen = []
 
     def stop(idx, cell, s_in, s_out):
@@ -222,10 +256,11 @@ def explain(rays: Rays, i: int, depth, glsl_cell, *, thickness, max_hit, near) -
     ours, cell = first_hit(seen)
     if cell == glsl:
         raise ValueError(f"ray {i}: the GLSL answer {glsl_cell} is the oracle's")
-    start = px(0.0)
-    origin = tuple(int(v) for v in np.floor(start))
+    s0 = float(rays.s_start[i])
+    start = px(s0)
+    origin = tuple(int(v) for v in rays.start_pixel(one)[0])
     if np.min(np.r_[start - origin, np.add(origin, 1) - start]) <= EPS_PX:
-        before = [(origin, 0.0, seen[0][1] if seen else float(rays.s_end[i]))]
+        before = [(origin, s0, seen[0][1] if seen else float(rays.s_end[i]))]
         if glsl in (first_hit(before + seen)[1], first_hit(seen[1:])[1]):
             return "pixel boundary"
     if glsl is not None and glsl not in cells:

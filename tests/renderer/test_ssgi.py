@@ -3,7 +3,7 @@ the screen-bound layer (the same sender model), and it is deterministic.
 
 ao-corner's two planes are an exact depth shell (no ray passes behind a surface), so what
 separates SSGI from the screen-bound layer there is mostly its own Monte Carlo noise, which
-falls as 1 / sqrt(rays); at the frame's sides, and by 2.2 noise floors elsewhere, some does not.
+falls as 1 / sqrt(rays); by 2.8 noise floors, some does not.
 """
 from __future__ import annotations
 
@@ -44,22 +44,22 @@ def test_infinite_thickness_hits_at_least_as_often(ctx, loaded):
     assert float(inf.mean()) > float(thin.mean())
 
 
-#: Columns at each side of the frame kept out of the convergence claim: there SSGI keeps an
-#: error against the screen-bound layer that more rays do not remove (at 1024 rays 41 % of the
-#: squared error in these 12.5 % of the pixels). Most of it is the outermost column: the start
-#: offset (2 pixel footprints along the normal) moves its rays' origins off the film far enough
-#: that the walk, which starts at the pixel after the origin's, starts outside it and ends at
-#: once. That column gets 0.011 of the screen-bound layer's 0.029 (at 256 rays); with
-#: start_offset 1 it gets 0.028, with 0 0.0295, and with 4 the next column loses too.
+#: Columns at each side of the frame held to the same bound as the whole frame, and measured
+#: on their own: before setup.glsl moved an origin off the film to where its ray enters, the
+#: start offset (2 pixel footprints along the normal) put the outermost column's origins just
+#: outside it and most of their walks ended at once (that column got 0.011 of the screen-bound
+#: layer's 0.029 at 256 rays, and the whole frame's residual was 5.7 floors).
 EDGE_BAND = 8
 
 
 def test_the_algorithm_term_falls_with_the_rays_towards_the_noise_floor(corner):
     """Through the product's budget: the RMSE against the screen-bound layer at 4, 64, 256 and
-    1024 rays (measured 0.0413, 0.0104, 0.0056, 0.0034; floor 0.00038). From 64 to 256 rays
-    pure noise would halve; it falls by 1.9x. Away from the frame's sides, the part that more
-    rays would not remove is 2.2 floors (extrapolated from 256 and 1024 rays); bound: 3. Over
-    the whole frame it is 5.7: the band at the sides holds the rest."""
+    1024 rays (measured 0.0413, 0.0102, 0.0053, 0.0028; floor 0.00038). From 64 to 256 rays
+    pure noise would halve; it falls by 1.95x. The part that more rays would not remove
+    (extrapolated from 256 and 1024 rays) is 2.8 floors over the whole frame and 2.1 away from
+    its sides (EDGE_BAND); bounds 3.5 and 3. The outermost columns get 0.935 and 0.939 of the
+    screen-bound layer at 256 rays; bound 0.9 (an origin the start offset pushes off the film is
+    traced from where its ray enters it)."""
     import metrics
     from reports.compare import compare
     from groundtruth.reference import get_reference
@@ -79,16 +79,19 @@ def test_the_algorithm_term_falls_with_the_rays_towards_the_noise_floor(corner):
         inside = np.zeros(c.output.shape[:2], bool)
         inside[:, EDGE_BAND:-EDGE_BAND] = True
         part = metrics.evaluate(*screen, c.output, metrics=("rmse",), mask=inside)[0]
-        return whole["value"], part.value, part.noise_floor
+        sides = [float(c.output[:, col].mean() / screen[0][:, col].mean()) for col in (0, -1)]
+        return whole["value"], part.value, whole["noise_floor"], part.noise_floor, sides
 
-    few, _, _ = algorithm(4)
-    some, _, _ = algorithm(64)
-    many, many_inside, floor = algorithm(256)
-    most, most_inside, _ = algorithm(1024)
+    few = algorithm(4)[0]
+    some = algorithm(64)[0]
+    many, many_inside, floor, floor_inside, sides = algorithm(256)
+    most, most_inside = algorithm(1024)[:2]
     assert few > some > many > most
     assert some / many > 1.5
-    assert residual_beyond_noise(many_inside, 256, most_inside, 1024) <= 3.0 * floor, \
-        (many_inside, most_inside, floor)
+    assert residual_beyond_noise(many, 256, most, 1024) <= 3.5 * floor, (many, most, floor)
+    assert residual_beyond_noise(many_inside, 256, most_inside, 1024) <= 3.0 * floor_inside, \
+        (many_inside, most_inside, floor_inside)
+    assert min(sides) >= 0.9, sides
 
 
 def test_ssgi_is_deterministic_seeded_and_finite(ctx, loaded):

@@ -88,7 +88,7 @@ def _field_block(ctx, field, w, h, thickness):
     rng = np.random.default_rng([w, h, int(field == "smooth"), int(np.isinf(thickness))])
     n = FIELD_RAYS
     # a tenth of the origins just outside the frame's edge, as the pass's start offset can push
-    # an edge pixel's origin: the ray is traced from the first pixel after the origin's
+    # an edge pixel's origin: the ray is traced from where it enters the frame
     px, py = rng.uniform(0, w, n), rng.uniform(0, h, n)
     edge = rng.uniform(0, 1, n) < 0.1
     px[edge] = np.where(rng.uniform(0, 1, edge.sum()) < 0.5, -rng.uniform(0, 1.5, edge.sum()),
@@ -182,11 +182,26 @@ def test_ray_set_is_large_and_mostly_hits(agreement):
     assert agreement["rays"] >= 20_000
     assert agreement["hits"] / agreement["rays"] >= 0.40
     for label, (hit, inside) in agreement["blocks"].items():
-        if label.split()[1] == "1x1":  # the only pixel is the origin's own, unless the
-            assert not hit[inside].any(), label  # origin is just outside the frame
-            assert hit[~inside].any(), label
+        if label.split()[1] == "1x1":  # the only pixel is the origin's own, also for an
+            assert not hit.any(), label  # origin outside, which moves to where it enters
         else:
             assert 0.2 < hit.mean() < 0.95, (label, hit.mean())
+
+
+def test_an_origin_off_the_frame_is_traced_from_where_it_enters(agreement):
+    """A tenth of the field blocks' origins lie up to 1.5 px outside the frame: their rays, but
+    for the entry pixel, walk the same kind of field as the others, so they hit nearly as
+    often (0.78-0.94 of the rate of the origins inside, measured). Walked from the pixel after
+    the origin's, as before setup.glsl moved them to the entry, they ended at once whenever that
+    pixel was off the frame too: 0.18-0.45 of it. Bound: 0.6."""
+    checked = 0
+    for label, (hit, inside) in agreement["blocks"].items():
+        if (~inside).sum() < 100 or label.split()[1] == "1x1":
+            continue
+        checked += 1
+        assert hit[~inside].mean() >= 0.6 * hit[inside].mean(), \
+            (label, hit[~inside].mean(), hit[inside].mean())
+    assert checked >= 12
 
 
 @pytest.mark.parametrize("tracer", list(TRACERS))
