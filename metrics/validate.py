@@ -52,6 +52,8 @@ def as_image(image, name: str = "image") -> np.ndarray:
         raise MetricInputError(
             f"{name} shape {tuple(np.shape(image))} is empty; images need H >= 1 and W >= 1")
     arr = arr.astype(np.float64)  # always a copy: callers may not mutate our input
+    if np.isfinite(arr).all():  # the common case, without a per-pixel count
+        return arr
     bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=2)))
     if bad:
         raise MetricInputError(

@@ -7,8 +7,9 @@ name with ``os.replace``: a reader sees the earlier file or the new one, never p
 Stale temporaries. A writer holds an exclusive ``flock`` on its temporary from creation until
 the rename. The kernel drops that lock when the process dies, SIGKILL included, so a temporary
 whose lock can be taken belongs to a dead writer. :func:`remove_stale` deletes exactly those,
-and every write runs it on its own folder first, so rerunning a killed command leaves no
-temporary behind. A live writer's temporary is never deleted, whatever its pid says (pids are
+and every process runs it on a folder before its first write there, so rerunning a killed
+command leaves no temporary behind (once per folder: a report writes hundreds of images into
+one, and listing it again for each of them cost 0.9 s of a warm report). A live writer's temporary is never deleted, whatever its pid says (pids are
 reused and mean nothing across hosts or containers sharing a folder); on a filesystem without
 locks nothing is deleted.
 
@@ -89,7 +90,7 @@ def temp_name(final: Path) -> Path:
 
 def is_temporary(name: str) -> bool:
     """Whether ``name`` is one of :func:`temp_name`'s (nothing else is ever removed)."""
-    return _TEMP.fullmatch(name) is not None
+    return name.startswith(".tmp-") and _TEMP.fullmatch(name) is not None
 
 
 def remove_stale(folder: str | Path) -> list[Path]:
@@ -256,9 +257,19 @@ def mid_write(final: Path, tmp: Path) -> None:
         _pause(spec, "mid-write", final, tmp)
 
 
+_swept: set[str] = set()  # the folders this process has run remove_stale on
+
+
+def _sweep_once(folder: Path) -> None:
+    key = os.path.abspath(folder)
+    if key not in _swept:
+        remove_stale(folder)
+        _swept.add(key)
+
+
 @contextmanager
 def _temporary(final: Path):
-    remove_stale(final.parent)
+    _sweep_once(final.parent)
     try:
         tmp, fd = _create(final)
     except OSError as exc:
