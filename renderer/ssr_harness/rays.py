@@ -207,7 +207,7 @@ def trace_view_rays(hiz: HiZ, camera, origins: np.ndarray, directions: np.ndarra
 
     Returns ``cell``, ``hit``, ``fetches`` as :meth:`RayTracer.trace` plus ``segment`` (N, 4):
     the clipped screen segment ``x0, y0, x1, y1`` (-1 where no part of the ray is in front of
-    the near plane)."""
+    the near plane; both ends at the off-screen origin where the ray never enters the screen)."""
     ctx = ctx or get_context()
     o = np.asarray(origins, np.float32).reshape(-1, 3)
     d = np.asarray(directions, np.float32).reshape(-1, 3)

@@ -24,9 +24,9 @@ ray cannot slip between two diagonal neighbours (a thin diagonal wall). The orig
 one holding the projected origin) is never tested: self-intersection. The walk ends at the
 first visited pixel outside the image. An origin outside the image (the pass's start offset can
 push an edge pixel's just off the frame) moves to where the path enters the image (its first
-point in the closed rectangle [0, W] x [0, H]): the ray is walked from there, and the image
-pixel holding that point (its right limit, as above) counts as the origin's. A path that never
-enters the image visits no pixel.
+point in the closed rectangle [0, W] x [0, H]): the ray is walked from there, and the pixel
+holding that point, moved into the image on the side it came in through (column 0 or W - 1,
+row 0 or H - 1), counts as the origin's. A path that never enters the image visits no pixel.
 
 Hit. The first visited pixel q whose depth D = depth(q) satisfies D <= max_hit (deeper is
 background, never hit) and whose span of ray depths [min(z_in, z_out), max(z_in, z_out)]
@@ -259,7 +259,13 @@ def explain(rays: Rays, i: int, depth, glsl_cell, *, thickness, max_hit, near) -
     s0 = float(rays.s_start[i])
     start = px(s0)
     origin = tuple(int(v) for v in rays.start_pixel(one)[0])
-    if np.min(np.r_[start - origin, np.add(origin, 1) - start]) <= EPS_PX:
+    gaps = np.stack([start - origin, np.add(origin, 1) - start])  # to the pixel's edges, per axis
+    if s0 > 0:
+        # An entry point lies on the image's side by definition, and setup.glsl clamps it into
+        # the image there: no rounding decides that axis's pixel, so it excuses nothing.
+        on_side = (np.abs(start) <= EPS_PX) | (np.abs(start - np.array(rays.size)) <= EPS_PX)
+        gaps = gaps[:, ~on_side]
+    if gaps.size and gaps.min() <= EPS_PX:
         before = [(origin, s0, seen[0][1] if seen else float(rays.s_end[i]))]
         if glsl in (first_hit(before + seen)[1], first_hit(seen[1:])[1]):
             return "pixel boundary"

@@ -37,11 +37,11 @@ BOX_MAX_HIT = 13.9  # box_field's back plane (depth 14) is background: never hit
 # - other pixel, pixel boundary: ray 1424 of "boxes 1024x1024 thickness inf" crosses the line
 #   y = 522 at x = 959.000035, 3.5e-5 px right of a pixel corner; in float32 it passes left of
 #   it and hits (958, 521) where the oracle hits (959, 521) next to it.
-# Seen on larger ray sets (1.08 million rays, 3 seeds: 21 shell edges, 7 pixel boundaries,
-# nothing else), so possible on another driver: a depth span that misses the shell by ~1e-7
-# of the depth or less (3e-8, 6e-8 in the two inspected) meets it in float32 (shell edge); an
-# origin pushed just past the frame's edge, 1.4e-5 px short of the next pixel line, rounds
-# onto that line, so its first pixel is off screen too and the GLSL misses (pixel boundary).
+# Seen on larger ray sets (1.08 million rays, 3 seeds, while an origin off the frame was still
+# walked from the pixel after its own: 21 shell edges, 7 pixel boundaries, nothing else), so
+# possible on another driver: a depth span that misses the shell by ~1e-7 of the depth or less
+# (3e-8, 6e-8 in the two inspected) meets it in float32 (shell edge); a path that passes within
+# ~1e-5 px of a pixel corner takes the other side of it in float32 (pixel boundary).
 # A near margin needs a surface within 0.1 % of the near plane, which none of these scenes has.
 # Both tracers share the rounding: they step the same cells with the same floats.
 OUTCOMES = ("GLSL misses", "only GLSL hits", "other pixel")
@@ -137,7 +137,7 @@ def _compare(ctx, b, examine):
                 max_distance=1.0)
     ref = ssr_oracle.trace(b["depth"], o, d, thickness=th, max_hit=max_hit, **opts)
     rays = ssr_oracle.view_rays(o, d, size=b["depth"].shape[::-1], **opts)
-    kinds = {}
+    kinds, glsl_hits = {}, {}
     for tracer in TRACERS:
         got = trace_view_rays(b["hiz"], cam, o, d, tracer=tracer, thickness=th,
                               max_distance=1.0, max_hit=min(max_hit, 3e38), ctx=ctx)
@@ -150,9 +150,10 @@ def _compare(ctx, b, examine):
         what = [OUTCOMES[0] if ref["hit"][i] and not got["hit"][i] else
                 OUTCOMES[1] if got["hit"][i] and not ref["hit"][i] else OUTCOMES[2] for i in bad]
         kinds[tracer] = list(zip(what, why))
+        glsl_hits[tracer] = got["hit"]
     start = np.floor(rays.pixel(np.zeros(len(o))))
     inside = (start >= 0).all(1) & (start < rays.size).all(1)
-    return ref["hit"], inside, kinds
+    return ref["hit"], inside, kinds, glsl_hits
 
 
 @pytest.fixture(scope="module")
@@ -164,10 +165,10 @@ def agreement(ctx):
     examine = {t: int(0.001 * sum(len(b["origins"]) for b in blocks)) + 1 for t in TRACERS}
     result = {"rays": 0, "hits": 0, "blocks": {}, "tally": tally, "found": {t: [] for t in TRACERS}}
     for b in blocks:
-        hit, inside, kinds = _compare(ctx, b, examine)
+        hit, inside, kinds, glsl_hits = _compare(ctx, b, examine)
         result["rays"] += len(hit)
         result["hits"] += int(hit.sum())
-        result["blocks"][b["label"]] = hit, inside
+        result["blocks"][b["label"]] = hit, inside, glsl_hits
         for t, ks in kinds.items():
             tally[t].update(ks)
             result["found"][t] += [(b["label"], k) for k in ks]
@@ -181,26 +182,29 @@ def agreement(ctx):
 def test_ray_set_is_large_and_mostly_hits(agreement):
     assert agreement["rays"] >= 20_000
     assert agreement["hits"] / agreement["rays"] >= 0.40
-    for label, (hit, inside) in agreement["blocks"].items():
+    for label, (hit, inside, glsl_hits) in agreement["blocks"].items():
         if label.split()[1] == "1x1":  # the only pixel is the origin's own, also for an
-            assert not hit.any(), label  # origin outside, which moves to where it enters
+            for got in (hit, *glsl_hits.values()):  # origin outside: it moves to the entry
+                assert not got.any(), label
         else:
             assert 0.2 < hit.mean() < 0.95, (label, hit.mean())
 
 
-def test_an_origin_off_the_frame_is_traced_from_where_it_enters(agreement):
+@pytest.mark.parametrize("tracer", list(TRACERS))
+def test_an_origin_off_the_frame_is_traced_from_where_it_enters(agreement, tracer):
     """A tenth of the field blocks' origins lie up to 1.5 px outside the frame: their rays, but
-    for the entry pixel, walk the same kind of field as the others, so they hit nearly as
-    often (0.78-0.94 of the rate of the origins inside, measured). Walked from the pixel after
-    the origin's, as before setup.glsl moved them to the entry, they ended at once whenever that
-    pixel was off the frame too: 0.18-0.45 of it. Bound: 0.6."""
+    for the entry pixel, walk the same kind of field as the others, so the GLSL tracers hit
+    nearly as often for them (0.78-0.94 of the rate of the origins inside, measured). Walked
+    from the pixel after the origin's, as before setup.glsl moved them to the entry, they ended
+    at once whenever that pixel was off the frame too: 0.18-0.45 of it. Bound: 0.6."""
     checked = 0
-    for label, (hit, inside) in agreement["blocks"].items():
+    for label, (_, inside, glsl_hits) in agreement["blocks"].items():
         if (~inside).sum() < 100 or label.split()[1] == "1x1":
             continue
         checked += 1
-        assert hit[~inside].mean() >= 0.6 * hit[inside].mean(), \
-            (label, hit[~inside].mean(), hit[inside].mean())
+        got = glsl_hits[tracer]
+        assert got[~inside].mean() >= 0.6 * got[inside].mean(), \
+            (label, got[~inside].mean(), got[inside].mean())
     assert checked >= 12
 
 
