@@ -9,9 +9,9 @@ the rename. The kernel drops that lock when the process dies, SIGKILL included, 
 whose lock can be taken belongs to a dead writer. :func:`remove_stale` deletes exactly those,
 and every process runs it on a folder before its first write there, so rerunning a killed
 command leaves no temporary behind (once per folder: a report writes hundreds of images into
-one, and listing it again for each of them cost 0.9 s of a warm report). A live writer's temporary is never deleted, whatever its pid says (pids are
-reused and mean nothing across hosts or containers sharing a folder); on a filesystem without
-locks nothing is deleted.
+one, and listing it again for each of them cost 0.9 s of a warm report). A live writer's
+temporary is never deleted, whatever its pid says (pids are reused and mean nothing across
+hosts or containers sharing a folder); on a filesystem without locks nothing is deleted.
 
 Fault points (tests only: nothing else may set these variables)::
 

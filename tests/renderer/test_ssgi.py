@@ -44,11 +44,12 @@ def test_infinite_thickness_hits_at_least_as_often(ctx, loaded):
     assert float(inf.mean()) > float(thin.mean())
 
 
-#: Columns at each side of the frame held to the same bound as the whole frame, and measured
-#: on their own: before setup.glsl moved an origin off the film to where its ray enters, the
-#: start offset (2 pixel footprints along the normal) put the outermost column's origins just
-#: outside it and most of their walks ended at once (that column got 0.011 of the screen-bound
-#: layer's 0.029 at 256 rays, and the whole frame's residual was 5.7 floors).
+#: Columns at each side of the frame left out of the inner part's bound; the whole frame has
+#: its own, and the outermost columns are measured on their own. Before setup.glsl moved an
+#: origin off the film to where its ray enters, the start offset (2 pixel footprints along the
+#: normal) put the outermost column's origins just outside it and most of their walks ended at
+#: once (that column got 0.011 of the screen-bound layer's 0.029 at 256 rays, and the whole
+#: frame's residual was 5.7 floors).
 EDGE_BAND = 8
 
 
