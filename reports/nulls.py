@@ -17,6 +17,8 @@ import numpy as np
 import metrics
 
 NULL_METRICS = ("rmse", "relmse", "mean_bias")
+#: The broken outputs every comparison has ("off" besides, where the effect off is not black).
+ALWAYS = ("black", "half", "double", "shifted")
 SHIFT_PIXELS = 4
 #: Metrics that cannot see a null by construction: a shift moves light, it does not add or
 #: remove it, so the ratio of means stays within the few edge pixels of where it was.
@@ -38,8 +40,9 @@ def shifted(image: np.ndarray, pixels: int = SHIFT_PIXELS) -> np.ndarray:
 def null_outputs(output: np.ndarray, off_value: float = 0.0) -> dict[str, np.ndarray]:
     """The broken outputs of a method whose real output is ``output``; ``off_value`` is what the
     method writes with its effect switched off (1 for ambient occlusion, 0 for added light)."""
-    out = {"black": np.zeros_like(output), "half": output * np.float32(0.5),
-           "double": output * np.float32(2.0), "shifted": shifted(output)}
+    made = {"black": lambda: np.zeros_like(output), "half": lambda: output * np.float32(0.5),
+            "double": lambda: output * np.float32(2.0), "shifted": lambda: shifted(output)}
+    out = {name: made[name]() for name in ALWAYS}
     if off_value != 0.0:
         out["off"] = np.full_like(output, off_value)
     return out

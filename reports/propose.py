@@ -119,7 +119,9 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         if m["name"] not in metrics_to_gate:
             continue
         r = metrics.MetricResult.from_dict(m)
-        value = abs(r.value) if r.signed else r.value
+        # by the metric's name, as everywhere else: a report's optional `signed` flag may be
+        # absent, and a signed metric's bound on its raw value would fail the method itself
+        value = abs(r.value) if r.name in metrics.SIGNED_METRICS else r.value
         floor = abs(r.noise_floor or 0.0)
         room = max(value * REL_MARGIN, FLOOR_MARGIN * floor, ABS_MARGIN)
         bound = max(value + room, NOISE_MARGIN * floor * 1.05)  # judge()'s noise rule

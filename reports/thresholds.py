@@ -323,6 +323,20 @@ def _null_value(null: dict, b: Bound) -> float | None:
     return (null.get(b.against) or {}).get(b.metric)
 
 
+def _separates(rec: dict, b: Bound, value: float) -> bool:
+    """Whether ``b``'s metric puts a broken output's ``value`` separably worse than the method
+    (:func:`separable`): only then does the bound failing it count as catching it. A bound
+    that fails an output its metric cannot separate does so by the rounding of its last digit
+    (halfway to black's mean_bias of 1 is exactly a half output's |mean_bias| when the method's
+    is negative), and a change within the margins would let the output through."""
+    m = next((m for m in metrics_of(rec, b.against) if m["name"] == b.metric), None)
+    if m is None:
+        return False
+    r = metrics.MetricResult.from_dict(m)
+    mine, theirs = metrics.error_form(r.name, r.value), metrics.error_form(r.name, value)
+    return theirs > mine and separable(mine, theirs, r.noise_floor or 0.0)
+
+
 def null_fails(b: Bound, value: float) -> bool:
     limit = b.max if b.max is not None else b.min
     return not metrics.within_threshold(b.metric, value, limit)
@@ -350,13 +364,28 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
                                     "to judge the gate with (re-run ssgi report)",
                                     pair=(rec["scene"], rec["method"])))
             continue
+        absent = [n for n in nulls.ALWAYS if not isinstance(rec["nulls"].get(n), dict)]
+        if absent:  # not measured is not blind: the gate's own check would pass unseen
+            outcomes.append(Outcome(None, False, None, f"{where}: the report has no {absent[0]} "
+                                    "output to judge the gate with (re-run ssgi report)",
+                                    pair=(rec["scene"], rec["method"])))
         for name, null in sorted(rec["nulls"].items()):
-            if null.get("equals_output"):
+            if not isinstance(null, dict) or null.get("equals_output"):
+                continue
+            unmeasured = [b for b in own if name in (nulls.required(b.metric) or ())
+                          and _null_value(null, b) is None]
+            if unmeasured:
+                b = unmeasured[0]
+                outcomes.append(Outcome(None, False, None, f"{where}: the report has no {b.metric} "
+                                        f"of the {name} output (against {b.against}) to judge "
+                                        "the gate with (re-run ssgi report)",
+                                        pair=(rec["scene"], rec["method"])))
                 continue
             # Only a metric that sees this output catches it, as distinguishable() counts: a
             # shift moves mean_bias only by the edge rows nulls.shifted repeats.
             caught = [(b, v) for b in own if (v := _null_value(null, b)) is not None
-                      and name in (nulls.required(b.metric) or ()) and null_fails(b, v)]
+                      and name in (nulls.required(b.metric) or ()) and null_fails(b, v)
+                      and _separates(rec, b, v)]
             if caught:
                 b, v = caught[0]
                 outcomes.append(Outcome(b, True, v, f"{where}: a {name} output fails the gate "

@@ -18,7 +18,8 @@ from .common import Failed, NamedPath
 @click.option("--propose", type=NamedPath(path_type=Path), default=None,
               help="Instead of checking, write bounds measured from the report (to review).")
 @click.option("--only-present", is_flag=True,
-              help="Judge only the bounds of scenes the report holds (a report of some scenes).")
+              help="Judge only the bounds of the scene x method pairs the report holds (a "
+                   "report of some scenes or methods; a pair it lacks is then not seen).")
 @click.option("--allow-ungated", is_flag=True,
               help="Pass comparisons no bound names (by default each one fails the check).")
 def check(thresholds, report_path, junit, propose, only_present, allow_ungated):

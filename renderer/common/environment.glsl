@@ -25,13 +25,20 @@ vec3 env_bilinear(sampler2D tex, vec2 xy, bool pole_rows) {
     return mix(mix(a, b, w.x), mix(c, d, w.x), w.y);
 }
 
+// The map's column coordinate of unit direction v, in [0, 1). At the poles (v.x = v.z = 0: a
+// floor's normal, with the map's axes the world's) atan(0, -0) is undefined in GLSL, and a
+// lowering through 0 * rcp(0) gives NaN; every column of a pole row holds the same value.
+float env_column(vec3 v) {
+    float u = (v.x == 0.0 && v.z == 0.0) ? 0.0 : atan(v.x, -v.z) * (0.5 * INV_PI);
+    return u - floor(u);
+}
+
 // Radiance arriving from view-space direction d (towards the environment).
 vec3 env_radiance(vec3 d_view) {
     vec3 l = u_env_constant;
     if (u_env_kind == ENV_MAP) {
         vec3 v = normalize(u_env_view_to_local * d_view);
-        float u = atan(v.x, -v.z) * (0.5 * INV_PI);
-        u = u - floor(u);
+        float u = env_column(v);
         float t = acos(clamp(v.y, -1.0, 1.0)) * INV_PI;
         ivec2 size = textureSize(u_env_radiance_map, 0);
         l += u_env_scale * env_bilinear(u_env_radiance_map,
@@ -45,8 +52,7 @@ vec3 env_irradiance(vec3 n_view) {
     vec3 e = M_PI * u_env_constant;
     if (u_env_kind == ENV_MAP) {
         vec3 n = normalize(u_env_view_to_world * n_view);
-        float u = atan(n.x, -n.z) * (0.5 * INV_PI);
-        u = u - floor(u);
+        float u = env_column(n);
         float t = acos(clamp(n.y, -1.0, 1.0)) * INV_PI;
         ivec2 size = textureSize(u_env_irradiance_map, 0);
         // rows at the poles included (renderer/environment.py, IRRADIANCE_SIZE)

@@ -27,6 +27,7 @@ coverage in a. Every error names the spec file, the key and the value: bad input
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import tomllib
 from pathlib import Path
@@ -155,14 +156,16 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
                                                   spec),
                     run=lambda p, env: p.run(env))
     digest = hashlib.sha256(spec.read_bytes() + b"\0" + shader.read_bytes()).hexdigest()[:16]
-    return Method(data["name"], str(data.get("description", f"user method like {like.name}")),
-                  output=output, component=like.component, reference=like.reference,
-                  passes=(decl,), visible=like.visible, screen=like.screen, blame=like.blame,
-                  uses_radius=like.uses_radius, off_value=like.off_value, sender=like.sender,
-                  needs=like.needs, knob=knob, bench_scenes=like.bench_scenes,
-                  composite=like.composite, in_all=False,
-                  origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name,
-                  spec_path=str(spec.resolve()))
+    # Everything that says how it is compared is the built-in's (its reference, layers, budget
+    # chain, broken outputs, composite): copied whole, so a field added to Method later cannot
+    # be left behind (the budget chain was: an env method's user twin lost its budget's terms).
+    # What is the user's own: its name, pass, knob, and where it comes from.
+    return dataclasses.replace(
+        like, name=data["name"],
+        description=str(data.get("description", f"user method like {like.name}")),
+        output=output, passes=(decl,), knob=knob, bench_settings={}, in_all=False,
+        origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name,
+        spec_path=str(spec.resolve()))
 
 
 class UserPass:

@@ -53,11 +53,17 @@ def test_required_nulls_by_metric():
     assert nulls.required("flip_hdr") is None
 
 
+def _complete(measured: dict) -> dict:
+    """A record's nulls: those given, the rest of nulls.ALWAYS equal to the output (a report
+    lacking one fails the check: test_a_report_without_its_broken_outputs_fails_the_check)."""
+    return {**{n: {"equals_output": True} for n in nulls.ALWAYS}, **measured}
+
+
 def _rec(rmse, floor, nulls_rmse):
     m = metrics.MetricResult(name="rmse", value=rmse, params={}, noise_floor=floor,
                              mask_pixels=1, lower_is_better=True, signed=False).to_dict()
     return {"scene": "cornell", "method": "ssao", "metrics": [m], "visible": None,
-            "nulls": {k: {"reference": {"rmse": v}} for k, v in nulls_rmse.items()}}
+            "nulls": _complete({k: {"reference": {"rmse": v}} for k, v in nulls_rmse.items()})}
 
 
 def test_the_gate_fails_a_separable_broken_output_it_lets_through_and_names_blind_ones():
@@ -94,7 +100,7 @@ def test_a_bound_on_a_metric_blind_to_a_null_does_not_catch_it():
 
     rec = {"scene": "cornell", "method": "ssao", "visible": None,
            "metrics": [_metric("mean_bias", 0.01, 0.0, signed=True)],
-           "nulls": {"shifted": {"reference": {"mean_bias": 0.5}}}}
+           "nulls": _complete({"shifted": {"reference": {"mean_bias": 0.5}}})}
     bound = [thresholds.Bound("cornell", "ssao", "mean_bias", "test", max=0.02)]
     [o] = thresholds.judge_nulls(bound, {"comparisons": [rec]})
     assert o.passed and o.blind and o.bound is None
@@ -125,8 +131,8 @@ def test_propose_leaves_out_a_bound_an_all_black_output_passes():
 
     rec = {"scene": "cornell", "method": "ssao", "visible": None,
            "metrics": [_metric("rmse", 0.1, 0.001), _metric("relmse", 0.2, 0.001)],
-           "nulls": {"black": {"reference": {"rmse": 0.11, "relmse": 0.9}},
-                     "double": {"reference": {"rmse": 0.3, "relmse": 0.5}}}}
+           "nulls": _complete({"black": {"reference": {"rmse": 0.11, "relmse": 0.9}},
+                               "double": {"reference": {"rmse": 0.3, "relmse": 0.5}}})}
     text = propose({"comparisons": [rec]}, source="test")
     assert "#   cornell ssao rmse: measured 0.1, bound 0.125, an all-black output 0.11\n" in text
     import tomllib
@@ -137,3 +143,51 @@ def test_propose_leaves_out_a_bound_an_all_black_output_passes():
     b = thresholds.Bound("cornell", "ssao", "relmse", "t", max=kept["max"])
     assert all(o.passed and not o.blind
                for o in thresholds.judge_nulls([b], {"comparisons": [rec]}))
+
+
+def test_a_report_without_its_broken_outputs_fails_the_check():
+    """Not measured is not blind: a comparison missing a broken output, or a value of one that
+    a bound needs, fails; before, both passed as blind (0 of 336 caught, exit 0)."""
+    from reports import thresholds
+
+    bound = [thresholds.Bound("cornell", "ssao", "rmse", "test", max=0.15)]
+    whole = _rec(0.1, 0.001, {"black": 0.5, "half": 0.3, "double": 0.4, "shifted": 0.2})
+    assert all(o.passed and not o.blind
+               for o in thresholds.judge_nulls(bound, {"comparisons": [whole]}))
+    lacking = {**whole, "nulls": {k: v for k, v in whole["nulls"].items() if k != "double"}}
+    [o] = [o for o in thresholds.judge_nulls(bound, {"comparisons": [lacking]}) if not o.passed]
+    assert "has no double output" in o.message
+    empty = {**whole, "nulls": {k: {"reference": {}} for k in whole["nulls"]}}
+    failed = [o for o in thresholds.judge_nulls(bound, {"comparisons": [empty]}) if not o.passed]
+    assert len(failed) == 4 and all("has no rmse of the" in o.message for o in failed)
+
+
+def test_a_bound_failing_an_output_its_metric_cannot_separate_catches_nothing():
+    """env-sky SSDO's mean bias -0.899: halfway to black's 1 is 0.9496, exactly a half output's
+    |-0.9497| rounded; the bound fails the half output by its last digit, which is no catch."""
+    from reports import thresholds
+
+    rec = {"scene": "cornell", "method": "ssao", "visible": None,
+           "metrics": [_metric("mean_bias", -0.8994, 1e-5, signed=True)],
+           "nulls": _complete({"black": {"reference": {"mean_bias": -1.0}},
+                               "half": {"reference": {"mean_bias": -0.9497}}})}
+    bound = [thresholds.Bound("cornell", "ssao", "mean_bias", "test", max=0.9496)]
+    by = {o.message.split(" a ")[1].split(" output")[0]: o
+          for o in thresholds.judge_nulls(bound, {"comparisons": [rec]})}
+    assert by["black"].passed and not by["black"].blind  # 1 against 0.899: separable
+    assert by["half"].passed and by["half"].blind and by["half"].bound is None
+
+
+def test_propose_takes_a_signed_metric_by_its_name_not_the_records_flag():
+    """A report may leave out `signed`; mean_bias's bound is on |value| all the same (on the
+    raw -0.9 it was 2.8e-5, which the method itself fails)."""
+    import tomllib
+
+    from reports.propose import propose
+
+    m = _metric("mean_bias", -0.2, 1e-4, signed=True)
+    m.pop("signed", None)
+    rec = {"scene": "cornell", "method": "ssao", "visible": None, "metrics": [m],
+           "nulls": _complete({"black": {"reference": {"mean_bias": -1.0}}})}
+    [kept] = tomllib.loads(propose({"comparisons": [rec]}, source="test"))["bound"]
+    assert kept["max"] == 0.25  # |-0.2| + 25 %

@@ -49,13 +49,17 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 #:   screen-bound layer put a double output farther from the truth, and by each of them an
 #:   all-black output is as close as the method (RMSE against the visible part 0.00274 and
 #:   0.00276): a bound there would pass black.
+#: - env-sky SSDO, half: its mean bias is -0.899, a half output's -0.950; no metric separates
+#:   the two. Halfway to black's mean bias of 1 is exactly the half output's |mean bias|, so the
+#:   bound, rounded down, failed it by its last digit; that was counted as a catch until a
+#:   catch needed the bound's metric to separate the output (thresholds._separates).
 #: A 4-pixel shift of hard-depth-range's SSAO and GTAO was blind with independent samples in
 #: the AO reference: its 49 pixels of one row under the floating panel hold most of the error,
 #: and the shift's 18 % in RMSE (0.102 to 0.119) was within 2 x 3 floors of 0.0055 (256
 #: independent samples); at 280 multijitter samples the floor is 0.0020 and the shift is caught.
 BLIND = {("hard-depth-range", "ssdo", "half"), ("hard-depth-range", "ssgi", "half"),
          ("glossy-ramp", "ssr-linear", "shifted"), ("glossy-ramp", "ssr-hiz", "shifted"),
-         ("env-sky", "ssdo", "double")}
+         ("env-sky", "ssdo", "double"), ("env-sky", "ssdo", "half")}
 
 
 def test_every_comparison_of_the_library_is_gated_and_every_bound_judged(report):

@@ -269,3 +269,30 @@ def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
         r = run_ssgi(*args, "--method", str(folder), "--res", "8")
         assert r.code == 1 and "Traceback" not in r.stderr, (args, r.stderr)
         assert r.stderr_lines == ["ssgi: failed: 'ao' of method 'my-ao' has 64 non-finite values"]
+
+
+def test_a_user_method_is_compared_exactly_as_the_built_in_it_is_like(tmp_path):
+    """Reference, layers, budget chain, broken outputs, composite: the built-in's, for every
+    built-in a spec may name (an environment method's user twin had lost its budget chain, so
+    its budget folded the occluders beyond r, off screen and hidden into 'algorithm')."""
+    import dataclasses
+
+    from renderer import registry
+    from renderer.errors import RendererError
+    from renderer.usermethod import load_spec
+
+    builtin = registry.builtin()
+    own = {"name", "description", "passes", "knob", "bench_settings", "in_all", "origin",
+           "like", "spec_path"}
+    checked = []
+    for name, ms in sorted(builtin.items()):
+        folder = write_method(tmp_path / name, SPEC.replace('like = "ssao"', f'like = "{name}"'))
+        try:
+            user = load_spec(folder, builtin)
+        except RendererError:
+            continue  # a built-in a user method cannot be like (said in one line elsewhere)
+        for f in dataclasses.fields(ms):
+            if f.name not in own:
+                assert getattr(user, f.name) == getattr(ms, f.name), (name, f.name)
+        checked.append(name)
+    assert {"ssao", "ssdo", "ssao-ibl", "gtao-ibl", "ssr-hiz"} <= set(checked), checked
