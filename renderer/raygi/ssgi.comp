@@ -1,9 +1,14 @@
 // Screen-space ray-traced diffuse GI: per diffuse pixel, `u_rays` cosine-distributed directions
 // traced through the min-Z pyramid with SSR's walk (ssr/trace.glsl, shared), each hit shaded
 // with the hit pixel's diffuse direct light: the sender model of the screen-bound layer.
-// f_r cos / pdf = rho for cosine-weighted directions, so the estimate is rho * mean(L_q) over the
-// rays, a miss contributing 0 (what the ground truth's indirect1.diffuse integrates, restricted
-// to the senders the screen holds).
+// Each ray weighs its sender's light by the diffuse lobe's f_r cos / pdf for that direction (a
+// miss contributes 0): what the ground truth's indirect1.diffuse integrates, restricted to the
+// senders the screen holds. For a Lambertian lobe that weight is the albedo rho whatever the
+// direction, and a diffuse material's pixel takes rho * mean(L_q) as it is; plastic's,
+// roughplastic's and principled's diffuse lobes change with the light's direction (their
+// interface transmits less towards grazing), so theirs is evaluated per ray (bsdf.glsl's
+// eval, the direct pass's): rho * mean(L_q) there was biased wherever the light's direction
+// and its strength are correlated.
 // Out: indirect_diffuse, hit_mask (fraction of traced rays that hit), iterations (depth fetches
 // summed over the pixel's rays), traced (rays traced: a ray that starts behind the near plane is
 // not).
@@ -52,13 +57,16 @@ void main() {
         vec4 alb = texelFetch(u_albedo, px, 0);
         Material m = materials[int(alb.w + 0.5)];
         mat3 B = basis_from_normal(n);
-        vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, transpose(B) * normalize(-p));
+        vec3 wi = transpose(B) * normalize(-p);
+        vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi);
+        bool lambert = material_kind(m) == KIND_DIFFUSE;  // the same for every ray of the pixel
         uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
         vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
         // Stratified in the first dimension: rays per pixel cover the disk's radii evenly.
         for (int s = 0; s < u_rays; s++) {
             vec2 u = vec2((float(s) + u01(seed)) / float(u_rays), u01(seed));
-            vec3 dir = B * cosine_hemisphere(u);
+            vec3 wo = cosine_hemisphere(u);
+            vec3 dir = B * wo;
             SRay r;
             if (!view_ray(origin, dir, u_max_distance, r)) continue;
             Hit h = trace_hiz(r, u_start_level, u_max_iterations);
@@ -69,9 +77,16 @@ void main() {
             vec3 nq = texelFetch(u_normal, h.cell, 0).xyz;
             if (dot(nq, p - q) <= 0.0) continue;  // the sender's light leaves its front side
             hits += 1.0;
-            sum += texelFetch(u_direct_diffuse, h.cell, 0).rgb;
+            vec3 lq = texelFetch(u_direct_diffuse, h.cell, 0).rgb;
+            if (lambert) {
+                sum += lq;
+            } else {  // f_r cos of the diffuse lobe alone, over the cosine pdf cos / pi
+                vec3 lobe;
+                bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, lobe);
+                sum += lobe * (M_PI / max(wo.z, 1e-12)) * lq;
+            }
         }
-        sum = rho * sum / float(u_rays);
+        sum = (lambert ? rho * sum : sum) / float(u_rays);
         hits /= max(traced, 1.0);
     }
     imageStore(o_indirect, px, vec4(sum, 1.0));

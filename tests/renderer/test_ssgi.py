@@ -114,3 +114,29 @@ def test_the_walk_over_children_bounds_gives_the_same_image_with_fewer_fetches(c
     assert out["rg"]["hit_mask"].mean() > 0
     fetches = {p: float(out[p]["iterations"].sum(dtype=np.float64)) for p in out}
     assert fetches["quads"] < fetches["rg"], fetches
+
+
+def test_a_plastic_receiver_weighs_each_ray_by_its_own_diffuse_lobe(tmp_path):
+    """roughplastic's diffuse lobe transmits less towards grazing, so its f_r cos / pdf changes
+    with the ray; weighing every ray by the lobe's albedo instead biased SSGI wherever the light's
+    direction and strength are correlated. On rough-plastic's room (a user copy: the library runs
+    no SSGI there), 96x96, 256 rays, through the product's budget: the algorithm term's mean is
+    5.0 % of the screen-bound layer's with the per-ray weight, 6.7 % with the albedo (the rest is
+    the walk's and the start offset's). Bound: 6 %, between the two; both are deterministic, and
+    1.7 % of this mean is some twenty times the noise of either image's mean."""
+    import shutil
+
+    import scenes
+    from groundtruth.reference import get_reference
+    from reports.compare import compare
+    from scenes.registry import BUILTIN_DIR
+
+    path = tmp_path / "plastic-room.xml"
+    shutil.copy(BUILTIN_DIR / "rough-plastic.xml", path)
+    ld = scenes.load(str(path), resolution=(96, 96))
+    c = compare(None, "ssgi", loaded=ld, settings={"rays": 256, "blur": 0}, repeats=1, warmup=0,
+                metric_names=("rmse",), null_outputs=False, budget_footprint=False)
+    budget = c.record["budget"]
+    screen = get_reference(ld, "indirect1", footprint="centre").layer(budget["screen_layer"])
+    algorithm = next(t for t in budget["terms"] if t["name"] == "algorithm")
+    assert abs(algorithm["mean"]) <= 0.06 * float(screen.mean()), (algorithm, screen.mean())
