@@ -172,8 +172,15 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
 
 
 def _footprint_floor(out: dict, ms, ref, ref_area) -> None:
-    """The footprint term is the difference of two independent renders: its RMSE from their
-    noise alone is sqrt(mean(var_centre + var_area))."""
+    """The footprint term's RMSE from the two references' noise were they independent:
+    sqrt(mean(var_centre + var_area)). Both are rendered with the same seed, and where their
+    counts per pass agree (the plan's direct references at 64 spp and their box-filtered ones,
+    grazing's and hard-degenerate's indirect1 at 512) they draw the same samples (the centre
+    sensor spends the sampler's dimensions as the scene's sensor does): their difference is then
+    far less noisy (identical in most smooth pixels), and this floor is an upper bound of the
+    term's noise, not its value. Kept so, because shared samples measure the footprint's effect
+    more precisely than independent ones would; the floor a paired estimate needs (the passes'
+    differences) is not stored."""
     if ref_area is None:
         return
     v = _f64(ref.variance(ms.reference)) + _f64(ref_area.variance(ms.reference))
