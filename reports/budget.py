@@ -29,12 +29,14 @@ from metrics.reduce import stable_mean
 #: Budget terms in chain order, with what each says.
 TERMS = {
     "footprint": "box-filtered pixel against the pixel centre the rasterizer samples",
-    "beyond_radius": "light from senders farther than the method's radius",
+    "beyond_radius": "light from senders (or blocked by occluders) farther than the method's "
+                     "radius",
     "offscreen": "light from senders (or blocked by occluders) outside the frame",
     "hidden": "light from senders (or blocked by occluders) inside the frame but hidden from "
               "the camera",
     "sender": "what the sender sends toward p against what the screen holds for it",
-    "algorithm": "the method against the best it could do with the screen it has",
+    "algorithm": "the method against the best it could do with the screen it has (AO "
+                 "methods without a split: against the whole reference)",
 }
 #: The box-filtered reference only feeds the footprint term (no bound, no metric reads it), so
 #: it is rendered with this share of the comparison's --spp, or of the component's default (not
