@@ -85,8 +85,8 @@ MUTATIONS = {
     "ssgi-uniform-directions": Mutation(
         "corner-bleed", "ssgi", "ray-traced SSGI draws its directions uniformly over the "
         "hemisphere but still weighs them as cosine-distributed (a pdf that does not match)",
-        ("raygi/ssgi.comp", "vec3 dir = B * cosine_hemisphere(u);",
-         "vec3 dir = B * cosine_hemisphere(vec2(1.0 - u.x * u.x, u.y));")),
+        ("raygi/ssgi.comp", "vec3 wo = cosine_hemisphere(u);",
+         "vec3 wo = cosine_hemisphere(vec2(1.0 - u.x * u.x, u.y));")),
 }
 
 
