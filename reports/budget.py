@@ -35,8 +35,8 @@ TERMS = {
     "hidden": "light from senders (or blocked by occluders) inside the frame but hidden from "
               "the camera",
     "sender": "what the sender sends toward p against what the screen holds for it",
-    "algorithm": "the method against the best it could do with the screen it has (AO "
-                 "methods without a split: against the whole reference)",
+    "algorithm": "the method against the best it could do with the screen it has (methods "
+                 "without a split, SSAO, GTAO and direct: against the whole reference)",
 }
 #: The box-filtered reference only feeds the footprint term (no bound, no metric reads it), so
 #: it is rendered with this share of the comparison's --spp, or of the component's default (not

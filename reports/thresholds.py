@@ -337,6 +337,15 @@ def _separates(rec: dict, b: Bound, value: float) -> bool:
     return theirs > mine and separable(mine, theirs, r.noise_floor or 0.0)
 
 
+def _has_off(method: str) -> bool:
+    """Whether a built-in ``method`` has an effect-off output (AO's 1): a user method's is not
+    known where its spec is not (``ssgi check`` reads a report, not the spec)."""
+    from renderer import registry
+
+    ms = registry.builtin().get(method)
+    return ms is not None and ms.off_value != 0.0
+
+
 def null_fails(b: Bound, value: float) -> bool:
     limit = b.max if b.max is not None else b.min
     return not metrics.within_threshold(b.metric, value, limit)
@@ -344,10 +353,12 @@ def null_fails(b: Bound, value: float) -> bool:
 
 def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
     """One outcome per comparison x broken output: passed when the comparison's bounds fail
-    that output (at least one bound on a metric that sees it rejects it), or when no metric the report
-    measured puts it separably worse than the method (``blind``, :func:`distinguishable`:
-    counted and named, never hidden). A comparison without bounds is not judged here; ``ssgi
-    check`` fails it as ungated."""
+    that output (at least one bound on a metric that sees it and separates it from the method,
+    :func:`_separates`, rejects it), or when no metric the report measured puts it separably
+    worse than the method (``blind``, :func:`distinguishable`: counted and named, never
+    hidden). Failed too: an output the report lacks (``nulls.ALWAYS``, and a built-in AO
+    method's ``off``) or a value of one that a bound needs; not measured is not blind. A
+    comparison without bounds is not judged here; ``ssgi check`` fails it as ungated."""
     from . import nulls
 
     by_pair: dict[tuple, list[Bound]] = {}
@@ -364,11 +375,12 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
                                     "to judge the gate with (re-run ssgi report)",
                                     pair=(rec["scene"], rec["method"])))
             continue
-        absent = [n for n in nulls.ALWAYS if not isinstance(rec["nulls"].get(n), dict)]
-        if absent:  # not measured is not blind: the gate's own check would pass unseen
-            outcomes.append(Outcome(None, False, None, f"{where}: the report has no {absent[0]} "
-                                    "output to judge the gate with (re-run ssgi report)",
-                                    pair=(rec["scene"], rec["method"])))
+        # not measured is not blind: the gate's own check would pass unseen
+        for name in nulls.ALWAYS + (("off",) if _has_off(rec["method"]) else ()):
+            if not isinstance(rec["nulls"].get(name), dict):
+                outcomes.append(Outcome(None, False, None, f"{where}: the report has no {name} "
+                                        "output to judge the gate with (re-run ssgi report)",
+                                        pair=(rec["scene"], rec["method"])))
         for name, null in sorted(rec["nulls"].items()):
             if not isinstance(null, dict) or null.get("equals_output"):
                 continue

@@ -27,7 +27,8 @@ vec3 env_bilinear(sampler2D tex, vec2 xy, bool pole_rows) {
 
 // The map's column coordinate of unit direction v, in [0, 1). At the poles (v.x = v.z = 0: a
 // floor's normal, with the map's axes the world's) atan(0, -0) is undefined in GLSL, and a
-// lowering through 0 * rcp(0) gives NaN; every column of a pole row holds the same value.
+// lowering through 0 * rcp(0) gives NaN. Column 0 there: the irradiance map's pole rows are
+// constant, and Mitsuba's own atan2(0, -0) is 0, so the radiance map is read where it reads it.
 float env_column(vec3 v) {
     float u = (v.x == 0.0 && v.z == 0.0) ? 0.0 : atan(v.x, -v.z) * (0.5 * INV_PI);
     return u - floor(u);

@@ -40,7 +40,7 @@ from scenes.registry import DEFAULT_RADIUS
 from .. import glsl
 from ..errors import RendererError
 from ..frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES
-from ..declarations import Knob, Method, PassDecl
+from ..declarations import Composite, Knob, Method, PassDecl
 from ..frame import defines as frame_defines
 from ..settings import Setting, declare
 
@@ -157,15 +157,26 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
                     run=lambda p, env: p.run(env))
     digest = hashlib.sha256(spec.read_bytes() + b"\0" + shader.read_bytes()).hexdigest()[:16]
     # Everything that says how it is compared is the built-in's (its reference, layers, budget
-    # chain, broken outputs, composite): copied whole, so a field added to Method later cannot
-    # be left behind (the budget chain was: an env method's user twin lost its budget's terms).
-    # What is the user's own: its name, pass, knob, and where it comes from.
+    # chain, broken outputs): copied whole, so a field added to Method later cannot be left
+    # behind (the budget chain was: an env method's user twin lost its budget's terms). What is
+    # the user's own: its name, pass, knob, where it comes from, and the composite's terms it
+    # writes (its pass has the one output: the built-in's other terms, SSAO-IBL's ao or SSDO's
+    # environment, are not there to composite).
     return dataclasses.replace(
         like, name=data["name"],
         description=str(data.get("description", f"user method like {like.name}")),
         output=output, passes=(decl,), knob=knob, bench_settings={}, in_all=False,
+        composite=_own_composite(like.composite, output),
         origin=origin or f"{spec.resolve()} (sha256 {digest})", like=like.name,
         spec_path=str(spec.resolve()))
+
+
+def _own_composite(c: Composite, output: str) -> Composite:
+    """The built-in's composite, less the terms a pass writing only ``output`` lacks."""
+    term = c.term if c.term == output else None
+    # the environment is scaled or replaced by the term: without the term, it is left as it is
+    return Composite(environment=c.environment if term is not None else None, term=term,
+                     add=tuple(a for a in c.add if a == output))
 
 
 class UserPass:

@@ -139,7 +139,7 @@ def test_outputs_into_folders_that_do_not_exist_yet(tmp_path):
     rec = {"scene": "cornell", "method": "ssao", "resolution": [16, 16],
            "metrics": [{"name": "rmse", "value": 0.1, "noise_floor": 0.001}],
            "nulls": {"black": {"reference": {"rmse": 0.5}},
-                     **{n: {"equals_output": True} for n in ("half", "double", "shifted")}}}
+                     **{n: {"equals_output": True} for n in ("half", "double", "shifted", "off")}}}
     path = tmp_path / "r.json"
     path.write_text(json.dumps(schema.new_report([rec], scenes={}, generated={})))
     t = write(tmp_path, "version = 1\n" + GOOD_BOUND)

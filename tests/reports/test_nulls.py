@@ -54,9 +54,10 @@ def test_required_nulls_by_metric():
 
 
 def _complete(measured: dict) -> dict:
-    """A record's nulls: those given, the rest of nulls.ALWAYS equal to the output (a report
-    lacking one fails the check: test_a_report_without_its_broken_outputs_fails_the_check)."""
-    return {**{n: {"equals_output": True} for n in nulls.ALWAYS}, **measured}
+    """A record's nulls: those given, the rest of nulls.ALWAYS and SSAO's "off" equal to the
+    output (a report lacking one fails the check:
+    test_a_report_without_its_broken_outputs_fails_the_check)."""
+    return {**{n: {"equals_output": True} for n in (*nulls.ALWAYS, "off")}, **measured}
 
 
 def _rec(rmse, floor, nulls_rmse):
@@ -154,12 +155,14 @@ def test_a_report_without_its_broken_outputs_fails_the_check():
     whole = _rec(0.1, 0.001, {"black": 0.5, "half": 0.3, "double": 0.4, "shifted": 0.2})
     assert all(o.passed and not o.blind
                for o in thresholds.judge_nulls(bound, {"comparisons": [whole]}))
-    lacking = {**whole, "nulls": {k: v for k, v in whole["nulls"].items() if k != "double"}}
-    [o] = [o for o in thresholds.judge_nulls(bound, {"comparisons": [lacking]}) if not o.passed]
-    assert "has no double output" in o.message
+    for name in ("double", "off"):  # off: SSAO's effect switched off, required of it
+        lacking = {**whole, "nulls": {k: v for k, v in whole["nulls"].items() if k != name}}
+        [o] = [o for o in thresholds.judge_nulls(bound, {"comparisons": [lacking]})
+               if not o.passed]
+        assert f"has no {name} output" in o.message
     empty = {**whole, "nulls": {k: {"reference": {}} for k in whole["nulls"]}}
     failed = [o for o in thresholds.judge_nulls(bound, {"comparisons": [empty]}) if not o.passed]
-    assert len(failed) == 4 and all("has no rmse of the" in o.message for o in failed)
+    assert len(failed) == 5 and all("has no rmse of the" in o.message for o in failed)
 
 
 def test_a_bound_failing_an_output_its_metric_cannot_separate_catches_nothing():
@@ -180,7 +183,8 @@ def test_a_bound_failing_an_output_its_metric_cannot_separate_catches_nothing():
 
 def test_propose_takes_a_signed_metric_by_its_name_not_the_records_flag():
     """A report may leave out `signed`; mean_bias's bound is on |value| all the same (on the
-    raw -0.9 it was 2.8e-5, which the method itself fails)."""
+    raw value it was below the method's own, so the method failed it: ao-corner SSDO's -0.9076
+    gave a bound of 2.8e-5)."""
     import tomllib
 
     from reports.propose import propose

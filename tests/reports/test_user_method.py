@@ -271,7 +271,7 @@ def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
         assert r.stderr_lines == ["ssgi: failed: 'ao' of method 'my-ao' has 64 non-finite values"]
 
 
-def test_a_user_method_is_compared_exactly_as_the_built_in_it_is_like(tmp_path):
+def test_a_user_method_is_compared_exactly_as_the_built_in_it_is_like(tmp_path, monkeypatch):
     """Reference, layers, budget chain, broken outputs, composite: the built-in's, for every
     built-in a spec may name (an environment method's user twin had lost its budget chain, so
     its budget folded the occluders beyond r, off screen and hidden into 'algorithm')."""
@@ -281,18 +281,25 @@ def test_a_user_method_is_compared_exactly_as_the_built_in_it_is_like(tmp_path):
     from renderer.errors import RendererError
     from renderer.usermethod import load_spec
 
+    monkeypatch.setattr(registry, "_USER", {})  # this test's registrations stay its own
     builtin = registry.builtin()
     own = {"name", "description", "passes", "knob", "bench_settings", "in_all", "origin",
-           "like", "spec_path"}
+           "like", "spec_path", "composite"}
     checked = []
     for name, ms in sorted(builtin.items()):
-        folder = write_method(tmp_path / name, SPEC.replace('like = "ssao"', f'like = "{name}"'))
+        spec = SPEC.replace('like = "ssao"', f'like = "{name}"').replace(
+            'name = "my-ao"', f'name = "my-{name}"')
+        folder = write_method(tmp_path / name, spec)
         try:
             user = load_spec(folder, builtin)
         except RendererError:
             continue  # a built-in a user method cannot be like (said in one line elsewhere)
+        # what --method FOLDER does: registered, or refused in one line (the composite's
+        # terms it does not write made every environment method's and SSDO's twin refused)
+        assert registry.register(user) is user
         for f in dataclasses.fields(ms):
             if f.name not in own:
                 assert getattr(user, f.name) == getattr(ms, f.name), (name, f.name)
+        assert {user.composite.term, *user.composite.add} - {None} <= {user.output}
         checked.append(name)
-    assert {"ssao", "ssdo", "ssao-ibl", "gtao-ibl", "ssr-hiz"} <= set(checked), checked
+    assert {"ssao", "ssdo", "ssdo-do", "ssao-ibl", "gtao-ibl", "ssr-hiz"} <= set(checked), checked

@@ -71,7 +71,7 @@ def _metric(name="rmse", value=0.1, floor=0.001) -> dict:
 def _record(scene="base", method="ssao", **extra) -> dict:
     return {"scene": scene, "method": method, "metrics": [_metric()], "resolution": [16, 16],
             "nulls": {"black": {"reference": {"rmse": 0.5}},
-                      **{n: {"equals_output": True} for n in ("half", "double", "shifted")}},
+                      **{n: {"equals_output": True} for n in ("half", "double", "shifted", "off")}},
             **extra}
 
 
