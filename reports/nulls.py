@@ -40,9 +40,8 @@ def shifted(image: np.ndarray, pixels: int = SHIFT_PIXELS) -> np.ndarray:
 def null_outputs(output: np.ndarray, off_value: float = 0.0) -> dict[str, np.ndarray]:
     """The broken outputs of a method whose real output is ``output``; ``off_value`` is what the
     method writes with its effect switched off (1 for ambient occlusion, 0 for added light)."""
-    made = {"black": lambda: np.zeros_like(output), "half": lambda: output * np.float32(0.5),
-            "double": lambda: output * np.float32(2.0), "shifted": lambda: shifted(output)}
-    out = {name: made[name]() for name in ALWAYS}
+    out = dict(zip(ALWAYS, (np.zeros_like(output), output * np.float32(0.5),
+                            output * np.float32(2.0), shifted(output))))
     if off_value != 0.0:
         out["off"] = np.full_like(output, off_value)
     return out
