@@ -7,19 +7,25 @@ bounce at p from secondary vertices lit by direct light only, radiance towards t
 Estimators (``estimator``):
 
 * ``direction`` (default): with cosine-weighted directions the Monte-Carlo estimate of
-  int f_r L(q) cos dw over the occluded directions is rho * (1/N) sum L_q, counting a sender
-  only when p lies in front of its surface (L_q leaves q's front side). It is what the ground
-  truth integrates, restricted to senders found in screen space within r.
+  int f_r L(q) cos dw over the occluded directions is (1/N) sum (f_r cos / pdf) L_q, counting a
+  sender only when p lies in front of its surface (L_q leaves q's front side). It is what the
+  ground truth integrates, restricted to senders found in screen space within r. For a
+  Lambertian lobe f_r cos / pdf is the albedo rho in every direction (Ritschel's
+  rho * (1/N) sum L_q); plastic's, roughplastic's and principled's diffuse lobes are evaluated
+  per direction (on rough-plastic the albedo weight left the algorithm term's mean at 8.5 % of
+  the screen-bound layer, the lobe's own 7.1 %: tests/renderer/test_ssao_ssdo.py).
 * ``patch``: Ritschel's form, each sender a patch of area pi r^2 / N with cosines at both ends
-  and 1/d^2 falloff (d^2 clamped at (min_distance * r)^2): rho/pi * sum L_q A cos_s cos_r / d^2.
+  and 1/d^2 falloff (d^2 clamped at (min_distance * r)^2): rho/pi * sum L_q A cos_s cos_r / d^2
+  (a lobe that is not Lambertian: its f_r cos_r towards q in place of rho cos_r / pi).
 
 ``environment_visible``: the environment term (constant or envmap) with SSDO's directional
 visibility within r, compared with the ground truth's ``env.diffuse`` (method ``ssdo-do``) and
 used by the composite in place of the direct pass's term. ``env_directions`` chooses how:
 
 * ``0``: Ritschel's estimator, rho * (1/N) sum over the unoccluded cosine directions of
-  L_env(d). Unbiased, but a small bright source (a sun of a few degrees) is almost never among
-  N cosine directions: the estimate misses it, and flickers when it does not.
+  L_env(d) (a lobe that is not Lambertian: its f_r cos / pdf per direction in place of rho).
+  Unbiased, but a small bright source (a sun of a few degrees) is almost never among N cosine
+  directions: the estimate misses it, and flickers when it does not.
 * ``N > 0`` (default 32): the environment's N regions (:func:`renderer.environment.
   light_samples`, cut mostly by energy) are marched instead, and their visibility within r is
   applied to the exact irradiance as a ratio: rho E(n) / pi * sum(E_k cos_k V_k) /

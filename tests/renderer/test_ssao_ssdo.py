@@ -82,3 +82,25 @@ def test_cornell_floor_bleeds_green(loaded, gt_cache, renders):
         assert mean[1] > 1.05 * mean[0] and mean[1] > 1.05 * mean[2], mean  # green-dominant
     # and SSAO does not: it only darkens
     assert res.outputs["ao"].shape[-1] == 1
+
+
+def test_a_plastic_receiver_weighs_each_direction_by_its_own_diffuse_lobe():
+    """roughplastic's diffuse lobe transmits less towards grazing, so its f_r cos / pdf changes
+    with the direction; Ritschel's albedo weight rho, exact for a Lambertian lobe only, biased
+    SSDO wherever the light's direction and strength are correlated. The library's rough-plastic
+    comparison, at its defaults, through the product's budget: the algorithm term's mean is
+    7.1 % of the screen-bound layer's with the per-direction weight, 8.5 % with the albedo (7.1
+    and 8.6 % at 256 samples unblurred: the method's own noise is not what is measured). Bound:
+    7.8 %, between the two; both are deterministic, and the 1.4 % between them is some thirty
+    times the noise of the reference layer's mean (0.044 % of it)."""
+    import scenes
+    from groundtruth.reference import get_reference
+    from reports.compare import compare
+
+    ld = scenes.load("rough-plastic")
+    c = compare(None, "ssdo", loaded=ld, repeats=1, warmup=0, metric_names=("rmse",),
+                null_outputs=False, budget_footprint=False)
+    budget = c.record["budget"]
+    screen = get_reference(ld, "indirect1", footprint="centre").layer(budget["screen_layer"])
+    algorithm = next(t for t in budget["terms"] if t["name"] == "algorithm")
+    assert abs(algorithm["mean"]) <= 0.078 * float(screen.mean()), (algorithm, screen.mean())

@@ -26,9 +26,9 @@ class Mutation:
 MUTATIONS = {
     "ssdo-indirect-dropped": Mutation(
         "cornell", "ssdo", "SSDO's bounce never reaches the output",
-        ("ssdo/ssdo.frag", "o_indirect = vec4(rho * bounce * inv_n, 1.0);",
+        ("ssdo/ssdo.frag", "o_indirect = vec4((lambert ? rho * bounce : bounce) * inv_n, 1.0);",
          # min(.., 0): zero, without letting the compiler drop the inputs
-         "o_indirect = vec4(min(rho * bounce * inv_n, vec3(0.0)), 1.0);")),
+         "o_indirect = vec4(min((lambert ? rho * bounce : bounce) * inv_n, vec3(0.0)), 1.0);")),
     "flipped-normals": Mutation(
         "cornell", "direct", "the G-buffer's normals point into the surfaces",
         ("gbuffer/gbuffer.frag", "o_normal = vec4(n, 1.0);", "o_normal = vec4(-n, 1.0);")),
@@ -55,8 +55,8 @@ MUTATIONS = {
     "ssdo-sender-read-at-receiver": Mutation(
         "cornell", "ssdo", "SSDO reads the sender's direct light at the receiver's own pixel: "
         "no colour bleeds",
-        ("ssdo/ssdo.frag", "bounce += texelFetch(u_direct_diffuse, hit, 0).rgb;",
-         "bounce += texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
+        ("ssdo/ssdo.frag", "vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;",
+         "vec3 lq = texelFetch(u_direct_diffuse, ivec2(gl_FragCoord.xy), 0).rgb;")),
     # Measured: mirror-floor's relMSE against the screen-bound layer moves 0.0372 -> 0.0383
     # (+2.8 %), far inside the gate's 25 % margin; the shading test sees every pixel.
     "ssr-hit-pixel-off-by-one": Mutation(
