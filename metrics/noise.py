@@ -95,8 +95,14 @@ def _analytic(name, ref, var, m, params):
         if mse_floor == 0.0:
             return float("inf")
         return float(20.0 * np.log10(peak) - 10.0 * np.log10(mse_floor))
-    # Signed metrics: E[value] is 0, so the floor is its standard deviation.
-    std_mean = float(np.sqrt(stable_sum(v))) / v.size
+    # Signed metrics: E[value] is 0, so the floor is its standard deviation, that of a sum over
+    # pixels and channels. A pixel's channels come from the same paths (an AO reference's are
+    # equal) and only their variances are stored, so a pixel's channel sum is given its largest
+    # standard deviation, the sum of theirs (reached when they are fully correlated): an upper
+    # bound, where summing the variances as if the channels were independent was sqrt(3) too
+    # low (path-traced channels correlate at 0.92-0.96, tests/metrics/test_noise_channels.py).
+    per_pixel = np.sqrt(v).sum(axis=1)
+    std_mean = float(np.sqrt(stable_sum(np.square(per_pixel)))) / v.size
     if name == "mean_difference":
         return std_mean
     mean_r = stable_mean(masked(ref, m))
@@ -192,8 +198,10 @@ def noise_floor(name, reference_mean, reference_variance, *, mask=None, test_var
         noise; to second order it is low by about ``3 v / r**2`` relative,
         a few per cent for a reference with ~15 % relative noise); PSNR
         ``10 log10(peak**2 / mean(v))``; mean_difference and mean_bias: one
-        standard deviation of the value (its expectation is 0),
-        ``sqrt(sum(v)) / n`` and that over ``mean(r)``. SSIM and FLIP:
+        standard deviation of the value (its expectation is 0) at most,
+        ``sqrt(sum_p (sum_c sqrt(v_pc))**2) / n`` and that over ``mean(r)``: a
+        pixel's channels share their paths, so their noise is taken as fully
+        correlated (exact then; an upper bound otherwise). SSIM and FLIP:
         :func:`monte_carlo_floor`.
     """
     get_metric(name)
