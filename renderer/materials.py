@@ -127,8 +127,8 @@ def _rgb(value) -> tuple[float, float, float]:
 
 
 def scalar(value) -> float:
-    """A float parameter that the translator may hand over as an RGB triple (a constant
-    ``texture``-kind parameter such as ``alpha``): its first channel."""
+    """A float parameter; handed over as an RGB triple (a constant of a ``texture``-kind
+    parameter), its first channel. Scalar textures (alpha, roughness) arrive as floats."""
     if isinstance(value, (tuple, list, np.ndarray)):
         return float(np.ravel(value)[0])
     return float(value)

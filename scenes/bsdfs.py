@@ -41,7 +41,7 @@ REFRACTIVE_BSDFS = {"SmoothDielectric": "dielectric", "ThinDielectric": "thindie
 BSDF_PARAMS = {
     "diffuse": {"reflectance": "texture"},
     "conductor": {"eta": "rgb", "k": "rgb", "specular_reflectance": "rgb"},
-    "roughconductor": {"alpha": "texture", "eta": "rgb", "k": "rgb",
+    "roughconductor": {"alpha": "scalar-texture", "eta": "rgb", "k": "rgb",
                        "specular_reflectance": "rgb"},
     "plastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb", "eta": "float"},
     "roughplastic": {"diffuse_reflectance": "texture", "specular_reflectance": "rgb",

@@ -52,13 +52,15 @@ class Params:
 
     def value(self, name: str, kind: str, default=None):
         """A float, an RGB triple, or (kind 'texture': RGB or scalar, 'scalar-texture': one
-        channel, an RGB bitmap through :data:`LUMINANCE` as Mitsuba's ``eval_1``) a Texture."""
-        if name in self.items:
-            arr = np.atleast_1d(self.array(name)).ravel()
-            return float(arr[0]) if kind in ("float", "scalar-texture") else _rgb(arr)
-        if f"{name}.value" in self.items:
-            arr = np.atleast_1d(self.array(f"{name}.value")).ravel()
-            return float(arr[0]) if kind in ("float", "scalar-texture") else _rgb(arr)
+        channel, an RGB bitmap through :data:`LUMINANCE` as Mitsuba's ``eval_1``) a Texture.
+        A scalar-texture given as an RGB constant is its channels' mean, which Mitsuba's
+        constant ``eval_1`` takes (not the luminance a bitmap's takes)."""
+        for key in (name, f"{name}.value"):
+            if key in self.items:
+                arr = np.atleast_1d(self.array(key)).ravel()
+                if kind == "scalar-texture":
+                    return float(arr.mean())
+                return float(arr[0]) if kind == "float" else _rgb(arr)
         if f"{name}.data" in self.items:
             if kind not in ("texture", "scalar-texture"):
                 raise self.error(name, "a texture is not supported here; use a constant")

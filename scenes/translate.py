@@ -72,24 +72,47 @@ def _emitter(emitter, source: Path):
         if _texture_is_not_constant(p):
             raise p.error("texture", "a projected spot texture is not supported")
         p.used.add("texture.value")
-        e = SpotLight(to_world=_matrix(p.raw("to_world")),
+        to_world = _matrix(p.raw("to_world"))
+        _check_linear(p, to_world, uniform_scale=True,
+                      why="Mitsuba makes its cone elliptical under a non-uniform scale")
+        e = SpotLight(to_world=to_world,
                       intensity=np.array(p.value("intensity", "rgb")),
                       cutoff_angle=float(np.ravel(p.array("cutoff_angle"))[0]),
                       beam_width=float(np.ravel(p.array("beam_width"))[0]))
     elif kind == "directional":
         m = _matrix(p.raw("to_world"))
+        _check_linear(p, m, uniform_scale=False,
+                      why="Mitsuba scales the light's irradiance with it")
         d = m[:3, 2] / np.linalg.norm(m[:3, 2])
         e = DirectionalLight(direction=d, irradiance=np.array(p.value("irradiance", "rgb")))
     elif kind == "constant":
         e = ConstantEnvironment(radiance=np.array(p.value("radiance", "rgb")))
     elif kind == "envmap":
         data = np.array(p.raw("data"), dtype=np.float32)
-        e = EnvironmentMap(data=data[..., :3], to_world=_matrix(p.raw("to_world")),
+        to_world = _matrix(p.raw("to_world"))
+        _check_linear(p, to_world, uniform_scale=False,
+                      why="Mitsuba's lookup of the map changes under a scale")
+        e = EnvironmentMap(data=data[..., :3], to_world=to_world,
                            scale=float(np.ravel(p.array("scale"))[0]))
     else:  # area lights are attached to their shapes by translate()
         e = AreaLight(mesh=-1, radiance=np.array(p.value("radiance", "rgb")))
     p.check_consumed()
     return e
+
+
+#: Relative tolerance of an emitter transform's rotation (a look-at's float rounding passes).
+LINEAR_TOLERANCE = 1e-5
+
+
+def _check_linear(p: _Params, m: np.ndarray, *, uniform_scale: bool, why: str) -> None:
+    """An emitter's to_world may rotate (and mirror), and a spot's may scale uniformly; any
+    other scale changes the Mitsuba image in a way the rasterizer does not model (``why``)."""
+    s = np.linalg.svd(m[:3, :3], compute_uv=False)
+    unit = s.max() if uniform_scale else 1.0
+    if np.max(np.abs(s / unit - 1.0)) > LINEAR_TOLERANCE:
+        rule = "rotate and scale uniformly" if uniform_scale else "rotate (and mirror)"
+        raise p.error("to_world", f"the transform may only {rule}: {why}; got scale factors "
+                                  f"{', '.join(f'{v:.6g}' for v in s)}")
 
 
 def _texture_is_not_constant(p: _Params) -> bool:

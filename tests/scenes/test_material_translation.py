@@ -191,3 +191,34 @@ def test_a_principled_the_references_cannot_split_is_one_warning(tmp_path, bsdf,
     text = str(caught[0].message)
     assert "\n" not in text and f"bsdf 'm': a principled inside {hiding}" in text
     assert "the references cannot split its lobes there" in text
+
+
+@pytest.mark.parametrize("alpha, want", [
+    # an RGB bitmap: its luminance, as Mitsuba's bitmap eval_1
+    (_bitmap("alpha", "cyan.exr"), 0.212671 * 0.05 + (0.715160 + 0.072169) * 0.6),
+    # an RGB constant: its channels' mean, as Mitsuba's constant eval_1 (not the luminance)
+    ('<rgb name="alpha" value="0.05, 0.6, 0.6"/>', (0.05 + 0.6 + 0.6) / 3),
+])
+def test_a_roughconductors_rgb_alpha_is_the_one_value_mitsuba_evaluates(tmp_path, alpha, want):
+    """roughconductor's alpha is a scalar texture. The G-buffer had read an RGB bitmap's red
+    channel (0.05 where Mitsuba takes 0.48: a review measured a highlight 30x too bright) and
+    the translator an RGB constant's first channel."""
+    import mitsuba as mi
+
+    from scenes.assets import write_exr
+
+    write_exr(tmp_path / "cyan.exr", np.tile(np.float32([0.05, 0.6, 0.6]), (4, 4, 1)))
+    path = write_scene(tmp_path, _sphere('<bsdf type="roughconductor"><string name='
+                                         f'"distribution" value="ggx"/>{alpha}</bsdf>'))
+    loaded = scenes.load(path)
+    (material,) = loaded.data.materials
+    got = material.params["alpha"]
+    if not isinstance(got, float):  # a bitmap: one channel, the same value in every texel
+        assert got.channels == 1
+        got = float(got.data.mean())
+    si = mi.SurfaceInteraction3f()
+    si.uv = mi.Point2f(0.5, 0.5)
+    (shape,) = loaded.mitsuba.shapes()
+    mitsuba_value = float(np.ravel(shape.bsdf().eval_attribute_1("alpha", si))[0])
+    assert mitsuba_value == pytest.approx(want, rel=1e-5)
+    assert got == pytest.approx(mitsuba_value, rel=1e-5)

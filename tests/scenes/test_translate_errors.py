@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import textwrap
 
+import numpy as np
 import pytest
 
 import scenes
@@ -76,3 +77,43 @@ def test_content_hash_follows_included_files(tmp_path):
                     'value="2"/></shape></scene>')
     after = scenes.load(path).content_hash
     assert before != after
+
+
+LOOK = '<lookat origin="0,3,0" target="0,0,0" up="0,0,1"/>'
+
+
+@pytest.mark.parametrize("emitter, accepted", [
+    # Mitsuba scales a directional light's irradiance with its transform's scale
+    (f'<emitter type="directional"><transform name="to_world"><scale value="2"/>{LOOK}'
+     '</transform></emitter>', False),
+    (f'<emitter type="directional"><transform name="to_world">{LOOK}</transform></emitter>',
+     True),
+    # a spot's cone turns elliptical under a non-uniform scale; a uniform one changes nothing
+    (f'<emitter type="spot"><transform name="to_world"><scale x="2" y="1" z="1"/>{LOOK}'
+     '</transform></emitter>', False),
+    (f'<emitter type="spot"><transform name="to_world"><scale value="3"/>{LOOK}</transform>'
+     '</emitter>', True),
+    # and an environment map's lookup changes under any scale; a mirror is a rotation's kin
+    ('<emitter type="envmap"><string name="filename" value="sky.exr"/>'
+     '<transform name="to_world"><scale value="2"/></transform></emitter>', False),
+    ('<emitter type="envmap"><string name="filename" value="sky.exr"/>'
+     '<transform name="to_world"><scale x="-1" y="1" z="1"/><rotate y="1" angle="30"/>'
+     '</transform></emitter>', True),
+])
+def test_an_emitter_transform_that_scales_its_light_is_refused(tmp_path, emitter, accepted):
+    """Mitsuba renders these scales (measured by a review: 2x the light of a directional
+    scaled by 2, 1.5x an environment's, an elliptical spot) where the rasterizer normalised
+    them away, silently; they are refused, by plugin, parameter and the scale factors."""
+    from scenes.assets import write_exr
+
+    write_exr(tmp_path / "sky.exr", np.full((8, 16, 3), 0.5, np.float32))
+    path = write_scene(tmp_path, f'<shape type="sphere"/>{emitter}')
+    if accepted:
+        scenes.load(path)
+        return
+    with pytest.raises(SceneError) as err:
+        scenes.load(path)
+    message = str(err.value)
+    assert str(path) in message and "\n" not in message
+    for f in ("to_world", "the transform may only rotate", "scale factors"):
+        assert f in message, (f, message)
