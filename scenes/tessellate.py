@@ -11,6 +11,7 @@ import numpy as np
 SPHERE_SEGMENTS = 128
 SPHERE_RINGS = 64
 DISK_SEGMENTS = 128
+DISK_RINGS = 8
 
 
 def _transform(to_world: np.ndarray, p: np.ndarray, n: np.ndarray):
@@ -45,13 +46,29 @@ def sphere(to_world: np.ndarray, flip_normals: bool = False):
 
 
 def disk(to_world: np.ndarray, flip_normals: bool = False):
-    """Unit disk in the local z=0 plane facing +z; uv = (r, phi / 2pi) as Mitsuba's disk."""
+    """Unit disk in the local z=0 plane facing +z; uv = (r, phi / 2pi) as Mitsuba's disk.
+    Rings of DISK_RINGS and, at the centre, one vertex per segment at its middle angle: a fan
+    around one shared centre vertex interpolated v from 0 there (r phi / 2pi in place of
+    phi / 2pi), and an angular texture came out wrong (relMSE 0.05 against Mitsuba)."""
     phi = np.linspace(0.0, 2.0 * np.pi, DISK_SEGMENTS + 1)
-    rim = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=-1)
-    local = np.concatenate([np.zeros((1, 3)), rim])
-    uv = np.concatenate([[[0.0, 0.0]], np.stack([np.ones_like(phi), phi / (2 * np.pi)], -1)])
+    r = np.linspace(0.0, 1.0, DISK_RINGS + 1)[1:]
+    rr, pp = np.meshgrid(r, phi, indexing="ij")  # (rings, segments + 1)
+    ring = np.stack([rr * np.cos(pp), rr * np.sin(pp), np.zeros_like(rr)], -1).reshape(-1, 3)
+    ring_uv = np.stack([rr, pp / (2 * np.pi)], -1).reshape(-1, 2)
+    mid = 0.5 * (phi[:-1] + phi[1:])
+    centre_uv = np.stack([np.zeros_like(mid), mid / (2 * np.pi)], -1)
+    local = np.concatenate([np.zeros((DISK_SEGMENTS, 3)), ring])
+    uv = np.concatenate([centre_uv, ring_uv])
     k = np.arange(DISK_SEGMENTS)
-    tris = np.stack([np.zeros_like(k), k + 1, k + 2], axis=1)
+
+    def g(j, i):  # the vertex of ring j at angle i
+        return DISK_SEGMENTS + j * (DISK_SEGMENTS + 1) + i
+
+    tris = [np.stack([k, g(0, k), g(0, k + 1)], axis=1)]  # counter-clockwise seen from +z
+    for j in range(DISK_RINGS - 1):
+        tris.append(np.stack([g(j, k), g(j + 1, k), g(j + 1, k + 1)], axis=1))
+        tris.append(np.stack([g(j, k), g(j + 1, k + 1), g(j, k + 1)], axis=1))
+    tris = np.concatenate(tris)
     normal = np.tile([0.0, 0.0, 1.0], (local.shape[0], 1))
     p, n = _transform(to_world, local, normal)
     if flip_normals:
