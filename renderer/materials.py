@@ -50,6 +50,7 @@ FLAG_MASK = 128           # alpha-tested: discarded where opacity < MASK_THRESHO
 FLAG_OPACITY_TEXTURE = 256
 FLAG_NEAREST_BASE = 512   # texture slot i (TEXTURE_SLOTS) looked up nearest: this << i
 TEXTURE_SLOTS = ("diffuse", "alpha", "normal", "extra", "opacity", "bump")
+FLAG_MAP_IN_TWO_SIDED = FLAG_NEAREST_BASE << len(TEXTURE_SLOTS)  # Material.map_in_two_sided
 RECORD_VEC4 = 6
 #: principled.cpp's calc_dist_params: alpha = max(0.001, roughness^2).
 PRINCIPLED_MIN_ALPHA = 0.001
@@ -71,6 +72,7 @@ def defines() -> dict:
                FLAG_NORMAL_MAP=FLAG_NORMAL_MAP, FLAG_EXTRA_TEXTURE=FLAG_EXTRA_TEXTURE,
                FLAG_BUMP_MAP=FLAG_BUMP_MAP, FLAG_MASK=FLAG_MASK,
                FLAG_OPACITY_TEXTURE=FLAG_OPACITY_TEXTURE, FLAG_NEAREST_BASE=FLAG_NEAREST_BASE,
+               FLAG_MAP_IN_TWO_SIDED=FLAG_MAP_IN_TWO_SIDED,
                MATERIAL_BINDING=MATERIAL_BINDING,
                PRINCIPLED_MIN_ALPHA=float(PRINCIPLED_MIN_ALPHA),
                MASK_THRESHOLD=float(MASK_THRESHOLD),
@@ -219,6 +221,8 @@ def pack(material: Material, children: tuple[int, int] | None = None) -> np.ndar
     flags = 0
     if material.two_sided:
         flags |= FLAG_TWO_SIDED
+        if material.map_in_two_sided:
+            flags |= FLAG_MAP_IN_TWO_SIDED
     if p.get("nonlinear"):
         flags |= FLAG_NONLINEAR
     for slot, flag in (("alpha", FLAG_ALPHA_TEXTURE), ("diffuse", FLAG_DIFFUSE_TEXTURE),

@@ -139,8 +139,10 @@ def material(bsdf, index: int, source: Path) -> Material:
             _own(p, "brdf_0.")
         elif kind == "normalmap":
             wrap["normal_map"] = p.value("normalmap", "texture")
+            wrap["map_in_two_sided"] = "twosided" in seen
             _own(p, "nested_bsdf.")
         elif kind == "bumpmap":
+            wrap["map_in_two_sided"] = "twosided" in seen
             height = p.value("nested_texture", "scalar-texture")
             wrap["bump_scale"] = float(np.ravel(p.array("scale"))[0])
             # A constant height has no gradient: Mitsuba's frame is then the unperturbed one.

@@ -57,6 +57,9 @@ class Material:
     params: dict
     two_sided: bool = False
     normal_map: Texture | None = None
+    #: a twosided wraps the normalmap or bumpmap (rather than the other way round): it decides
+    #: the side, and mirrors the directions, in the unperturbed frame
+    map_in_two_sided: bool = False
     bump_map: Texture | None = None
     bump_scale: float = 1.0
     opacity: float | Texture | None = None

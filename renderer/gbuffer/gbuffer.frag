@@ -107,6 +107,7 @@ void main() {
             }
         }
     }
+    vec3 n0 = n;  // the unperturbed frame's normal
     if ((u_flags & FLAG_NORMAL_MAP) != 0) {
         // Mitsuba's normalmap: frame.n = sh_frame.to_world(2 * texel - 1), normalised, where
         // sh_frame.s is dp/du Gram-Schmidt-orthogonalised against n and t = n x s.
@@ -125,9 +126,14 @@ void main() {
         n = dot(v_face_normal, nb) < 0.0 ? -nb : nb;
     }
     float back = 0.0;
-    bool facing = dot(n, view_dir) > 0.0;
+    // A twosided inside the map decides the side in the mapped frame and flips it: -n. One
+    // around the map (twosided(normalmap(...))) decides it in the unperturbed frame and
+    // mirrors the directions there, before the map perturbs that frame: its back side sees the
+    // mapped normal mirrored through the unperturbed tangent plane.
+    bool around = (u_flags & FLAG_MAP_IN_TWO_SIDED) != 0;
+    bool facing = dot(around ? n0 : n, view_dir) > 0.0;
     if (!facing) {
-        if ((u_flags & FLAG_TWO_SIDED) != 0) n = -n;
+        if ((u_flags & FLAG_TWO_SIDED) != 0) n = around ? n - 2.0 * dot(n, n0) * n0 : -n;
         else back = 1.0;
     }
     vec3 diffuse = u_diffuse;
