@@ -90,7 +90,7 @@ def parse(text: str, where: str = "the sample plan") -> dict[tuple[str, str], En
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise PlanError(f"{where}: not valid TOML ({exc})") from None
-    if data.get("version") != PLAN_VERSION:
+    if data.get("version") != PLAN_VERSION or isinstance(data.get("version"), bool):
         raise PlanError(f"{where}: version must be {PLAN_VERSION}; got {data.get('version')!r}")
     if set(data) - {"version", "reference"}:
         raise PlanError(f"{where}: the file holds version and [[reference]] entries only; got "

@@ -11,6 +11,9 @@ from dataclasses import dataclass
 
 from .errors import RendererError
 
+#: An int setting reaches its shader as a GLSL int: 32 bits.
+INT_MIN, INT_MAX = -(2 ** 31), 2 ** 31 - 1
+
 
 @dataclass(frozen=True)
 class Setting:
@@ -53,6 +56,9 @@ class Setting:
         number = int(as_float) if self.kind is int else as_float
         if self.lo is not None and number < self.lo or self.hi is not None and number > self.hi:
             raise RendererError(f"setting {self.name!r} must be {self._range()}; got {value!r}")
+        if self.kind is int and not INT_MIN <= number <= INT_MAX:
+            raise RendererError(f"setting {self.name!r} must fit a 32-bit int (its shader's), "
+                                f"[{INT_MIN}, {INT_MAX}]; got {value!r}")
         return number
 
     def _range(self) -> str:

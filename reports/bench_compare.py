@@ -22,7 +22,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from scenes.errors import TOO_MANY_DIGITS, InputError
+from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS, InputError
 
 from .schema import finite
 
@@ -137,6 +137,8 @@ def load(path, option: str = "--compare") -> dict:
         raise InputError(f"{path}: cannot read it ({exc})") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    except RecursionError:
+        raise InputError(f"{path}: {TOO_DEEP}") from None
     except ValueError:  # an integer of more digits than Python converts
         raise InputError(f"{path}: {TOO_MANY_DIGITS}") from None
     if not isinstance(data, dict) or not isinstance(data.get("machine"), dict) \

@@ -55,6 +55,13 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
                          f"OpenEXR, or another float format); this {kind} file stores {stored}")
     if pixels is None:
         raise InputError(f"--image {path}: the pixels cannot be read")
+    window = (spec.x, spec.y, spec.full_x, spec.full_y, spec.full_width, spec.full_height)
+    if window != (0, 0, 0, 0, spec.width, spec.height):
+        # the pixels would be compared as if they began at the film's corner
+        raise InputError(f"--image {path}: the data window must be the whole image, from (0, 0); "
+                         f"got {spec.width}x{spec.height} at ({spec.x}, {spec.y}) in a display "
+                         f"window of {spec.full_width}x{spec.full_height} at ({spec.full_x}, "
+                         f"{spec.full_y})")
     if (spec.width, spec.height) != (width, height):
         raise InputError(f"--image {path}: the film is {width}x{height}; the image is "
                          f"{spec.width}x{spec.height} (render it at the scene's film size, "

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from scenes import atomic
-from scenes.errors import TOO_MANY_DIGITS, InputError
+from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS, InputError
 
 SCHEMA = "ssgi-validate/report"
 SCHEMA_VERSION = 1
@@ -66,9 +66,11 @@ def load(path: Path) -> dict:
         raise ReportError(f"report {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
     except ValueError:  # an integer of more digits than Python converts (4300)
         raise ReportError(f"report {path}: {TOO_MANY_DIGITS}") from None
+    except RecursionError:
+        raise ReportError(f"report {path}: {TOO_DEEP}") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
         raise ReportError(f"{path} is not an ssgi report (schema must be {SCHEMA!r})")
-    if data.get("schema_version") != SCHEMA_VERSION:
+    if data.get("schema_version") != SCHEMA_VERSION or isinstance(data.get("schema_version"), bool):
         raise ReportError(f"{path}: schema_version must be {SCHEMA_VERSION}; "
                           f"got {data.get('schema_version')!r}")
     validate(data, path)
@@ -126,11 +128,15 @@ def _number(value, at: str, *, allow_inf=False, allow_none=False, low=None) -> N
         raise ReportError(f"{at} must be {rule}; got {_kind(value)}")
 
 
-def _string(value, at: str, *, optional=False) -> None:
+def _string(value, at: str, *, optional=False, name=False) -> None:
     if value is None and optional:
         return
     if not isinstance(value, str) or not value.strip():
         raise ReportError(f"{at} must be a non-empty string; got {_kind(value)}")
+    if name and not value.isprintable():
+        # a name goes into one-line messages: a newline or a terminal escape would break them
+        raise ReportError(f"{at} must be printable (no control or format characters); got "
+                          f"{value!r}")
 
 
 def _metric_list(value, at: str) -> None:
@@ -171,8 +177,8 @@ def _comparison(c, at: str) -> None:
     if not isinstance(c, dict):
         raise ReportError(f"{at} must be a comparison (a table with scene, method and "
                           f"metrics); got {_kind(c)}")
-    _string(c.get("scene"), f"{at}.scene")
-    _string(c.get("method"), f"{at}.method")
+    _string(c.get("scene"), f"{at}.scene", name=True)
+    _string(c.get("method"), f"{at}.method", name=True)
     if "metrics" not in c:
         raise ReportError(f"{at} ({c['scene']} {c['method']}) has no 'metrics'")
     _metric_list(c["metrics"], f"{at}.metrics")

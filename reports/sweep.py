@@ -45,9 +45,11 @@ def parse_params(items: tuple[str, ...]) -> dict[str, list[str]]:
     grid: dict[str, list[str]] = {}
     for item in items:
         name, sep, values = item.partition("=")
-        vals = [v.strip() for v in values.split(",") if v.strip()]
-        if not sep or not name.strip() or not vals:
+        vals = [v.strip() for v in values.split(",")]
+        if not sep or not name.strip() or not any(vals):
             raise InputError(f"--param takes NAME=V1,V2,...; got {item!r}")
+        if not all(vals):  # "4,,8": a value left out, not one to skip without a word
+            raise InputError(f"--param {name.strip()!r} has an empty value; got {item!r}")
         if name.strip() in grid:
             raise InputError(f"--param {name.strip()!r} is given twice")
         seen: dict = {}

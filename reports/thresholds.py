@@ -42,7 +42,7 @@ from pathlib import Path
 import metrics
 from scenes.registry import names as scene_names
 
-from scenes.errors import TOO_MANY_DIGITS
+from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS
 
 from .schema import ReportError, finite, find, read_user_file
 
@@ -91,7 +91,9 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
         raise ReportError(f"{path}: malformed TOML: {exc}") from None
     except ValueError:  # an integer of more digits than Python converts
         raise ReportError(f"{path}: {TOO_MANY_DIGITS}") from None
-    if data.get("version") != THRESHOLDS_VERSION:
+    except RecursionError:
+        raise ReportError(f"{path}: {TOO_DEEP}") from None
+    if data.get("version") != THRESHOLDS_VERSION or isinstance(data.get("version"), bool):
         raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
     extra = set(data) - _TOP_KEYS
     if extra:

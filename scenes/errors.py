@@ -8,6 +8,8 @@ import sys
 #: Why a JSON or TOML file is refused whose integer has more digits than Python converts (its
 #: parsers raise a plain ValueError there, not their decode error).
 TOO_MANY_DIGITS = f"a number in it has more than {sys.get_int_max_str_digits()} digits"
+#: What a JSON or TOML reader says of a file nested deeper than its parser recurses.
+TOO_DEEP = "its arrays or tables nest too deeply to be read"
 
 
 class InputError(ValueError):

@@ -70,6 +70,10 @@ class Params:
                 to_uv = np.array(self.raw(f"{name}.to_uv").matrix, dtype=np.float64).reshape(3, 3)
             if data.ndim == 2:
                 data = data[..., None]
+            bad = int(np.count_nonzero(~np.isfinite(data)))
+            if bad:  # before the lookup is probed, which NaN texels make fail for other reasons
+                raise self.error(name, f"the bitmap's texels must be finite; got {bad} NaN or "
+                                       "infinite values")
             texture = Texture(data=data, to_uv=to_uv)
             texture = Texture(data=data, to_uv=to_uv, filter=self._filter(name, texture))  # probed
             if kind == "scalar-texture" and texture.channels != 1:

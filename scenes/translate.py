@@ -28,7 +28,7 @@ EMITTER_PLUGINS = {"PointLight": "point", "SpotLight": "spot", "DirectionalEmitt
                    "EnvironmentMapEmitter": "envmap"}
 
 
-def _mesh_arrays(shape, plugin: str, source: Path):
+def _mesh_arrays(shape, plugin: str, source: Path, name: str):
     """(positions, normals, uvs, indices) in world space for any supported shape."""
     import mitsuba as mi
 
@@ -51,6 +51,12 @@ def _mesh_arrays(shape, plugin: str, source: Path):
             n = -n
         return p, n, uv[idx.ravel()], i
     to_world = np.array(params["to_world"].matrix, dtype=np.float64).reshape(4, 4)
+    where = f"{source}: shape '{name}' (plugin '{plugin}'), parameter 'to_world'"
+    factors = scale_factors(to_world, where)
+    if factors.min() <= SINGULAR_RATIO * factors.max():
+        raise SceneError(f"{where}: the transform "
+                         "must be invertible (the normals transform by its inverse); got scale "
+                         f"factors {_factors(factors)}")
     if plugin == "sphere":
         return tessellate.sphere(to_world, shape.has_flipped_normals())
     if plugin == "disk":
@@ -102,17 +108,35 @@ def _emitter(emitter, source: Path):
 
 #: Relative tolerance of an emitter transform's rotation (a look-at's float rounding passes).
 LINEAR_TOLERANCE = 1e-5
+#: A shape transform whose smallest scale factor is at most this share of its largest is singular.
+SINGULAR_RATIO = 1e-9
+
+
+def scale_factors(m: np.ndarray, where: str) -> np.ndarray:
+    """The scale factors (singular values, largest first) of a 4x4 transform's linear part."""
+    linear = m[:3, :3]
+    if not np.isfinite(linear).all():
+        raise SceneError(f"{where}: must be finite; got {linear.ravel().tolist()}")
+    try:
+        return np.linalg.svd(linear, compute_uv=False)
+    except np.linalg.LinAlgError:  # finite values too large or too small to decompose
+        raise SceneError(f"{where}: cannot be decomposed into scale factors; got "
+                         f"{linear.ravel().tolist()}") from None
+
+
+def _factors(s: np.ndarray) -> str:
+    return ", ".join(f"{v:.6g}" for v in s)
 
 
 def _check_linear(p: _Params, m: np.ndarray, *, uniform_scale: bool, why: str) -> None:
     """An emitter's to_world may rotate (and mirror), and a spot's may scale uniformly; any
     other scale changes the Mitsuba image in a way the rasterizer does not model (``why``)."""
-    s = np.linalg.svd(m[:3, :3], compute_uv=False)
+    s = scale_factors(m, f"{p.source}: plugin '{p.plugin}', parameter 'to_world'")
     unit = s.max() if uniform_scale else 1.0
-    if np.max(np.abs(s / unit - 1.0)) > LINEAR_TOLERANCE:
+    if not unit > 0 or np.max(np.abs(s / unit - 1.0)) > LINEAR_TOLERANCE:
         rule = "rotate and scale uniformly" if uniform_scale else "rotate (and mirror)"
         raise p.error("to_world", f"the transform may only {rule}: {why}; got scale factors "
-                                  f"{', '.join(f'{v:.6g}' for v in s)}")
+                                  f"{_factors(s)}")
 
 
 def _texture_is_not_constant(p: _Params) -> bool:
@@ -181,13 +205,14 @@ def translate(scene, source: Path, parameters: dict | None = None,
         if key not in material_index:
             material_index[key] = len(materials)
             materials.append(_material(bsdf, len(materials), source))
-        pos, nrm, uv, idx = _mesh_arrays(shape, plugin, source)
+        name = shape.id() or f"{plugin}{i}"
+        pos, nrm, uv, idx = _mesh_arrays(shape, plugin, source, name)
         emitter_index = None
         if shape.emitter() is not None:
             area = _emitter(shape.emitter(), source)
             emitter_index = len(emitters)
             emitters.append(AreaLight(mesh=len(meshes), radiance=area.radiance))
-        meshes.append(Mesh(name=shape.id() or f"{plugin}{i}",
+        meshes.append(Mesh(name=name,
                            positions=np.ascontiguousarray(pos, dtype=np.float32),
                            normals=np.ascontiguousarray(nrm, dtype=np.float32),
                            uvs=np.ascontiguousarray(uv, dtype=np.float32),

@@ -96,6 +96,10 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
 
     if new_path is not None and old_path is None:
         raise InputError("--new NEW.json names the run to compare; it needs --compare OLD.json")
+    given = click.get_current_context().get_parameter_source("out")
+    if new_path is not None and given is click.core.ParameterSource.COMMANDLINE:
+        raise InputError(f"--out {out}: with --new no bench runs, so there is nothing to write "
+                         "there; leave --out out")
     if old_path is not None and new_path is None and repeats < 2:
         raise InputError(f"--compare weighs each timing against its repeats' spread, so it needs "
                          f"--repeats >= 2; got --repeats {repeats}")

@@ -17,7 +17,7 @@ import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
-from scenes.errors import TOO_MANY_DIGITS, InputError
+from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS, InputError
 
 from .units import THREADS_ENV, ReferenceTask, cores, host_of, run_reference_task
 
@@ -141,6 +141,8 @@ def _check_scheduler_file(path: Path) -> None:
     except json.JSONDecodeError as exc:
         raise InputError(f"--scheduler {path}: not JSON ({exc.msg} at line {exc.lineno}); "
                          f"{rule}") from None
+    except RecursionError:
+        raise InputError(f"--scheduler {path}: {TOO_DEEP}; {rule}") from None
     except ValueError:  # an integer of more digits than Python converts
         raise InputError(f"--scheduler {path}: {TOO_MANY_DIGITS}; {rule}") from None
     if not isinstance(info, dict) or not isinstance(info.get("address"), str):

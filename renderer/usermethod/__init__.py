@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import math
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from scenes.errors import TOO_MANY_DIGITS
+from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS
 from scenes.registry import DEFAULT_RADIUS
 
 from .. import glsl
@@ -42,7 +43,7 @@ from ..errors import RendererError
 from ..frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES
 from ..declarations import Composite, Knob, Method, PassDecl
 from ..frame import defines as frame_defines
-from ..settings import Setting, declare
+from ..settings import INT_MAX, INT_MIN, Setting, declare
 
 SPEC_FILE = "method.toml"
 INPUTS = GBUFFER_TEXTURES + LIGHTING_TEXTURES
@@ -71,8 +72,11 @@ def _setting(spec: Path, name: str, table) -> Setting:
     for key in ("min", "max"):
         v = table.get(key)
         if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
-                              or not np.isfinite(v)):
+                              or not _finite(v)):
             _fail(spec, f"[settings.{name}] {key} must be a finite number; got {v!r}")
+        if v is not None and KINDS[kind] is int and not INT_MIN <= v <= INT_MAX:
+            _fail(spec, f"[settings.{name}] {key} of an int setting must fit a 32-bit int (the "
+                        f"shader's), [{INT_MIN}, {INT_MAX}]; got {v!r}")
         bounds[key] = v
     if bounds["min"] is not None and bounds["max"] is not None and bounds["min"] > bounds["max"]:
         _fail(spec, f"[settings.{name}] min must be <= max; got {bounds['min']} > {bounds['max']}")
@@ -85,6 +89,13 @@ def _setting(spec: Path, name: str, table) -> Setting:
     except RendererError as exc:
         _fail(spec, f"[settings.{name}] default: {exc}")
     return Setting(name, default, s.kind, lo=s.lo, hi=s.hi, doc=s.doc)
+
+
+def _finite(v) -> bool:
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond any float
+        return False
 
 
 def glsl_name(name: str) -> bool:
@@ -106,6 +117,8 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
         _fail(spec, f"cannot read the spec: {' '.join(str(exc).split())}")
     except ValueError:  # an integer of more digits than Python converts
         _fail(spec, f"cannot read the spec: {TOO_MANY_DIGITS}")
+    except RecursionError:
+        _fail(spec, f"cannot read the spec: {TOO_DEEP}")
     extra = set(data) - _TOP_KEYS
     if extra:
         _fail(spec, f"unknown key {sorted(extra)[0]!r} (known: {', '.join(sorted(_TOP_KEYS))})")
@@ -117,8 +130,8 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
         _fail(spec, f"'like' must name a built-in method ({', '.join(builtin)}); got "
                     f"{data['like']!r}")
     shader = (spec.parent / data["shader"]).resolve()
-    if not shader.is_file():
-        _fail(spec, f"shader {data['shader']!r} is not a file beside the spec")
+    if not shader.is_file() or not shader.is_relative_to(spec.parent.resolve()):
+        _fail(spec, f"shader {data['shader']!r} is not a file beside the spec (in its folder)")
     inputs = data.get("inputs", [])
     if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
         _fail(spec, f"'inputs' must be a list of names; got {inputs!r}")

@@ -45,7 +45,7 @@ def complete(path: Path) -> bool:
     if path.suffix == ".json":
         try:
             json.loads(path.read_text())
-        except ValueError:
+        except (ValueError, RecursionError):  # a deeply nested input is not complete JSON either
             return False
     return True
 

@@ -30,10 +30,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import OpenImageIO as oiio
 import pytest
 
 from groundtruth import exr
 from groundtruth.reference import META_FIELDS
+from scenes.assets import write_exr
 from scenes.registry import BUILTIN_DIR
 from tests.helpers import REPO, SSGI, CliResult, run_ssgi
 
@@ -185,6 +187,39 @@ def _files(d: Path) -> None:
     (d / "a_file").write_text("a regular file: nothing can be created below it\n")
     (d / "not_a_report.json").write_text('{"schema": "something-else"}\n')
     (d / "truncated.json").write_text('{"schema": "ssgi-validate/report", "compar')
+    # -- the CLI review's inputs (session 16)
+    ao = (BUILTIN_DIR / "ao-corner.xml").read_text()
+    (d / "sphere_radius_zero.xml").write_text(ao.replace(
+        "</scene>", '<shape type="sphere"><float name="radius" value="0"/></shape></scene>'))
+    (d / "tiny_direction.xml").write_text(ao.replace(
+        "</scene>", '<emitter type="directional"><vector name="direction" x="1e-30" y="0" '
+                    'z="0"/></emitter></scene>'))
+    (d / "scaled_directional.xml").write_text(ao.replace(
+        "</scene>", '<emitter type="directional"><transform name="to_world"><scale value="2"/>'
+                    '<lookat origin="0,3,0" target="0,0,0" up="0,0,1"/></transform></emitter>'
+                    "</scene>"))
+    texels = np.full((4, 4, 3), 0.5, np.float32)
+    texels[1, 2] = np.nan
+    write_exr(d / "nan_texels.exr", texels)
+    (d / "nan_texture.xml").write_text(ao.replace(
+        "</scene>", '<shape type="sphere"><bsdf type="diffuse"><texture type="bitmap" '
+                    'name="reflectance"><string name="filename" value="nan_texels.exr"/>'
+                    '<boolean name="raw" value="true"/></texture></bsdf></shape></scene>'))
+    (d / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (d / "deep.toml").write_text("version = 1\nx = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    (d / "scene_newline.json").write_text(_report(_record(scene="x\ny")))
+    (d / "version_true.toml").write_text(bound.format(s="cornell", m="rmse")
+                                         .replace("version = 1", "version = true"))
+    spec = oiio.ImageSpec(8, 8, 3, "float")
+    spec.x, spec.y = 2, 3  # pixels displaced inside their display window
+    spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, 8, 8
+    out = oiio.ImageOutput.create(str(d / "window.exr"))
+    out.open(str(d / "window.exr"), spec)
+    out.write_image(np.full((8, 8, 3), 0.5, np.float32))
+    out.close()
+    (d / "outside").mkdir()
+    (d / "outside" / "method.toml").write_text(
+        'name = "my-ao"\nlike = "ssao"\nshader = "/etc/hostname"\ninputs = ["position"]\n')
 
 
 def _an_empty_folder(d: Path) -> dict:
@@ -516,6 +551,40 @@ CASES = [
                                      "radius=0.2", "--res", "8", "--no-mitsuba",
                                      "--out", "{d}/" + "y" * 300 + ".json"],
          ("--out", "the file name is 305 bytes; at most 255")),
+    # -- found by a CLI review (session 16): exit 70, a hang of stderr lines, a silent misreading
+    Case("scenes-sphere-of-radius-zero", ["scenes", "{d}/sphere_radius_zero.xml"],
+         ("shape 'sphere", "'to_world'", "must be invertible", "scale factors 0")),
+    Case("scenes-directional-of-a-vanishing-direction", ["scenes", "{d}/tiny_direction.xml"],
+         ("'directional'", "'to_world'", "must be finite")),
+    Case("scenes-directional-scaled", ["scenes", "{d}/scaled_directional.xml"],
+         ("'directional'", "may only rotate", "scale factors 2, 2, 2")),
+    Case("scenes-texture-with-a-nan-texel", ["scenes", "{d}/nan_texture.xml"],
+         ("'reflectance'", "texels must be finite", "got 3 NaN")),
+    Case("check-report-nested-too-deeply", ["check", "--report", "{d}/deep.json"],
+         ("deep.json", "nest too deeply")),
+    Case("check-thresholds-nested-too-deeply", ["check", "--thresholds", "{d}/deep.toml",
+                                                "--report", "{d}/good.json"],
+         ("deep.toml", "nest too deeply")),
+    Case("bench-compare-nested-too-deeply", ["bench", "--compare", "{d}/deep.json", "--new",
+                                             "{d}/deep.json"], ("--compare", "nest too deeply")),
+    Case("check-scene-name-with-a-newline", ["check", "--report", "{d}/scene_newline.json"],
+         ("comparisons[0].scene must be printable", "'x\\ny'")),
+    Case("check-thresholds-version-true", ["check", "--thresholds", "{d}/version_true.toml",
+                                           "--report", "{d}/good.json"],
+         ("version must be 1", "got True")),
+    Case("compare-image-displaced-in-its-window", ["compare", "ao-corner", "--image",
+                                                   "{d}/window.exr", "--as", "ssao", "--res", "8"],
+         ("--image", "data window must be the whole image", "at (2, 3)")),
+    Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "direct", "--res",
+                                            "8", "--set", "area_seed=3000000000"],
+         ("'area_seed'", "must fit a 32-bit int", "3000000000")),
+    Case("sweep-param-with-an-empty-value", ["sweep", "ao-corner", "--method", "ssao", "--param",
+                                             "samples=4,,8", "--res", "8", "--no-mitsuba"],
+         ("--param 'samples' has an empty value",)),
+    Case("render-user-shader-outside-its-folder", ["render", "ao-corner", "--method",
+                                                   "{d}/outside", "--res", "8", "--out",
+                                                   "{d}/out"],
+         ("'/etc/hostname' is not a file beside the spec",)),
     Case("reference-seed-beyond-32-bits", ["reference", "cornell", "--res", "1x1", "--component",  # fuzzer
                                            "ao", "--spp", "4", "--seed", "18446744073709551616"],
          ("--seed must be in 0..2147483647",)),
@@ -621,7 +690,7 @@ def test_bad_input(outcomes, case):
         for f in case.fragments:
             assert f in lines[0], (f, lines[0])
     # Nothing half-written: no temporaries, no unreadable image or JSON.
-    inputs = ("truncated.json", "paused.json", "digits_value.json")  # unreadable on purpose
+    inputs = ("truncated.json", "paused.json", "digits_value.json", "deep.json")  # on purpose
     assert partial_files(d, cache, ignore=inputs) == []
     valid_cache_entries(cache)  # every entry complete and matching its key
     if case.code in (2, 70, 130):  # refused or interrupted: nothing at all was written
@@ -635,7 +704,7 @@ def test_catalogue_covers_every_command():
     commands = {c.args[0] for c in CASES}
     assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 122 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 135 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
