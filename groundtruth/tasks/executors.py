@@ -13,6 +13,7 @@ import json
 import logging
 import os
 import socket
+import threading
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,6 +26,8 @@ from .units import THREADS_ENV, ReferenceTask, cores, host_of, run_reference_tas
 #: its own, up to ``distributed.scheduler.allowed-failures`` times).
 RETRIES = 2
 CONNECT_TIMEOUT_S = 10.0
+#: How long a scheduler that accepted the connection has to answer as Dask (the handshake).
+ANSWER_TIMEOUT_S = CONNECT_TIMEOUT_S + 5.0
 #: How long a cluster may have no worker at all before the run gives up.
 NO_WORKER_TIMEOUT_S = 60.0
 MAX_WORKERS = 256
@@ -188,6 +191,38 @@ def _refused(address: str) -> str | None:
         return " ".join(str(exc.strerror or exc).split()) or type(exc).__name__
 
 
+def _connect(distributed, scheduler: str, kwargs: dict):
+    """``distributed.Client(**kwargs)``, given ANSWER_TIMEOUT_S to come up. Its own timeout
+    covers the connection, not the handshake after it: a port that accepts connections and
+    never answers (another service, a stalled proxy) kept it waiting without end, and one that
+    answers something else than Dask's protocol made it read a length of exabytes and fail
+    with a MemoryError (reported as out of memory, exit 3). Both are a wrong --scheduler."""
+    box: dict = {}
+
+    def connect():
+        try:
+            box["client"] = distributed.Client(timeout=CONNECT_TIMEOUT_S, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - judged below, in the caller's thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="ssgi-dask-connect", daemon=True)
+    thread.start()
+    thread.join(ANSWER_TIMEOUT_S)
+    if thread.is_alive():  # left behind: the process ends with this error
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} (it accepted the "
+                         f"connection but gave no Dask answer in {ANSWER_TIMEOUT_S:g} s)")
+    exc = box.get("error")
+    if isinstance(exc, MemoryError):
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} (its answer is not "
+                         "Dask's protocol)") from None
+    if isinstance(exc, (OSError, TimeoutError, ValueError)):
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
+                         f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
+    if exc is not None:
+        raise exc
+    return box["client"]
+
+
 @contextmanager
 def open_executor(scheduler: str | None = None, workers: int | None = None):
     """The executor for ``--scheduler`` / ``--workers`` (neither: serial)."""
@@ -227,11 +262,7 @@ def open_executor(scheduler: str | None = None, workers: int | None = None):
     refused = _refused(kwargs["address"]) if "address" in kwargs else None
     if refused:
         raise InputError(f"cannot reach the Dask scheduler at {scheduler} ({refused})")
-    try:
-        client = distributed.Client(timeout=CONNECT_TIMEOUT_S, **kwargs)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
-                         f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
+    client = _connect(distributed, scheduler, kwargs)
     try:
         n = len(client.scheduler_info(n_workers=-1)["workers"])
         with DaskExecutor(client, description=f"scheduler {client.scheduler.address} "

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import socket
+import threading
 
 import pytest
 
@@ -58,3 +59,58 @@ def test_a_scheduler_file_without_an_address_is_bad_input(tmp_path, content, fra
     r = run_ssgi("sweep", "cornell", "--method", "ssao", "--param", "samples=4", "--res", "8",
                  "--no-mitsuba", "--scheduler", str(f), env={"SSGI_CACHE_DIR": str(tmp_path / "c")})
     assert_bad_input(r, f"--scheduler {f}", "a JSON object with an 'address' string", fragment)
+
+
+def _serve(listener: socket.socket, answer: bytes | None, stop: threading.Event) -> None:
+    """Accept connections; send ``answer`` on each (None: never a byte)."""
+    held = []
+    listener.settimeout(0.2)
+    while not stop.is_set():
+        try:
+            conn, _ = listener.accept()
+        except OSError:
+            continue
+        held.append(conn)
+        if answer is not None:
+            try:
+                conn.sendall(answer)
+            except OSError:
+                pass
+    for c in held:
+        c.close()
+
+
+def test_a_port_that_is_not_a_dask_scheduler_is_bad_input(tmp_path):
+    """A port that accepts the connection and then says nothing held Dask's Client without end
+    (its timeout covers the connection only); one that answers something else (an HTTP server)
+    made it read a message length of exabytes, reported as out of memory (exit 3). Both are a
+    wrong --scheduler: exit 2 within CONNECT_TIMEOUT_S + 5 s, one line. Run side by side."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from groundtruth.tasks.executors import ANSWER_TIMEOUT_S
+
+    stop = threading.Event()
+    servers = {}
+    for name, answer in (("silent", None), ("garbage", b"HTTP/1.1 200 OK\r\n\r\n" + b"\xff" * 999)):
+        listener = socket.socket()
+        listener.bind(("127.0.0.1", 0))
+        listener.listen(4)
+        servers[name] = listener
+        threading.Thread(target=_serve, args=(listener, answer, stop), daemon=True).start()
+
+    def run(name):
+        port = servers[name].getsockname()[1]
+        return run_ssgi("reference", "ao-corner", "--res", "8", "--component", "ao", "--spp", "8",
+                        "--scheduler", f"127.0.0.1:{port}", timeout=ANSWER_TIMEOUT_S + 60,
+                        env={"SSGI_CACHE_DIR": str(tmp_path / name)})
+
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            silent, garbage = pool.map(run, ("silent", "garbage"))
+    finally:
+        stop.set()
+        for listener in servers.values():
+            listener.close()
+    assert_bad_input(silent, "cannot reach the Dask scheduler",
+                     f"gave no Dask answer in {ANSWER_TIMEOUT_S:g} s")
+    assert_bad_input(garbage, "cannot reach the Dask scheduler", "not Dask's protocol")
