@@ -24,6 +24,9 @@ class Setting:
     hi: float | None = None
     doc: str = ""
     choices: tuple = ()
+    #: the value reaches a shader as a uniform (an int one: 32 bits); False for a setting only
+    #: Python reads (a seed of numpy's generator)
+    uniform: bool = True
 
     def parse(self, value):
         if self.kind is bool:
@@ -56,7 +59,7 @@ class Setting:
         number = int(as_float) if self.kind is int else as_float
         if self.lo is not None and number < self.lo or self.hi is not None and number > self.hi:
             raise RendererError(f"setting {self.name!r} must be {self._range()}; got {value!r}")
-        if self.kind is int and not INT_MIN <= number <= INT_MAX:
+        if self.kind is int and self.uniform and not INT_MIN <= number <= INT_MAX:
             raise RendererError(f"setting {self.name!r} must fit a 32-bit int (its shader's), "
                                 f"[{INT_MIN}, {INT_MAX}]; got {value!r}")
         return number

@@ -44,7 +44,8 @@ class DirectPass:
     SETTINGS = declare(
         Setting("area_samples", 16, int, lo=1, hi=256,
                 doc="shadowed point samples per area emitter"),
-        Setting("area_seed", 0, int, lo=0, doc="seed of the area-light sample positions"),
+        Setting("area_seed", 0, int, lo=0, doc="seed of the area-light sample positions",
+                uniform=False),  # numpy's generator takes any size
         Setting("env_lights", 64, int, lo=0, hi=environment.MAX_LIGHTS,
                 doc="shadow-mapped regions the environment is cut into (mostly by energy) "
                     "(0: unshadowed environment light)"),

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import tomllib
 from pathlib import Path
 
@@ -129,8 +130,11 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
     if like is None:
         _fail(spec, f"'like' must name a built-in method ({', '.join(builtin)}); got "
                     f"{data['like']!r}")
+    # In the spec's folder by its path as written (a link there may point anywhere: the user's
+    # layout); an absolute path or one that climbs out with '..' is not beside the spec.
+    inside = Path(os.path.normpath(data["shader"]))
     shader = (spec.parent / data["shader"]).resolve()
-    if not shader.is_file() or not shader.is_relative_to(spec.parent.resolve()):
+    if inside.is_absolute() or inside.parts[:1] == ("..",) or not shader.is_file():
         _fail(spec, f"shader {data['shader']!r} is not a file beside the spec (in its folder)")
     inputs = data.get("inputs", [])
     if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):

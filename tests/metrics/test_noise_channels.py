@@ -40,7 +40,7 @@ def test_fully_correlated_channels_reach_the_floor_and_independent_ones_stay_und
     """Synthetic references with known noise: channels that share one draw per pixel (a
     path's) have exactly the floor's spread; independent channels have sqrt(sum v) over
     sqrt(sum_p (sum_c sigma)^2) of it (1/sqrt(3) where a pixel's channels are equally noisy).
-    4000 draws: the spreads are within 2.3 % (two sigma)."""
+    4000 draws: a spread's sampling error is 1.1 % (one sigma); the bound is 5 %."""
     truth = rng.uniform(0.2, 2.0, size=(16, 16, 3))
     sigma = rng.uniform(0.05, 0.3, size=truth.shape) * truth
     var = np.square(sigma)

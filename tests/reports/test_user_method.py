@@ -235,6 +235,26 @@ def test_a_missing_folder_and_a_missing_shader_are_one_line(tmp_path):
                      "shader 'ao.frag' is not a file")
 
 
+def test_the_shader_is_named_inside_the_spec_folder(tmp_path):
+    """The shader is a file in the spec's folder by the path written there: an absolute path
+    or one that climbs out is refused (a review found /etc/passwd compiled as one), and a link
+    in the folder, wherever it points, is the user's own layout and loads."""
+    from renderer import registry
+    from renderer.usermethod import load_spec
+
+    for written in ("/etc/hostname", "../elsewhere/ao.frag"):
+        folder = write_method(tmp_path / "m", SPEC.replace('shader = "ao.frag"',
+                                                           f'shader = "{written}"'))
+        (tmp_path / "elsewhere").mkdir(exist_ok=True)
+        shutil.copy(SHADER, tmp_path / "elsewhere" / "ao.frag")
+        assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
+                         f"shader '{written}' is not a file beside the spec")
+    linked = write_method(tmp_path / "linked")
+    (linked / "ao.frag").unlink()
+    (linked / "ao.frag").symlink_to(tmp_path / "elsewhere" / "ao.frag")
+    assert load_spec(linked, registry.builtin()).name == "my-ao"
+
+
 def test_a_user_method_renders_into_an_exr(method_dir, tmp_path):
     res = run_ssgi("render", "ao-corner", "--method", str(method_dir), "--out", str(tmp_path))
     assert res.code == 0, res.stderr

@@ -217,6 +217,11 @@ def _files(d: Path) -> None:
     out.open(str(d / "window.exr"), spec)
     out.write_image(np.full((8, 8, 3), 0.5, np.float32))
     out.close()
+    (d / "unbounded").mkdir()  # an int setting with no max: --set takes what a uniform takes
+    user = REPO / "tests" / "reports" / "user_method"
+    (d / "unbounded" / "method.toml").write_text(
+        (user / "method.toml").read_text().replace("max = 64\n", ""))
+    shutil.copy(user / "ao.frag", d / "unbounded" / "ao.frag")
     (d / "outside").mkdir()
     (d / "outside" / "method.toml").write_text(
         'name = "my-ao"\nlike = "ssao"\nshader = "/etc/hostname"\ninputs = ["position"]\n')
@@ -575,9 +580,9 @@ CASES = [
     Case("compare-image-displaced-in-its-window", ["compare", "ao-corner", "--image",
                                                    "{d}/window.exr", "--as", "ssao", "--res", "8"],
          ("--image", "data window must be the whole image", "at (2, 3)")),
-    Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "direct", "--res",
-                                            "8", "--set", "area_seed=3000000000"],
-         ("'area_seed'", "must fit a 32-bit int", "3000000000")),
+    Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "{d}/unbounded",
+                                            "--res", "8", "--set", "samples=3000000000"],
+         ("'samples'", "must fit a 32-bit int", "3000000000")),
     Case("sweep-param-with-an-empty-value", ["sweep", "ao-corner", "--method", "ssao", "--param",
                                              "samples=4,,8", "--res", "8", "--no-mitsuba"],
          ("--param 'samples' has an empty value",)),

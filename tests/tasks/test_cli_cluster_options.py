@@ -84,7 +84,8 @@ def test_a_port_that_is_not_a_dask_scheduler_is_bad_input(tmp_path):
     """A port that accepts the connection and then says nothing held Dask's Client without end
     (its timeout covers the connection only); one that answers something else (an HTTP server)
     made it read a message length of exabytes, reported as out of memory (exit 3). Both are a
-    wrong --scheduler: exit 2 within CONNECT_TIMEOUT_S + 5 s, one line. Run side by side."""
+    wrong --scheduler: exit 2 in one line, the silent one's naming the ANSWER_TIMEOUT_S it
+    waited (a hang fails at the subprocess's own timeout). Run side by side."""
     from concurrent.futures import ThreadPoolExecutor
 
     from groundtruth.tasks.executors import ANSWER_TIMEOUT_S
