@@ -143,14 +143,21 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)
     names, undefined = defined_metrics(names, reference, not_judged=unjudged)
-    with phase("metrics"):
-        evaluated = metrics.evaluate(reference, variance, output,
-                                     metrics=[n for n in names if n != "flip_hdr"])
     extra = {}
-    if "flip_hdr" in names:
-        with phase("flip"):
-            flip_result, extra["flip_map"] = _flip(reference, variance, output, flip_floor_draws)
-        evaluated.insert(list(names).index("flip_hdr"), flip_result)
+    try:
+        with phase("metrics"):
+            evaluated = metrics.evaluate(reference, variance, output,
+                                         metrics=[n for n in names if n != "flip_hdr"])
+        if "flip_hdr" in names:
+            with phase("flip"):
+                flip_result, extra["flip_map"] = _flip(reference, variance, output,
+                                                       flip_floor_draws)
+            evaluated.insert(list(names).index("flip_hdr"), flip_result)
+    except metrics.MetricInputError as exc:
+        if image is None:
+            raise
+        # a value no metric takes (HDR-FLIP's range, a negative radiance): say which file
+        raise metrics.MetricInputError(f"--image {image}: {exc}") from None
     record = {
         "scene": loaded.name, "scene_path": str(loaded.source.path),
         "scene_hash": loaded.content_hash, "scene_params": dict(loaded.parameters),

@@ -132,7 +132,8 @@ def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing", "png"])
+@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing", "png",
+                                  "negative"])
 def test_a_bad_image_is_one_line(tmp_path, case):
     w = h = 128  # cornell's film
     img = np.full((h, w, 3), 0.5, np.float32)
@@ -148,6 +149,10 @@ def test_a_bad_image_is_one_line(tmp_path, case):
         img[3, 4, 1] = np.nan
         _write_exr(path, img, ("R", "G", "B"))
         fragment = "1 pixels are NaN or Inf"
+    elif case == "negative":  # refused by HDR-FLIP, after the reference: the line names the file
+        img[5:9, 5:9] = -0.5
+        _write_exr(path, img, ("R", "G", "B"))
+        fragment = f"--image {path}: test has 16 pixels with negative values"
     elif case == "grey":
         img[..., 0] = 0.25
         _write_exr(path, img, ("R", "G", "B"))
