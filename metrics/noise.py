@@ -195,8 +195,10 @@ def noise_floor(name, reference_mean, reference_variance, *, mask=None, test_var
         (= sqrt(E[MSE]); E[RMSE] is slightly lower by Jensen); relMSE
         ``mean(v / (r**2 + eps))`` with the reference mean ``r`` in the
         denominator as in the metric (exact to first order in r's relative
-        noise; to second order it is low by about ``3 v / r**2`` relative,
-        a few per cent for a reference with ~15 % relative noise); PSNR
+        noise; to second order it is low by about ``6 v / r**2`` relative: the
+        metric's expectation is s^2 (1 + 9 s^2) for a relative noise s, the
+        floor's s^2 (1 + 3 s^2); 1.5, 6 and 13.5 % at 5, 10 and 15 % relative
+        noise, where a review measured 1.9, 6.8 and 16 %); PSNR
         ``10 log10(peak**2 / mean(v))``; mean_difference and mean_bias: one
         standard deviation of the value (its expectation is 0) at most,
         ``sqrt(sum_p (sum_c sqrt(v_pc))**2) / n`` and that over ``mean(r)``: a

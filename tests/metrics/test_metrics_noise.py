@@ -42,7 +42,7 @@ def test_floor_predicts_error_of_a_simulated_reference_against_the_truth(rng):
     # numpy draws the "Monte Carlo" passes; the floor only sees their mean and variance.
     truth = rng.uniform(0.2, 2.0, size=(48, 48, 3))
     # Per-pass noise of 5-30 % of the value; the mean of 8 passes has at most ~11 %, where the
-    # relMSE floor's second-order bias (~3 var / r**2) stays below 4 %.
+    # relMSE floor's second-order bias (~6 var / r**2) stays below 7 % (1.5-3 % for most).
     sigma = rng.uniform(0.05, 0.3, size=truth.shape) * truth
     passes = truth + sigma * rng.standard_normal((8,) + truth.shape)
     mean, var = metrics.mean_and_variance_of_mean(passes)
