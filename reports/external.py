@@ -38,7 +38,9 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
 
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"--image {path}: no such file")
+        what = ("no such file" if not path.exists() else
+                "a folder, not an image file" if path.is_dir() else "not a regular file")
+        raise InputError(f"--image {path}: {what}")
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
         raise InputError(f"--image {path}: OpenImageIO cannot read it: "

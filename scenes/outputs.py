@@ -25,6 +25,9 @@ def check_output_dir(out: Path) -> None:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"output directory {out} is not a directory")
+    if out.is_symlink() and not out.exists():  # mkdir's own word for it is 'File exists'
+        raise InputError(f"output directory {out} is a link to {os.readlink(out)}, which does "
+                         "not exist")
     if any(len(os.fsencode(part)) > NAME_MAX for part in out.parts):
         raise InputError(f"output directory {out}: a name in the path is longer than "
                          f"{NAME_MAX} bytes")

@@ -133,7 +133,7 @@ def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
 
 
 @pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing", "png",
-                                  "negative"])
+                                  "negative", "device", "folder"])
 def test_a_bad_image_is_one_line(tmp_path, case):
     w = h = 128  # cornell's film
     img = np.full((h, w, 3), 0.5, np.float32)
@@ -153,6 +153,10 @@ def test_a_bad_image_is_one_line(tmp_path, case):
         img[5:9, 5:9] = -0.5
         _write_exr(path, img, ("R", "G", "B"))
         fragment = f"--image {path}: test has 16 pixels with negative values"
+    elif case == "device":  # both had been "no such file"
+        path, fragment = Path("/dev/zero"), "--image /dev/zero: not a regular file"
+    elif case == "folder":
+        path, fragment = tmp_path, "a folder, not an image file"
     elif case == "grey":
         img[..., 0] = 0.25
         _write_exr(path, img, ("R", "G", "B"))

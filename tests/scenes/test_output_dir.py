@@ -32,7 +32,8 @@ def test_a_path_through_a_missing_folder_keeps_the_users_empty_folder(tmp_path, 
 def test_a_dangling_link_is_refused_and_left_alone(tmp_path):
     link = tmp_path / "out"
     link.symlink_to(tmp_path / "nowhere" / "target")
-    with pytest.raises(InputError, match="not writable"):
+    # mkdir's own reason had been "File exists", of a path that does not
+    with pytest.raises(InputError, match="is a link to .*nowhere.*, which does not exist"):
         check_output_dir(link)
     assert link.is_symlink() and not (tmp_path / "nowhere").exists()
 
