@@ -328,6 +328,29 @@ vec3 bsdf_eval_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 wo, out vec3 
 #endif
 }
 
+// Whether a material's diffuse lobe is Lambertian: then its f_r cos / pdf under cosine-weighted
+// sampling is its albedo rho in every direction (constant where the table holds nothing else).
+bool lambertian(Material m) {
+#if MATERIAL_KINDS_PRESENT == (1 << KIND_DIFFUSE)
+    return true;
+#else
+    return material_kind(m) == KIND_DIFFUSE;
+#endif
+}
+
+// The diffuse lobe alone, f_r cos, towards the local direction w (the other lobes weigh their
+// directions by it: plastic's, roughplastic's and principled's change with the direction).
+vec3 diffuse_lobe_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 w) {
+    vec3 lobe;
+    bsdf_eval_cos(index, albedo, mat, wi, w, lobe);
+    return lobe;
+}
+
+// Its f_r cos / pdf for a cosine-weighted direction (pdf cos / pi).
+vec3 diffuse_cosine_weight(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 w) {
+    return diffuse_lobe_cos(index, albedo, mat, wi, w) * (M_PI / max(w.z, 1e-12));
+}
+
 // Without the pixel's material.w (passes that read only alpha): the table's constant metallic
 // or blend weight (a bitmap's mean) stands in.
 vec3 bsdf_eval_cos(int index, vec3 albedo, float alpha, vec3 wi, vec3 wo, out vec3 diffuse_part) {

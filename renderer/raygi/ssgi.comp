@@ -59,7 +59,7 @@ void main() {
         mat3 B = basis_from_normal(n);
         vec3 wi = transpose(B) * normalize(-p);
         vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi);
-        bool lambert = material_kind(m) == KIND_DIFFUSE;  // the same for every ray of the pixel
+        bool lambert = lambertian(m);  // the same for every ray of the pixel
         uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
         vec3 origin = p + n * (u_start_offset * u_footprint * pos.w);
         // Stratified in the first dimension: rays per pixel cover the disk's radii evenly.
@@ -78,13 +78,8 @@ void main() {
             if (dot(nq, p - q) <= 0.0) continue;  // the sender's light leaves its front side
             hits += 1.0;
             vec3 lq = texelFetch(u_direct_diffuse, h.cell, 0).rgb;
-            if (lambert) {
-                sum += lq;
-            } else {  // f_r cos of the diffuse lobe alone, over the cosine pdf cos / pi
-                vec3 lobe;
-                bsdf_eval_cos(int(alb.w + 0.5), alb.rgb, mat, wi, wo, lobe);
-                sum += lobe * (M_PI / max(wo.z, 1e-12)) * lq;
-            }
+            sum += lambert ? lq
+                           : diffuse_cosine_weight(int(alb.w + 0.5), alb.rgb, mat, wi, wo) * lq;
         }
         sum = (lambert ? rho * sum : sum) / float(u_rays);
         hits /= max(traced, 1.0);

@@ -24,18 +24,6 @@ layout(std430, binding = ENV_DIRECTION_BINDING) readonly buffer EnvDirections {
 layout(location = 0) out vec4 o_indirect;
 layout(location = 1) out vec4 o_environment;
 
-// The receiver's diffuse lobe, f_r cos, towards the local direction w (z: the normal's).
-vec3 diffuse_lobe_cos(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 w) {
-    vec3 lobe;
-    bsdf_eval_cos(index, albedo, mat, wi, w, lobe);
-    return lobe;
-}
-
-// Its f_r cos / pdf for a cosine-weighted direction (pdf cos / pi).
-vec3 direction_weight(int index, vec3 albedo, vec4 mat, vec3 wi, vec3 w) {
-    return diffuse_lobe_cos(index, albedo, mat, wi, w) * (M_PI / max(w.z, 1e-12));
-}
-
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 nrm = texelFetch(u_normal, px, 0);
@@ -54,11 +42,7 @@ void main() {
     // The diffuse lobe's reflectance: a Lambertian lobe's f_r cos / pdf for every cosine-weighted
     // direction (the other lobes weigh each direction by its own, below).
     vec3 rho = diffuse_albedo(int(alb.w + 0.5), alb.rgb, mat, wi);
-#if MATERIAL_KINDS_PRESENT == (1 << KIND_DIFFUSE)
-    const bool lambert = true;  // a scene of diffuse materials: no per-direction lobe to build
-#else
-    bool lambert = material_kind(m) == KIND_DIFFUSE;  // rho weighs every direction alike
-#endif
+    bool lambert = lambertian(m);  // rho weighs every direction alike
     uint pix = uint(px.y) * uint(u_size.x) + uint(px.x);
     vec2 shift = vec2(hash01(pix * 3u + u_seed * 7919u), hash01(pix * 3u + 1u + u_seed * 7919u));
     vec3 bounce = vec3(0.0);
@@ -73,7 +57,8 @@ void main() {
         if (march(u_position, u_normal, p, n, d, jitter, hit) == 0) {
 #if SSDO_ENV_MODE == SSDO_ENV_DIRECTIONS
             vec3 le = env_radiance(d);
-            open += lambert ? le : direction_weight(int(alb.w + 0.5), alb.rgb, mat, wi, w) * le;
+            open += lambert ? le
+                            : diffuse_cosine_weight(int(alb.w + 0.5), alb.rgb, mat, wi, w) * le;
 #endif
             continue;
         }
@@ -87,7 +72,8 @@ void main() {
         // for a sender that counts.
         if (dist2 > 1e-12 && dot(nq, qp) > 0.0) {
             vec3 lq = texelFetch(u_direct_diffuse, hit, 0).rgb;
-            bounce += lambert ? lq : direction_weight(int(alb.w + 0.5), alb.rgb, mat, wi, w) * lq;
+            bounce += lambert ? lq
+                              : diffuse_cosine_weight(int(alb.w + 0.5), alb.rgb, mat, wi, w) * lq;
         }
 #else
         if (dist2 <= 1e-12) continue;
