@@ -102,8 +102,11 @@ class ReferenceTask:
         t0 = time.perf_counter()
         worker = _worker()
         # Loaded at the process's own thread count: Mitsuba 3.9 deadlocks reading an EXR
-        # texture (its OpenEXR pool waits on Dr.Jit's) after drjit.set_thread_count(1).
+        # texture (its OpenEXR pool waits on Dr.Jit's) after drjit.set_thread_count(1). The
+        # shelf may hand back a scene whose Mitsuba objects it released: those load here too,
+        # not lazily inside the render below.
         loaded = self.scene.load()
+        loaded.mitsuba  # noqa: B018 - the load, before the thread count drops
         fields = key_fields(loaded.content_hash, self.settings, choose_variant())
         if cache_key(fields) != self.key:
             raise RuntimeError(f"{self.label}: this worker would key the entry differently "

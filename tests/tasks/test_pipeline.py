@@ -167,6 +167,29 @@ def test_one_thread_worker_loads_an_exr_textured_scene(tmp_path, monkeypatch):
     assert [r.key for r in out] == [p.key, p.key]
 
 
+def test_one_thread_worker_reloads_a_released_exr_textured_scene(tmp_path, monkeypatch):
+    """A worker keeps its scenes on a shelf and releases the Mitsuba objects of all but the
+    last one; the next task on a released scene loads it again, and that load too must come
+    before the thread count drops (found as a cold ``ssgi report --workers 2`` that hung on
+    env-sky)."""
+    import threading
+
+    monkeypatch.setenv("SSGI_DRJIT_THREADS", "1")
+    textured = prepare("glossy-ramp", "direct", resolution=RES, spp=SPP, cache_dir=tmp_path)
+    other = prepare("cornell", "direct", resolution=RES, spp=SPP, cache_dir=tmp_path)
+    tasks = [ReferenceTask(SceneRef.of(q.loaded), q.settings, q.key)
+             for q in (textured, other, textured)]
+    forget_scenes()
+    out = []
+    # glossy-ramp, then cornell (which releases glossy-ramp's Mitsuba scene), then glossy-ramp
+    th = threading.Thread(target=lambda: out.extend(t.run() for t in tasks), daemon=True)
+    th.start()
+    th.join(120)
+    forget_scenes()
+    assert not th.is_alive(), "deadlocked"
+    assert [r.key for r in out] == [textured.key, other.key, textured.key]
+
+
 def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypatch):
     """The client side of a distributed run (steps out of order as references arrive, records
     put back in job order) gives the serial report and sweep."""
