@@ -2,9 +2,10 @@
 
 ``with phase("gl"): ...`` adds the block's wall time to the phase; :func:`collect` starts a
 fresh tally for one run and returns it. The phases: ``references`` (cache reads, or Mitsuba when
-one is missing), ``gl`` (the rasterizer's renders, the cost knob's included), ``metrics`` (image
-metrics, noise floors, budget, blame, broken outputs), ``flip`` (HDR-FLIP), ``images`` (PNGs),
-``io`` (the report's JSON, HTML and Markdown). Nested phases count in the inner one only.
+one is missing, or waiting for a cluster's renders), ``gl`` (the rasterizer's renders, the cost
+knob's included), ``metrics`` (image metrics, noise floors, budget, blame, broken outputs),
+``flip`` (HDR-FLIP), ``images`` (PNGs), ``io`` (the report's JSON, HTML and Markdown). Nested
+phases count in the inner one only.
 """
 from __future__ import annotations
 

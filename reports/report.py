@@ -189,7 +189,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     with collect() as tally:
         step = lib.one_scene_at_a_time(one, jobs, lambda job: job[0])
         comparisons = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
-                               on_start=on_start, monitor=monitor, step_name="comparisons")
+                               on_start=on_start, monitor=monitor, step_name="comparisons",
+                               waiting=lambda: phase("references"))
         if progress:
             progress(len(jobs), len(jobs), "writing")
         generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),

@@ -26,6 +26,7 @@ from __future__ import annotations
 import os
 import time
 from collections import Counter
+from contextlib import nullcontext
 from collections.abc import Callable, Sequence
 
 from scenes.errors import InputError
@@ -46,9 +47,15 @@ class TaskError(RuntimeError):
 
 def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None = None,
              ordered: bool = False, on_start: Callable | None = None, monitor=None,
-             step_name: str = "steps", force: bool = False) -> list:
+             step_name: str = "steps", force: bool = False,
+             waiting: Callable | None = None) -> list:
     """``[step(job) for job in jobs]``, with the references of ``needs(job)`` (a list of
-    :class:`groundtruth.reference.Prepared`) resolved by ``executor`` first."""
+    :class:`groundtruth.reference.Prepared`) resolved by ``executor`` first.
+
+    ``waiting``: a context manager factory around the client's own reference work in a
+    distributed run (the cache check, submitting, waiting for the cluster, storing what it
+    sends), so a caller that tallies its time (``ssgi report``'s phases) books it as
+    references, not as time unaccounted for."""
     if not getattr(executor, "distributed", False) or needs is None:
         out = []
         for i, job in enumerate(jobs):
@@ -57,7 +64,7 @@ def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None
             out.append(step(job))
         return out
     return _distributed(list(jobs), step, executor, needs, ordered, on_start,
-                        monitor or NullMonitor(), step_name, force)
+                        monitor or NullMonitor(), step_name, force, waiting or nullcontext)
 
 
 def _precheck(unique: dict, force: bool) -> tuple[dict, list]:
@@ -76,7 +83,8 @@ def _precheck(unique: dict, force: bool) -> tuple[dict, list]:
     return table, misses
 
 
-def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_name, force):
+def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_name, force,
+                 waiting):
     from groundtruth.reference import provided, store_exr_bytes
 
     plans = [[p for p in needs(job)] for job in jobs]
@@ -84,7 +92,8 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
     for ps in plans:
         for p in ps:
             unique.setdefault(p.key, p)
-    table, misses = _precheck(unique, force)
+    with waiting():
+        table, misses = _precheck(unique, force)
     refcount = Counter(k for ps in plans for k in {p.key for p in ps})
     monitor.start(executor.description, hits=len(table), misses=len(misses),
                   steps=len(jobs), step_name=step_name)
@@ -95,7 +104,8 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
         monitor.event(event)
 
     executor.subscribe(PROGRESS_TOPIC, on_event)  # the workers' per-pass events
-    futures = executor.submit([ReferenceTask.of(p) for p in misses])
+    with waiting():
+        futures = executor.submit([ReferenceTask.of(p) for p in misses])
     results = [None] * len(jobs)
     pending = list(range(len(jobs)))
     done = 0
@@ -138,16 +148,18 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
                         refcount[key] -= 1
                         if refcount[key] == 0:
                             table.pop(key, None)  # its last user is done: free the images
-                    for fut in executor.wait(futures, 0):
-                        collect(fut)  # store what came in meanwhile, early
+                    with waiting():
+                        for fut in executor.wait(futures, 0):
+                            collect(fut)  # store what came in meanwhile, early
                 if ready:
                     continue
                 if not futures:
                     raise RuntimeError("internal error: a step waits for a reference that was "
                                        "never submitted")
-                finished = executor.wait(futures, POLL_S)
-                for fut in finished:
-                    collect(fut)
+                with waiting():
+                    finished = executor.wait(futures, POLL_S)
+                    for fut in finished:
+                        collect(fut)
                 if finished:
                     idle_since = None
                     activity[0] = time.monotonic()

@@ -217,6 +217,26 @@ def test_report_and_sweep_through_the_task_layer_equal_serial(tmp_path, monkeypa
     assert strip(sa) == strip(sb)
 
 
+def test_a_distributed_report_books_its_reference_work_as_references(tmp_path):
+    """A cold report on a cluster waits for its references in the task layer, outside any
+    comparison: that wait is the references phase of the report's breakdown, not "other"
+    (a cold `ssgi report --workers 2` had shown references 0.07 s and other 144 s)."""
+    from reports import phases, report
+
+    seen = []
+
+    def run(task):  # the inline executor renders as it is handed the task
+        seen.append([entry[0] for entry in phases._stack])
+        return task.run()
+
+    ex = InlineExecutor(run)
+    rep = report.build(["cornell"], tmp_path / "out", cache_dir=tmp_path / "cache",
+                       executor=ex, resolution=RES, spp=SPP, repeats=1)
+    assert len(seen) == len(ex.submitted) == 6
+    assert all(stack == ["references"] for stack in seen), seen
+    assert set(rep["generated"]["phases"]) >= set(phases.PHASES)
+
+
 def test_terminal_progress_follows_worker_events(capsys):
     """The rich view: a row per reference being rendered, from the workers' pass events."""
     from groundtruth.tasks.progress import RichMonitor
