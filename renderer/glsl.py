@@ -8,6 +8,7 @@ Python and passed as ``defines``; GLSL never restates them.
 from __future__ import annotations
 
 import re
+from contextlib import contextmanager
 from pathlib import Path
 
 from .context import check
@@ -23,6 +24,21 @@ GLSL_VERSION = "#version 430 core"
 LINE_SPAN = 100_000
 
 
+_recordings: list[set[Path]] = []
+
+
+@contextmanager
+def recording():
+    """The set of GLSL files read within the block (shaders and their includes, resolved):
+    what the programs built there depend on (``ssgi compare --watch`` watches them)."""
+    files: set[Path] = set()
+    _recordings.append(files)
+    try:
+        yield files
+    finally:
+        _recordings.remove(files)
+
+
 def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str:
     """The file's text with its includes expanded, once each. With ``files``, each file's text
     is set off with ``#line`` directives that number its lines as its own, offset by
@@ -31,6 +47,8 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
     if path in seen:
         return ""
     seen.add(path)
+    for recorded in _recordings:
+        recorded.add(path.resolve())
     if files is not None:
         files.append(path)
     own = None if files is None else files.index(path)

@@ -56,7 +56,9 @@ def _table(rec: dict) -> str:
         lines.append(f"  blame: visible {b['visible']:.1%}  off-screen {b['offscreen']:.1%}  "
                      f"hidden {b['hidden']:.1%}{far}")
     t = rec["timing"]
-    lines.append(f"  time: method {t['method_ms']:.2f} ms (median per frame); reference "
+    frames = max((p.get("repeats", 1) for p in t["passes"].values()), default=1)
+    lines.append(f"  time: method {t['method_ms']:.2f} ms "
+                 f"({f'median of {frames} frames' if frames > 1 else 'one frame'}); reference "
                  f"{t['reference_seconds']:.2f} s{' (cache hit)' if t['reference_cache_hit'] else ''}")
     return "\n".join(lines)
 
@@ -130,9 +132,12 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     check_outputs(out, [f"{stem}.{kind}.png" for kind in IMAGE_KINDS],
                   scene_inputs(scene) + ([image] if image is not None else []), "--out")
     if watch:
+        from renderer import glsl
         from reports.watch import watch as loop, watched_files
 
-        state = {"loaded": loaded}
+        from .common import EXIT_BAD_INPUT, EXIT_FAILED, _classify
+
+        state = {"loaded": loaded, "read": set()}
 
         def once() -> str:
             from renderer.pipeline import forget_renderers
@@ -142,12 +147,30 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
             # scene, with its own reference; a broken one is one line, and the loop waits.
             state["loaded"].release_mitsuba()
             state["loaded"] = load()
-            cmp = run(None, method, loaded=state["loaded"], settings=parse_sets(sets), spp=spp,
-                      footprint=footprint, repeats=1, warmup=0, flip_floor_draws=0)
+            # every shader the run reads is watched from now on, in whatever folder it is
+            with glsl.recording() as read:
+                try:
+                    # one timed frame after a warm-up: an edited shader compiles in the warm-up
+                    cmp = run(None, method, loaded=state["loaded"], settings=parse_sets(sets),
+                              spp=spp, footprint=footprint, repeats=1, warmup=1,
+                              flip_floor_draws=0)
+                finally:
+                    state["read"] |= read
             cmp.record["images"] = save_images(cmp, out, stem)
             return _table(cmp.record)
 
-        loop(once, lambda: watched_files(state["loaded"], method), click.echo, runs=watch_runs)
+        def judge(exc):  # a run that failed or met bad input: one line, and the loop goes on
+            code, line = _classify(exc)
+            return (code, line) if code in (EXIT_FAILED, EXIT_BAD_INPUT) and line else None
+
+        def files():
+            named = {f.resolve() for f in watched_files(state["loaded"], method)}
+            return sorted(named | state["read"])
+
+        code = loop(once, files, click.echo, runs=watch_runs, judge=judge,
+                    emit_error=lambda line: click.echo(line, err=True))
+        if code:
+            raise click.exceptions.Exit(code)  # the last run's line is already out
         return
     named = method if method is not None else as_method  # "" is a (bad) name, not a missing one
     cmp = run(None, named, loaded=loaded, settings=parse_sets(sets), spp=spp,

@@ -1,5 +1,7 @@
 """``ssgi compare --watch``: an edit to a user method's shader is compared again, a shader that
-does not compile is one line and the loop goes on (the real CLI, a real file edit)."""
+does not compile, a deleted shader and an output that is not finite are one line each and the
+loop goes on, an included file in another folder and the built-in passes' shared shaders are
+watched, and a touch is not run again (the real CLI, real file edits)."""
 from __future__ import annotations
 
 import os
@@ -41,7 +43,7 @@ def test_an_edited_shader_is_compared_again_and_a_broken_one_is_one_line(tmp_pat
             second = _wait_for(proc, log, 2)
             shader.write_text(text.replace("float ao = open", "float ao = open +"))
             third = _wait_for(proc, log, 3)
-            assert proc.wait(timeout=60) == 0
+            assert proc.wait(timeout=60) == 2  # the last run's: its shader does not compile
         finally:
             if proc.poll() is None:
                 proc.kill()
@@ -80,7 +82,9 @@ def test_a_save_while_a_run_renders_is_compared_next(tmp_path):
     worker.join(timeout=10)
     assert not worker.is_alive(), f"the save during run 1 was never compared: {out}"
     assert calls == ["v1", "v2, saved while the first run renders"]
-    assert len(out) == 2 and "watching 1 files" in out[-1]
+    runs = [o for o in out if "watching" in o]
+    assert len(runs) == 2 and "watching 1 files" in runs[-1]
+    assert "  (changed: shader.frag)" in out
 
 
 def test_an_edited_scene_file_is_loaded_and_compared_again(tmp_path):
@@ -114,3 +118,97 @@ def test_an_edited_scene_file_is_loaded_and_compared_again(tmp_path):
     rmse = [float(next(ln for ln in r.splitlines() if ln.strip().startswith("rmse")).split()[1])
             for r in runs[:2]]
     assert rmse[1] > 5 * rmse[0], both  # 10x the light: 10x the error, against a new reference
+
+
+def _rmse(chunk: str) -> float:
+    line = next(ln for ln in chunk.splitlines() if ln.strip().startswith("rmse"))
+    return float(line.split()[1])
+
+
+def _watch(tmp_path, folder, runs: int):
+    log = tmp_path / "log.txt"
+    env = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    out = open(log, "w")
+    proc = subprocess.Popen([*SSGI, "compare", "ao-corner", "--method", str(folder), "--res", "64",
+                             "--watch", "--watch-runs", str(runs), "--out", str(tmp_path / "o")],
+                            stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env)
+    return proc, log, out
+
+
+def test_a_deleted_shader_and_a_non_finite_output_are_one_line_each_and_the_loop_goes_on(
+        tmp_path):
+    """Both had ended the loop: the deleted file (exit 2, from reading the watch list) and the
+    NaN output (exit 1, a RuntimeError the loop did not catch)."""
+    folder = write_method(tmp_path / "m")
+    shader = folder / "ao.frag"
+    text = shader.read_text()
+    assert "o_output = vec4(ao, ao, ao, 1.0);" in text
+    proc, log, out = _watch(tmp_path, folder, 4)
+    try:
+        _wait_for(proc, log, 1)
+        shader.unlink()
+        _wait_for(proc, log, 2)
+        nan = "o_output = vec4(uintBitsToFloat(0x7fc00000u));"  # a quiet NaN, not foldable
+        shader.write_text(text.replace("o_output = vec4(ao, ao, ao, 1.0);", nan))
+        _wait_for(proc, log, 3)
+        shader.write_text(text)
+        done = _wait_for(proc, log, 4)
+        assert proc.wait(timeout=60) == 0, done  # the last run's: the shader restored
+    finally:
+        out.close()
+        if proc.poll() is None:
+            proc.kill()
+    runs = done.split("watching")
+    assert "ao.frag" in runs[1] and "is not a file" in runs[1] and "rmse" not in runs[1]
+    assert "non-finite" in runs[2] and "rmse" not in runs[2]
+    assert _rmse(runs[3]) == _rmse(runs[0])  # the same files: the same numbers
+    assert "Traceback" not in done
+
+
+def test_an_include_in_another_folder_is_watched_and_a_touch_is_not_run(tmp_path):
+    folder = write_method(tmp_path / "m")
+    shader = folder / "ao.frag"
+    good = "float ao = open / float(u_samples);"
+    lib = folder / "lib" / "scale.glsl"
+    lib.parent.mkdir()
+    lib.write_text("float ao_scale() { return 1.0; }\n")
+    text = shader.read_text()
+    head, rest = text.split("\n", 1)  # after the first line (a comment): the include
+    shader.write_text(head + '\n#include "lib/scale.glsl"\n'
+                      + rest.replace(good, "float ao = ao_scale() * open / float(u_samples);"))
+    proc, log, out = _watch(tmp_path, folder, 2)
+    try:
+        _wait_for(proc, log, 1)
+        lib.touch()  # the same bytes: named, not run
+        deadline = time.monotonic() + 30
+        while "touched" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        lib.write_text("float ao_scale() { return 0.5; }\n")
+        both = _wait_for(proc, log, 2)
+        assert proc.wait(timeout=60) == 0, both
+    finally:
+        out.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert "scale.glsl: touched, the same bytes; not run again" in both
+    assert "(changed: scale.glsl)" in both
+    runs = both.split("watching")
+    assert _rmse(runs[1]) > 2 * _rmse(runs[0])  # half the AO, from the included file
+
+
+def test_the_shaders_a_render_reads_are_recorded_wherever_they_are():
+    """The watch list adds what a run read: SSGI's tracer and min-Z pyramid, SSAO's blur."""
+    import scenes
+    from renderer import glsl
+    from renderer.pipeline import forget_renderers, render
+
+    data = scenes.load("ao-corner", resolution=(16, 16)).data
+    forget_renderers()
+    with glsl.recording() as read:
+        render(data, "ssao")
+    assert glsl.ROOT.resolve() / "denoise" / "blur.frag" in read
+    forget_renderers()
+    with glsl.recording() as read:
+        render(data, "ssgi")
+    names = {f.relative_to(glsl.ROOT.resolve()).as_posix() for f in read}
+    assert {"ssr/trace.glsl", "hiz/reduce.comp", "hiz/copy_depth.comp"} <= names, names
