@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from metrics import MetricInputError
-from scenes.errors import InputError
+from scenes.errors import InputError, is_interrupt
 
 from . import baseline as baseline_mod
 from . import renders, schema, views
@@ -171,6 +171,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                           flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint,
                           shared_renders=True)
         except (RuntimeError, MetricInputError) as exc:
+            if is_interrupt(exc):  # Ctrl-C inside Dr.Jit or Mitsuba: stop, write nothing
+                raise KeyboardInterrupt from exc
             # GL errors, non-finite outputs, data no metric can judge: this comparison failed
             # (exit 1); the rest of the report still runs.
             return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),

@@ -18,3 +18,26 @@ class InputError(ValueError):
 
 class SceneError(InputError):
     """A scene file, plugin or parameter the suite cannot translate faithfully."""
+
+
+_sigint_seen = False
+
+
+def note_sigint() -> None:
+    """The CLI's SIGINT handler calls this: from then on any error is taken for the interrupt."""
+    global _sigint_seen
+    _sigint_seen = True
+
+
+def is_interrupt(exc: BaseException) -> bool:
+    """Ctrl-C that surfaced as another error: a KeyboardInterrupt raised inside a library's
+    callback (Dr.Jit wraps one raised in a custom operation in a RuntimeError), or any error
+    once SIGINT arrived. A loop that records one item's error and goes on must re-raise
+    these, or Ctrl-C becomes a failed item and the run goes on."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return _sigint_seen

@@ -6,7 +6,7 @@ import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .errors import SceneError
+from .errors import SceneError, is_interrupt
 from .mitsuba_variant import mitsuba
 from .model import SceneData
 from .source import (SceneSource, check_file, check_parameters, check_sample_counts,
@@ -151,6 +151,8 @@ def _load_mitsuba(source: SceneSource, params: dict, resolution) -> tuple[object
     except MemoryError:
         raise
     except Exception as exc:  # noqa: BLE001 - Mitsuba reports every parse/plugin error this way
+        if is_interrupt(exc):  # Ctrl-C while Mitsuba parsed: not a broken scene file
+            raise KeyboardInterrupt from exc
         raise SceneError(f"{source.path}: Mitsuba cannot load the scene: "
                          f"{_mitsuba_message(exc)}") from None
     sensors = scene.sensors()

@@ -178,26 +178,17 @@ def run_guarded(command: click.Command, argv: list[str] | None) -> int:
         return _run(command, argv)
 
 
-_interrupted = False
-
-
 def _on_sigint(signum, frame):
-    global _interrupted
-    _interrupted = True
+    from scenes.errors import note_sigint
+
+    note_sigint()
     signal.default_int_handler(signum, frame)
 
 
 def _is_interrupt(exc: BaseException) -> bool:
-    """Ctrl-C that surfaced as another error: a KeyboardInterrupt raised inside a library's
-    callback (Dr.Jit wraps one raised in a custom operation in a RuntimeError), or any error
-    once SIGINT arrived."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return _interrupted
+    from scenes.errors import is_interrupt
+
+    return is_interrupt(exc)
 
 
 def _run(command: click.Command, argv) -> int:

@@ -147,6 +147,26 @@ def test_a_signal_during_a_reference_render(tmp_path, sig):
     assert partial_files(tmp_path) == []
 
 
+def test_ctrl_c_during_a_reports_render_stops_the_report(tmp_path):
+    """A report records a comparison's RuntimeError and goes on; Dr.Jit hands Ctrl-C during a
+    render back wrapped in one. That was taken for a failed comparison: the report rendered on
+    and wrote report.json (in about half the runs before the fix: where the signal lands
+    decides). Now it stops: exit 130, one line, nothing written."""
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    out_dir = tmp_path / "out"
+    # Many small references: most of a render's time is Python tracing the integrators inside
+    # Mitsuba's render operation, where the KeyboardInterrupt is raised and wrapped.
+    proc = _start(["report", "env-sky", "glossy-ramp", "cornell", "corner-bleed", "far-wall",
+                   "--res", "48", "--spp", "64", "--out", str(out_dir)], env)
+    time.sleep(6.0)  # start-up is about 2 s; the references take some 40 s
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    one_line(CliResult(proc.returncode, out, err), 130, "ssgi: interrupted")
+    assert not (out_dir / "report.json").exists() and not (out_dir / "index.html").exists()
+    assert partial_files(tmp_path) == []
+
+
 def test_ctrl_c_in_the_middle_of_writing_an_entry(tmp_path):
     """Interrupted with part of the entry on disk: the temporary is removed on the way out."""
     marker = tmp_path / "paused.json"
