@@ -74,19 +74,20 @@ class DaskExecutor:
     def workers(self) -> dict:
         return self.client.scheduler_info(n_workers=-1)["workers"]
 
-    def threads_by_host(self) -> dict[str, int]:
-        """Task threads of all workers per host: each worker sizes Dr.Jit's pool from it."""
+    def renders_by_host(self) -> dict[str, int]:
+        """Worker processes per host, each rendering one reference at a time however many
+        task threads it has (:data:`units._RENDER_LOCK`): each sizes Dr.Jit's pool from it."""
         busy: dict[str, int] = {}
-        for address, w in self.workers().items():
+        for address in self.workers():
             host = host_of(address)
-            busy[host] = busy.get(host, 0) + int(w.get("nthreads", 1))
+            busy[host] = busy.get(host, 0) + 1
         return busy
 
     def submit(self, tasks: list[ReferenceTask]) -> dict:
         """Future -> task, longest first (Dask runs higher ``priority`` first)."""
         import uuid
 
-        hosts = self.threads_by_host()
+        hosts = self.renders_by_host()
         futures = {}
         for task in sorted(tasks, key=lambda t: -t.cost):
             name = f"ssgi-ref-{task.scene.name}-{task.settings.component}-{task.key[:12]}-" \

@@ -10,6 +10,7 @@ the header): about 12 MB for ``indirect1`` at 256x256, against 56 MB of raw floa
 from __future__ import annotations
 
 import os
+import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -22,6 +23,12 @@ PROGRESS_TOPIC = "ssgi-progress"
 THREADS_ENV = "SSGI_DRJIT_THREADS"
 #: Rough relative cost per sample, for the longest-first submission order.
 COST = {"indirect1": 4, "full": 3, "ao": 1, "direct": 1}
+#: One reference task at a time per process. Dr.Jit's thread count belongs to the process
+#: (:func:`drjit_threads`), and Mitsuba 3.9 deadlocks reading an EXR texture while another task
+#: of the same worker has set it to 1 (a plain ``dask worker`` runs 2 task threads on 2 cores);
+#: two threads importing Mitsuba at once also found it half set up. A worker's other task
+#: threads wait here: Dr.Jit's own pool is what renders in parallel.
+_RENDER_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -94,12 +101,16 @@ class ReferenceTask:
         w, h = self.scene.resolution
         return w * h * self.settings.spp * COST.get(self.settings.component, 1)
 
-    def run(self, threads_by_host: dict | None = None) -> ReferenceResult:
+    def run(self, renders_by_host: dict | None = None) -> ReferenceResult:
+        t0 = time.perf_counter()
+        with _RENDER_LOCK:
+            return self._run(renders_by_host, t0)
+
+    def _run(self, renders_by_host: dict | None, t0: float) -> ReferenceResult:
         from groundtruth.cache import cache_key, key_fields
         from groundtruth.reference import Prepared, render_exr_bytes
         from scenes.mitsuba_variant import choose_variant
 
-        t0 = time.perf_counter()
         worker = _worker()
         # Loaded at the process's own thread count: Mitsuba 3.9 deadlocks reading an EXR
         # texture (its OpenEXR pool waits on Dr.Jit's) after drjit.set_thread_count(1). The
@@ -119,15 +130,15 @@ class ReferenceTask:
                            "pid": os.getpid(), "worker": address})
 
         progress(0, self.settings.passes)
-        with drjit_threads(thread_limit(worker, threads_by_host)):
+        with drjit_threads(thread_limit(worker, renders_by_host)):
             data = render_exr_bytes(Prepared(loaded, self.settings, fields, self.key, None),
                                     progress=progress)
         return ReferenceResult(self.key, data, time.perf_counter() - t0, address, os.getpid())
 
 
-def run_reference_task(task: ReferenceTask, threads_by_host=None) -> ReferenceResult:
+def run_reference_task(task: ReferenceTask, renders_by_host=None) -> ReferenceResult:
     """The function submitted to Dask (a module-level function pickles by reference)."""
-    return task.run(threads_by_host)
+    return task.run(renders_by_host)
 
 
 def _worker():
@@ -157,18 +168,18 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
-def thread_limit(worker, threads_by_host: dict | None) -> int | None:
-    """Dr.Jit's pool for a render on a worker, so that processes x threads <= cores on each
-    host: ``$SSGI_DRJIT_THREADS``, else cores // (task threads of all workers on this host, as
-    the client saw the cluster), else cores // this worker's threads; None (leave it) outside
-    a worker. Dr.Jit 1.5 reads no environment variable for this: ``drjit.set_thread_count``
-    sets it per process."""
+def thread_limit(worker, renders_by_host: dict | None) -> int | None:
+    """Dr.Jit's pool for a render on a worker, so that renders x threads <= cores on each
+    host: ``$SSGI_DRJIT_THREADS``, else cores // (the worker processes on this host, as the
+    client saw the cluster: each renders one reference at a time, :data:`_RENDER_LOCK`), else
+    all cores; None (leave it) outside a worker. Dr.Jit 1.5 reads no environment variable for
+    this: ``drjit.set_thread_count`` sets it per process."""
     env = os.environ.get(THREADS_ENV)
     if env:
         return max(1, int(env))
     if worker is None:
         return None
-    busy = (threads_by_host or {}).get(host_of(worker.address)) or worker.state.nthreads
+    busy = (renders_by_host or {}).get(host_of(worker.address)) or 1
     return max(1, cores() // max(1, int(busy)))
 
 
