@@ -63,17 +63,20 @@ def _table(r: dict) -> str:
 
 COMPARE_HELP = (
     "Compare every timing with this earlier bench JSON. Each timing holds its repeats' median and "
-    "spread (the largest distance of a repeat from the median); a timing changed when |new median "
-    "- old median| > old spread + new spread, slower or faster. Exit 1 when one is slower on the "
-    "same machine (CPU, cores, GL renderer); on another machine the differences are stated and "
+    "samples; a timing changed when the log ratio of the medians is beyond 3.5 standard errors "
+    "(from each run's median absolute deviation, floored by the run's median noise) and the "
+    "medians differ by 5 % or more, slower or faster. Exit 1 when one is slower on the same "
+    "machine (CPU, cores, GL renderer); on another machine the differences are stated and "
     "nothing fails. The SSDO/SSAO ratio is shown and never fails it (it rises when SSAO gets "
-    "faster). Exit 2 when the file is not a bench result with spreads.")
+    "faster). Exit 2 when the file is not a bench result with repeats, or of another kind "
+    "(--quick or not) than this run.")
 
 
 @click.command("bench")
 @click.option("--quick", is_flag=True, help="Small sizes (a smoke run of every measurement).")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5,
-              help="Repeats per timing (median and spread; --compare needs >= 2).")
+              help="Repeats per timing (median and noise; --compare needs >= 2, and more "
+                   "repeats see smaller changes).")
 @click.option("--out", type=NamedPath(path_type=Path), default=Path("reports/out/bench.json"),
               help="Where the JSON goes.")
 @click.option("--json", "as_json", is_flag=True, help="Print the JSON instead of the table.")
@@ -107,6 +110,14 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
     if new_path is not None:
         result = bc.load(new_path, "--new")
     else:
+        if old is not None and (bool(old.get("quick")) != quick
+                                or old.get("sizes") != list(b.QUICK_SIZES if quick else b.SIZES)):
+            # found now, not after the whole bench has run
+            raise InputError(f"--compare {old_path}: a {'--quick' if old.get('quick') else 'full'}"
+                             f" bench at sizes {old.get('sizes')}, and this run is a "
+                             f"{'--quick' if quick else 'full'} one at "
+                             f"{list(b.QUICK_SIZES if quick else b.SIZES)}: compare runs of "
+                             "the same kind")
         # Never over the run it is compared with: --out must not be OLD.json.
         check_output_file(out, "--out", inputs=[] if old_path is None else [old_path])
         result = b.run(quick=quick, repeats=repeats)
@@ -117,10 +128,15 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
             result = {**result, "compare": {
                 "old": str(old_path), "same_machine": bc.same_machine(old, result),
                 "machine_differences": [list(d) for d in bc.machine_differences(old, result)],
+                "rule": bc.RULE,
                 "timings": [{"timing": c.key, "unit": c.unit, "old_median": c.old["median"],
                              "old_spread": c.old["spread"], "new_median": c.new["median"],
-                             "new_spread": c.new["spread"], "verdict": c.verdict}
-                            for c in changes]}}
+                             "new_spread": c.new["spread"], "old_noise": c.old_noise,
+                             "new_noise": c.new_noise, "uncertainty": c.uncertainty,
+                             "verdict": c.verdict}
+                            for c in changes],
+                "not_compared": [{"timing": k, "why": why}
+                                 for k, why in bc.unmatched(old, result).rows()]}}
         emit_json(result)
     else:
         if new_path is None:
@@ -132,4 +148,4 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
     if changes is not None and bc.regressed(old, result, changes):
         slower = len(bc.slower(changes))
         raise Failed(f"bench --compare: {slower} timing{'s' if slower != 1 else ''} slower than "
-                     f"{old_path} beyond the run-to-run spread")
+                     f"{old_path} beyond the run-to-run noise")

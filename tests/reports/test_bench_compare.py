@@ -1,16 +1,18 @@
-"""``ssgi bench --compare``: every timing carries its repeats' spread, and a change is flagged
-only beyond the combined spread of both runs.
+"""``ssgi bench --compare``: every timing carries its repeats, and a change is flagged only
+beyond the run-to-run noise of both runs (reports/bench_compare.py states the rule).
 
 Two real quick runs are compared as they come (what they flag depends on the machine's load,
-so the test checks that each verdict follows the rule from the two files' numbers); doctored
-copies of a run make the verdicts known: a pass 3x slower is flagged, one moved within the
-spread is not, and nothing fails across machines.
+so the test checks that each verdict follows the rule, recomputed here from the two files'
+samples); doctored copies of a run and made-up runs make the verdicts known: a pass 3x slower
+is flagged, one moved within the noise is not, one outlier repeat does not hide a slower
+pass, and nothing fails across machines.
 """
 from __future__ import annotations
 
 import copy
 import json
 
+import numpy as np
 import pytest
 
 from reports import bench_compare as bc
@@ -92,24 +94,39 @@ def test_every_timing_records_its_repeats_and_spread(two_runs):
     assert "128px ssdo/ssao ratio" in bc.timings(data)
 
 
+def _noise_of_run(data: dict) -> dict[str, float]:
+    """Each timing's relative noise as the module docstring defines it, in numpy."""
+    out = {}
+    for key, t in bc.timings(data).items():
+        xs = np.asarray(t["samples"], float)
+        mad = np.median(np.abs(xs - np.median(xs)))
+        out[key] = bc.mad_factor(len(xs)) * mad / t["median"]
+    return out
+
+
 def test_two_real_runs_compare_by_the_stated_rule(two_runs):
     _, old, new, second = two_runs
     assert second.code in (0, 1), second.stderr
     out = second.stdout
-    assert "a timing changed when |new median - old median| > old spread + new spread" in out
+    assert bc.RULE in out
     assert "machine: the same" in out
     a, b = json.loads(old.read_text()), json.loads(new.read_text())
     changes = bc.compare(a, b)
     assert len(changes) == len(bc.timings(b)) > 0
-    for c in changes:  # each verdict is the rule applied to the two files' numbers
-        delta = c.new["median"] - c.old["median"]
-        beyond = abs(delta) > c.old["spread"] + c.new["spread"]
-        assert c.verdict == ("within spread" if not beyond else "slower" if delta > 0 else "faster")
+    na, nb = _noise_of_run(a), _noise_of_run(b)
+    pool_a, pool_b = np.median(list(na.values())), np.median(list(nb.values()))
+    for c in changes:  # each verdict is the rule applied to the two files' samples
+        sa, sb = max(na[c.key], pool_a), max(nb[c.key], pool_b)
+        u = 1.2533 * np.sqrt(sa ** 2 / len(c.old["samples"]) + sb ** 2 / len(c.new["samples"]))
+        ratio = c.new["median"] / c.old["median"]
+        beyond = abs(np.log(ratio)) > bc.Z * u and abs(ratio - 1) >= bc.MIN_CHANGE
+        assert c.uncertainty == pytest.approx(u, rel=1e-9)
+        assert c.verdict == ("within noise" if not beyond else "slower" if ratio > 1 else "faster")
         assert f"{c.key} " in out  # --all lists every timing
     slower = sum(c.verdict == "slower" for c in changes)
     assert second.code == (1 if slower else 0)
     if slower:
-        assert "slower than" in second.stderr and "beyond the run-to-run spread" in second.stderr
+        assert "slower than" in second.stderr and "beyond the run-to-run noise" in second.stderr
 
 
 def test_a_pass_three_times_slower_is_flagged_and_one_within_spread_is_not(two_runs, tmp_path):
@@ -122,23 +139,23 @@ def test_a_pass_three_times_slower_is_flagged_and_one_within_spread_is_not(two_r
     rows = {ln.split("  ")[0].strip(): ln for ln in r.stdout.splitlines() if ln.startswith(f"{size}px ")}
     assert rows[f"{size}px {method} pass {name}"].rstrip().endswith("slower")
     assert "x3.00" in rows[f"{size}px {method} pass {name}"]
-    assert rows[f"{size}px {method} pass gbuffer"].rstrip().endswith("within spread")
+    assert rows[f"{size}px {method} pass gbuffer"].rstrip().endswith("within noise")
     assert "x1.15" in rows[f"{size}px {method} pass gbuffer"]
     assert "bench --compare: " in r.stderr and "slower than" in r.stderr
     # Only the doctored timings can differ: the rest are the same numbers in both files.
     changes = {c.key: c.verdict for c in bc.compare(base, slow)}
     assert changes.pop(f"{size}px {method} pass {name}") == "slower"
-    assert changes.pop(f"{size}px {method} pass gbuffer") == "within spread"
-    assert set(changes.values()) == {"within spread"}
+    assert changes.pop(f"{size}px {method} pass gbuffer") == "within noise"
+    assert set(changes.values()) <= {"within noise", "no spread"}
     # The other way round: faster, and nothing fails.
     r = run_ssgi("bench", "--compare", str(slow_path), "--new", str(base_path))
     assert r.code == 0, r.stderr
     assert any(ln.rstrip().endswith("faster") and "x0.33" in ln for ln in r.stdout.splitlines())
-    # A run compared with itself: every timing within its spread.
+    # A run compared with itself: every timing within its noise.
     r = run_ssgi("bench", "--compare", str(old), "--new", str(old), "--json")
     assert r.code == 0, r.stderr
     verdicts = {t["verdict"] for t in json.loads(r.stdout)["compare"]["timings"]}
-    assert verdicts == {"within spread"}
+    assert verdicts <= {"within noise", "no spread"} and "within noise" in verdicts
 
 
 def test_another_machine_is_stated_and_does_not_fail(two_runs, tmp_path):
@@ -159,7 +176,8 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
     for methods in one["pass_times"].values():
         for row in methods.values():
             for p in row["passes"].values():
-                p["wall"] = {**_scaled(p["wall"], 3.0), "repeats": 1}
+                one_repeat = _scaled(p["wall"], 3.0)
+                p["wall"] = {**one_repeat, "repeats": 1, "samples": [one_repeat["median"]]}
     r = run_ssgi("bench", "--compare", str(old), "--new", str(_write(tmp_path / "one.json", one)),
                  "--json")
     assert r.code == 0, r.stderr
@@ -180,6 +198,16 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
      '"spread": -1, "repeats": 3, "unit": "ms"}}}}}}}', "got median 2, spread -1"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": 3}}}}}',
      "pass_times.64.ssao.passes must be an object of objects"),
+    # a median given as a string had been skipped: a file of no timings passed as compared
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": '
+     '"2", "spread": 1, "repeats": 3, "unit": "ms"}}}}}}}', "got median '2'"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": 1, "repeats": 3, "unit": "ms", "samples": [1, 2]}}}}}}}',
+     "samples must be 3 finite numbers >= 0"),
+    # one repeat everywhere: nothing could ever be flagged, a comparison that cannot fail
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": 0, "repeats": 1, "unit": "ms", "samples": [2]}}}}}}}',
+     "no timing has 2 or more repeats"),
     ('{"machine": {}, "pass_times": {}, "flip": [1]}', "flip must be an object"),
     # an integer beyond any float: math.isfinite raised OverflowError (exit 70)
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 1'
@@ -237,3 +265,87 @@ def test_out_may_not_overwrite_the_run_it_is_compared_with(two_runs):
 def test_new_needs_compare(tmp_path):
     r = run_ssgi("bench", "--new", str(tmp_path / "x.json"))
     assert_bad_input(r, "--new NEW.json", "--compare OLD.json")
+
+
+def _made_up(passes: dict[str, list[float]], unit: str = "ms") -> dict:
+    """A bench result of one method's passes at 64 px, with these samples."""
+    from reports.bench import spread
+
+    return {"machine": {"cpu": "X", "cores": 2, "gl_renderer": "Y"}, "quick": True,
+            "sizes": [64], "pass_times": {"64": {"m": {"passes": {
+                name: {"wall": spread(xs, unit)} for name, xs in passes.items()}}}}}
+
+
+QUIET = [0.99, 1.0, 1.01, 0.995, 1.005]  # 1 % noise, five repeats
+
+
+def test_one_outlier_repeat_does_not_hide_a_slower_pass():
+    """The old rule's band held every repeat: one 3x outlier in the old run widened it past a
+    pass made 1.5x slower. The median and its MAD do not move for one repeat."""
+    others = {f"p{i}": [10 * x for x in QUIET] for i in range(10)}
+    old = _made_up({**others, "hit": [10 * x for x in QUIET[:4]] + [30.0]})
+    new = _made_up({**others, "hit": [15 * x for x in QUIET]})
+    verdicts = {c.key: c.verdict for c in bc.compare(old, new)}
+    assert verdicts.pop("64px m pass hit") == "slower"
+    assert set(verdicts.values()) == {"within noise"}
+
+
+def test_more_repeats_see_a_smaller_change():
+    """With the same noise, 3 repeats do not resolve a change of 12 % and 20 repeats do: the
+    test weighs the medians' standard errors, which shrink with the repeats (the old rule's
+    band, the largest distance of a repeat, grew with them)."""
+    rng = np.random.default_rng(7)
+
+    def runs(n, factor):
+        draws = {f"p{i}": list(10 * np.exp(rng.normal(0, 0.04, n))) for i in range(20)}
+        moved = {k: [x * factor for x in v] for k, v in draws.items()}
+        return _made_up(draws), _made_up(moved)
+
+    few = bc.compare(*runs(3, 1.12))
+    many = bc.compare(*runs(20, 1.12))
+    assert sum(c.verdict == "slower" for c in many) > sum(c.verdict == "slower" for c in few)
+    assert all(c.verdict == "slower" for c in many)
+
+
+def test_units_that_convert_are_compared_and_the_rest_is_counted(tmp_path):
+    from reports.bench import spread
+
+    old = _made_up({"a": [10 * x for x in QUIET], "b": [5 * x for x in QUIET],
+                    "c": [2 * x for x in QUIET]})
+    new = _made_up({"a": [10 * x for x in QUIET], "b": [5 * x for x in QUIET],
+                    "d": [2 * x for x in QUIET]})
+    new["pass_times"]["64"]["m"]["passes"]["a"]["wall"] = spread([0.010 * x for x in QUIET], "s")
+    # ... the same times, in seconds
+    changes = {c.key: c for c in bc.compare(old, new)}
+    assert changes["64px m pass a"].verdict == "within noise"
+    assert changes["64px m pass a"].new["median"] == pytest.approx(10.0)
+    missing = bc.unmatched(old, new)
+    assert missing.only_old == ["64px m pass c"] and missing.only_new == ["64px m pass d"]
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                 "--new", str(_write(tmp_path / "new.json", new)), "--all")
+    assert r.code == 0, r.stderr
+    assert "not compared: 1 only in OLD, 1 only in NEW" in r.stdout
+    assert any(ln.startswith("64px m pass c") and ln.rstrip().endswith("only in OLD")
+               for ln in r.stdout.splitlines())
+
+
+def test_a_bench_of_another_kind_is_refused_before_the_run(two_runs, tmp_path):
+    """A full bench compared with a --quick run shares no timing: said at once, not after the
+    whole bench has run and written --out."""
+    _, old, _, _ = two_runs
+    full = json.loads(old.read_text())
+    full["quick"], full["sizes"] = False, [512, 1024]
+    path = _write(tmp_path / "full.json", full)
+    r = run_ssgi("bench", "--quick", "--out", str(tmp_path / "new.json"), "--compare", str(path))
+    assert_bad_input(r, f"--compare {path}", "a full bench at sizes [512, 1024]", "--quick")
+    assert not (tmp_path / "new.json").exists()
+
+
+def test_the_rules_simulation_runs_through_the_rule_itself():
+    """reports.bench_noise, which gives the table in reports/bench_compare.py: identical runs
+    flag nothing at 2 % noise here, and the slower timings are caught."""
+    from reports import bench_noise
+
+    rng = np.random.default_rng(3)
+    r = bench_noise.case(rng, 0.02, 5, pairs=3, timings=20)
+    assert r["false"] == 0.0 and r["20 %"] == 1.0 and r["outlier"] == 1.0
