@@ -34,6 +34,10 @@ def quiet_drjit() -> None:
         dr.set_log_level(dr.LogLevel.Error)
 
 
+#: What Mitsuba logs when SIGINT reaches it during a render.
+INTERRUPT_LOG = "Received interrupt signal"
+
+
 def route_native_logs(mi) -> None:
     """Once per process: Mitsuba's log messages become :class:`MitsubaWarning` warnings
     (Warn and above; it raises its errors itself)."""
@@ -42,7 +46,9 @@ def route_native_logs(mi) -> None:
 
     class _ToWarnings(mi.Appender):
         def append(self, level, text):
-            if level >= mi.LogLevel.Warn:
+            # Ctrl-C: the command says "interrupted" itself (and a worker's would print a
+            # warning with its source line beside it)
+            if level >= mi.LogLevel.Warn and INTERRUPT_LOG not in text:
                 warnings.warn(_mitsuba_message(text), MitsubaWarning, stacklevel=2)
 
         def log_progress(self, *args, **kwargs):

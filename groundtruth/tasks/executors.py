@@ -31,6 +31,8 @@ ANSWER_TIMEOUT_S = CONNECT_TIMEOUT_S + 5.0
 #: How long a cluster may have no worker at all before the run gives up.
 NO_WORKER_TIMEOUT_S = 60.0
 MAX_WORKERS = 256
+#: Run by each embedded worker as it starts: it ignores SIGINT (see the module).
+WORKER_PRELOAD = "groundtruth.tasks.worker_preload"
 
 
 class SerialExecutor:
@@ -159,17 +161,24 @@ def _address(text: str) -> dict:
     if not text:
         raise InputError("--scheduler takes an address like tcp://127.0.0.1:8786 or a scheduler "
                          "file; got ''")
-    if Path(text).is_file():
-        _check_scheduler_file(Path(text))
+    path = Path(text)
+    if path.is_file():
+        _check_scheduler_file(path)
         return {"scheduler_file": text}
-    if "://" not in text:
-        text = f"tcp://{text}"
-    host_port = text.split("://", 1)[1]
+    if "://" not in text and ("/" in text or path.is_dir() or path.is_symlink()):
+        # a path, not HOST:PORT: say what is there rather than read it as an address
+        what = ("a folder" if path.is_dir() else "a dangling link" if path.is_symlink()
+                else "not a file" if path.exists() else "no such file")
+        raise InputError(f"--scheduler {text}: {what}; it takes a scheduler file (written by "
+                         "`dask scheduler --scheduler-file FILE`) or an address like "
+                         "tcp://127.0.0.1:8786")
+    given, address = text, text if "://" in text else f"tcp://{text}"
+    host_port = address.split("://", 1)[1]
     host, _, port = host_port.rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise InputError(f"--scheduler takes HOST:PORT, a tcp:// address or a scheduler file; "
-                         f"got {text!r}")
-    return {"address": text}
+                         f"got {given!r}")
+    return {"address": address}
 
 
 def _refused(address: str) -> str | None:
@@ -219,6 +228,11 @@ def _connect(distributed, scheduler: str, kwargs: dict):
     if isinstance(exc, (OSError, TimeoutError, ValueError)):
         raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
                          f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
+    if isinstance(exc, (TypeError, ImportError)):  # ucx:// without ucx-py: an abstract connector
+        scheme = kwargs.get("address", "").partition("://")[0] or "its"
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler}: this Dask cannot "
+                         f"connect over {scheme} ({' '.join(str(exc).split())[:120]}); use a "
+                         "tcp:// or tls:// address") from None
     if exc is not None:
         raise exc
     return box["client"]
@@ -249,8 +263,10 @@ def open_executor(scheduler: str | None = None, workers: int | None = None):
                           "the cores", RuntimeWarning, stacklevel=3)
         cluster = distributed.LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-            scheduler_port=0, dashboard_address=None, silence_logs=logging.CRITICAL,
-            env={THREADS_ENV: str(threads)})
+            # the scheduler serves HTTP even without a dashboard: on a free port, or a second
+            # run warned of port 8787 in use (and of the socket it left unclosed)
+            scheduler_port=0, dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL,
+            env={THREADS_ENV: str(threads)}, preload=[WORKER_PRELOAD])
         try:
             with distributed.Client(cluster, timeout=CONNECT_TIMEOUT_S) as client:
                 with DaskExecutor(client, description=f"LocalCluster of {workers} worker "

@@ -167,6 +167,36 @@ def test_ctrl_c_during_a_reports_render_stops_the_report(tmp_path):
     assert partial_files(tmp_path) == []
 
 
+@pytest.mark.slow
+def test_ctrl_c_from_a_terminal_on_a_local_cluster_is_one_line(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group, the embedded workers too: each
+    printed a KeyboardInterrupt traceback (72 lines on stderr here), and Mitsuba's "winding
+    down" warning with its source line. Now the workers start with SIGINT ignored and this
+    process alone reports it."""
+    full = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    full["SSGI_CACHE_DIR"] = str(tmp_path / "cache")
+
+    def session():
+        os.setsid()  # a process group of its own, as a terminal's foreground job
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    proc = subprocess.Popen([*SSGI, "report", "cornell", "far-wall", "--res", "48", "--spp",
+                             "4096", "--workers", "2", "--out", str(tmp_path / "out")],
+                            cwd=REPO, env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=session)
+    refs = tmp_path / "cache" / "references"
+    end = time.monotonic() + 180
+    while not list(refs.glob("*.exr")):  # a reference came back: the workers are up
+        assert proc.poll() is None and time.monotonic() < end, proc.communicate()
+        time.sleep(0.1)
+    assert proc.poll() is None, proc.communicate()  # the others render for minutes
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    one_line(CliResult(proc.returncode, out, err), 130, "ssgi: interrupted")
+    assert [ln for ln in err.splitlines() if ln.strip()] == ["ssgi: interrupted"], err
+    assert not (tmp_path / "out" / "report.json").exists()
+
+
 def test_ctrl_c_in_the_middle_of_writing_an_entry(tmp_path):
     """Interrupted with part of the entry on disk: the temporary is removed on the way out."""
     marker = tmp_path / "paused.json"

@@ -28,6 +28,28 @@ def test_malformed_scheduler_address(tmp_path):
     assert_bad_input(r, "--scheduler takes HOST:PORT", "notaport")
 
 
+def test_a_transport_this_dask_lacks_is_bad_input(tmp_path):
+    """ucx:// without ucx-py: Dask's connector is an abstract class (a TypeError, exit 70)."""
+    r = run_ssgi("reference", "cornell", "--res", "8", "--spp", "8",
+                 "--scheduler", "ucx://127.0.0.1:1", env={"SSGI_CACHE_DIR": str(tmp_path / "c")})
+    assert_bad_input(r, "cannot reach the Dask scheduler at ucx://127.0.0.1:1",
+                     "this Dask cannot connect over ucx")
+
+
+@pytest.mark.parametrize("kind", ["folder", "missing", "dangling"])
+def test_a_scheduler_path_that_is_no_file_says_what_is_there(tmp_path, kind):
+    """A path was read as HOST:PORT and echoed as 'tcp:///...', a thing the user never typed."""
+    target = {"folder": tmp_path, "missing": tmp_path / "none.json",
+              "dangling": tmp_path / "link.json"}[kind]
+    if kind == "dangling":
+        target.symlink_to(tmp_path / "gone.json")
+    r = run_ssgi("reference", "cornell", "--res", "8", "--spp", "8", "--scheduler", str(target),
+                 env={"SSGI_CACHE_DIR": str(tmp_path / "c")})
+    what = {"folder": "a folder", "missing": "no such file", "dangling": "a dangling link"}[kind]
+    assert_bad_input(r, f"--scheduler {target}: {what}", "scheduler file")
+    assert "tcp:///" not in r.stderr
+
+
 def test_unreachable_scheduler_is_bad_input(tmp_path):
     with socket.socket() as s:  # a loopback port that nothing listens on
         s.bind(("127.0.0.1", 0))
