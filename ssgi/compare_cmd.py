@@ -57,9 +57,10 @@ def _table(rec: dict) -> str:
                      f"hidden {b['hidden']:.1%}{far}")
     t = rec["timing"]
     frames = max((p.get("repeats", 1) for p in t["passes"].values()), default=1)
-    lines.append(f"  time: method {t['method_ms']:.2f} ms "
-                 f"({f'median of {frames} frames' if frames > 1 else 'one frame'}); reference "
-                 f"{t['reference_seconds']:.2f} s{' (cache hit)' if t['reference_cache_hit'] else ''}")
+    timed = f"median of {frames} frames" if frames > 1 else "one frame"
+    hit = " (cache hit)" if t["reference_cache_hit"] else ""
+    lines.append(f"  time: method {t['method_ms']:.2f} ms ({timed}); reference "
+                 f"{t['reference_seconds']:.2f} s{hit}")
     return "\n".join(lines)
 
 

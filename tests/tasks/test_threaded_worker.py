@@ -37,7 +37,8 @@ def test_a_two_thread_worker_renders_exr_textured_scenes_one_at_a_time(tmp_path,
               for fp in ("centre", "area")]
     cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
                                        host="127.0.0.1", scheduler_port=0,
-                                       dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
+                                       dashboard_address="127.0.0.1:0",
+                                       silence_logs=logging.CRITICAL)
     out = []
     try:
         with distributed.Client(cluster, timeout=30) as client:
