@@ -10,7 +10,7 @@ from metrics import MetricInputError
 from scenes.errors import InputError, is_interrupt
 
 from . import baseline as baseline_mod
-from . import renders, schema, views
+from . import renders, schema, staging, views
 from .compare import compare, save_images
 from .budget import footprint_spp
 from .machine import describe
@@ -179,7 +179,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                     "metrics": [], "timing": {"method_ms": 0.0}}
         stem = f"{ld.name}.{method}"
         with phase("images"):
-            cmp.record["images"] = save_images(cmp, images_dir, stem)
+            # into the staging folder (bound below, before any comparison runs)
+            cmp.record["images"] = save_images(cmp, stage, stem)
         with phase("gl"):
             cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, KNOB_REPEATS)
         return cmp.record
@@ -188,13 +189,15 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         if progress:
             progress(i, len(jobs), f"{job[0].name} {job[1]}")
 
-    with collect() as tally:
+    with collect() as tally, staging.staged(images_dir) as stage:
         step = lib.one_scene_at_a_time(one, jobs, lambda job: job[0])
         comparisons = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
                                on_start=on_start, monitor=monitor, step_name="comparisons",
                                waiting=lambda: phase("references"))
         if progress:
             progress(len(jobs), len(jobs), "writing")
+        with phase("images"):  # every comparison is done: the new images replace the old
+            staging.swap_in(stage, images_dir)
         generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                      "machine": describe()}
         report = schema.new_report(comparisons, scenes=scene_info, generated=generated)

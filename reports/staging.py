@@ -1,0 +1,79 @@
+"""A report's images go to a folder of their own and replace ``images/`` only at the end.
+
+Comparisons write their PNGs as they finish. Written into ``images/`` itself, a report that was
+interrupted or failed left the last run's folder half replaced: its pages (and its
+``report.json``, still the old run's) beside images of another resolution or scene. So the new
+images go to ``.tmp-images-PID-HEX`` beside it, removed on any error, and :func:`swap_in`
+renames it into place once every comparison is done, before the pages and the JSON are
+written. A folder left by a process that was killed (its PID gone) is removed by the next run.
+"""
+from __future__ import annotations
+
+import os
+import re
+import secrets
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+
+PREFIX = ".tmp-images-"
+_NAME = re.compile(re.escape(PREFIX) + r"(?:old-)?(\d+)-[0-9a-f]{8}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's, alive
+        return True
+    return True
+
+
+def remove_stale(out: Path) -> list[Path]:
+    """Remove the staging folders in ``out`` whose process is gone; returns them."""
+    removed = []
+    try:
+        entries = list(os.scandir(out))
+    except (FileNotFoundError, NotADirectoryError):
+        return removed
+    for e in entries:
+        m = _NAME.fullmatch(e.name)
+        if m and e.is_dir(follow_symlinks=False) and not _alive(int(m.group(1))):
+            shutil.rmtree(e.path, ignore_errors=True)
+            removed.append(Path(e.path))
+    return removed
+
+
+def _name(out: Path, old: bool = False) -> Path:
+    return out / f"{PREFIX}{'old-' if old else ''}{os.getpid()}-{secrets.token_hex(4)}"
+
+
+@contextmanager
+def staged(folder: Path):
+    """A fresh staging folder beside ``folder`` for the block; removed if the block raises."""
+    out = folder.parent
+    out.mkdir(parents=True, exist_ok=True)
+    remove_stale(out)
+    stage = _name(out)
+    stage.mkdir()
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    shutil.rmtree(stage, ignore_errors=True)  # swapped in already, or unused
+
+
+def swap_in(stage: Path, folder: Path) -> None:
+    """``stage`` becomes ``folder``; the folder it replaces is removed."""
+    old = None
+    if folder.is_symlink() or folder.exists():
+        old = _name(folder.parent, old=True)
+        os.replace(folder, old)
+    os.replace(stage, folder)
+    if old is not None:
+        if old.is_symlink():
+            old.unlink()
+        else:
+            shutil.rmtree(old, ignore_errors=True)
