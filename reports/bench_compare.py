@@ -1,50 +1,58 @@
 """``ssgi bench --compare OLD.json``: which timings changed beyond the run-to-run noise.
 
 Every timing of a bench result carries its repeats (:func:`reports.bench.spread`): the median
-and the samples. The rule, on the log of the ratio of the medians:
+and the samples. The rule is a two-sample t-test on the logs of the samples, one per timing,
+with the family of timings compared held to ALPHA (Bonferroni):
 
-    a timing changed when |ln(new median / old median)| > Z * u and the medians differ by
-    MIN_CHANGE or more, where u = 1.2533 * sqrt(s_old**2 / n_old + s_new**2 / n_new)
+    a timing changed when |d| > t(1 - ALPHA / 2K, n_old + n_new - 2) * u and
+    |exp(d) - 1| >= MIN_CHANGE
 
-``s`` is a run's relative noise of that timing: the samples' median absolute deviation over
-the median, scaled to a standard deviation (:func:`mad_factor`), and never below the median of
-that run's own figures over all its timings (three repeats give a noisy estimate; the pool
-of some 100 timings does not). ``u`` is the standard error of the log ratio of two medians
-(1.2533 sigma / sqrt(n) for each). So more repeats make the test sharper, and one outlier
-repeat moves neither the median nor its noise.
+``d`` is the difference of the mean log samples (exp(d): the ratio of the geometric means),
+``u`` its standard error from the two runs' pooled variance of the logs, ``K`` the number of
+timings weighed. Each timing's noise is its own, whatever the others' (timings differ: a
+composite of 0.1 ms is relatively far noisier than a pass of 30 ms), and the t quantile pays
+for estimating it from few repeats: under log-normal noise of any mix the chance that some
+timing of two identical runs is flagged is about ALPHA (0.2-5.9 % below, where 1,000 pairs
+are good to about 1.4 %). An outlier repeat widens its
+timing's noise: a change can be missed, none is invented. More repeats shrink ``u`` and the
+quantile together.
 
-Z and MIN_CHANGE were chosen by simulating pairs of runs of 105 timings with log-normal noise
-of 2, 5 and 15 % at 2, 3, 5 and 20 repeats. ``python -m reports.bench_noise`` (2,000 pairs a
-case, through :func:`compare` itself) gives: ``false``, the pairs of identical runs in which
-some timing is flagged; ``20 %``, those in which one timing made 1.2x slower is caught;
-``outlier``, the same for one made 1.5x slower while the old run has a 3x outlier repeat::
+``python -m reports.bench_noise`` measures it on made-up runs of 105 timings whose truth is
+known (1,000 pairs a case, through :func:`compare` itself): ``false``, the pairs of identical
+runs in which some timing is flagged; ``20 %``, those in which one timing made 1.2x slower is
+caught; ``outlier``, the same for one made 1.5x slower while the old run has a 3x outlier
+repeat; ``mixed``: each timing's noise drawn log-uniform in 1-20 %::
 
      noise  repeats   false   20 %  outlier
-        2%        2   0.001   0.82     0.00
-        2%        3   0.016   0.89     0.95
-        2%        5   0.012   1.00     1.00
+        2%        2   0.007   0.05     0.00
+        2%        3   0.007   0.65     0.00
+        2%        5   0.002   1.00     0.00
         2%       20   0.000   1.00     1.00
-        5%        2   0.001   0.09     0.00
-        5%        3   0.021   0.22     0.48
-        5%        5   0.013   0.54     0.96
-        5%       20   0.011   1.00     1.00
-       15%        2   0.000   0.00     0.00
-       15%        3   0.013   0.00     0.02
-       15%        5   0.017   0.01     0.11
-       15%       20   0.011   0.20     0.99
+        5%        2   0.027   0.01     0.00
+        5%        3   0.034   0.07     0.00
+        5%        5   0.046   0.57     0.00
+        5%       20   0.038   1.00     1.00
+       15%        2   0.052   0.00     0.00
+       15%        3   0.049   0.00     0.00
+       15%        5   0.047   0.01     0.00
+       15%       20   0.059   0.53     0.92
+     mixed        2   0.025   0.02     0.00
+     mixed        3   0.036   0.31     0.00
+     mixed        5   0.033   0.57     0.00
+     mixed       20   0.021   0.91     0.98
 
-The rule before this one (|delta| > old spread + new spread, the spread being the largest
-distance of a repeat from its median), simulated the same way before it was replaced,
-flagged some timing in 98-100 % of the pairs of
-identical runs at 2 and 3 repeats, grew less sensitive with more repeats (a 20 % change at
-5 % noise: 82 % caught at 3 repeats, 19 % at 20) and never caught the outlier case.
+Two rules before this one flagged far more: the bands median +- largest distance of a repeat
+do not touch (some timing flagged in 98-100 % of pairs of identical runs at 2 and 3 repeats),
+and a MAD-based standard error floored by the run's median noise (under 2.1 % with equal noise
+in every timing, but 56 % at 3 repeats with the mixed noise, since a noisy timing's noise was
+floored to its quieter neighbours').
 
-A timing with fewer than 2 repeats, no samples or a median of 0 has no noise to weigh and is
-never flagged. Measured are the per-pass wall times and each method's total per size, the
-paired SSDO/SSAO pass ratio (higher is "slower") and HDR-FLIP's seconds per image; counts
-(fetches per ray) and single-shot figures (Mitsuba throughput) are not timings with repeats
-and are left out. Timings in only one of the runs, or in units that do not convert (ms and s
-do), are counted and named, never dropped without a word.
+A timing with fewer than 2 repeats in either run, a sample of 0 or no spread at all has no
+noise to weigh and is never flagged. Measured are the per-pass wall times and each method's
+total per size, the paired SSDO/SSAO pass ratio (higher is "slower") and HDR-FLIP's seconds
+per image; counts (fetches per ray) and single-shot figures (Mitsuba throughput) are not
+timings with repeats and are left out. Timings in only one of the runs, or in units that do
+not convert (ms and s do), are counted and named, never dropped without a word.
 
 Machines: the two results' ``machine`` records are compared field by field and every
 difference is stated. When the CPU, the core count or the GL renderer differ the timings
@@ -62,111 +70,91 @@ from pathlib import Path
 
 from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS, InputError
 
+from .bench_rule import ALPHA, MIN_CHANGE
 from .schema import finite
 
 #: Machine fields that make two results "another machine" (no failure on a slower timing).
 MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
-#: Standard errors of the log ratio beyond which a timing changed: 3.5 kept the simulated
-#: family-wise false alarms over 105 timings at 2.1 % or less (module docstring).
-Z = 3.5
-#: The smallest change of a median that counts: the same code on the same quiet machine moves
-#: its medians by a few percent between sessions (load, clocks, caches) that no run's own
-#: repeats see.
-MIN_CHANGE = 0.05
 #: A timing's units, in seconds: one converts to the other's before they are compared.
 UNIT_SECONDS = {"s": 1.0, "ms": 1e-3}
+#: More repeats than a bench takes are refused (``--repeats`` goes to 100).
+MAX_REPEATS = 1000
 #: The key (after its size) of the paired SSDO/SSAO ratio among the timings.
 RATIO_KEY = "ssdo/ssao ratio"
-RULE = (f"a timing changed when |ln(new median / old median)| > {Z} u and the medians differ by "
-        f"{MIN_CHANGE:.0%} or more (u: the standard error of that log ratio, from each run's "
-        "median absolute deviation, floored by the run's median noise over its timings)")
+RULE = (f"a timing changed when a t-test on the logs of its repeats finds the two runs apart "
+        f"(all timings together wrong at most {ALPHA:.0%} of the time) and by "
+        f"{MIN_CHANGE:.0%} or more")
+
+
+def _logs(stats: dict) -> list[float] | None:
+    xs = stats.get("samples")
+    if not isinstance(xs, list) or len(xs) < 2 or any(x <= 0 for x in xs):
+        return None
+    return [math.log(x) for x in xs]
 
 
 @functools.lru_cache(maxsize=None)
-def mad_factor(n: int) -> float:
-    """sigma / MAD for n normal samples, median-unbiased: the median of the scaled MAD is sigma
-    (1.4826 for large n; 2.74 at 3 repeats, where the MAD is the smaller of two gaps). Computed
-    once per n from 40,000 seeded draws (about 1 % precise)."""
-    import numpy as np
+def critical(k: int, df: int) -> float:
+    """The two-sided t quantile that holds ``k`` tests together to :data:`ALPHA`."""
+    from scipy.stats import t
 
-    x = np.random.default_rng(0).standard_normal((40_000, n))
-    mad = np.median(np.abs(x - np.median(x, axis=1, keepdims=True)), axis=1)
-    return float(1.0 / np.median(mad))
-
-
-def relative_noise(stats: dict) -> float | None:
-    """A timing's own relative standard deviation (None: fewer than 2 samples or median 0)."""
-    xs = stats.get("samples")
-    if not isinstance(xs, list) or len(xs) < 2 or stats["median"] <= 0:
-        return None
-    m = statistics.median(xs)
-    mad = statistics.median(abs(x - m) for x in xs)
-    return mad_factor(len(xs)) * mad / stats["median"]
-
-
-def pooled_noise(timings_: dict[str, dict]) -> float:
-    """The median of a run's relative noise over its timings (0 when none has any)."""
-    values = [r for r in map(relative_noise, timings_.values()) if r is not None]
-    return statistics.median(values) if values else 0.0
+    return float(t.ppf(1.0 - ALPHA / (2.0 * max(k, 1)), df))
 
 
 @dataclass(frozen=True)
 class Change:
-    """One timing in both runs (``new`` in ``old``'s unit); ``*_pool``: each run's
-    :func:`pooled_noise`."""
+    """One timing in both runs (``new`` in ``old``'s unit); ``k``: the timings weighed with it
+    (the test's family)."""
 
     key: str
     unit: str
     old: dict
     new: dict
-    old_pool: float = 0.0
-    new_pool: float = 0.0
+    k: int = 1
 
-    @property
-    def delta(self) -> float:
-        return self.new["median"] - self.old["median"]
-
-    @staticmethod
-    def noise(stats: dict, pool: float) -> float | None:
-        """The relative noise the rule takes for one run's timing: its own, floored by the
-        run's pool."""
-        own = relative_noise(stats)
-        return None if own is None else max(own, pool)
-
-    @property
-    def old_noise(self) -> float | None:
-        return self.noise(self.old, self.old_pool)
-
-    @property
-    def new_noise(self) -> float | None:
-        return self.noise(self.new, self.new_pool)
+    @functools.cached_property
+    def _test(self) -> tuple[float, float, int] | None:
+        """(d, u, degrees of freedom), None when not measurable."""
+        a, b = _logs(self.old), _logs(self.new)
+        if a is None or b is None:
+            return None
+        df = len(a) + len(b) - 2
+        ss = sum((x - statistics.fmean(a)) ** 2 for x in a) \
+            + sum((x - statistics.fmean(b)) ** 2 for x in b)
+        u = math.sqrt(ss / df * (1.0 / len(a) + 1.0 / len(b)))
+        if u == 0.0:  # every repeat the same: a noise of 0 cannot be weighed
+            return None
+        return statistics.fmean(b) - statistics.fmean(a), u, df
 
     @property
     def uncertainty(self) -> float | None:
-        """The standard error of ln(new median / old median); None when not measurable."""
-        so, sn = self.old_noise, self.new_noise
-        if so is None or sn is None or self.new["median"] <= 0:
-            return None
-        return 1.2533 * math.sqrt(so * so / len(self.old["samples"])
-                                  + sn * sn / len(self.new["samples"]))
+        """The standard error of the log ratio of the geometric means; None: not measurable."""
+        t = self._test
+        return None if t is None else t[1]
 
     @property
-    def measurable(self) -> bool:
-        return self.uncertainty is not None
+    def threshold(self) -> float | None:
+        """How far the log ratio must be to count: the family's t quantile times ``u``."""
+        t = self._test
+        return None if t is None else critical(self.k, t[2]) * t[1]
 
     @property
     def verdict(self) -> str:
         """``"slower"``, ``"faster"``, ``"within noise"`` or ``"no spread"``."""
-        u = self.uncertainty
-        if u is None:
+        t = self._test
+        if t is None:
             return "no spread"
-        ratio = self.new["median"] / self.old["median"]
-        if abs(math.log(ratio)) <= Z * u or abs(ratio - 1.0) < MIN_CHANGE:
+        d, u, df = t
+        if abs(d) <= critical(self.k, df) * u or abs(math.exp(d) - 1.0) < MIN_CHANGE:
             return "within noise"
-        return "slower" if ratio > 1 else "faster"
+        return "slower" if d > 0 else "faster"
 
     @property
     def ratio(self) -> float | None:
+        """The ratio of the geometric means where measurable, else of the medians."""
+        t = self._test
+        if t is not None:
+            return math.exp(t[0])
         return self.new["median"] / self.old["median"] if self.old["median"] > 0 else None
 
 
@@ -195,10 +183,11 @@ def _checked(stats: dict, where: str) -> dict:
     (a NaN median compared as "faster"; a median given as a string was skipped)."""
     ok = (all(_number(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
           and _number(stats["repeats"]) and float(stats["repeats"]).is_integer()
-          and stats["repeats"] >= 1 and isinstance(stats["unit"], str))
+          and 1 <= stats["repeats"] <= MAX_REPEATS and isinstance(stats["unit"], str))
     if not ok:
         raise InputError(f"{where}: median and spread must be finite and >= 0, repeats a whole "
-                         f"number >= 1, the unit a string; got median {stats['median']!r}, "
+                         f"number in 1..{MAX_REPEATS}, the unit a string; got median "
+                         f"{stats['median']!r}, "
                          f"spread {stats['spread']!r}, repeats {stats['repeats']!r}, "
                          f"unit {stats['unit']!r}")
     xs = stats.get("samples")
@@ -262,7 +251,7 @@ def load(path, option: str = "--compare") -> dict:
     if not found:
         raise InputError(f"{path}: no timing carries its repeats' spread (a bench "
                          "from before spreads were recorded?); rerun ssgi bench on the old commit")
-    if not any(relative_noise(t) is not None for t in found.values()):
+    if not any(_logs(t) is not None for t in found.values()):
         raise InputError(f"{path}: no timing has 2 or more repeats with their samples, so "
                          "none can be weighed against its noise; rerun ssgi bench with "
                          "--repeats 5 or more")
@@ -332,18 +321,17 @@ def compare(old: dict, new: dict) -> list[Change]:
         raise InputError(
             f"--compare: no timing in common (old sizes {old.get('sizes')}, quick={old.get('quick')}; "
             f"new sizes {new.get('sizes')}, quick={new.get('quick')}); compare runs of the same kind")
-    pools = pooled_noise(before), pooled_noise(after)
-    out = []
+    pairs = []
     for k in common:
         unit = before[k]["unit"]
-        stats = after[k] if after[k]["unit"] == unit else _in_unit(after[k], unit)
-        out.append(Change(k, unit, before[k], stats, *pools))
-    return out
+        pairs.append((k, unit, before[k],
+                      after[k] if after[k]["unit"] == unit else _in_unit(after[k], unit)))
+    weighed = sum(_logs(a) is not None and _logs(b) is not None for _, _, a, b in pairs)
+    return [Change(k, unit, a, b, weighed) for k, unit, a, b in pairs]
 
 
-def _fmt(stats: dict, noise: float | None) -> str:
-    tail = "" if noise is None else f" ± {noise:.0%}"
-    return f"{stats['median']:.4g}{tail} (n={stats['repeats']})"
+def _fmt(stats: dict) -> str:
+    return f"{stats['median']:.4g} (n={stats['repeats']})"
 
 
 def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False) -> str:
@@ -363,15 +351,15 @@ def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False
                          "slower one does not fail")
     missing = unmatched(old, new)
     width = max(len(k) for k in [c.key for c in changes] + [k for k, _ in missing.rows()])
-    lines.append(f"{'timing':<{width}}  {'old median ± noise':<26}  {'new median ± noise':<26}"
-                 f"  {'change':>8}  {'u':>5}  verdict")
+    lines.append(f"{'timing':<{width}}  {'old median':<20}  {'new median':<20}"
+                 f"  {'change':>8}  {'needs':>6}  verdict")
     for c in changes:
         if all_rows or c.verdict in ("slower", "faster"):
             ratio = "-" if c.ratio is None else f"x{c.ratio:.2f}"
-            u = "-" if c.uncertainty is None else f"{c.uncertainty:.0%}"
-            old_text, new_text = _fmt(c.old, c.old_noise), _fmt(c.new, c.new_noise)
-            lines.append(f"{c.key:<{width}}  {old_text + ' ' + c.unit:<26}  "
-                         f"{new_text + ' ' + c.unit:<26}  {ratio:>8}  {u:>5}  {c.verdict}")
+            needs = "-" if c.threshold is None else f"x{math.exp(c.threshold):.2f}"
+            lines.append(f"{c.key:<{width}}  {_fmt(c.old) + ' ' + c.unit:<20}  "
+                         f"{_fmt(c.new) + ' ' + c.unit:<20}  {ratio:>8}  {needs:>6}  "
+                         f"{c.verdict}")
     if all_rows:
         lines += [f"{k:<{width}}  {what}" for k, what in missing.rows()]
     counts = {v: sum(c.verdict == v for c in changes)

@@ -1,11 +1,12 @@
 """What ``ssgi bench --compare``'s rule flags on runs whose truth is known (the figures in
 :mod:`reports.bench_compare`'s docstring).
 
-    .venv/bin/python -m reports.bench_noise [--pairs 2000] [--timings 105] [--seed 1]
+    .venv/bin/python -m reports.bench_noise [--pairs 1000] [--timings 105] [--seed 1]
 
 Pairs of made-up bench results go through :func:`reports.bench_compare.compare` itself, each
 timing's repeats drawn log-normal around its own median (uniform in 1..100 ms) with the same
-noise in both runs, at 2 %, 5 % and 15 % noise and 2, 3, 5 and 20 repeats. Printed per case:
+noise in both runs: 2 %, 5 % or 15 % for every timing, or ``mixed``, each timing's own drawn
+log-uniform in 1..20 % (real timings differ so); at 2, 3, 5 and 20 repeats. Printed per case:
 
 - ``false``: the share of pairs of identical runs in which at least one timing is flagged;
 - ``20 %``: the share of pairs in which one timing made 1.2x slower is flagged slower;
@@ -20,7 +21,8 @@ import numpy as np
 from . import bench_compare as bc
 from .bench import spread
 
-NOISES = (0.02, 0.05, 0.15)
+NOISES = (0.02, 0.05, 0.15, "mixed")
+MIXED = (0.01, 0.20)  # the range of the mixed case's per-timing noise
 REPEATS = (2, 3, 5, 20)
 
 
@@ -36,13 +38,15 @@ def _slower(old: np.ndarray, new: np.ndarray) -> tuple[bool, bool]:
             changes[0].verdict == "slower")
 
 
-def case(rng, noise: float, n: int, pairs: int, timings: int) -> dict:
+def case(rng, noise, n: int, pairs: int, timings: int) -> dict:
     hits = {"false": 0, "20 %": 0, "outlier": 0}
     for _ in range(pairs):
         base = rng.uniform(1, 100, size=(timings, 1))
+        sigma = (np.exp(rng.uniform(*np.log(MIXED), size=(timings, 1))) if noise == "mixed"
+                 else np.full((timings, 1), noise))
 
         def run(factor=1.0):
-            return base * np.exp(rng.normal(0, noise, (timings, n))) * factor
+            return base * np.exp(rng.normal(0, 1, (timings, n)) * sigma) * factor
 
         old = run()
         hits["false"] += _slower(old, run())[0]
@@ -58,20 +62,21 @@ def case(rng, noise: float, n: int, pairs: int, timings: int) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--pairs", type=int, default=2000)
+    ap.add_argument("--pairs", type=int, default=1000)
     ap.add_argument("--timings", type=int, default=105)
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args(argv)
     if args.pairs < 1 or args.timings < 1:
         ap.error(f"--pairs and --timings must be >= 1; got {args.pairs}, {args.timings}")
     rng = np.random.default_rng(args.seed)
-    print(f"Z = {bc.Z}, MIN_CHANGE = {bc.MIN_CHANGE:.0%}; {args.pairs} pairs of {args.timings} "
-          "timings per case")
+    print(f"ALPHA = {bc.ALPHA}, MIN_CHANGE = {bc.MIN_CHANGE:.0%}; {args.pairs} pairs of "
+          f"{args.timings} timings per case")
     print(f"{'noise':>6} {'repeats':>8} {'false':>7} {'20 %':>6} {'outlier':>8}")
     for noise in NOISES:
         for n in REPEATS:
             r = case(rng, noise, n, args.pairs, args.timings)
-            print(f"{noise:>6.0%} {n:>8} {r['false']:>7.3f} {r['20 %']:>6.2f} {r['outlier']:>8.2f}")
+            label = noise if isinstance(noise, str) else f"{noise:.0%}"
+            print(f"{label:>6} {n:>8} {r['false']:>7.3f} {r['20 %']:>6.2f} {r['outlier']:>8.2f}")
     return 0
 
 

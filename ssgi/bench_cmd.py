@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from reports.bench_rule import ALPHA, MIN_CHANGE
+
 from .common import NamedPath, emit_json
 
 
@@ -62,14 +64,14 @@ def _table(r: dict) -> str:
 
 
 COMPARE_HELP = (
-    "Compare every timing with this earlier bench JSON. Each timing holds its repeats' median and "
-    "samples; a timing changed when the log ratio of the medians is beyond 3.5 standard errors "
-    "(from each run's median absolute deviation, floored by the run's median noise) and the "
-    "medians differ by 5 % or more, slower or faster. Exit 1 when one is slower on the same "
-    "machine (CPU, cores, GL renderer); on another machine the differences are stated and "
-    "nothing fails. The SSDO/SSAO ratio is shown and never fails it (it rises when SSAO gets "
-    "faster). Exit 2 when the file is not a bench result with repeats, or of another kind "
-    "(--quick or not) than this run.")
+    "Compare every timing with this earlier bench JSON. Each timing holds its repeats' samples; "
+    "a timing changed when a t-test on the logs of its samples finds the runs apart, all "
+    "timings together wrong at most "
+    f"{ALPHA:.0%} of the time, and by {MIN_CHANGE:.0%} or more, slower or "
+    "faster. Exit 1 when one is slower on the same machine (CPU, cores, GL renderer); on another "
+    "machine the differences are stated and nothing fails. The SSDO/SSAO ratio is shown and "
+    "never fails it (it rises when SSAO gets faster). Exit 2 when the file is not a bench result "
+    "with repeats, or of another kind (--quick or not) than this run.")
 
 
 @click.command("bench")
@@ -110,14 +112,14 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
     if new_path is not None:
         result = bc.load(new_path, "--new")
     else:
+        sizes = list(b.QUICK_SIZES if quick else b.SIZES)
         if old is not None and (bool(old.get("quick")) != quick
-                                or old.get("sizes") != list(b.QUICK_SIZES if quick else b.SIZES)):
+                                or not set(old.get("sizes") or sizes) & set(sizes)):
             # found now, not after the whole bench has run
             raise InputError(f"--compare {old_path}: a {'--quick' if old.get('quick') else 'full'}"
                              f" bench at sizes {old.get('sizes')}, and this run is a "
-                             f"{'--quick' if quick else 'full'} one at "
-                             f"{list(b.QUICK_SIZES if quick else b.SIZES)}: compare runs of "
-                             "the same kind")
+                             f"{'--quick' if quick else 'full'} one at {sizes}: compare runs "
+                             "of the same kind")
         # Never over the run it is compared with: --out must not be OLD.json.
         check_output_file(out, "--out", inputs=[] if old_path is None else [old_path])
         result = b.run(quick=quick, repeats=repeats)
@@ -131,9 +133,9 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
                 "rule": bc.RULE,
                 "timings": [{"timing": c.key, "unit": c.unit, "old_median": c.old["median"],
                              "old_spread": c.old["spread"], "new_median": c.new["median"],
-                             "new_spread": c.new["spread"], "old_noise": c.old_noise,
-                             "new_noise": c.new_noise, "uncertainty": c.uncertainty,
-                             "verdict": c.verdict}
+                             "new_spread": c.new["spread"], "ratio": c.ratio,
+                             "log_ratio_stderr": c.uncertainty,
+                             "log_ratio_needed": c.threshold, "verdict": c.verdict}
                             for c in changes],
                 "not_compared": [{"timing": k, "why": why}
                                  for k, why in bc.unmatched(old, result).rows()]}}

@@ -94,17 +94,9 @@ def test_every_timing_records_its_repeats_and_spread(two_runs):
     assert "128px ssdo/ssao ratio" in bc.timings(data)
 
 
-def _noise_of_run(data: dict) -> dict[str, float]:
-    """Each timing's relative noise as the module docstring defines it, in numpy."""
-    out = {}
-    for key, t in bc.timings(data).items():
-        xs = np.asarray(t["samples"], float)
-        mad = np.median(np.abs(xs - np.median(xs)))
-        out[key] = bc.mad_factor(len(xs)) * mad / t["median"]
-    return out
-
-
 def test_two_real_runs_compare_by_the_stated_rule(two_runs):
+    from scipy import stats
+
     _, old, new, second = two_runs
     assert second.code in (0, 1), second.stderr
     out = second.stdout
@@ -113,15 +105,15 @@ def test_two_real_runs_compare_by_the_stated_rule(two_runs):
     a, b = json.loads(old.read_text()), json.loads(new.read_text())
     changes = bc.compare(a, b)
     assert len(changes) == len(bc.timings(b)) > 0
-    na, nb = _noise_of_run(a), _noise_of_run(b)
-    pool_a, pool_b = np.median(list(na.values())), np.median(list(nb.values()))
-    for c in changes:  # each verdict is the rule applied to the two files' samples
-        sa, sb = max(na[c.key], pool_a), max(nb[c.key], pool_b)
-        u = 1.2533 * np.sqrt(sa ** 2 / len(c.old["samples"]) + sb ** 2 / len(c.new["samples"]))
-        ratio = c.new["median"] / c.old["median"]
-        beyond = abs(np.log(ratio)) > bc.Z * u and abs(ratio - 1) >= bc.MIN_CHANGE
-        assert c.uncertainty == pytest.approx(u, rel=1e-9)
-        assert c.verdict == ("within noise" if not beyond else "slower" if ratio > 1 else "faster")
+    weighed = [c for c in changes if c.verdict != "no spread"]
+    assert weighed and all(c.k == len(weighed) for c in changes)
+    for c in weighed:  # each verdict: the rule, recomputed by scipy's own two-sample t-test
+        la, lb = np.log(c.old["samples"]), np.log(c.new["samples"])
+        t, p = stats.ttest_ind(lb, la, equal_var=True)
+        ratio = np.exp(lb.mean() - la.mean())
+        beyond = p < bc.ALPHA / len(weighed) and abs(ratio - 1) >= bc.MIN_CHANGE
+        assert c.ratio == pytest.approx(ratio, rel=1e-9)
+        assert c.verdict == ("within noise" if not beyond else "slower" if t > 0 else "faster")
         assert f"{c.key} " in out  # --all lists every timing
     slower = sum(c.verdict == "slower" for c in changes)
     assert second.code == (1 if slower else 0)
@@ -198,6 +190,8 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
      '"spread": -1, "repeats": 3, "unit": "ms"}}}}}}}', "got median 2, spread -1"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": 3}}}}}',
      "pass_times.64.ssao.passes must be an object of objects"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": 1, "repeats": 100000, "unit": "ms"}}}}}}}', "repeats a whole number in 1..1000"),
     # a median given as a string had been skipped: a file of no timings passed as compared
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": '
      '"2", "spread": 1, "repeats": 3, "unit": "ms"}}}}}}}', "got median '2'"),
@@ -279,21 +273,29 @@ def _made_up(passes: dict[str, list[float]], unit: str = "ms") -> dict:
 QUIET = [0.99, 1.0, 1.01, 0.995, 1.005]  # 1 % noise, five repeats
 
 
-def test_one_outlier_repeat_does_not_hide_a_slower_pass():
-    """The old rule's band held every repeat: one 3x outlier in the old run widened it past a
-    pass made 1.5x slower. The median and its MAD do not move for one repeat."""
+def test_an_outlier_repeat_invents_no_change_and_timings_keep_their_own_noise():
+    """One 3x outlier repeat widens its own timing's noise: nothing is flagged there. A timing
+    15 times noisier than the others moved by its own noise is not flagged either (the rule
+    before this one floored every timing's noise to the run's median: it was)."""
     others = {f"p{i}": [10 * x for x in QUIET] for i in range(10)}
-    old = _made_up({**others, "hit": [10 * x for x in QUIET[:4]] + [30.0]})
-    new = _made_up({**others, "hit": [15 * x for x in QUIET]})
+    noisy = [10 * x for x in (0.8, 0.95, 1.0, 1.1, 1.25)]
+    old = _made_up({**others, "hit": [10 * x for x in QUIET[:4]] + [30.0], "noisy": noisy})
+    new = _made_up({**others, "hit": [10 * x for x in QUIET],
+                    "noisy": [x * 1.15 for x in noisy]})
     verdicts = {c.key: c.verdict for c in bc.compare(old, new)}
-    assert verdicts.pop("64px m pass hit") == "slower"
     assert set(verdicts.values()) == {"within noise"}
+    # ... while a quiet timing 10 % slower is flagged
+    slow = _made_up({**others, "hit": [11 * x for x in QUIET], "noisy": noisy})
+    again = {c.key: c.verdict for c in bc.compare(_made_up({**others, "hit": others["p0"],
+                                                             "noisy": noisy}), slow)}
+    assert again.pop("64px m pass hit") == "slower"
+    assert set(again.values()) == {"within noise"}
 
 
 def test_more_repeats_see_a_smaller_change():
     """With the same noise, 3 repeats do not resolve a change of 12 % and 20 repeats do: the
-    test weighs the medians' standard errors, which shrink with the repeats (the old rule's
-    band, the largest distance of a repeat, grew with them)."""
+    standard error and the t quantile shrink with the repeats (the first rule's band, the
+    largest distance of a repeat, grew with them)."""
     rng = np.random.default_rng(7)
 
     def runs(n, factor):
@@ -348,4 +350,6 @@ def test_the_rules_simulation_runs_through_the_rule_itself():
 
     rng = np.random.default_rng(3)
     r = bench_noise.case(rng, 0.02, 5, pairs=3, timings=20)
-    assert r["false"] == 0.0 and r["20 %"] == 1.0 and r["outlier"] == 1.0
+    assert r["false"] == 0.0 and r["20 %"] == 1.0
+    r = bench_noise.case(rng, "mixed", 20, pairs=3, timings=20)
+    assert r["false"] == 0.0 and r["20 %"] == 1.0
