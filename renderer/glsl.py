@@ -36,7 +36,8 @@ def recording():
     try:
         yield files
     finally:
-        _recordings.remove(files)
+        # by identity: an inner block's set may equal an outer one's
+        del _recordings[next(i for i, r in enumerate(_recordings) if r is files)]
 
 
 def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str:

@@ -196,8 +196,6 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                                waiting=lambda: phase("references"))
         if progress:
             progress(len(jobs), len(jobs), "writing")
-        with phase("images"):  # every comparison is done: the new images replace the old
-            staging.swap_in(stage, images_dir)
         generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                      "machine": describe()}
         report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
@@ -207,9 +205,14 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         cmd = update_command(list(scene_specs), out, baseline)
         for c in report["comparisons"]:
             c.setdefault("images", {})
+        with phase("io"):  # all that can fail but the writes, before the old images go
+            page = views.html(report, stage, cmd)  # the images inline: any folder of them
+            summary = views.markdown(report, cmd)
+        with phase("images"):  # every comparison is done: the new images replace the old
+            staging.swap_in(stage, images_dir)
         with phase("io"):
-            schema.write_text(out / "index.html", views.html(report, images_dir, cmd))
-            schema.write_text(out / "summary.md", views.markdown(report, cmd))
+            schema.write_text(out / "index.html", page)
+            schema.write_text(out / "summary.md", summary)
     # Where the time went (wall seconds; "other": loading scenes, scheduling, the views' setup;
     # the JSON's own write comes after and is not in it).
     total = time.perf_counter() - started

@@ -4,8 +4,9 @@ Comparisons write their PNGs as they finish. Written into ``images/`` itself, a 
 interrupted or failed left the last run's folder half replaced: its pages (and its
 ``report.json``, still the old run's) beside images of another resolution or scene. So the new
 images go to ``.tmp-images-PID-HEX`` beside it, removed on any error, and :func:`swap_in`
-renames it into place once every comparison is done, before the pages and the JSON are
-written. A folder left by a process that was killed (its PID gone) is removed by the next run.
+renames it into place once every comparison is done and the pages are made, so that only
+the writes of the pages and of ``report.json`` (last, each atomic) follow it. A folder left
+by a process that was killed (its PID gone) is removed by the next run.
 """
 from __future__ import annotations
 

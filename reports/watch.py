@@ -138,6 +138,8 @@ def watch(run: Callable[[], str], files: Callable[[], list[Path]], emit: Callabl
             emit(f"{text}\n{status}")
         done += 1
 
+    # The first list is not judged: a loop with nothing to watch would wait for ever.
+    watched = files()
     once()
     while runs is None or done < runs:
         time.sleep(poll)

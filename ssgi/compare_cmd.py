@@ -136,6 +136,8 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
         from renderer import glsl
         from reports.watch import watch as loop, watched_files
 
+        from scenes.errors import is_interrupt
+
         from .common import EXIT_BAD_INPUT, EXIT_FAILED, _classify
 
         state = {"loaded": loaded, "read": set()}
@@ -161,6 +163,8 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
             return _table(cmp.record)
 
         def judge(exc):  # a run that failed or met bad input: one line, and the loop goes on
+            if is_interrupt(exc):  # Ctrl-C inside a library: the loop ends
+                return None
             code, line = _classify(exc)
             return (code, line) if code in (EXIT_FAILED, EXIT_BAD_INPUT) and line else None
 

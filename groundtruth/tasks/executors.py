@@ -228,8 +228,9 @@ def _connect(distributed, scheduler: str, kwargs: dict):
     if isinstance(exc, (OSError, TimeoutError, ValueError)):
         raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
                          f"({' '.join(str(exc).split()) or type(exc).__name__})") from None
-    if isinstance(exc, (TypeError, ImportError)):  # ucx:// without ucx-py: an abstract connector
-        scheme = kwargs.get("address", "").partition("://")[0] or "its"
+    scheme = kwargs.get("address", "").partition("://")[0]
+    if isinstance(exc, (TypeError, ImportError)) and scheme not in ("", "tcp", "tls"):
+        # ucx:// without ucx-py: an abstract connector (on tcp or tls, a TypeError is a bug)
         raise InputError(f"cannot reach the Dask scheduler at {scheduler}: this Dask cannot "
                          f"connect over {scheme} ({' '.join(str(exc).split())[:120]}); use a "
                          "tcp:// or tls:// address") from None

@@ -102,9 +102,8 @@ class ReferenceTask:
         return w * h * self.settings.spp * COST.get(self.settings.component, 1)
 
     def run(self, renders_by_host: dict | None = None) -> ReferenceResult:
-        t0 = time.perf_counter()
-        with _RENDER_LOCK:
-            return self._run(renders_by_host, t0)
+        with _RENDER_LOCK:  # the result's seconds are the task's own, not its wait here
+            return self._run(renders_by_host, time.perf_counter())
 
     def _run(self, renders_by_host: dict | None, t0: float) -> ReferenceResult:
         from groundtruth.cache import cache_key, key_fields

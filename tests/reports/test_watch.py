@@ -181,7 +181,8 @@ def test_an_include_in_another_folder_is_watched_and_a_touch_is_not_run(tmp_path
         _wait_for(proc, log, 1)
         lib.touch()  # the same bytes: named, not run
         deadline = time.monotonic() + 30
-        while "touched" not in log.read_text() and time.monotonic() < deadline:
+        while "touched" not in log.read_text():
+            assert time.monotonic() < deadline and proc.poll() is None, log.read_text()
             time.sleep(0.1)
         lib.write_text("float ao_scale() { return 0.5; }\n")
         both = _wait_for(proc, log, 2)

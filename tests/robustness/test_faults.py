@@ -259,6 +259,10 @@ def _kill_report(args, env, out, cache, stage, glob, marker, replaced):
 
 
 def _check_report_rerun(args, env, out, cache, final, tmp, res):
+    from reports import staging
+
+    if final.parent.name.startswith(staging.PREFIX):  # a staged image: the rerun's is in images/
+        final = out / "images" / final.name
     _run(args, env)
     _check_after_rerun([out, cache / "references"], final, tmp)
     report = schema.load(out / "report.json")
@@ -271,7 +275,7 @@ def _check_report_rerun(args, env, out, cache, final, tmp, res):
 @pytest.mark.parametrize("stage, glob, res", [
     # a reference the report renders into the cache (a new resolution): its first write
     ("mid-write", "*.exr", RES),
-    # the first image into the images folder (references all cached)
+    # the first image the report writes, into its staging folder (references all cached)
     ("before-rename", "*.png", "32"),
 ])
 def test_sigkill_report_write(two_reports, tmp_path, stage, glob, res):

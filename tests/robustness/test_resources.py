@@ -197,6 +197,33 @@ def test_ctrl_c_from_a_terminal_on_a_local_cluster_is_one_line(tmp_path):
     assert not (tmp_path / "out" / "report.json").exists()
 
 
+def test_a_wrapped_interrupt_in_a_comparison_is_re_raised(tmp_path, monkeypatch):
+    """The same rule without a race: a comparison that raises Dr.Jit's wrapping of a
+    KeyboardInterrupt ends the report, which writes nothing, where another RuntimeError is a
+    failed comparison the report records."""
+    from reports import report
+
+    def interrupted(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("drjit.custom(<_RenderOp>): error while performing") from exc
+
+    monkeypatch.setattr(report, "compare", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        report.build(["cornell"], tmp_path / "a", resolution=(8, 8), spp=8, repeats=1,
+                     cache_dir=tmp_path / "cache", methods=["direct"])
+    assert not (tmp_path / "a" / "report.json").exists()
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a GL error")
+
+    monkeypatch.setattr(report, "compare", broken)
+    rep = report.build(["cornell"], tmp_path / "b", resolution=(8, 8), spp=8, repeats=1,
+                       cache_dir=tmp_path / "cache", methods=["direct"])
+    assert [c["error"] for c in rep["comparisons"]] == ["a GL error"]
+
+
 def test_ctrl_c_in_the_middle_of_writing_an_entry(tmp_path):
     """Interrupted with part of the entry on disk: the temporary is removed on the way out."""
     marker = tmp_path / "paused.json"

@@ -70,3 +70,31 @@ def test_the_thread_count_follows_the_worker_processes_not_their_threads(monkeyp
     assert thread_limit(Worker(), {"10.0.0.1": 1}) == 2
     assert thread_limit(Worker(), None) == 2
     assert thread_limit(None, {"10.0.0.1": 2}) is None
+
+
+def test_reference_tasks_of_one_process_run_one_at_a_time(monkeypatch):
+    """Four threads run tasks at once: the most inside a task at any moment is one."""
+    import time
+
+    from groundtruth.tasks import units
+
+    inside, most = [0], [0]
+    lock = threading.Lock()
+
+    def fake_run(self, renders_by_host, t0):  # the task's body: count who is inside
+        with lock:
+            inside[0] += 1
+            most[0] = max(most[0], inside[0])
+        time.sleep(0.05)
+        with lock:
+            inside[0] -= 1
+        return "done"
+
+    monkeypatch.setattr(units.ReferenceTask, "_run", fake_run)
+    task = units.ReferenceTask.__new__(units.ReferenceTask)  # the body is replaced above
+    threads = [threading.Thread(target=task.run) for _ in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(30)
+    assert most[0] == 1
