@@ -119,12 +119,12 @@ class Change:
         if a is None or b is None:
             return None
         df = len(a) + len(b) - 2
-        ss = sum((x - statistics.fmean(a)) ** 2 for x in a) \
-            + sum((x - statistics.fmean(b)) ** 2 for x in b)
+        ma, mb = statistics.fmean(a), statistics.fmean(b)
+        ss = sum((x - ma) ** 2 for x in a) + sum((x - mb) ** 2 for x in b)
         u = math.sqrt(ss / df * (1.0 / len(a) + 1.0 / len(b)))
         if u == 0.0:  # every repeat the same: a noise of 0 cannot be weighed
             return None
-        return statistics.fmean(b) - statistics.fmean(a), u, df
+        return mb - ma, u, df
 
     @property
     def uncertainty(self) -> float | None:

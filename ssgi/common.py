@@ -185,12 +185,6 @@ def _on_sigint(signum, frame):
     signal.default_int_handler(signum, frame)
 
 
-def _is_interrupt(exc: BaseException) -> bool:
-    from scenes.errors import is_interrupt
-
-    return is_interrupt(exc)
-
-
 def _run(command: click.Command, argv) -> int:
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
@@ -202,7 +196,9 @@ def _run(command: click.Command, argv) -> int:
         _echo("ssgi: interrupted")
         return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the one crash boundary
-        if _is_interrupt(exc):
+        from scenes.errors import is_interrupt
+
+        if is_interrupt(exc):
             _echo("ssgi: interrupted")
             return EXIT_INTERRUPTED
         try:
