@@ -17,6 +17,11 @@ from .machine import describe
 
 SIZES = (512, 1024)
 QUICK_SIZES = (64, 128)
+#: Film sides ``--size`` may ask for (the per-pass times, the SSR wall, the SSDO/SSAO ratio); the
+#: SSR fetch counts stay at SIZES (QUICK_SIZES), the sizes their growth is defined between.
+MIN_SIDE, MAX_SIDE = 16, 8192
+#: The Mitsuba variants whose throughput a bench measures unless ``--variant`` names others.
+THROUGHPUT_VARIANTS = ("llvm_ad_rgb", "scalar_rgb")
 #: HDR-FLIP (metrics.flip_hdr, the default implementation) is timed at these sizes.
 FLIP_SIZES = (256, 512)
 QUICK_FLIP_SIZES = (64, 128)
@@ -41,14 +46,37 @@ def spread(samples, unit: str) -> dict:
             "spread": max(abs(x - med) for x in xs), "repeats": len(xs), "samples": xs}
 
 
+def parse_size(text: str) -> tuple[int, int]:
+    """``"1024"`` (a square film) or ``"1920x1080"`` (width x height) -> (width, height)."""
+    from scenes.errors import InputError
+
+    parts = str(text).strip().lower().split("x")
+    try:
+        w, h = (int(parts[0]), int(parts[0])) if len(parts) == 1 else map(int, parts)
+    except ValueError:
+        raise InputError(f"--size must be N or WxH in whole pixels (1024, 1920x1080); "
+                         f"got {text!r}") from None
+    if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
+        raise InputError(f"--size: each side must be {MIN_SIDE}..{MAX_SIDE} pixels; got {text!r}")
+    return w, h
+
+
+def size_label(size: tuple[int, int]) -> int | str:
+    """How a film size is written in the JSON: ``1024`` when square (as every earlier bench
+    wrote it, so that --compare matches old runs), ``"1920x1080"`` otherwise; the rows of
+    ``pass_times`` are keyed by its ``str``."""
+    w, h = size
+    return w if w == h else f"{w}x{h}"
+
+
 def pass_scenes() -> dict[str, str]:
     from renderer import registry
 
     return {name: m.bench_scenes[0] for name, m in registry.builtin().items() if m.bench_scenes}
 
 
-def pass_times(size: int, repeats: int) -> dict:
-    """Per-pass times for each method on its representative scene at size x size, after one
+def pass_times(size: tuple[int, int], repeats: int) -> dict:
+    """Per-pass times for each method on its representative scene at ``size`` (width, height), after one
     warm-up render: ``wall_ms`` (median) and ``wall`` (:func:`spread` of the repeats) per pass,
     ``total_ms`` (the sum of the medians) and ``total`` (the spread of the per-repeat sums); for
     the methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``).
@@ -71,7 +99,7 @@ def pass_times(size: int, repeats: int) -> dict:
         settings[QUADS_ROW] = {**settings["ssr-hiz"], "pyramid": "quads"}
     for _, scene in jobs.values():
         if scene not in cache:
-            cache[scene] = Renderer(scenes.load(scene, resolution=(size, size)).data,
+            cache[scene] = Renderer(scenes.load(scene, resolution=tuple(size)).data,
                                     keep_static=False)
     # One render per repeat (the renderer keeps medians only), round-robin over the methods:
     # each method's repeats spread over the whole measurement, so their spread sees the
@@ -111,8 +139,8 @@ def pass_times(size: int, repeats: int) -> dict:
     return out
 
 
-def ao_do_ratio(size: int, repeats: int) -> dict:
-    """SSDO's pass time over SSAO's at :data:`AO_DO_SETTINGS`, paired, at size x size.
+def ao_do_ratio(size: tuple[int, int], repeats: int) -> dict:
+    """SSDO's pass time over SSAO's at :data:`AO_DO_SETTINGS`, paired, at ``size`` (width, height).
 
     One renderer of SSDO's bench scene keeps its frame passes (SSDO reads the lit frame, SSAO
     none of it), and each round renders the two passes back to back, the order alternating
@@ -126,7 +154,7 @@ def ao_do_ratio(size: int, repeats: int) -> dict:
     from renderer.pipeline import Renderer
 
     scene = pass_scenes()["ssdo"]
-    r = Renderer(scenes.load(scene, resolution=(size, size)).data, keep_static=True)
+    r = Renderer(scenes.load(scene, resolution=tuple(size)).data, keep_static=True)
     # Two runs each first: programs compiled, and the frame passes reused from then on
     # (Renderer._run_static reuses the G-buffer after its second run with the same inputs).
     for method in ("ssao", "ssdo", "ssao", "ssdo"):
@@ -137,7 +165,7 @@ def ao_do_ratio(size: int, repeats: int) -> dict:
         for method in ("ssao", "ssdo") if i % 2 == 0 else ("ssdo", "ssao"):
             times[method].append(r.render(method, AO_DO_SETTINGS).timings[method]["wall_ms"])
     ratios = [d / a for d, a in zip(times["ssdo"], times["ssao"])]
-    return {"size": size, "scene": scene, "settings": AO_DO_SETTINGS, "rounds": rounds,
+    return {"size": size_label(size), "scene": scene, "settings": AO_DO_SETTINGS, "rounds": rounds,
             "ratio": statistics.median(ratios), "ratios": spread(ratios, "ratio"),
             "minima": min(times["ssdo"]) / min(times["ssao"]),
             "ssao": spread(times["ssao"], "ms"), "ssdo": spread(times["ssdo"], "ms")}
@@ -160,7 +188,7 @@ def ssr_fetches(sizes, n_rays: int, min_length: float) -> dict:
                                           pyramid="quads")
     lo, hi = (rows[str(s)] for s in sizes)
     qlo, qhi = (quads[str(s)] for s in sizes)
-    return {"per_size": rows, "min_length_px_at_largest": min_length,
+    return {"sizes": list(sizes), "per_size": rows, "min_length_px_at_largest": min_length,
             "walk_over_march": {k: v["hiz"] / v["linear"] for k, v in rows.items()},
             "march_growth": hi["linear"] / lo["linear"], "walk_growth": hi["hiz"] / lo["hiz"],
             "quads": {"per_size": quads, "walk_growth": qhi["hiz"] / qlo["hiz"]}}
@@ -234,13 +262,20 @@ def flip_times(sizes, repeats: int) -> dict:
     return out
 
 
-def run(*, quick: bool = False, repeats: int = 5) -> dict:
+def run(*, quick: bool = False, repeats: int = 5, sizes=None, variants=None) -> dict:
+    """The whole bench. ``sizes``: the films of the per-pass times as (width, height) pairs, the
+    last also of the SSR wall and the SSDO/SSAO ratio (default SIZES, QUICK_SIZES square);
+    ``variants``: the Mitsuba variants whose throughput is measured (THROUGHPUT_VARIANTS)."""
     t0 = time.perf_counter()
-    sizes = QUICK_SIZES if quick else SIZES
-    result = {"machine": describe(), "quick": quick, "sizes": list(sizes), "repeats": repeats}
-    result["pass_times"] = {str(s): pass_times(s, repeats) for s in sizes}
-    hi = result["pass_times"][str(sizes[-1])]
-    result["ssdo_over_ssao"] = ao_do_ratio(sizes[-1], repeats)
+    fetch_sizes = QUICK_SIZES if quick else SIZES
+    films = [(s, s) for s in fetch_sizes] if sizes is None else [tuple(s) for s in sizes]
+    labels = [size_label(f) for f in films]
+    keys = [str(x) for x in labels]
+    variants = tuple(THROUGHPUT_VARIANTS if variants is None else variants)
+    result = {"machine": describe(), "quick": quick, "sizes": labels, "repeats": repeats}
+    result["pass_times"] = {k: pass_times(f, repeats) for f, k in zip(films, keys)}
+    hi = result["pass_times"][keys[-1]]
+    result["ssdo_over_ssao"] = ao_do_ratio(films[-1], repeats)
     # The tracer passes are timed under their method names; the pyramid build ("hiz") is part
     # of the walk's cost.
     hiz_p = hi["ssr-hiz"]["passes"]
@@ -250,19 +285,22 @@ def run(*, quick: bool = False, repeats: int = 5) -> dict:
     quads_p = (hi.get(QUADS_ROW) or {}).get("passes", {})
     quads = ((quads_p.get("ssr-hiz", {}).get("wall_ms") or 0)
              + (quads_p.get("hiz", {}).get("wall_ms") or 0)) or None
-    result["ssr_wall"] = {"size": sizes[-1], "scene": pass_scenes()["ssr-hiz"], "walk_ms": walk,
+    result["ssr_wall"] = {"size": labels[-1], "scene": pass_scenes()["ssr-hiz"], "walk_ms": walk,
                           "march_stride1_ms": march,
                           "speedup": None if not (walk and march) else march / walk,
                           "walk_quads_ms": quads}
-    result["ssr_fetches"] = ssr_fetches(sizes, n_rays=200 if quick else 2000,
+    result["ssr_fetches"] = ssr_fetches(fetch_sizes, n_rays=200 if quick else 2000,
                                         min_length=32 if quick else 256)
     tp_res = (32, 32) if quick else THROUGHPUT_RES
     tp_spp = 4 if quick else THROUGHPUT_SPP
-    result["mitsuba_throughput"] = {v: mitsuba_throughput(v, tp_res, tp_spp)
-                                    for v in ("llvm_ad_rgb", "scalar_rgb")}
-    llvm = result["mitsuba_throughput"]["llvm_ad_rgb"].get("samples_per_second")
-    scalar = result["mitsuba_throughput"]["scalar_rgb"].get("samples_per_second")
-    result["llvm_over_scalar"] = None if not (llvm and scalar) else llvm / scalar
+    result["mitsuba_throughput"] = {v: mitsuba_throughput(v, tp_res, tp_spp) for v in variants}
+
+    def over(a, b):
+        x, y = (result["mitsuba_throughput"].get(v, {}).get("samples_per_second") for v in (a, b))
+        return None if not (x and y) else x / y
+
+    result["llvm_over_scalar"] = over("llvm_ad_rgb", "scalar_rgb")
+    result["cuda_over_llvm"] = over("cuda_ad_rgb", "llvm_ad_rgb")
     result["equal_error"] = equal_error((48, 48) if quick else (128, 128), repeats, quick)
     result["flip"] = flip_times(QUICK_FLIP_SIZES if quick else FLIP_SIZES, repeats)
     result["seconds"] = time.perf_counter() - t0

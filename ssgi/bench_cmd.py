@@ -17,14 +17,25 @@ def _f(v, fmt="{:.3g}") -> str:
     return "-" if v is None else fmt.format(v)
 
 
+def _film(label) -> str:
+    """A bench size label (1024, or "1920x1080" when not square) as width x height."""
+    return str(label) if "x" in str(label) else f"{label}x{label}"
+
+
 def _table(r: dict) -> str:
     m = r["machine"]
     lines = [f"machine: {m['cpu']} ({m['cores']} cores), GL {m.get('gl_renderer')}, "
              f"Mitsuba {m.get('mitsuba_variant')}"]
     for size, methods in r["pass_times"].items():
-        lines.append(f"per-pass median ms at {size}x{size}:")
+        film = _film(size)
+        gpu = any(v.get("gpu_ms") is not None for row in methods.values()
+                  for v in row["passes"].values())
+        lines.append(f"per-pass median ms at {film}" + (" (wall; GL timer in brackets)" if gpu
+                                                        else "") + ":")
         for method, row in methods.items():
-            passes = ", ".join(f"{k} {v['wall_ms']:.2f}" for k, v in row["passes"].items())
+            passes = ", ".join(f"{k} {v['wall_ms']:.2f}" + (f" [{v['gpu_ms']:.2f}]" if gpu and
+                                                            v.get("gpu_ms") is not None else "")
+                               for k, v in row["passes"].items())
             rays = ("" if row.get("fetches_per_ray") is None else
                     f"; {row['fetches_per_ray']:.1f} fetches per ray over {row['rays']} rays")
             lines.append(f"  {method:<13} {row['scene']:<13} total {row['total_ms']:8.2f}  "
@@ -33,7 +44,8 @@ def _table(r: dict) -> str:
     for size, row in f["per_size"].items():
         lines.append(f"SSR fetches/ray at {size}: march {row['linear']:.1f}, walk {row['hiz']:.1f} "
                      f"(walk/march {row['hiz'] / row['linear']:.3f}, agree {row['agree']:.4f})")
-    lines.append(f"SSR growth {r['sizes'][0]}->{r['sizes'][-1]}: march x{f['march_growth']:.2f}, "
+    grown = f.get("sizes") or r["sizes"]  # earlier benches measured the fetches at "sizes"
+    lines.append(f"SSR growth {grown[0]}->{grown[-1]}: march x{f['march_growth']:.2f}, "
                  f"walk x{f['walk_growth']:.3f}")
     q = f.get("quads")
     if q:
@@ -41,16 +53,19 @@ def _table(r: dict) -> str:
             f"{size} {row['hiz']:.1f}" for size, row in q["per_size"].items())
             + f"; growth x{q['walk_growth']:.3f}")
     w = r["ssr_wall"]
-    lines.append(f"SSR wall at {w['size']}: walk {_f(w['walk_ms'])} ms, stride-1 march "
+    lines.append(f"SSR wall at {_film(w['size'])}: walk {_f(w['walk_ms'])} ms, stride-1 march "
                  f"{_f(w['march_stride1_ms'])} ms, walk faster x{_f(w['speedup'])}; "
                  f"walk over children bounds {_f(w.get('walk_quads_ms'))} ms")
     a = r["ssdo_over_ssao"]
-    lines.append(f"SSDO / SSAO pass time at {a['settings']}, {a['size']}px, {a['rounds']} paired "
+    lines.append(f"SSDO / SSAO pass time at {a['settings']}, {_film(a['size'])}, {a['rounds']} paired "
                  f"rounds: {_f(a['ratio'])} (rounds {_f(a['ratios']['min'])} to "
                  f"{_f(a['ratios']['max'])}); fastest over fastest {_f(a['minima'])}")
     for v, t in r["mitsuba_throughput"].items():
-        lines.append(f"Mitsuba {v}: {_f(t.get('samples_per_second'), '{:.4g}')} samples/s")
-    lines.append(f"llvm / scalar: x{_f(r['llvm_over_scalar'])}")
+        why = "" if not t.get("error") else f" ({' '.join(t['error'])})"
+        lines.append(f"Mitsuba {v}: {_f(t.get('samples_per_second'), '{:.4g}')} samples/s{why}")
+    for a, b in (("llvm", "scalar"), ("cuda", "llvm")):
+        if r.get(f"{a}_over_{b}") is not None:
+            lines.append(f"{a} / {b}: x{_f(r[f'{a}_over_{b}'])}")
     for e in r["equal_error"]:
         lines.append(f"equal error {e['method']:<10} {e['scene']:<13} RMSE {e['rmse']:.4g}: method "
                      f"{e['method_seconds'] * 1e3:.2f} ms, Mitsuba {_f(e['mitsuba_seconds'])} s, "
@@ -87,15 +102,24 @@ COMPARE_HELP = (
 @click.option("--new", "new_path", type=NamedPath(path_type=Path), default=None,
               metavar="NEW.json", help="With --compare: compare this earlier bench JSON instead "
                                        "of running the bench now.")
+@click.option("--size", "sizes", multiple=True, metavar="N|WxH",
+              help="A film size for the per-pass times, the SSR wall and the SSDO/SSAO ratio "
+                   "(the last given), e.g. 1920x1080; repeat for more. Default: 512 and 1024 "
+                   "square (64 and 128 with --quick). The SSR fetch counts keep those sizes.")
+@click.option("--variant", "variants", multiple=True, metavar="NAME",
+              help="A Mitsuba variant whose path-tracing throughput is measured (repeat for "
+                   "more): llvm_ad_rgb, cuda_ad_rgb or scalar_rgb. Default: llvm_ad_rgb and "
+                   "scalar_rgb. A variant this machine cannot run is recorded with its error.")
 @click.option("--all", "all_rows", is_flag=True,
               help="With --compare: list every timing, not only the changed ones.")
-def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
+def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, variants):
     """Run every benchmark once; print a short table and write the JSON (with --compare, the
     timings that changed beyond the run-to-run spread)."""
     from reports import bench as b
     from reports import bench_compare as bc
     from reports import schema
     from scenes.errors import InputError
+    from scenes.mitsuba_variant import SUPPORTED_VARIANTS
 
     from .common import Failed, check_output_file
 
@@ -105,6 +129,17 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
     if new_path is not None and given is click.core.ParameterSource.COMMANDLINE:
         raise InputError(f"--out {out}: with --new no bench runs, so there is nothing to write "
                          "there; leave --out out")
+    if new_path is not None and (sizes or variants):
+        raise InputError("--size and --variant choose what a bench measures; with --new no "
+                         "bench runs, so leave them out")
+    films = [b.parse_size(s) for s in sizes] or None
+    unknown = [v for v in variants if v not in SUPPORTED_VARIANTS]
+    if unknown:
+        raise InputError(f"--variant must be one of {', '.join(SUPPORTED_VARIANTS)}; "
+                         f"got {unknown[0]!r}")
+    if len(set(variants)) != len(variants) or (films and len(set(films)) != len(films)):
+        raise InputError(f"--size and --variant each name a measurement once; got --size "
+                         f"{' '.join(sizes) or '-'} --variant {' '.join(variants) or '-'}")
     if old_path is not None and new_path is None and repeats < 2:
         raise InputError(f"--compare weighs each timing against its repeats' spread, so it needs "
                          f"--repeats >= 2; got --repeats {repeats}")
@@ -112,9 +147,11 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
     if new_path is not None:
         result = bc.load(new_path, "--new")
     else:
-        sizes = list(b.QUICK_SIZES if quick else b.SIZES)
+        sizes = ([b.size_label(f) for f in films] if films
+                 else list(b.QUICK_SIZES if quick else b.SIZES))
+        keys = {str(x) for x in sizes}
         if old is not None and (bool(old.get("quick")) != quick
-                                or not set(old.get("sizes") or sizes) & set(sizes)):
+                                or not {str(x) for x in old.get("sizes") or sizes} & keys):
             # found now, not after the whole bench has run
             raise InputError(f"--compare {old_path}: a {'--quick' if old.get('quick') else 'full'}"
                              f" bench at sizes {old.get('sizes')}, and this run is a "
@@ -122,7 +159,7 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows):
                              "of the same kind")
         # Never over the run it is compared with: --out must not be OLD.json.
         check_output_file(out, "--out", inputs=[] if old_path is None else [old_path])
-        result = b.run(quick=quick, repeats=repeats)
+        result = b.run(quick=quick, repeats=repeats, sizes=films, variants=variants or None)
         schema.write_text(out, json.dumps(result, indent=2, allow_nan=False) + "\n")
     changes = None if old is None else bc.compare(old, result)
     if as_json:

@@ -261,6 +261,21 @@ def test_new_needs_compare(tmp_path):
     assert_bad_input(r, "--new NEW.json", "--compare OLD.json")
 
 
+def test_new_takes_no_sizes_or_variants(two_runs):
+    _, old, new, _ = two_runs
+    r = run_ssgi("bench", "--compare", str(old), "--new", str(new), "--size", "1920x1080")
+    assert_bad_input(r, "--size and --variant", "with --new no bench runs")
+
+
+def test_a_run_at_other_films_is_refused_before_the_run(two_runs, tmp_path):
+    """The default quick films (64, 128) and a run asked for 48x32 share no per-pass timing."""
+    _, old, _, _ = two_runs
+    r = run_ssgi("bench", "--quick", "--repeats", "2", "--size", "48x32", "--compare", str(old),
+                 "--out", str(tmp_path / "new.json"))
+    assert_bad_input(r, "at sizes [64, 128]", "['48x32']", "compare runs of the same kind")
+    assert not (tmp_path / "new.json").exists()
+
+
 def _made_up(passes: dict[str, list[float]], unit: str = "ms") -> dict:
     """A bench result of one method's passes at 64 px, with these samples."""
     from reports.bench import spread

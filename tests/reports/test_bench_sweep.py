@@ -19,14 +19,32 @@ def cache_env(tmp_path_factory):
 
 
 def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
+    """At the films and variants asked for (a GPU run asks for 1920x1080 and cuda_ad_rgb:
+    tools/gpu/device.sh); the fetch counts stay at the quick sizes, between which their growth
+    is defined."""
+    from reports.bench import QUICK_SIZES
+
     out = tmp_path / "bench.json"
-    r = run_ssgi("bench", "--quick", "--repeats", "1", "--out", str(out), env=cache_env)
+    r = run_ssgi("bench", "--quick", "--repeats", "1", "--out", str(out), "--size", "48x32",
+                 "--size", "40", "--variant", "llvm_ad_rgb", "--variant", "scalar_rgb",
+                 env=cache_env)
     assert r.code == 0, r.stderr
     data = json.loads(out.read_text())
     assert data["machine"]["gl_renderer"] and data["machine"]["cpu"]
-    for size in map(str, data["sizes"]):
+    assert data["sizes"] == ["48x32", 40] and list(data["pass_times"]) == ["48x32", "40"]
+    assert data["ssr_wall"]["size"] == data["ssdo_over_ssao"]["size"] == 40
+    assert data["ssr_fetches"]["sizes"] == list(QUICK_SIZES)
+    assert "per-pass median ms at 48x32" in r.stdout and "SSR wall at 40x40" in r.stdout
+    per_pixel = set()
+    for size, (w, h) in (("48x32", (48, 32)), ("40", (40, 40))):
         for method, row in data["pass_times"][size].items():
             assert row["total_ms"] > 0 and "gbuffer" in row["passes"], method
+        # The ray-traced GI traces the same rays per pixel of cornell's closed box at any film:
+        # its ray count is the film's pixels times that, so each film was the one asked for.
+        rays = data["pass_times"][size]["ssgi"]["rays"]
+        assert rays % (w * h) == 0, (size, rays)
+        per_pixel.add(rays // (w * h))
+    assert len(per_pixel) == 1 and per_pixel != {0}
     # Deterministic counters: the same call in this process gives the same numbers.
     from renderer.ssr_harness import stats
 
@@ -38,9 +56,42 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
         assert row["hiz"] < row["linear"]
     ratio = data["ssdo_over_ssao"]
     assert ratio["rounds"] == 2 and ratio["ratios"]["repeats"] == 2 and ratio["ratio"] > 0
-    assert {"llvm_ad_rgb", "scalar_rgb"} <= set(data["mitsuba_throughput"])
+    assert set(data["mitsuba_throughput"]) == {"llvm_ad_rgb", "scalar_rgb"}
+    assert data["llvm_over_scalar"] > 0 and data["cuda_over_llvm"] is None
     for e in data["equal_error"]:
         assert e["rmse"] >= 0 and e["mitsuba_fit"]["s"] > 0
+
+
+def test_a_variant_this_machine_cannot_run_is_recorded_with_its_error():
+    """A GPU bench asks for cuda_ad_rgb: where CUDA is missing, the row says why, and the bench
+    goes on (on a machine with CUDA it is measured)."""
+    import drjit as dr
+
+    from reports.bench import mitsuba_throughput
+
+    row = mitsuba_throughput("cuda_ad_rgb", (8, 8), 2)
+    assert row["variant"] == "cuda_ad_rgb"
+    if dr.has_backend(dr.JitBackend.CUDA):
+        assert row["samples_per_second"] > 0 and "error" not in row
+    else:
+        assert "samples_per_second" not in row and "CUDA" in " ".join(row["error"]), row
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--size", "0x64"], "each side must be 16..8192 pixels; got '0x64'"),
+    (["--size", "8"], "each side must be 16..8192 pixels; got '8'"),
+    (["--size", "wide"], "--size must be N or WxH in whole pixels"),
+    (["--size", "64x64x2"], "--size must be N or WxH"),
+    (["--size", "64", "--size", "64x64"], "each name a measurement once"),
+    (["--variant", "cuda_rgb"], "--variant must be one of llvm_ad_rgb, cuda_ad_rgb, scalar_rgb; "
+                                "got 'cuda_rgb'"),
+    (["--variant", "scalar_rgb", "--variant", "scalar_rgb"], "each name a measurement once"),
+])
+def test_bench_sizes_and_variants_bad_input(tmp_path, args, fragment):
+    out = tmp_path / "bench.json"
+    r = run_ssgi("bench", "--quick", "--out", str(out), *args)
+    assert_bad_input(r, fragment)
+    assert not out.exists()
 
 
 def test_sweep_grid_pareto_and_equal_error(cache_env):
