@@ -11,7 +11,12 @@ The budget walks a chain of references, each one step closer to what the method 
       -> the method's output                                             algorithm
 
 Each term is the difference of two consecutive images of the chain, so the terms telescope:
-per pixel and in mean radiance they sum to ``method - reference`` up to float64 rounding. A
+per pixel and in mean radiance they sum to ``method - reference`` up to float64 rounding, for
+any images at all. That the terms mean what they say rests on the chain's images being the
+right layers, and on the visible link it reaches by subtraction (near - offscreen - hidden)
+landing on the reference's stored visible layer: a reference whose layers do not partition so
+(a damaged cache entry, an integrator defect) raises :class:`BudgetError`, and the comparison
+fails, rather than let the sender or algorithm term take up the difference. A
 link the comparison lacks (no box-filtered reference; a method without blame layers such as
 SSAO or the direct parity check) drops out, and the chain is one step shorter. The algorithm
 term is the only one a screen-space method can improve; it is stated against its noise floor,
@@ -54,9 +59,16 @@ def footprint_spp(component: str, spp: int | None) -> int:
     return max(DEFAULT_PASSES, int(base * FOOTPRINT_SPP_SHARE))
 
 
-#: How close the chain's visible link must be to the stored visible layer (relative to the
-#: reference's peak): the layers are stored in float32, their sums are taken in float64.
+#: How close the chain's visible link must be to the stored visible layer (the largest pixel
+#: difference over the reference's peak): the layers are stored in float32 (each part rounded
+#: to ~6e-8 of its value), their sums are taken in float64. The library's largest is 1.3e-7
+#: (env-interior ssdo-do).
 VISIBLE_TOLERANCE = 1e-5
+
+
+class BudgetError(RuntimeError):
+    """The reference's layers do not partition as the chain needs (near - offscreen - hidden is
+    not its visible layer): a budget from them would put the difference into a named term."""
 #: How close the terms' sum must be to the total signed error (relative to the larger of the
 #: total and the reference's mean): the chain telescopes, so only float64 rounding is left.
 SUM_TOLERANCE = 1e-6
@@ -169,6 +181,14 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
     stored = _f64(layer(ms.visible))
     scale = max(float(np.abs(_f64(centre)).max()), 1e-30)
     out["visible_residual"] = float(np.abs(visible - stored).max()) / scale
+    if not out["visible_residual"] <= VISIBLE_TOLERANCE:  # NaN included
+        offscreen, hidden = f"{p}.offscreen{near}", f"{p}.hidden{near}"
+        raise BudgetError(
+            f"the reference's layers do not partition: {p}{near} - {offscreen} - {hidden} "
+            f"differs from {ms.visible} by {out['visible_residual']:.3g} of its peak (at most "
+            f"{VISIBLE_TOLERANCE:g}); its cache entry ({ref.meta.get('key', '?')[:12]}) is "
+            "damaged or its integrator wrong: remove the entry (ssgi reference --force) and "
+            "render it again")
     out["algorithm_metrics"] = algorithm_metrics(screen, screen_var, output)
     return out, (screen, screen_var)
 

@@ -32,9 +32,13 @@ def budget_lines(b: dict | None) -> list[str]:
     total's and the RMSE of its image; the algorithm term beside its noise floor."""
     if not b:
         return []
+    from .budget import SUM_TOLERANCE
+
     total = b["total"]["mean"]
     start = {"area": "box-filtered pixel", "centre": "pixel centre"}[b["against"]]
-    rows = [f"  error budget (from the {start} reference; terms sum to the total):",
+    closes = ("terms sum to the total" if b["sum_residual"] <= SUM_TOLERANCE else
+              f"terms sum to the total only within {b['sum_residual']:.2g} of it")
+    rows = [f"  error budget (from the {start} reference; {closes}):",
             f"    {'term':<15}{'mean':>12}{'share':>9}{'RMSE':>11}"]
     for t in b["terms"] + [{"name": "total", **b["total"]}]:
         share = "" if not total else f"{t['mean'] / total:>9.0%}"

@@ -95,6 +95,14 @@ def _os_error(exc: OSError) -> tuple[int, str]:
     return EXIT_INTERNAL, f"ssgi: internal error: {type(exc).__name__}: {_one_line(exc)}"
 
 
+def _is_budget_error(exc: BaseException) -> bool:
+    if not isinstance(exc, RuntimeError):  # numpy and the metrics load only for one that may be
+        return False
+    from reports.budget import BudgetError
+
+    return isinstance(exc, BudgetError)
+
+
 def _classify(exc: BaseException) -> tuple[int, str | None]:
     """(exit code, the one stderr line) for anything a command raised."""
     from renderer.errors import GLError, NonFiniteError
@@ -114,7 +122,7 @@ def _classify(exc: BaseException) -> tuple[int, str | None]:
         return EXIT_BAD_INPUT, f"ssgi: error: {_one_line(exc)}"
     if isinstance(exc, Failed):
         return EXIT_FAILED, (f"ssgi: {_one_line(exc)}" if str(exc) else None)
-    if isinstance(exc, NonFiniteError):  # a method's output: failed, as a report records it
+    if isinstance(exc, NonFiniteError) or _is_budget_error(exc):  # failed, as a report says
         return EXIT_FAILED, f"ssgi: failed: {_one_line(exc)}"
     if isinstance(exc, _task_errors()):  # a cluster that stalled or lost every worker
         return EXIT_FAILED, f"ssgi: {_one_line(exc)}"

@@ -1,4 +1,9 @@
-"""The error budget's arithmetic: the terms telescope to the total, each is what it says."""
+"""The error budget: each term is the difference of the layers it names.
+
+The terms telescope, so they add up to the total for any images at all; a test of that sum
+could not fail. What can be wrong is which layer feeds which term, and a reference whose
+layers do not partition (its visible layer is not near - offscreen - hidden): these tests
+check each term against its own layers, per kind of chain, and that such a reference fails."""
 from __future__ import annotations
 
 import numpy as np
@@ -29,7 +34,6 @@ def test_terms_are_the_chain_differences_and_sum_to_the_total():
         assert t["rmse"] == pytest.approx(np.sqrt((expect[t["name"]] ** 2).mean()), rel=1e-12)
     assert b["terms"][-1]["noise_floor"] == 0.01 and b["against"] == "area"
     assert b["total"]["mean"] == pytest.approx((f(out) - f(area)).mean(), rel=1e-12)
-    assert b["sum_residual"] < 1e-12
 
 
 def test_a_shorter_chain_without_the_footprint_or_blame():
@@ -38,7 +42,9 @@ def test_a_shorter_chain_without_the_footprint_or_blame():
     start, links = budget.chain(area=None, centre=centre)
     b = budget.budget(start, out, links)
     assert [t["name"] for t in b["terms"]] == ["algorithm"] and b["against"] == "centre"
-    assert b["terms"][0]["mean"] == pytest.approx(b["total"]["mean"], rel=1e-12)
+    d = out.astype(np.float64) - centre.astype(np.float64)
+    assert b["terms"][0]["mean"] == pytest.approx(d.mean(), rel=1e-12)
+    assert b["terms"][0]["rmse"] == pytest.approx(np.sqrt((d ** 2).mean()), rel=1e-12)
 
 
 def test_waterfall_has_a_bar_per_term_and_the_total():
@@ -55,6 +61,7 @@ class _Layers:
 
     def __init__(self, rng, names):
         self.images = {n: _img(rng, 0.2) for n in names}
+        self.meta = {"key": "0123456789abcdef"}
 
     def layer(self, name):
         return self.images[name]
@@ -88,12 +95,84 @@ def test_of_comparison_takes_each_term_from_its_own_layer():
     assert means["footprint"] == pytest.approx(
         (f(p) - area.images[p].astype(np.float64)).mean(), rel=1e-9)
     assert np.array_equal(screen, c[f"{p}.screen.near"])
+    assert means["algorithm"] == pytest.approx((out.astype(np.float64)
+                                                - f(f"{p}.screen.near")).mean(), rel=1e-9)
     assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE
     assert b["terms"][0]["noise_floor"] > 0 and b["screen_layer"] == f"{p}.screen.near"
-    # A partition that does not add up is flagged
-    c[f"{p}.near"] = c[f"{p}.near"] * np.float32(1.1)
-    b, _ = budget.of_comparison(spec("ssdo"), centre, area, out)
-    assert b["visible_residual"] > budget.VISIBLE_TOLERANCE
+    # A partition that does not add up fails the comparison: the sender term would take up
+    # the difference (10 % here; and one at 20 times the float32 rounding the tolerance allows)
+    for scale in (1.1, 1 + 20 * budget.VISIBLE_TOLERANCE):
+        bad = {**c, f"{p}.near": c[f"{p}.near"] * np.float32(scale)}
+        centre.images = bad
+        with pytest.raises(budget.BudgetError, match=r"do not partition: indirect1\.diffuse"
+                                                     r"\.near - .* differs from "
+                                                     r"indirect1\.diffuse\.visible\.near by .*"
+                                                     r"cache entry \(0123456789ab\) is damaged"):
+            budget.of_comparison(spec("ssdo"), centre, area, out)
+    centre.images = c
+
+
+def _partitioned(rng, prefix, near):
+    """Layers of a reference whose visible part is its near part less the off-screen and hidden
+    ones, as the integrators write them (``near``: the suffix of the radius-limited layers)."""
+    names = [prefix] + [f"{prefix}.{x}{near}" for x in ("offscreen", "hidden", "visible")]
+    names += [f"{prefix}.near"] if near else []
+    layers = _Layers(rng, names)
+    c = layers.images
+    whole = c[f"{prefix}.visible{near}"] + c[f"{prefix}.offscreen{near}"] + c[f"{prefix}.hidden{near}"]
+    c[f"{prefix}.near" if near else prefix] = whole
+    return layers
+
+
+def test_a_method_without_a_radius_has_no_beyond_radius_term_and_reads_the_whole_layers():
+    """SSR (and the ray-traced SSGI): offscreen and hidden are the layers without ``.near``, the
+    sender term ends at the screen-bound layer and the algorithm term at the output."""
+    from renderer.registry import get as spec
+
+    rng = np.random.default_rng(11)
+    p = "indirect1.glossy"
+    centre, area = _partitioned(rng, p, ""), _Layers(rng, [p])
+    centre.images[f"{p}.screen"] = _img(rng, 0.2)
+    out = _img(rng, 0.2)
+    b, (screen, _) = budget.of_comparison(spec("ssr-hiz"), centre, area, out)
+    c = {n: v.astype(np.float64) for n, v in centre.images.items()}
+    means = {t["name"]: t["mean"] for t in b["terms"]}
+    assert list(means) == ["footprint", "offscreen", "hidden", "sender", "algorithm"]
+    assert means["footprint"] == pytest.approx((c[p] - area.images[p].astype(np.float64)).mean(),
+                                               rel=1e-9)
+    assert means["offscreen"] == pytest.approx(-c[f"{p}.offscreen"].mean(), rel=1e-9)
+    assert means["hidden"] == pytest.approx(-c[f"{p}.hidden"].mean(), rel=1e-9)
+    assert means["sender"] == pytest.approx((c[f"{p}.screen"] - c[f"{p}.visible"]).mean(),
+                                            rel=1e-6)
+    assert means["algorithm"] == pytest.approx((out.astype(np.float64) - c[f"{p}.screen"]).mean(),
+                                               rel=1e-9)
+    assert np.array_equal(screen, centre.images[f"{p}.screen"]) and b["screen_layer"] == f"{p}.screen"
+
+
+def test_an_environment_method_ends_its_chain_at_the_visible_occluders():
+    """SSDO's directional occlusion of the environment (and SSAO/GTAO-IBL): no screen-bound
+    layer, so no sender term; the algorithm term is the output against what the visible
+    occluders within the radius let through, and its metrics are against that stored layer."""
+    from renderer.registry import get as spec
+
+    rng = np.random.default_rng(12)
+    p = "env.diffuse"
+    centre, area = _partitioned(rng, p, ".near"), _Layers(rng, [p])
+    out = _img(rng, 0.2)
+    b, (screen, _) = budget.of_comparison(spec("ssdo-do"), centre, area, out)
+    c = {n: v.astype(np.float64) for n, v in centre.images.items()}
+    means = {t["name"]: t["mean"] for t in b["terms"]}
+    assert list(means) == ["footprint", "beyond_radius", "offscreen", "hidden", "algorithm"]
+    assert means["beyond_radius"] == pytest.approx((c[f"{p}.near"] - c[p]).mean(), rel=1e-9)
+    assert means["offscreen"] == pytest.approx(-c[f"{p}.offscreen.near"].mean(), rel=1e-9)
+    assert means["hidden"] == pytest.approx(-c[f"{p}.hidden.near"].mean(), rel=1e-9)
+    assert means["algorithm"] == pytest.approx(
+        (out.astype(np.float64) - c[f"{p}.visible.near"]).mean(), rel=1e-6)
+    assert b["screen_layer"] == f"{p}.visible.near"
+    assert np.array_equal(screen, centre.images[f"{p}.visible.near"])
+    rmse = next(m for m in b["algorithm_metrics"] if m["name"] == "rmse")["value"]
+    assert rmse == pytest.approx(next(t for t in b["terms"] if t["name"] == "algorithm")["rmse"],
+                                 rel=1e-6)
 
 
 def test_a_method_without_a_blame_split_has_the_references_own_floor_on_its_algorithm_term():
@@ -108,3 +187,31 @@ def test_a_method_without_a_blame_split_has_the_references_own_floor_on_its_algo
     assert held is None and [t["name"] for t in b["terms"]] == ["footprint", "algorithm"]
     own = metrics.noise_floor("rmse", centre.layer("ao"), centre.variance("ao"))
     assert b["terms"][-1]["noise_floor"] == pytest.approx(own, rel=1e-12) and own > 0
+
+
+@pytest.mark.slow
+def test_compare_fails_a_reference_whose_layers_do_not_partition(tmp_path):
+    """Through the product: a cached indirect1 reference whose near layer was changed after it
+    was written (its header still matches the request, so the cache reads it) fails the
+    comparison with one line, exit 1; the intact entry compared first passes."""
+    from groundtruth import exr
+    from groundtruth.reference import META_FIELDS
+    from tests.helpers import run_ssgi
+
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    args = ("compare", "cornell", "--method", "ssdo", "--res", "16", "--spp", "16", "--json")
+    first = run_ssgi(*args, env=env)
+    assert first.code == 0, first.stderr
+    entries = [p for p in (tmp_path / "cache").rglob("*.exr")
+               if exr.read(p, META_FIELDS)[2]["footprint"] == "centre"]
+    assert len(entries) == 1, entries
+    means, variances, meta = exr.read(entries[0], META_FIELDS)
+    means["indirect1.diffuse.near"] = means["indirect1.diffuse.near"] * np.float32(1.05)
+    exr.write(entries[0], means, variances, meta)
+    r = run_ssgi(*args, env=env)
+    assert r.code == 1, (r.code, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("ssgi: warning:")]
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert lines[0].startswith("ssgi: failed: the reference's layers do not partition: "
+                               "indirect1.diffuse.near - "), lines[0]
+    assert meta["key"][:12] in lines[0]

@@ -183,32 +183,45 @@ def test_a_partial_report_is_one_line_and_a_flag(report, tmp_path):
     assert f"check: {n} passed, 0 failed" in r.stdout
 
 
-def test_every_budget_sums_to_the_total_signed_error(report):
-    """On every built-in comparison of the product's own report, the budget's terms add up to
-    the method's total signed error (mean radiance, from the box-filtered reference); methods
-    without a radius have no beyond-radius term, those without blame layers none of the
-    screen-space terms."""
+def test_every_budget_is_its_chain_and_lands_on_the_stored_layers(report):
+    """On every built-in comparison of the product's own report: the chain has the terms its
+    method's layers call for (methods without a radius no beyond-radius term, those without
+    blame layers none of the screen-space terms), from the box-filtered reference; it lands on
+    the reference's stored visible layer; and its algorithm term is the error the comparison
+    measured on its own path: against the screen-bound (or visible) layer, by
+    ``algorithm_metrics``, or, without a split, the comparison's RMSE against the reference.
+    (The terms' sum is the total for any images, so it is not what is checked here.)"""
     from reports import budget
 
     _, rep = report
+    checked = {"split": 0, "whole": 0}
     for c in rep["comparisons"]:
-        b = c["budget"]
-        assert b["against"] == "area", (c["scene"], c["method"])
-        assert b["sum_residual"] <= budget.SUM_TOLERANCE, (c["scene"], c["method"], b)
-        assert abs(sum(t["mean"] for t in b["terms"]) - b["total"]["mean"]) <= \
-            budget.SUM_TOLERANCE * max(abs(b["total"]["mean"]), 1e-12) + 1e-15
+        b, who = c["budget"], (c["scene"], c["method"])
+        assert b["against"] == "area", who
+        assert c["reference"]["footprint"] == "centre"
         names = [t["name"] for t in b["terms"]]
+        algorithm = b["terms"][-1]
         ms = registry.get(c["method"])
         if ms.blame is None and ms.chain is None:  # direct, AO: no split of the reference
             assert names == ["footprint", "algorithm"]
-        elif ms.chain is not None:  # environment methods: occluders, no sender term
+            assert "visible_residual" not in b, who
+            rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
+            if rmse is not None:  # a comparison with no light to judge has none
+                assert algorithm["rmse"] == pytest.approx(rmse, rel=1e-9, abs=1e-12), who
+                checked["whole"] += 1
+            continue
+        if ms.chain is not None:  # environment methods: occluders, no sender term
             assert names == ["footprint", "beyond_radius", "offscreen", "hidden", "algorithm"]
         elif ms.uses_radius:  # SSDO
             assert names == list(budget.TERMS)
         else:  # SSR, ray-traced SSGI: no radius
             assert names == ["footprint", "offscreen", "hidden", "sender", "algorithm"]
-        assert c["reference"]["footprint"] == "centre"
-        if "visible_residual" in b:  # the chain lands on the stored visible layer
-            assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE, (c["scene"], c["method"])
-        else:
-            assert ms.blame is None and ms.chain is None
+        assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE, who
+        assert b["screen_layer"] == (ms.screen or ms.visible), who
+        # The environment methods' algorithm term ends at the chain's visible link, their
+        # metrics at the stored layer: within the float32 rounding VISIBLE_TOLERANCE allows
+        # (5e-9 apart at most in the library's report).
+        rmse = next(m["value"] for m in b["algorithm_metrics"] if m["name"] == "rmse")
+        assert algorithm["rmse"] == pytest.approx(rmse, rel=1e-6, abs=1e-12), who
+        checked["split"] += 1
+    assert checked["split"] and checked["whole"], checked
