@@ -47,15 +47,15 @@ def spread(samples, unit: str) -> dict:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``"1024"`` (a square film) or ``"1920x1080"`` (width x height) -> (width, height)."""
+    """``--size``: N (a square film) or WxH, as ``--res`` reads it, each side within
+    MIN_SIDE..MAX_SIDE -> (width, height)."""
     from scenes.errors import InputError
+    from scenes.loader import split_resolution
 
-    parts = str(text).strip().lower().split("x")
     try:
-        w, h = (int(parts[0]), int(parts[0])) if len(parts) == 1 else map(int, parts)
-    except ValueError:
-        raise InputError(f"--size must be N or WxH in whole pixels (1024, 1920x1080); "
-                         f"got {text!r}") from None
+        w, h = split_resolution(text)
+    except InputError as exc:
+        raise InputError(f"--size: {exc}") from None
     if not (MIN_SIDE <= w <= MAX_SIDE and MIN_SIDE <= h <= MAX_SIDE):
         raise InputError(f"--size: each side must be {MIN_SIDE}..{MAX_SIDE} pixels; got {text!r}")
     return w, h

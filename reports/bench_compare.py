@@ -244,6 +244,11 @@ def load(path, option: str = "--compare") -> dict:
             or not isinstance(data.get("pass_times"), dict):
         raise InputError(f"{path}: not an ssgi bench result (needs 'machine' and "
                          "'pass_times' objects)")
+    sizes = data.get("sizes", [])
+    if not isinstance(sizes, list) or not all(isinstance(x, int | str) and not isinstance(x, bool)
+                                              for x in sizes):
+        raise InputError(f"{path}: 'sizes' must be a list of film sizes (1024 or "
+                         f"\"1920x1080\"); got {json.dumps(sizes)[:60]}")
     try:
         found = timings(data)
     except InputError as exc:

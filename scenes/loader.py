@@ -121,13 +121,18 @@ class LoadedScene:
         self._mitsuba = None
 
 
-def parse_resolution(text: str) -> tuple[int, int]:
-    """``N`` or ``WxH`` -> (width, height), each in 1..MAX_RESOLUTION."""
+def split_resolution(text: str) -> tuple[int, int]:
+    """``N`` or ``WxH`` -> (width, height) as written, any whole numbers."""
     m = re.fullmatch(r"\s*(-?\d+)\s*(?:[xX]\s*(-?\d+)\s*)?", str(text))
     if not m:
         raise SceneError(f"resolution must be N or WxH with whole numbers; got {text!r}")
     w = int(m.group(1))
-    h = int(m.group(2)) if m.group(2) is not None else w
+    return w, int(m.group(2)) if m.group(2) is not None else w
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    """``N`` or ``WxH`` -> (width, height), each in 1..MAX_RESOLUTION."""
+    w, h = split_resolution(text)
     check_resolution((w, h))
     return w, h
 

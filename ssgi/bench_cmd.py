@@ -8,7 +8,9 @@ from pathlib import Path
 
 import click
 
+from reports import bench as _b
 from reports.bench_rule import ALPHA, MIN_CHANGE
+from scenes.mitsuba_variant import SUPPORTED_VARIANTS
 
 from .common import NamedPath, emit_json
 
@@ -89,6 +91,21 @@ COMPARE_HELP = (
     "with repeats, or of another kind (--quick or not) than this run.")
 
 
+def _sizes(sizes) -> str:
+    return " and ".join(str(s) for s in sizes)
+
+
+SIZE_HELP = (
+    "A film size for the per-pass times, the SSR wall and the SSDO/SSAO ratio (the last "
+    f"given), e.g. 1920x1080, each side {_b.MIN_SIDE}..{_b.MAX_SIDE}; repeat for more. Default: "
+    f"{_sizes(_b.SIZES)} square ({_sizes(_b.QUICK_SIZES)} with --quick). The SSR fetch counts "
+    "keep those default sizes.")
+VARIANT_HELP = (
+    "A Mitsuba variant whose path-tracing throughput is measured (repeat for more): "
+    f"{', '.join(SUPPORTED_VARIANTS)}. Default: {_sizes(_b.THROUGHPUT_VARIANTS)}. A variant "
+    "this machine cannot run is recorded with its error.")
+
+
 @click.command("bench")
 @click.option("--quick", is_flag=True, help="Small sizes (a smoke run of every measurement).")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5,
@@ -102,14 +119,8 @@ COMPARE_HELP = (
 @click.option("--new", "new_path", type=NamedPath(path_type=Path), default=None,
               metavar="NEW.json", help="With --compare: compare this earlier bench JSON instead "
                                        "of running the bench now.")
-@click.option("--size", "sizes", multiple=True, metavar="N|WxH",
-              help="A film size for the per-pass times, the SSR wall and the SSDO/SSAO ratio "
-                   "(the last given), e.g. 1920x1080; repeat for more. Default: 512 and 1024 "
-                   "square (64 and 128 with --quick). The SSR fetch counts keep those sizes.")
-@click.option("--variant", "variants", multiple=True, metavar="NAME",
-              help="A Mitsuba variant whose path-tracing throughput is measured (repeat for "
-                   "more): llvm_ad_rgb, cuda_ad_rgb or scalar_rgb. Default: llvm_ad_rgb and "
-                   "scalar_rgb. A variant this machine cannot run is recorded with its error.")
+@click.option("--size", "sizes", multiple=True, metavar="N|WxH", help=SIZE_HELP)
+@click.option("--variant", "variants", multiple=True, metavar="NAME", help=VARIANT_HELP)
 @click.option("--all", "all_rows", is_flag=True,
               help="With --compare: list every timing, not only the changed ones.")
 def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, variants):
@@ -119,7 +130,6 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
     from reports import bench_compare as bc
     from reports import schema
     from scenes.errors import InputError
-    from scenes.mitsuba_variant import SUPPORTED_VARIANTS
 
     from .common import Failed, check_output_file
 
@@ -137,9 +147,11 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
     if unknown:
         raise InputError(f"--variant must be one of {', '.join(SUPPORTED_VARIANTS)}; "
                          f"got {unknown[0]!r}")
-    if len(set(variants)) != len(variants) or (films and len(set(films)) != len(films)):
-        raise InputError(f"--size and --variant each name a measurement once; got --size "
-                         f"{' '.join(sizes) or '-'} --variant {' '.join(variants) or '-'}")
+    for option, given, values in (("--size", sizes, films or []), ("--variant", variants, variants)):
+        twice = next((g for i, (g, v) in enumerate(zip(given, values)) if v in values[:i]), None)
+        if twice is not None:
+            raise InputError(f"{option} names each measurement once; got {twice!r} twice "
+                             f"(as {' '.join(given)})")
     if old_path is not None and new_path is None and repeats < 2:
         raise InputError(f"--compare weighs each timing against its repeats' spread, so it needs "
                          f"--repeats >= 2; got --repeats {repeats}")

@@ -203,6 +203,8 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
      '"spread": 0, "repeats": 1, "unit": "ms", "samples": [2]}}}}}}}',
      "no timing has 2 or more repeats"),
     ('{"machine": {}, "pass_times": {}, "flip": [1]}', "flip must be an object"),
+    # iterated to match the runs' kinds: an int there was an internal error (exit 70)
+    ('{"machine": {}, "pass_times": {}, "sizes": 5}', "'sizes' must be a list of film sizes"),
     # an integer beyond any float: math.isfinite raised OverflowError (exit 70)
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 1'
      + "0" * 400 + ', "spread": 1, "repeats": 3, "unit": "ms"}}}}}}}',
@@ -274,6 +276,19 @@ def test_a_run_at_other_films_is_refused_before_the_run(two_runs, tmp_path):
                  "--out", str(tmp_path / "new.json"))
     assert_bad_input(r, "at sizes [64, 128]", "['48x32']", "compare runs of the same kind")
     assert not (tmp_path / "new.json").exists()
+
+
+def test_a_square_size_given_as_such_still_compares_with_a_default_run(two_runs, tmp_path):
+    """--size 128 writes the film as the default run did (128, rows "128"), so the two compare."""
+    _, old, _, _ = two_runs
+    new = tmp_path / "new.json"
+    r = run_ssgi("bench", "--quick", "--repeats", "2", "--size", "128", "--compare", str(old),
+                 "--out", str(new), "--json", "--all")
+    assert r.code in (0, 1), r.stderr  # 1: a timing slower on this machine, by the rule
+    data = json.loads(new.read_text())
+    assert data["sizes"] == [128] and list(data["pass_times"]) == ["128"]
+    compared = {t["timing"] for t in json.loads(r.stdout)["compare"]["timings"]}
+    assert any(k.startswith("128px ssao pass") for k in compared), sorted(compared)[:5]
 
 
 def _made_up(passes: dict[str, list[float]], unit: str = "ms") -> dict:

@@ -25,8 +25,11 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
     from reports.bench import QUICK_SIZES
 
     out = tmp_path / "bench.json"
+    import drjit as dr
+
+    # Not the default variants (llvm_ad_rgb, scalar_rgb): a --variant that were ignored shows.
     r = run_ssgi("bench", "--quick", "--repeats", "1", "--out", str(out), "--size", "48x32",
-                 "--size", "40", "--variant", "llvm_ad_rgb", "--variant", "scalar_rgb",
+                 "--size", "40", "--variant", "scalar_rgb", "--variant", "cuda_ad_rgb",
                  env=cache_env)
     assert r.code == 0, r.stderr
     data = json.loads(out.read_text())
@@ -56,36 +59,27 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
         assert row["hiz"] < row["linear"]
     ratio = data["ssdo_over_ssao"]
     assert ratio["rounds"] == 2 and ratio["ratios"]["repeats"] == 2 and ratio["ratio"] > 0
-    assert set(data["mitsuba_throughput"]) == {"llvm_ad_rgb", "scalar_rgb"}
-    assert data["llvm_over_scalar"] > 0 and data["cuda_over_llvm"] is None
+    rows = data["mitsuba_throughput"]
+    assert list(rows) == ["scalar_rgb", "cuda_ad_rgb"] and rows["scalar_rgb"]["samples_per_second"] > 0
+    assert data["llvm_over_scalar"] is None and data["cuda_over_llvm"] is None  # no llvm row
+    if not dr.has_backend(dr.JitBackend.CUDA):  # the bench goes on and says why
+        assert "samples_per_second" not in rows["cuda_ad_rgb"] and rows["cuda_ad_rgb"]["error"]
+        assert "Mitsuba cuda_ad_rgb: - samples/s (" in r.stdout
     for e in data["equal_error"]:
         assert e["rmse"] >= 0 and e["mitsuba_fit"]["s"] > 0
 
 
-def test_a_variant_this_machine_cannot_run_is_recorded_with_its_error():
-    """A GPU bench asks for cuda_ad_rgb: where CUDA is missing, the row says why, and the bench
-    goes on (on a machine with CUDA it is measured)."""
-    import drjit as dr
-
-    from reports.bench import mitsuba_throughput
-
-    row = mitsuba_throughput("cuda_ad_rgb", (8, 8), 2)
-    assert row["variant"] == "cuda_ad_rgb"
-    if dr.has_backend(dr.JitBackend.CUDA):
-        assert row["samples_per_second"] > 0 and "error" not in row
-    else:
-        assert "samples_per_second" not in row and "CUDA" in " ".join(row["error"]), row
-
-
 @pytest.mark.parametrize("args, fragment", [
-    (["--size", "0x64"], "each side must be 16..8192 pixels; got '0x64'"),
-    (["--size", "8"], "each side must be 16..8192 pixels; got '8'"),
-    (["--size", "wide"], "--size must be N or WxH in whole pixels"),
-    (["--size", "64x64x2"], "--size must be N or WxH"),
-    (["--size", "64", "--size", "64x64"], "each name a measurement once"),
+    (["--size", "0x64"], "--size: each side must be 16..8192 pixels; got '0x64'"),
+    (["--size", "8"], "--size: each side must be 16..8192 pixels; got '8'"),
+    (["--size", "100000"], "--size: each side must be 16..8192 pixels; got '100000'"),
+    (["--size", "wide"], "--size: resolution must be N or WxH with whole numbers; got 'wide'"),
+    (["--size", "64x64x2"], "--size: resolution must be N or WxH"),
+    (["--size", "64", "--size", "64x64"], "--size names each measurement once; got '64x64' twice"),
     (["--variant", "cuda_rgb"], "--variant must be one of llvm_ad_rgb, cuda_ad_rgb, scalar_rgb; "
                                 "got 'cuda_rgb'"),
-    (["--variant", "scalar_rgb", "--variant", "scalar_rgb"], "each name a measurement once"),
+    (["--variant", "scalar_rgb", "--variant", "scalar_rgb"],
+     "--variant names each measurement once; got 'scalar_rgb' twice"),
 ])
 def test_bench_sizes_and_variants_bad_input(tmp_path, args, fragment):
     out = tmp_path / "bench.json"
