@@ -45,16 +45,24 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
     is set off with ``#line`` directives that number its lines as its own, offset by
     ``files.index(file) * LINE_SPAN``, so that a compile error names the file and line it is on
     (:func:`locate`)."""
-    if path in seen:
+    # Once per file, whatever path names it: "sub/../x.glsl" is x.glsl (as written, an include
+    # of itself through it recursed until the name was too long for the file system).
+    key = path.resolve()
+    if key in seen:
         return ""
-    seen.add(path)
+    seen.add(key)
     for recorded in _recordings:
-        recorded.add(path.resolve())
+        recorded.add(key)
     if files is not None:
-        files.append(path)
-    own = None if files is None else files.index(path)
+        files.append(key)
+    own = None if files is None else files.index(key)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise RendererError(f"{path}: GLSL must be UTF-8 text; the byte at offset {exc.start} is "
+                            f"0x{exc.object[exc.start]:02x}") from None
     out = []
-    for number, line in enumerate(path.read_text().split("\n"), start=1):
+    for number, line in enumerate(text.split("\n"), start=1):
         m = _INCLUDE.match(line)
         if m is None:
             out.append(line)
@@ -65,7 +73,7 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
             raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
                                 f"{ROOT} and {path.parent})")
         out.append(f"// begin {name}")
-        if files is not None and target not in seen:
+        if files is not None and target.resolve() not in seen:
             out.append(f"#line {len(files) * LINE_SPAN + 1} 0")
         out.append(_expand(target, seen, files))
         out.append(f"// end {name}")

@@ -256,10 +256,15 @@ def load(path, option: str = "--compare") -> dict:
     if not found:
         raise InputError(f"{path}: no timing carries its repeats' spread (a bench "
                          "from before spreads were recorded?); rerun ssgi bench on the old commit")
-    if not any(_logs(t) is not None for t in found.values()):
+    # The SSDO/SSAO ratio never fails a comparison, and it has 2 rounds even at --repeats 1:
+    # a file in which it alone can be weighed is one in which nothing can be flagged.
+    if not any(_logs(t) is not None for k, t in found.items() if not k.endswith(RATIO_KEY)):
         raise InputError(f"{path}: no timing has 2 or more repeats with their samples, so "
                          "none can be weighed against its noise; rerun ssgi bench with "
                          "--repeats 5 or more")
+    if not isinstance(data.get("quick", False), bool):
+        raise InputError(f"{path}: 'quick' must be true or false; got "
+                         f"{json.dumps(data['quick'])[:60]}")
     return data
 
 

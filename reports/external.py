@@ -76,16 +76,17 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
         raise InputError(f"--image {path}: {method.name}'s output {method.output!r} needs "
                          f"channels {want}; the image has {', '.join(names)}")
     image = np.asarray(pixels, np.float32).reshape(height, width, spec.nchannels)[..., index]
+    # Finiteness first: NaN equals nothing, so a NaN pixel would read as channels that differ.
+    bad = int((~np.isfinite(image)).any(axis=-1).sum())
+    if bad:
+        raise InputError(f"--image {path}: {bad} pixels are NaN or Inf; every output must be "
+                         f"finite")
     if scalar and image.shape[-1] == 3:
         if not np.array_equal(image[..., 0], image[..., 1]) or not np.array_equal(
                 image[..., 0], image[..., 2]):
             raise InputError(f"--image {path}: {method.name}'s output is one channel; the "
                              f"image's R, G and B differ (give a Y channel)")
         image = image[..., :1]
-    bad = int((~np.isfinite(image)).any(axis=-1).sum())
-    if bad:
-        raise InputError(f"--image {path}: {bad} pixels are NaN or Inf; every output must be "
-                         f"finite")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     return np.ascontiguousarray(image), {"kind": "image", "path": str(path),
                                          "channels": [names[i] for i in index],

@@ -158,6 +158,10 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
     old = None if old_path is None else bc.load(old_path)  # bad input fails before the run
     if new_path is not None:
         result = bc.load(new_path, "--new")
+        if bool(old.get("quick")) != bool(result.get("quick")):
+            kinds = ["--quick" if r.get("quick") else "full" for r in (old, result)]
+            raise InputError(f"--compare {old_path} is a {kinds[0]} bench and --new {new_path} "
+                             f"a {kinds[1]} one: compare runs of the same kind")
     else:
         sizes = ([b.size_label(f) for f in films] if films
                  else list(b.QUICK_SIZES if quick else b.SIZES))

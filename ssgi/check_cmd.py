@@ -122,6 +122,7 @@ def _propose(rep: dict, path: Path) -> None:
     from reports import schema
     from reports import thresholds as th
     from reports.propose import propose as propose_bounds
+    from scenes.errors import InputError
 
     m = rep.get("generated", {}).get("machine", {})
     m = m if isinstance(m, dict) else {}
@@ -129,10 +130,17 @@ def _propose(rep: dict, path: Path) -> None:
     # A comparison that was not judged has no score to bound.
     judged = {**rep, "comparisons": [c for c in rep["comparisons"] if not c.get("not_judged")]}
     text = propose_bounds(judged, source=source)
+    data = tomllib.loads(text)
+    if not data.get("bound"):
+        # ssgi check refuses a bounds file without one: written, it would fail the next step
+        failed = sum(1 for c in rep["comparisons"] if c.get("error"))
+        unjudged = len(rep["comparisons"]) - len(judged["comparisons"])
+        raise InputError(f"--propose: no bound can be proposed from {len(rep['comparisons'])} "
+                         f"comparisons ({failed} failed, {unjudged} not judged, the rest with no "
+                         f"bound that fails their broken outputs); nothing written to {path}")
     hashes = {(c["scene"], c["method"]): c["scene_hash"] for c in rep["comparisons"]
               if c.get("scene_hash") and not th.is_builtin(c)}
     if hashes:
-        data = tomllib.loads(text)
         for b in data.get("bound", []):
             h = hashes.get((b["scene"], b["method"]))
             if h is not None:

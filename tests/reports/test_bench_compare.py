@@ -202,6 +202,15 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
      '"spread": 0, "repeats": 1, "unit": "ms", "samples": [2]}}}}}}}',
      "no timing has 2 or more repeats"),
+    # ... but the SSDO/SSAO ratio, which has 2 rounds at --repeats 1 and never fails a
+    # comparison: a --repeats 1 bench passed as one that could be weighed
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": 0, "repeats": 1, "unit": "ms", "samples": [2]}}}}}}, "ssdo_over_ssao": {"size": '
+     '64, "ratios": {"median": 1.1, "spread": 0.1, "repeats": 2, "unit": "ratio", "samples": '
+     '[1.0, 1.2]}}}', "no timing has 2 or more repeats"),
+    ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
+     '"spread": 1, "repeats": 2, "unit": "ms", "samples": [1, 3]}}}}}}, "quick": "yes"}',
+     "'quick' must be true or false; got \"yes\""),
     ('{"machine": {}, "pass_times": {}, "flip": [1]}', "flip must be an object"),
     # iterated to match the runs' kinds: an int there was an internal error (exit 70)
     ('{"machine": {}, "pass_times": {}, "sizes": 5}', "'sizes' must be a list of film sizes"),
@@ -261,6 +270,15 @@ def test_out_may_not_overwrite_the_run_it_is_compared_with(two_runs):
 def test_new_needs_compare(tmp_path):
     r = run_ssgi("bench", "--new", str(tmp_path / "x.json"))
     assert_bad_input(r, "--new NEW.json", "--compare OLD.json")
+
+
+def test_new_of_another_kind_is_refused(two_runs, tmp_path):
+    """The kind check of a live run holds for a saved one too (--new skipped it)."""
+    _, old, _, _ = two_runs
+    full = json.loads(old.read_text())
+    full["quick"] = False
+    r = run_ssgi("bench", "--compare", str(old), "--new", str(_write(tmp_path / "full.json", full)))
+    assert_bad_input(r, "is a --quick bench and --new", "a full one: compare runs of the same kind")
 
 
 def test_new_takes_no_sizes_or_variants(two_runs):

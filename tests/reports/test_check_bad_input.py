@@ -151,3 +151,19 @@ def test_outputs_into_folders_that_do_not_exist_yet(tmp_path):
     r = run_ssgi("check", "--report", str(path), "--propose", str(proposed))
     assert r.code == 0, r.stderr
     assert proposed.is_file()
+
+
+def test_propose_with_no_bound_to_propose_writes_nothing(tmp_path, empty_report):
+    """A report of no comparisons (or only failed ones) gave exit 0 and a bounds file that
+    `ssgi check --thresholds` then refused ("no [[bound]] entries")."""
+    failed = tmp_path / "failed.json"
+    rec = {"scene": "cornell", "method": "ssao", "error": "GL error", "metrics": [],
+           "timing": {"method_ms": 0.0}}
+    schema.write(failed, schema.new_report([rec], scenes={}, generated={}))
+    for report, counts in ((empty_report, "0 comparisons (0 failed, 0 not judged"),
+                           (failed, "1 comparisons (1 failed, 0 not judged")):
+        out = tmp_path / "proposed.toml"
+        r = run_ssgi("check", "--report", str(report), "--propose", str(out))
+        assert_bad_input(r, "--propose: no bound can be proposed from " + counts,
+                         f"nothing written to {out}")
+        assert not out.exists()

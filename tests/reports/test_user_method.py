@@ -132,8 +132,8 @@ def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "missing", "png",
-                                  "negative", "device", "folder"])
+@pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "grey-nan", "missing",
+                                  "png", "negative", "device", "folder"])
 def test_a_bad_image_is_one_line(tmp_path, case):
     w = h = 128  # cornell's film
     img = np.full((h, w, 3), 0.5, np.float32)
@@ -161,6 +161,10 @@ def test_a_bad_image_is_one_line(tmp_path, case):
         img[..., 0] = 0.25
         _write_exr(path, img, ("R", "G", "B"))
         method, fragment = "ssao", "R, G and B differ"
+    elif case == "grey-nan":  # NaN equals nothing: it had read as channels that differ
+        img[3, 4] = np.nan
+        _write_exr(path, img, ("R", "G", "B"))
+        method, fragment = "ssao", "1 pixels are NaN or Inf"
     elif case == "png":  # 8-bit values, display-encoded: not radiance
         import OpenImageIO as oiio
 
@@ -233,6 +237,41 @@ def test_an_error_in_an_included_file_names_that_file_and_line(tmp_path):
     (folder / "helpers.glsl").write_text("// a user's helpers\n\nfloat broken() { return nope; }\n")
     assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder)),
                      "ao.frag does not compile", "helpers.glsl:3:")
+
+
+@pytest.mark.parametrize("where", ["shader", "include"])
+def test_a_shader_file_that_is_not_utf8_is_one_line(tmp_path, where):
+    """A Latin-1 comment in a user's shader was a UnicodeDecodeError (exit 70)."""
+    text = SHADER.read_text().replace('#include "common/ssgi_method.glsl"',
+                                      '#include "common/ssgi_method.glsl"\n#include "helpers.glsl"')
+    folder = write_method(tmp_path / "m", shader=text)
+    helpers = b"// helpers\nfloat twice(float x) { return 2.0 * x; }\n"
+    bad = b"// caf\xe9 au lait\n"
+    (folder / "helpers.glsl").write_bytes(bad + helpers if where == "include" else helpers)
+    if where == "shader":
+        (folder / "ao.frag").write_bytes(bad + text.encode())
+    name = "helpers.glsl" if where == "include" else "ao.frag"
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder), "--res", "8",
+                              "--spp", "8"),
+                     f"{name}: GLSL must be UTF-8 text; the byte at offset 6 is 0xe9")
+
+
+def test_an_include_of_itself_by_another_path_is_read_once(tmp_path):
+    """Includes are read once per file: "sub/../helpers.glsl" is helpers.glsl (compared as
+    written, it recursed until the path was too long for the file system: a 4 KB error line)."""
+    text = SHADER.read_text().replace('#include "common/ssgi_method.glsl"',
+                                      '#include "common/ssgi_method.glsl"\n#include "helpers.glsl"')
+    folder = write_method(tmp_path / "m", shader=text)
+    (folder / "sub").mkdir()
+    (folder / "helpers.glsl").write_text('#include "sub/../helpers.glsl"\n'
+                                         "float twice(float x) { return 2.0 * x; }\n")
+    r = run_ssgi("render", "ao-corner", "--method", str(folder), "--res", "8",
+                 "--out", str(tmp_path / "out"))
+    assert r.code == 0, r.stderr
+    from renderer import glsl
+
+    expanded = glsl.source(folder / "ao.frag")
+    assert expanded.count("float twice(float x)") == 1
 
 
 def test_a_missing_folder_and_a_missing_shader_are_one_line(tmp_path):
