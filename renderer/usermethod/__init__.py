@@ -51,6 +51,9 @@ INPUTS = GBUFFER_TEXTURES + LIGHTING_TEXTURES
 KINDS = {"int": int, "float": float, "bool": bool}
 _TOP_KEYS = {"name", "like", "shader", "inputs", "description", "settings", "knob"}
 _SETTING_KEYS = {"type", "default", "min", "max", "doc"}
+#: The camera's uniforms the interface gives (common/ssgi_method.glsl), as u_<name>; with the
+#: inputs' samplers, names a setting (also u_<name>) may not take: it would overwrite them.
+CAMERA_UNIFORMS = ("size", "near", "far", "proj", "inv_proj")
 
 
 def _fail(where: Path, text: str):
@@ -69,6 +72,10 @@ def _setting(spec: Path, name: str, table) -> Setting:
         _fail(spec, f"[settings.{name}] type must be one of {', '.join(KINDS)}; got {kind!r}")
     if not glsl_name(name):
         _fail(spec, f"setting name must be a GLSL identifier (a-z, 0-9, _); got {name!r}")
+    if name in INPUTS or name in CAMERA_UNIFORMS:
+        what = "an input's sampler" if name in INPUTS else "a camera uniform"
+        _fail(spec, f"[settings.{name}]: u_{name} is {what} of the interface (reserved: "
+                    f"{', '.join(INPUTS + CAMERA_UNIFORMS)}); name the setting otherwise")
     bounds = {}
     for key in ("min", "max"):
         v = table.get(key)
@@ -227,15 +234,17 @@ class UserPass:
             if f"u_{name}" in prog:
                 prog[f"u_{name}"] = unit
         proj = np.asarray(env.camera.projection_matrix(), np.float32)
-        values = {"u_size": (env.width, env.height), "u_near": float(env.camera.near),
-                  "u_far": float(env.camera.far)}
-        for key, value in self.settings.items():
-            values[f"u_{key}"] = int(value) if isinstance(value, (bool, int)) else float(value)
+        camera = {"size": (env.width, env.height), "near": float(env.camera.near),
+                  "far": float(env.camera.far), "proj": proj, "inv_proj": np.linalg.inv(proj)}
+        assert set(camera) == set(CAMERA_UNIFORMS)
+        values = {f"u_{key}": int(value) if isinstance(value, (bool, int)) else float(value)
+                  for key, value in self.settings.items()}
+        values.update({f"u_{k}": v for k, v in camera.items() if k not in ("proj", "inv_proj")})
         for name, value in values.items():
             if name in prog:
                 prog[name] = value
-        for name, m in (("u_proj", proj), ("u_inv_proj", np.linalg.inv(proj))):
-            if name in prog:
-                prog[name].write(np.asarray(m, np.float32).T.tobytes())
+        for name in ("proj", "inv_proj"):
+            if f"u_{name}" in prog:
+                prog[f"u_{name}"].write(np.asarray(camera[name], np.float32).T.tobytes())
         self.vao.render(vertices=3)
         return {self.output: self.out}

@@ -200,6 +200,14 @@ BAD_SPECS = {
     "radius": (SPEC.replace("[knob]", '[settings.radius]\ntype = "float"\ndefault = 1.0\n\n[knob]'),
                "'radius' is given by the scene"),
     "toml": ("name = \n", "cannot read the spec"),
+    # u_<name> of an input or of the camera: the setting's value overwrote the sampler's unit
+    # or the camera's value, and the method rendered on (exit 0) from the wrong texture
+    "input setting": (SPEC.replace("[knob]", '[settings.position]\ntype = "int"\ndefault = 1\n\n'
+                                             "[knob]"),
+                      "[settings.position]: u_position is an input's sampler of the interface"),
+    "camera setting": (SPEC.replace("[knob]", '[settings.near]\ntype = "float"\ndefault = 0.75\n\n'
+                                              "[knob]"),
+                       "[settings.near]: u_near is a camera uniform of the interface"),
 }
 
 
