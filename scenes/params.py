@@ -64,18 +64,18 @@ class Params:
         if f"{name}.data" in self.items:
             if kind not in ("texture", "scalar-texture"):
                 raise self.error(name, "a texture is not supported here; use a constant")
-            data = np.array(self.raw(f"{name}.data"), dtype=np.float32)
+            stored = np.array(self.raw(f"{name}.data"))
             to_uv = np.eye(3)
             if f"{name}.to_uv" in self.items:
                 to_uv = np.array(self.raw(f"{name}.to_uv").matrix, dtype=np.float64).reshape(3, 3)
-            if data.ndim == 2:
-                data = data[..., None]
-            bad = int(np.count_nonzero(~np.isfinite(data)))
+            if stored.ndim == 2:
+                stored = stored[..., None]
+            bad = int(np.count_nonzero(~np.isfinite(stored)))
             if bad:  # before the lookup is probed, which NaN texels make fail for other reasons
                 raise self.error(name, f"the bitmap's texels must be finite; got {bad} NaN or "
                                        "infinite values")
-            texture = Texture(data=data, to_uv=to_uv)
-            texture = Texture(data=data, to_uv=to_uv, filter=self._filter(name, texture))  # probed
+            data, filter_ = self._decoded(name, stored, to_uv)  # probed
+            texture = Texture(data=data, to_uv=to_uv, filter=filter_)
             if kind == "scalar-texture" and texture.channels != 1:
                 if texture.channels != 3:
                     raise self.error(name, f"a scalar texture needs 1 or 3 channels; got "
@@ -90,16 +90,29 @@ class Params:
             return default
         raise self.error(name, "expected it to be present")
 
-    def _filter(self, name: str, texture: Texture) -> str:
+    def _decoded(self, name: str, stored: np.ndarray, to_uv) -> tuple[np.ndarray, str]:
+        """(float32 linear texels, 'bilinear' or 'nearest'): the decoding and the filter that
+        give Mitsuba's own lookup of the texture at the probe points. Float bitmaps (EXR, HDR)
+        are stored as they are; 8- and 16-bit ones (PNG, JPEG) as integers that Mitsuba decodes
+        texel by texel before it filters them: from sRGB (``raw`` false, the default) or as
+        linear values (``raw`` true, normal and roughness maps), which the object does not say,
+        so both are probed."""
+        if np.issubdtype(stored.dtype, np.integer):
+            unit = stored.astype(np.float64) / np.iinfo(stored.dtype).max
+            decodings = {"sRGB": srgb_to_linear(unit), "linear": unit}
+        else:
+            decodings = {"float": stored}
         obj = child_object(self.obj, self.prefix + name)
-        if obj is None:
-            return "bilinear"
-        got = probe_filter(obj, texture)
-        if got is None:
-            raise self.error(name, "the bitmap's lookup is not reproduced: only "
-                                   "filter_type 'bilinear' or 'nearest' with wrap_mode "
-                                   "'repeat' are supported")
-        return got
+        for data in decodings.values():
+            data = np.asarray(data, np.float32)
+            if obj is None:
+                return data, "bilinear"
+            got = probe_filter(obj, Texture(data=data, to_uv=to_uv))
+            if got is not None:
+                return data, got
+        raise self.error(name, f"the bitmap's lookup is not reproduced ({stored.dtype} texels "
+                               f"decoded as {' or '.join(decodings)}): only filter_type "
+                               "'bilinear' or 'nearest' with wrap_mode 'repeat' are supported")
 
     def check_consumed(self):
         left = sorted(k for k in self.items if k not in self.used and k not in IGNORED_KEYS)
@@ -172,6 +185,13 @@ def probe_filter(obj, texture: Texture) -> str | None:
         if np.abs(ours - got).max() <= PROBE_TOLERANCE * scale:
             return kind
     return None
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function's inverse, as Mitsuba decodes an 8-bit texel (values in
+    [0, 1])."""
+    c = np.asarray(c, np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def _rgb(arr: np.ndarray) -> tuple[float, float, float]:

@@ -73,6 +73,25 @@ def _textures(d: Path) -> None:
     write_exr(d / "weight.exr", np.clip(1.2 * x - 0.1, 0, 1)[..., None].astype(f32))
     holes = ((x - 0.3) ** 2 + (y - 0.4) ** 2 > 0.03) & ((x - 0.75) ** 2 + (y - 0.6) ** 2 > 0.02)
     write_exr(d / "leaf.exr", holes[..., None].astype(f32))
+    # The same maps as 8-bit PNGs, as exporters write them: the colour sRGB-encoded, the
+    # roughness and metallic maps raw. Mitsuba keeps their texels as uint8 and decodes each
+    # before it filters (scenes.params: the decoding is probed, as the filter is).
+    base = np.stack([0.2 + 0.6 * x, 0.3 + 0.4 * y, 0.5 - 0.4 * x * y], -1)
+    srgb = np.where(base <= 0.0031308, 12.92 * base, 1.055 * base ** (1 / 2.4) - 0.055)
+    _write_png(d / "base.png", srgb)
+    _write_png(d / "rough.png", 0.9 * (2 * x - 1) ** 2)
+    _write_png(d / "metal.png", 0.8 * ((np.floor(x * 3.99) + np.floor(y * 3.99)) % 2))
+
+
+def _write_png(path: Path, values: np.ndarray) -> None:
+    import OpenImageIO as oiio
+
+    data = np.round(np.clip(values, 0, 1) * 255).astype(np.uint8)
+    data = data if data.ndim == 3 else data[..., None]
+    out = oiio.ImageOutput.create(str(path))
+    assert out.open(str(path), oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], "uint8"))
+    out.write_image(data)
+    out.close()
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +102,12 @@ def loaded(tmp_path_factory):
     for name in MEASURED:
         shutil.copy(XML / f"{name}.xml", folder / f"{name}.xml")
         out[name] = scenes.load(folder / f"{name}.xml")
+    png = (XML / "principled.xml").read_text()
+    for map_ in ("base", "rough", "metal"):
+        assert f"textures/{map_}.exr" in png
+        png = png.replace(f"textures/{map_}.exr", f"textures/{map_}.png")
+    (folder / "principled-png.xml").write_text(png)
+    out["principled-png"] = scenes.load(folder / "principled-png.xml")
     return out
 
 
@@ -125,7 +150,7 @@ def _keep(L, g) -> np.ndarray:
 CONDUCTOR_PARTS = {"principled_copper"}
 
 
-@pytest.mark.parametrize("name", ["principled", "blendbsdf", "bumpmap"])
+@pytest.mark.parametrize("name", ["principled", "principled-png", "blendbsdf", "bumpmap"])
 def test_gbuffer_albedo_is_mitsubas_aov(ctx, loaded, name):
     L = loaded[name]
     g = _gbuffer(L)
@@ -145,13 +170,14 @@ def _eval_texture(L, tex_obj, si, channels=1):
     return np.array(values).reshape(channels, -1).T.reshape(RES, RES, channels)
 
 
-def test_principled_roughness_and_metallic_are_mitsubas(ctx, loaded):
+@pytest.mark.parametrize("name", ["principled", "principled-png"])
+def test_principled_roughness_and_metallic_are_mitsubas(ctx, loaded, name):
     """The textured floor's roughness (material.x holds principled's encoded roughness:
     alpha = max(0.001, r^2) above the clamp) and metallic (material.w), against Mitsuba's own
-    textures evaluated at Mitsuba's centre hits."""
+    textures evaluated at Mitsuba's centre hits (EXR maps, and the 8-bit raw PNG ones)."""
     from scenes.params import child_object
 
-    L = loaded["principled"]
+    L = loaded[name]
     g = _gbuffer(L)
     floor = _shape_masks(L)["textured"] & _keep(L, g)
     assert floor.sum() > 500
