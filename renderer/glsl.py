@@ -53,9 +53,9 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
     seen.add(key)
     for recorded in _recordings:
         recorded.add(key)
-    if files is not None:
-        files.append(key)
-    own = None if files is None else files.index(key)
+    if files is not None:  # by the path that named it: a compile error cites that name
+        files.append(path)
+    own = None if files is None else len(files) - 1
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:

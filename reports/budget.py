@@ -69,6 +69,8 @@ VISIBLE_TOLERANCE = 1e-5
 class BudgetError(RuntimeError):
     """The reference's layers do not partition as the chain needs (near - offscreen - hidden is
     not its visible layer): a budget from them would put the difference into a named term."""
+
+
 #: How close the terms' sum must be to the total signed error (relative to the larger of the
 #: total and the reference's mean): the chain telescopes, so only float64 rounding is left.
 SUM_TOLERANCE = 1e-6
@@ -187,8 +189,9 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
             f"the reference's layers do not partition: {p}{near} - {offscreen} - {hidden} "
             f"differs from {ms.visible} by {out['visible_residual']:.3g} of its peak (at most "
             f"{VISIBLE_TOLERANCE:g}); its cache entry ({ref.meta.get('key', '?')[:12]}) is "
-            "damaged or its integrator wrong: remove the entry (ssgi reference --force) and "
-            "render it again")
+            f"damaged or its integrator wrong: render it again (ssgi reference "
+            f"{ref.meta.get('scene', 'SCENE')} --component {ms.component} --force, with the "
+            "comparison's --res and --spp)")
     out["algorithm_metrics"] = algorithm_metrics(screen, screen_var, output)
     return out, (screen, screen_var)
 

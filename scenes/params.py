@@ -21,6 +21,8 @@ LUMINANCE = (0.212671, 0.715160, 0.072169)
 #: The largest difference between Mitsuba's lookup and ours at a probe point (float32 data).
 PROBE_TOLERANCE = 1e-4
 PROBES = 64
+#: Texel centres probed beside those points to tell an 8-bit bitmap's two decodings apart.
+DECISIVE_PROBES = 8
 
 # Bookkeeping parameters that do not change what is rendered.
 IGNORED_KEYS = {"sampling_weight", "silhouette_sampling_weight", "specular_sampling_weight"}
@@ -92,22 +94,36 @@ class Params:
 
     def _decoded(self, name: str, stored: np.ndarray, to_uv) -> tuple[np.ndarray, str]:
         """(float32 linear texels, 'bilinear' or 'nearest'): the decoding and the filter that
-        give Mitsuba's own lookup of the texture at the probe points. Float bitmaps (EXR, HDR)
-        are stored as they are; 8- and 16-bit ones (PNG, JPEG) as integers that Mitsuba decodes
-        texel by texel before it filters them: from sRGB (``raw`` false, the default) or as
-        linear values (``raw`` true, normal and roughness maps), which the object does not say,
-        so both are probed."""
-        if np.issubdtype(stored.dtype, np.integer):
-            unit = stored.astype(np.float64) / np.iinfo(stored.dtype).max
-            decodings = {"sRGB": srgb_to_linear(unit), "linear": unit}
-        else:
-            decodings = {"float": stored}
+        give Mitsuba's own lookup of the texture at the probe points. Float bitmaps (EXR, HDR,
+        and 16-bit PNGs, which Mitsuba decodes on load into float16) are used as they are;
+        8-bit ones (PNG, JPEG) Mitsuba keeps as integers and decodes texel by texel before it
+        filters them: from sRGB (``raw`` false, the default) or linearly (``raw`` true, normal
+        and roughness maps). The object does not say which, so both are probed, at the random
+        points and at the centres of the texels where the two decodings differ most (where
+        they differ at no texel, the two are the same texture)."""
         obj = child_object(self.obj, self.prefix + name)
-        for data in decodings.values():
-            data = np.asarray(data, np.float32)
+        if not np.issubdtype(stored.dtype, np.integer):
+            data = np.asarray(stored, np.float32)
             if obj is None:
                 return data, "bilinear"
             got = probe_filter(obj, Texture(data=data, to_uv=to_uv))
+            if got is None:
+                raise self.error(name, "the bitmap's lookup is not reproduced: only filter_type "
+                                       "'bilinear' or 'nearest' with wrap_mode 'repeat' are "
+                                       "supported")
+            return data, got
+        if obj is None:
+            raise self.error(name, f"an integer ({stored.dtype}) bitmap's decoding is read from "
+                                   "Mitsuba's own lookup, and its texture object was not found")
+        unit = stored.astype(np.float64) / np.iinfo(stored.dtype).max
+        decodings = {"sRGB": srgb_to_linear(unit), "linear": unit}
+        apart = np.abs(decodings["sRGB"] - decodings["linear"]).max(axis=-1).ravel()
+        texels = np.argsort(apart)[::-1][:DECISIVE_PROBES]
+        texels = texels[apart[texels] > PROBE_TOLERANCE]
+        centres = texel_centres(stored.shape[:2], to_uv, texels)
+        for data in decodings.values():
+            data = np.asarray(data, np.float32)
+            got = probe_filter(obj, Texture(data=data, to_uv=to_uv), extra_uv=centres)
             if got is not None:
                 return data, got
         raise self.error(name, f"the bitmap's lookup is not reproduced ({stored.dtype} texels "
@@ -163,14 +179,26 @@ def lookup(texture: Texture, uv: np.ndarray, filter: str) -> np.ndarray:
     return top * (1 - ty) + bottom * ty
 
 
-def probe_filter(obj, texture: Texture) -> str | None:
+def texel_centres(shape: tuple[int, int], to_uv, texels: np.ndarray) -> np.ndarray:
+    """(N, 2) uvs of the centres of the texels at flat indices ``texels`` of an (H, W) bitmap
+    under ``to_uv`` (:func:`lookup`'s mapping, inverted)."""
+    h, w = shape
+    row, col = np.divmod(np.asarray(texels, np.int64), w)
+    q = np.c_[(col + 0.5) / w, (row + 0.5) / h, np.ones(len(row))]
+    return (q @ np.linalg.inv(np.asarray(to_uv, np.float64)).T)[:, :2]
+
+
+def probe_filter(obj, texture: Texture, extra_uv=None) -> str | None:
     """'bilinear' or 'nearest': whichever of our lookups gives Mitsuba's values of the texture
-    object ``obj`` at :data:`PROBES` fixed uvs in [-1, 2]^2; None if neither does."""
+    object ``obj`` at :data:`PROBES` fixed uvs in [-1, 2]^2 (and at ``extra_uv``); None if
+    neither does."""
     import drjit as dr
     import mitsuba as mi
 
     uv = np.random.default_rng(14).uniform(-1.0, 2.0, (PROBES, 2))
-    si = dr.zeros(mi.SurfaceInteraction3f, PROBES)
+    if extra_uv is not None and len(extra_uv):
+        uv = np.r_[uv, np.asarray(extra_uv, np.float64)]
+    si = dr.zeros(mi.SurfaceInteraction3f, len(uv))
     si.uv = mi.Point2f(uv[:, 0].astype(np.float32), uv[:, 1].astype(np.float32))
     c = texture.channels
     if c == 3:

@@ -147,11 +147,12 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
     if unknown:
         raise InputError(f"--variant must be one of {', '.join(SUPPORTED_VARIANTS)}; "
                          f"got {unknown[0]!r}")
-    for option, given, values in (("--size", sizes, films or []), ("--variant", variants, variants)):
-        twice = next((g for i, (g, v) in enumerate(zip(given, values)) if v in values[:i]), None)
+    for option, written, values in (("--size", sizes, films or []),
+                                    ("--variant", variants, variants)):
+        twice = next((w for i, (w, v) in enumerate(zip(written, values)) if v in values[:i]), None)
         if twice is not None:
             raise InputError(f"{option} names each measurement once; got {twice!r} twice "
-                             f"(as {' '.join(given)})")
+                             f"(as {' '.join(written)})")
     if old_path is not None and new_path is None and repeats < 2:
         raise InputError(f"--compare weighs each timing against its repeats' spread, so it needs "
                          f"--repeats >= 2; got --repeats {repeats}")

@@ -32,6 +32,9 @@ uniform sampler2D u_direct_diffuse;  // rgb diffuse direct light: what a sender 
 #ifdef SSGI_INPUT_ENVIRONMENT
 uniform sampler2D u_environment;     // rgb the unshadowed environment term inside `direct`
 #endif
+#ifdef SSGI_INPUT_ENVIRONMENT_OPEN
+uniform sampler2D u_environment_open; // rgb the same term unshadowed (what AO scales)
+#endif
 
 uniform ivec2 u_size;    // film size, pixels
 uniform mat4 u_proj;     // view -> clip, OpenGL convention

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from reports import sweep
+from reports import bench, sweep
 from tests.helpers import assert_bad_input, run_ssgi
 
 
@@ -69,10 +69,13 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
         assert e["rmse"] >= 0 and e["mitsuba_fit"]["s"] > 0
 
 
+SIDES = f"--size: each side must be {bench.MIN_SIDE}..{bench.MAX_SIDE} pixels"
+
+
 @pytest.mark.parametrize("args, fragment", [
-    (["--size", "0x64"], "--size: each side must be 16..8192 pixels; got '0x64'"),
-    (["--size", "8"], "--size: each side must be 16..8192 pixels; got '8'"),
-    (["--size", "100000"], "--size: each side must be 16..8192 pixels; got '100000'"),
+    (["--size", "0x64"], f"{SIDES}; got '0x64'"),
+    (["--size", str(bench.MIN_SIDE - 1)], f"{SIDES}; got '{bench.MIN_SIDE - 1}'"),
+    (["--size", f"64x{bench.MAX_SIDE + 1}"], f"{SIDES}; got '64x{bench.MAX_SIDE + 1}'"),
     (["--size", "wide"], "--size: resolution must be N or WxH with whole numbers; got 'wide'"),
     (["--size", "64x64x2"], "--size: resolution must be N or WxH"),
     (["--size", "64", "--size", "64x64"], "--size names each measurement once; got '64x64' twice"),

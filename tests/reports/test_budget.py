@@ -99,11 +99,18 @@ def test_of_comparison_takes_each_term_from_its_own_layer():
                                                 - f(f"{p}.screen.near")).mean(), rel=1e-9)
     assert b["visible_residual"] <= budget.VISIBLE_TOLERANCE
     assert b["terms"][0]["noise_floor"] > 0 and b["screen_layer"] == f"{p}.screen.near"
-    # A partition that does not add up fails the comparison: the sender term would take up
-    # the difference (10 % here; and one at 20 times the float32 rounding the tolerance allows)
-    for scale in (1.1, 1 + 20 * budget.VISIBLE_TOLERANCE):
-        bad = {**c, f"{p}.near": c[f"{p}.near"] * np.float32(scale)}
+    # A partition that does not add up fails the comparison (the sender term would take up
+    # the difference): one pixel of the near layer off by a share of the reference's peak,
+    # twice the tolerance fails and half of it passes.
+    peak = float(np.abs(c[p].astype(np.float64)).max())
+    for share, fails in ((0.5, False), (2.0, True), (1e4, True)):
+        bad = {**c, f"{p}.near": c[f"{p}.near"].copy()}
+        bad[f"{p}.near"][4, 3, 1] += np.float32(share * budget.VISIBLE_TOLERANCE * peak)
         centre.images = bad
+        if not fails:
+            b, _ = budget.of_comparison(spec("ssdo"), centre, area, out)
+            assert budget.VISIBLE_TOLERANCE / 4 < b["visible_residual"] <= budget.VISIBLE_TOLERANCE
+            continue
         with pytest.raises(budget.BudgetError, match=r"do not partition: indirect1\.diffuse"
                                                      r"\.near - .* differs from "
                                                      r"indirect1\.diffuse\.visible\.near by .*"

@@ -211,6 +211,21 @@ BAD_SPECS = {
 }
 
 
+def test_the_reserved_names_are_the_interfaces_uniforms():
+    """Every input has its sampler in common/ssgi_method.glsl, and the names a setting may not
+    take are exactly the uniforms declared there (environment_open was an input without one)."""
+    import re
+
+    from renderer.glsl import ROOT
+    from renderer.usermethod import CAMERA_UNIFORMS, INPUTS
+
+    text = (ROOT / "common" / "ssgi_method.glsl").read_text()
+    declared = re.findall(r"^uniform \w+ u_(\w+);", text, re.M)
+    assert sorted(declared) == sorted(INPUTS + CAMERA_UNIFORMS)
+    for name in INPUTS:
+        assert f"#ifdef SSGI_INPUT_{name.upper()}\nuniform sampler2D u_{name};" in text, name
+
+
 @pytest.mark.parametrize("case", sorted(BAD_SPECS))
 def test_a_bad_spec_is_one_line(tmp_path, case):
     spec, fragment = BAD_SPECS[case]

@@ -222,3 +222,35 @@ def test_a_roughconductors_rgb_alpha_is_the_one_value_mitsuba_evaluates(tmp_path
     mitsuba_value = float(np.ravel(shape.bsdf().eval_attribute_1("alpha", si))[0])
     assert mitsuba_value == pytest.approx(want, rel=1e-5)
     assert got == pytest.approx(mitsuba_value, rel=1e-5)
+
+
+@pytest.mark.parametrize("raw", [True, False])
+def test_an_8bit_mask_is_decoded_as_its_raw_flag_says(tmp_path, raw):
+    """A mostly black-and-white 8-bit map (a disc with a soft edge): at random probe points both
+    decodings give Mitsuba's values, black and white being 0 and 1 either way; the texel
+    centres where they differ most tell them apart (sRGB had been taken for a raw map there,
+    128 read as 0.216 for 0.502)."""
+    import OpenImageIO as oiio
+
+    from scenes.params import srgb_to_linear
+
+    n = 256
+    y, x = np.mgrid[0:n, 0:n] / (n - 1)
+    r = np.hypot(x - 0.5, y - 0.5)
+    disc = np.clip((0.3 - r) / 0.004, 0, 1)  # 1 inside, a one-pixel ramp at the edge
+    texels = np.round(np.stack([disc] * 3, -1) * 255).astype(np.uint8)
+    mid = (texels[..., 0] > 0) & (texels[..., 0] < 255)
+    assert 0 < mid.mean() < 0.02
+    out = oiio.ImageOutput.create(str(tmp_path / "disc.png"))
+    assert out.open(str(tmp_path / "disc.png"), oiio.ImageSpec(n, n, 3, "uint8"))
+    out.write_image(texels)
+    out.close()
+    flag = '<boolean name="raw" value="true"/>' if raw else ""
+    bitmap = (f'<texture type="bitmap" name="reflectance"><string name="filename" '
+              f'value="disc.png"/>{flag}</texture>')
+    loaded = scenes.load(write_scene(tmp_path, _sphere(f'<bsdf type="diffuse">{bitmap}</bsdf>')))
+    got = np.asarray(loaded.data.materials[0].params["reflectance"].data, np.float64)
+    unit = texels / 255.0
+    want = unit if raw else srgb_to_linear(unit)
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    assert np.abs(unit - srgb_to_linear(unit))[mid].max() > 0.2  # the other decoding differs

@@ -99,9 +99,13 @@ report() {
     SSGI_CACHE_DIR=$WORK/cold/references DRJIT_CACHE_DIR=$WORK/cold/drjit \
         CUDA_CACHE_PATH=$WORK/cold/cuda OPTIX_CACHE_MAXSIZE=0 \
         __GL_SHADER_DISK_CACHE_PATH=$WORK/cold/gl \
-        "$PY" -m ssgi report --out "$WORK/report" || return
-    echo "cold report: $((SECONDS - t0)) s of wall time (phases: report-gpu.json generated.phases)"
-    cp "$WORK/report/report.json" "$OUT/report-gpu.json"
+        "$PY" -m ssgi report --out "$WORK/report"
+    local rc=$?
+    echo "cold report: exit $rc, $((SECONDS - t0)) s of wall time (phases: report-gpu.json" \
+         "generated.phases)"
+    # exit 1 (a comparison failed, a regression) still writes report.json: it says which
+    [ -f "$WORK/report/report.json" ] && cp "$WORK/report/report.json" "$OUT/report-gpu.json"
+    return "$rc"
 }
 
 gate() {
@@ -127,7 +131,8 @@ case "${1:-}" in
     install|check|bench|report|gate) run_stage "$1"; exit ;;
     all) run_stage install && run_stage check || exit 1
          run_stage bench
-         run_stage report && run_stage gate
+         run_stage report
+         [ -f "$OUT/report-gpu.json" ] && run_stage gate
          exit "$failed" ;;
     *) echo "usage: bash tools/gpu/device.sh all|install|check|bench|report|gate" >&2; exit 2 ;;
 esac
