@@ -76,8 +76,8 @@ def pass_scenes() -> dict[str, str]:
 
 
 def pass_times(size: tuple[int, int], repeats: int) -> dict:
-    """Per-pass times for each method on its representative scene at ``size`` (width, height), after one
-    warm-up render: ``wall_ms`` (median) and ``wall`` (:func:`spread` of the repeats) per pass,
+    """Per-pass times for each method on its representative scene at ``size`` (width, height),
+    after one warm-up render: ``wall_ms`` (median) and ``wall`` (:func:`spread` of the repeats) per pass,
     ``total_ms`` (the sum of the medians) and ``total`` (the spread of the per-repeat sums); for
     the methods that trace rays, the mean depth fetches per traced ray (``fetches_per_ray``).
     Row :data:`QUADS_ROW` is ``ssr-hiz`` walking the children bounds; it and ``ssr-hiz`` carry

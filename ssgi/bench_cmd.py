@@ -59,8 +59,8 @@ def _table(r: dict) -> str:
                  f"{_f(w['march_stride1_ms'])} ms, walk faster x{_f(w['speedup'])}; "
                  f"walk over children bounds {_f(w.get('walk_quads_ms'))} ms")
     a = r["ssdo_over_ssao"]
-    lines.append(f"SSDO / SSAO pass time at {a['settings']}, {_film(a['size'])}, {a['rounds']} paired "
-                 f"rounds: {_f(a['ratio'])} (rounds {_f(a['ratios']['min'])} to "
+    lines.append(f"SSDO / SSAO pass time at {a['settings']}, {_film(a['size'])}, "
+                 f"{a['rounds']} paired rounds: {_f(a['ratio'])} (rounds {_f(a['ratios']['min'])} to "
                  f"{_f(a['ratios']['max'])}); fastest over fastest {_f(a['minima'])}")
     for v, t in r["mitsuba_throughput"].items():
         why = "" if not t.get("error") else f" ({' '.join(t['error'])})"

@@ -60,7 +60,8 @@ def test_quick_bench_runs_and_its_fetch_counts_are_exact(tmp_path, cache_env):
     ratio = data["ssdo_over_ssao"]
     assert ratio["rounds"] == 2 and ratio["ratios"]["repeats"] == 2 and ratio["ratio"] > 0
     rows = data["mitsuba_throughput"]
-    assert list(rows) == ["scalar_rgb", "cuda_ad_rgb"] and rows["scalar_rgb"]["samples_per_second"] > 0
+    assert list(rows) == ["scalar_rgb", "cuda_ad_rgb"]
+    assert rows["scalar_rgb"]["samples_per_second"] > 0
     assert data["llvm_over_scalar"] is None and data["cuda_over_llvm"] is None  # no llvm row
     if not dr.has_backend(dr.JitBackend.CUDA):  # the bench goes on and says why
         assert "samples_per_second" not in rows["cuda_ad_rgb"] and rows["cuda_ad_rgb"]["error"]

@@ -126,7 +126,7 @@ def _partitioned(rng, prefix, near):
     names += [f"{prefix}.near"] if near else []
     layers = _Layers(rng, names)
     c = layers.images
-    whole = c[f"{prefix}.visible{near}"] + c[f"{prefix}.offscreen{near}"] + c[f"{prefix}.hidden{near}"]
+    whole = sum(c[f"{prefix}.{x}{near}"] for x in ("visible", "offscreen", "hidden"))
     c[f"{prefix}.near" if near else prefix] = whole
     return layers
 
@@ -153,7 +153,8 @@ def test_a_method_without_a_radius_has_no_beyond_radius_term_and_reads_the_whole
                                             rel=1e-6)
     assert means["algorithm"] == pytest.approx((out.astype(np.float64) - c[f"{p}.screen"]).mean(),
                                                rel=1e-9)
-    assert np.array_equal(screen, centre.images[f"{p}.screen"]) and b["screen_layer"] == f"{p}.screen"
+    assert np.array_equal(screen, centre.images[f"{p}.screen"])
+    assert b["screen_layer"] == f"{p}.screen"
 
 
 def test_an_environment_method_ends_its_chain_at_the_visible_occluders():
