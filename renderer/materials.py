@@ -211,8 +211,10 @@ def fresnel_diffuse_reflectance(eta: float) -> float:
     """Mitsuba's fit of the hemispherical Fresnel reflectance (Egan-Hilgeman / d'Eon-Irving)."""
     if eta < 1.0:
         return 0.0636 / eta + eta * (eta * -1.4399 + 0.7099) + 0.6681
+    # d'Eon-Irving's polynomial is in 1/eta (it was in eta: -0.62 at eta 1.5, a plastic whose
+    # int_ior is below its ext_ior came out 2-4 % dark)
     c = (0.919317, -3.4793, 6.75335, -7.80989, 4.98554, -1.36881)
-    return sum(ci * eta ** i for i, ci in enumerate(c))
+    return sum(ci * (1.0 / eta) ** i for i, ci in enumerate(c))
 
 
 def pack(material: Material, children: tuple[int, int] | None = None) -> np.ndarray:

@@ -38,8 +38,20 @@ def _mesh_arrays(shape, plugin: str, source: Path, name: str):
         idx = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
         if shape.vertex_count() == 0 or shape.face_count() == 0:
             raise SceneError(f"{source}: plugin '{plugin}' has no triangles")
-        uv = (np.array(shape.vertex_texcoords_buffer(), dtype=np.float64).reshape(-1, 2)
-              if shape.has_vertex_texcoords() else np.zeros((pos.shape[0], 2)))
+        if not shape.has_vertex_texcoords():
+            # Mitsuba's uv on a mesh without texcoords is the hit's barycentrics (b1, b2) in
+            # its triangle (a texture on it varies across each one): corners (0, 0), (1, 0),
+            # (0, 1) of every triangle, which the rasterizer interpolates the same way. They
+            # had all been (0, 0): one texel for the whole mesh.
+            nrm = (np.array(shape.vertex_normals_buffer(), dtype=np.float64).reshape(-1, 3)
+                   if shape.has_vertex_normals() else None)
+            p, n, i = tessellate.flat_normals(pos, idx)
+            if nrm is not None:
+                n = nrm[idx.ravel()]
+            if shape.has_flipped_normals():
+                n = -n
+            return p, n, np.tile(BARYCENTRIC_UV, (len(idx), 1)), i
+        uv = np.array(shape.vertex_texcoords_buffer(), dtype=np.float64).reshape(-1, 2)
         if shape.has_vertex_normals():
             nrm = np.array(shape.vertex_normals_buffer(), dtype=np.float64).reshape(-1, 3)
             if shape.has_flipped_normals():
@@ -58,6 +70,12 @@ def _mesh_arrays(shape, plugin: str, source: Path, name: str):
                          "must be invertible (the normals transform by its inverse); got scale "
                          f"factors {_factors(factors)}")
     if plugin == "sphere":
+        if factors.max() - factors.min() > LINEAR_TOLERANCE * factors.max():
+            # Mitsuba only warns, and intersects something that is neither the ellipsoid nor
+            # the sphere the tessellation would be (a review: relMSE 0.013, pixels off by 2x)
+            raise SceneError(f"{where}: a sphere's transform must scale it uniformly (give "
+                             f"'radius' and 'center', or use a mesh); got scale factors "
+                             f"{_factors(factors)}")
         return tessellate.sphere(to_world, shape.has_flipped_normals())
     if plugin == "disk":
         return tessellate.disk(to_world, shape.has_flipped_normals())
@@ -106,8 +124,11 @@ def _emitter(emitter, source: Path):
     return e
 
 
-#: Relative tolerance of an emitter transform's rotation (a look-at's float rounding passes).
+#: Relative tolerance of an emitter transform's rotation (a look-at's float rounding passes),
+#: and of a sphere's uniform scale.
 LINEAR_TOLERANCE = 1e-5
+#: The uv of a triangle's corners on a mesh without texcoords: Mitsuba's (b1, b2).
+BARYCENTRIC_UV = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 #: A shape transform whose smallest scale factor is at most this share of its largest is singular.
 SINGULAR_RATIO = 1e-9
 

@@ -2,6 +2,7 @@
 // looked up exactly as Mitsuba's envmap.cpp does, and its precomputed irradiance map.
 #ifndef ENVIRONMENT_GLSL
 #define ENVIRONMENT_GLSL
+#include "common/textures.glsl"
 
 uniform int u_env_kind;             // ENV_NONE | ENV_CONSTANT | ENV_MAP
 uniform vec3 u_env_constant;        // summed constant-emitter radiance
@@ -18,7 +19,7 @@ vec3 env_bilinear(sampler2D tex, vec2 xy, bool pole_rows) {
     vec2 f = floor(xy);
     vec2 w = xy - f;
     ivec2 i0 = ivec2(f);
-    int xa = ((i0.x % size.x) + size.x) % size.x, xb = ((i0.x + 1) % size.x + size.x) % size.x;
+    int xa = wrap_index(i0.x, size.x), xb = wrap_index(i0.x + 1, size.x);
     int ya = clamp(i0.y, 0, size.y - 1), yb = clamp(i0.y + 1, 0, size.y - 1);
     vec3 a = texelFetch(tex, ivec2(xa, ya), 0).rgb, b = texelFetch(tex, ivec2(xb, ya), 0).rgb;
     vec3 c = texelFetch(tex, ivec2(xa, yb), 0).rgb, d = texelFetch(tex, ivec2(xb, yb), 0).rgb;

@@ -4,6 +4,15 @@
 #ifndef TEXTURES_GLSL
 #define TEXTURES_GLSL
 
+// Index i wrapped into [0, n) (repeat). GLSL leaves % undefined for a negative operand, and
+// llvmpipe takes it unsigned (-1 % 7 = 3, (2^32 - 1) % 7), which only power-of-two sizes hide:
+// the floor is taken in float, exact for |i| < 2^24.
+int wrap_index(int i, int n) {
+    int r = i - n * int(floor(float(i) / float(n)));
+    return r < 0 ? r + n : (r >= n ? r - n : r);
+}
+ivec2 wrap_index(ivec2 i, ivec2 n) { return ivec2(wrap_index(i.x, n.x), wrap_index(i.y, n.y)); }
+
 vec4 bitmap_bilinear(sampler2D tex, mat3 to_uv, vec2 uv_in) {
     vec2 uv = (to_uv * vec3(uv_in, 1.0)).xy;
     ivec2 size = textureSize(tex, 0);
@@ -11,8 +20,8 @@ vec4 bitmap_bilinear(sampler2D tex, mat3 to_uv, vec2 uv_in) {
     vec2 f = floor(p);
     vec2 w = p - f;
     ivec2 i0 = ivec2(f);
-    ivec2 a = ((i0 % size) + size) % size;
-    ivec2 b = ((i0 + 1) % size + size) % size;
+    ivec2 a = wrap_index(i0, size);
+    ivec2 b = wrap_index(i0 + 1, size);
     vec4 t00 = texelFetch(tex, ivec2(a.x, a.y), 0);
     vec4 t10 = texelFetch(tex, ivec2(b.x, a.y), 0);
     vec4 t01 = texelFetch(tex, ivec2(a.x, b.y), 0);

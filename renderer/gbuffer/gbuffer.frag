@@ -52,7 +52,7 @@ vec4 lookup(sampler2D tex, mat3 to_uv, int slot) {
     if ((u_flags & (FLAG_NEAREST_BASE << slot)) == 0) return bitmap_bilinear(tex, to_uv, v_uv);
     ivec2 size = textureSize(tex, 0);
     ivec2 i = ivec2(floor((to_uv * vec3(v_uv, 1.0)).xy * vec2(size)));
-    return texelFetch(tex, ((i % size) + size) % size, 0);
+    return texelFetch(tex, wrap_index(i, size), 0);
 }
 
 // bitmap.cpp's eval_1_grad (bilinear): the height's gradient in (u, v), the uv transform's
@@ -63,8 +63,8 @@ vec2 height_gradient() {
     vec2 f = floor(p);
     vec2 w1 = p - f, w0 = 1.0 - w1;
     ivec2 i0 = ivec2(f);
-    ivec2 a = ((i0 % size) + size) % size;
-    ivec2 b = ((i0 + 1) % size + size) % size;
+    ivec2 a = wrap_index(i0, size);
+    ivec2 b = wrap_index(i0 + 1, size);
     float f00 = texelFetch(u_bump_tex, ivec2(a.x, a.y), 0).r;
     float f10 = texelFetch(u_bump_tex, ivec2(b.x, a.y), 0).r;
     float f01 = texelFetch(u_bump_tex, ivec2(a.x, b.y), 0).r;

@@ -171,3 +171,13 @@ def test_principled_diffuse_albedo_table_is_mitsubas_integral():
             worst = max(worst, abs(integral - table[ri, ci]))
     print("principled diffuse albedo table: worst difference", worst)
     assert worst <= 1e-3
+
+
+def test_fresnel_diffuse_reflectance_is_mitsubas_on_both_sides_of_one():
+    """plastic's internal diffuse Fresnel term is taken at 1 / eta: above 1 when its int_ior is
+    below its ext_ior, where the fit's second branch (in 1 / eta) had been evaluated in eta."""
+    mi = mitsuba()
+    for eta in (0.4, 0.667, 0.87, 1.0, 1.15, 1.5, 2.0, 3.0, 6.0):
+        theirs = np.asarray(mi.fresnel_diffuse_reflectance(mi.Float(eta))).ravel()[0]
+        assert materials.fresnel_diffuse_reflectance(eta) == pytest.approx(
+            float(theirs), rel=1e-5, abs=1e-6), eta

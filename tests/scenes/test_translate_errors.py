@@ -34,6 +34,11 @@ def write_scene(tmp_path, body: str, name: str = "scene.xml"):
      '</bsdf></shape>', ["diffuse", "reflectance", "bitmap"]),
     ('<shape type="sphere"/><emitter type="projector"><float name="fov" value="30"/></emitter>',
      ["Projector", "not supported"]),
+    # Mitsuba only warns; what it intersects is no ellipsoid (a review: pixels off by 2x)
+    ('<shape type="sphere"><transform name="to_world"><scale x="0.5" y="0.3" z="0.4"/>'
+     '</transform></shape>',
+     ["parameter 'to_world'", "a sphere's transform must scale it uniformly",
+      "got scale factors 0.5, 0.4, 0.3"]),
 ])
 def test_unsupported_content_is_refused_by_name(tmp_path, body, fragments):
     path = write_scene(tmp_path, body)
