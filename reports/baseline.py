@@ -86,9 +86,16 @@ def _why_not(baseline: dict, loaded: list) -> str:
 
 
 def not_comparable(report: dict) -> list[str]:
-    """``scene method: why`` for each comparison whose baseline could not be compared."""
-    return [f"{c['scene']} {c['method']}: {c['baseline_not_comparable']}"
-            for c in report["comparisons"] if c.get("baseline_not_comparable")]
+    """``scene method: why`` for each comparison whose baseline could not be compared, or not
+    on every metric."""
+    out = []
+    for c in report["comparisons"]:
+        if c.get("baseline_not_comparable"):
+            out.append(f"{c['scene']} {c['method']}: {c['baseline_not_comparable']}")
+        elif c.get("baseline_missing_metrics"):
+            out.append(f"{c['scene']} {c['method']}: {', '.join(c['baseline_missing_metrics'])} "
+                       "in one of the two only")
+    return out
 
 
 def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
@@ -99,13 +106,20 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
     for c in report["comparisons"]:
         old = find(baseline, c["scene"], c["method"])
         c["baseline_delta"] = None
-        if old is None or c.get("error") or old.get("error"):
+        if c.get("error"):  # a problem of its own already
             continue
-        why = comparable(c, old)
+        # Said, not skipped: a comparison the baseline lacks (or failed in) had passed as one
+        # with no regression
+        why = ("not in the baseline" if old is None else
+               "it failed in the baseline" if old.get("error") else comparable(c, old))
         if why is not None:
             c["baseline_not_comparable"] = why
             continue
         old_metrics = {m["name"]: m for m in old["metrics"]}
+        new_names = {m["name"] for m in c["metrics"]}
+        missing = sorted(set(old_metrics) ^ new_names)
+        if missing:
+            c["baseline_missing_metrics"] = missing
         deltas = {}
         for m in c["metrics"]:
             if m["name"] not in old_metrics:

@@ -228,6 +228,8 @@ def load(path, option: str = "--compare") -> dict:
     """A bench result with timings that carry spreads; anything else is bad input (one line
     naming `option` and the file)."""
     p, path = Path(path), f"{option} {path}"
+    if p.exists() and not p.is_file():  # /dev/zero read until memory ran out; a FIFO waits
+        raise InputError(f"{path}: not a regular file (a directory, a device or a FIFO)")
     try:
         data = json.loads(p.read_text())
     except FileNotFoundError:

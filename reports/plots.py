@@ -66,7 +66,8 @@ def _decade_label(e: int) -> str:
 
 
 def _polyline(ax: LogAxes, pts, colour: str, width: float, dash: str = "") -> str:
-    coords = [(ax.x(a), ax.y(b)) for a, b in pts]
+    # A log axis has no place for 0 (an exact point: furnace's AO at 4 samples has RMSE 0)
+    coords = [(ax.x(a), ax.y(b)) for a, b in pts if a > 0 and b > 0]
     coords = [c for c in coords if ax.inside(*c)]
     if len(coords) < 2:
         return ""

@@ -80,10 +80,11 @@ def check_output_dir(out: Path) -> None:
 REPORT_FILES = ("report.json", "index.html", "summary.md")
 
 
-def _check_outputs(out: Path, loaded: list, inputs: list) -> None:
+def _check_outputs(out: Path, loaded: list, inputs: list, methods=None) -> None:
     """Before any work: one name per scene, every file the report writes short enough and no
-    directory, and none of them one of the inputs (scene files, the files they reference,
-    the baseline)."""
+    directory, none of them one of the inputs (scene files, the files they reference, the
+    baseline), and no input (those, a user method's folder) inside ``images/``."""
+    from renderer import registry
     from scenes.outputs import LONGEST_IMAGE_KIND, check_outputs, scene_inputs
 
     names: dict[str, object] = {}
@@ -97,6 +98,15 @@ def _check_outputs(out: Path, loaded: list, inputs: list) -> None:
         names[ld.name] = ld
         inputs = inputs + scene_inputs(ld.source.path)
     check_outputs(out, REPORT_FILES, inputs, "--out")
+    # images/ is replaced whole (reports/staging.py): an input inside it would be deleted
+    images = (out / "images").resolve()
+    folders = [Path(m.spec_path).parent for m in (registry.get(x) for x in methods or [])
+               if m.spec_path]
+    for given in [*inputs, *folders]:
+        path = Path(given).resolve()
+        if path == images or images in path.parents:
+            raise InputError(f"--out {out}: {given} is inside {out / 'images'}, which a report "
+                             "replaces whole; move it out of the report folder")
     longest = max((len(m) for m in _method_names()), default=0)
     for ld in names.values():
         check_outputs(out / "images", [f"{ld.name}.{'m' * longest}.{LONGEST_IMAGE_KIND}.png"],
@@ -130,7 +140,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
     specs = scene_specs or lib.registry.names()
     loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
-    _check_outputs(out, loaded, [baseline] if baseline else [])
+    _check_outputs(out, loaded, [baseline] if baseline else [], methods)
     if base is not None:
         baseline_mod.check_comparable(base, loaded, baseline)
     images_dir = out / "images"
@@ -200,7 +210,10 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                      "machine": describe()}
         report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
         if base is not None:
-            report["baseline"] = {"path": str(baseline)}
+            made = {(c["scene"], c["method"]) for c in report["comparisons"]}
+            report["baseline"] = {"path": str(baseline), "not_in_run": sorted(
+                f"{c['scene']} {c['method']}" for c in base["comparisons"]
+                if (c.get("scene"), c.get("method")) not in made)}
             report["regressions"] = baseline_mod.compare_to_baseline(report, base)
         cmd = update_command(list(scene_specs), out, baseline)
         for c in report["comparisons"]:

@@ -48,7 +48,12 @@ def write_text(path: Path, text: str) -> Path:
 
 
 def read_user_file(path: Path, what: str) -> str:
-    """The text of a file the user named; a missing or unreadable one is one clear error."""
+    """The text of a file the user named; a missing or unreadable one is one clear error, and
+    so is one that is not a regular file (/dev/zero was read until memory ran out, a FIFO
+    waited for a writer)."""
+    if Path(path).exists() and not Path(path).is_file():
+        raise ReportError(f"{what} {path} is not a regular file (a directory, a device or a "
+                          "FIFO)")
     try:
         return Path(path).read_text()
     except FileNotFoundError:

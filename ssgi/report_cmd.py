@@ -47,9 +47,12 @@ def report(scene, out, baseline, res, spp, methods, scheduler, workers):
                f"{(out / 'index.html').resolve()}")
     skipped = not_comparable(rep)
     if skipped:
-        click.echo(f"report: {len(skipped)} comparisons not compared with the baseline (another "
-                   f"scene version, film size or settings): {'; '.join(skipped[:3])}"
-                   f"{'; ...' if len(skipped) > 3 else ''}")
+        click.echo(f"report: {len(skipped)} comparisons not compared with the baseline, or not "
+                   f"on every metric: {'; '.join(skipped[:3])}{'; ...' if len(skipped) > 3 else ''}")
+    absent = (rep.get("baseline") or {}).get("not_in_run") or []
+    if absent:
+        click.echo(f"report: the baseline holds {len(absent)} comparisons this run did not make: "
+                   f"{', '.join(absent[:6])}{', ...' if len(absent) > 6 else ''}")
     unjudged = [f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("not_judged")]
     if unjudged:
         click.echo(f"report: {len(unjudged)} comparisons not judged (no light to compare): "

@@ -223,3 +223,17 @@ def test_compare_fails_a_reference_whose_layers_do_not_partition(tmp_path):
     assert lines[0].startswith("ssgi: failed: the reference's layers do not partition: "
                                "indirect1.diffuse.near - "), lines[0]
     assert meta["key"][:12] in lines[0]
+
+
+def test_speed_plot_draws_a_front_through_an_exact_point():
+    """A knob value can be exact (furnace's AO at 4 samples: RMSE 0) and on the Pareto front;
+    the front's step line went through log10(0), a ValueError that failed the report (exit 70)
+    whenever timing noise put a second point on the front."""
+    from reports.plots import speed_vs_error_svg
+
+    points = [{"label": "ssao", "seconds": 0.004, "rmse": 0.02},
+              {"label": "ssao samples=4", "seconds": 0.001, "rmse": 0.0, "series": "ssao"},
+              {"label": "ssao samples=64", "seconds": 0.01, "rmse": 0.01, "series": "ssao"}]
+    front = [points[1], points[0]]
+    svg = speed_vs_error_svg(points, [], "ao", front=front)
+    assert svg.startswith("<svg") and "Pareto front" in svg and "ssao: samples sweep" in svg

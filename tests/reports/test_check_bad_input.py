@@ -167,3 +167,28 @@ def test_propose_with_no_bound_to_propose_writes_nothing(tmp_path, empty_report)
         assert_bad_input(r, "--propose: no bound can be proposed from " + counts,
                          f"nothing written to {out}")
         assert not out.exists()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "folder"])
+def test_a_report_baseline_or_bounds_that_is_not_a_regular_file_is_one_line(tmp_path, kind):
+    """/dev/zero as --baseline was read until the machine's memory ran out (24 GB, then the
+    kernel's OOM killer), a FIFO waited for a writer for ever: now one line, exit 2."""
+    import os
+
+    if kind == "fifo":
+        path = tmp_path / "pipe.json"
+        os.mkfifo(path)
+    elif kind == "device":
+        path = "/dev/zero"
+    else:
+        path = tmp_path
+    cases = [(("check", "--report", str(path)), f"report {path} is not a regular file"),
+             (("check", "--thresholds", str(path), "--report", str(path)),
+              f"is not a regular file"),
+             (("report", "cornell", "--res", "16", "--out", str(tmp_path / "out"),
+               "--baseline", str(path)), f"report {path} is not a regular file"),
+             (("bench", "--quick", "--compare", str(path), "--out", str(tmp_path / "b.json")),
+              f"--compare {path}: not a regular file")]
+    for args, fragment in cases:
+        assert_bad_input(run_ssgi(*args, timeout=60), fragment)
+    assert not (tmp_path / "out").exists() and not (tmp_path / "b.json").exists()

@@ -138,3 +138,30 @@ def test_html_opens_in_headless_chromium(report_dir):
                    capture_output=True, timeout=120, check=True)
     assert shot.stat().st_size > 20_000
     shutil.copy(shot, "/tmp/ssgi-report-screenshot.png")
+
+
+def test_what_the_baseline_cannot_compare_is_stated(report_dir, cache_env, tmp_path):
+    """A comparison the baseline lacks, a metric in one of the two only, and the baseline's
+    comparisons this run does not make: each had been skipped without a word, the first passing
+    as "no regression" (a CLI exploration)."""
+    rep = json.loads((report_dir / "report.json").read_text())
+    base = json.loads(json.dumps(rep))
+    base["comparisons"] = [c for c in base["comparisons"]
+                           if (c["scene"], c["method"]) != ("cornell", "direct")]
+    ssao = next(c for c in base["comparisons"] if (c["scene"], c["method"]) == ("cornell", "ssao"))
+    ssao["metrics"] = [m for m in ssao["metrics"] if m["name"] != "rmse"]
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    out = tmp_path / "vs"
+    r = run_ssgi("report", "cornell", "--res", RES, "--spp", SPP, "--out", str(out),
+                 "--baseline", str(tmp_path / "base.json"), env=cache_env)
+    assert r.code == 0, r.stderr
+    assert ("comparisons not compared with the baseline, or not on every metric: cornell "
+            "direct: not in the baseline; cornell ssao: rmse in one of the two only") in r.stdout
+    others = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"]
+                    if c["scene"] != "cornell")
+    assert others and f"the baseline holds {len(others)} comparisons this run did not make" \
+        in r.stdout
+    made = schema.load(out / "report.json")
+    assert made["baseline"]["not_in_run"] == others
+    direct = next(c for c in made["comparisons"] if c["method"] == "direct")
+    assert direct["baseline_not_comparable"] == "not in the baseline"

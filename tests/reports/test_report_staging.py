@@ -63,3 +63,29 @@ def test_a_staging_folder_of_a_killed_run_is_removed_and_a_live_ones_kept(tmp_pa
     assert r.code == 0, r.stderr
     assert not gone.exists() and alive.exists()
     assert {p.name for p in (out / "images").iterdir()} >= {"cornell.direct.reference.png"}
+
+
+def test_an_input_inside_the_images_folder_is_refused_before_any_work(tmp_path):
+    """images/ is replaced whole when a report is done, so a baseline, a scene file or a user
+    method's folder inside it was deleted, exit 0 (a CLI exploration found all three)."""
+    import shutil
+
+    from tests.helpers import assert_bad_input
+    from tests.reports.test_user_method import write_method
+
+    out, env = tmp_path / "out", {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    first = run_ssgi(*ARGS, "--res", "16", "--out", str(out), env=env)
+    assert first.code == 0, first.stderr
+    images = out / "images"
+    baseline = images / "base.json"
+    shutil.copy(out / "report.json", baseline)
+    scene = images / "mine.xml"
+    shutil.copy(REPO / "scenes" / "builtin" / "cornell.xml", scene)
+    method = write_method(images / "um")
+    cases = [("--baseline", str(baseline)), ("--method", str(method))]
+    for args, given in [(("report", "cornell", "--spp", "8", "--res", "16", *case), case[1])
+                        for case in cases] + [(("report", str(scene), "--spp", "8", "--res", "16",
+                                                "--method", "direct"), str(scene))]:
+        r = run_ssgi(*args, "--out", str(out), env=env)
+        assert_bad_input(r, f"--out {out}: {given}", "which a report replaces whole")
+    assert baseline.is_file() and scene.is_file() and (method / "method.toml").is_file()
