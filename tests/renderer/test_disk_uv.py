@@ -12,28 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-import scenes
 from scenes.assets import write_exr
-from tests.renderer.test_real_materials import _gbuffer, _keep, _mitsuba_albedo
+from tests.renderer.top_view import albedo_agreement, textured
 
 TOLERANCE = 5e-3
-
-SCENE = """<scene version="3.0.0">
-    <sensor type="perspective">
-        <float name="fov" value="40"/>
-        <transform name="to_world"><lookat origin="0, 3.2, 0.8" target="0, 0, 0" up="0, 1, 0"/>
-        </transform>
-        <film type="hdrfilm"><integer name="width" value="64"/><integer name="height" value="64"/>
-            <rfilter type="box"/></film>
-    </sensor>
-    <shape type="disk">
-        <transform name="to_world"><rotate x="1" angle="-90"/></transform>
-        <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
-            <string name="filename" value="uv.exr"/><boolean name="raw" value="true"/>
-        </texture></bsdf>
-    </shape>
-    <emitter type="point"><point name="position" x="0" y="3" z="0"/></emitter>
-</scene>"""
+DISK = ('<shape type="disk"><transform name="to_world"><rotate x="1" angle="-90"/></transform>'
+        f'{textured("uv.exr")}</shape>')
 
 
 def test_a_textured_disk_reads_mitsubas_uv(ctx, tmp_path):
@@ -43,12 +27,6 @@ def test_a_textured_disk_reads_mitsubas_uv(ctx, tmp_path):
     v, u = np.meshgrid(c, c, indexing="ij")
     uv = np.stack([0.5 + 0.4 * np.sin(2 * np.pi * v), 0.5 + 0.4 * np.cos(2 * np.pi * v), u], -1)
     write_exr(tmp_path / "uv.exr", uv.astype(np.float32))
-    (tmp_path / "disk.xml").write_text(SCENE)
-    L = scenes.load(tmp_path / "disk.xml")
-    g = _gbuffer(L)
-    keep = _keep(L, g)
-    assert keep.sum() > 1000
-    err = np.abs(g["albedo"][..., :3] - _mitsuba_albedo(L)).max(axis=-1)
-    frac = float((err[keep] <= TOLERANCE).mean())
+    frac, _ = albedo_agreement(tmp_path, DISK, TOLERANCE)
     print(f"disk albedo within {TOLERANCE}:", frac)
     assert frac >= 0.99

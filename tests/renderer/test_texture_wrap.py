@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-import scenes
 from renderer import glsl
 from scenes.assets import write_exr
-from tests.renderer.test_real_materials import _gbuffer, _keep, _mitsuba_albedo
+from tests.renderer.top_view import albedo_agreement, textured
 
 WRAP_SHADER = """#include "common/textures.glsl"
 layout(local_size_x = 64) in;
@@ -42,23 +41,10 @@ def test_wrap_index_is_the_floored_modulo_for_negative_indices(ctx, tmp_path):
     out.release()
 
 
-SCENE = """<scene version="3.0.0">
-    <sensor type="perspective">
-        <float name="fov" value="40"/>
-        <transform name="to_world"><lookat origin="0, 3.2, 0.8" target="0, 0, 0" up="0, 1, 0"/>
-        </transform>
-        <film type="hdrfilm"><integer name="width" value="64"/><integer name="height" value="64"/>
-            <rfilter type="box"/></film>
-    </sensor>
-    <shape type="rectangle">
-        <transform name="to_world"><scale x="1.4" y="1.4"/><rotate x="1" angle="-90"/></transform>
-        <bsdf type="diffuse"><texture type="bitmap" name="reflectance">
-            <string name="filename" value="odd.exr"/><boolean name="raw" value="true"/>
-            <transform name="to_uv"><scale x="-2" y="1.5"/><translate x="-0.3" y="0.2"/></transform>
-        </texture></bsdf>
-    </shape>
-    <emitter type="point"><point name="position" x="0" y="3" z="0"/></emitter>
-</scene>"""
+FLOOR = ('<shape type="rectangle"><transform name="to_world"><scale x="1.4" y="1.4"/>'
+         '<rotate x="1" angle="-90"/></transform>'
+         + textured("odd.exr", '<transform name="to_uv"><scale x="-2" y="1.5"/>'
+                               '<translate x="-0.3" y="0.2"/></transform>') + "</shape>")
 
 
 def test_a_7x3_texture_under_a_negative_uv_transform_is_mitsubas(ctx, tmp_path):
@@ -67,12 +53,6 @@ def test_a_7x3_texture_under_a_negative_uv_transform_is_mitsubas(ctx, tmp_path):
     a texel's neighbours differ by 0.1 or more, so a wrong wrap is far outside it."""
     rng = np.random.default_rng(3)
     write_exr(tmp_path / "odd.exr", rng.uniform(0.1, 0.9, (3, 7, 3)).astype(np.float32))
-    (tmp_path / "floor.xml").write_text(SCENE)
-    L = scenes.load(tmp_path / "floor.xml")
-    g = _gbuffer(L)
-    keep = _keep(L, g)
-    assert keep.sum() > 1000
-    err = np.abs(g["albedo"][..., :3] - _mitsuba_albedo(L)).max(axis=-1)
-    frac = float((err[keep] <= 1e-3).mean())
+    frac, _ = albedo_agreement(tmp_path, FLOOR, 1e-3)
     print("7x3 texture albedo within 1e-3:", frac)
     assert frac >= 0.99
