@@ -244,7 +244,9 @@ def applicable(loaded, extra=()) -> tuple[str, ...]:
     names = registry.for_scene(loaded.data)
     more = tuple(m.name for m in map(registry.get, extra)
                  if m.name not in names and m.applies_to(loaded.data))
-    return names + more
+    # once each: one folder given as ./um and ./um/method.toml is one method (two comparisons
+    # of it had made a report that ssgi check and --baseline refuse)
+    return names + tuple(dict.fromkeys(more))
 
 
 def check_applies(loaded, ms) -> None:

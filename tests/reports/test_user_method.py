@@ -347,6 +347,17 @@ def test_copying_the_spec_elsewhere_under_the_same_name_is_refused(method_dir, t
     assert_bad_input(res, "two user methods are named 'my-ao'")
 
 
+def test_one_folder_named_two_ways_is_one_method(method_dir, tmp_path):
+    """./um and ./um/method.toml are one method: the report had two comparisons of it, which
+    ssgi check then refused ("a second comparison of ao-corner my-ao")."""
+    out = tmp_path / "r"
+    res = run_ssgi("report", "ao-corner", "--method", str(method_dir), "--method",
+                   str(method_dir / "method.toml"), "--res", "16", "--spp", "8", "--out", str(out))
+    assert res.code == 0, res.stderr
+    rep = json.loads((out / "report.json").read_text())
+    assert [c["method"] for c in rep["comparisons"]] == ["my-ao"]
+
+
 def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
     """NaN is a failure, not a statistic and not an internal error: exit 1, as a report records
     the comparison as failed."""
