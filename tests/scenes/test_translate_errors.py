@@ -40,6 +40,7 @@ def write_scene(tmp_path, body: str, name: str = "scene.xml"):
      ["parameter 'to_world'", "a sphere's transform must scale it uniformly",
       "got scale factors 0.5, 0.4, 0.3"]),
 ])
+@pytest.mark.filterwarnings("ignore:.*shouldn't contain non-uniform scaling")  # Mitsuba's own
 def test_unsupported_content_is_refused_by_name(tmp_path, body, fragments):
     path = write_scene(tmp_path, body)
     with pytest.raises(SceneError) as err:
