@@ -214,7 +214,8 @@ def _core(bsdf, name: str, source: Path, *, nested_in: str | None = None) -> Mat
     if kind == "roughconductor" and "alpha_u.value" in p.items:
         au, av = p.value("alpha_u", "float"), p.value("alpha_v", "float")
         if au != av:
-            raise p.error("alpha_u", f"anisotropic roughness is not supported; got alpha_u {au:.6g} != alpha_v {av:.6g}")
+            raise p.error("alpha_u", f"anisotropic roughness is not supported; got alpha_u "
+                                     f"{au:.6g} != alpha_v {av:.6g}")
         p.used.add("alpha_v.value")
         params["alpha"] = au
     if kind == "principled":

@@ -47,8 +47,9 @@ def report(scene, out, baseline, res, spp, methods, scheduler, workers):
                f"{(out / 'index.html').resolve()}")
     skipped = not_comparable(rep)
     if skipped:
+        more = "; ..." if len(skipped) > 3 else ""
         click.echo(f"report: {len(skipped)} comparisons not compared with the baseline, or not "
-                   f"on every metric: {'; '.join(skipped[:3])}{'; ...' if len(skipped) > 3 else ''}")
+                   f"on every metric: {'; '.join(skipped[:3])}{more}")
     absent = (rep.get("baseline") or {}).get("not_in_run") or []
     if absent:
         click.echo(f"report: the baseline holds {len(absent)} comparisons this run did not make: "
