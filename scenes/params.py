@@ -102,32 +102,30 @@ class Params:
         points and at the centres of the texels where the two decodings differ most (where
         they differ at no texel, the two are the same texture)."""
         obj = child_object(self.obj, self.prefix + name)
-        if not np.issubdtype(stored.dtype, np.integer):
-            data = np.asarray(stored, np.float32)
-            if obj is None:
-                return data, "bilinear"
-            got = probe_filter(obj, Texture(data=data, to_uv=to_uv))
-            if got is None:
-                raise self.error(name, "the bitmap's lookup is not reproduced: only filter_type "
-                                       "'bilinear' or 'nearest' with wrap_mode 'repeat' are "
-                                       "supported")
-            return data, got
+        integer = np.issubdtype(stored.dtype, np.integer)
         if obj is None:
-            raise self.error(name, f"an integer ({stored.dtype}) bitmap's decoding is read from "
-                                   "Mitsuba's own lookup, and its texture object was not found")
-        unit = stored.astype(np.float64) / np.iinfo(stored.dtype).max
-        decodings = {"sRGB": srgb_to_linear(unit), "linear": unit}
-        apart = np.abs(decodings["sRGB"] - decodings["linear"]).max(axis=-1).ravel()
-        texels = np.argsort(apart)[::-1][:DECISIVE_PROBES]
-        texels = texels[apart[texels] > PROBE_TOLERANCE]
-        centres = texel_centres(stored.shape[:2], to_uv, texels)
+            if integer:
+                raise self.error(name, f"an integer ({stored.dtype}) bitmap's decoding is read "
+                                       "from Mitsuba's own lookup, and its texture object was "
+                                       "not found")
+            return np.asarray(stored, np.float32), "bilinear"
+        centres = None
+        if integer:
+            unit = stored.astype(np.float64) / np.iinfo(stored.dtype).max
+            decodings = {"sRGB": srgb_to_linear(unit), "linear": unit}
+            apart = np.abs(decodings["sRGB"] - decodings["linear"]).max(axis=-1).ravel()
+            texels = np.argsort(apart)[::-1][:DECISIVE_PROBES]
+            texels = texels[apart[texels] > PROBE_TOLERANCE]
+            centres = texel_centres(stored.shape[:2], to_uv, texels)
+        else:
+            decodings = {"float": stored}
         for data in decodings.values():
             data = np.asarray(data, np.float32)
             got = probe_filter(obj, Texture(data=data, to_uv=to_uv), extra_uv=centres)
             if got is not None:
                 return data, got
-        raise self.error(name, f"the bitmap's lookup is not reproduced ({stored.dtype} texels "
-                               f"decoded as {' or '.join(decodings)}): only filter_type "
+        how = f" ({stored.dtype} texels decoded as {' or '.join(decodings)})" if integer else ""
+        raise self.error(name, f"the bitmap's lookup is not reproduced{how}: only filter_type "
                                "'bilinear' or 'nearest' with wrap_mode 'repeat' are supported")
 
     def check_consumed(self):

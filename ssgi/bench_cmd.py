@@ -126,7 +126,6 @@ VARIANT_HELP = (
 def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, variants):
     """Run every benchmark once; print a short table and write the JSON (with --compare, the
     timings that changed beyond the run-to-run spread)."""
-    from reports import bench as b
     from reports import bench_compare as bc
     from reports import schema
     from scenes.errors import InputError
@@ -142,7 +141,7 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
     if new_path is not None and (sizes or variants):
         raise InputError("--size and --variant choose what a bench measures; with --new no "
                          "bench runs, so leave them out")
-    films = [b.parse_size(s) for s in sizes] or None
+    films = [_b.parse_size(s) for s in sizes] or None
     unknown = [v for v in variants if v not in SUPPORTED_VARIANTS]
     if unknown:
         raise InputError(f"--variant must be one of {', '.join(SUPPORTED_VARIANTS)}; "
@@ -164,8 +163,8 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
             raise InputError(f"--compare {old_path} is a {kinds[0]} bench and --new {new_path} "
                              f"a {kinds[1]} one: compare runs of the same kind")
     else:
-        sizes = ([b.size_label(f) for f in films] if films
-                 else list(b.QUICK_SIZES if quick else b.SIZES))
+        sizes = ([_b.size_label(f) for f in films] if films
+                 else list(_b.QUICK_SIZES if quick else _b.SIZES))
         keys = {str(x) for x in sizes}
         if old is not None and (bool(old.get("quick")) != quick
                                 or not {str(x) for x in old.get("sizes") or sizes} & keys):
@@ -176,7 +175,7 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
                              "of the same kind")
         # Never over the run it is compared with: --out must not be OLD.json.
         check_output_file(out, "--out", inputs=[] if old_path is None else [old_path])
-        result = b.run(quick=quick, repeats=repeats, sizes=films, variants=variants or None)
+        result = _b.run(quick=quick, repeats=repeats, sizes=films, variants=variants or None)
         schema.write_text(out, json.dumps(result, indent=2, allow_nan=False) + "\n")
     changes = None if old is None else bc.compare(old, result)
     if as_json:

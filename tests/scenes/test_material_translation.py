@@ -232,7 +232,7 @@ def test_an_8bit_mask_is_decoded_as_its_raw_flag_says(tmp_path, raw):
     128 read as 0.216 for 0.502)."""
     import OpenImageIO as oiio
 
-    from scenes.params import srgb_to_linear
+    from metrics.flip_numpy import srgb_to_linear  # not the translator's own: an oracle apart
 
     n = 256
     y, x = np.mgrid[0:n, 0:n] / (n - 1)
