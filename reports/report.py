@@ -15,11 +15,9 @@ from .compare import compare, save_images
 from .budget import footprint_spp
 from .machine import describe
 from .phases import collect, phase
+from .repeats import KNOB_REPEATS, REPORT_REPEATS
 from .compare import applicable
 
-# Each method's main cost knob (``Method.knob``): the report times its values against the same
-# reference, so its speed-against-error plot shows the method's settings beside Mitsuba's curve.
-KNOB_REPEATS = 1  # timed renders per knob value (after a warm-up if one is due): a trend only
 # HDR-FLIP runs 13 exposures (seconds at 256x256); its Monte Carlo noise floor would need several
 # more runs per comparison, so the report shows FLIP without a floor (`ssgi compare` has it).
 REPORT_FLIP_FLOOR_DRAWS = 0
@@ -29,7 +27,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them.
     The value the comparison itself rendered at (its settings resolve the same) takes the
     comparison's output and timing (``"from": "comparison"``): it would render the same image
-    again, and the comparison's repeats time it better."""
+    again, and the comparison's own timing is at least as many runs."""
     import metrics
     from renderer import registry
     from renderer.pipeline import resolve_settings
@@ -120,7 +118,7 @@ def _method_names() -> list[str]:
 
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
-          spp=None, cache_dir=None, repeats: int = 3, progress=None, executor=None,
+          spp=None, cache_dir=None, repeats: int = REPORT_REPEATS, progress=None, executor=None,
           monitor=None, footprint: str | None = None, methods: list[str] | None = None) -> dict:
     """``executor`` (:mod:`groundtruth.tasks`): serial in-process by default; a distributed one
     renders the missing references on its cluster while this process compares.
@@ -207,7 +205,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         if progress:
             progress(len(jobs), len(jobs), "writing")
         generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                     "machine": describe()}
+                     "machine": describe(), "repeats": int(repeats)}
         report = schema.new_report(comparisons, scenes=scene_info, generated=generated)
         if base is not None:
             made = {(c["scene"], c["method"]) for c in report["comparisons"]}

@@ -7,6 +7,8 @@ import click
 
 from groundtruth.tasks.cli import cluster_options
 
+from reports.repeats import REPORT_REPEATS
+
 from .common import Failed, NamedPath, is_terminal, method_help, parse_res, resolution_option
 
 
@@ -21,8 +23,12 @@ from .common import Failed, NamedPath, is_terminal, method_help, parse_res, reso
 @click.option("--method", "methods", multiple=True, metavar="METHOD",
               help="Only these methods (repeatable), on the scenes they apply to: "
                    + method_help())
+@click.option("--repeats", type=click.IntRange(1, 100), default=REPORT_REPEATS, show_default=True,
+              help="Timed renders per comparison, after a warm-up where one is due; the "
+                   "report's timings vary more between runs than within one, so more repeats "
+                   "buy little (`ssgi bench` measures timings).")
 @cluster_options
-def report(scene, out, baseline, res, spp, methods, scheduler, workers):
+def report(scene, out, baseline, res, spp, methods, repeats, scheduler, workers):
     """Every applicable scene x method (all built-in scenes by default); with --method, those
     methods only (a user method runs on every scene whose materials it needs)."""
     from reports.baseline import not_comparable
@@ -41,7 +47,7 @@ def report(scene, out, baseline, res, spp, methods, scheduler, workers):
         monitor = monitor_for_terminal(lambda job: f"{job[0].name} {job[1]}")
         rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
                     progress=progress, executor=executor, monitor=monitor,
-                    methods=list(methods) or None)
+                    methods=list(methods) or None, repeats=repeats)
     n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")

@@ -62,12 +62,18 @@ def test_report_json_has_every_applicable_method(report_dir):
 
 
 def test_report_is_byte_stable_apart_from_timings(report_dir, cache_env, tmp_path):
+    """Run again with --repeats 2: the same report apart from its timings, which say how many
+    runs each pass was timed over (reports/repeats.py: one by default)."""
     again = tmp_path / "again"
-    r = run_ssgi("report", *SCENES, "--res", RES, "--spp", SPP, "--out", str(again), env=cache_env)
+    r = run_ssgi("report", *SCENES, "--res", RES, "--spp", SPP, "--out", str(again),
+                 "--repeats", "2", env=cache_env)
     assert r.code == 0, r.stderr
-    a = schema.stable_view(schema.load(report_dir / "report.json"))
-    b = schema.stable_view(schema.load(again / "report.json"))
-    assert schema.dumps(a) == schema.dumps(b)
+    first, second = (schema.load(d / "report.json") for d in (report_dir, again))
+    assert schema.dumps(schema.stable_view(first)) == schema.dumps(schema.stable_view(second))
+    assert (first["generated"]["repeats"], second["generated"]["repeats"]) == (1, 2)
+    for rep, n in ((first, 1), (second, 2)):
+        for c in rep["comparisons"]:
+            assert {p["repeats"] for p in c["timing"]["passes"].values()} == {n}, c["method"]
 
 
 def test_markdown_summary_is_a_well_formed_table(report_dir):
