@@ -38,7 +38,8 @@ METHODS = (
            "open within r", output="environment_visible", component="env",
            reference="env.diffuse", passes=(PASS,), visible="env.diffuse.visible.near",
            chain="env.diffuse", uses_radius=True, needs="environment",
-           knob=Knob("samples", (4, 16, 64)), bench_settings={"samples": 16},
+           # its term is marched over the environment's regions, whatever `samples` is
+           knob=Knob("env_directions", (8, 32, 128)), bench_settings={"samples": 16},
            composite=Composite(environment="replace", term="environment_visible",
                                add=("indirect_diffuse",)), in_all=False),
 )
