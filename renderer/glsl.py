@@ -135,11 +135,38 @@ def compiled() -> int:
     return _compiled
 
 
-def _cached(ctx, key, build, what: str):
+class ShaderError(RendererError):
+    """A shader file does not compile or link: the driver's first error, located in the file
+    it came from (the shader or one of its includes). Bad input, as any file a user edits is:
+    ``ssgi compare --watch`` then waits for the next save instead of stopping."""
+
+    def __init__(self, shaders: dict, log: str):
+        lines = [ln.strip() for ln in log.splitlines() if ln.strip()]
+        # moderngl heads each stage's log with its name ("fragment_shader"); the stage whose
+        # log holds the first error names the file its line numbers belong to
+        stage, first = None, ""
+        for ln in lines:
+            if ln in shaders:
+                stage = ln
+            elif "error" in ln.lower():
+                first = ln
+                break
+        first = first or (lines[-1] if lines else "")
+        shader = shaders.get(stage) or next(reversed(shaders.values()))
+        super().__init__(f"shader {shader.name} does not compile: {locate(first, shader)}")
+        self.shader = shader
+
+
+def _cached(ctx, key, build, what: str, shaders: dict):
     global _compiled
+    import moderngl
+
     key = (id(ctx), *key)
     if key not in _PROGRAMS:
-        built = build()
+        try:
+            built = build()
+        except moderngl.Error as exc:  # the compile or link log
+            raise ShaderError(shaders, str(exc)) from None
         check(ctx, what)  # before it is kept: a program GL refused is never handed out again
         _PROGRAMS[key] = built
         _compiled += 1
@@ -149,11 +176,14 @@ def _cached(ctx, key, build, what: str):
 def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | None = None,
             defines: dict | None = None):
     """A vertex/fragment program from files in ``folder`` (default vertex: full-screen)."""
-    vs = source(ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex, defines)
+    vertex_path = ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex
+    vs = source(vertex_path, defines)
     fs = source(folder / fragment, defines) if fragment else None
+    shaders = {"vertex_shader": vertex_path,
+               **({"fragment_shader": folder / fragment} if fragment else {})}
     return _cached(ctx, ("program", vs, fs),
                    lambda: ctx.program(vertex_shader=vs, fragment_shader=fs),
-                   f"linking {folder.name}/{fragment or vertex}")
+                   f"linking {folder.name}/{fragment or vertex}", shaders)
 
 
 def set_kept(prog, name: str, value) -> None:
@@ -174,4 +204,4 @@ def use_frame_textures(prog, frame, names) -> None:
 def compute(ctx, folder: Path, name: str, defines: dict | None = None):
     text = source(folder / name, defines)
     return _cached(ctx, ("compute", text), lambda: ctx.compute_shader(text),
-                   f"compiling {folder.name}/{name}")
+                   f"compiling {folder.name}/{name}", {"compute_shader": folder / name})

@@ -214,13 +214,8 @@ class UserPass:
         try:
             self.program = glsl.program(ctx, shader.parent, fragment=shader.name,
                                         defines=defines)
-        except RendererError:
-            raise
-        except Exception as exc:  # noqa: BLE001 - moderngl reports a compile log this way
-            log = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-            first = next((ln for ln in log if "error" in ln.lower()), log[0] if log else "")
-            raise RendererError(f"{spec}: shader {shader.name} does not compile: "
-                                f"{glsl.locate(first, shader)}") from None
+        except glsl.ShaderError as exc:
+            raise RendererError(f"{spec}: {exc}") from None
         self.vao = ctx.vertex_array(self.program, [])
         self.out = ctx.texture((env.width, env.height), 4, dtype="f4")
         self.out.filter = (ctx.NEAREST, ctx.NEAREST)
