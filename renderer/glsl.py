@@ -111,13 +111,14 @@ def _format(value) -> str:
     return str(value)
 
 
-def source(path: Path, defines: dict | None = None) -> str:
-    """The shader text: version line, defines, then the file with includes expanded."""
+def source(path: Path, defines: dict | None = None, footer: str = "") -> str:
+    """The shader text: version line, defines, then the file with includes expanded, then
+    ``footer`` (code of ours that follows the file's own)."""
     lines = [GLSL_VERSION]
     for key, value in (defines or {}).items():
         lines.append(f"#define {key} {_format(value)}")
     lines.append("#line 1 0")
-    return "\n".join(lines) + "\n" + _expand(Path(path), set(), [])
+    return "\n".join(lines) + "\n" + _expand(Path(path), set(), []) + footer
 
 
 #: Linked programs by (context, shader texts): passes built from the same text share one, so a
@@ -174,11 +175,11 @@ def _cached(ctx, key, build, what: str, shaders: dict):
 
 
 def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | None = None,
-            defines: dict | None = None):
+            defines: dict | None = None, fragment_footer: str = ""):
     """A vertex/fragment program from files in ``folder`` (default vertex: full-screen)."""
     vertex_path = ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex
     vs = source(vertex_path, defines)
-    fs = source(folder / fragment, defines) if fragment else None
+    fs = source(folder / fragment, defines, fragment_footer) if fragment else None
     shaders = {"vertex_shader": vertex_path,
                **({"fragment_shader": folder / fragment} if fragment else {})}
     return _cached(ctx, ("program", vs, fs),

@@ -91,10 +91,18 @@ def names() -> tuple[str, ...]:
 def register(method: Method) -> Method:
     """Add a user method for this process; its name may not shadow a built-in one, nor another
     user method's (the same spec loaded again replaces its earlier version)."""
+    from .pipeline import FRAME_PASSES
+
     _check(method)
     if method.name in builtin() or method.name == ALL:
         raise RendererError(f"user method {method.name!r} ({method.origin}) has the name of a "
                             f"built-in method; rename it in its spec")
+    if method.name in (*FRAME_PASSES, "composite"):
+        # its pass takes the method's name: the renderer would take it for the frame's own
+        # pass (its settings, its timing) and skip it
+        raise RendererError(f"user method {method.name!r} ({method.origin}) has the name of one "
+                            f"of the frame's passes ({', '.join((*FRAME_PASSES, 'composite'))}); "
+                            f"rename it in its spec")
     old = _USER.get(method.name)
     # The same spec loaded again (edited, say) replaces its earlier version.
     if old is not None and old.origin != method.origin and old.spec_path != method.spec_path:
@@ -115,7 +123,12 @@ def _entry_point(name: str) -> Method | None:
         except Exception as exc:  # noqa: BLE001 - a user's package failing to import is input
             raise RendererError(f"entry point {ENTRY_POINT_GROUP}:{name} ({ep.value}) cannot be "
                                 f"loaded: {type(exc).__name__}: {exc}") from None
-        folder = target() if callable(target) else target
+        try:
+            folder = target() if callable(target) else target
+            folder = Path(folder)
+        except Exception as exc:  # noqa: BLE001 - the user's package, not ours
+            raise RendererError(f"entry point {ENTRY_POINT_GROUP}:{name} ({ep.value}) must give "
+                                f"a method folder; it gave {type(exc).__name__}: {exc}") from None
         return register(usermethod.load_spec(Path(folder), builtin(),
                                              origin=f"entry point {ep.value}"))
     return None

@@ -56,4 +56,9 @@ ivec2 ssgi_project(vec3 p) {
     return ivec2(px);
 }
 
+// The shader's main() is called by one of the interface's, which first sets o_output to NaN:
+// a pixel the shader leaves unwritten (a return before writing it) then fails the render's
+// finiteness check, where it would hold an undefined value, most often a black that scores.
+#define main ssgi_user_main
+
 #endif

@@ -31,6 +31,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import struct
 import tomllib
 from pathlib import Path
 
@@ -164,6 +165,8 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
         k = data["knob"]
         if not isinstance(k, dict) or set(k) != {"name", "values"}:
             _fail(spec, f"[knob] takes name and values; got {k!r}")
+        if not isinstance(k["name"], str):
+            _fail(spec, f"[knob] name must be a setting's name; got {k['name']!r}")
         if k["name"] not in declared:
             _fail(spec, f"[knob] name {k['name']!r} is not a setting")
         if not isinstance(k["values"], list) or not k["values"]:
@@ -177,9 +180,10 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
     decl = PassDecl(data["name"], settings=declared, inputs=tuple(inputs),
                     outputs={output: like.output_channels()},
                     build=lambda env, s: UserPass(env, shader, output, tuple(inputs), s,
-                                                  spec),
+                                                  spec, own=tuple(table)),
                     run=lambda p, env: p.run(env))
-    digest = hashlib.sha256(spec.read_bytes() + b"\0" + shader.read_bytes()).hexdigest()[:16]
+    # the shader as compiled, its includes expanded: an edited include is another method
+    digest = hashlib.sha256(spec.read_bytes() + b"\0" + glsl.source(shader).encode()).hexdigest()[:16]
     # Everything that says how it is compared is the built-in's (its reference, layers, budget
     # chain, broken outputs): copied whole, so a field added to Method later cannot be left
     # behind (the budget chain was: an env method's user twin lost its budget's terms). What is
@@ -203,27 +207,64 @@ def _own_composite(c: Composite, output: str) -> Composite:
                      add=tuple(a for a in c.add if a == output))
 
 
+#: The fragment shader's entry point: the user's main() is renamed by the interface
+#: (common/ssgi_method.glsl) and runs after o_output is set to NaN.
+USER_MAIN = """
+#undef main
+void main() {
+    o_output = vec4(uintBitsToFloat(0x7fc00000u));
+    ssgi_user_main();
+}
+"""
+
+
 class UserPass:
     """A full-screen fragment pass running the user's shader into one RGBA32F texture."""
 
     def __init__(self, env, shader: Path, output: str, inputs: tuple, settings: dict,
-                 spec: Path):
+                 spec: Path, own: tuple = ()):
+        """``own``: the settings the spec declares (not the scene's radius a method like a
+        radius method is given): each must reach the shader."""
         ctx = env.ctx
         self.ctx, self.output, self.inputs, self.settings = ctx, output, inputs, settings
+        self.spec = spec
         defines = {**frame_defines(), **{f"SSGI_INPUT_{i.upper()}": 1 for i in inputs}}
         try:
             self.program = glsl.program(ctx, shader.parent, fragment=shader.name,
-                                        defines=defines)
+                                        defines=defines, fragment_footer=USER_MAIN)
         except glsl.ShaderError as exc:
             raise RendererError(f"{spec}: {exc}") from None
+        self._check_uniforms(shader, own)
         self.vao = ctx.vertex_array(self.program, [])
         self.out = ctx.texture((env.width, env.height), 4, dtype="f4")
         self.out.filter = (ctx.NEAREST, ctx.NEAREST)
         self.fbo = ctx.framebuffer([self.out])
 
+    def _check_uniforms(self, shader: Path, own: tuple) -> None:
+        """Every declared setting is read, and every uniform the shader reads is supplied: a
+        setting the compiler found no use of changes nothing (a knob over it plotted one
+        error at several costs), and a uniform nothing sets reads 0."""
+        import moderngl
+
+        used = {name for name in self.program if isinstance(self.program[name], moderngl.Uniform)}
+        for name in own:
+            if f"u_{name}" not in used:
+                raise RendererError(f"{self.spec}: [settings.{name}]: {shader.name} never reads "
+                                    f"u_{name} (the compiler kept no use of it), so the setting "
+                                    f"would change nothing")
+        supplied = {f"u_{n}" for n in (*self.settings, *self.inputs, *CAMERA_UNIFORMS)}
+        unset = sorted(used - supplied)
+        if unset:
+            raise RendererError(f"{self.spec}: {shader.name} reads uniform {unset[0]}, which no "
+                                f"setting, input or camera value of the interface supplies (it "
+                                f"would read 0); declare [settings.{unset[0].removeprefix('u_')}]")
+
     def run(self, env) -> dict:
         prog = self.program
         self.fbo.use()
+        # A pixel the shader leaves unwritten (an early return, a discard) is NaN, which the
+        # render's finiteness check fails, never a stale value or a black that scores
+        self.fbo.clear(math.nan, math.nan, math.nan, math.nan)
         for unit, name in enumerate(self.inputs):
             env.frame.textures[name].use(unit)
             if f"u_{name}" in prog:
@@ -237,7 +278,13 @@ class UserPass:
         values.update({f"u_{k}": v for k, v in camera.items() if k not in ("proj", "inv_proj")})
         for name, value in values.items():
             if name in prog:
-                prog[name] = value
+                try:
+                    prog[name] = value
+                except (TypeError, ValueError, struct.error) as exc:
+                    kind = "an int" if isinstance(value, int) else "a float"
+                    raise RendererError(f"{self.spec}: {name} is {kind} setting, and the shader "
+                                        f"declares it otherwise ({' '.join(str(exc).split())})"
+                                        ) from None
         for name in ("proj", "inv_proj"):
             if f"u_{name}" in prog:
                 prog[f"u_{name}"].write(np.asarray(camera[name], np.float32).T.tobytes())

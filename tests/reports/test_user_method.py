@@ -200,6 +200,12 @@ BAD_SPECS = {
     "radius": (SPEC.replace("[knob]", '[settings.radius]\ntype = "float"\ndefault = 1.0\n\n[knob]'),
                "'radius' is given by the scene"),
     "toml": ("name = \n", "cannot read the spec"),
+    # its pass takes its name: the renderer took it for the frame's shadow pass (its settings:
+    # u_samples 0, every pixel 0 / 0) or left it out as the G-buffer
+    "frame pass name": (SPEC.replace('name = "my-ao"', 'name = "shadows"'),
+                        "has the name of one of the frame's passes"),
+    "knob name list": (SPEC.replace('name = "samples"\nvalues', 'name = ["samples"]\nvalues'),
+                       "[knob] name must be a setting's name; got ['samples']"),
     # u_<name> of an input or of the camera: the setting's value overwrote the sampler's unit
     # or the camera's value, and the method rendered on (exit 0) from the wrong texture
     "input setting": (SPEC.replace("[knob]", '[settings.position]\ntype = "int"\ndefault = 1\n\n'
@@ -358,12 +364,87 @@ def test_one_folder_named_two_ways_is_one_method(method_dir, tmp_path):
     assert [c["method"] for c in rep["comparisons"]] == ["my-ao"]
 
 
+def test_an_entry_point_that_gives_no_folder_is_one_line(tmp_path):
+    site = tmp_path / "site"
+    (site / "broken_methods").mkdir(parents=True)
+    (site / "broken_methods" / "__init__.py").write_text(
+        "def folder():\n    raise LookupError('no such method here')\n")
+    dist = site / "broken_methods-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-methods\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[ssgi.methods]\nbroken = broken_methods:folder\n")
+    res = run_ssgi("compare", "ao-corner", "--method", "broken", "--out", str(tmp_path / "c"),
+                   env={"PYTHONPATH": str(site)})
+    assert_bad_input(res, "entry point ssgi.methods:broken (broken_methods:folder) must give a "
+                          "method folder; it gave LookupError: no such method here")
+
+
+#: Shaders that disagree with their spec: the setting or uniform changed nothing, or read 0, or
+#: moderngl's own TypeError escaped as an internal error (exit 70).
+SPEC_SHADER_MISMATCHES = {
+    "setting never read": (SPEC.replace("[knob]", '[settings.gain]\ntype = "float"\n'
+                                        'default = 2.0\n\n[knob]'), None,
+                           "[settings.gain]: ao.frag never reads u_gain"),
+    "uniform never set": (SPEC, ("uniform float u_radius;", "uniform float u_radius;\n"
+                                 "uniform float u_gain;", "float ao = open / float(u_samples);",
+                                 "float ao = u_gain * open / float(u_samples);"),
+                          "ao.frag reads uniform u_gain, which no setting, input or camera"),
+    "type": (SPEC, ("uniform float u_radius;", "uniform int u_radius;",
+                    "u_radius * float(s)", "float(u_radius) * float(s)",
+                    "depth + u_radius", "depth + float(u_radius)"),
+             "u_radius is a float setting, and the shader declares it otherwise"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SPEC_SHADER_MISMATCHES))
+def test_a_shader_that_disagrees_with_its_spec_is_one_line(tmp_path, case):
+    spec, edits, fragment = SPEC_SHADER_MISMATCHES[case]
+    text = SHADER.read_text()
+    for old, new in zip(*(iter(edits or ()),) * 2):
+        assert old in text, old
+        text = text.replace(old, new)
+    folder = write_method(tmp_path / "m", spec, text)
+    assert_bad_input(run_ssgi("compare", "ao-corner", "--method", str(folder), "--res", "8",
+                              "--spp", "8", "--out", str(tmp_path / "c")), fragment, "method.toml")
+
+
+def test_pixels_the_shader_leaves_unwritten_fail(tmp_path):
+    """An early return that leaves o_output unwritten: the pass's target held whatever the last
+    run left (0 at first), scored as a black output with exit 0."""
+    text = SHADER.read_text().replace(
+        "if (n4.w < 0.5) { o_output = vec4(0.0); return; }",
+        "if (n4.w < 0.5 || px.x < 4) { return; }")
+    folder = write_method(tmp_path / "m", shader=text)
+    r = run_ssgi("compare", "ao-corner", "--method", str(folder), "--res", "8", "--spp", "8",
+                 "--out", str(tmp_path / "c"))
+    assert r.code == 1, r.stderr
+    assert r.stderr_lines == ["ssgi: failed: 'ao' of method 'my-ao' has 32 non-finite values"]
+
+
+def test_an_edited_include_is_another_origin(tmp_path):
+    """The origin's digest is of the shader as compiled: an edited include changed the output
+    and left the method's identity as it was."""
+    folder = write_method(tmp_path / "m", shader=SHADER.read_text().replace(
+        '#include "common/ssgi_method.glsl"',
+        '#include "common/ssgi_method.glsl"\n#include "scale.glsl"').replace(
+        "float ao = open / float(u_samples);", "float ao = SCALE * open / float(u_samples);"))
+    origins = []
+    for scale in ("1.0", "0.5"):
+        (folder / "scale.glsl").write_text(f"#define SCALE {scale}\n")
+        r = run_ssgi("compare", "ao-corner", "--method", str(folder), "--res", "8", "--spp", "8",
+                     "--json", "--out", str(tmp_path / "c"))
+        assert r.code == 0, r.stderr
+        origins.append(json.loads(r.stdout)["output_source"]["origin"])
+    assert origins[0] != origins[1]
+
+
 def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
     """NaN is a failure, not a statistic and not an internal error: exit 1, as a report records
     the comparison as failed."""
     text = SHADER.read_text()
     nan = text.replace("o_output = vec4(ao, ao, ao, 1.0);",
-                       "float z = u_radius - u_radius; o_output = vec4(z / z);")
+                       # 0 / 0 at ao-corner's r = 0.5, where no compiler can see it
+                       "float z = u_radius - 0.5; o_output = vec4(ao * z / z);")
     assert nan != text
     folder = write_method(tmp_path / "nan-ao", shader=nan)
     for args in (["compare", "ao-corner", "--spp", "8", "--out", str(tmp_path / "c")],

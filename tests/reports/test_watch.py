@@ -148,7 +148,9 @@ def test_a_deleted_shader_and_a_non_finite_output_are_one_line_each_and_the_loop
         _wait_for(proc, log, 1)
         shader.unlink()
         _wait_for(proc, log, 2)
-        nan = "o_output = vec4(uintBitsToFloat(0x7fc00000u));"  # a quiet NaN, not foldable
+        # 0 / 0 at ao-corner's r = 0.5, where no compiler can see it (ao stays read, and so
+        # does u_samples: a setting the shader never reads is refused)
+        nan = "float z = u_radius - 0.5; o_output = vec4(ao * z / z);"
         shader.write_text(text.replace("o_output = vec4(ao, ao, ao, 1.0);", nan))
         _wait_for(proc, log, 3)
         shader.write_text(text)
