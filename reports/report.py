@@ -50,8 +50,13 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
                         "rmse": metrics.rmse(cmp.reference, cmp.output)})
             continue
         # the comparison's renderer; a method that renders the same work shares the render
-        res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
-                                lighting=False)
+        try:
+            res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
+                                    lighting=False)
+        except RuntimeError as exc:
+            if is_interrupt(exc):
+                raise
+            raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append({"setting": {name: v},
@@ -190,7 +195,16 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             # into the staging folder (bound below, before any comparison runs)
             cmp.record["images"] = save_images(cmp, stage, stem)
         with phase("gl"):
-            cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp, KNOB_REPEATS)
+            try:
+                cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp,
+                                                                        KNOB_REPEATS)
+            except (RuntimeError, MetricInputError) as exc:
+                if is_interrupt(exc):
+                    raise KeyboardInterrupt from exc
+                # NaN at another knob value: this comparison failed (its own numbers kept),
+                # the rest of the report still runs
+                cmp.record["timing"]["quality_points"] = []
+                cmp.record["error"] = f"at its knob's value {' '.join(str(exc).split())}"
         return cmp.record
 
     def on_start(i, job):

@@ -438,6 +438,26 @@ def test_an_edited_include_is_another_origin(tmp_path):
     assert origins[0] != origins[1]
 
 
+def test_nan_at_a_knob_value_fails_that_comparison_only(tmp_path):
+    """NaN at a knob value the report times (samples 4, not the default 16) had ended the whole
+    report (exit 1, an empty folder, the other comparisons lost)."""
+    text = SHADER.read_text().replace(
+        "o_output = vec4(ao, ao, ao, 1.0);",
+        "float z = u_samples < 8 ? 0.0 : 1.0; o_output = vec4(ao * z / z);")
+    folder = write_method(tmp_path / "nan-at-4", shader=text)
+    out = tmp_path / "r"
+    res = run_ssgi("report", "ao-corner", "--method", "ssao", "--method", str(folder),
+                   "--res", "16", "--spp", "8", "--out", str(out))
+    assert res.code == 1, res.stderr
+    rep = json.loads((out / "report.json").read_text())
+    by = {c["method"]: c for c in rep["comparisons"]}
+    assert not by["ssao"].get("error") and by["ssao"]["timing"]["quality_points"]
+    mine = by["my-ao"]
+    assert mine["error"] == ("at its knob's value samples = 4: 'ao' of method 'my-ao' has 256 "
+                             "non-finite values")
+    assert _metrics(mine)["rmse"] > 0  # its own comparison, at the default, is kept
+
+
 def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
     """NaN is a failure, not a statistic and not an internal error: exit 1, as a report records
     the comparison as failed."""
