@@ -144,20 +144,30 @@ def split_settings(declared: dict, overrides: dict | None) -> dict:
     """Route ``KEY`` overrides to every pass that declares KEY and ``PASS.KEY`` to that pass
     only; an unknown key is an error naming it."""
     routed = {name: {} for name in declared}
+    given_as: dict[tuple, str] = {}  # (pass, key) -> the override that set it
+
+    def route(pname, sub, key, value):
+        # `stride` and `ssr.stride` are one setting: the later had won without a word
+        if (pname, sub) in given_as:
+            raise RendererError(f"settings {given_as[(pname, sub)]!r} and {key!r} both set "
+                                f"{pname}.{sub}; give it once")
+        given_as[(pname, sub)] = key
+        routed[pname][sub] = value
+
     for key, value in (overrides or {}).items():
         if "." in key:
             pname, _, sub = key.partition(".")
             if pname not in declared or sub not in declared[pname]:
                 raise RendererError(f"unknown setting {key!r} for this method and scene (known: "
                                     f"{_known(declared)})")
-            routed[pname][sub] = value
+            route(pname, sub, key, value)
             continue
         owners = [p for p, decl in declared.items() if key in decl]
         if not owners:
             raise RendererError(f"unknown setting {key!r} for this method and scene (known: "
                                 f"{_known(declared)})")
         for owner in owners:  # a shared key (radius, samples, seed...) sets every pass's copy
-            routed[owner][key] = value
+            route(owner, key, key, value)
     return routed
 
 

@@ -12,6 +12,7 @@ smallest E over the settings is the error below which the method cannot go.
 """
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import time
@@ -69,6 +70,69 @@ def parse_params(items: tuple[str, ...]) -> dict[str, list[str]]:
     if n > MAX_POINTS:
         raise InputError(f"a sweep grid may have at most {MAX_POINTS} points; got {n}")
     return grid
+
+
+#: ``--param scene.NAME=...``: the scene's ``<default name="NAME">``, where NAME alone would
+#: also be a setting of the method.
+SCENE_PREFIX = "scene."
+
+
+def classify_grid(grid: dict, loaded, method: str, declared: dict) -> dict[str, str | None]:
+    """grid name -> the scene parameter it sets, or None for a method setting; every check a
+    grid needs before anything renders. Refused: a name that is both a ``<default>`` of the
+    scene and a setting of the method (a sweep of ssao's ``samples`` had swept the scene's
+    sampler); two names for one setting (``samples`` and ``ssao.samples``: the table showed
+    values never rendered); a setting only of passes the compared output does not read
+    (``pcf_radius`` for SSAO: identical points, a "best" picked by timing noise); two values
+    that parse the same (``true``, ``1``)."""
+    from renderer.pipeline import declared_settings, split_settings
+
+    ms = registry.get(method)
+    settings = declared_settings(loaded.data, method)
+    reads = {"gbuffer", *(("shadows", "direct") if ms.lit else ()), *(p.name for p in ms.passes)}
+    out: dict[str, str | None] = {}
+    targets: dict[tuple, str] = {}
+    for name, values in grid.items():
+        if name.startswith(SCENE_PREFIX):
+            param = name[len(SCENE_PREFIX):]
+            if param not in declared:
+                raise InputError(f"--param {name}: the scene declares no <default name="
+                                 f"\"{param}\"> (it declares: {', '.join(declared) or 'none'})")
+            out[name] = param
+            continue
+        try:
+            routed = split_settings(settings, {name: None})
+        except InputError:
+            if name in declared:
+                out[name] = name
+                continue
+            raise
+        if name in declared:
+            raise InputError(f"--param {name} is both a <default> of the scene and a setting of "
+                             f"{ms.name}; write {SCENE_PREFIX}{name} for the scene's, PASS.{name} "
+                             f"for the method's")
+        owners = [p for p, keys in routed.items() if keys]
+        if not any(p in reads for p in owners):
+            raise InputError(f"--param {name} is a setting of {', '.join(owners)}, which "
+                             f"{ms.name}'s output {ms.output!r} does not read (its passes "
+                             f"with settings: {', '.join(p for p in settings if p in reads)}): "
+                             f"every point would render the same {ms.output}")
+        key = name.rpartition(".")[2]
+        for p in owners:
+            if (p, key) in targets:
+                raise InputError(f"--param {name} and --param {targets[(p, key)]} both set "
+                                 f"{p}.{key}; give it once")
+            targets[(p, key)] = name
+        seen: dict = {}
+        setting = settings[owners[0]][key]
+        for v in values:
+            parsed = setting.parse(v)
+            if parsed in seen:
+                raise InputError(f"--param {name}: the value {v!r} is {seen[parsed]!r} again "
+                                 f"(both are {parsed!r}); give each grid value once")
+            seen[parsed] = v
+        out[name] = None
+    return out
 
 
 def _rmse_vs_truth(rmse: float, floor: float | None) -> float:
@@ -150,13 +214,18 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
 
     source = scenes.resolve(scene)
     declared = scenes.source.declared_defaults(source.path)
+    method = registry.get(method).name  # a user method's name, not the path it was given by
     names = list(grid)
     points, fits, loaded_by_params = [], {}, {}
     jobs = []
+    # checked on the scene with its own defaults (the passes and settings it builds), which the
+    # points without scene parameters then render
+    loaded_by_params[()] = scenes.load(source, resolution=resolution)
+    kinds = classify_grid(grid, loaded_by_params[()], method, declared)
     for values in itertools.product(*(grid[n] for n in names)):
         setting = dict(zip(names, values))
-        scene_params = {k: v for k, v in setting.items() if k in declared}
-        method_settings = {k: v for k, v in setting.items() if k not in declared}
+        scene_params = {kinds[k]: v for k, v in setting.items() if kinds[k] is not None}
+        method_settings = {k: v for k, v in setting.items() if kinds[k] is None}
         key_params = tuple(sorted(scene_params.items()))
         if key_params not in loaded_by_params:  # method settings alone do not change the scene
             loaded_by_params[key_params] = scenes.load(source, resolution=resolution,
@@ -190,6 +259,10 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                  "reference_spp_from": rec["reference"]["spp_from"]}
         # The algorithm's own error (against the screen-bound layer, or the reference for a
         # method without one), beside its noise floor: what a setting can still improve.
+        # which points rendered the same image (a setting the output's passes ignore here:
+        # ssr-hiz's rays on a mirror, whose one ray is the mirror direction)
+        point["_digest"] = hashlib.blake2b(np.ascontiguousarray(cmp.output).tobytes(),
+                                           digest_size=16).digest()
         alg = rec["budget"]["terms"][-1]
         point["algorithm_rmse"] = alg["rmse"]
         point["algorithm_floor"] = alg.get("noise_floor", floor)
@@ -211,10 +284,18 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     points = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
                       ordered=True, on_start=on_start, monitor=monitor, step_name="points")
     loaded = jobs[-1][3]
+    first_of: dict = {}
+    for p in points:
+        digest = p.pop("_digest")
+        if digest in first_of:
+            p["same_output_as"] = first_of[digest]
+        else:
+            first_of[digest] = p["setting"]
     pareto(points)
     best = min(points, key=lambda p: p["rmse"])
     return {"scene": source.name, "method": method, "grid": grid,
             "resolution": list(loaded.resolution), "points": points,
             "mitsuba": [dict(fit, scene_params=dict(k[:-1]), radius=k[-1][1])
                         for k, fit in fits.items()],
-            "error_floor": best["rmse"], "error_floor_setting": best["setting"]}
+            "error_floor": best["rmse"], "error_floor_setting": best["setting"],
+            "identical_outputs": len(points) > 1 and len(first_of) == 1}

@@ -15,7 +15,7 @@ def _table(result: dict) -> str:
     names = list(result["grid"])
     head = "  ".join(f"{n:>10}" for n in names)
     lines = [f"{result['scene']} · {result['method']} at {result['resolution'][0]}x{result['resolution'][1]}",
-             f"  {head}  {'ms':>9}  {'RMSE':>10}  {'relMSE':>9}  {'algorithm':>10}  {'(floor)':>9}  "
+             f"  {head}  {'ms':>9}  {'RMSE*':>10}  {'relMSE':>9}  {'algorithm':>10}  {'(floor)':>9}  "
              f"{'Mitsuba s':>10}  {'speed-up':>9}  pareto"]
     for p in result["points"]:
         vals = "  ".join(f"{p['setting'][n]:>10}" for n in names)
@@ -25,17 +25,33 @@ def _table(result: dict) -> str:
         lines.append(f"  {vals}  {p['seconds'] * 1e3:9.2f}  {p['rmse']:10.4g}  {p['relmse']:9.4g}  "
                      f"{p['algorithm_rmse']:10.4g}  {'-' if af is None else f'{af:9.3g}':>9}  "
                      f"{'-' if tm is None else f'{tm:10.3g}':>10}  {'-' if sp is None else f'{sp:9.3g}':>9}  "
-                     f"{'*' if p['pareto'] else ''}")
-    lines.append(f"  error floor (best setting): RMSE {result['error_floor']:.4g} at "
-                 f"{result['error_floor_setting']}")
+                     f"{'*' if p['pareto'] else ''}"
+                     + (f"  (the same image as {_setting(p['same_output_as'])})"
+                        if "same_output_as" in p else ""))
+    if result.get("identical_outputs"):
+        lines.append(f"  every point rendered the same image: the values swept do not change "
+                     f"{result['method']}'s output on this scene, so no setting is best")
+    else:
+        lines.append(f"  error floor (best setting): RMSE* {result['error_floor']:.4g} at "
+                     f"{_setting(result['error_floor_setting'])}")
+    lines.append("  RMSE*: against the truth, the reference's own noise removed in quadrature "
+                 "(ssgi compare's RMSE is rmse_raw in the JSON)")
+    lines.append("  algorithm: the RMSE against the layer the method can reach (the reference, "
+                 "for a method without one), beside that layer's noise floor")
     return "\n".join(lines)
+
+
+def _setting(setting: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in setting.items())
 
 
 @click.command("sweep")
 @click.argument("scene")
 @click.option("--method", required=True, help=method_help())
 @click.option("--param", "params", multiple=True, metavar="NAME=V1,V2,...",
-              help="A method setting or scene parameter and its values; several give a grid.")
+              help="A method setting (NAME or PASS.NAME) or a scene's <default> (NAME, or "
+                   "scene.NAME where NAME is also a setting) and its values; several give a "
+                   "grid.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5, help="Timed repeats per point.")

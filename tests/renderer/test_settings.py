@@ -20,3 +20,18 @@ def test_an_int_uniform_beyond_32_bits_is_refused():
 def test_a_seed_only_python_reads_takes_any_size():
     assert DirectPass.SETTINGS["area_seed"].parse(3_000_000_000) == 3_000_000_000
     assert DirectPass.SETTINGS["area_seed"].parse(2 ** 70) == 2 ** 70
+
+
+def test_one_setting_given_by_two_names_is_refused():
+    """``stride`` and ``ssr.stride`` name one setting: the later had won without a word (and a
+    sweep over one of them rendered the other's value at every point)."""
+    from renderer.pipeline import split_settings
+
+    declared = {"ssr": {"stride": None, "radius": None}, "hiz": {"radius": None}}
+    assert split_settings(declared, {"radius": 1.0, "ssr.stride": 4}) == {
+        "ssr": {"radius": 1.0, "stride": 4}, "hiz": {"radius": 1.0}}
+    with pytest.raises(RendererError, match=r"settings 'stride' and 'ssr\.stride' both set "
+                                            r"ssr\.stride; give it once"):
+        split_settings(declared, {"stride": 1, "ssr.stride": 16})
+    with pytest.raises(RendererError, match=r"'hiz\.radius' and 'radius' both set hiz\.radius"):
+        split_settings(declared, {"hiz.radius": 2.0, "radius": 1.0})

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from reports import bench, sweep
-from tests.helpers import assert_bad_input, run_ssgi
+from tests.helpers import REPO, assert_bad_input, run_ssgi
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +142,64 @@ def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
     (("--param", "nosuch=1,2"), "nosuch"),
     (("--param", "radius=0.2,0.20"), "the value '0.20' repeats '0.2'"),
     (("--param", "samples=4,8,4"), "the value '4' repeats '4'"),
+    # a setting of a pass SSAO's ao does not read: identical points, a "best" by timing noise
+    (("--param", "pcf_radius=0.5,4"), "pcf_radius is a setting of direct, which ssao's "
+                                      "output 'ao' does not read"),
+    # one setting by two names: both points had rendered samples = 8
+    (("--param", "samples=4,32", "--param", "ssao.samples=8"),
+     "--param ssao.samples and --param samples both set ssao.samples"),
+    (("--param", "scene.nope=1,2"), "the scene declares no <default name=\"nope\">"),
 ])
 def test_sweep_bad_input(args, fragment, cache_env):
     assert_bad_input(run_ssgi("sweep", "cornell", "--method", "ssao", "--res", "16", *args,
                               env=cache_env), fragment)
+
+
+def test_sweep_values_that_parse_the_same_are_one_point(cache_env):
+    assert_bad_input(run_ssgi("sweep", "mirror-floor", "--method", "ssr-hiz", "--res", "16",
+                              "--param", "infinite_thickness=true,1", env=cache_env),
+                     "--param infinite_thickness: the value '1' is 'true' again")
+
+
+def test_a_name_both_scene_default_and_setting_is_refused_and_scene_dot_picks_the_scene(
+        tmp_path, cache_env):
+    """cornell's sampler default renamed ``samples``: a sweep of ``samples`` had swept the scene's
+    sampler while SSAO rendered 16 samples at every point."""
+    text = (REPO / "scenes" / "builtin" / "cornell.xml").read_text()
+    assert 'name="spp"' in text and "$spp" in text
+    xml = tmp_path / "cornell_s.xml"
+    xml.write_text(text.replace('name="spp"', 'name="samples"').replace("$spp", "$samples"))
+    for asset in (REPO / "scenes" / "builtin").iterdir():
+        if asset.is_dir():
+            (tmp_path / asset.name).symlink_to(asset)
+    assert_bad_input(run_ssgi("sweep", str(xml), "--method", "ssao", "--res", "16",
+                              "--param", "samples=4,32", env=cache_env),
+                     "--param samples is both a <default> of the scene and a setting of ssao; "
+                     "write scene.samples for the scene's, PASS.samples for the method's")
+    r = run_ssgi("sweep", str(xml), "--method", "ssao", "--res", "16", "--spp", "8",
+                 "--param", "ssao.samples=4,32", "--repeats", "1", "--no-mitsuba", "--json",
+                 env=cache_env)
+    assert r.code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert [p["settings"]["ssao"]["samples"] for p in data["points"]] == [4, 32]
+    assert not data["identical_outputs"]
+
+
+def test_points_that_render_the_same_image_are_named(cache_env):
+    """ssr-hiz traces one ray per mirror pixel whatever ``rays`` is: on mirror-floor every point
+    is the same image, and the sweep says so instead of naming a best setting."""
+    r = run_ssgi("sweep", "mirror-floor", "--method", "ssr-hiz", "--res", "16", "--spp", "8",
+                 "--param", "rays=1,4", "--repeats", "1", "--no-mitsuba", env=cache_env)
+    assert r.code == 0, r.stderr
+    assert "(the same image as rays=1)" in r.stdout
+    assert "every point rendered the same image" in r.stdout
+    assert "error floor" not in r.stdout
+
+
+def test_a_user_method_is_named_by_its_name(cache_env):
+    folder = REPO / "tests" / "reports" / "user_method"
+    r = run_ssgi("sweep", "ao-corner", "--method", str(folder), "--res", "16", "--spp", "8",
+                 "--param", "samples=4,16", "--repeats", "1", "--no-mitsuba", "--json",
+                 env=cache_env)
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["method"] == "my-ao"
