@@ -159,7 +159,12 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
                               flip_floor_draws=0)
                 finally:
                     state["read"] |= read
-            cmp.record["images"] = save_images(cmp, out, stem)
+            # the names as they are now: the spec's name may have been edited
+            now = f"{state['loaded'].name}.{cmp.record['method']}"
+            if now != stem:
+                check_outputs(out, [f"{now}.{kind}.png" for kind in IMAGE_KINDS],
+                              scene_inputs(scene), "--out")
+            cmp.record["images"] = save_images(cmp, out, now)
             return _table(cmp.record)
 
         def judge(exc):  # a run that failed or met bad input: one line, and the loop goes on

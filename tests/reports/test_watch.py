@@ -215,3 +215,23 @@ def test_the_shaders_a_render_reads_are_recorded_wherever_they_are():
         render(data, "ssgi")
     names = {f.relative_to(glsl.ROOT.resolve()).as_posix() for f in read}
     assert {"ssr/trace.glsl", "hiz/reduce.comp", "hiz/copy_depth.comp"} <= names, names
+
+
+def test_a_renamed_method_writes_its_images_under_its_new_name(tmp_path):
+    """The image names were fixed before the loop: a spec renamed to my-ao-v2 still wrote
+    ao-corner.my-ao.*.png, outside the collision check of the names it then had."""
+    folder = write_method(tmp_path / "m")
+    spec = folder / "method.toml"
+    proc, log, out = _watch(tmp_path, folder, 2)
+    try:
+        _wait_for(proc, log, 1)
+        spec.write_text(spec.read_text().replace('name = "my-ao"', 'name = "my-ao-v2"'))
+        done = _wait_for(proc, log, 2)
+        assert proc.wait(timeout=60) == 0, done
+    finally:
+        out.close()
+        if proc.poll() is None:
+            proc.kill()
+    images = sorted(p.name for p in (tmp_path / "o").iterdir())
+    assert "ao-corner.my-ao-v2.side_by_side.png" in images, images
+    assert "my-ao-v2" in done.split("watching")[1]
