@@ -197,11 +197,17 @@ def _run(command: click.Command, argv) -> int:
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
     try:
-        rv = command.main(args=argv, prog_name="ssgi", standalone_mode=False)
-    except SystemExit as exc:  # click's --help / --version
+        # click's main() without its handlers: it echoed a blank line to stderr before every
+        # KeyboardInterrupt it turned into Abort, a second line beside ours
+        with command.make_context("ssgi", list(sys.argv[1:] if argv is None else argv)) as ctx:
+            rv = command.invoke(ctx)
+    except click.exceptions.Exit as exc:  # --help, --version, a command's ctx.exit(code)
+        return int(exc.exit_code or 0)
+    except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    except KeyboardInterrupt:  # outside click's own handling (it makes most of them Abort)
-        _echo("ssgi: interrupted")
+    except (KeyboardInterrupt, EOFError):
+        # on a terminal, the newline closes its echo of ^C, as click's did
+        _echo(("\n" if _stderr_is_terminal() else "") + "ssgi: interrupted")
         return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the one crash boundary
         from scenes.errors import is_interrupt
@@ -223,6 +229,13 @@ def _run(command: click.Command, argv) -> int:
         return code
     # click returns the code of a ctx.exit() (--help: 0); commands themselves return None
     return rv if isinstance(rv, int) and not isinstance(rv, bool) else EXIT_OK
+
+
+def _stderr_is_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
 
 
 def _echo(line: str) -> None:

@@ -139,6 +139,8 @@ def test_a_signal_during_a_reference_render(tmp_path, sig):
     out, err = proc.communicate(timeout=120)
     if sig == signal.SIGINT:
         one_line(CliResult(proc.returncode, out, err), 130, "ssgi: interrupted")
+        # exactly: click had put a blank line before it (stderr_lines leaves blank lines out)
+        assert err == "ssgi: interrupted\n", repr(err)
     else:
         assert proc.returncode == -signal.SIGTERM and "Traceback" not in err, err
     assert valid_cache_entries(tmp_path / "cache") == {}
