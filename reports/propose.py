@@ -22,7 +22,8 @@ import metrics
 from . import nulls
 from .schema import ReportError
 from .thresholds import (ABS_MARGIN, AGAINST, FLOOR_MARGIN, MIN_MARGIN, NOISE_MARGIN,
-                         THRESHOLDS_VERSION, black_error, metrics_of, separable)
+                         THRESHOLDS_VERSION, black_error, least_room, metrics_of,
+                         separable)
 
 # HDR-FLIP is not gated: its nulls are not measured (see reports.nulls), so a FLIP bound could
 # never be shown to fail a broken output. SSIM and PSNR restate what RMSE gates.
@@ -129,8 +130,10 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
                if bound == value + room else f"{NOISE_MARGIN:g} x 1.05 floors (judge's noise rule)")
         near = _nearest_null(c, against, r.name, value, floor)
         label = f"{c['scene']} {c['method']} {r.name}{vs}"
-        if near is not None and bound >= near[1]:
-            # Separable means farther than twice the least room: halfway keeps it on both sides.
+        if near is not None and bound > near[1] - least_room(value, floor):
+            # Separable means farther than twice the least room: halfway keeps it on both sides
+            # (a bound just below a broken output had kept 0.3 % of room from it, where the
+            # output of another driver may land on either side).
             bound = value + (near[1] - value) / 2
             why = f"halfway to the {near[0]} output's {near[1]:.4g}"
         limit = metrics.VACUOUS_MAX.get(r.name, (float("inf"), ""))[0]

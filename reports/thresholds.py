@@ -289,10 +289,19 @@ def separable(value: float, other: float, floor: float) -> bool:
 
 
 def black_error(rec: dict, against: str, metric: str) -> float | None:
-    """The all-black output's ``metric`` (error form) in comparison ``rec``; None where black
-    is the output itself (the truth is black too, so black is right) or was not measured."""
+    """The all-black output's ``metric`` (error form) in comparison ``rec``; None where it was
+    not measured, or where black is right: the output is all black and so, to within
+    ABS_MARGIN, is the truth (SSDO on the convex furnace sphere). An all-black output the truth
+    is not is the method's own value: a bound above it would pass black (a user's method that
+    writes 0 had been given bounds that it and black passed)."""
     black = (rec.get("nulls") or {}).get("black") or {}
-    v = None if black.get("equals_output") else (black.get(against) or {}).get(metric)
+    if black.get("equals_output"):
+        own = next((m for m in metrics_of(rec, against) if m["name"] == metric), None)
+        if own is None or own["value"] is None:
+            return None
+        e = metrics.error_form(metric, own["value"])
+        return None if e <= ABS_MARGIN else e
+    v = (black.get(against) or {}).get(metric)
     return None if v is None else metrics.error_form(metric, v)
 
 

@@ -120,10 +120,45 @@ def test_a_null_only_metrics_black_passes_can_see_is_blind():
           for o in thresholds.judge_nulls([thresholds.Bound("cornell", "ssao", "rmse", "t",
                                                             max=0.2)], {"comparisons": [rec]})}
     assert by["double"].passed and not by["double"].blind  # a bound given by hand still may
-    black_is_right = {**rec, "nulls": {"black": {"equals_output": True},
-                                       "double": {"reference": {"rmse": 0.3}}}}
+    # The output is all black and so is the truth (SSDO on the furnace sphere): black is right.
+    black_is_right = {**_rec(0.0, 0.0, {}), "nulls": {"black": {"equals_output": True},
+                                                     "double": {"equals_output": True}}}
     assert thresholds.black_error(black_is_right, "reference", "rmse") is None
-    assert thresholds.distinguishable(black_is_right, "double", black_is_right["nulls"]["double"])
+    # The output is all black and the truth is not (a user's method that writes 0): black is
+    # the method's own error, so no bound above it can fail black.
+    black_output = {**rec, "nulls": {"black": {"equals_output": True},
+                                     "double": {"reference": {"rmse": 0.3}}}}
+    assert thresholds.black_error(black_output, "reference", "rmse") == 0.1
+    assert not thresholds.distinguishable(black_output, "double", black_output["nulls"]["double"])
+
+
+def test_propose_gives_an_all_black_method_no_bound_and_keeps_the_black_truths():
+    import tomllib
+
+    from reports.propose import propose
+
+    black = {**_rec(0.9589, 0.001, {}), "method": "my-black"}
+    black["nulls"] = {n: {"equals_output": True} for n in black["nulls"]}
+    text = propose({"comparisons": [black]}, source="test")
+    assert tomllib.loads(text).get("bound", []) == []
+    assert "my-black rmse: measured 0.9589, bound 1.198, an all-black output 0.9589" in text
+    zero = {**_rec(0.0, 0.0, {}), "scene": "furnace", "method": "ssdo"}
+    zero["nulls"] = {n: {"equals_output": True} for n in zero["nulls"]}
+    [kept] = tomllib.loads(propose({"comparisons": [zero]}, source="test"))["bound"]
+    assert kept["max"] == 9.99e-07  # what a method that must give exactly 0 may add
+
+
+def test_propose_keeps_its_room_from_a_broken_output_just_above_the_bound():
+    """grazing's SSR relMSE: measured + 25 % landed 0.3 % below the all-black output, and the
+    bound was kept there; it is now halfway, with room on both sides."""
+    import tomllib
+
+    from reports.propose import propose
+
+    rec = _rec(0.1, 0.0001, {"black": 0.126, "double": 0.5})
+    [kept] = tomllib.loads(propose({"comparisons": [rec]}, source="test"))["bound"]
+    assert kept["max"] == 0.113  # 0.1 + (0.126 - 0.1) / 2, rounded down
+    assert "halfway to the black output's 0.126" in kept["reason"]
 
 
 def test_propose_leaves_out_a_bound_an_all_black_output_passes():
