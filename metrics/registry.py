@@ -70,8 +70,13 @@ VACUOUS_MAX: dict[str, tuple[float, str]] = {
 }
 #: For the higher-is-better metrics, the range of a useful ``min`` (exclusive, inclusive).
 USEFUL_MIN: dict[str, tuple[float, float, str]] = {
-    # An all-black output has SSIM ~0 (4e-6 measured): a min at or below 0 passes it.
-    "ssim": (0.0, 1.0, "SSIM lies in [-1, 1] and an all-black output scores about 0"),
+    # A min at or below 0 passes nearly any output. Above 0 it may still pass an all-black
+    # one: SSIM's data range is the reference's max - min, which a few hot pixels set, and
+    # against it a black image is "similar" wherever the reference is dim (an all-black
+    # output against the library's 80 references with a range: median 0.49, below 0.1 on 28 %,
+    # 0.87 on thin-poles' reflections, 0.96 on hard-albedo's direct light). The broken outputs
+    # are not measured by SSIM, so the gate does not know which; the shipped bounds use none.
+    "ssim": (0.0, 1.0, "SSIM lies in [-1, 1]; a min at or below 0 passes nearly any output"),
     "psnr": (-math.inf, math.inf, "PSNR is a finite number of dB"),
 }
 
