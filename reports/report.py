@@ -2,9 +2,12 @@
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
 import shlex
 import time
 from pathlib import Path
+
+import numpy as np
 
 from metrics import MetricInputError
 from scenes.errors import InputError, is_interrupt
@@ -41,8 +44,25 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
         return []  # hard cases are there to stay finite and sane, not to be tuned
     rendered = cmp.record["output_source"].get("kind") == "render"
     out = []
+    # The values that render one image (ssr-hiz's rays on a mirror, whose one ray is the
+    # mirror direction) are one point at several costs: each later one says whose image it is.
+    def digest(image) -> bytes:
+        return hashlib.blake2b(np.ascontiguousarray(image, np.float32).tobytes(),
+                               digest_size=16).digest()
+
+    name = ms.knob.name
+    own = next((s[name] for s in (cmp.record["settings"] or {}).values() if name in s), None)
+    first_of: dict[bytes, dict] = {digest(cmp.output): {name: own}} if rendered else {}
+
+    def same(point: dict, image) -> dict:
+        key = digest(image)
+        if key in first_of:
+            point["same_output_as"] = first_of[key]
+        else:
+            first_of[key] = point["setting"]
+        return point
+
     for v in ms.knob.values:
-        name = ms.knob.name
         if rendered and _plain(resolve_settings(loaded.data, method, {name: v})) \
                 == cmp.record["settings"]:
             out.append({"setting": {name: v}, "from": "comparison",
@@ -59,9 +79,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
             raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
-        out.append({"setting": {name: v},
-                    "seconds": output_seconds(method, res.timings),
-                    "rmse": metrics.rmse(cmp.reference, img)})
+        out.append(same({"setting": {name: v},
+                         "seconds": output_seconds(method, res.timings),
+                         "rmse": metrics.rmse(cmp.reference, img)}, img))
     return out
 
 

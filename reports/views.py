@@ -130,14 +130,18 @@ def _scene_plots(comparisons: list[dict]) -> list[dict]:
                 points.append({"label": c["method"], "rmse": rmse, "seconds": t["output_seconds"]})
             for q in t.get("quality_points", []):
                 (k, v), = q["setting"].items()
+                # the comparison's own value is the method's point above; a value that renders
+                # another's image is that point again (both stay on the plot, not on the front)
                 points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
-                               "rmse": q["rmse"], "series": c["method"]})
+                               "rmse": q["rmse"], "series": c["method"],
+                               "repeat": q.get("from") == "comparison" or "same_output_as" in q})
         floor = next((m["noise_floor"] for m in cs[0]["metrics"] if m["name"] == "rmse"), None)
         if floor:
             t = cs[0]["timing"]
             curves.append({"label": f"Mitsuba ({layer})", "floor_rmse": float(floor),
                            "spp": t["reference_spp"], "seconds": t["reference_seconds"]})
-        usable = [p for p in points if p["rmse"] is not None and p["seconds"] > 0]
+        usable = [p for p in points if p["rmse"] is not None and p["seconds"] > 0
+                  and not p.get("repeat")]
         pareto(usable)
         front = sorted((p for p in usable if p["pareto"]), key=lambda p: p["seconds"])
         methods = sorted({c["method"] for c in cs})

@@ -171,3 +171,19 @@ def test_what_the_baseline_cannot_compare_is_stated(report_dir, cache_env, tmp_p
     assert made["baseline"]["not_in_run"] == others
     direct = next(c for c in made["comparisons"] if c["method"] == "direct")
     assert direct["baseline_not_comparable"] == "not in the baseline"
+
+
+def test_knob_values_that_render_one_image_are_one_point(report_dir):
+    """ssr-hiz traces one ray per mirror pixel whatever ``rays`` is: on mirror-floor its three
+    knob points were one error at one cost, listed on the Pareto front as separate points."""
+    rep = schema.load(report_dir / "report.json")
+    points = schema.find(rep, "mirror-floor", "ssr-hiz")["timing"]["quality_points"]
+    by = {p["setting"]["rays"]: p for p in points}
+    assert by[4].get("from") == "comparison" and "same_output_as" not in by[4]
+    assert by[1]["same_output_as"] == by[16]["same_output_as"] == {"rays": 4}
+    # on cornell, SSAO's samples move the image: no point is another's
+    assert not any("same_output_as" in p
+                   for p in schema.find(rep, "cornell", "ssao")["timing"]["quality_points"])
+    page = (report_dir / "index.html").read_text()
+    front = next(ln for ln in page.splitlines() if "Pareto front (indirect1.glossy)" in ln)
+    assert "ssr-hiz rays=" not in front and "ssr-linear stride=1 " not in front, front
