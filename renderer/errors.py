@@ -12,3 +12,8 @@ class GLError(RuntimeError):
 
 class NonFiniteError(RuntimeError):
     """A pass wrote NaN or Inf: always a failure (checked in debug and test runs)."""
+
+
+class NegativeOutputError(NonFiniteError):
+    """A method's compared output holds negative radiance: a failure as NaN is (no metric's
+    value means anything there), not bad input and not a statistic."""

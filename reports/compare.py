@@ -46,6 +46,19 @@ def _check_finite(name: str, image: np.ndarray) -> None:
         raise RuntimeError(f"{name} has {bad} non-finite pixels: every output must be finite")
 
 
+def _check_non_negative(method: str, output_name: str, image: np.ndarray) -> None:
+    """A rendered output's radiance is >= 0: negative pixels had been bad input to HDR-FLIP in
+    ``ssgi compare`` (exit 2, naming neither), a failed comparison in a report and numbers in a
+    sweep. (A file given by ``--image`` is the user's input, checked as such.)"""
+    from renderer.errors import NegativeOutputError
+
+    bad = int((image < 0).any(axis=-1).sum())
+    if bad:
+        raise NegativeOutputError(f"{output_name!r} of method {method!r} has {bad} pixels with "
+                                  f"negative values (least {float(image.min()):.3g}): radiance "
+                                  f"is >= 0")
+
+
 def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, dict]:
     """(the renderer's resolved settings per pass, the ground truth's method params), decided
     once by the renderer (:func:`renderer.pipeline.resolve_settings`; a bad key or value is
@@ -139,6 +152,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     output = _rgb(given)
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
     _check_finite(f"{method} output '{ms.output}'", output)
+    if image is None:
+        _check_non_negative(method, ms.output, output)
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)

@@ -458,6 +458,22 @@ def test_nan_at_a_knob_value_fails_that_comparison_only(tmp_path):
     assert _metrics(mine)["rmse"] > 0  # its own comparison, at the default, is kept
 
 
+def test_negative_output_fails_the_comparison_in_every_command(tmp_path):
+    """AO - 0.5: ssgi compare had called it bad input (exit 2, from HDR-FLIP, naming neither the
+    method nor the output), a sweep had given numbers (exit 0)."""
+    text = SHADER.read_text().replace("o_output = vec4(ao, ao, ao, 1.0);",
+                                      "o_output = vec4(vec3(ao - 0.5), 1.0);")
+    folder = write_method(tmp_path / "neg", shader=text)
+    line = "ssgi: failed: 'ao' of method 'my-ao' has"
+    for args in (["compare", "ao-corner", "--out", str(tmp_path / "c")],
+                 ["sweep", "ao-corner", "--param", "samples=4,16", "--no-mitsuba",
+                  "--repeats", "1"]):
+        r = run_ssgi(*args, "--method", str(folder), "--res", "8", "--spp", "8")
+        assert r.code == 1 and "Traceback" not in r.stderr, (args, r.stderr)
+        [got] = r.stderr_lines
+        assert got.startswith(line) and "pixels with negative values" in got, got
+
+
 def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
     """NaN is a failure, not a statistic and not an internal error: exit 1, as a report records
     the comparison as failed."""
