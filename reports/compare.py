@@ -83,14 +83,18 @@ def _blame(ref, prefix: str, uses_radius: bool) -> tuple[dict, dict]:
     lit = metrics.energy(total).sum()
     if lit <= 0:
         return {"energy": 0.0, "visible": None, "offscreen": None, "hidden": None,
-                "far_share": None}, {}
+                "far_share": None, "reach_share": None}, {}
     fr = metrics.blame_fractions(total, parts["visible"], parts["offscreen"], parts["hidden"],
                                  tolerance=0.02)
     summary = {"energy": float(lit), "visible": fr.visible, "offscreen": fr.offscreen,
-               "hidden": fr.hidden, "far_share": None}
+               "hidden": fr.hidden, "far_share": None, "reach_share": None}
     if uses_radius:
         far = _rgb(ref.layer(f"{prefix}.far"))
         summary["far_share"] = metrics.far_field_share(total, far)
+        # what the method can reach: senders on screen and within r (the shares above count
+        # senders at any distance; cornell's SSDO: 90 % visible, 8.4 % within r)
+        summary["reach_share"] = float(metrics.energy(_rgb(ref.layer(f"{prefix}.visible.near")))
+                                       .sum() / lit)
         parts["far"] = far
     return summary, metrics.blame_fraction_maps(total, parts)
 

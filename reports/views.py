@@ -85,7 +85,8 @@ def _decorate(c: dict, folder: Path) -> dict:
     vis = c.get("visible")
     d["visible_text"] = fmt(vis["metrics"][0]["value"]) if vis else "–"
     b = c.get("blame") or {}
-    d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share")}
+    d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share",
+                                                   "reach_share")}
     d.update(_budget_view(c.get("budget")))
     return d
 

@@ -59,6 +59,13 @@ def test_report_json_has_every_applicable_method(report_dir):
     ssdo = schema.find(rep, "cornell", "ssdo")
     b = ssdo["blame"]
     assert b["visible"] + b["offscreen"] + b["hidden"] == pytest.approx(1.0, abs=0.02)
+    # what SSDO can reach is the visible senders within r, a small part of all visible ones
+    # (the page had called the visible share "the energy the method could see")
+    assert 0 < b["reach_share"] < 0.5 * b["visible"]
+    assert schema.find(rep, "mirror-floor", "ssr-hiz")["blame"]["reach_share"] is None
+    page = (report_dir / "index.html").read_text()
+    assert "What the method can reach, senders on screen within the radius:" in page
+    assert "could see" not in page
 
 
 def test_report_is_byte_stable_apart_from_timings(report_dir, cache_env, tmp_path):
