@@ -91,6 +91,11 @@ def _decorate(c: dict, folder: Path) -> dict:
     return d
 
 
+#: A budget's shares are shown when its total signed error is at least this part of the sum
+#: of its terms' sizes (below, the terms mostly cancel and each share is mostly noise).
+SHARE_MIN_TOTAL = 0.2
+
+
 def _budget_view(b: dict | None) -> dict:
     """Summary cells (each term's share of the total signed error), the table rows and the
     waterfall of one comparison's budget."""
@@ -99,15 +104,19 @@ def _budget_view(b: dict | None) -> dict:
                 "budget_svg": "", "algorithm_text": "–"}
     total = b["total"]["mean"]
     terms = {t["name"]: t for t in b["terms"]}
+    # Where the terms cancel to a small total, a term's share of it is a ratio of two small
+    # differences (env-sky's SSAO: footprint -656 %, algorithm +756 % of a total of +2.4e-4):
+    # the terms' signed means are shown instead, as for a total of 0.
+    shares = abs(total) >= SHARE_MIN_TOTAL * sum(abs(t["mean"]) for t in b["terms"]) > 0
     cells = {name: ("–" if name not in terms else
-                    f"{terms[name]['mean'] / total:.0%}" if total else fmt(terms[name]["mean"]))
+                    f"{terms[name]['mean'] / total:.0%}" if shares else fmt(terms[name]["mean"]))
              for name in SUMMARY_TERMS}
     alg = terms["algorithm"]
     rows = [{"name": t["name"], "mean": f"{t['mean']:+.4g}", "rmse": fmt(t["rmse"]),
-             "share": f"{t['mean'] / total:.0%}" if total else "–",
+             "share": f"{t['mean'] / total:.0%}" if shares else "–",
              "floor": fmt(t.get("noise_floor"), missing="")} for t in b["terms"]]
     rows.append({"name": "total", "mean": f"{total:+.4g}", "rmse": fmt(b["total"]["rmse"]),
-                 "share": "100%" if total else "–", "floor": ""})
+                 "share": "100%" if shares else "–", "floor": ""})
     floor = alg.get("noise_floor")
     return {"budget_cells": cells, "budget_rows": rows,
             "budget_svg": plots.waterfall_svg(b["terms"], total),

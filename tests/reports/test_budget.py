@@ -56,6 +56,25 @@ def test_waterfall_has_a_bar_per_term_and_the_total():
     assert svg.count("<rect") == 4 and "total" in svg and "+0.05" in svg and "-0.2" in svg
 
 
+def test_shares_are_shown_only_where_the_terms_do_not_cancel():
+    """env-sky's SSAO: footprint -0.00157 and algorithm +0.00181 leave a total of +2.4e-4, and
+    the page showed them as -656 % and +756 % of it."""
+    from reports.views import _budget_view
+
+    def budget(*means):
+        terms = [{"name": n, "mean": m, "rmse": abs(m)}
+                 for n, m in zip(("footprint", "algorithm"), means)]
+        return {"terms": terms, "total": {"mean": sum(means), "rmse": 0.1}}
+
+    cancelling = _budget_view(budget(-0.001566, 0.001805))
+    assert cancelling["budget_cells"]["footprint"] == "-0.001566"
+    assert [r["share"] for r in cancelling["budget_rows"]] == ["–", "–", "–"]
+    adding = _budget_view(budget(0.01, 0.03))
+    assert adding["budget_cells"] == {**adding["budget_cells"], "footprint": "25%",
+                                      "algorithm": "75%"}
+    assert [r["share"] for r in adding["budget_rows"]] == ["25%", "75%", "100%"]
+
+
 class _Layers:
     """A reference's layers as plain arrays (what groundtruth.Reference.layer returns)."""
 
