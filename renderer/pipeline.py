@@ -131,8 +131,11 @@ def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> d
     routed = split_settings(declared, overrides)
     resolved = {p: resolve(declared[p], routed[p]) for p in declared}
     scaled = scene_unit_defaults(scene.info or None, scene)
+    # the scene's r is the radius of the passes of a radius method; a user method like one
+    # without a radius may name a setting `radius` of its own, whose default is its own
+    radius_passes = {p.name for m in methods_of(scene, method) if m.uses_radius for p in m.passes}
     for p, decl in declared.items():
-        if "radius" in decl and "radius" not in routed[p]:
+        if "radius" in decl and "radius" not in routed[p] and p in radius_passes:
             resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None, scene))
         for key, value in scaled.items():  # a user's scene: lengths from its size
             if key in decl and key not in routed[p]:

@@ -67,7 +67,9 @@ def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, d
     from renderer import pipeline
 
     resolved = pipeline.resolve_settings(loaded.data, method, settings)
-    radii = {s["radius"] for s in resolved.values() if "radius" in s}
+    own = {p.name for m in pipeline.methods_of(loaded.data, method) if m.uses_radius
+           for p in m.passes}  # a user's own `radius` of a method without r is not r
+    radii = {s["radius"] for p, s in resolved.items() if "radius" in s and p in own}
     radius = radii.pop() if len(radii) == 1 else method_radius(loaded.data.info or None,
                                                                loaded.data)
     if not (math.isfinite(radius) and radius > 0):  # the passes' own bound is > 0 already

@@ -458,6 +458,25 @@ def test_nan_at_a_knob_value_fails_that_comparison_only(tmp_path):
     assert _metrics(mine)["rmse"] > 0  # its own comparison, at the default, is kept
 
 
+def test_a_radius_of_its_own_keeps_its_default_where_the_method_has_no_r(tmp_path):
+    """A method like ssgi (no r: its reach is max_distance) may declare a setting named radius;
+    the scene's r had replaced its default (2.0 -> 0.5), and moved the reference's r too."""
+    spec = (SPEC.replace('like = "ssao"', 'like = "ssgi"')
+            .replace('inputs = ["position", "normal"]',
+                     'inputs = ["position", "normal", "direct_diffuse"]')
+            .replace("[knob]", '[settings.radius]\ntype = "float"\ndefault = 2.0\n\n[knob]'))
+    text = SHADER.read_text().replace(
+        "o_output = vec4(ao, ao, ao, 1.0);",
+        "o_output = vec4(texelFetch(u_direct_diffuse, px, 0).rgb * ao * 0.1, 1.0);")
+    folder = write_method(tmp_path / "gi", spec, text)
+    r = run_ssgi("compare", "cornell", "--method", str(folder), "--res", "8", "--spp", "8",
+                 "--json", "--out", str(tmp_path / "c"))
+    assert r.code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert rec["settings"]["my-ao"]["radius"] == 2.0
+    assert rec["reference"]["method_params"]["radius"] != 2.0  # the scene's r, as for ssgi
+
+
 def test_negative_output_fails_the_comparison_in_every_command(tmp_path):
     """AO - 0.5: ssgi compare had called it bad input (exit 2, from HDR-FLIP, naming neither the
     method nor the output), a sweep had given numbers (exit 0)."""
