@@ -1,5 +1,8 @@
 """Per-pass timing: warm-up, ``ctx.finish()``, median of repeats; GL timer queries where the
-driver has them (llvmpipe's are CPU-side and still meaningful; NVIDIA's are GPU time)."""
+driver has them. NVIDIA's are GPU time. llvmpipe's are not a pass's cost: against the wall
+time of the same pass in the library's report they read down to 0.0001x for the shadow maps,
+0.05-0.14x for SSGI and 0.004-0.99x for SSR (0.98-0.99x for SSAO, GTAO and SSDO), so on
+llvmpipe only the wall time counts."""
 from __future__ import annotations
 
 import statistics
