@@ -128,6 +128,8 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
         bound = max(value + room, NOISE_MARGIN * floor * 1.05)  # judge()'s noise rule
         why = (f"measured + the largest of {REL_MARGIN:.0%}, {FLOOR_MARGIN:g} floors and {ABS_MARGIN:g}"
                if bound == value + room else f"{NOISE_MARGIN:g} x 1.05 floors (judge's noise rule)")
+        # a signed metric is bounded by its size: say both (-0.9159 had read 0.9159)
+        shown = f"{r.value:.4g}" if r.value == value else f"{r.value:.4g} (size {value:.4g})"
         near = _nearest_null(c, against, r.name, value, floor)
         label = f"{c['scene']} {c['method']} {r.name}{vs}"
         if near is not None and bound > near[1] - least_room(value, floor):
@@ -138,12 +140,12 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
             why = f"halfway to the {near[0]} output's {near[1]:.4g}"
         limit = metrics.VACUOUS_MAX.get(r.name, (float("inf"), ""))[0]
         if bound >= limit:
-            dropped.append(f"{label}: measured {value:.4g}, a bound above it reaches {limit:g}")
+            dropped.append(f"{label}: measured {shown}, a bound above it reaches {limit:g}")
             continue
         rounded = _round_down(bound)
         black = black_error(c, against, r.name)
         if black is not None and black <= rounded:
-            dropped.append(f"{label}: measured {value:.4g}, bound {rounded:.4g}, an all-black "
+            dropped.append(f"{label}: measured {shown}, bound {rounded:.4g}, an all-black "
                            f"output {black:.4g}")
             continue
         row = {"scene": c["scene"], "method": c["method"], "metric": r.name}
