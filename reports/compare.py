@@ -34,6 +34,9 @@ class Comparison:
     reference_variance: np.ndarray
     output: np.ndarray
     extra: dict = field(default_factory=dict)  # name -> image (blame maps, FLIP map)
+    #: the layer the method's own error is measured against (the budget's screen-bound or
+    #: visible layer), where its budget has one
+    screen: np.ndarray | None = None
 
 
 def _rgb(a: np.ndarray) -> np.ndarray:
@@ -256,7 +259,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     if render_of not in (None, method):
         record["timing"]["render_of"] = render_of
     return Comparison(record=record, reference=reference, reference_variance=variance,
-                      output=output, extra=extra)
+                      output=output, extra=extra, screen=None if held is None else held[0])
 
 
 def applicable(loaded, extra=()) -> tuple[str, ...]:

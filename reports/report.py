@@ -54,6 +54,14 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     own = next((s[name] for s in (cmp.record["settings"] or {}).values() if name in s), None)
     first_of: dict[bytes, dict] = {digest(cmp.output): {name: own}} if rendered else {}
 
+    def own_error(point: dict, image) -> dict:
+        # Against the whole reference a setting can look better by cancelling the light the
+        # method cannot reach (gtao-ibl's 1 slice on env-sky); against the layer it can reach,
+        # its own error shows (the budget's algorithm term, as RMSE).
+        if cmp.screen is not None:
+            point["algorithm_rmse"] = metrics.rmse(cmp.screen, image)
+        return point
+
     def same(point: dict, image) -> dict:
         key = digest(image)
         if key in first_of:
@@ -65,9 +73,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     for v in ms.knob.values:
         if rendered and _plain(resolve_settings(loaded.data, method, {name: v})) \
                 == cmp.record["settings"]:
-            out.append({"setting": {name: v}, "from": "comparison",
-                        "seconds": output_seconds(method, cmp.record["timing"]["passes"]),
-                        "rmse": metrics.rmse(cmp.reference, cmp.output)})
+            out.append(own_error({"setting": {name: v}, "from": "comparison",
+                                  "seconds": output_seconds(method, cmp.record["timing"]["passes"]),
+                                  "rmse": metrics.rmse(cmp.reference, cmp.output)}, cmp.output))
             continue
         # the comparison's renderer; a method that renders the same work shares the render
         try:
@@ -79,9 +87,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
             raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
         img = res.outputs[ms.output]
         img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
-        out.append(same({"setting": {name: v},
-                         "seconds": output_seconds(method, res.timings),
-                         "rmse": metrics.rmse(cmp.reference, img)}, img))
+        out.append(own_error(same({"setting": {name: v},
+                                   "seconds": output_seconds(method, res.timings),
+                                   "rmse": metrics.rmse(cmp.reference, img)}, img), img))
     return out
 
 

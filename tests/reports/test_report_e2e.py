@@ -194,3 +194,19 @@ def test_knob_values_that_render_one_image_are_one_point(report_dir):
     page = (report_dir / "index.html").read_text()
     front = next(ln for ln in page.splitlines() if "Pareto front (indirect1.glossy)" in ln)
     assert "ssr-hiz rays=" not in front and "ssr-linear stride=1 " not in front, front
+
+
+def test_knob_points_carry_the_error_against_the_layer_the_method_can_reach(report_dir):
+    """Against the whole reference a setting can look better by cancelling light the method
+    cannot reach; each point also holds its RMSE against the budget's screen-bound layer."""
+    rep = schema.load(report_dir / "report.json")
+    ssr = schema.find(rep, "mirror-floor", "ssr-linear")  # its default stride is a knob value
+    [alg] = [t for t in ssr["budget"]["terms"] if t["name"] == "algorithm"]
+    [own] = [p for p in ssr["timing"]["quality_points"] if p.get("from") == "comparison"]
+    assert own["algorithm_rmse"] == pytest.approx(alg["rmse"], rel=1e-6)
+    # SSDO on cornell: nearly all of its error is light from beyond r, none of its own
+    points = schema.find(rep, "cornell", "ssdo")["timing"]["quality_points"]
+    assert len(points) == 3 and all(p["algorithm_rmse"] < 0.2 * p["rmse"] for p in points)
+    # SSAO has no split: its error is against the whole reference, and no second number
+    assert not any("algorithm_rmse" in p
+                   for p in schema.find(rep, "cornell", "ssao")["timing"]["quality_points"])
