@@ -244,6 +244,10 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
             outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison was not judged "
                                     f"({rec['not_judged']})"))
             continue
+        if rec.get("error"):  # failed, whatever numbers it kept (a knob value's NaN keeps them)
+            outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison failed "
+                                                    f"({rec['error']})"))
+            continue
         m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is None:
             why = f" ({rec['error']})" if rec.get("error") else ""

@@ -230,3 +230,14 @@ def test_propose_takes_a_signed_metric_by_its_name_not_the_records_flag():
            "nulls": _complete({"black": {"reference": {"mean_bias": -1.0}}})}
     [kept] = tomllib.loads(propose({"comparisons": [rec]}, source="test"))["bound"]
     assert kept["max"] == 0.25  # |-0.2| + 25 %
+
+
+def test_a_failed_comparison_fails_its_bounds_whatever_numbers_it_kept():
+    """NaN at a knob value fails a comparison and keeps its own numbers: `ssgi check` had
+    judged its bounds on them and passed it (exit 0, and a passed JUnit case)."""
+    from reports import thresholds
+
+    rec = {**_rec(0.1, 0.001, {"black": 0.5}), "error": "at its knob's value samples = 4: NaN"}
+    bound = thresholds.Bound("cornell", "ssao", "rmse", "test", max=1.0)
+    [o] = thresholds.judge([bound], {"comparisons": [rec]})
+    assert not o.passed and "the comparison failed (at its knob's value samples = 4" in o.message
