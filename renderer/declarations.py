@@ -10,6 +10,10 @@ from dataclasses import dataclass, field
 
 from .frame import LIGHTING_TEXTURES
 
+#: The passes every render starts with, before the methods' own (the shadow maps only where a
+#: light casts shadows).
+FRAME_PASSES = ("gbuffer", "shadows", "direct")
+
 
 @dataclass(frozen=True)
 class PassEnv:
@@ -103,7 +107,7 @@ class Method:
         """The timed passes the compared output depends on: the method's time is theirs, as
         Mitsuba's is that of the one component it renders (AO reads no lighting; SSDO and SSR
         gather direct light, so shadows and direct count)."""
-        frame = ("gbuffer", "shadows", "direct") if self.lit else ("gbuffer",)
+        frame = FRAME_PASSES if self.lit else FRAME_PASSES[:1]
         return frame + tuple(label for p in self.passes for label in p.timer_labels)
 
     def seconds_of(self, timings: Mapping) -> float:

@@ -27,14 +27,14 @@ from scenes.model import SceneData
 from scenes.registry import method_radius, scene_unit_defaults
 
 from . import context as ctxmod
-from . import glsl, materials, registry
+from . import declarations, glsl, materials, registry
 from .environment import has_environment
 from .errors import NonFiniteError, RendererError
 from .frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES, Frame
 from .settings import resolve
 from .timing import PassTimer
 
-FRAME_PASSES = ("gbuffer", "shadows", "direct")
+FRAME_PASSES = declarations.FRAME_PASSES
 #: The direct pass's settings that change its light records: they key the shadow pass too.
 RECORD_SETTINGS = ("area_samples", "area_seed", "env_lights")
 #: The direct pass's settings that say how far its shadow lookups reach beyond the receiver: they

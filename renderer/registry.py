@@ -25,7 +25,8 @@ import re
 from pathlib import Path
 
 from . import usermethod
-from .declarations import Composite, Knob, Method, PassDecl, PassEnv  # noqa: F401 - the API
+from .declarations import (FRAME_PASSES, Composite, Knob, Method, PassDecl,  # noqa: F401 - the API
+                           PassEnv)
 from .errors import RendererError
 
 ROOT = Path(__file__).parent
@@ -88,20 +89,24 @@ def names() -> tuple[str, ...]:
     return (*builtin(), *_USER)
 
 
+#: Names a user method may not take: its pass takes its name, so not the frame's passes'; nor
+#: ``scene``, the prefix of a sweep's scene parameters (``--param scene.NAME``).
+RESERVED_NAMES = (*FRAME_PASSES, "composite", "scene")
+
+
 def register(method: Method) -> Method:
     """Add a user method for this process; its name may not shadow a built-in one, nor another
     user method's (the same spec loaded again replaces its earlier version)."""
-    from .pipeline import FRAME_PASSES
-
     _check(method)
     if method.name in builtin() or method.name == ALL:
         raise RendererError(f"user method {method.name!r} ({method.origin}) has the name of a "
                             f"built-in method; rename it in its spec")
-    if method.name in (*FRAME_PASSES, "composite"):
+    if method.name in RESERVED_NAMES:
         # its pass takes the method's name: the renderer would take it for the frame's own
-        # pass (its settings, its timing) and skip it
-        raise RendererError(f"user method {method.name!r} ({method.origin}) has the name of one "
-                            f"of the frame's passes ({', '.join((*FRAME_PASSES, 'composite'))}); "
+        # pass (its settings, its timing) and skip it; and `scene.NAME` is a sweep's name for
+        # the scene's parameters
+        raise RendererError(f"user method {method.name!r} ({method.origin}) has a name the "
+                            f"frame's passes or the scene use ({', '.join(RESERVED_NAMES)}); "
                             f"rename it in its spec")
     old = _USER.get(method.name)
     # The same spec loaded again (edited, say) replaces its earlier version.

@@ -49,7 +49,7 @@ def _check_finite(name: str, image: np.ndarray) -> None:
         raise RuntimeError(f"{name} has {bad} non-finite pixels: every output must be finite")
 
 
-def _check_non_negative(method: str, output_name: str, image: np.ndarray) -> None:
+def check_non_negative(method: str, output_name: str, image: np.ndarray) -> None:
     """A rendered output's radiance is >= 0: negative pixels had been bad input to HDR-FLIP in
     ``ssgi compare`` (exit 2, naming neither), a failed comparison in a report and numbers in a
     sweep. (A file given by ``--image`` is the user's input, checked as such.)"""
@@ -162,7 +162,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
     _check_finite(f"{method} output '{ms.output}'", output)
     if image is None:
-        _check_non_negative(method, ms.output, output)
+        check_non_negative(method, ms.output, output)
     names = metric_names or (loaded.source.info.metrics if loaded.source.info else
                              ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)

@@ -14,7 +14,7 @@ from scenes.errors import InputError, is_interrupt
 
 from . import baseline as baseline_mod
 from . import renders, schema, staging, views
-from .compare import compare, save_images
+from .compare import check_non_negative, compare, save_images
 from .budget import footprint_spp
 from .machine import describe
 from .phases import collect, phase
@@ -81,12 +81,13 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
         try:
             res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
                                     lighting=False)
+            img = res.outputs[ms.output]
+            img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
+            check_non_negative(method, ms.output, img)  # as the comparison's own output is
         except RuntimeError as exc:
             if is_interrupt(exc):
                 raise
             raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
-        img = res.outputs[ms.output]
-        img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
         out.append(own_error(same({"setting": {name: v},
                                    "seconds": output_seconds(method, res.timings),
                                    "rmse": metrics.rmse(cmp.reference, img)}, img), img))

@@ -20,9 +20,8 @@ import statistics
 import sys
 from pathlib import Path
 
+from renderer.declarations import FRAME_PASSES
 from scenes.errors import InputError
-
-FRAME_PASSES = ("gbuffer", "shadows", "direct")
 
 
 def measure(names=None, warm: int = 5, resolution=None) -> dict:

@@ -92,19 +92,27 @@ def classify_grid(grid: dict, loaded, method: str, declared: dict) -> dict[str, 
     reads = {"gbuffer", *(("shadows", "direct") if ms.lit else ()), *(p.name for p in ms.passes)}
     out: dict[str, str | None] = {}
     targets: dict[tuple, str] = {}
+
+    def scene_param(name: str, param: str) -> str:
+        if ("scene", param) in targets:  # `d` and `scene.d`: the later had won
+            raise InputError(f"--param {name} and --param {targets[('scene', param)]} both set "
+                             f"the scene's {param}; give it once")
+        targets[("scene", param)] = name
+        return param
+
     for name, values in grid.items():
         if name.startswith(SCENE_PREFIX):
             param = name[len(SCENE_PREFIX):]
             if param not in declared:
                 raise InputError(f"--param {name}: the scene declares no <default name="
                                  f"\"{param}\"> (it declares: {', '.join(declared) or 'none'})")
-            out[name] = param
+            out[name] = scene_param(name, param)
             continue
         try:
             routed = split_settings(settings, {name: None})
         except InputError:
             if name in declared:
-                out[name] = name
+                out[name] = scene_param(name, name)
                 continue
             raise
         if name in declared:

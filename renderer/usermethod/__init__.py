@@ -31,6 +31,7 @@ import dataclasses
 import hashlib
 import math
 import os
+import re
 import struct
 import tomllib
 from pathlib import Path
@@ -183,7 +184,8 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
                                                   spec, own=tuple(table)),
                     run=lambda p, env: p.run(env))
     # the shader as compiled, its includes expanded: an edited include is another method
-    digest = hashlib.sha256(spec.read_bytes() + b"\0" + glsl.source(shader).encode()).hexdigest()[:16]
+    compiled = glsl.source(shader).encode()
+    digest = hashlib.sha256(spec.read_bytes() + b"\0" + compiled).hexdigest()[:16]
     # Everything that says how it is compared is the built-in's (its reference, layers, budget
     # chain, broken outputs): copied whole, so a field added to Method later cannot be left
     # behind (the budget chain was: an env method's user twin lost its budget's terms). What is
@@ -210,12 +212,15 @@ def _own_composite(c: Composite, output: str) -> Composite:
 #: The fragment shader's entry point: the user's main() is renamed by the interface
 #: (common/ssgi_method.glsl) and runs after o_output is set to NaN.
 USER_MAIN = """
+#ifdef SSGI_METHOD_GLSL
 #undef main
 void main() {
     o_output = vec4(uintBitsToFloat(0x7fc00000u));
     ssgi_user_main();
 }
+#endif
 """
+#: (A shader that declares the interface itself instead of including it keeps its own main().)
 
 
 class UserPass:
@@ -253,11 +258,17 @@ class UserPass:
                                     f"u_{name} (the compiler kept no use of it), so the setting "
                                     f"would change nothing")
         supplied = {f"u_{n}" for n in (*self.settings, *self.inputs, *CAMERA_UNIFORMS)}
-        unset = sorted(used - supplied)
+        # a uniform the shader gives an initializer (`uniform float u_gain = 1.0;`) has a value
+        initialized = set(re.findall(r"\buniform\s+\w+\s+(\w+)\s*=", glsl.source(shader)))
+        unset = sorted(used - supplied - initialized)
         if unset:
-            raise RendererError(f"{self.spec}: {shader.name} reads uniform {unset[0]}, which no "
+            name = unset[0]
+            fix = (f"declare [settings.{name[2:]}]" if name.startswith("u_") else
+                   f"a setting NAME is the uniform u_NAME: rename it u_{name} and declare "
+                   f"[settings.{name}], or give it an initializer")
+            raise RendererError(f"{self.spec}: {shader.name} reads uniform {name}, which no "
                                 f"setting, input or camera value of the interface supplies (it "
-                                f"would read 0); declare [settings.{unset[0].removeprefix('u_')}]")
+                                f"would read 0); {fix}")
 
     def run(self, env) -> dict:
         prog = self.program

@@ -149,6 +149,9 @@ def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
     (("--param", "samples=4,32", "--param", "ssao.samples=8"),
      "--param ssao.samples and --param samples both set ssao.samples"),
     (("--param", "scene.nope=1,2"), "the scene declares no <default name=\"nope\">"),
+    # one scene parameter by two names: both points had rendered spp = 16
+    (("--param", "spp=4,8", "--param", "scene.spp=16"),
+     "--param scene.spp and --param spp both set the scene's spp"),
 ])
 def test_sweep_bad_input(args, fragment, cache_env):
     assert_bad_input(run_ssgi("sweep", "cornell", "--method", "ssao", "--res", "16", *args,

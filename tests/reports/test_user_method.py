@@ -203,7 +203,10 @@ BAD_SPECS = {
     # its pass takes its name: the renderer took it for the frame's shadow pass (its settings:
     # u_samples 0, every pixel 0 / 0) or left it out as the G-buffer
     "frame pass name": (SPEC.replace('name = "my-ao"', 'name = "shadows"'),
-                        "has the name of one of the frame's passes"),
+                        "has a name the frame's passes or the scene use"),
+    # `--param scene.NAME` is a sweep's scene parameter
+    "scene name": (SPEC.replace('name = "my-ao"', 'name = "scene"'),
+                   "has a name the frame's passes or the scene use"),
     "knob name list": (SPEC.replace('name = "samples"\nvalues', 'name = ["samples"]\nvalues'),
                        "[knob] name must be a setting's name; got ['samples']"),
     # u_<name> of an input or of the camera: the setting's value overwrote the sampler's unit
@@ -408,6 +411,25 @@ def test_a_shader_that_disagrees_with_its_spec_is_one_line(tmp_path, case):
                               "--spp", "8", "--out", str(tmp_path / "c")), fragment, "method.toml")
 
 
+def test_an_initialized_uniform_and_an_interface_declared_by_hand_are_accepted(tmp_path):
+    """A uniform with an initializer has its value (the check had refused it as reading 0);
+    a shader that declares the interface itself, not including it, keeps its own main()."""
+    text = SHADER.read_text().replace(
+        "uniform float u_radius;", "uniform float u_radius;\nuniform float u_gain = 1.0;"
+    ).replace("float ao = open / float(u_samples);", "float ao = u_gain * open / float(u_samples);")
+    by_hand = (REPO / "renderer" / "common" / "ssgi_method.glsl").read_text().replace(
+        "SSGI_METHOD_GLSL", "MY_INTERFACE").replace("#define main ssgi_user_main\n", "")
+    assert "ssgi_user_main" not in by_hand
+    for name, shader in (("initialized", text),
+                         ("by hand", by_hand.replace("#ifdef SSGI_INPUT_POSITION", "#if 1", 1)
+                          .replace("#ifdef SSGI_INPUT_NORMAL", "#if 1", 1) + text.replace(
+                              '#include "common/ssgi_method.glsl"', ""))):
+        folder = write_method(tmp_path / name.replace(" ", "-"), shader=shader)
+        r = run_ssgi("compare", "ao-corner", "--method", str(folder), "--res", "8", "--spp",
+                     "8", "--out", str(tmp_path / "c"))
+        assert r.code == 0, (name, r.stderr)
+
+
 def test_pixels_the_shader_leaves_unwritten_fail(tmp_path):
     """An early return that leaves o_output unwritten: the pass's target held whatever the last
     run left (0 at first), scored as a black output with exit 0."""
@@ -491,6 +513,20 @@ def test_negative_output_fails_the_comparison_in_every_command(tmp_path):
         assert r.code == 1 and "Traceback" not in r.stderr, (args, r.stderr)
         [got] = r.stderr_lines
         assert got.startswith(line) and "pixels with negative values" in got, got
+
+
+def test_negative_output_at_a_knob_value_fails_that_comparison(tmp_path):
+    text = SHADER.read_text().replace(
+        "o_output = vec4(ao, ao, ao, 1.0);",
+        "o_output = vec4(vec3(u_samples < 8 ? ao - 2.0 : ao), 1.0);")
+    folder = write_method(tmp_path / "neg-at-4", shader=text)
+    out = tmp_path / "r"
+    res = run_ssgi("report", "ao-corner", "--method", str(folder), "--res", "16", "--spp", "8",
+                   "--out", str(out))
+    assert res.code == 1, res.stderr
+    [mine] = json.loads((out / "report.json").read_text())["comparisons"]
+    assert mine["error"].startswith("at its knob's value samples = 4: 'ao' of method 'my-ao' "
+                                    "has 256 pixels with negative values"), mine["error"]
 
 
 def test_a_user_shader_that_writes_nan_fails_in_one_line(tmp_path):
