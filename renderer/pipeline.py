@@ -122,6 +122,12 @@ def declared_settings(scene: SceneData, method: str) -> dict:
             for name in pass_names(scene, method) if name in frame or name in passes}
 
 
+def radius_passes(scene: SceneData, method: str) -> set[str]:
+    """The passes whose ``radius`` is r, the scene's (a radius method's); a user method like
+    one without r may name a setting ``radius`` of its own, whose default is its own."""
+    return {p.name for m in methods_of(scene, method) if m.uses_radius for p in m.passes}
+
+
 def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> dict:
     """pass -> resolved settings: the overrides routed and validated, a ``radius`` the user did
     not give taken from the scene, and for a scene outside the library its other lengths
@@ -131,11 +137,9 @@ def resolve_settings(scene: SceneData, method: str, overrides: dict | None) -> d
     routed = split_settings(declared, overrides)
     resolved = {p: resolve(declared[p], routed[p]) for p in declared}
     scaled = scene_unit_defaults(scene.info or None, scene)
-    # the scene's r is the radius of the passes of a radius method; a user method like one
-    # without a radius may name a setting `radius` of its own, whose default is its own
-    radius_passes = {p.name for m in methods_of(scene, method) if m.uses_radius for p in m.passes}
+    radii = radius_passes(scene, method)
     for p, decl in declared.items():
-        if "radius" in decl and "radius" not in routed[p] and p in radius_passes:
+        if "radius" in decl and "radius" not in routed[p] and p in radii:
             resolved[p]["radius"] = decl["radius"].parse(method_radius(scene.info or None, scene))
         for key, value in scaled.items():  # a user's scene: lengths from its size
             if key in decl and key not in routed[p]:

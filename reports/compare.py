@@ -70,8 +70,7 @@ def method_settings(loaded, method: str, settings: dict | None) -> tuple[dict, d
     from renderer import pipeline
 
     resolved = pipeline.resolve_settings(loaded.data, method, settings)
-    own = {p.name for m in pipeline.methods_of(loaded.data, method) if m.uses_radius
-           for p in m.passes}  # a user's own `radius` of a method without r is not r
+    own = pipeline.radius_passes(loaded.data, method)
     radii = {s["radius"] for p, s in resolved.items() if "radius" in s and p in own}
     radius = radii.pop() if len(radii) == 1 else method_radius(loaded.data.info or None,
                                                                loaded.data)
@@ -195,7 +194,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                       "spp_from": render_settings(loaded, ms.component, spp=spp,
                                                   method_params=method_params,
                                                   footprint=ref.footprint).spp_from,
-                      "radius_from": ("--set radius" if "radius" in (settings or {}) else
+                      "radius_from": ("--set radius" if "radius" in (settings or {})
+                                      and ms.uses_radius else
                                       radius_origin(loaded.data.info or None, loaded.data))},
         "metrics": [r.to_dict() for r in evaluated],
         "visible": None, "blame": None, "mask_errors": None,

@@ -23,6 +23,14 @@ def as_rgb(image: np.ndarray) -> np.ndarray:
     return img[..., :3]
 
 
+def digest(image: np.ndarray) -> bytes:
+    """Identity of an image's float32 values (two settings that render one image)."""
+    import hashlib
+
+    return hashlib.blake2b(np.ascontiguousarray(image, np.float32).tobytes(),
+                           digest_size=16).digest()
+
+
 def exposure_for(reference: np.ndarray) -> float:
     """One exposure per comparison, from the reference (99th percentile to 0.8), so the
     reference and the method are shown the same way."""

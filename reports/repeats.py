@@ -9,8 +9,9 @@ KNOB_REPEATS = 1
 #: Timed renders per comparison (``ssgi report --repeats``), after a warm-up where one is due.
 #: Measured on the library at 128x128, warm, two whole reports each way: the comparisons'
 #: output seconds differ between two reports by a median of 15 % (90th percentile 33 %) at 3
-#: repeats and 11 % (29 %) at 1, and the two settings agree on average (geometric mean of the
-#: ratios 0.997). A report's timings move with the run, not with the repeats inside it, so a
-#: median of 3 bought nothing for 4 s of each report's 26; ``ssgi bench`` is where timings are
-#: measured (repeats spread over the run, medians, the spread stated).
+#: repeats and 11 % (29 %) at 1. Over the four pairings of a 1-repeat with a 3-repeat report
+#: the geometric means of the ratios are 0.91 to 1.00, as the two 3-repeat reports differ from
+#: each other by 0.94: a report's timings move with the run, not with the repeats inside it,
+#: so a median of 3 bought nothing for 5.5 to 7.6 s of each report; ``ssgi bench`` is where
+#: timings are measured (repeats spread over the run, medians, the spread stated).
 REPORT_REPEATS = 1

@@ -2,18 +2,15 @@
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import shlex
 import time
 from pathlib import Path
-
-import numpy as np
 
 from metrics import MetricInputError
 from scenes.errors import InputError, is_interrupt
 
 from . import baseline as baseline_mod
-from . import renders, schema, staging, views
+from . import images, renders, schema, staging, views
 from .compare import check_non_negative, compare, save_images
 from .budget import footprint_spp
 from .machine import describe
@@ -46,13 +43,9 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     out = []
     # The values that render one image (ssr-hiz's rays on a mirror, whose one ray is the
     # mirror direction) are one point at several costs: each later one says whose image it is.
-    def digest(image) -> bytes:
-        return hashlib.blake2b(np.ascontiguousarray(image, np.float32).tobytes(),
-                               digest_size=16).digest()
-
     name = ms.knob.name
     own = next((s[name] for s in (cmp.record["settings"] or {}).values() if name in s), None)
-    first_of: dict[bytes, dict] = {digest(cmp.output): {name: own}} if rendered else {}
+    first_of: dict[bytes, dict] = {images.digest(cmp.output): {name: own}} if rendered else {}
 
     def own_error(point: dict, image) -> dict:
         # Against the whole reference a setting can look better by cancelling the light the
@@ -63,7 +56,7 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
         return point
 
     def same(point: dict, image) -> dict:
-        key = digest(image)
+        key = images.digest(image)
         if key in first_of:
             point["same_output_as"] = first_of[key]
         else:
@@ -131,12 +124,12 @@ def _check_outputs(out: Path, loaded: list, inputs: list, methods=None) -> None:
         inputs = inputs + scene_inputs(ld.source.path)
     check_outputs(out, REPORT_FILES, inputs, "--out")
     # images/ is replaced whole (reports/staging.py): an input inside it would be deleted
-    images = (out / "images").resolve()
+    replaced = (out / "images").resolve()
     folders = [Path(m.spec_path).parent for m in (registry.get(x) for x in methods or [])
                if m.spec_path]
     for given in [*inputs, *folders]:
         path = Path(given).resolve()
-        if path == images or images in path.parents:
+        if path == replaced or replaced in path.parents:
             raise InputError(f"--out {out}: {given} is inside {out / 'images'}, which a report "
                              "replaces whole; move it out of the report folder")
     longest = max((len(m) for m in _method_names()), default=0)

@@ -12,7 +12,6 @@ smallest E over the settings is the error below which the method cannot go.
 """
 from __future__ import annotations
 
-import hashlib
 import itertools
 import math
 import time
@@ -23,6 +22,7 @@ import metrics
 from renderer import registry
 from scenes.errors import InputError
 
+from . import images
 from .compare import compare
 
 MITSUBA_SPP = (2, 8, 32)  # independent renders for the s * spp^-rate fit
@@ -269,8 +269,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         # method without one), beside its noise floor: what a setting can still improve.
         # which points rendered the same image (a setting the output's passes ignore here:
         # ssr-hiz's rays on a mirror, whose one ray is the mirror direction)
-        point["_digest"] = hashlib.blake2b(np.ascontiguousarray(cmp.output).tobytes(),
-                                           digest_size=16).digest()
+        point["_digest"] = images.digest(cmp.output)
         alg = rec["budget"]["terms"][-1]
         point["algorithm_rmse"] = alg["rmse"]
         point["algorithm_floor"] = alg.get("noise_floor", floor)

@@ -123,6 +123,19 @@ def _budget_view(b: dict | None) -> dict:
             "algorithm_text": fmt(alg["rmse"]) + ("" if floor is None else f" ({fmt(floor)})")}
 
 
+def _one_point_per_image(points: list[dict], image_of: dict) -> None:
+    """Of the points that rendered one image (ssr-hiz's rays on a mirror), all but the cheapest
+    are marked ``repeat``: they stay on the plot and off the Pareto front."""
+    cheapest: dict = {}
+    for p in points:
+        key = image_of.get(id(p))
+        if key is not None and (key not in cheapest or p["seconds"] < cheapest[key]["seconds"]):
+            cheapest[key] = p
+    for p in points:
+        key = image_of.get(id(p))
+        p["repeat"] = key is not None and cheapest[key] is not p
+
+
 def _scene_plots(comparisons: list[dict]) -> list[dict]:
     """One speed-against-error plot per ground-truth layer of the scene: every method that
     approximates it, at its default settings and its cost knob's values, with the Pareto front
@@ -133,18 +146,27 @@ def _scene_plots(comparisons: list[dict]) -> list[dict]:
     plots_ = []
     for layer, cs in groups.items():
         points, curves = [], []
+        image_of = {}  # point -> the image it rendered: (method, the setting that drew it)
         for c in cs:
             rmse = next((m["value"] for m in c["metrics"] if m["name"] == "rmse"), None)
             t = c["timing"]
             if t.get("output_seconds") is not None:
-                points.append({"label": c["method"], "rmse": rmse, "seconds": t["output_seconds"]})
+                own = {"label": c["method"], "rmse": rmse, "seconds": t["output_seconds"]}
+                points.append(own)
+                image_of[id(own)] = (c["method"], None)
             for q in t.get("quality_points", []):
                 (k, v), = q["setting"].items()
-                # the comparison's own value is the method's point above; a value that renders
-                # another's image is that point again (both stay on the plot, not on the front)
-                points.append({"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
-                               "rmse": q["rmse"], "series": c["method"],
-                               "repeat": q.get("from") == "comparison" or "same_output_as" in q})
+                point = {"label": f"{c['method']} {k}={v}", "seconds": q["seconds"],
+                         "rmse": q["rmse"], "series": c["method"]}
+                points.append(point)
+                drew = q.get("same_output_as") or q["setting"]
+                own_value = next((s[k] for s in (c.get("settings") or {}).values() if k in s),
+                                 None)
+                # the comparison's own value (or a value that renders its image) is the
+                # method's point above, another value's image that value's point
+                image_of[id(point)] = (c["method"], None if q.get("from") == "comparison" or
+                                       drew == {k: own_value} else tuple(drew.items()))
+        _one_point_per_image(points, image_of)
         floor = next((m["noise_floor"] for m in cs[0]["metrics"] if m["name"] == "rmse"), None)
         if floor:
             t = cs[0]["timing"]

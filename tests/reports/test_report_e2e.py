@@ -191,9 +191,24 @@ def test_knob_values_that_render_one_image_are_one_point(report_dir):
     # on cornell, SSAO's samples move the image: no point is another's
     assert not any("same_output_as" in p
                    for p in schema.find(rep, "cornell", "ssao")["timing"]["quality_points"])
+    import re
+
     page = (report_dir / "index.html").read_text()
-    front = next(ln for ln in page.splitlines() if "Pareto front (indirect1.glossy)" in ln)
-    assert "ssr-hiz rays=" not in front and "ssr-linear stride=1 " not in front, front
+    [front] = re.findall(r"Pareto front \(indirect1\.glossy\): ([^<]*)<", page)
+    # one image, one point: the cheapest of ssr-hiz's three (which one is timing's choice), and
+    # ssr-linear's stride 1 is its comparison's own point
+    assert front.count("ssr-hiz") <= 1 and "ssr-linear stride=1 " not in front, front
+
+
+def test_of_the_points_of_one_image_the_cheapest_stays_on_the_front():
+    from reports.views import _one_point_per_image
+
+    own, dear, cheap, other = ({"label": n, "seconds": t} for n, t in
+                               (("own", 2.0), ("dear", 3.0), ("cheap", 1.0), ("other", 5.0)))
+    points = [own, dear, cheap, other]
+    _one_point_per_image(points, {id(own): ("m", None), id(dear): ("m", None),
+                                  id(cheap): ("m", None), id(other): ("m", (("rays", 16),))})
+    assert [p["repeat"] for p in points] == [True, True, False, False]
 
 
 def test_knob_points_carry_the_error_against_the_layer_the_method_can_reach(report_dir):

@@ -497,6 +497,13 @@ def test_a_radius_of_its_own_keeps_its_default_where_the_method_has_no_r(tmp_pat
     rec = json.loads(r.stdout)
     assert rec["settings"]["my-ao"]["radius"] == 2.0
     assert rec["reference"]["method_params"]["radius"] != 2.0  # the scene's r, as for ssgi
+    r = run_ssgi("compare", "cornell", "--method", str(folder), "--res", "8", "--spp", "8",
+                 "--set", "radius=3", "--json", "--out", str(tmp_path / "c"))
+    assert r.code == 0, r.stderr
+    again = json.loads(r.stdout)
+    assert again["settings"]["my-ao"]["radius"] == 3.0
+    assert again["reference"]["method_params"] == rec["reference"]["method_params"]
+    assert again["reference"]["radius_from"] == rec["reference"]["radius_from"] != "--set radius"
 
 
 def test_negative_output_fails_the_comparison_in_every_command(tmp_path):
