@@ -167,6 +167,8 @@ def _cached(ctx, key, build, what: str, shaders: dict):
         try:
             built = build()
         except moderngl.Error as exc:  # the compile or link log
+            if re.search(r"out of memory", str(exc), re.IGNORECASE):
+                raise  # the machine's resources, not the file (exit 3)
             raise ShaderError(shaders, str(exc)) from None
         check(ctx, what)  # before it is kept: a program GL refused is never handed out again
         _PROGRAMS[key] = built
