@@ -240,6 +240,10 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                                                        parameters=scene_params)
         loaded = loaded_by_params[key_params]
         jobs.append((setting, scene_params, method_settings, loaded))
+    if not any(job[3] is loaded_by_params[()] for job in jobs):
+        # every point sets a scene parameter: the defaults' scene only answered the checks,
+        # and its live Mitsuba objects would slow the points' renders (scenes.LoadedScene)
+        loaded_by_params.pop(()).release_mitsuba()
 
     def needs(job):
         return [reference_request(job[3], method, job[2], spp=spp, footprint=footprint)]
