@@ -85,11 +85,13 @@ def classify_grid(grid: dict, loaded, method: str, declared: dict) -> dict[str, 
     values never rendered); a setting only of passes the compared output does not read
     (``pcf_radius`` for SSAO: identical points, a "best" picked by timing noise); two values
     that parse the same (``true``, ``1``)."""
+    from renderer.declarations import FRAME_PASSES
     from renderer.pipeline import declared_settings, split_settings
 
     ms = registry.get(method)
     settings = declared_settings(loaded.data, method)
-    reads = {"gbuffer", *(("shadows", "direct") if ms.lit else ()), *(p.name for p in ms.passes)}
+    # the passes the compared output is made from (Method.output_timers, by pass name)
+    reads = {*(FRAME_PASSES if ms.lit else FRAME_PASSES[:1]), *(p.name for p in ms.passes)}
     out: dict[str, str | None] = {}
     targets: dict[tuple, str] = {}
 

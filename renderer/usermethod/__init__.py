@@ -210,7 +210,8 @@ def _own_composite(c: Composite, output: str) -> Composite:
 
 
 #: The fragment shader's entry point: the user's main() is renamed by the interface
-#: (common/ssgi_method.glsl) and runs after o_output is set to NaN.
+#: (common/ssgi_method.glsl) and runs after o_output is set to NaN. A shader that declares the
+#: interface itself instead of including it keeps its own main().
 USER_MAIN = """
 #ifdef SSGI_METHOD_GLSL
 #undef main
@@ -220,7 +221,6 @@ void main() {
 }
 #endif
 """
-#: (A shader that declares the interface itself instead of including it keeps its own main().)
 
 
 class UserPass:
