@@ -12,6 +12,6 @@ KNOB_REPEATS = 1
 #: repeats and 11 % (29 %) at 1. Over the four pairings of a 1-repeat with a 3-repeat report
 #: the geometric means of the ratios are 0.91 to 1.00, as the two 3-repeat reports differ from
 #: each other by 0.94: a report's timings move with the run, not with the repeats inside it,
-#: so a median of 3 bought nothing for 5.5 to 7.6 s of each report; ``ssgi bench`` is where
+#: so a median of 3 bought nothing for 3.2 to 6.2 s of each report; ``ssgi bench`` is where
 #: timings are measured (repeats spread over the run, medians, the spread stated).
 REPORT_REPEATS = 1
