@@ -134,7 +134,7 @@ def _entry_point(name: str) -> Method | None:
         except Exception as exc:  # noqa: BLE001 - the user's package, not ours
             raise RendererError(f"entry point {ENTRY_POINT_GROUP}:{name} ({ep.value}) must give "
                                 f"a method folder; it gave {type(exc).__name__}: {exc}") from None
-        return register(usermethod.load_spec(Path(folder), builtin(),
+        return register(usermethod.load_spec(folder, builtin(),
                                              origin=f"entry point {ep.value}"))
     return None
 

@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 from tests.helpers import REPO, SSGI
 
@@ -125,14 +126,22 @@ def _rmse(chunk: str) -> float:
     return float(line.split()[1])
 
 
+@contextmanager
 def _watch(tmp_path, folder, runs: int):
+    """(the watch process, its log) for the block; the log is closed and the process killed
+    after it, however it ends."""
     log = tmp_path / "log.txt"
     env = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
     out = open(log, "w")
     proc = subprocess.Popen([*SSGI, "compare", "ao-corner", "--method", str(folder), "--res", "64",
                              "--watch", "--watch-runs", str(runs), "--out", str(tmp_path / "o")],
                             stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env=env)
-    return proc, log, out
+    try:
+        yield proc, log
+    finally:
+        out.close()
+        if proc.poll() is None:
+            proc.kill()
 
 
 def test_a_deleted_shader_and_a_non_finite_output_are_one_line_each_and_the_loop_goes_on(
@@ -143,8 +152,7 @@ def test_a_deleted_shader_and_a_non_finite_output_are_one_line_each_and_the_loop
     shader = folder / "ao.frag"
     text = shader.read_text()
     assert "o_output = vec4(ao, ao, ao, 1.0);" in text
-    proc, log, out = _watch(tmp_path, folder, 4)
-    try:
+    with _watch(tmp_path, folder, 4) as (proc, log):
         _wait_for(proc, log, 1)
         shader.unlink()
         _wait_for(proc, log, 2)
@@ -156,10 +164,6 @@ def test_a_deleted_shader_and_a_non_finite_output_are_one_line_each_and_the_loop
         shader.write_text(text)
         done = _wait_for(proc, log, 4)
         assert proc.wait(timeout=60) == 0, done  # the last run's: the shader restored
-    finally:
-        out.close()
-        if proc.poll() is None:
-            proc.kill()
     runs = done.split("watching")
     assert "ao.frag" in runs[1] and "is not a file" in runs[1] and "rmse" not in runs[1]
     assert "non-finite" in runs[2] and "rmse" not in runs[2]
@@ -178,8 +182,7 @@ def test_an_include_in_another_folder_is_watched_and_a_touch_is_not_run(tmp_path
     head, rest = text.split("\n", 1)  # after the first line (a comment): the include
     shader.write_text(head + '\n#include "lib/scale.glsl"\n'
                       + rest.replace(good, "float ao = ao_scale() * open / float(u_samples);"))
-    proc, log, out = _watch(tmp_path, folder, 2)
-    try:
+    with _watch(tmp_path, folder, 2) as (proc, log):
         _wait_for(proc, log, 1)
         lib.touch()  # the same bytes: named, not run
         deadline = time.monotonic() + 30
@@ -189,10 +192,6 @@ def test_an_include_in_another_folder_is_watched_and_a_touch_is_not_run(tmp_path
         lib.write_text("float ao_scale() { return 0.5; }\n")
         both = _wait_for(proc, log, 2)
         assert proc.wait(timeout=60) == 0, both
-    finally:
-        out.close()
-        if proc.poll() is None:
-            proc.kill()
     assert "scale.glsl: touched, the same bytes; not run again" in both
     assert "(changed: scale.glsl)" in both
     runs = both.split("watching")
@@ -222,16 +221,11 @@ def test_a_renamed_method_writes_its_images_under_its_new_name(tmp_path):
     ao-corner.my-ao.*.png, outside the collision check of the names it then had."""
     folder = write_method(tmp_path / "m")
     spec = folder / "method.toml"
-    proc, log, out = _watch(tmp_path, folder, 2)
-    try:
+    with _watch(tmp_path, folder, 2) as (proc, log):
         _wait_for(proc, log, 1)
         spec.write_text(spec.read_text().replace('name = "my-ao"', 'name = "my-ao-v2"'))
         done = _wait_for(proc, log, 2)
         assert proc.wait(timeout=60) == 0, done
-    finally:
-        out.close()
-        if proc.poll() is None:
-            proc.kill()
     images = sorted(p.name for p in (tmp_path / "o").iterdir())
     assert "ao-corner.my-ao-v2.side_by_side.png" in images, images
     assert "my-ao-v2" in done.split("watching")[1]
