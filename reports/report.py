@@ -44,8 +44,8 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     # The values that render one image (ssr-hiz's rays on a mirror, whose one ray is the
     # mirror direction) are one point at several costs: each later one says whose image it is.
     name = ms.knob.name
-    own = next((s[name] for s in (cmp.record["settings"] or {}).values() if name in s), None)
-    first_of: dict[bytes, dict] = {images.digest(cmp.output): {name: own}} if rendered else {}
+    own = {name: views.knob_value(cmp.record["settings"], name)}
+    first_of: dict[bytes, dict] = {images.digest(cmp.output): own} if rendered else {}
 
     def own_error(point: dict, image) -> dict:
         # Against the whole reference a setting can look better by cancelling the light the

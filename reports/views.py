@@ -123,6 +123,11 @@ def _budget_view(b: dict | None) -> dict:
             "algorithm_text": fmt(alg["rmse"]) + ("" if floor is None else f" ({fmt(floor)})")}
 
 
+def knob_value(settings: dict | None, name: str):
+    """The value a comparison's resolved ``settings`` ({pass: {key: value}}) give its knob."""
+    return next((s[name] for s in (settings or {}).values() if name in s), None)
+
+
 def _one_point_per_image(points: list[dict], image_of: dict) -> None:
     """Of the points that rendered one image (ssr-hiz's rays on a mirror), all but the cheapest
     are marked ``repeat``: they stay on the plot and off the Pareto front."""
@@ -160,12 +165,11 @@ def _scene_plots(comparisons: list[dict]) -> list[dict]:
                          "rmse": q["rmse"], "series": c["method"]}
                 points.append(point)
                 drew = q.get("same_output_as") or q["setting"]
-                own_value = next((s[k] for s in (c.get("settings") or {}).values() if k in s),
-                                 None)
                 # the comparison's own value (or a value that renders its image) is the
                 # method's point above, another value's image that value's point
                 image_of[id(point)] = (c["method"], None if q.get("from") == "comparison" or
-                                       drew == {k: own_value} else tuple(drew.items()))
+                                       drew == {k: knob_value(c.get("settings"), k)}
+                                       else tuple(drew.items()))
         _one_point_per_image(points, image_of)
         floor = next((m["noise_floor"] for m in cs[0]["metrics"] if m["name"] == "rmse"), None)
         if floor:
