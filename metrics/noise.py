@@ -11,6 +11,7 @@ floor. A threshold below it can never be met honestly, so
 from __future__ import annotations
 
 import hashlib
+import threading
 
 import numpy as np
 
@@ -38,6 +39,7 @@ _DOMAINS = {"flip_hdr": (0.0, np.inf), "flip_ldr": (0.0, 1.0)}
 #: ssao and gtao), 30 of its 80 SSIM floors. Floats only, so the bound is on entries.
 FLOOR_MEMO_SIZE = 256
 _floor_memo: dict[bytes, tuple] = {}  # key -> (metric function, floor)
+_floor_lock = threading.Lock()  # reports evaluate comparisons on threads
 
 
 def mean_and_variance_of_mean(passes) -> tuple[np.ndarray, np.ndarray]:
@@ -127,7 +129,8 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
     if not isinstance(draws, (int, np.integer)) or draws < 1:
         raise MetricInputError(f"noise floor draws = {draws!r}; it must be an integer >= 1")
     key = _floor_key(fn, name, ref, var, m, int(draws), seed, params)
-    kept = _floor_memo.get(key) if key is not None else None
+    with _floor_lock:
+        kept = _floor_memo.get(key) if key is not None else None
     if kept is not None and kept[0] is fn:  # the same function, not one given its id later
         return kept[1]
     rng = np.random.default_rng(seed)
@@ -139,9 +142,10 @@ def monte_carlo_floor(name, reference_mean, reference_variance, *, mask=None, te
         values.append(fn(ref, noisy, mask=m, **params))
     floor = stable_mean(values)
     if key is not None:
-        if len(_floor_memo) >= FLOOR_MEMO_SIZE:
-            del _floor_memo[next(iter(_floor_memo))]  # the oldest
-        _floor_memo[key] = (fn, floor)
+        with _floor_lock:
+            if key not in _floor_memo and len(_floor_memo) >= FLOOR_MEMO_SIZE:
+                del _floor_memo[next(iter(_floor_memo))]  # the oldest
+            _floor_memo[key] = (fn, floor)
     return floor
 
 

@@ -6,6 +6,7 @@ under ``timing`` so the rest is byte-stable for the same inputs.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -124,10 +125,56 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     instead of rendering it; the record's ``output_source`` says which.
     ``shared_renders``: take the result of an earlier render that did the same work
     (:mod:`reports.renders`; a report's ``ssdo-do`` is its ``ssdo`` render); the record's
-    ``timing.render_of`` names the method that rendered it."""
+    ``timing.render_of`` names the method that rendered it.
+
+    The work is :func:`stage` (the references and the render) then :func:`evaluate`."""
+    return evaluate(stage(scene, method, resolution=resolution, scene_params=scene_params,
+                          settings=settings, spp=spp, cache_dir=cache_dir, repeats=repeats,
+                          warmup=warmup, metric_names=metric_names, loaded=loaded,
+                          flip_floor_draws=flip_floor_draws, null_outputs=null_outputs,
+                          footprint=footprint, budget_footprint=budget_footprint, image=image,
+                          shared_renders=shared_renders))
+
+
+@dataclass
+class Staged:
+    """A comparison's first half (:func:`stage`): its input checked, its references in memory
+    and the method's output rendered or read. All that needs the GL context, Mitsuba or the
+    reference cache is done, so :func:`evaluate` may run on any thread."""
+    loaded: object
+    ms: object
+    settings: dict | None
+    spp: int | None
+    footprint: str
+    budget_footprint: bool
+    method_params: dict
+    ref: object  # the comparison's reference
+    other: object | None  # the other footprint's, where the budget or an area comparison needs it
+    given: np.ndarray
+    source: dict
+    passes: list
+    timings: dict
+    used: dict | None
+    render_of: str | None
+    image: object
+    metric_names: tuple | None
+    flip_floor_draws: int | None
+    null_outputs: bool
+
+    @property
+    def output(self) -> np.ndarray:
+        return _rgb(self.given)
+
+
+def stage(scene, method: str, *, resolution=None, scene_params=None, settings=None,
+          spp: int | None = None, cache_dir=None, repeats: int = 3, warmup: int = 1,
+          metric_names=None, loaded=None, flip_floor_draws: int | None = None,
+          null_outputs: bool = True, footprint: str | None = None,
+          budget_footprint: bool = True, image=None, shared_renders: bool = False) -> Staged:
+    """The first half of :func:`compare` (its arguments): checks, both references (from the
+    cache or rendered now) and the method's render, on the calling thread."""
     import groundtruth
     import scenes
-    from groundtruth.render import settings as render_settings
     from renderer import pipeline
 
     ms = registry.get(method)
@@ -144,6 +191,16 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
     with phase("references"):
         ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
                                         method_params=method_params, footprint=footprint)
+        other = None
+        if budget_footprint or footprint == "area":
+            # The centre reference at the comparison's spp (or, on an area comparison, the count
+            # a centre comparison would use: the sample plan's or the default); the box-filtered
+            # one beside a centre comparison at a share of the default (or of --spp).
+            other_fp = "area" if footprint == "centre" else "centre"
+            other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
+            other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
+                                              cache_dir=cache_dir, method_params=method_params,
+                                              footprint=other_fp)
     if image is None:
         with phase("gl"):
             if shared_renders:
@@ -157,13 +214,29 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
     else:
         passes, timings, used, render_of = [], {}, None, None
-    output = _rgb(given)
+    return Staged(loaded=loaded, ms=ms, settings=settings, spp=spp, footprint=footprint,
+                  budget_footprint=budget_footprint, method_params=method_params, ref=ref,
+                  other=other, given=given, source=source, passes=passes, timings=timings,
+                  used=used, render_of=render_of, image=image,
+                  metric_names=None if metric_names is None else tuple(metric_names),
+                  flip_floor_draws=flip_floor_draws, null_outputs=null_outputs)
+
+
+def evaluate(st: Staged) -> Comparison:
+    """The second half of :func:`compare`: the metrics, HDR-FLIP, the budget, the broken
+    outputs and the blame of a :class:`Staged` comparison. It reads only what ``st`` holds, so
+    comparisons staged one after the other may be evaluated side by side on threads."""
+    from groundtruth.render import settings as render_settings
+
+    loaded, ms, settings, spp, footprint = st.loaded, st.ms, st.settings, st.spp, st.footprint
+    method, ref, image, used = ms.name, st.ref, st.image, st.used
+    output = st.output
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
     _check_finite(f"{method} output '{ms.output}'", output)
     if image is None:
         check_non_negative(method, ms.output, output)
-    names = metric_names or (loaded.source.info.metrics if loaded.source.info else
-                             ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
+    names = st.metric_names or (loaded.source.info.metrics if loaded.source.info else
+                                ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)
     names, undefined = defined_metrics(names, reference, not_judged=unjudged)
     extra = {}
@@ -174,7 +247,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         if "flip_hdr" in names:
             with phase("flip"):
                 flip_result, extra["flip_map"] = _flip(reference, variance, output,
-                                                       flip_floor_draws)
+                                                       st.flip_floor_draws)
             evaluated.insert(list(names).index("flip_hdr"), flip_result)
     except metrics.MetricInputError as exc:
         if image is None:
@@ -185,14 +258,14 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
         "scene": loaded.name, "scene_path": str(loaded.source.path),
         "scene_hash": loaded.content_hash, "scene_params": dict(loaded.parameters),
         "method": method, "output": ms.output, "resolution": list(loaded.resolution),
-        "settings": used, "passes": passes, "output_source": source,
+        "settings": used, "passes": st.passes, "output_source": st.source,
         "reference": {"component": ms.component, "layer": ms.reference,
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
-                      "method_params": method_params,
+                      "method_params": st.method_params,
                       "spp_from": render_settings(loaded, ms.component, spp=spp,
-                                                  method_params=method_params,
+                                                  method_params=st.method_params,
                                                   footprint=ref.footprint).spp_from,
                       "radius_from": ("--set radius" if "radius" in (settings or {})
                                       and ms.uses_radius else
@@ -216,24 +289,15 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
             against = metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)
             record["visible"] = {"layer": ms.visible, "metrics": [r.to_dict() for r in against]}
         centre, area = ref, None
-        if budget_footprint or footprint == "area":
-            # The centre reference at the comparison's spp (or, on an area comparison, the count
-            # a centre comparison would use: the sample plan's or the default); the box-filtered
-            # one beside a centre comparison at a share of the default (or of --spp).
-            other_fp = "area" if footprint == "centre" else "centre"
-            other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
-            with phase("references"):
-                other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
-                                                  cache_dir=cache_dir, method_params=method_params,
-                                                  footprint=other_fp)
-            centre, area = (ref, other) if footprint == "centre" else (other, ref)
+        if st.other is not None:
+            centre, area = (ref, st.other) if footprint == "centre" else (st.other, ref)
         record["budget"], held = budget.of_comparison(
-            ms, centre, area if budget_footprint else None, output)
-        for name, r in (("centre", centre), ("area", area if budget_footprint else None)):
+            ms, centre, area if st.budget_footprint else None, output)
+        for name, r in (("centre", centre), ("area", area if st.budget_footprint else None)):
             if r is not None:  # which references the chain ran through (the area one at fewer spp)
                 record["budget"][f"{name}_reference"] = {"key": r.meta.get("key"),
                                                          "spp": int(r.meta.get("spp", 0))}
-        if null_outputs:
+        if st.null_outputs:
             record["nulls"] = nulls.measure(output, reference, names=names, visible=vis,
                                             visible_names=VISIBLE_METRICS,
                                             screen=None if held is None else held[0],
@@ -249,6 +313,7 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                     k: (None if v is None else float(v))
                     for k, v in metrics.error_by_mask(reference, output, masks).items()}
                 record["mask_pixels"] = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
+    timings = st.timings
     record["timing"] = {"passes": _plain(timings),
                         "method_ms": float(sum(t["wall_ms"] for t in timings.values())),
                         # the passes the compared output needs (what sweeps and plots time)
@@ -256,8 +321,8 @@ def compare(scene, method: str, *, resolution=None, scene_params=None, settings=
                         "reference_seconds": float(ref.render_seconds),
                         "reference_spp": int(ref.meta.get("spp", 0)),
                         "reference_cache_hit": bool(ref.cache_hit)}
-    if render_of not in (None, method):
-        record["timing"]["render_of"] = render_of
+    if st.render_of not in (None, method):
+        record["timing"]["render_of"] = st.render_of
     return Comparison(record=record, reference=reference, reference_variance=variance,
                       output=output, extra=extra, screen=None if held is None else held[0])
 
@@ -297,20 +362,27 @@ def reference_request(loaded, method: str, settings=None, *, spp=None, cache_dir
 
 _FLIP_MEMO: dict[bytes, tuple] = {}
 _FLIP_MEMO_SIZE = 8
+_FLIP_LOCK = threading.Lock()  # comparisons are evaluated on threads (reports.evaluation)
 
 
 def _flip_map(reference: np.ndarray, output: np.ndarray):
     """HDR-FLIP map, memoised on the images' bytes: the linear march and the min-Z walk give
-    bit-identical images, and one evaluation costs about a second at 128x128."""
+    bit-identical images on mirrors, and one evaluation is 13 exposures' worth of filtering.
+    Two threads asking for the same map at once may both compute it (the same bits)."""
     import hashlib
 
     key = hashlib.sha256(reference.tobytes() + b"|" + output.tobytes()
                          + str(reference.shape).encode()).digest()
-    if key not in _FLIP_MEMO:
-        if len(_FLIP_MEMO) >= _FLIP_MEMO_SIZE:
+    with _FLIP_LOCK:
+        kept = _FLIP_MEMO.get(key)
+    if kept is not None:
+        return kept
+    made = metrics.flip_hdr_map(reference, output)
+    with _FLIP_LOCK:
+        if key not in _FLIP_MEMO and len(_FLIP_MEMO) >= _FLIP_MEMO_SIZE:
             _FLIP_MEMO.pop(next(iter(_FLIP_MEMO)))
-        _FLIP_MEMO[key] = metrics.flip_hdr_map(reference, output)
-    return _FLIP_MEMO[key]
+        _FLIP_MEMO[key] = made
+    return made
 
 
 def _flip(reference, variance, output, draws: int | None):

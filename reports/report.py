@@ -10,8 +10,8 @@ from metrics import MetricInputError
 from scenes.errors import InputError, is_interrupt
 
 from . import baseline as baseline_mod
-from . import images, renders, schema, staging, views
-from .compare import check_non_negative, compare, save_images
+from . import evaluation, images, renders, schema, staging, views
+from .compare import check_non_negative, evaluate, save_images, stage
 from .budget import footprint_spp
 from .machine import describe
 from .phases import collect, phase
@@ -23,12 +23,11 @@ from .compare import applicable
 REPORT_FLIP_FLOOR_DRAWS = 0
 
 
-def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
-    """(setting, seconds, RMSE) for the method's knob values, one renderer for all of them.
-    The value the comparison itself rendered at (its settings resolve the same) takes the
-    comparison's output and timing (``"from": "comparison"``): it would render the same image
-    again, and the comparison's own timing is at least as many runs."""
-    import metrics
+def knob_renders(loaded, method: str, st, repeats: int) -> list[tuple]:
+    """The renders of :func:`quality_points`, on the staged comparison's renderer: per value
+    of the method's cost knob, ``(value, image, seconds)``, with ``image`` None for the value
+    the comparison itself rendered at (its settings resolve the same: it would render the same
+    image again, and the comparison's own timing is at least as many runs)."""
     from renderer import registry
     from renderer.pipeline import resolve_settings
 
@@ -39,13 +38,43 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
     ms = registry.get(method)
     if ms.knob is None or (info is not None and "hard-case" in info.tags):
         return []  # hard cases are there to stay finite and sane, not to be tuned
-    rendered = cmp.record["output_source"].get("kind") == "render"
+    rendered = st.source.get("kind") == "render"
+    name = ms.knob.name
+    out = []
+    for v in ms.knob.values:
+        if rendered and _plain(resolve_settings(loaded.data, method, {name: v})) == st.used:
+            out.append((v, None, None))
+            continue
+        # the comparison's renderer; a method that renders the same work shares the render
+        try:
+            res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
+                                    lighting=False)
+            img = res.outputs[ms.output]
+            img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
+            check_non_negative(method, ms.output, img)  # as the comparison's own output is
+        except RuntimeError as exc:
+            if is_interrupt(exc):
+                raise
+            raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
+        out.append((v, img, output_seconds(method, res.timings)))
+    return out
+
+
+def quality_points(ms, cmp, rendered: list[tuple]) -> list[dict]:
+    """(setting, seconds, RMSE) for the method's knob values (:func:`knob_renders`' images);
+    the value the comparison rendered at takes its output and timing (``"from":
+    "comparison"``)."""
+    import metrics
+
+    if not rendered:
+        return []
     out = []
     # The values that render one image (ssr-hiz's rays on a mirror, whose one ray is the
     # mirror direction) are one point at several costs: each later one says whose image it is.
     name = ms.knob.name
     own = {name: views.knob_value(cmp.record["settings"], name)}
-    first_of: dict[bytes, dict] = {images.digest(cmp.output): own} if rendered else {}
+    first_of: dict[bytes, dict] = ({images.digest(cmp.output): own}
+                                   if cmp.record["output_source"].get("kind") == "render" else {})
 
     def own_error(point: dict, image) -> dict:
         # Against the whole reference a setting can look better by cancelling the light the
@@ -63,26 +92,13 @@ def quality_points(loaded, method: str, cmp, repeats: int) -> list[dict]:
             first_of[key] = point["setting"]
         return point
 
-    for v in ms.knob.values:
-        if rendered and _plain(resolve_settings(loaded.data, method, {name: v})) \
-                == cmp.record["settings"]:
+    for v, img, seconds in rendered:
+        if img is None:
             out.append(own_error({"setting": {name: v}, "from": "comparison",
-                                  "seconds": output_seconds(method, cmp.record["timing"]["passes"]),
+                                  "seconds": ms.seconds_of(cmp.record["timing"]["passes"]),
                                   "rmse": metrics.rmse(cmp.reference, cmp.output)}, cmp.output))
             continue
-        # the comparison's renderer; a method that renders the same work shares the render
-        try:
-            res, _ = renders.render(loaded.data, method, {name: v}, repeats=repeats, warmup=1,
-                                    lighting=False)
-            img = res.outputs[ms.output]
-            img = img if img.shape[-1] == 3 else img.repeat(3, axis=-1)
-            check_non_negative(method, ms.output, img)  # as the comparison's own output is
-        except RuntimeError as exc:
-            if is_interrupt(exc):
-                raise
-            raise RuntimeError(f"{name} = {v}: {' '.join(str(exc).split())}") from exc
-        out.append(own_error(same({"setting": {name: v},
-                                   "seconds": output_seconds(method, res.timings),
+        out.append(own_error(same({"setting": {name: v}, "seconds": seconds,
                                    "rmse": metrics.rmse(cmp.reference, img)}, img), img))
     return out
 
@@ -146,9 +162,12 @@ def _method_names() -> list[str]:
 
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
           spp=None, cache_dir=None, repeats: int = REPORT_REPEATS, progress=None, executor=None,
-          monitor=None, footprint: str | None = None, methods: list[str] | None = None) -> dict:
+          monitor=None, footprint: str | None = None, methods: list[str] | None = None,
+          threads: int | None = None) -> dict:
     """``executor`` (:mod:`groundtruth.tasks`): serial in-process by default; a distributed one
     renders the missing references on its cluster while this process compares.
+    ``threads``: how many evaluate a scene's comparisons after its renders
+    (:mod:`reports.evaluation`; default one per core); the report is the same for any number.
     ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`).
     ``methods``: only these (names or user method folders), on every scene they apply to."""
     from renderer import registry
@@ -199,45 +218,70 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 reference_request(ld, method, spp=footprint_spp(registry.get(method).component, spp),
                                   cache_dir=cache_dir, footprint="area")]
 
+    batch = evaluation.Batch(threads)
+    last_of_scene = {id(job[0]): job for job in jobs}
+
+    def failed_record(ld, method, exc) -> dict:
+        if is_interrupt(exc):  # Ctrl-C inside Dr.Jit or Mitsuba: stop, write nothing
+            raise KeyboardInterrupt from exc
+        # GL errors, non-finite outputs, data no metric can judge: this comparison failed
+        # (exit 1); the rest of the report still runs.
+        return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
+                "metrics": [], "timing": {"method_ms": 0.0}}
+
     def one(job):
+        # Here the references and every render of the comparison; its evaluation is queued
+        # and runs with the rest of its scene's (reports/evaluation.py).
         ld, method = job
         try:
-            cmp = compare(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats,
-                          flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint,
-                          shared_renders=True)
+            st = stage(None, method, loaded=ld, spp=spp, cache_dir=cache_dir, repeats=repeats,
+                       flip_floor_draws=REPORT_FLIP_FLOOR_DRAWS, footprint=footprint,
+                       shared_renders=True)
         except (RuntimeError, MetricInputError) as exc:
-            if is_interrupt(exc):  # Ctrl-C inside Dr.Jit or Mitsuba: stop, write nothing
-                raise KeyboardInterrupt from exc
-            # GL errors, non-finite outputs, data no metric can judge: this comparison failed
-            # (exit 1); the rest of the report still runs.
-            return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
-                    "metrics": [], "timing": {"method_ms": 0.0}}
-        stem = f"{ld.name}.{method}"
+            slot = evaluation.Slot().set(failed_record(ld, method, exc))
+        else:
+            knobs, knob_error = [], None
+            with phase("gl"):
+                try:
+                    knobs = knob_renders(ld, method, st, KNOB_REPEATS)
+                except RuntimeError as exc:
+                    if is_interrupt(exc):
+                        raise KeyboardInterrupt from exc
+                    knob_error = f"at its knob's value {' '.join(str(exc).split())}"
+            slot = batch.add(second_half, ld, method, st, knobs, knob_error)
+        if last_of_scene[id(ld)] is job:
+            batch.run()
+        return slot
+
+    def second_half(ld, method, st, knobs, knob_error) -> dict:
+        try:
+            cmp = evaluate(st)
+        except (RuntimeError, MetricInputError) as exc:
+            return failed_record(ld, method, exc)
         with phase("images"):
             # into the staging folder (bound below, before any comparison runs)
-            cmp.record["images"] = save_images(cmp, stage, stem)
-        with phase("gl"):
-            try:
-                cmp.record["timing"]["quality_points"] = quality_points(ld, method, cmp,
-                                                                        KNOB_REPEATS)
-            except (RuntimeError, MetricInputError) as exc:
-                if is_interrupt(exc):
-                    raise KeyboardInterrupt from exc
-                # NaN at another knob value: this comparison failed (its own numbers kept),
-                # the rest of the report still runs
-                cmp.record["timing"]["quality_points"] = []
-                cmp.record["error"] = f"at its knob's value {' '.join(str(exc).split())}"
+            cmp.record["images"] = save_images(cmp, stage_dir, f"{ld.name}.{method}")
+        if knob_error is not None:
+            # NaN at another knob value: this comparison failed (its own numbers kept), the
+            # rest of the report still runs
+            cmp.record["timing"]["quality_points"] = []
+            cmp.record["error"] = knob_error
+        else:
+            with phase("metrics"):
+                cmp.record["timing"]["quality_points"] = quality_points(st.ms, cmp, knobs)
         return cmp.record
 
     def on_start(i, job):
         if progress:
             progress(i, len(jobs), f"{job[0].name} {job[1]}")
 
-    with collect() as tally, staging.staged(images_dir) as stage:
+    with collect() as tally, staging.staged(images_dir) as stage_dir:
         step = lib.one_scene_at_a_time(one, jobs, lambda job: job[0])
-        comparisons = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
-                               on_start=on_start, monitor=monitor, step_name="comparisons",
-                               waiting=lambda: phase("references"))
+        slots = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
+                         on_start=on_start, monitor=monitor, step_name="comparisons",
+                         waiting=lambda: phase("references"))
+        batch.run()  # nothing is left queued after a scene's last job; this is a guard
+        comparisons = [slot.value for slot in slots]
         if progress:
             progress(len(jobs), len(jobs), "writing")
         generated = {"timestamp": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -253,19 +297,26 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         for c in report["comparisons"]:
             c.setdefault("images", {})
         with phase("io"):  # all that can fail but the writes, before the old images go
-            page = views.html(report, stage, cmd)  # the images inline: any folder of them
+            page = views.html(report, stage_dir, cmd)  # the images inline: any folder of them
             summary = views.markdown(report, cmd)
         with phase("images"):  # every comparison is done: the new images replace the old
-            staging.swap_in(stage, images_dir)
+            staging.swap_in(stage_dir, images_dir)
         with phase("io"):
             schema.write_text(out / "index.html", page)
             schema.write_text(out / "summary.md", summary)
     # Where the time went (wall seconds; "other": loading scenes, scheduling, the views' setup;
-    # the JSON's own write comes after and is not in it).
+    # the JSON's own write comes after and is not in it). The evaluations' phases are their
+    # share of the wall time the report waited for them (reports/phases.py); "evaluation" keeps
+    # the threads' own seconds.
     total = time.perf_counter() - started
     generated["phases"] = {**{k: round(v, 3) for k, v in tally.items()},
                            "other": round(total - sum(tally.values()), 3),
                            "total": round(total, 3)}
+    par = tally.parallel
+    generated["evaluation"] = {"threads": max(par["threads"], 1), "wall": round(par["wall"], 3),
+                               "busy_thread_seconds": round(par["busy"], 3),
+                               "thread_seconds": {k: round(v, 3) for k, v in
+                                                  par["phases"].items() if v}}
     schema.write(out / "report.json", report)  # last: its presence means the rest is there
     return report
 

@@ -49,10 +49,13 @@ import re
 import resource
 import secrets
 import sys
+import threading
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
+
+from .errors import interrupted
 
 PAUSE_VAR = "SSGI_FAULT_PAUSE"
 MARKER_VAR = "SSGI_FAULT_MARKER"
@@ -65,6 +68,7 @@ ROWS_PER_PART = 16
 
 _TEMP = re.compile(r"\.tmp-.+-\d+-[0-9a-f]{8}(\.[^.]+)?")
 _paused = False  # one pause per process: a resumed writer runs to the end
+_pause_lock = threading.Lock()
 #: A temporary keeps this much of the final stem (and a suffix up to MAX_SUFFIX characters), so
 #: that any final name the file system takes has a temporary it takes too.
 TEMP_STEM, MAX_SUFFIX = 64, 16
@@ -258,13 +262,15 @@ def mid_write(final: Path, tmp: Path) -> None:
 
 
 _swept: set[str] = set()  # the folders this process has run remove_stale on
+_sweep_lock = threading.Lock()  # a report writes its images from several threads
 
 
 def _sweep_once(folder: Path) -> None:
     key = os.path.abspath(folder)
-    if key not in _swept:
-        remove_stale(folder)
-        _swept.add(key)
+    with _sweep_lock:
+        if key not in _swept:
+            remove_stale(folder)
+            _swept.add(key)
 
 
 @contextmanager
@@ -360,7 +366,10 @@ def _pause(spec: str, stage: str, final: Path, tmp: Path) -> None:
     if not marker:
         raise RuntimeError(f"{PAUSE_VAR}={spec!r} needs {MARKER_VAR}, the file to create when "
                            f"paused; it is unset")
-    _paused = True
+    with _pause_lock:  # writers on several threads: one of them pauses, once
+        if _paused:
+            return
+        _paused = True
     part = f"{marker}.part"
     with open(part, "w") as f:
         json.dump({"stage": stage, "final": str(final), "temp": str(tmp), "pid": os.getpid()}, f)
@@ -369,6 +378,8 @@ def _pause(spec: str, stage: str, final: Path, tmp: Path) -> None:
           file=sys.stderr, flush=True)
     end = time.monotonic() + PAUSE_LIMIT_S
     while os.path.exists(marker):
+        if interrupted():  # paused on a report's evaluation thread, which SIGINT never reaches
+            raise KeyboardInterrupt
         if time.monotonic() > end:
             raise RuntimeError(f"{PAUSE_VAR}: {marker} was neither deleted nor this process "
                                f"killed within {PAUSE_LIMIT_S:.0f} s; giving up the write")

@@ -29,6 +29,12 @@ def note_sigint() -> None:
     _sigint_seen = True
 
 
+def interrupted() -> bool:
+    """Whether SIGINT has arrived (:func:`note_sigint`): what a thread other than the main one,
+    which the signal never reaches, checks while it waits."""
+    return _sigint_seen
+
+
 def is_interrupt(exc: BaseException) -> bool:
     """Ctrl-C that surfaced as another error: a KeyboardInterrupt raised inside a library's
     callback (Dr.Jit wraps one raised in a custom operation in a RuntimeError), or any error

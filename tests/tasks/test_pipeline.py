@@ -226,7 +226,7 @@ def test_a_distributed_report_books_its_reference_work_as_references(tmp_path):
     seen = []
 
     def run(task):  # the inline executor renders as it is handed the task
-        seen.append([entry[0] for entry in phases._stack])
+        seen.append(phases.current())
         return task.run()
 
     ex = InlineExecutor(run)
