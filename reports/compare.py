@@ -144,26 +144,23 @@ class Staged:
     loaded: object
     ms: object
     settings: dict | None
-    spp: int | None
     footprint: str
     budget_footprint: bool
     method_params: dict
     ref: object  # the comparison's reference
     other: object | None  # the other footprint's, where the budget or an area comparison needs it
-    given: np.ndarray
+    output: np.ndarray  # RGB float32, finite and (rendered) non-negative
     source: dict
     passes: list
     timings: dict
     used: dict | None
     render_of: str | None
     image: object
+    spp_from: str  # where the reference's sample count came from
+    radius_from: str
     metric_names: tuple | None
     flip_floor_draws: int | None
     null_outputs: bool
-
-    @property
-    def output(self) -> np.ndarray:
-        return _rgb(self.given)
 
 
 def stage(scene, method: str, *, resolution=None, scene_params=None, settings=None,
@@ -175,6 +172,7 @@ def stage(scene, method: str, *, resolution=None, scene_params=None, settings=No
     cache or rendered now) and the method's render, on the calling thread."""
     import groundtruth
     import scenes
+    from groundtruth.render import settings as render_settings
     from renderer import pipeline
 
     ms = registry.get(method)
@@ -191,16 +189,6 @@ def stage(scene, method: str, *, resolution=None, scene_params=None, settings=No
     with phase("references"):
         ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
                                         method_params=method_params, footprint=footprint)
-        other = None
-        if budget_footprint or footprint == "area":
-            # The centre reference at the comparison's spp (or, on an area comparison, the count
-            # a centre comparison would use: the sample plan's or the default); the box-filtered
-            # one beside a centre comparison at a share of the default (or of --spp).
-            other_fp = "area" if footprint == "centre" else "centre"
-            other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
-            other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
-                                              cache_dir=cache_dir, method_params=method_params,
-                                              footprint=other_fp)
     if image is None:
         with phase("gl"):
             if shared_renders:
@@ -214,10 +202,32 @@ def stage(scene, method: str, *, resolution=None, scene_params=None, settings=No
         passes, timings, used = list(result.passes), result.timings, _plain(result.settings)
     else:
         passes, timings, used, render_of = [], {}, None, None
-    return Staged(loaded=loaded, ms=ms, settings=settings, spp=spp, footprint=footprint,
+    output = _rgb(given)
+    _check_finite(f"{method} output '{ms.output}'", output)
+    if image is None:
+        check_non_negative(method, ms.output, output)
+    other = None
+    if budget_footprint or footprint == "area":
+        # The centre reference at the comparison's spp (or, on an area comparison, the count a
+        # centre comparison would use: the sample plan's or the default); the box-filtered one
+        # beside a centre comparison at a share of the default (or of --spp).
+        other_fp = "area" if footprint == "centre" else "centre"
+        other_spp = budget.footprint_spp(ms.component, spp) if other_fp == "area" else spp
+        with phase("references"):
+            other = groundtruth.get_reference(loaded, ms.component, spp=other_spp,
+                                              cache_dir=cache_dir, method_params=method_params,
+                                              footprint=other_fp)
+    # Here too, not in evaluate(): the sample count asks the scene's Mitsuba sampler, whose log
+    # calls back into Python under Mitsuba's lock (two threads there deadlock on it and the GIL)
+    spp_from = render_settings(loaded, ms.component, spp=spp, method_params=method_params,
+                               footprint=ref.footprint).spp_from
+    radius_from = ("--set radius" if "radius" in (settings or {}) and ms.uses_radius else
+                   radius_origin(loaded.data.info or None, loaded.data))
+    return Staged(loaded=loaded, ms=ms, settings=settings, footprint=footprint,
                   budget_footprint=budget_footprint, method_params=method_params, ref=ref,
-                  other=other, given=given, source=source, passes=passes, timings=timings,
-                  used=used, render_of=render_of, image=image,
+                  other=other, output=output, source=source, passes=passes, timings=timings,
+                  used=used, render_of=render_of, image=image, spp_from=spp_from,
+                  radius_from=radius_from,
                   metric_names=None if metric_names is None else tuple(metric_names),
                   flip_floor_draws=flip_floor_draws, null_outputs=null_outputs)
 
@@ -226,15 +236,9 @@ def evaluate(st: Staged) -> Comparison:
     """The second half of :func:`compare`: the metrics, HDR-FLIP, the budget, the broken
     outputs and the blame of a :class:`Staged` comparison. It reads only what ``st`` holds, so
     comparisons staged one after the other may be evaluated side by side on threads."""
-    from groundtruth.render import settings as render_settings
-
-    loaded, ms, settings, spp, footprint = st.loaded, st.ms, st.settings, st.spp, st.footprint
-    method, ref, image, used = ms.name, st.ref, st.image, st.used
-    output = st.output
+    loaded, ms, settings, footprint = st.loaded, st.ms, st.settings, st.footprint
+    method, ref, image, used, output = ms.name, st.ref, st.image, st.used, st.output
     reference, variance = _rgb(ref.layer(ms.reference)), _rgb(ref.variance(ms.reference))
-    _check_finite(f"{method} output '{ms.output}'", output)
-    if image is None:
-        check_non_negative(method, ms.output, output)
     names = st.metric_names or (loaded.source.info.metrics if loaded.source.info else
                                 ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)
@@ -263,13 +267,8 @@ def evaluate(st: Staged) -> Comparison:
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
-                      "method_params": st.method_params,
-                      "spp_from": render_settings(loaded, ms.component, spp=spp,
-                                                  method_params=st.method_params,
-                                                  footprint=ref.footprint).spp_from,
-                      "radius_from": ("--set radius" if "radius" in (settings or {})
-                                      and ms.uses_radius else
-                                      radius_origin(loaded.data.info or None, loaded.data))},
+                      "method_params": st.method_params, "spp_from": st.spp_from,
+                      "radius_from": st.radius_from},
         "metrics": [r.to_dict() for r in evaluated],
         "visible": None, "blame": None, "mask_errors": None,
     }

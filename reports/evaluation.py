@@ -55,7 +55,8 @@ class Batch:
     def run(self) -> None:
         """Run what is queued; the first failure (in the order queued) is raised once every
         evaluation already started has ended, and those not started are dropped. On Ctrl-C the
-        same: the evaluations running finish (milliseconds each), no other starts."""
+        same: no other starts, and those running stop at their next phase
+        (:func:`reports.phases.phase`)."""
         queued, self._queued = self._queued, []
         if not queued:
             return

@@ -20,6 +20,8 @@ import threading
 import time
 from contextlib import contextmanager
 
+from scenes.errors import interrupted
+
 PHASES = ("references", "gl", "metrics", "flip", "images", "io")
 
 
@@ -57,6 +59,10 @@ def current() -> list[str]:
 def phase(name: str):
     if name not in PHASES:
         raise ValueError(f"phase must be one of {', '.join(PHASES)}; got {name!r}")
+    if interrupted() and threading.current_thread() is not threading.main_thread():
+        # Ctrl-C reaches the main thread only: a worker stops at its next phase instead of
+        # finishing its evaluation (HDR-FLIP at 1024x1024 takes seconds)
+        raise KeyboardInterrupt
     stack = _stack()
     entry = [name, time.perf_counter(), 0.0]
     stack.append(entry)

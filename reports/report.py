@@ -4,6 +4,7 @@ from __future__ import annotations
 import datetime as _dt
 import shlex
 import time
+from collections import Counter
 from pathlib import Path
 
 from metrics import MetricInputError
@@ -219,7 +220,9 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                                   cache_dir=cache_dir, footprint="area")]
 
     batch = evaluation.Batch(threads)
-    last_of_scene = {id(job[0]): job for job in jobs}
+    # A scene's evaluations run once all its comparisons are staged: in list order that is its
+    # last job, but a distributed run stages each job when its references arrive.
+    unstaged = Counter(id(job[0]) for job in jobs)
 
     def failed_record(ld, method, exc) -> dict:
         if is_interrupt(exc):  # Ctrl-C inside Dr.Jit or Mitsuba: stop, write nothing
@@ -249,7 +252,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                         raise KeyboardInterrupt from exc
                     knob_error = f"at its knob's value {' '.join(str(exc).split())}"
             slot = batch.add(second_half, ld, method, st, knobs, knob_error)
-        if last_of_scene[id(ld)] is job:
+        unstaged[id(ld)] -= 1
+        if not unstaged[id(ld)]:
             batch.run()
         return slot
 
@@ -267,8 +271,14 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             cmp.record["timing"]["quality_points"] = []
             cmp.record["error"] = knob_error
         else:
-            with phase("metrics"):
-                cmp.record["timing"]["quality_points"] = quality_points(st.ms, cmp, knobs)
+            try:
+                with phase("metrics"):
+                    cmp.record["timing"]["quality_points"] = quality_points(st.ms, cmp, knobs)
+            except (RuntimeError, MetricInputError) as exc:
+                if is_interrupt(exc):
+                    raise KeyboardInterrupt from exc
+                cmp.record["timing"]["quality_points"] = []
+                cmp.record["error"] = f"at its knob's values: {' '.join(str(exc).split())}"
         return cmp.record
 
     def on_start(i, job):
@@ -280,7 +290,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
         slots = run_jobs(jobs, step, executor=executor or SerialExecutor(), needs=needs,
                          on_start=on_start, monitor=monitor, step_name="comparisons",
                          waiting=lambda: phase("references"))
-        batch.run()  # nothing is left queued after a scene's last job; this is a guard
+        batch.run()  # nothing is left queued once every scene is staged; this is a guard
         comparisons = [slot.value for slot in slots]
         if progress:
             progress(len(jobs), len(jobs), "writing")

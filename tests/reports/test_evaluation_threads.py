@@ -105,3 +105,87 @@ def test_a_failure_on_a_thread_is_raised_in_order_and_nothing_else_starts():
     with pytest.raises(OSError, match="at 0"):
         batch.run()
     assert not slots[0].done
+
+
+def test_no_evaluation_thread_touches_mitsuba(tmp_path, cache, monkeypatch):
+    """Mitsuba's logger calls back into Python under its own lock: two threads in it deadlock
+    on that lock and the GIL (a report hung so, the sample count being asked on an evaluation
+    thread). Everything Mitsuba answers is asked while staging, on the main thread."""
+    from scenes.loader import LoadedScene
+
+    off_main = []
+    mitsuba, sample_count = LoadedScene.mitsuba, LoadedScene.sample_count
+
+    def note(what):
+        if threading.current_thread() is not threading.main_thread():
+            off_main.append((what, threading.current_thread().name))
+
+    def watched_mitsuba(self):
+        note("mitsuba")
+        return mitsuba.fget(self)
+
+    def watched_sample_count(self, n):
+        note("sample_count")
+        return sample_count(self, n)
+
+    monkeypatch.setattr(LoadedScene, "mitsuba", property(watched_mitsuba))
+    monkeypatch.setattr(LoadedScene, "sample_count", watched_sample_count)
+    rep = report.build(SCENES, tmp_path / "out", resolution=RES, spp=SPP, cache_dir=cache,
+                       repeats=1, threads=2)
+    assert rep["generated"]["evaluation"]["wall"] > 0  # the threads did run
+    assert off_main == []
+
+
+def test_a_scene_staged_out_of_order_is_evaluated_once_all_of_it_is_staged(tmp_path,
+                                                                          monkeypatch):
+    """A distributed run stages each comparison when its references arrive: here cornell's
+    indirect1 ones first, so its last-listed comparison (ssgi) is staged before direct's.
+    Its evaluations still run together, once every one of them is staged."""
+    from tests.tasks.test_pipeline import InlineExecutor
+
+    class IndirectFirst(InlineExecutor):
+        def wait(self, futures, timeout):
+            done = sorted(futures, key=lambda f: "indirect1" not in futures[f].label)
+            return done[:1]
+
+    batches, run = [], evaluation.Batch.run
+
+    def counted(self, *args, **kwargs):
+        batches.append(len(self._queued))
+        return run(self, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation.Batch, "run", counted)
+    started = []
+    rep = report.build(["cornell"], tmp_path / "out", resolution=RES, spp=SPP,
+                       cache_dir=tmp_path / "cache", repeats=1, threads=2,
+                       executor=IndirectFirst(),
+                       progress=lambda i, n, what: started.append(what))
+    order = [c for c in started if c != "writing"]
+    assert order.index("cornell ssgi") < order.index("cornell direct")  # out of order
+    assert [n for n in batches if n] == [5]
+    assert not any(c.get("error") for c in rep["comparisons"])
+
+
+def test_after_ctrl_c_an_evaluation_thread_stops_at_its_next_phase(monkeypatch):
+    """SIGINT reaches the main thread only; a worker in the middle of an evaluation (HDR-FLIP
+    at 1024x1024 takes seconds) stops when it next enters a phase, and none starts after."""
+    from scenes import errors
+
+    reached = []
+
+    def evaluation_step(i):
+        with phases.phase("metrics"):
+            reached.append(("metrics", i))
+        errors.note_sigint()  # Ctrl-C arrives between its two phases
+        with phases.phase("flip"):
+            reached.append(("flip", i))
+
+    monkeypatch.setattr(errors, "_sigint_seen", False)
+    batch = evaluation.Batch(threads=2)
+    slots = [batch.add(evaluation_step, 0), batch.add(evaluation_step, 1)]
+    with phases.collect(), pytest.raises(KeyboardInterrupt):
+        batch.run()
+    assert ("flip", 0) not in reached and ("flip", 1) not in reached
+    assert not any(s.done for s in slots)
+    with phases.phase("io"):  # the main thread's own phases still run (its cleanup)
+        pass
