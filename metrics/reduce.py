@@ -24,10 +24,11 @@ def stable_sum(x) -> float:
     a = np.asarray(x, dtype=np.float64).ravel()
     if a.size <= EXACT_UP_TO:
         return math.fsum(a.tolist())
-    rows = -(-a.size // COLUMNS)
-    grid = np.zeros(rows * COLUMNS)
-    grid[:a.size] = a
-    return math.fsum(grid.reshape(rows, COLUMNS).sum(axis=0).tolist())
+    if a.size % COLUMNS:  # padded with zeros to whole rows (a 128x128 RGB image needs none)
+        grid = np.zeros(-(-a.size // COLUMNS) * COLUMNS)
+        grid[:a.size] = a
+        a = grid
+    return math.fsum(a.reshape(-1, COLUMNS).sum(axis=0).tolist())
 
 
 def stable_mean(x) -> float:
