@@ -278,7 +278,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 if is_interrupt(exc):
                     raise KeyboardInterrupt from exc
                 cmp.record["timing"]["quality_points"] = []
-                cmp.record["error"] = f"at its knob's values: {' '.join(str(exc).split())}"
+                cmp.record["error"] = f"its knob's points: {' '.join(str(exc).split())}"
         return cmp.record
 
     def on_start(i, job):
