@@ -31,7 +31,27 @@ def get_context():
                             f"{REQUIRED_GL % 100 // 10} context through EGL ({' '.join(str(exc).split())}); "
                             f"install the Debian packages {DEBIAN_PACKAGES}") from None
     check(ctx, "context creation")
+    # moderngl's default frees no GL object with its Python object, and llvmpipe's textures are
+    # host memory: every dropped renderer kept its G-buffer and shadow atlas (env-sky's 170 MB
+    # a renderer at 128x128). The context collects the dead ones; release_dead() frees them on
+    # this thread, the context's, never a finalizer on an evaluation thread.
+    ctx.gc_mode = "context_gc"
     return ctx
+
+
+def release_dead() -> int:
+    """Free the GL objects whose Python objects are gone; call it on the context's thread (a
+    renderer evicted, forgotten or about to be built). Returns how many.
+
+    Not ``ctx.gc()``: an object released by hand leaves moderngl 5.13's ``InvalidObject`` in
+    the queue when it dies, which has no ``release`` and made ``gc()`` raise."""
+    dead, count = get_context().objects, 0
+    while dead:
+        release = getattr(dead.popleft(), "release", None)
+        if release is not None:
+            release()
+            count += 1
+    return count
 
 
 def check(ctx, where: str) -> None:

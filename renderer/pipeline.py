@@ -199,6 +199,7 @@ class Renderer:
         self._static: dict[str, tuple] = {}
         self._probed: set[int] = set()  # ids of the frame passes _run_static probed
         self.ctx = ctxmod.get_context()
+        ctxmod.release_dead()  # those of renderers dropped meanwhile, before this one allocates
         self.scene = scene
         self.width = int(width or scene.camera.width)
         self.height = int(height or scene.camera.height)
@@ -422,6 +423,7 @@ def renderer_for(scene_data: SceneData, width: int | None = None,
     r = Renderer(scene_data, *size)
     _renderers.append(r)
     del _renderers[:-KEEP_RENDERERS]
+    ctxmod.release_dead()  # the evicted renderer's textures, buffers and programs
     return r
 
 
@@ -429,6 +431,7 @@ def forget_renderers() -> None:
     """Drop the kept renderers: their passes were built from the GLSL as it was (``ssgi
     compare --watch`` calls this before each run, so an edited shader is compiled again)."""
     _renderers.clear()
+    ctxmod.release_dead()
 
 
 def render(scene_data: SceneData, method: str, settings: dict | None = None, *,
