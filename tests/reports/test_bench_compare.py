@@ -232,7 +232,11 @@ def test_a_bad_old_json_is_one_line_and_exit_2(tmp_path, content, fragment):
 def test_a_ratio_that_rose_because_ssao_got_faster_is_shown_and_does_not_fail(two_runs, tmp_path):
     _, old, _, _ = two_runs
     base = json.loads(old.read_text())
-    risen = json.loads(old.read_text())
+    # a known 5 % spread: the measured ratios of a loaded machine can spread too far for x3
+    # to stand out of them (a CI run had 4 samples for which x3.00 was "within noise")
+    ratios = base["ssdo_over_ssao"]["ratios"]
+    base["ssdo_over_ssao"]["ratios"] = _fixed(ratios, ratios["median"], 0.05)
+    risen = json.loads(json.dumps(base))
     risen["ssdo_over_ssao"]["ratios"] = _scaled(base["ssdo_over_ssao"]["ratios"], 3.0)
     r = run_ssgi("bench", "--compare", str(_write(tmp_path / "base.json", base)),
                  "--new", str(_write(tmp_path / "risen.json", risen)), "--all")

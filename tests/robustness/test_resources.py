@@ -211,7 +211,7 @@ def test_a_wrapped_interrupt_in_a_comparison_is_re_raised(tmp_path, monkeypatch)
         except KeyboardInterrupt as exc:
             raise RuntimeError("drjit.custom(<_RenderOp>): error while performing") from exc
 
-    monkeypatch.setattr(report, "compare", interrupted)
+    monkeypatch.setattr(report, "stage", interrupted)
     with pytest.raises(KeyboardInterrupt):
         report.build(["cornell"], tmp_path / "a", resolution=(8, 8), spp=8, repeats=1,
                      cache_dir=tmp_path / "cache", methods=["direct"])
@@ -220,7 +220,7 @@ def test_a_wrapped_interrupt_in_a_comparison_is_re_raised(tmp_path, monkeypatch)
     def broken(*args, **kwargs):
         raise RuntimeError("a GL error")
 
-    monkeypatch.setattr(report, "compare", broken)
+    monkeypatch.setattr(report, "stage", broken)
     rep = report.build(["cornell"], tmp_path / "b", resolution=(8, 8), spp=8, repeats=1,
                        cache_dir=tmp_path / "cache", methods=["direct"])
     assert [c["error"] for c in rep["comparisons"]] == ["a GL error"]
