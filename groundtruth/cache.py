@@ -38,8 +38,9 @@ from scenes.errors import InputError
 
 from . import integrators
 
-#: Bump when the file layout, the metadata or an integrator's estimator changes.
-CACHE_FORMAT_VERSION = 3
+#: Bump when the file layout, the metadata or an integrator's estimator changes (4: the centre
+#: rays spread over groundtruth.footprint.CENTRE_SQUARE).
+CACHE_FORMAT_VERSION = 4
 ENV_VAR = "SSGI_CACHE_DIR"
 
 

@@ -9,7 +9,9 @@
     camera ray (light, BSDF and AO samples) stays random, so the passes' variance estimate is
     as honest as for ``area``. A silhouette or shadow edge inside a pixel is then not averaged
     away on one side only, and a comparison with a rasterizer measures the method, not the
-    difference between a point sample and a pixel integral.
+    difference between a point sample and a pixel integral. The rays spread over
+    :data:`CENTRE_SQUARE` (1/256 of a pixel), so that an edge through the centre itself is the
+    same mixture of its sides on every machine (see there).
 
 The centre sensor wraps the scene's own Mitsuba sensor (every camera parameter is Mitsuba's)
 and moves the film position sample to the centre of the pixel it falls in. The film is a new
@@ -28,6 +30,21 @@ FOOTPRINTS = ("centre", "area")
 #: Comparisons with the rasterizer ask for ``centre`` (:data:`reports.compare.FOOTPRINT`).
 DEFAULT_FOOTPRINT = "area"
 CENTRE_SENSOR_NAME = "ssgi_centre"
+#: The ``centre`` rays cross a pixel in a square this wide (in pixels) around its centre, at
+#: the point the sample's own film position takes in its pixel, scaled down: a rasterizer's
+#: subpixel grid (8 bits), every point of which it rasterizes as the centre. Not the exact
+#: centre, because an edge can pass through centres exactly: cornell's ceiling and floor
+#: corners project onto the image's diagonals, through (i + 0.5, i + 0.5) at any square size.
+#: A ray through such a centre hits one wall or the other by rounding alone, so the reference
+#: depended on the CPU. On an AVX-512 machine llvm_ad_rgb and scalar_rgb gave different walls
+#: at 39 pixels of cornell's direct light at 128x128, by up to 0.46, and its gated mean bias
+#: was -0.00074 where the machine the bounds were measured on had -0.00049. In the square,
+#: such a pixel takes each side in proportion (half each for an edge through the centre), as
+#: sampled, with the sampling's noise in the passes' variance: the two variants then differed
+#: there by at most 0.037, in the mean by 1.3e-6. Off the edges the square changes next to
+#: nothing: hard-near-mirror's direct relMSE against the rasterizer was 9.2e-15 at the exact
+#: centres, 6.7e-14 over the square. (The same square a whole pixel wide is ``area``.)
+CENTRE_SQUARE = 2.0 ** -8
 
 _registered: set[str] = set()
 
@@ -68,7 +85,9 @@ def register(mi) -> None:
         def _centre(self, position):
             # A sample within float rounding of its pixel's edge (probability ~1e-6) may take
             # the neighbour's centre, as Mitsuba's own sample position may cross that edge.
-            return (dr.floor(position * self.size) + 0.5) * self.scale
+            film = position * self.size
+            pixel = dr.floor(film)
+            return (pixel + 0.5 + (film - pixel - 0.5) * CENTRE_SQUARE) * self.scale
 
         def sample_ray(self, time, wavelength, position, aperture, active=True):
             return self.inner.sample_ray(time, wavelength, self._centre(position), aperture,

@@ -31,7 +31,9 @@ MAX_HALVINGS = 3
 #: shared triangle edge hit one side or the other by the wavefront's layout: cornell's direct
 #: reference at 4 samples per pass (32 spp) differed from 256 spp's at 5 edge pixels, by up to
 #: 0.48, where every pass agreed with the others (a zero variance: no noise floor sees it);
-#: at 8, 16 and 64 per pass (64, 128, 512 spp) every pixel was within 1e-3 of it.
+#: at 8, 16 and 64 per pass (64, 128, 512 spp) every pixel was within 1e-3 of it. That was
+#: before the centre rays spread over groundtruth.footprint.CENTRE_SQUARE, which gives such
+#: pixels a variance; the minimum was not measured again.
 MIN_SPP_PER_PASS = 8
 
 #: How a reference's noise (the standard deviation of its mean) grows when its samples are cut
