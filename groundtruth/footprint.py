@@ -10,11 +10,12 @@
     as honest as for ``area``. A silhouette or shadow edge inside a pixel is then not averaged
     away on one side only, and a comparison with a rasterizer measures the method, not the
     difference between a point sample and a pixel integral. The rays spread over
-    :data:`CENTRE_SQUARE` (1/256 of a pixel), so that an edge through the centre itself is the
-    same mixture of its sides on every machine (see there).
+    :data:`CENTRE_SQUARE` (1/256 of a pixel), so that an edge through the centre itself is a
+    mixture of its sides that rounding changes only within the sampling noise (see there).
 
 The centre sensor wraps the scene's own Mitsuba sensor (every camera parameter is Mitsuba's)
-and moves the film position sample to the centre of the pixel it falls in. The film is a new
+and moves the film position sample into the square at the centre of the pixel it falls in
+(the same point of the square as of the pixel, scaled down). The film is a new
 ``hdrfilm`` of the same size with a box filter: Mitsuba then accumulates each sample into the
 pixel it was drawn for (``SamplingIntegrator::render_sample`` splats at the integer pixel for
 a box filter), whatever filter the scene's film has, so pixels stay independent.
@@ -31,19 +32,23 @@ FOOTPRINTS = ("centre", "area")
 DEFAULT_FOOTPRINT = "area"
 CENTRE_SENSOR_NAME = "ssgi_centre"
 #: The ``centre`` rays cross a pixel in a square this wide (in pixels) around its centre, at
-#: the point the sample's own film position takes in its pixel, scaled down: a rasterizer's
-#: subpixel grid (8 bits), every point of which it rasterizes as the centre. Not the exact
-#: centre, because an edge can pass through centres exactly: cornell's ceiling and floor
-#: corners project onto the image's diagonals, through (i + 0.5, i + 0.5) at any square size.
-#: A ray through such a centre hits one wall or the other by rounding alone, so the reference
-#: depended on the CPU. On an AVX-512 machine llvm_ad_rgb and scalar_rgb gave different walls
-#: at 39 pixels of cornell's direct light at 128x128, by up to 0.46, and its gated mean bias
-#: was -0.00074 where the machine the bounds were measured on had -0.00049. In the square,
-#: such a pixel takes each side in proportion (half each for an edge through the centre), as
-#: sampled, with the sampling's noise in the passes' variance: the two variants then differed
-#: there by at most 0.037, in the mean by 1.3e-6. Off the edges the square changes next to
+#: the point the sample's own film position takes in its pixel, scaled down: finer than the
+#: subpixel grid rasterizers snap vertices to (8 bits in llvmpipe's and NVIDIA's; GL asks for
+#: 4), so these are still the points a rasterizer samples. Not the exact centre, because an
+#: edge can pass through centres exactly: cornell's ceiling and floor corners project onto the
+#: image's diagonals, through (i + 0.5, i + 0.5) at any square size. A ray through such a
+#: centre hits one wall or the other by rounding alone, so the reference depended on the CPU.
+#: On an AVX-512 machine llvm_ad_rgb and scalar_rgb gave different walls at 39 pixels of
+#: cornell's direct light at 128x128, by up to 0.46, and its gated mean bias was -0.00074
+#: where the machine the bounds were measured on had -0.00049. In the square, such a pixel
+#: takes each side in proportion (half each for an edge through the centre), as sampled, with
+#: the sampling's noise in the passes' variance: at 128x128 and 64 spp the two variants then
+#: differed there by at most 0.037, in the mean by 1.3e-6. Rounding still decides the side of
+#: a sample that lands on the edge itself (the square holds about 2^9 float32 positions per
+#: side at 128 pixels), a change within that noise. Off the edges the square changes next to
 #: nothing: hard-near-mirror's direct relMSE against the rasterizer was 9.2e-15 at the exact
-#: centres, 6.7e-14 over the square. (The same square a whole pixel wide is ``area``.)
+#: centres, 6.7e-14 over the square. Changing it changes every centre reference: bump
+#: groundtruth.cache.CACHE_FORMAT_VERSION with it.
 CENTRE_SQUARE = 2.0 ** -8
 
 _registered: set[str] = set()
@@ -74,8 +79,7 @@ def register(mi) -> None:
             w, h = self.film().crop_size()
             self.size = mi.ScalarVector2f(w, h)
             # Mitsuba maps a film position to [0, 1]^2 by this reciprocal
-            # (SamplingIntegrator::render_sample): the same rounding, the same centre rays as
-            # a stratified sampler's single unjittered sample.
+            # (SamplingIntegrator::render_sample): the same rounding.
             self.scale = 1.0 / self.size
             # The base Sensor asks for an aperture sample by default; the wrapped camera
             # decides, so the sampler's dimensions are spent as the scene's sensor spends them.
@@ -84,7 +88,7 @@ def register(mi) -> None:
 
         def _centre(self, position):
             # A sample within float rounding of its pixel's edge (probability ~1e-6) may take
-            # the neighbour's centre, as Mitsuba's own sample position may cross that edge.
+            # the neighbour's square, as Mitsuba's own sample position may cross that edge.
             film = position * self.size
             pixel = dr.floor(film)
             return (pixel + 0.5 + (film - pixel - 0.5) * CENTRE_SQUARE) * self.scale

@@ -30,7 +30,8 @@ def _error(m: dict) -> float:
 def comparable(new: dict, old: dict) -> str | None:
     """Why the baseline's comparison ``old`` cannot be compared with ``new``, or None: another
     scene content (file, referenced files, parameters) or film size (both in the scene hash),
-    other method settings, another reference layer or pixel footprint."""
+    other method settings, another reference layer, pixel footprint or estimator
+    (:func:`estimator_of`; a baseline from before it was recorded has none)."""
     if not old.get("scene_hash") or old.get("scene_hash") != new.get("scene_hash"):
         return (f"the baseline's {old.get('scene')} is another scene version or film size "
                 f"({_film(old)} against {_film(new)}; scene hashes "
@@ -40,12 +41,30 @@ def comparable(new: dict, old: dict) -> str | None:
         keys = sorted(k for k in set(old["settings"]) | set(new["settings"])
                       if old["settings"].get(k) != new["settings"].get(k))
         return f"other method settings ({', '.join(keys) or 'passes'})"
-    for field in ("component", "layer", "footprint"):
+    for field in ("component", "layer", "footprint", "estimator"):
         a = (old.get("reference") or {}).get(field)
         b = (new.get("reference") or {}).get(field)
         if a != b:
-            return f"another reference {field} ({a} against {b})"
+            return f"another reference {field} ({_said(a)} against {_said(b)})"
     return None
+
+
+def estimator_of(meta: dict) -> dict:
+    """What makes a reference's expected value, beyond the scene and its layer: the cache format
+    (which also versions the footprints' rays) and the integrator's version. Another sample
+    count or seed is the same estimate with other noise, which the floors allow for; these
+    are another estimate (the centre rays' square changed cornell's direct light at the
+    edges through pixel centres, and so its relMSE from 1.37e-3 to 9.9e-4)."""
+    return {"cache_format": meta.get("cache_format"),
+            "integrator_version": meta.get("integrator_version")}
+
+
+def _said(value) -> str:
+    if value is None:
+        return "none recorded"
+    if isinstance(value, dict):
+        return ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in value.items())
+    return str(value)
 
 
 def _film(c: dict) -> str:

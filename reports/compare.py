@@ -18,6 +18,7 @@ from scenes.errors import InputError
 from scenes.registry import method_radius, radius_origin, scene_unit_defaults
 
 from . import budget, images, nulls, renders
+from .baseline import estimator_of
 from .phases import phase
 
 #: The reference footprint a comparison uses unless told otherwise: the rasterizer samples
@@ -267,6 +268,7 @@ def evaluate(st: Staged) -> Comparison:
                       "spp": int(ref.meta.get("spp", 0)), "seed": int(ref.meta.get("seed", 0)),
                       "footprint": ref.footprint,
                       "variant": ref.meta.get("variant"), "key": ref.meta.get("key"),
+                      "estimator": estimator_of(ref.meta),
                       "method_params": st.method_params, "spp_from": st.spp_from,
                       "radius_from": st.radius_from},
         "metrics": [r.to_dict() for r in evaluated],

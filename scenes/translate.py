@@ -194,9 +194,10 @@ def _camera(sensor, source: Path) -> Camera:
         # groundtruth/footprint.py: the centre sensor renders into a box-filtered film.
         warnings.warn(f"{source}: the film's reconstruction filter is '{rfilter}', not box: the "
                       "pixel-centre references (--footprint centre, the comparisons' default) "
-                      "use a box film with every ray through its pixel's centre, as the "
-                      f"rasterizer samples; --footprint area keeps the '{rfilter}', which spreads "
-                      "each sample over neighbouring pixels", FilterWarning, stacklevel=2)
+                      "use a box film with every ray through its pixel's centre (within 1/256 "
+                      "of a pixel), as the rasterizer samples; --footprint area keeps the "
+                      f"'{rfilter}', which spreads each sample over neighbouring pixels",
+                      FilterWarning, stacklevel=2)
     return Camera(to_world=_matrix(p["to_world"]), x_fov=float(np.ravel(p["x_fov"])[0]),
                   near=float(p["near_clip"]), far=float(p["far_clip"]),
                   width=size[0], height=size[1])

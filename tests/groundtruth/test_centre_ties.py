@@ -28,10 +28,8 @@ ROUNDING = 1e-4
 Z = 5.0
 
 
-def _render(variant: str | None, cache) -> dict:
-    env = {"SSGI_CACHE_DIR": str(cache)}
-    if variant:
-        env["SSGI_VARIANT"] = variant
+def _render(variant: str, cache) -> dict:
+    env = {"SSGI_CACHE_DIR": str(cache), "SSGI_VARIANT": variant}
     r = run_ssgi("reference", "cornell", "--component", "direct", "--res", str(SIZE),
                  "--spp", "64", "--footprint", "centre", "--json", env=env)
     assert r.code == 0, r.stderr
@@ -42,7 +40,7 @@ def _render(variant: str | None, cache) -> dict:
 
 
 def test_the_centre_reference_does_not_depend_on_the_variant(tmp_path):
-    jit = _render(None, tmp_path / "jit")
+    jit = _render("llvm_ad_rgb", tmp_path / "jit")
     scalar = _render("scalar_rgb", tmp_path / "scalar")
     assert (jit["variant"], scalar["variant"]) == ("llvm_ad_rgb", "scalar_rgb")
     # from the image's top-left corner to the back wall's (a fifth of the way down), the main

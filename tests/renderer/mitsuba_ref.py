@@ -10,8 +10,9 @@ from scenes.mitsuba_variant import mitsuba
 
 
 def centre_sensor(loaded):
-    """The scene's own camera with every ray through a pixel centre (box filter): it
-    point-samples exactly where the rasterizer does."""
+    """The scene's own camera with every ray through a pixel's centre, within the
+    1/256-pixel square of :data:`groundtruth.footprint.CENTRE_SQUARE` (box filter): it
+    point-samples where the rasterizer does."""
     return _centre_sensor(loaded.mitsuba.sensors()[0])
 
 
@@ -33,10 +34,11 @@ def centre_hits(loaded):
     sensor = centre_sensor(loaded)
     width, height = loaded.resolution
     j, i = np.meshgrid(np.arange(height), np.arange(width), indexing="ij")
-    # Any point inside the pixel gives its centre ray: one off the centre checks that the
-    # sensor moves it there.
+    # A point inside the pixel gives a ray through the square at its centre: one off the
+    # centre checks that the sensor moves it there, and off both of the square's diagonals
+    # (|dx| != |dy|), so that an edge along a diagonal through the centre gets one side.
     u = mi.Point2f(((i + 0.25) / width).ravel().astype(np.float32),
-                   ((j + 0.75) / height).ravel().astype(np.float32))
+                   ((j + 0.625) / height).ravel().astype(np.float32))
     ray, _ = sensor.sample_ray(0.0, 0.5, u, mi.Point2f(0.5))
     si = loaded.mitsuba.ray_intersect(ray)
     dr.eval(si)

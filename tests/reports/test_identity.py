@@ -100,3 +100,25 @@ def test_a_baseline_of_other_settings_is_not_compared(reports, tmp_path):
     assert same.code == 0 and "not compared" not in same.stdout
     rec = schema.load(tmp_path / "same" / "report.json")["comparisons"][0]
     assert rec["baseline_delta"] and not rec.get("baseline_not_comparable")
+
+
+@pytest.mark.parametrize("edit, said", [
+    (lambda ref: ref["estimator"].update(cache_format=3), "cache format 3, integrator version 1"),
+    (lambda ref: ref.pop("estimator"), "none recorded"),  # a baseline from before it was kept
+])
+def test_a_baseline_of_another_reference_estimator_is_not_compared(reports, tmp_path, edit,
+                                                                   said):
+    """Another estimate of the reference (the centre rays' square changed cornell's direct
+    relMSE from 1.37e-3 to 9.9e-4 under an unchanged scene) is not a change of the method."""
+    root, env, made = reports
+    other = json.loads(made["base"].read_text())
+    rec = other["comparisons"][0]
+    assert rec["reference"]["estimator"]["cache_format"] >= 4
+    edit(rec["reference"])
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    r = run_ssgi("report", str(root / "base.xml"), *ARGS, "--out", str(tmp_path / "vs"),
+                 "--baseline", str(tmp_path / "other.json"), env=env)
+    assert r.code == 0, r.stderr
+    rec = schema.load(tmp_path / "vs" / "report.json")["comparisons"][0]
+    assert rec["baseline_delta"] is None
+    assert f"another reference estimator ({said} against" in rec["baseline_not_comparable"]

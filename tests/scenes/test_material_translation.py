@@ -146,7 +146,7 @@ def test_gaussian_film_is_one_warning(tmp_path):
     assert len(caught) == 1 and caught[0].category is FilterWarning
     text = str(caught[0].message)
     assert "'GaussianFilter', not box" in text and "--footprint centre" in text
-    assert "box film with every ray through its pixel's centre" in text
+    assert "box film with every ray through its pixel's centre (within 1/256 of a pixel)" in text
 
 
 def test_principled_and_wrappers_translate(tmp_path):
