@@ -128,7 +128,7 @@ def _check_after_kill(before: dict, folders, final: Path, tmp: Path, replaced=()
     """The killed write changed nothing a reader sees: ``final`` is the earlier file (or
     absent), every earlier file is untouched except those the run had finished before the
     pause (``replaced``: globs relative to a folder), which are whole; the killed writer's
-    temporary is the only one."""
+    temporary is the only one, but for other workers' beside it in a report's staging folder."""
     now = _snapshot(*folders)
     if final in before:
         assert now.get(final) == before[final], f"{final} changed though its write was killed"
@@ -140,7 +140,17 @@ def _check_after_kill(before: dict, folders, final: Path, tmp: Path, replaced=()
         rel = next(str(f.relative_to(d)) for d in folders if f.is_relative_to(d))
         if not any(fnmatch.fnmatchcase(rel, g) for g in replaced):
             assert now.get(f) == state, f"{f} was touched by the killed run"
-    assert partial_files(*folders, ignore={tmp.name}) == []
+    left = partial_files(*folders, ignore={tmp.name})
+    from reports import staging
+
+    if final.parent.name.startswith(staging.PREFIX):
+        # A report evaluates a scene's comparisons on a thread per core: another worker may be
+        # writing its own image into the same staging folder when the process is killed. That
+        # folder is the run's own temporary, which the next run sweeps (_check_report_rerun);
+        # only a complete-named file there would be a half-written image in place.
+        left = [p for p in left if not (p.endswith(" (temporary)")
+                                        and Path(p[:-len(" (temporary)")]).parent == final.parent)]
+    assert left == []
 
 
 def _check_after_rerun(folders, final: Path, tmp: Path) -> None:
