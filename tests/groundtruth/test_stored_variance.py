@@ -33,8 +33,9 @@ variance across 16-32 seeds over the mean stored variance is 0.99-1.03 for indir
 
 Cases. The ``area`` footprint (a pixel-centre reference runs the same passes and seeds and
 differs only in its camera rays, so its variance is the same estimator; but there a single
-delta light's direct light is exact, no variance to judge; tests/groundtruth/test_analytic.py
-checks centre references against closed forms with their stored variance). Built-in scenes at
+delta light's direct light is all but exact (the centre square's spread only), next to no
+variance to judge; tests/groundtruth/test_analytic.py checks centre references against closed
+forms with their stored variance). Built-in scenes at
 RES x RES, SPP samples in K = 8 passes (20-40 s for all renders on
 two cores, the upper end when Dr.Jit compiles its kernels afresh); the radius (``--radius``,
 part of the key) is chosen so that each of the twelve elementary indirect1 parts has
