@@ -33,7 +33,10 @@ MAX_HALVINGS = 3
 #: 0.48, where every pass agreed with the others (a zero variance: no noise floor sees it);
 #: at 8, 16 and 64 per pass (64, 128, 512 spp) every pixel was within 1e-3 of it. That was
 #: before the centre rays spread over groundtruth.footprint.CENTRE_SQUARE, which gives such
-#: pixels a variance; the minimum was not measured again.
+#: pixels a variance: since, at 4 per pass, cornell's, corner-bleed's and far-wall's direct
+#: references differ from 256 spp's by up to 0.038, 0.031 and 0.014, each pixel within 5 of
+#: its standard deviations (or 1e-3). The minimum is kept: lowering it would cut only direct
+#: references of a second or less, and the plan and bounds would be proposed again.
 MIN_SPP_PER_PASS = 8
 
 #: How a reference's noise (the standard deviation of its mean) grows when its samples are cut
