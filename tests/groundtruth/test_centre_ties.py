@@ -1,4 +1,4 @@
-"""A pixel-centre reference is the same image on every machine, edges through centres included.
+"""A pixel-centre reference agrees across machines within its noise, edges through centres too.
 
 cornell's ceiling and floor corners project onto the image's diagonals, through pixel centres
 at any square size: a ray through such a centre hits one wall or the other by rounding alone.

@@ -1,8 +1,8 @@
 """G-buffer parity with Mitsuba's ``aov`` integrator on every built-in scene.
 
 Mitsuba is sampled at pixel centres (the ground truth's own centre sensor,
-``groundtruth.footprint``: within 1/256 of a pixel of it), i.e. where the rasterizer samples, so coverage, depth and
-normals are the same quantity on both sides. Mitsuba's ``depth`` AOV is ``si.t``: the distance along the camera ray
+``groundtruth.footprint``, within 1/256 of a pixel of them), i.e. where the rasterizer
+samples, so coverage, depth and normals are the same quantity on both sides. Mitsuba's ``depth`` AOV is ``si.t``: the distance along the camera ray
 *from the near-plane origin* (the perspective sensor starts its rays at ``near_clip / cos``),
 so the rasterizer's value to compare is |p_view| * (1 - near / z_view).
 """
