@@ -55,9 +55,10 @@ timings with repeats and are left out. Timings in only one of the runs, or in un
 not convert (ms and s do), are counted and named, never dropped without a word.
 
 Machines: the two results' ``machine`` records are compared field by field and every
-difference is stated. When the CPU, the core count or the GL renderer differ the timings
-measure the machines as much as the code: they are compared and flagged all the same, but a
-slower timing does not fail the comparison.
+difference is stated. When the CPU, its vector instructions (``simd``, where both results
+record them), the core count or the GL renderer differ the timings measure the machines as
+much as the code: they are compared and flagged all the same, but a slower timing does not
+fail the comparison.
 """
 from __future__ import annotations
 
@@ -74,7 +75,10 @@ from .bench_rule import ALPHA, MIN_CHANGE
 from .schema import finite
 
 #: Machine fields that make two results "another machine" (no failure on a slower timing).
-MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer")
+MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer", "simd")
+#: Of those, the ones a result from before they were recorded lacks: they make another machine
+#: only when both results hold them (a difference is still stated).
+RECORDED_SINCE = ("simd",)
 #: A timing's units, in seconds: one converts to the other's before they are compared.
 UNIT_SECONDS = {"s": 1.0, "ms": 1e-3}
 #: More repeats than a bench takes are refused (``--repeats`` goes to 100).
@@ -276,7 +280,9 @@ def machine_differences(old: dict, new: dict) -> list[tuple[str, object, object]
 
 
 def same_machine(old: dict, new: dict) -> bool:
-    return not any(k in MACHINE_IDENTITY for k, _, _ in machine_differences(old, new))
+    om, nm = old.get("machine", {}), new.get("machine", {})
+    return not any(k in MACHINE_IDENTITY and (k not in RECORDED_SINCE or (k in om and k in nm))
+                   for k, _, _ in machine_differences(old, new))
 
 
 def _in_unit(stats: dict, unit: str) -> dict:

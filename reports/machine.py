@@ -16,9 +16,30 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+#: The CPU's vector instructions a record names (Linux's /proc/cpuinfo flags): two machines of
+#: one model string ("AMD EPYC" in a VM) may differ here, and what is compiled for the host
+#: (Dr.Jit's kernels, llvmpipe's shaders) with them. The pixel-centre references once differed
+#: between two such machines, one of them with AVX-512 (groundtruth.footprint.CENTRE_SQUARE).
+SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512dq", "avx512vl")
+
+
+def simd() -> str | None:
+    """The :data:`SIMD_FLAGS` the CPU has, space-separated in that order ("" for none of them);
+    None where the flags cannot be read (not Linux)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    have = set(line.split(":", 1)[1].split())
+                    return " ".join(f for f in SIMD_FLAGS if f in have)
+    except OSError:
+        pass
+    return None
+
+
 def describe(with_gl: bool = True) -> dict:
-    info = {"cpu": cpu_model(), "cores": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version()}
+    info = {"cpu": cpu_model(), "simd": simd(), "cores": os.cpu_count(),
+            "platform": platform.platform(), "python": platform.python_version()}
     if with_gl:
         try:
             from renderer.context import info as gl_info

@@ -162,6 +162,32 @@ def test_another_machine_is_stated_and_does_not_fail(two_runs, tmp_path):
     assert any(ln.rstrip().endswith("slower") for ln in r.stdout.splitlines())
 
 
+def test_other_vector_instructions_are_another_machine(two_runs, tmp_path):
+    """Two "AMD EPYC" machines, one with AVX-512: what the host compiles differs (the
+    pixel-centre references once differed between two such machines), so a slower timing does
+    not fail."""
+    _, old, _, _ = two_runs
+    base, slow = _doctored_pair(old)
+    assert base["machine"]["simd"] is not None  # recorded on Linux
+    base["machine"]["simd"], slow["machine"]["simd"] = "sse4_2 avx avx2 fma", \
+        "sse4_2 avx avx2 fma avx512f avx512bw avx512dq avx512vl"
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "base.json", base)),
+                 "--new", str(_write(tmp_path / "other.json", slow)))
+    assert r.code == 0, r.stderr
+    assert "machine: ANOTHER MACHINE; differs in simd:" in r.stdout
+
+
+def test_a_result_from_before_simd_was_recorded_is_still_the_same_machine(two_runs, tmp_path):
+    """Its lack is stated, and a 3x slower pass still fails: an old saved result keeps gating."""
+    _, old, _, _ = two_runs
+    base, slow = _doctored_pair(old)
+    del base["machine"]["simd"]
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "base.json", base)),
+                 "--new", str(_write(tmp_path / "slow.json", slow)))
+    assert r.code == 1, (r.stdout, r.stderr)
+    assert "machine: the same machine; differs in simd: None" in r.stdout
+
+
 def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path):
     _, old, _, _ = two_runs
     one = json.loads(old.read_text())
