@@ -5,15 +5,20 @@ import os
 import platform
 
 
-def cpu_model() -> str:
+def _cpuinfo(field: str) -> str | None:
+    """The first ``field`` line's value in Linux's /proc/cpuinfo; None where there is none."""
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:
-                if line.startswith("model name"):
+                if line.startswith(field):
                     return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return platform.processor() or platform.machine()
+    return None
+
+
+def cpu_model() -> str:
+    return _cpuinfo("model name") or platform.processor() or platform.machine()
 
 
 #: The CPU's vector instructions a record names (Linux's /proc/cpuinfo flags): two machines of
@@ -26,15 +31,11 @@ SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512dq",
 def simd() -> str | None:
     """The :data:`SIMD_FLAGS` the CPU has, space-separated in that order ("" for none of them);
     None where the flags cannot be read (not Linux)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("flags"):
-                    have = set(line.split(":", 1)[1].split())
-                    return " ".join(f for f in SIMD_FLAGS if f in have)
-    except OSError:
-        pass
-    return None
+    flags = _cpuinfo("flags")
+    if flags is None:
+        return None
+    have = set(flags.split())
+    return " ".join(f for f in SIMD_FLAGS if f in have)
 
 
 def describe(with_gl: bool = True) -> dict:

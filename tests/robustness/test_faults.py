@@ -140,17 +140,16 @@ def _check_after_kill(before: dict, folders, final: Path, tmp: Path, replaced=()
         rel = next(str(f.relative_to(d)) for d in folders if f.is_relative_to(d))
         if not any(fnmatch.fnmatchcase(rel, g) for g in replaced):
             assert now.get(f) == state, f"{f} was touched by the killed run"
-    left = partial_files(*folders, ignore={tmp.name})
     from reports import staging
 
+    ignore = {tmp.name}
     if final.parent.name.startswith(staging.PREFIX):
         # A report evaluates a scene's comparisons on a thread per core: another worker may be
         # writing its own image into the same staging folder when the process is killed. That
         # folder is the run's own temporary, which the next run sweeps (_check_report_rerun);
         # only a complete-named file there would be a half-written image in place.
-        left = [p for p in left if not (p.endswith(" (temporary)")
-                                        and Path(p[:-len(" (temporary)")]).parent == final.parent)]
-    assert left == []
+        ignore |= {f.name for f in final.parent.iterdir() if atomic.is_temporary(f.name)}
+    assert partial_files(*folders, ignore=ignore) == []
 
 
 def _check_after_rerun(folders, final: Path, tmp: Path) -> None:
