@@ -104,10 +104,22 @@ def quality_points(ms, cmp, rendered: list[tuple]) -> list[dict]:
     return out
 
 
-def update_command(scenes: list[str], out: Path, baseline: Path | None) -> str:
+def update_command(scenes: list[str], out: Path, baseline: Path | None, *,
+                   methods: list[str] | None = None, resolution=None,
+                   spp: int | None = None) -> str:
+    """The command that makes this run's report the baseline: the same scenes, methods,
+    resolution and samples, or the new baseline would hold other comparisons than this run's
+    (a run of one method would be replaced by every method of its scenes)."""
     target = baseline or Path("reports/baseline.json")
-    args = " ".join(shlex.quote(s) for s in scenes)
-    return (f"ssgi report {args + ' ' if args else ''}--out {shlex.quote(str(out))} && "
+    words = [*scenes]
+    for m in methods or []:
+        words += ["--method", str(m)]
+    if resolution is not None:
+        words += ["--res", f"{int(resolution[0])}x{int(resolution[1])}"]
+    if spp is not None:
+        words += ["--spp", str(int(spp))]
+    words += ["--out", str(out)]
+    return (f"ssgi report {' '.join(shlex.quote(w) for w in words)} && "
             f"cp {shlex.quote(str(out / 'report.json'))} {shlex.quote(str(target))}")
 
 
@@ -303,7 +315,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 f"{c['scene']} {c['method']}" for c in base["comparisons"]
                 if (c.get("scene"), c.get("method")) not in made)}
             report["regressions"] = baseline_mod.compare_to_baseline(report, base)
-        cmd = update_command(list(scene_specs), out, baseline)
+        cmd = update_command(list(scene_specs), out, baseline, methods=methods,
+                             resolution=resolution, spp=spp)
         for c in report["comparisons"]:
             c.setdefault("images", {})
         with phase("io"):  # all that can fail but the writes, before the old images go

@@ -53,13 +53,41 @@ def _name(out: Path, old: bool = False) -> Path:
 @contextmanager
 def staged(folder: Path):
     """A fresh staging folder beside ``folder`` for the block; removed if the block raises."""
-    out = folder.parent
+    with staged_in(folder.parent, final=folder) as stage:
+        yield stage
+
+
+def write_together(out: Path, write):
+    """``write(stage)`` into a fresh staging folder in ``out``, then each file it made renamed
+    into ``out``; returns what ``write`` returned. A write that fails or is interrupted leaves
+    ``out`` as it was, not with some of a comparison's images new and the rest old or absent
+    (``ssgi compare`` under a file size limit had kept the reference and method PNGs); only
+    the renames, one per file, come after the last write."""
+    with staged_in(out) as stage:
+        made = write(stage)
+        for name in sorted(os.listdir(stage)):
+            os.replace(stage / name, out / name)
+    return made
+
+
+@contextmanager
+def staged_in(out: Path, final: Path | None = None):
+    """A fresh staging folder in ``out`` for the block; removed after it, whatever happens. A
+    write into it that could not complete names the file where it was going (in ``final``,
+    default ``out``), not the staging folder the user never sees."""
+    from scenes.atomic import WriteError
+
     out.mkdir(parents=True, exist_ok=True)
     remove_stale(out)
     stage = _name(out)
     stage.mkdir()
     try:
         yield stage
+    except WriteError as exc:
+        shutil.rmtree(stage, ignore_errors=True)
+        where, there = f"{stage}{os.sep}", f"{final or out}{os.sep}"
+        raise WriteError(exc.errno, str(exc.strerror).replace(where, there),
+                         str(exc.filename).replace(where, there)) from None
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

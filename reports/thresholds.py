@@ -94,7 +94,9 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
     except RecursionError:
         raise ReportError(f"{path}: {TOO_DEEP}") from None
     if data.get("version") != THRESHOLDS_VERSION or isinstance(data.get("version"), bool):
-        raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION}; got {data.get('version')!r}")
+        got = f"got {data['version']!r}" if "version" in data else "it has none"
+        raise ReportError(f"{path}: version must be {THRESHOLDS_VERSION} (`version = "
+                          f"{THRESHOLDS_VERSION}` at the top); {got}")
     extra = set(data) - _TOP_KEYS
     if extra:
         raise ReportError(f"{path}: unknown top-level key {sorted(extra)[0]!r} (known: "

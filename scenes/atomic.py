@@ -195,6 +195,12 @@ def _read_back(final: Path, tmp: Path, spec, pixels) -> None:
     import numpy as np
     import OpenImageIO as oiio
 
+    if tmp.suffix.lower() == ".png":
+        # Before libpng reads it: on a truncated file libpng prints its own line to stderr
+        # ("libpng error: IDAT: Read error"), beside the one the command gives.
+        problem = _png_problem(tmp)
+        if problem is not None:
+            raise _incomplete(final, tmp, problem)
     inp = oiio.ImageInput.open(str(tmp))
     if inp is None:
         raise _incomplete(final, tmp, f"it cannot be opened ({' '.join(oiio.geterror().split())})")
@@ -221,6 +227,32 @@ def _read_back(final: Path, tmp: Path, spec, pixels) -> None:
         expect = pixels.reshape(got.shape).astype(want, copy=False)
         if not np.array_equal(got, expect, equal_nan=np.issubdtype(want, np.floating)):
             raise _incomplete(final, tmp, "the pixels read back differ from those written")
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _png_problem(path: Path) -> str | None:
+    """What keeps ``path`` from being a whole PNG (its chunks, each whole with a matching CRC,
+    up to IEND and nothing after it), or None."""
+    import zlib
+
+    data = path.read_bytes()
+    if not data.startswith(PNG_SIGNATURE):
+        return f"its {len(data)} bytes do not start with the PNG signature"
+    at = len(PNG_SIGNATURE)
+    while at + 12 <= len(data):
+        length = int.from_bytes(data[at:at + 4], "big")
+        end = at + 12 + length
+        if end > len(data):
+            break
+        kind, crc = data[at + 4:at + 8], data[end - 4:end]
+        if zlib.crc32(data[at + 4:end - 4]).to_bytes(4, "big") != crc:
+            return f"its {kind.decode('latin-1')!r} chunk at byte {at} fails its CRC"
+        if kind == b"IEND":
+            return None if end == len(data) else f"{len(data) - end} bytes follow its end"
+        at = end
+    return f"it ends after {len(data)} bytes, before its IEND chunk"
 
 
 def _why(tmp: Path) -> tuple[int, str]:

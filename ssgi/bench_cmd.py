@@ -134,6 +134,8 @@ def bench(quick, repeats, out, as_json, old_path, new_path, all_rows, sizes, var
 
     if new_path is not None and old_path is None:
         raise InputError("--new NEW.json names the run to compare; it needs --compare OLD.json")
+    if all_rows and old_path is None:  # a flag that changes nothing is a mistake to say
+        raise InputError("--all lists every timing of a comparison; it needs --compare OLD.json")
     given = click.get_current_context().get_parameter_source("out")
     if new_path is not None and given is click.core.ParameterSource.COMMANDLINE:
         raise InputError(f"--out {out}: with --new no bench runs, so there is nothing to write "

@@ -61,8 +61,12 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         bounds = [b for b in bounds if any(th.matches(b, c) for c in comparisons)]
         if not bounds:
             present = th.present_scenes(rep)
+            # --allow-ungated passes comparisons beside judged ones; a check that judges
+            # nothing at all would pass whatever the report held
             raise Failed(f"check: no bound judges a comparison of the report (scenes: "
-                         f"{', '.join(sorted(present)) or 'none'})")
+                         f"{', '.join(sorted(present)) or 'none'})"
+                         + ("; --allow-ungated passes comparisons without bounds beside judged "
+                            "ones, not a check that judges none" if allow_ungated else ""))
     outcomes = th.judge(bounds, rep)
     missing = [o for o in outcomes if o.missing]
     judged = [o for o in outcomes if not o.missing]

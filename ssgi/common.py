@@ -112,8 +112,13 @@ def _classify(exc: BaseException) -> tuple[int, str | None]:
         return EXIT_INTERRUPTED, "ssgi: interrupted"
     if isinstance(exc, click.exceptions.Exit):
         return int(exc.exit_code or 0), None
+    if isinstance(exc, click.exceptions.NoArgsIsHelpError):  # a bare `ssgi`
+        ctx = exc.ctx
+        names = ctx.command.list_commands(ctx) if isinstance(ctx.command, click.Group) else []
+        return EXIT_BAD_INPUT, (f"ssgi: error: a command is needed: {', '.join(names)} "
+                                "(`ssgi --help` says what each does)")
     if isinstance(exc, click.ClickException):
-        return EXIT_BAD_INPUT, f"ssgi: {_one_line(exc.format_message())}"
+        return EXIT_BAD_INPUT, f"ssgi: error: {_one_line(exc.format_message())}"
     if isinstance(exc, WriteError):  # a write that could not complete (see scenes.atomic)
         return (EXIT_RESOURCES if exc.errno in RESOURCE_ERRNOS else EXIT_BAD_INPUT,
                 f"ssgi: {'out of resources' if exc.errno in RESOURCE_ERRNOS else 'error'}: "

@@ -102,6 +102,7 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     from groundtruth import check_footprint
     from reports.compare import compare as run, save_images
     from reports.report import check_output_dir
+    from reports.staging import write_together
     from scenes.errors import InputError
 
     if spp is not None and spp <= 0:
@@ -164,7 +165,7 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
             if now != stem:
                 check_outputs(out, [f"{now}.{kind}.png" for kind in IMAGE_KINDS],
                               scene_inputs(scene), "--out")
-            cmp.record["images"] = save_images(cmp, out, now)
+            cmp.record["images"] = write_together(out, lambda d: save_images(cmp, d, now))
             return _table(cmp.record)
 
         def judge(exc):  # a run that failed or met bad input: one line, and the loop goes on
@@ -185,7 +186,7 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
     named = method if method is not None else as_method  # "" is a (bad) name, not a missing one
     cmp = run(None, named, loaded=loaded, settings=parse_sets(sets), spp=spp,
               footprint=footprint, image=image)
-    cmp.record["images"] = save_images(cmp, out, stem)
+    cmp.record["images"] = write_together(out, lambda d: save_images(cmp, d, stem))
     if as_json:
         emit_json(cmp.record)
     else:

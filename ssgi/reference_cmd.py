@@ -56,7 +56,11 @@ def reference(scene, component, res, spp, passes, seed, footprint, radius, sets,
     from groundtruth.render import DEFAULT_PASSES
     from reports.compare import FOOTPRINT
     from scenes import load
+    from scenes.errors import InputError
 
+    if component != "all" and component not in COMPONENTS:  # the option's own choices
+        raise InputError(f"--component must be one of {', '.join(COMPONENT_CHOICES)}; "
+                         f"got {component!r}")
     components = list(COMPONENTS) if component == "all" else [check_component(component)]
     # The default is what the comparisons read, so that this command fills their cache.
     footprint = check_footprint(FOOTPRINT if footprint is None else footprint)

@@ -1,6 +1,9 @@
 """``ssgi scenes``: the built-in scene library, or what the translator makes of given scenes."""
 from __future__ import annotations
 
+import io
+import sys
+
 import click
 
 from .common import emit_json, parse_res, parse_sets, resolution_option
@@ -57,6 +60,8 @@ def scenes(scene: tuple[str, ...], sets: tuple[str, ...], res: str | None, camer
                          + (f" ({', '.join(scene)})" if scene else ""))
     if res is not None and not scene:
         raise InputError("--res applies to SCENE arguments; got none")
+    if sets and not scene:
+        raise InputError(f"--set applies to SCENE arguments; got none (--set {sets[0]})")
     if scene:
         params = parse_sets(sets)
         resolution = parse_res(res)
@@ -87,4 +92,8 @@ def scenes(scene: tuple[str, ...], sets: tuple[str, ...], res: str | None, camer
         series = ", ".join(f"{k}={'/'.join(f'{v:g}' for v in vals)}" for k, vals in s.series.items())
         table.add_row(s.name, f"{s.resolution[0]}x{s.resolution[1]}", " ".join(s.methods),
                       series or "-", s.description)
-    Console(width=160).print(table)
+    # Rendered to text first: rich's own console answers a closed stdout with exit 1 (its
+    # on_broken_pipe), where every other output of ssgi exits 141 (ssgi.common.EXIT_PIPE).
+    buffer = io.StringIO()
+    Console(file=buffer, width=160, force_terminal=sys.stdout.isatty()).print(table)
+    click.echo(buffer.getvalue(), nl=False)

@@ -56,7 +56,8 @@ def _bad(result, *fragments):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--component", "glossy"], "unknown component 'glossy'"),
+    (["--component", "glossy"],
+     "--component must be one of full, direct, ao, indirect1, env, all; got 'glossy'"),
     (["--spp", "0"], "--spp must be > 0"),
     (["--spp", "-8"], "--spp must be > 0"),
     (["--spp", "100000000"], "spp must be a whole number in 1..1048576"),

@@ -33,7 +33,8 @@ def write(tmp_path, text):
 
 @pytest.mark.parametrize("text, fragment", [
     ("version = 1\n[[bound]\nscene = 'x'", "malformed TOML"),
-    ("version = 2\n" + GOOD_BOUND, "version must be 1"),
+    ("version = 2\n" + GOOD_BOUND, "version must be 1 (`version = 1` at the top); got 2"),
+    (GOOD_BOUND, "version must be 1 (`version = 1` at the top); it has none"),  # had: got None
     ("version = 1\n" + GOOD_BOUND.replace('"cornell"', '"nowhere"'), "unknown scene 'nowhere'"),
     ("version = 1\n" + GOOD_BOUND.replace('"ssao"', '"rtgi"'), "unknown method 'rtgi'"),
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"psnrr"'), "unknown metric 'psnrr'"),

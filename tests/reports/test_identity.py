@@ -48,6 +48,14 @@ def test_a_user_file_named_cornell_is_not_judged_by_the_library_bounds(reports):
     assert only.code == 1
     assert only.stderr_lines == ["ssgi: check: no bound judges a comparison of the report "
                                  "(scenes: cornell)"]
+    # Nor with --allow-ungated: it passes comparisons without bounds beside judged ones, and
+    # here nothing would be judged at all (the line says so; it had looked ignored).
+    allowed = run_ssgi("check", "--report", str(made["cornell"]), "--only-present",
+                       "--allow-ungated")
+    assert allowed.code == 1
+    assert allowed.stderr_lines == [only.stderr_lines[0] + "; --allow-ungated passes comparisons "
+                                    "without bounds beside judged ones, not a check that judges "
+                                    "none"]
 
 
 @pytest.mark.parametrize("key", ["cornell", "base"])

@@ -92,6 +92,44 @@ def test_markdown_summary_is_a_well_formed_table(report_dir):
     assert "Update the baseline" in md
 
 
+def _update_params(command: str) -> dict:
+    """The parameters ``ssgi report`` takes from the report's update command, parsed by the
+    CLI itself."""
+    import shlex
+
+    from ssgi import cli
+
+    words = shlex.split(command.split(" && ")[0])
+    assert words[:2] == ["ssgi", "report"], command
+    return cli.commands["report"].make_context("report", words[2:]).params
+
+
+def test_the_update_command_makes_the_same_report(report_dir):
+    # A baseline made by the printed command must hold the comparisons this run made, at its
+    # resolution and samples (it had dropped --res and --spp: a 40x40 run was told to update
+    # its baseline with a 128x128 report).
+    md = (report_dir / "summary.md").read_text()
+    command = md.split("Update the baseline: `")[1].split("`")[0]
+    params = _update_params(command)
+    from ssgi.common import parse_res
+
+    assert params["scene"] == SCENES and params["spp"] == int(SPP)
+    assert parse_res(params["res"]) == parse_res(RES)
+    assert params["out"] == report_dir and params["methods"] == ()
+
+
+def test_the_update_command_keeps_the_methods(tmp_path):
+    from reports.report import update_command
+
+    folder = tmp_path / "my ao"  # a user method's folder, with a space to quote
+    command = update_command(["cornell"], tmp_path / "out", None,
+                             methods=["ssao", str(folder)], resolution=(64, 48), spp=32)
+    params = _update_params(command)
+    assert params["scene"] == ("cornell",) and params["methods"] == ("ssao", str(folder))
+    assert params["res"] == "64x48" and params["spp"] == 32
+    assert command.endswith("reports/baseline.json")
+
+
 def test_junit_lists_one_case_per_scene_and_method(report_dir, tmp_path):
     t = tmp_path / "t.toml"
     t.write_text('version = 1\n[[bound]]\nscene = "cornell"\nmethod = "ssao"\nmetric = "rmse"\n'

@@ -583,6 +583,14 @@ CASES = [
     Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "{d}/unbounded",
                                             "--res", "8", "--set", "samples=3000000000"],
          ("'samples'", "must fit a 32-bit int", "3000000000")),
+    Case("compare-radius-beyond-float32", ["compare", "ao-corner", "--method", "ssao", "--res",
+                                           "8", "--set", "radius=1e39"],  # an all-black SSDO, exit 0
+         ("'radius'", "must fit a 32-bit float", "1e39")),
+    Case("ssgi-without-a-command", [], ("a command is needed", "compare", "report")),
+    Case("bench-all-without-compare", ["bench", "--quick", "--all"],  # had run, ignoring --all
+         ("--all", "needs --compare")),
+    Case("scenes-set-without-a-scene", ["scenes", "--set", "a=1"],  # had listed, ignoring --set
+         ("--set applies to SCENE arguments", "a=1")),
     Case("sweep-param-with-an-empty-value", ["sweep", "ao-corner", "--method", "ssao", "--param",
                                              "samples=4,,8", "--res", "8", "--no-mitsuba"],
          ("--param 'samples' has an empty value",)),
@@ -706,10 +714,11 @@ def test_bad_input(outcomes, case):
 
 
 def test_catalogue_covers_every_command():
-    commands = {c.args[0] for c in CASES}
-    assert commands >= {"scenes", "reference", "render", "compare", "sweep", "report", "check"}
+    commands = {c.args[0] if c.args else "" for c in CASES}  # "": a bare `ssgi`
+    assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
+                        "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 135 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 139 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

@@ -9,6 +9,7 @@ a rerun without the fault succeeds.
 from __future__ import annotations
 
 import os
+import re
 import resource
 import shutil
 import signal
@@ -82,6 +83,46 @@ def test_a_full_disk_during_a_report(tmp_path):
     again = run([*SMALL_REPORT, "--out", str(out)], env=env)
     assert again.code == 0, again.stderr
     assert (out / "report.json").is_file() and partial_files(tmp_path) == []
+
+
+#: 64x64 images: the side-by-side strip (some 23 KB) does not fit FSIZE, the single images do
+COMPARE_64 = ["compare", "cornell", "--method", "ssao", "--res", "64", "--spp", "8"]
+
+
+def test_a_full_disk_during_compare_keeps_the_earlier_images(tmp_path):
+    # It had left the new reference and method PNGs beside the old difference and FLIP maps,
+    # and printed libpng's own line ("libpng error: IDAT: Read error") beside ours.
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    out = tmp_path / "out"
+    first = run([*COMPARE_64, "--out", str(out)], env=env)
+    assert first.code == 0, first.stderr
+    before = {f.name: f.read_bytes() for f in out.iterdir()}
+    assert len(before) == 5 and max(len(b) for b in before.values()) > FSIZE
+    r = run([*COMPARE_64, "--set", "samples=4", "--out", str(out)], env=env,
+            limits={resource.RLIMIT_FSIZE: FSIZE})
+    line = one_line(r, 3, "ssgi: out of resources:", "file size limit", "before its IEND chunk")
+    assert re.search(rf"cannot write {re.escape(str(out))}/cornell\.ssao\.\w+\.png:", line), line
+    assert {f.name: f.read_bytes() for f in out.iterdir()} == before  # none new, none gone
+    assert partial_files(tmp_path) == []
+
+
+def test_a_full_disk_at_a_report_image_names_the_image(tmp_path):
+    env = {"SSGI_CACHE_DIR": str(tmp_path / "cache")}
+    out = tmp_path / "out"
+    args = ["report", "cornell", "--method", "ssao", "--res", "64", "--spp", "8", "--out", str(out)]
+    first = run(args, env=env)  # the references are in the cache now: the images hit the limit
+    assert first.code == 0, first.stderr
+
+    def files():
+        return {str(f.relative_to(out)): f.read_bytes() for f in out.rglob("*") if f.is_file()}
+
+    before = files()
+    r = run(args, env=env, limits={resource.RLIMIT_FSIZE: FSIZE})
+    line = one_line(r, 3, "ssgi: out of resources:", "file size limit")
+    # the folder it was going to, not the staging folder the user never sees
+    assert f"cannot write {out / 'images'}/cornell.ssao." in line, line
+    assert files() == before  # the last report whole (its report.json has another timestamp)
+    assert partial_files(tmp_path) == []
 
 
 def test_out_of_memory_is_one_line(tmp_path):
@@ -301,3 +342,24 @@ def test_a_cache_entry_or_lock_that_is_a_directory(tmp_path, which):
     assert partial_files(tmp_path) == []
     shutil.rmtree(target)
     assert run(AO, env={"SSGI_CACHE_DIR": str(cache)}).code == 0
+
+
+def test_a_png_is_whole_only_with_every_chunk_up_to_its_end(tmp_path):
+    """The check that runs before libpng reads a written PNG back (scenes.atomic._png_problem)."""
+    import numpy as np
+
+    from reports.images import write_png
+    from scenes.atomic import _png_problem
+
+    path = write_png(tmp_path / "a.png", np.arange(48 * 32 * 3, dtype=np.uint8).reshape(32, 48, 3))
+    whole = path.read_bytes()
+    assert _png_problem(path) is None
+    cases = {"cut": whole[:len(whole) // 2], "no-end": whole[:-12], "extra": whole + b"\0",
+             "flipped": whole[:40] + bytes([whole[40] ^ 1]) + whole[41:], "other": b"GIF89a" * 4}
+    want = {"cut": "before its IEND chunk", "no-end": "before its IEND chunk",
+            "extra": "1 bytes follow its end", "flipped": "fails its CRC",
+            "other": "do not start with the PNG signature"}
+    for name, data in cases.items():
+        bad = tmp_path / f"{name}.png"
+        bad.write_bytes(data)
+        assert want[name] in (_png_problem(bad) or ""), name

@@ -71,3 +71,30 @@ def test_bad_scene_parameter():
     assert_bad_input(run_ssgi("scenes", "far-wall", "--set", "d=nan"), "must be finite")
     assert_bad_input(run_ssgi("scenes", "far-wall", "--set", "dd=1"), "no scene parameter 'dd'")
     assert_bad_input(run_ssgi("scenes", "far-wall", "--set", "d"), "KEY=VALUE")
+
+
+def _with_stdout_closed(*args: str) -> tuple[int, str]:
+    """(exit code, stderr) of ``ssgi ARGS`` whose stdout is a pipe nobody reads any more, as in
+    ``ssgi scenes | head -1`` once head has gone."""
+    import os
+    import subprocess
+
+    from tests.helpers import REPO, SSGI
+
+    read, write = os.pipe()
+    os.close(read)  # before the child starts: its first write finds no reader
+    try:
+        proc = subprocess.run([*SSGI, *args], stdout=write, stderr=subprocess.PIPE, text=True,
+                              timeout=120, cwd=REPO)
+    finally:
+        os.close(write)
+    return proc.returncode, proc.stderr
+
+
+def test_a_closed_stdout_exits_141_for_the_table_and_the_json():
+    # The table had exited 1 (rich's console answers a broken pipe so), the code of a failed
+    # gate; the README gives 141 for a reader that went away.
+    for args in (("scenes",), ("scenes", "--json")):
+        code, err = _with_stdout_closed(*args)
+        assert code == 141, (args, code, err)
+        assert "Traceback" not in err and not err.strip(), (args, err)
