@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scenes.errors import InputError
+from scenes.model import FLOAT32_MAX
 from scenes.registry import method_radius
 
 from . import footprint as footprints
@@ -121,6 +122,9 @@ def component_params(loaded, component, method_params=None, max_depth=None) -> d
         raise InputError(f"radius must be a number; got {radius!r}") from None
     if not (np.isfinite(radius) and radius > 0):
         raise InputError(f"radius must be finite and > 0; got {radius!r}")
+    if radius > FLOAT32_MAX:  # Mitsuba's and the shaders' floats: inf there
+        raise InputError(f"radius must fit a 32-bit float, at most {FLOAT32_MAX!r}; "
+                         f"got {radius!r}")
     if component == "ao":
         return {"radius": radius}
     return {"radius": radius, "depth_tolerance": integrators.DEPTH_TOLERANCE}

@@ -9,13 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from scenes.model import FLOAT32_MAX
+
 from .errors import RendererError
 
 #: An int setting reaches its shader as a GLSL int: 32 bits.
 INT_MIN, INT_MAX = -(2 ** 31), 2 ** 31 - 1
-#: A float setting reaches its shader as a GLSL float: beyond float32's largest it is +-inf
-#: there (a radius of 1e39 drew an all-black SSDO, exit 0).
-FLOAT_MAX = 3.4028234663852886e38
 
 
 @dataclass(frozen=True)
@@ -65,9 +64,9 @@ class Setting:
         if self.kind is int and self.uniform and not INT_MIN <= number <= INT_MAX:
             raise RendererError(f"setting {self.name!r} must fit a 32-bit int (its shader's), "
                                 f"[{INT_MIN}, {INT_MAX}]; got {value!r}")
-        if self.kind is float and self.uniform and abs(number) > FLOAT_MAX:
+        if self.kind is float and self.uniform and abs(number) > FLOAT32_MAX:
             raise RendererError(f"setting {self.name!r} must fit a 32-bit float (its shader's), "
-                                f"at most {FLOAT_MAX!r} in size; got {value!r}")
+                                f"at most {FLOAT32_MAX!r} in size; got {value!r}")
         return number
 
     def _range(self) -> str:

@@ -14,6 +14,8 @@ import os
 import re
 import secrets
 import shutil
+import signal
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -65,9 +67,23 @@ def write_together(out: Path, write):
     the renames, one per file, come after the last write."""
     with staged_in(out) as stage:
         made = write(stage)
-        for name in sorted(os.listdir(stage)):
-            os.replace(stage / name, out / name)
+        with _sigint_deferred():  # a Ctrl-C between two renames would leave a mixed set
+            for name in sorted(os.listdir(stage)):
+                os.replace(stage / name, out / name)
     return made
+
+
+@contextmanager
+def _sigint_deferred():
+    """SIGINT held back for the block (on the main thread, where Python handles it)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 @contextmanager
@@ -75,19 +91,20 @@ def staged_in(out: Path, final: Path | None = None):
     """A fresh staging folder in ``out`` for the block; removed after it, whatever happens. A
     write into it that could not complete names the file where it was going (in ``final``,
     default ``out``), not the staging folder the user never sees."""
-    from scenes.atomic import WriteError
-
     out.mkdir(parents=True, exist_ok=True)
     remove_stale(out)
     stage = _name(out)
     stage.mkdir()
     try:
         yield stage
-    except WriteError as exc:
+    except OSError as exc:
         shutil.rmtree(stage, ignore_errors=True)
         where, there = f"{stage}{os.sep}", f"{final or out}{os.sep}"
-        raise WriteError(exc.errno, str(exc.strerror).replace(where, there),
-                         str(exc.filename).replace(where, there)) from None
+        for field in ("strerror", "filename"):
+            value = getattr(exc, field)
+            if isinstance(value, str):
+                setattr(exc, field, value.replace(where, there))
+        raise
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise

@@ -13,6 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+#: The largest value a float32 holds, the float of every shader and of Mitsuba's variants: a
+#: setting or parameter beyond it is inf there (a radius of 1e39 drew an all-black SSDO).
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
 
 @dataclass(frozen=True)
 class Texture:

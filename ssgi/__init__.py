@@ -46,6 +46,8 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:  # between the boundary's own steps
         code = EXIT_INTERRUPTED
     for stream in (sys.stdout, sys.stderr):
+        if stream is None:  # the shell started us with it closed (`ssgi scenes >&-`)
+            continue
         try:
             stream.flush()
         except BrokenPipeError:  # `ssgi scenes --json | head -1`: the reader went away

@@ -112,7 +112,7 @@ def _classify(exc: BaseException) -> tuple[int, str | None]:
         return EXIT_INTERRUPTED, "ssgi: interrupted"
     if isinstance(exc, click.exceptions.Exit):
         return int(exc.exit_code or 0), None
-    if isinstance(exc, click.exceptions.NoArgsIsHelpError):  # a bare `ssgi`
+    if isinstance(exc, getattr(click.exceptions, "NoArgsIsHelpError", ())):  # a bare `ssgi`
         ctx = exc.ctx
         names = ctx.command.list_commands(ctx) if isinstance(ctx.command, click.Group) else []
         return EXIT_BAD_INPUT, (f"ssgi: error: a command is needed: {', '.join(names)} "

@@ -13,9 +13,13 @@ COMPONENT_CHOICES = ("full", "direct", "ao", "indirect1", "env", "all")
 
 def _positive(name: str, value):
     from scenes.errors import InputError
+    from scenes.model import FLOAT32_MAX
 
     if value is not None and value <= 0:
         raise InputError(f"--{name} must be > 0; got {value}")
+    if isinstance(value, float) and value > FLOAT32_MAX:  # before the cache folder is made
+        raise InputError(f"--{name} must fit a 32-bit float (Mitsuba's), at most "
+                         f"{FLOAT32_MAX!r}; got {value!r}")
     return value
 
 

@@ -95,5 +95,6 @@ def scenes(scene: tuple[str, ...], sets: tuple[str, ...], res: str | None, camer
     # Rendered to text first: rich's own console answers a closed stdout with exit 1 (its
     # on_broken_pipe), where every other output of ssgi exits 141 (ssgi.common.EXIT_PIPE).
     buffer = io.StringIO()
-    Console(file=buffer, width=160, force_terminal=sys.stdout.isatty()).print(table)
+    tty = getattr(sys.stdout, "isatty", lambda: False)()  # None when the shell closed it
+    Console(file=buffer, width=160, force_terminal=True if tty else None).print(table)
     click.echo(buffer.getvalue(), nl=False)

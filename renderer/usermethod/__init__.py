@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS
+from scenes.model import FLOAT32_MAX
 from scenes.registry import DEFAULT_RADIUS
 
 from .. import glsl
@@ -87,6 +88,9 @@ def _setting(spec: Path, name: str, table) -> Setting:
         if v is not None and KINDS[kind] is int and not INT_MIN <= v <= INT_MAX:
             _fail(spec, f"[settings.{name}] {key} of an int setting must fit a 32-bit int (the "
                         f"shader's), [{INT_MIN}, {INT_MAX}]; got {v!r}")
+        if v is not None and KINDS[kind] is float and abs(v) > FLOAT32_MAX:
+            _fail(spec, f"[settings.{name}] {key} of a float setting must fit a 32-bit float "
+                        f"(the shader's), at most {FLOAT32_MAX!r} in size; got {v!r}")
         bounds[key] = v
     if bounds["min"] is not None and bounds["max"] is not None and bounds["min"] > bounds["max"]:
         _fail(spec, f"[settings.{name}] min must be <= max; got {bounds['min']} > {bounds['max']}")

@@ -190,6 +190,8 @@ def test_unwritable_cache_dir_is_bad_input(corner, tmp_path):
                                        (dict(spp=1 << 30), "spp"), (dict(passes=1), "passes"),
                                        (dict(seed=-1), "seed"),
                                        (dict(method_params={"radius": 0}), "radius"),
+                                       (dict(method_params={"radius": 1e39}),
+                                        "radius must fit a 32-bit float"),
                                        (dict(method_params={"r": 1}), "unknown method"),
                                        (dict(footprint="middle"), "footprint must be one of "
                                                                   "centre, area"),

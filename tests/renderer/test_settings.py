@@ -7,7 +7,8 @@ import pytest
 
 from renderer.direct import DirectPass
 from renderer.errors import RendererError
-from renderer.settings import FLOAT_MAX, INT_MAX, Setting
+from renderer.settings import INT_MAX, Setting
+from scenes.model import FLOAT32_MAX
 
 
 def test_an_int_uniform_beyond_32_bits_is_refused():
@@ -18,13 +19,13 @@ def test_an_int_uniform_beyond_32_bits_is_refused():
 
 
 def test_a_float_uniform_beyond_float32_is_refused():
-    # A GLSL float holds at most FLOAT_MAX: a radius of 1e39 became inf in the shader and SSDO
+    # A GLSL float holds at most FLOAT32_MAX: a radius of 1e39 became inf in the shader and SSDO
     # drew black, a "result" with exit 0.
     import numpy as np
 
-    assert FLOAT_MAX == float(np.finfo(np.float32).max)
+    assert FLOAT32_MAX == float(np.finfo(np.float32).max)
     s = Setting("radius", 0.5, float, lo=1e-6)
-    assert s.parse(FLOAT_MAX) == FLOAT_MAX and s.parse("3e38") == 3e38
+    assert s.parse(FLOAT32_MAX) == FLOAT32_MAX and s.parse("3e38") == 3e38
     with pytest.raises(RendererError, match=r"'radius' must fit a 32-bit float .* got '1e39'"):
         s.parse("1e39")
     with pytest.raises(RendererError, match=r"'bias' must fit a 32-bit float .* got -1e\+39"):

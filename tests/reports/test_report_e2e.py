@@ -118,6 +118,16 @@ def test_the_update_command_makes_the_same_report(report_dir):
     assert params["out"] == report_dir and params["methods"] == ()
 
 
+def test_a_report_of_one_method_is_told_to_update_with_that_method(cache_env, tmp_path):
+    out = tmp_path / "one"
+    r = run_ssgi("report", "cornell", "--method", "ssao", "--res", RES, "--spp", SPP, "--out",
+                 str(out), env=cache_env)
+    assert r.code == 0, r.stderr
+    md = (out / "summary.md").read_text()
+    params = _update_params(md.split("Update the baseline: `")[1].split("`")[0])
+    assert params["scene"] == ("cornell",) and params["methods"] == ("ssao",)
+
+
 def test_the_update_command_keeps_the_methods(tmp_path):
     from reports.report import update_command
 

@@ -217,6 +217,10 @@ BAD_SPECS = {
     "camera setting": (SPEC.replace("[knob]", '[settings.near]\ntype = "float"\ndefault = 0.75\n\n'
                                               "[knob]"),
                        "[settings.near]: u_near is a camera uniform of the interface"),
+    # a bound the shader's float cannot hold: named as the bound, not found at the default
+    "float bound": (SPEC.replace("[knob]", '[settings.reach]\ntype = "float"\ndefault = 1.0\n'
+                                           "max = 1e39\n\n[knob]"),
+                    "[settings.reach] max of a float setting must fit a 32-bit float"),
 }
 
 

@@ -23,6 +23,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -584,8 +585,11 @@ CASES = [
                                             "--res", "8", "--set", "samples=3000000000"],
          ("'samples'", "must fit a 32-bit int", "3000000000")),
     Case("compare-radius-beyond-float32", ["compare", "ao-corner", "--method", "ssao", "--res",
-                                           "8", "--set", "radius=1e39"],  # an all-black SSDO, exit 0
+                                           "8", "--set", "radius=1e39"],  # SSDO's had drawn black
          ("'radius'", "must fit a 32-bit float", "1e39")),
+    Case("reference-radius-beyond-float32", ["reference", "ao-corner", "--component", "ao",
+                                             "--res", "8", "--radius", "1e39"],
+         ("--radius must fit a 32-bit float", "got 1e+39")),
     Case("ssgi-without-a-command", [], ("a command is needed", "compare", "report")),
     Case("bench-all-without-compare", ["bench", "--quick", "--all"],  # had run, ignoring --all
          ("--all", "needs --compare")),
@@ -665,6 +669,8 @@ def _listing(d: Path) -> set:
 def outcomes(tmp_path_factory, cache_dir):
     """case id -> (CliResult, case folder, cache folder, files before the run), all rows run
     four at a time."""
+    setup_lock = threading.Lock()
+
     def run(case: Case):
         d = tmp_path_factory.mktemp(case.id)
         _files(d)
@@ -673,7 +679,8 @@ def outcomes(tmp_path_factory, cache_dir):
         if case.signal is not None:
             env["SSGI_FAULT_MARKER"] = str(d / "paused.json")
         if case.setup is not None:
-            env.update(case.setup(d))
+            with setup_lock:  # one at a time: a setup may load a scene with Mitsuba in-process
+                env.update(case.setup(d))
         before = _listing(d)
         return case.id, (_execute(case, d, env), d, cache, before)
 
@@ -718,7 +725,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 139 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 140 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

@@ -9,7 +9,6 @@ a rerun without the fault succeeds.
 from __future__ import annotations
 
 import os
-import re
 import resource
 import shutil
 import signal
@@ -97,11 +96,13 @@ def test_a_full_disk_during_compare_keeps_the_earlier_images(tmp_path):
     first = run([*COMPARE_64, "--out", str(out)], env=env)
     assert first.code == 0, first.stderr
     before = {f.name: f.read_bytes() for f in out.iterdir()}
-    assert len(before) == 5 and max(len(b) for b in before.values()) > FSIZE
+    # only the strip, written last, is over the limit: the four before it are written whole
+    assert {k for k, b in before.items() if len(b) > FSIZE} == {"cornell.ssao.side_by_side.png"}
+    assert len(before) == 5
     r = run([*COMPARE_64, "--set", "samples=4", "--out", str(out)], env=env,
             limits={resource.RLIMIT_FSIZE: FSIZE})
     line = one_line(r, 3, "ssgi: out of resources:", "file size limit", "before its IEND chunk")
-    assert re.search(rf"cannot write {re.escape(str(out))}/cornell\.ssao\.\w+\.png:", line), line
+    assert f"cannot write {out}/cornell.ssao.side_by_side.png:" in line, line
     assert {f.name: f.read_bytes() for f in out.iterdir()} == before  # none new, none gone
     assert partial_files(tmp_path) == []
 

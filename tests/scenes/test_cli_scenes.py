@@ -98,3 +98,16 @@ def test_a_closed_stdout_exits_141_for_the_table_and_the_json():
         code, err = _with_stdout_closed(*args)
         assert code == 141, (args, code, err)
         assert "Traceback" not in err and not err.strip(), (args, err)
+
+
+def test_a_stdout_closed_from_the_start_is_no_crash():
+    # `ssgi scenes >&-`: Python starts with sys.stdout None, and the exit's flush of it had
+    # ended in a traceback
+    import os
+    import subprocess
+
+    from tests.helpers import REPO, SSGI
+
+    proc = subprocess.run([*SSGI, "scenes"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                          text=True, timeout=120, cwd=REPO, preexec_fn=lambda: os.close(1))
+    assert proc.returncode == 0 and proc.stderr == "", (proc.returncode, proc.stderr)
