@@ -3,7 +3,8 @@
 A change counts as a regression when the error (in the metric's error form, see
 :func:`metrics.error_form`) grows by more than both ``REL_TOLERANCE`` of the baseline value and
 ``FLOOR_MARGIN`` noise floors: smaller moves are within what the references' own Monte Carlo
-noise and the tolerance allow.
+noise and the tolerance allow. A metric with no floor to weigh (SSIM, PSNR, HDR-FLIP in a
+report) is compared only where both references are the same draw (sample count and seed).
 
 A baseline is matched by scene, method and identity: the scene hash (the file's content, the
 files it references, its parameters and film size), the method settings and the reference's
@@ -57,6 +58,12 @@ def estimator_of(meta: dict) -> dict:
     edges through pixel centres, and so its relMSE from 1.37e-3 to 9.9e-4)."""
     return {"cache_format": meta.get("cache_format"),
             "integrator_version": meta.get("integrator_version")}
+
+
+def _samples(c: dict) -> tuple:
+    """The reference's draw: its sample count and seed (the same pair, the same image)."""
+    ref = c.get("reference") or {}
+    return ref.get("spp"), ref.get("seed")
 
 
 def _said(value) -> str:
@@ -114,6 +121,11 @@ def not_comparable(report: dict) -> list[str]:
         elif c.get("baseline_missing_metrics"):
             out.append(f"{c['scene']} {c['method']}: {', '.join(c['baseline_missing_metrics'])} "
                        "in one of the two only")
+        if c.get("baseline_not_compared_metrics"):
+            out.append(f"{c['scene']} {c['method']}: "
+                       f"{', '.join(c['baseline_not_compared_metrics'])} not compared (another "
+                       "reference sample count or seed, and no noise floor to tell its noise "
+                       "from a change)")
     return out
 
 
@@ -140,6 +152,7 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
         if missing:
             c["baseline_missing_metrics"] = missing
         deltas = {}
+        resampled = _samples(old) != _samples(c)
         for m in c["metrics"]:
             if m["name"] not in old_metrics:
                 continue
@@ -149,10 +162,20 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
                 m["name"], float(metrics.MetricResult.from_dict(m).noise_floor)))
             if m["name"] in ("psnr", "ssim"):
                 floor_e = 0.0  # their error forms do not scale with a floor value
+            if resampled and floor_e == 0.0:
+                # Another draw of the reference moves the metric by its noise, and nothing
+                # here says by how much: a change would be the samples', not the method's
+                # (ao-corner's SSAO SSIM 0.90 -> 0.84 from 16 spp to 8, the method unchanged).
+                c.setdefault("baseline_not_compared_metrics", []).append(m["name"])
+                continue
             limit = max(REL_TOLERANCE * abs(old_e), FLOOR_MARGIN * floor_e)
             significant = (new_e - old_e) > limit
+            # old/new/delta/limit in the error form (the rule's); the values as the metric
+            # gives them beside, for people (SSIM's error form is 1 - SSIM)
             deltas[m["name"]] = {"old": old_e, "new": new_e, "delta": new_e - old_e,
-                                 "limit": limit, "regression": significant}
+                                 "limit": limit, "regression": significant,
+                                 "old_value": float(old_metrics[m["name"]]["value"]),
+                                 "new_value": float(m["value"])}
             if significant:
                 regressions.append({"scene": c["scene"], "method": c["method"],
                                     "metric": m["name"], **deltas[m["name"]]})

@@ -167,13 +167,17 @@ def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
     from groundtruth import render as gt
 
     ms = registry.get(method)
-    warm = gt.settings(loaded, ms.component, spp=2, seed=MITSUBA_SEED0 - 1, passes=2,
-                       method_params=method_params, footprint=footprint)
-    gt.render(loaded, warm)  # JIT compilation is paid once, not by the first timed point
     rows = []
     for i, n in enumerate(spps):
-        s = gt.settings(loaded, ms.component, spp=max(2, n), seed=MITSUBA_SEED0 + i, passes=2,
-                        method_params=method_params, footprint=footprint)
+        def request(seed):
+            return gt.settings(loaded, ms.component, spp=max(2, n), seed=seed, passes=2,
+                               method_params=method_params, footprint=footprint)
+
+        # Dr.Jit compiles a kernel per sample count: an untimed render at this point's count
+        # first, or with an empty kernel cache the 8 and 32 spp points timed their compilation
+        # (0.11 and 0.13 s against 0.008 s cached at 32x32: speed-ups of 23-35, not 0.4-0.5).
+        gt.render(loaded, request(MITSUBA_SEED0 - 1 - i))
+        s = request(MITSUBA_SEED0 + i)
         t0 = time.perf_counter()
         out = gt.render(loaded, s)
         seconds = time.perf_counter() - t0
@@ -184,10 +188,24 @@ def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
     spp = np.array([r["spp"] for r in rows], float)
     e = np.array([r["rmse_vs_truth"] for r in rows])
     s, rate = error_law(spp, e)
-    t = np.array([r["seconds"] for r in rows])
-    c, t0 = np.polyfit(spp, t, 1) if len(rows) > 1 else (t[0] / spp[0], 0.0)
-    return {"points": rows, "s": s, "rate": rate, "seconds_per_spp": float(max(c, 1e-12)),
-            "t0": float(max(t0, 0.0)), "variant": rows and out.variant}
+    c, t0, law = time_law(spp, np.array([r["seconds"] for r in rows]))
+    return {"points": rows, "s": s, "rate": rate, "seconds_per_spp": c, "t0": t0,
+            "time_law": law, "variant": rows and out.variant}
+
+
+def time_law(spp: np.ndarray, seconds: np.ndarray) -> tuple[float, float, str]:
+    """(seconds per sample, fixed seconds, which law) of t(spp) = t0 + c * spp: the least-squares
+    line where its slope and intercept are >= 0. Else the times do not tell a fixed cost from
+    a per-sample one (a small film, where launches dominate and the times may even fall with
+    spp: a negative slope had been clamped to 1e-12 s a sample, so that 400 samples cost what
+    4 did), and t = c * spp through the point of most samples,
+    whose time per sample bounds c from above (t0 >= 0)."""
+    if len(spp) > 1:
+        c, t0 = np.polyfit(spp, seconds, 1)
+        if c > 0 and t0 >= 0:
+            return float(c), float(t0), "linear"
+    last = int(np.argmax(spp))
+    return float(seconds[last] / spp[last]), 0.0, "proportional"
 
 
 def error_law(spp: np.ndarray, rmse: np.ndarray) -> tuple[float, float]:

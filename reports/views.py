@@ -55,12 +55,25 @@ def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
+def _error_name(metric: str) -> str:
+    """What the regression rule compares (:func:`metrics.error_form`), as words."""
+    from metrics.registry import SIGNED_METRICS
+
+    if metric == "ssim":
+        return "error 1 - ssim"
+    if metric == "psnr":
+        return "error 10^(-psnr/10)"
+    return f"error |{metric}|" if metric in SIGNED_METRICS else "error"
+
+
 def problems(report: dict) -> list[dict]:
     out = []
     for r in report.get("regressions", []):
         out.append({"anchor": f"{r['scene']}-{r['method']}",
                     "text": f"regression: {r['scene']} {r['method']} {r['metric']} "
-                            f"{r['old']:.4g} -> {r['new']:.4g} (limit +{r['limit']:.3g})"})
+                            f"{r['old_value']:.4g} -> {r['new_value']:.4g} "
+                            f"({_error_name(r['metric'])} {r['old']:.4g} -> {r['new']:.4g}, "
+                            f"limit +{r['limit']:.3g})"})
     for c in report["comparisons"]:
         if c.get("error"):
             out.append({"anchor": f"{c['scene']}-{c['method']}",

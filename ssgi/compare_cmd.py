@@ -94,7 +94,8 @@ def _num(v) -> str:
                    "or the scene file changes (one timed render, HDR-FLIP without its floor); "
                    "Ctrl-C stops.")
 @click.option("--watch-runs", type=click.IntRange(1, 10_000), default=None, metavar="N",
-              help="With --watch: stop after N comparisons (scripts, tests).")
+              help="With --watch: stop after N runs, failed ones included (scripts, tests); "
+                   "the exit code is the last run's.")
 def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_sets, out, as_json,
             watch, watch_runs):
     """Render METHOD on SCENE (or read --image FILE --as METHOD) and compare it with the

@@ -41,7 +41,11 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     exr = write_exr(out_dir / f"{stem}.exr", result.outputs,
                     {"scene": loaded.name, "method": method, "scene_hash": loaded.content_hash,
                      "passes": " ".join(result.passes)})
-    png = write_png(out_dir / f"{stem}.png", result.outputs["composite"])
+    # The method's own output, the one `ssgi compare` judges: the composite of an AO method
+    # on a scene without ambient light is its direct light, so SSAO's and a user AO's previews
+    # had been the same picture. `all` previews the composite of every method.
+    shown = "composite" if method == registry.ALL else registry.get(method).output
+    png = write_png(out_dir / f"{stem}.png", result.outputs[shown])
     if as_json:
         emit_json({"scene": loaded.name, "method": method, "exr": str(exr), "png": str(png),
                    "passes": result.passes, "timings": result.timings,

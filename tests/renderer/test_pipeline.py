@@ -121,6 +121,32 @@ def test_cli_render_writes_exr_and_png(tmp_path):
     assert not list(tmp_path.glob(".*tmp*"))
 
 
+def test_the_cli_preview_is_the_methods_own_output(tmp_path):
+    # It had been the composite: on ao-corner (no ambient light) that is the direct light for
+    # every AO method, so SSAO's and GTAO's previews were the same picture.
+    import OpenImageIO as oiio
+
+    from renderer.output import tonemap
+
+    def read(path, channels=None):
+        inp = oiio.ImageInput.open(str(path))
+        spec = inp.spec()
+        data = np.asarray(inp.read_image(0, 0, 0, spec.nchannels, "float" if channels else
+                                         "uint8")).reshape(spec.height, spec.width, -1)
+        names = list(spec.channelnames)
+        inp.close()
+        return data if channels is None else data[..., [names.index(c) for c in channels]]
+
+    previews = {}
+    for method in ("ssao", "gtao"):
+        p = _ssgi("render", "ao-corner", "--method", method, "--res", "24", "--out", str(tmp_path))
+        assert p.returncode == 0, p.stderr
+        ao = read(tmp_path / f"ao-corner.{method}.exr", ["ao.Y"])
+        previews[method] = read(tmp_path / f"ao-corner.{method}.png")
+        assert np.array_equal(previews[method], tonemap(np.repeat(ao, 3, axis=2)))
+    assert not np.array_equal(previews["ssao"], previews["gtao"])
+
+
 @pytest.mark.parametrize("args,needle", [
     (("render", "cornell", "--set", "bogus=1", "--res", "16"), "unknown setting 'bogus'"),
     (("render", "cornell", "--set", "samples", "--res", "16"), "KEY=VALUE"),

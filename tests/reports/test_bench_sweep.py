@@ -125,6 +125,42 @@ def test_equal_error_time_follows_the_fitted_error_law():
     assert sweep.equal_error_seconds({**fit, "rate": 1.0}, 0.02) == pytest.approx(0.6)
 
 
+def test_the_time_law_never_gives_samples_for_free():
+    spp = np.array([2.0, 8.0, 32.0])
+    # times that grow with the samples: their line
+    c, t0, law = sweep.time_law(spp, 0.01 + 0.002 * spp)
+    assert law == "linear" and c == pytest.approx(0.002) and t0 == pytest.approx(0.01)
+    # launches dominate and the times fall with spp (as at 32x32): a negative slope had been
+    # clamped to 1e-12 s a sample; the point of most samples bounds the cost per sample
+    c, t0, law = sweep.time_law(spp, np.array([0.047, 0.040, 0.038]))
+    assert law == "proportional" and c == pytest.approx(0.038 / 32) and t0 == 0.0
+    # a line through a negative intercept is no cost model either
+    c, t0, law = sweep.time_law(spp, np.array([0.001, 0.010, 0.040]) - 0.002)
+    assert law == "proportional" and c == pytest.approx(0.038 / 32)
+
+
+def test_every_timed_fit_point_follows_an_untimed_render_of_its_sample_count(monkeypatch):
+    # Dr.Jit compiles a kernel per sample count: one warm-up at 2 spp left the 8 and 32 spp
+    # points timing their compilation with an empty kernel cache (speed-ups of 23-35, not 0.4)
+    import scenes
+    from groundtruth import render as gt
+
+    loaded = scenes.load("ao-corner", resolution=(8, 8))
+    real, calls = gt.render, []
+
+    def recorded(ld, s, *args, **kwargs):
+        calls.append((s.spp, s.seed))
+        return real(ld, s, *args, **kwargs)
+
+    monkeypatch.setattr(gt, "render", recorded)
+    reference = np.zeros((8, 8, 3), np.float32)
+    fit = sweep.mitsuba_fit(loaded, "ssao", reference, 0.0, {}, footprint="centre")
+    counts = [p["spp"] for p in fit["points"]]
+    assert [c[0] for c in calls] == [n for n in counts for _ in (0, 1)]  # warm-up, then timed
+    assert len({c[1] for c in calls}) == len(calls)  # every render its own seed
+    assert fit["time_law"] in ("linear", "proportional") and fit["seconds_per_spp"] > 0
+
+
 def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
     spp = np.array([2.0, 8.0, 32.0])
     for rate in (0.5, 0.8):

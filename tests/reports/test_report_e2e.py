@@ -181,6 +181,60 @@ def test_baseline_regressions_fail_the_report(report_dir, cache_env, tmp_path):
     assert r.code == 0, r.stderr
 
 
+def _report_against(baseline: dict, tmp_path, cache_env):
+    """(result, folder) of cornell's report against ``baseline``, written to a file."""
+    (tmp_path / "base.json").write_text(json.dumps(baseline))
+    out = tmp_path / "vs"
+    r = run_ssgi("report", "cornell", "--res", RES, "--spp", SPP, "--out", str(out),
+                 "--baseline", str(tmp_path / "base.json"), env=cache_env)
+    return r, out
+
+
+def _with_ssao(rep: dict, **changes) -> dict:
+    """A copy of ``rep`` whose cornell SSAO has its SSIM raised by ``ssim_up`` and its
+    reference's ``spp`` set, where given."""
+    out = json.loads(json.dumps(rep))
+    c = next(c for c in out["comparisons"] if (c["scene"], c["method"]) == ("cornell", "ssao"))
+    for m in c["metrics"]:
+        if m["name"] == "ssim" and "ssim_up" in changes:
+            m["value"] = min(1.0, m["value"] + changes["ssim_up"])
+    if "spp" in changes:
+        c["reference"]["spp"] = changes["spp"]
+    return out
+
+
+def test_a_regression_is_told_in_the_metrics_own_values(report_dir, cache_env, tmp_path):
+    # SSIM's regression had been printed as 0.0987 -> 0.1628 (its error form, 1 - SSIM) under
+    # the name "ssim", beside a table giving SSIM 0.90 -> 0.84
+    rep = json.loads((report_dir / "report.json").read_text())
+    now = next(m["value"] for m in schema.find(rep, "cornell", "ssao")["metrics"]
+               if m["name"] == "ssim")
+    assert now < 0.9  # room for a baseline 0.05 better
+    r, out = _report_against(_with_ssao(rep, ssim_up=0.05), tmp_path, cache_env)
+    assert r.code == 1
+    (reg,) = schema.load(out / "report.json")["regressions"]
+    assert (reg["metric"], reg["old_value"], reg["new_value"]) == ("ssim", now + 0.05, now)
+    text = (f"regression: cornell ssao ssim {now + 0.05:.4g} -&gt; {now:.4g} (error 1 - ssim "
+            f"{1 - now - 0.05:.4g} -&gt; {1 - now:.4g}")
+    assert text in (out / "index.html").read_text()
+    assert text.replace("-&gt;", "->") in (out / "summary.md").read_text()
+
+
+def test_metrics_without_a_floor_are_not_compared_across_reference_draws(report_dir, cache_env,
+                                                                         tmp_path):
+    # Another sample count moves SSIM and HDR-FLIP by the reference's noise, which they have no
+    # floor to weigh: ao-corner's SSAO at 8 spp against a 16-spp baseline had "regressed" in
+    # both, the method unchanged. The metrics with floors are still compared.
+    rep = json.loads((report_dir / "report.json").read_text())
+    spp = schema.find(rep, "cornell", "ssao")["reference"]["spp"]
+    r, out = _report_against(_with_ssao(rep, ssim_up=0.05, spp=spp * 2), tmp_path, cache_env)
+    assert r.code == 0, r.stderr
+    assert ("cornell ssao: flip_hdr, ssim not compared (another reference sample count or "
+            "seed, and no noise floor to tell its noise from a change)") in r.stdout
+    ssao = schema.find(schema.load(out / "report.json"), "cornell", "ssao")
+    assert {"rmse", "relmse"} <= set(ssao["baseline_delta"]) and "ssim" not in ssao["baseline_delta"]
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is installed by `make test`")
 def test_html_opens_in_headless_chromium(report_dir):
     html = report_dir / "index.html"
@@ -211,10 +265,7 @@ def test_what_the_baseline_cannot_compare_is_stated(report_dir, cache_env, tmp_p
                            if (c["scene"], c["method"]) != ("cornell", "direct")]
     ssao = next(c for c in base["comparisons"] if (c["scene"], c["method"]) == ("cornell", "ssao"))
     ssao["metrics"] = [m for m in ssao["metrics"] if m["name"] != "rmse"]
-    (tmp_path / "base.json").write_text(json.dumps(base))
-    out = tmp_path / "vs"
-    r = run_ssgi("report", "cornell", "--res", RES, "--spp", SPP, "--out", str(out),
-                 "--baseline", str(tmp_path / "base.json"), env=cache_env)
+    r, out = _report_against(base, tmp_path, cache_env)
     assert r.code == 0, r.stderr
     assert ("comparisons not compared with the baseline, or not on every metric: cornell "
             "direct: not in the baseline; cornell ssao: rmse in one of the two only") in r.stdout
