@@ -163,10 +163,33 @@ def mitsuba_fit(loaded, method: str, reference: np.ndarray, ref_floor: float,
                 method_params: dict, spps=MITSUBA_SPP, *, footprint: str) -> dict:
     """Fit RMSE(spp) = s * spp^-rate and t(spp) = t0 + c * spp from independent renders at
     the reference's ``footprint`` (at another one the fit would see the footprint's difference
-    as an error that no spp removes)."""
+    as an error that no spp removes). One fit per reference image and request in a process:
+    methods judged against the same layer (SSDO and SSGI against indirect1.diffuse) share it,
+    so their equal-error times come from one measurement (the bench had fitted each anew, and
+    two fits of the same renders' errors gave times apart by their timing noise)."""
+    import hashlib
+
     from groundtruth import render as gt
 
     ms = registry.get(method)
+    ref = np.ascontiguousarray(reference, np.float32)
+    key = (loaded.content_hash, tuple(loaded.resolution), ms.component, ms.reference,
+           repr(sorted((method_params or {}).items())), footprint, tuple(spps), float(ref_floor),
+           hashlib.blake2b(ref.tobytes(), digest_size=16).digest())
+    if key not in _FITS:
+        if len(_FITS) >= KEEP_FITS:
+            del _FITS[next(iter(_FITS))]  # the oldest
+        _FITS[key] = _fit(gt, loaded, ms, ref, ref_floor, method_params, spps, footprint)
+    fit = _FITS[key]
+    return {**fit, "points": [dict(p) for p in fit["points"]]}
+
+
+#: Fits kept by :func:`mitsuba_fit` (a bench fits one per scene and reference layer).
+KEEP_FITS = 16
+_FITS: dict = {}
+
+
+def _fit(gt, loaded, ms, reference, ref_floor, method_params, spps, footprint) -> dict:
     rows = []
     for i, n in enumerate(spps):
         def request(seed):

@@ -153,12 +153,21 @@ def test_every_timed_fit_point_follows_an_untimed_render_of_its_sample_count(mon
         return real(ld, s, *args, **kwargs)
 
     monkeypatch.setattr(gt, "render", recorded)
+    monkeypatch.setattr(sweep, "_FITS", {})
     reference = np.zeros((8, 8, 3), np.float32)
     fit = sweep.mitsuba_fit(loaded, "ssao", reference, 0.0, {}, footprint="centre")
     counts = [p["spp"] for p in fit["points"]]
     assert [c[0] for c in calls] == [n for n in counts for _ in (0, 1)]  # warm-up, then timed
     assert len({c[1] for c in calls}) == len(calls)  # every render its own seed
     assert fit["time_law"] in ("linear", "proportional") and fit["seconds_per_spp"] > 0
+    # GTAO is judged against the same layer of the same reference: the same fit, no render
+    # (the bench had fitted each method anew: SSR's two tracers, one RMSE, got 0.0104 and
+    # 0.0245 s of Mitsuba from two timings of the same renders)
+    made = len(calls)
+    assert sweep.mitsuba_fit(loaded, "gtao", reference, 0.0, {}, footprint="centre") == fit
+    assert len(calls) == made
+    sweep.mitsuba_fit(loaded, "gtao", reference + 0.5, 0.0, {}, footprint="centre")
+    assert len(calls) == 2 * made  # another reference image is another fit
 
 
 def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
