@@ -1,6 +1,7 @@
 """Writing a render's outputs: one multi-layer EXR (tev-style channels ``<output>.R/G/B``,
-``<output>.Y`` for scalars) and a tone-mapped PNG preview of ``composite``; both written to a
-temporary name in the target folder, then renamed (:mod:`scenes.atomic`)."""
+``<output>.Y`` for scalars) and a tone-mapped PNG preview (``ssgi render`` gives it the method's
+own output); both written to a temporary name in the target folder, then renamed
+(:mod:`scenes.atomic`)."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -116,16 +116,17 @@ def not_comparable(report: dict) -> list[str]:
     on every metric."""
     out = []
     for c in report["comparisons"]:
+        why = []
         if c.get("baseline_not_comparable"):
-            out.append(f"{c['scene']} {c['method']}: {c['baseline_not_comparable']}")
+            why.append(c["baseline_not_comparable"])
         elif c.get("baseline_missing_metrics"):
-            out.append(f"{c['scene']} {c['method']}: {', '.join(c['baseline_missing_metrics'])} "
-                       "in one of the two only")
+            why.append(f"{', '.join(c['baseline_missing_metrics'])} in one of the two only")
         if c.get("baseline_not_compared_metrics"):
-            out.append(f"{c['scene']} {c['method']}: "
-                       f"{', '.join(c['baseline_not_compared_metrics'])} not compared (another "
+            why.append(f"{', '.join(c['baseline_not_compared_metrics'])} not compared (another "
                        "reference sample count or seed, and no noise floor to tell its noise "
                        "from a change)")
+        if why:
+            out.append(f"{c['scene']} {c['method']}: {'; and '.join(why)}")
     return out
 
 
@@ -160,9 +161,12 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
             floor = m.get("noise_floor")
             floor_e = 0.0 if floor is None else abs(metrics.error_form(
                 m["name"], float(metrics.MetricResult.from_dict(m).noise_floor)))
+            unweighed = floor is None or m["name"] in ("psnr", "ssim")
             if m["name"] in ("psnr", "ssim"):
                 floor_e = 0.0  # their error forms do not scale with a floor value
-            if resampled and floor_e == 0.0:
+            # (a floor of 0 is a floor: a reference without variance, the same image at any
+            # sample count, as furnace's AO)
+            if resampled and unweighed:
                 # Another draw of the reference moves the metric by its noise, and nothing
                 # here says by how much: a change would be the samples', not the method's
                 # (ao-corner's SSAO SSIM 0.90 -> 0.84 from 16 spp to 8, the method unchanged).
@@ -174,8 +178,8 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
             # gives them beside, for people (SSIM's error form is 1 - SSIM)
             deltas[m["name"]] = {"old": old_e, "new": new_e, "delta": new_e - old_e,
                                  "limit": limit, "regression": significant,
-                                 "old_value": float(old_metrics[m["name"]]["value"]),
-                                 "new_value": float(m["value"])}
+                                 "old_value": old_metrics[m["name"]]["value"],
+                                 "new_value": m["value"]}
             if significant:
                 regressions.append({"scene": c["scene"], "method": c["method"],
                                     "metric": m["name"], **deltas[m["name"]]})

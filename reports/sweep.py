@@ -218,17 +218,25 @@ def _fit(gt, loaded, ms, reference, ref_floor, method_params, spps, footprint) -
 
 def time_law(spp: np.ndarray, seconds: np.ndarray) -> tuple[float, float, str]:
     """(seconds per sample, fixed seconds, which law) of t(spp) = t0 + c * spp: the least-squares
-    line where its slope and intercept are >= 0. Else the times do not tell a fixed cost from
-    a per-sample one (a small film, where launches dominate and the times may even fall with
-    spp: a negative slope had been clamped to 1e-12 s a sample, so that 400 samples cost what
-    4 did), and t = c * spp through the point of most samples,
-    whose time per sample bounds c from above (t0 >= 0)."""
+    line where its intercept is >= 0 and its samples make at least ``RESOLVED_SHARE`` of the
+    largest render's time. Else the times do not tell a fixed cost from a per-sample one (a
+    small film, where launches dominate and the times may even fall with spp: a negative slope
+    had been clamped to 1e-12 s a sample, so that 400 samples cost what 4 did; equal times give
+    a slope of +-1e-18 by rounding alone), and t = c * spp through the point of most samples,
+    whose time per sample bounds c from above (t0 >= 0): beyond that point Mitsuba's time is
+    overstated, never understated."""
+    last = int(np.argmax(spp))
     if len(spp) > 1:
         c, t0 = np.polyfit(spp, seconds, 1)
-        if c > 0 and t0 >= 0:
+        if t0 >= 0 and c * spp[last] >= RESOLVED_SHARE * seconds[last]:
             return float(c), float(t0), "linear"
-    last = int(np.argmax(spp))
     return float(seconds[last] / spp[last]), 0.0, "proportional"
+
+
+#: The share of the largest fit render's time its samples must make for the fitted line to be
+#: taken (:func:`time_law`): below it the slope is within the times' noise (flat times of
+#: 0.047, 0.040 and 0.047 s fit a slope giving 400 spp 0.08 s, against 0.59 s through 32 spp).
+RESOLVED_SHARE = 0.25
 
 
 def error_law(spp: np.ndarray, rmse: np.ndarray) -> tuple[float, float]:

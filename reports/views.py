@@ -55,6 +55,14 @@ def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
+def not_compared(report: dict) -> list[str]:
+    """What the baseline could not judge (:func:`reports.baseline.not_comparable`), where one
+    was given: "no regressions" alone would cover it too."""
+    from .baseline import not_comparable
+
+    return not_comparable(report) if report.get("baseline") else []
+
+
 def _error_name(metric: str) -> str:
     """What the regression rule compares (:func:`metrics.error_form`), as words."""
     from metrics.registry import SIGNED_METRICS
@@ -71,7 +79,7 @@ def problems(report: dict) -> list[dict]:
     for r in report.get("regressions", []):
         out.append({"anchor": f"{r['scene']}-{r['method']}",
                     "text": f"regression: {r['scene']} {r['method']} {r['metric']} "
-                            f"{r['old_value']:.4g} -> {r['new_value']:.4g} "
+                            f"{float(r['old_value']):.4g} -> {float(r['new_value']):.4g} "
                             f"({_error_name(r['metric'])} {r['old']:.4g} -> {r['new']:.4g}, "
                             f"limit +{r['limit']:.3g})"})
     for c in report["comparisons"]:
@@ -221,7 +229,8 @@ def html(report: dict, folder: Path, update_command: str) -> str:
     return env.get_template("report.html.j2").render(
         report=report, comparisons=comps, scenes=scenes, problems=problems(report),
         summary_metrics=SUMMARY_METRICS, summary_terms=SUMMARY_TERMS, blame_maps=BLAME_MAPS,
-        amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command)
+        amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command,
+        not_compared=not_compared(report))
 
 
 def markdown(report: dict, update_command: str) -> str:
@@ -231,6 +240,10 @@ def markdown(report: dict, update_command: str) -> str:
         lines += [f"**{len(probs)} problem(s):**", ""] + [f"- {p['text']}" for p in probs] + [""]
     else:
         lines += ["No regressions" + ("" if report.get("baseline") else " (no baseline given)") + ".", ""]
+    skipped = not_compared(report)
+    if skipped:
+        lines += [f"Not compared with the baseline ({len(skipped)}):", ""]
+        lines += [f"- {line}" for line in skipped] + [""]
     head = ["scene", "method", *SUMMARY_TERMS, "algorithm RMSE (floor)", *SUMMARY_METRICS, "ms"]
     lines += ["Error budget: each term's share of the total signed error (mean radiance); "
               "the terms sum to the total.", ""]

@@ -137,6 +137,12 @@ def test_the_time_law_never_gives_samples_for_free():
     # a line through a negative intercept is no cost model either
     c, t0, law = sweep.time_law(spp, np.array([0.001, 0.010, 0.040]) - 0.002)
     assert law == "proportional" and c == pytest.approx(0.038 / 32)
+    # flat times: a slope of rounding (equal times) or of noise is no per-sample cost
+    for flat in ([0.02, 0.02, 0.02], [0.047, 0.040, 0.0471]):
+        c, t0, law = sweep.time_law(spp, np.array(flat))
+        assert law == "proportional" and c == pytest.approx(flat[-1] / 32), flat
+    c, t0, law = sweep.time_law(np.array([2.0, 4.0]), np.array([0.03, 0.03]))  # bench --quick's
+    assert law == "proportional" and c == pytest.approx(0.03 / 4)
 
 
 def test_every_timed_fit_point_follows_an_untimed_render_of_its_sample_count(monkeypatch):
@@ -159,6 +165,9 @@ def test_every_timed_fit_point_follows_an_untimed_render_of_its_sample_count(mon
     counts = [p["spp"] for p in fit["points"]]
     assert [c[0] for c in calls] == [n for n in counts for _ in (0, 1)]  # warm-up, then timed
     assert len({c[1] for c in calls}) == len(calls)  # every render its own seed
+    # the timed one second: its seed is the fit's own (the warm-ups' are below them)
+    assert [calls[2 * i + 1][1] for i in range(len(counts))] == \
+        [sweep.MITSUBA_SEED0 + i for i in range(len(counts))]
     assert fit["time_law"] in ("linear", "proportional") and fit["seconds_per_spp"] > 0
     # GTAO is judged against the same layer of the same reference: the same fit, no render
     # (the bench had fitted each method anew: SSR's two tracers, one RMSE, got 0.0104 and

@@ -229,8 +229,12 @@ def test_metrics_without_a_floor_are_not_compared_across_reference_draws(report_
     spp = schema.find(rep, "cornell", "ssao")["reference"]["spp"]
     r, out = _report_against(_with_ssao(rep, ssim_up=0.05, spp=spp * 2), tmp_path, cache_env)
     assert r.code == 0, r.stderr
-    assert ("cornell ssao: flip_hdr, ssim not compared (another reference sample count or "
-            "seed, and no noise floor to tell its noise from a change)") in r.stdout
+    said = ("cornell ssao: flip_hdr, ssim not compared (another reference sample count or "
+            "seed, and no noise floor to tell its noise from a change)")
+    assert said in r.stdout
+    # and in the pages, beside their "no regressions"
+    assert f"Not compared with the baseline (1):\n\n- {said}" in (out / "summary.md").read_text()
+    assert f"<li>{said}</li>" in (out / "index.html").read_text()
     ssao = schema.find(schema.load(out / "report.json"), "cornell", "ssao")
     assert {"rmse", "relmse"} <= set(ssao["baseline_delta"]) and "ssim" not in ssao["baseline_delta"]
 
