@@ -138,6 +138,16 @@ def error_form(name: str, value: float) -> float:
     return float(value)
 
 
+def error_form_words(name: str) -> str:
+    """What :func:`error_form` makes of metric ``name``, in words (for a report's lines)."""
+    get_metric(name)
+    if name == "psnr":
+        return "10^(-psnr/10)"
+    if name == "ssim":
+        return "1 - ssim"
+    return f"|{name}|" if name in SIGNED_METRICS else name
+
+
 def within_threshold(name: str, value: float, threshold: float) -> bool:
     """Whether `value` of metric `name` meets `threshold` (inclusive) in the metric's direction."""
     get_metric(name)

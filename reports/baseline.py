@@ -158,14 +158,12 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
             if m["name"] not in old_metrics:
                 continue
             new_e, old_e = _error(m), _error(old_metrics[m["name"]])
-            floor = m.get("noise_floor")
-            floor_e = 0.0 if floor is None else abs(metrics.error_form(
+            # No floor to weigh: none measured, or an error form that does not scale with a
+            # floor value (PSNR, SSIM). A floor of 0 is a floor: a reference without variance,
+            # the same image at any sample count (furnace's AO).
+            unweighed = m.get("noise_floor") is None or m["name"] in ("psnr", "ssim")
+            floor_e = 0.0 if unweighed else abs(metrics.error_form(
                 m["name"], float(metrics.MetricResult.from_dict(m).noise_floor)))
-            unweighed = floor is None or m["name"] in ("psnr", "ssim")
-            if m["name"] in ("psnr", "ssim"):
-                floor_e = 0.0  # their error forms do not scale with a floor value
-            # (a floor of 0 is a floor: a reference without variance, the same image at any
-            # sample count, as furnace's AO)
             if resampled and unweighed:
                 # Another draw of the reference moves the metric by its noise, and nothing
                 # here says by how much: a change would be the samples', not the method's

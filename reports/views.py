@@ -63,15 +63,13 @@ def not_compared(report: dict) -> list[str]:
     return not_comparable(report) if report.get("baseline") else []
 
 
-def _error_name(metric: str) -> str:
-    """What the regression rule compares (:func:`metrics.error_form`), as words."""
-    from metrics.registry import SIGNED_METRICS
+def _error_label(metric: str) -> str:
+    """What the regression rule compares: "error 1 - ssim", or "error" where the error form
+    is the metric itself."""
+    from metrics.registry import error_form_words
 
-    if metric == "ssim":
-        return "error 1 - ssim"
-    if metric == "psnr":
-        return "error 10^(-psnr/10)"
-    return f"error |{metric}|" if metric in SIGNED_METRICS else "error"
+    words = error_form_words(metric)
+    return "error" if words == metric else f"error {words}"
 
 
 def problems(report: dict) -> list[dict]:
@@ -80,7 +78,7 @@ def problems(report: dict) -> list[dict]:
         out.append({"anchor": f"{r['scene']}-{r['method']}",
                     "text": f"regression: {r['scene']} {r['method']} {r['metric']} "
                             f"{float(r['old_value']):.4g} -> {float(r['new_value']):.4g} "
-                            f"({_error_name(r['metric'])} {r['old']:.4g} -> {r['new']:.4g}, "
+                            f"({_error_label(r['metric'])} {r['old']:.4g} -> {r['new']:.4g}, "
                             f"limit +{r['limit']:.3g})"})
     for c in report["comparisons"]:
         if c.get("error"):

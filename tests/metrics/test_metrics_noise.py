@@ -133,6 +133,18 @@ def test_error_form_of_extreme_psnr_is_inf_not_an_exception():
     assert metrics.error_form("psnr", math.inf) == 0.0
 
 
+@pytest.mark.parametrize("name", sorted(metrics.METRICS))
+def test_the_error_forms_words_say_what_it_computes(name):
+    # a report prints them beside a regression's numbers (reports/views.py)
+    from metrics.registry import error_form_words
+
+    words = error_form_words(name)
+    formula = {"1 - ssim": lambda v: 1 - v, "10^(-psnr/10)": lambda v: 10 ** (-v / 10),
+               f"|{name}|": abs, name: lambda v: v}[words]
+    for v in (-0.3, 0.3, 2.5):
+        assert metrics.error_form(name, v) == pytest.approx(formula(v)), (name, words, v)
+
+
 def test_require_converged_refuses_what_it_cannot_judge():
     with pytest.raises(MetricInputError, match="no noise floor"):
         metrics.require_converged(None, 0.01)
