@@ -14,10 +14,10 @@ import os
 import re
 import secrets
 import shutil
-import signal
-import threading
 from contextlib import contextmanager
 from pathlib import Path
+
+from scenes import interrupts
 
 PREFIX = ".tmp-images-"
 _NAME = re.compile(re.escape(PREFIX) + r"(?:old-)?(\d+)-[0-9a-f]{8}")
@@ -67,23 +67,10 @@ def write_together(out: Path, write):
     the renames, one per file, come after the last write."""
     with staged_in(out) as stage:
         made = write(stage)
-        with _sigint_deferred():  # a Ctrl-C between two renames would leave a mixed set
+        with interrupts.held():  # a Ctrl-C between two renames would leave a mixed set
             for name in sorted(os.listdir(stage)):
                 os.replace(stage / name, out / name)
     return made
-
-
-@contextmanager
-def _sigint_deferred():
-    """SIGINT held back for the block (on the main thread, where Python handles it)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 @contextmanager

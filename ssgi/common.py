@@ -15,7 +15,6 @@ import errno
 import json
 import os
 import re
-import signal
 import sys
 import traceback
 import warnings
@@ -191,16 +190,10 @@ def run_guarded(command: click.Command, argv: list[str] | None) -> int:
         return _run(command, argv)
 
 
-def _on_sigint(signum, frame):
-    from scenes.errors import note_sigint
-
-    note_sigint()
-    signal.default_int_handler(signum, frame)
-
-
 def _run(command: click.Command, argv) -> int:
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_sigint)
+    from scenes import interrupts
+
+    interrupts.install()
     try:
         # click's main() without its handlers: it echoed a blank line to stderr before every
         # KeyboardInterrupt it turned into Abort, a second line beside ours
@@ -232,6 +225,9 @@ def _run(command: click.Command, argv) -> int:
         if line:
             _echo(line)
         return code
+    if interrupts.pending():  # Ctrl-C came where it had to wait, and the command ended first
+        _echo(("\n" if _stderr_is_terminal() else "") + "ssgi: interrupted")
+        return EXIT_INTERRUPTED
     # click returns the code of a ctx.exit() (--help: 0); commands themselves return None
     return rv if isinstance(rv, int) and not isinstance(rv, bool) else EXIT_OK
 
