@@ -130,14 +130,15 @@ def _within(frame, wanted) -> bool:
 
 
 def _initialising_native_module(frame) -> bool:
-    """Whether the main thread is creating or executing an extension module: its frames pass
-    through an ``ExtensionFileLoader``'s methods (the loader is their ``self``)."""
+    """Whether the main thread is creating or executing an extension module: one of its
+    frames runs an ``ExtensionFileLoader`` method (known by its code object, so no frame's
+    locals are read, which another thread must not do to a running frame)."""
     from importlib.machinery import ExtensionFileLoader
 
+    loading = {ExtensionFileLoader.create_module.__code__,
+               ExtensionFileLoader.exec_module.__code__}
     while frame is not None:
-        code = frame.f_code
-        if code.co_name in ("create_module", "exec_module") and isinstance(
-                frame.f_locals.get("self"), ExtensionFileLoader):
+        if frame.f_code in loading:
             return True
         frame = frame.f_back
     return False
