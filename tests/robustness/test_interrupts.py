@@ -7,6 +7,7 @@ in a process of its own, as ``ssgi`` does; SIGINT is raised from within the plac
 """
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 
@@ -69,8 +70,11 @@ def command():
 
 
 def run(script: str, *args: str) -> subprocess.CompletedProcess:
+    # SIGINT's default action back: a job started in the background (CI's may be) inherits
+    # it ignored, and Python then installs no handler of its own
     return subprocess.run([sys.executable, "-c", script, *args], cwd=REPO, capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=120,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def interrupted(proc: subprocess.CompletedProcess) -> None:
