@@ -101,10 +101,11 @@ def staged_in(out: Path, final: Path | None = None):
 def swap_in(stage: Path, folder: Path) -> None:
     """``stage`` becomes ``folder``; the folder it replaces is removed."""
     old = None
-    if folder.is_symlink() or folder.exists():
-        old = _name(folder.parent, old=True)
-        os.replace(folder, old)
-    os.replace(stage, folder)
+    with interrupts.held():  # a Ctrl-C between the two renames would leave no folder at all
+        if folder.is_symlink() or folder.exists():
+            old = _name(folder.parent, old=True)
+            os.replace(folder, old)
+        os.replace(stage, folder)
     if old is not None:
         if old.is_symlink():
             old.unlink()

@@ -15,8 +15,11 @@ cannot take it:
 
 The CLI's handler (:func:`install`) keeps the interrupt for later in those places and raises it
 once the main thread is out of them: at the end of a held block, or, for the first two, by
-sending SIGINT to the main thread again from a helper thread that waits for it to leave.
-:func:`pending` says whether one is still waiting when a command ends.
+sending SIGINT to the main thread again from a helper thread that waits for it to leave (one
+helper at a time, however often Ctrl-C is pressed). :func:`settle` ends that when the command
+ends: it says whether an interrupt is still waiting, which the caller then reports instead, and
+nothing is sent again after it (a late resend would land in the final flush of the output, as
+a traceback after the command's last line).
 """
 from __future__ import annotations
 
@@ -32,13 +35,26 @@ POLL_S = 0.001  # how often the helper thread looks whether the main thread is o
 
 _held = 0  # depth of held blocks on the main thread
 _pending = False  # an interrupt that arrived and is not raised yet
+_in_flight = False  # the helper has sent SIGINT again and the handler has not run for it yet
+_closed = False  # the command has ended (settle): nothing is sent again
+_avoiding: list = []  # the unraisable hook's frames the main thread must have left
+_helper: threading.Thread | None = None
+_send_lock = threading.Lock()  # one helper sends at a time
+_previous_hook = None  # the unraisable hook install() found, for everything but Ctrl-C
 
 
 def install() -> None:
     """Take over SIGINT and unraisable exceptions for this process, if SIGINT still has
-    Python's default handler (not ignored, as in a cluster's workers, nor someone else's)."""
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_sigint)
+    Python's default handler (not ignored, as in a cluster's workers, nor someone else's), and
+    start a command's tally afresh (a process may run several, as the fuzzer's worker does)."""
+    global _pending, _in_flight, _closed, _previous_hook
+    if signal.getsignal(signal.SIGINT) not in (signal.default_int_handler, _on_sigint):
+        return
+    _pending = _in_flight = _closed = False
+    _avoiding.clear()
+    signal.signal(signal.SIGINT, _on_sigint)
+    if sys.unraisablehook is not _on_unraisable:
+        _previous_hook = sys.unraisablehook
         sys.unraisablehook = _on_unraisable
 
 
@@ -46,47 +62,59 @@ def installed() -> bool:
     return signal.getsignal(signal.SIGINT) is _on_sigint
 
 
-def pending() -> bool:
-    """An interrupt arrived that no code has raised yet (the command ended first)."""
-    return _pending
+def settle() -> bool:
+    """The command has ended: whether an interrupt arrived that no code has raised yet (for
+    the caller to report). From here on Ctrl-C is raised where it lands, as Python's own
+    handler does, and a resend already on its way is taken as the one reported."""
+    global _closed, _pending
+    _closed = True  # first: a helper that has not sent yet now will not
+    waiting = _in_flight or _pending  # this order: the helper sets the first, then clears the second
+    _pending = False
+    _avoiding.clear()
+    return waiting
 
 
 @contextmanager
 def held():
     """Ctrl-C waits until the block is over, then is raised (unless the block is leaving with
     an error already, which is then taken for the interrupt, see ``errors.is_interrupt``).
-    Without :func:`install`'s handler (the packages used as a library), SIGINT is blocked for
-    the block on the main thread instead."""
+    Without :func:`install` (the packages used as a library) the handler is installed for the
+    outermost block, where SIGINT has Python's default handler; blocking the signal instead
+    does not hold it once another thread is alive, since the kernel then hands it to that
+    thread and Python still raises it on the main one."""
     global _held, _pending
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield  # Python raises Ctrl-C on the main thread only
         return
-    if not installed():
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            yield
-        finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-        return
+    borrowed = not _held and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if borrowed:
+        signal.signal(signal.SIGINT, _on_sigint)
     _held += 1
     try:
         yield
     finally:
         _held -= 1
+        if borrowed:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
     if not _held and _pending:
         _pending = False
         raise KeyboardInterrupt
 
 
 def _on_sigint(signum, frame):
-    global _pending
+    global _pending, _in_flight
     note_sigint()
+    resent, _in_flight = _in_flight, False
     if _held:
         _pending = True  # raised as the held block ends
         return
+    if _closed:
+        if resent:
+            return  # settle() reported it already
+        signal.default_int_handler(signum, frame)
     if _initialising_native_module(frame):
         _pending = True
-        _send_again_when_safe(avoid=None)
+        _send_again_when_safe()
         return
     _pending = False
     signal.default_int_handler(signum, frame)
@@ -95,34 +123,51 @@ def _on_sigint(signum, frame):
 def _on_unraisable(unraisable) -> None:
     global _pending
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
-        _pending = True
-        # raised in here, it would be dropped the same way: wait until the hook has returned
-        _send_again_when_safe(avoid=sys._getframe())
+        if not _closed:  # once the command has ended there is nothing left to interrupt
+            _pending = True
+            # raised in here, it would be dropped the same way: wait until the hook has returned
+            _avoiding.append(sys._getframe())
+            _send_again_when_safe()
         return
-    sys.__unraisablehook__(unraisable)
+    (_previous_hook or sys.__unraisablehook__)(unraisable)
 
 
-def _send_again_when_safe(avoid) -> None:
-    threading.Thread(target=_send_again, args=(avoid,), name="ssgi-sigint-again",
-                     daemon=True).start()
+def _send_again_when_safe() -> None:
+    global _helper
+    if _helper is None:
+        _helper = threading.Thread(target=_send_again, name="ssgi-sigint-again", daemon=True)
+        _helper.start()
 
 
-def _send_again(avoid) -> None:
+def _send_again() -> None:
+    global _helper, _pending, _in_flight
     main = threading.main_thread().ident
-    while _pending and not _held and _unsafe(sys._current_frames().get(main), avoid):
-        time.sleep(POLL_S)
-    # a held block raises it itself as it ends; the handler checks the frame again, so
-    # one that lands somewhere unsafe after all waits once more
-    if _pending and not _held:
-        signal.pthread_kill(main, signal.SIGINT)
+    with _send_lock:
+        while _pending and not _closed:
+            while _pending and not _held and not _closed and _unsafe(
+                    sys._current_frames().get(main)):
+                time.sleep(POLL_S)
+            _in_flight = True  # before the check: settle() reads it first
+            if _pending and not _held and not _closed:
+                # a held block raises it itself as it ends; the handler checks the frame
+                # again, so one that lands somewhere unsafe after all waits once more
+                _pending = False
+                signal.pthread_kill(main, signal.SIGINT)
+                while _in_flight and not _closed:
+                    time.sleep(POLL_S)
+            else:
+                _in_flight = False
+    _helper = None
+    if _pending and not _closed and not _held:  # it came again as this helper was leaving
+        _send_again_when_safe()
 
 
-def _unsafe(frame, avoid) -> bool:
-    return _within(frame, avoid) or _initialising_native_module(frame)
+def _unsafe(frame) -> bool:
+    return any(_within(frame, f) for f in list(_avoiding)) or _initialising_native_module(frame)
 
 
 def _within(frame, wanted) -> bool:
-    while wanted is not None and frame is not None:
+    while frame is not None:
         if frame is wanted:
             return True
         frame = frame.f_back

@@ -52,6 +52,8 @@ def main(argv: list[str] | None = None) -> None:
             stream.flush()
         except BrokenPipeError:  # `ssgi scenes --json | head -1`: the reader went away
             code = code or EXIT_PIPE
+        except KeyboardInterrupt:  # Ctrl-C while a full pipe holds the last of the output
+            code = code or EXIT_INTERRUPTED
         except (OSError, ValueError):
             pass
     # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter

@@ -225,7 +225,9 @@ def _run(command: click.Command, argv) -> int:
         if line:
             _echo(line)
         return code
-    if interrupts.pending():  # Ctrl-C came where it had to wait, and the command ended first
+    finally:
+        waiting = interrupts.settle()  # on every way out: nothing is sent again after it
+    if waiting:  # Ctrl-C came where it had to wait, and the command ended first
         _echo(("\n" if _stderr_is_terminal() else "") + "ssgi: interrupted")
         return EXIT_INTERRUPTED
     # click returns the code of a ctx.exit() (--help: 0); commands themselves return None

@@ -2,8 +2,10 @@
 race: the interrupt is raised once the main thread is out of them, and the command ends with
 exit 130 and its one line, with no traceback and no abort.
 
-Each runs a small click command inside the real crash boundary (``ssgi.common.run_guarded``)
-in a process of its own, as ``ssgi`` does; SIGINT is raised from within the place itself.
+Each runs a small click command inside the real crash boundary (``ssgi.common.run_guarded``,
+or ``ssgi.main`` where its final flush matters) in a process of its own, as ``ssgi`` does, or
+the packages as a library with no handler installed; SIGINT is raised from within the place
+itself.
 """
 from __future__ import annotations
 
@@ -68,6 +70,112 @@ def command():
     print("went on")
 """ + RUN
 
+# Through the real entry point, with stdout buffered and its pipe full: main()'s final flush
+# waits for the reader, and an interrupt that settle() reported must not be sent again there
+AT_THE_END = PRELUDE + """
+import ssgi
+
+@click.command()
+def command():
+    os.write(1, b"x" * 65536)  # the output so far fills the pipe
+    sys.stdout.write("the end of the table")  # buffered: main()'s final flush writes it
+    class Thing:
+        pass
+    thing = Thing()
+    keep = weakref.ref(thing, lambda ref: signal.raise_signal(signal.SIGINT))
+    del thing  # Ctrl-C in a collection's callback as the command ends
+
+ssgi.cli = command
+ssgi.main([])
+"""
+
+# Ctrl-C held down while a native module initialises: many signals, one helper
+MANY_DURING_INIT = PRELUDE + """
+create = enum.EnumType._create_
+helpers = []
+
+def create_with_ctrl_c(*args, **kwargs):
+    if "<frozen importlib" in sys._getframe(2).f_code.co_filename and not helpers:
+        for _ in range(20):
+            signal.raise_signal(signal.SIGINT)
+            time.sleep(0.005)
+            helpers.append(sum(t.name == "ssgi-sigint-again" for t in threading.enumerate()))
+    return create(*args, **kwargs)
+
+enum.EnumType._create_ = create_with_ctrl_c
+
+@click.command()
+def command():
+    try:
+        import OpenImageIO
+        time.sleep(30)
+    finally:
+        print("helpers", max(helpers))
+""" + RUN
+
+# Unraisable exceptions that are not Ctrl-C go to the hook that was there before
+OTHER_UNRAISABLE = PRELUDE + """
+import gc
+sys.unraisablehook = lambda u: print("earlier hook:", u.exc_type.__name__)
+
+@click.command()
+def command():
+    class Noisy:
+        def __del__(self):
+            raise ValueError("in __del__")
+    Noisy()
+    gc.collect()
+""" + RUN
+
+# A held block in a library use of the packages (no install()), with another thread alive and
+# a nested block: the signal waits for the outer block's end
+LIBRARY_HELD = """
+import os, signal, threading, time
+from scenes import interrupts
+threading.Thread(target=time.sleep, args=(30,), daemon=True).start()
+try:
+    with interrupts.held():
+        with interrupts.held():
+            pass
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.2)
+        print("finished the held block")
+except KeyboardInterrupt:
+    print("raised after it")
+"""
+
+# Ctrl-C between the renames that put a set of images in place (reports/staging.py)
+RENAMES = PRELUDE + """
+from pathlib import Path
+from reports import staging
+
+replace = os.replace
+def replace_with_ctrl_c(src, dst):
+    replace(src, dst)
+    signal.raise_signal(signal.SIGINT)  # after the first rename, as every later one
+os.replace = replace_with_ctrl_c
+
+@click.command()
+@click.argument("where", type=Path)
+@click.argument("how")
+def command(where, how):
+    out = where / "out"
+    out.mkdir()
+    (out / "images").mkdir()
+    (out / "images" / "old.png").write_text("old")
+    if how == "together":
+        def write(stage):
+            for name in ("a.png", "b.png", "c.png"):
+                (stage / name).write_text("new")
+        staging.write_together(out, write)
+    else:
+        stage = where / "stage"
+        stage.mkdir()
+        (stage / "new.png").write_text("new")
+        staging.swap_in(stage, out / "images")
+    print("went on")
+""" + RUN
+
 
 def run(script: str, *args: str) -> subprocess.CompletedProcess:
     # SIGINT's default action back: a job started in the background (CI's may be) inherits
@@ -107,3 +215,53 @@ def test_a_held_block_finishes_before_ctrl_c_is_raised():
     proc = run(HELD_BLOCK)
     assert "finished the held block" in proc.stdout, proc.stderr
     interrupted(proc)
+
+
+def test_an_interrupt_reported_as_the_command_ends_is_not_raised_again():
+    """The helper thread sent it again once the command was over: into main()'s final flush of
+    a full pipe, a KeyboardInterrupt traceback after the one line (and SIGINT's exit, skipping
+    os._exit, so nanobind's "leaked" lines could follow)."""
+    import os
+    import time
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    proc = subprocess.Popen([sys.executable, "-c", AT_THE_END], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(1.0)  # the reader is late: the flush waits, and a resend would land in it
+    out, err = proc.communicate(timeout=120)
+    assert (proc.returncode, err) == (130, "ssgi: interrupted\n"), err
+    assert out.endswith("the end of the table")
+
+
+def test_ctrl_c_held_down_during_a_module_initialisation_starts_one_helper():
+    proc = run(MANY_DURING_INIT)
+    interrupted(proc)
+    assert "helpers 1" in proc.stdout, proc.stdout  # was 20: each polling at 1 kHz
+
+
+def test_other_unraisable_exceptions_reach_the_hook_installed_before():
+    proc = run(OTHER_UNRAISABLE)
+    assert (proc.returncode, proc.stderr) == (0, ""), proc.stderr
+    assert "earlier hook: ValueError" in proc.stdout
+
+
+def test_a_held_block_holds_without_the_cli_handler_too():
+    """Blocking SIGINT on the main thread does not hold it once another thread is alive (the
+    kernel hands it to that one), and a nested block unblocked it for the rest of the outer."""
+    proc = run(LIBRARY_HELD)
+    assert proc.stdout.split("\n")[:2] == ["finished the held block", "raised after it"], (
+        proc.stdout, proc.stderr)
+
+
+@pytest.mark.parametrize("how", ["together", "swap-in"])
+def test_ctrl_c_between_the_renames_of_a_set_of_images_waits_for_the_last(tmp_path, how):
+    """swap_in's two renames (the old folder aside, the new one in place) were not held: a
+    Ctrl-C between them left no images folder, and the next run removed the old one."""
+    proc = run(RENAMES, str(tmp_path), how)
+    interrupted(proc)
+    out = tmp_path / "out"
+    if how == "together":
+        assert sorted(p.name for p in out.glob("*.png")) == ["a.png", "b.png", "c.png"]
+    else:
+        assert sorted(p.name for p in (out / "images").iterdir()) == ["new.png"]
