@@ -5,10 +5,13 @@ exactly as METHOD's own output is compared. The file must have the scene's film 
 
 * a layer named after METHOD's output (``ao.Y``, ``indirect_diffuse.R/G/B``...: what
   ``ssgi render`` writes), or else
-* plain channels: ``R, G, B`` (an ``A`` is ignored) for a radiance output, ``Y`` (or one
-  unnamed channel, or R = G = B) for a scalar one,
+* plain channels: ``R, G, B`` (an ``A`` is ignored) for a radiance output, ``Y`` (what
+  OpenImageIO names a single-channel image's channel) or R = G = B for a scalar one,
 
-in linear float values, row 0 the image's top row. Anything else is one line of bad input.
+in linear float values, never negative, row 0 the image's top row, in a file of one part.
+Anything else is one line of bad input, before any reference is rendered. A lone channel of
+another name (``R``, ``Z``, ``A``, another output's layer) is refused: it was scored as the
+output, a depth or an alpha as AO, one channel copied to three.
 """
 from __future__ import annotations
 
@@ -27,8 +30,6 @@ def _pick(names: list[str], output: str, scalar: bool) -> list[int] | None:
     for plain in (["Y"], ["R", "G", "B"]) if scalar else (["R", "G", "B"],):
         if all(c in names for c in plain):
             return [names.index(c) for c in plain]
-    if len(names) == 1:
-        return [0]
     return None
 
 
@@ -48,8 +49,14 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
     try:
         spec, kind = inp.spec(), inp.format_name()
         pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        parts = 1
+        while inp.seek_subimage(parts, 0):
+            parts += 1
     finally:
         inp.close()
+    if parts > 1:  # only the first would be read, whichever part holds the output
+        raise InputError(f"--image {path}: the file holds {parts} parts (subimages); give one "
+                         f"image with the output's channels")
     stored = str(spec.format)
     if stored not in ("half", "float", "double"):
         # 8- and 16-bit files hold display-encoded values (an sRGB PNG), not radiance
@@ -81,6 +88,11 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
     if bad:
         raise InputError(f"--image {path}: {bad} pixels are NaN or Inf; every output must be "
                          f"finite")
+    negative = int((image < 0).any(axis=-1).sum())
+    if negative:  # here, before any reference is rendered (HDR-FLIP refused it after)
+        raise InputError(f"--image {path}: {negative} pixels are negative (min "
+                         f"{float(image.min()):.6g}); a method's output is non-negative linear "
+                         f"radiance")
     if scalar and image.shape[-1] == 3:
         if not np.array_equal(image[..., 0], image[..., 1]) or not np.array_equal(
                 image[..., 0], image[..., 2]):

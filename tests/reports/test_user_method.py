@@ -133,8 +133,11 @@ def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
 
 
 @pytest.mark.parametrize("case", ["size", "channels", "nan", "grey", "grey-nan", "missing",
-                                  "png", "negative", "device", "folder"])
+                                  "png", "negative", "device", "folder", "lone-r", "lone-z",
+                                  "two-parts"])
 def test_a_bad_image_is_one_line(tmp_path, case):
+    """Each before any reference is rendered. A lone R was copied to R, G and B, a lone Z or A
+    scored as AO, and of a file of two parts only the first read: exit 0 and wrong numbers."""
     w = h = 128  # cornell's film
     img = np.full((h, w, 3), 0.5, np.float32)
     path = tmp_path / "img.exr"
@@ -149,10 +152,28 @@ def test_a_bad_image_is_one_line(tmp_path, case):
         img[3, 4, 1] = np.nan
         _write_exr(path, img, ("R", "G", "B"))
         fragment = "1 pixels are NaN or Inf"
-    elif case == "negative":  # refused by HDR-FLIP, after the reference: the line names the file
+    elif case == "negative":  # HDR-FLIP had refused it, after the reference was rendered
         img[5:9, 5:9] = -0.5
         _write_exr(path, img, ("R", "G", "B"))
-        fragment = f"--image {path}: test has 16 pixels with negative values"
+        fragment = f"--image {path}: 16 pixels are negative (min -0.5)"
+    elif case == "lone-r":
+        _write_exr(path, img[..., :1], ("R",))
+        fragment = "needs channels indirect_diffuse.R/G/B or R, G, B; the image has R"
+    elif case == "lone-z":
+        _write_exr(path, img[..., :1], ("Z",))
+        method, fragment = "ssao", "needs channels ao.Y or Y; the image has Z"
+    elif case == "two-parts":
+        import OpenImageIO as oiio
+
+        depth, ao = oiio.ImageSpec(w, h, 1, "float"), oiio.ImageSpec(w, h, 1, "float")
+        depth.channelnames, ao.channelnames = ("Z",), ("ao.Y",)
+        out = oiio.ImageOutput.create(str(path))
+        assert out.open(str(path), (depth, ao))
+        out.write_image(np.full((h, w, 1), 0.75, np.float32))
+        assert out.open(str(path), ao, "AppendSubimage")
+        out.write_image(np.full((h, w, 1), 0.5, np.float32))
+        out.close()
+        method, fragment = "ssao", "the file holds 2 parts (subimages)"
     elif case == "device":  # both had been "no such file"
         path, fragment = Path("/dev/zero"), "--image /dev/zero: not a regular file"
     elif case == "folder":
@@ -177,8 +198,11 @@ def test_a_bad_image_is_one_line(tmp_path, case):
                    "file stores uint8"
     else:
         fragment = "no such file"
-    res = run_ssgi("compare", "cornell", "--image", str(path), "--as", method)
+    cache = tmp_path / "cache"
+    res = run_ssgi("compare", "cornell", "--image", str(path), "--as", method,
+                   env={"SSGI_CACHE_DIR": str(cache)})
     assert_bad_input(res, fragment)
+    assert not cache.exists() or not any(cache.rglob("*.exr"))  # no reference was rendered
 
 
 BAD_SPECS = {
