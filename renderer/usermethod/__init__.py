@@ -54,6 +54,14 @@ INPUTS = GBUFFER_TEXTURES + LIGHTING_TEXTURES
 KINDS = {"int": int, "float": float, "bool": bool}
 _TOP_KEYS = {"name", "like", "shader", "inputs", "description", "settings", "knob"}
 _SETTING_KEYS = {"type", "default", "min", "max", "doc"}
+#: The GLSL uniform types that read each kind of setting as it is (a bool one: 0 or 1), by
+#: GL type enum. An int read by a bool uniform is true for every value but 0, and a float
+#: uniform takes an int without complaint: a knob over either plotted one error at its costs.
+UNIFORM_TYPES = {int: {0x1404: "int"}, float: {0x1406: "float"},
+                 bool: {0x1404: "int", 0x8B56: "bool"}}
+GL_TYPE_NAMES = {0x1404: "int", 0x1405: "uint", 0x1406: "float", 0x140A: "double",
+                 0x8B56: "bool", 0x8B50: "vec2", 0x8B51: "vec3", 0x8B52: "vec4",
+                 0x8B53: "ivec2", 0x8B54: "ivec3", 0x8B55: "ivec4"}
 #: The camera's uniforms the interface gives (common/ssgi_method.glsl), as u_<name>; with the
 #: inputs' samplers, names a setting (also u_<name>) may not take: it would overwrite them.
 CAMERA_UNIFORMS = ("size", "near", "far", "proj", "inv_proj")
@@ -98,11 +106,27 @@ def _setting(spec: Path, name: str, table) -> Setting:
                 doc=str(table.get("doc", "")))
     if "default" not in table:
         _fail(spec, f"[settings.{name}] needs a default")
+    _check_toml_kind(spec, f"[settings.{name}] default", s.kind, table["default"])
     try:
         default = s.parse(table["default"])
     except RendererError as exc:
         _fail(spec, f"[settings.{name}] default: {exc}")
     return Setting(name, default, s.kind, lo=s.lo, hi=s.hi, doc=s.doc)
+
+
+def _check_toml_kind(spec: Path, where: str, kind: type, value) -> None:
+    """A spec's value is of its setting's TOML type: ``true`` had read as an int's 1 and
+    ``"16"`` as 16."""
+    ok = (isinstance(value, bool) if kind is bool else
+          isinstance(value, int) and not isinstance(value, bool) if kind is int else
+          isinstance(value, (int, float)) and not isinstance(value, bool))
+    if not ok:
+        want = {bool: "true or false", int: "an integer", float: "a number"}[kind]
+        _fail(spec, f"{where} of {_a(kind)} setting must be {want}; got {value!r}")
+
+
+def _a(kind: type) -> str:
+    return f"an {kind.__name__}" if kind is int else f"a {kind.__name__}"
 
 
 def _finite(v) -> bool:
@@ -176,10 +200,14 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
             _fail(spec, f"[knob] name {k['name']!r} is not a setting")
         if not isinstance(k["values"], list) or not k["values"]:
             _fail(spec, f"[knob] values must be a non-empty list; got {k['values']!r}")
+        for v in k["values"]:
+            _check_toml_kind(spec, "[knob] values: each", declared[k["name"]].kind, v)
         try:
             values = tuple(declared[k["name"]].parse(v) for v in k["values"])
         except RendererError as exc:
             _fail(spec, f"[knob] values: {exc}")
+        if len(set(values)) != len(values):  # as ssgi sweep refuses them: one point several times
+            _fail(spec, f"[knob] values must differ; got {k['values']!r}")
         knob = Knob(k["name"], values)
     output = like.output
     decl = PassDecl(data["name"], settings=declared, inputs=tuple(inputs),
@@ -261,6 +289,20 @@ class UserPass:
                 raise RendererError(f"{self.spec}: [settings.{name}]: {shader.name} never reads "
                                     f"u_{name} (the compiler kept no use of it), so the setting "
                                     f"would change nothing")
+        for name, value in self.settings.items():
+            uniform = self.program.get(f"u_{name}", None)
+            if not isinstance(uniform, moderngl.Uniform):
+                continue
+            kind = type(value)
+            readers = UNIFORM_TYPES[kind]
+            if uniform.gl_type not in readers or uniform.array_length != 1:
+                declared = GL_TYPE_NAMES.get(uniform.gl_type, f"GL type {uniform.gl_type:#x}")
+                if uniform.array_length != 1:
+                    declared += f"[{uniform.array_length}]"
+                raise RendererError(
+                    f"{self.spec}: [settings.{name}] is {_a(kind)} setting, read by "
+                    f"uniform {' or '.join(readers.values())} u_{name}; {shader.name} declares "
+                    f"it {declared}")
         supplied = {f"u_{n}" for n in (*self.settings, *self.inputs, *CAMERA_UNIFORMS)}
         # a uniform the shader gives an initializer (`uniform float u_gain = 1.0;`) has a value
         initialized = set(re.findall(r"\buniform\s+\w+\s+(\w+)\s*=", glsl.source(shader)))

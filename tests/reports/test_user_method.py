@@ -242,6 +242,16 @@ BAD_SPECS = {
                                               "[knob]"),
                        "[settings.near]: u_near is a camera uniform of the interface"),
     # a bound the shader's float cannot hold: named as the bound, not found at the default
+    # TOML's types are the setting's: true had read as an int's 1, "16" as 16
+    "bool default": (SPEC.replace("default = 16", "default = true"),
+                     "[settings.samples] default of an int setting must be an integer; got True"),
+    "string default": (SPEC.replace("default = 16", 'default = "16"'),
+                       "[settings.samples] default of an int setting must be an integer; got '16'"),
+    "string knob value": (SPEC.replace("values = [4, 16]", 'values = [4, "16"]'),
+                          "[knob] values: each of an int setting must be an integer; got '16'"),
+    # as ssgi sweep refuses them: a report had three identical quality points
+    "repeated knob values": (SPEC.replace("values = [4, 16]", "values = [16, 16, 16]"),
+                             "[knob] values must differ; got [16, 16, 16]"),
     "float bound": (SPEC.replace("[knob]", '[settings.reach]\ntype = "float"\ndefault = 1.0\n'
                                            "max = 1e39\n\n[knob]"),
                     "[settings.reach] max of a float setting must fit a 32-bit float"),
@@ -423,7 +433,19 @@ SPEC_SHADER_MISMATCHES = {
     "type": (SPEC, ("uniform float u_radius;", "uniform int u_radius;",
                     "u_radius * float(s)", "float(u_radius) * float(s)",
                     "depth + u_radius", "depth + float(u_radius)"),
-             "u_radius is a float setting, and the shader declares it otherwise"),
+             "[settings.radius] is a float setting, read by uniform float u_radius; ao.frag "
+             "declares it int"),
+    # neither raised on assignment: an int's value read as a float's bits was fine for
+    # moderngl, and a bool read every count but 0 as true (a knob over it: one error, two costs)
+    "int as float": (SPEC, ("uniform int u_samples;", "uniform float u_samples;",
+                            "i < u_samples", "float(i) < u_samples",
+                            "float(u_samples)", "u_samples"),
+                     "[settings.samples] is an int setting, read by uniform int u_samples; ao.frag "
+                     "declares it float"),
+    "int as bool": (SPEC, ("uniform int u_samples;", "uniform bool u_samples;",
+                           "i < u_samples", "i < (u_samples ? 16 : 4)",
+                           "float(u_samples)", "float(u_samples ? 16 : 4)"),
+                    "read by uniform int u_samples; ao.frag declares it bool"),
 }
 
 
