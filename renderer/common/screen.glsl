@@ -42,7 +42,11 @@ int march(sampler2D positions, sampler2D normals, vec3 p, vec3 n, vec3 d, float 
         vec4 nq = texelFetch(normals, px, 0);
         if (nq.w < 0.5) continue;
         vec4 q = texelFetch(positions, px, 0);
-        float behind = -dot(s - q.xyz, nq.xyz);        // > 0: s is behind q's surface
+        // Behind means on the far side of the surface from the camera: a one-sided surface
+        // seen from its back keeps a normal facing away (the G-buffer's `back`), and every
+        // point in front of it had read as behind it (AO 0 before a wall seen from behind).
+        vec3 nv = dot(nq.xyz, q.xyz) > 0.0 ? -nq.xyz : nq.xyz;
+        float behind = -dot(s - q.xyz, nv);            // > 0: s is behind q's surface
         float depth_gap = -s.z - q.w;
         if (behind > u_bias * q.w && depth_gap < u_thickness * u_radius) {
             hit = px;

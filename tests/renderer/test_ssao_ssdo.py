@@ -104,3 +104,46 @@ def test_a_plastic_receiver_weighs_each_direction_by_its_own_diffuse_lobe():
     screen = get_reference(ld, "indirect1", footprint="centre").layer(budget["screen_layer"])
     algorithm = next(t for t in budget["terms"] if t["name"] == "algorithm")
     assert abs(algorithm["mean"]) <= 0.078 * float(screen.mean()), (algorithm, screen.mean())
+
+
+ONE_SIDED_WALL = """<scene version="3.0.0">
+  <sensor type="perspective">
+    <float name="fov" value="40"/><float name="near_clip" value="0.05"/>
+    <float name="far_clip" value="20"/>
+    <transform name="to_world"><lookat origin="0, 1, 3" target="0, 0.5, 0" up="0, 1, 0"/>
+    </transform>
+    <film type="hdrfilm"><integer name="width" value="48"/><integer name="height" value="48"/>
+      <rfilter type="box"/></film>
+  </sensor>
+  <shape type="rectangle">
+    <transform name="to_world"><scale value="2"/><rotate x="1" angle="-90"/></transform>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.6"/></bsdf>
+  </shape>
+  <shape type="rectangle">
+    <transform name="to_world"><scale value="2"/>TURN<translate y="1" z="-1"/></transform>
+    <bsdf type="diffuse"><rgb name="reflectance" value="0.6"/></bsdf>
+  </shape>
+  <emitter type="point"><point name="position" x="0" y="2" z="1"/>
+    <rgb name="intensity" value="5"/></emitter>
+</scene>
+"""
+
+
+def test_ssao_before_a_one_sided_wall_seen_from_behind_is_as_before_its_front(ctx, tmp_path):
+    """The occluder test took the G-buffer's normal as it was stored, and a one-sided surface
+    seen from its back keeps one facing away: every sample before the wall read as behind it.
+    A user's scene measured SSAO's mean bias at -0.71 (0.005 with the wall turned round). The
+    same wall either way round has the same positions, so the same AO."""
+    import scenes
+
+    ao, normals = {}, {}
+    for side, turn in (("front", ""), ("back", '<rotate y="1" angle="180"/>')):
+        path = tmp_path / f"{side}.xml"
+        path.write_text(ONE_SIDED_WALL.replace("TURN", turn))
+        r = Renderer(scenes.load(path).data)
+        ao[side] = r.render("ssao").outputs["ao"]
+        normals[side] = r.frame().read("normal")
+    wall = normals["front"][..., 2] > 0.5  # facing the camera
+    assert wall.sum() > 200 and (normals["back"][wall, 2] < -0.5).all()  # seen from behind
+    assert np.abs(ao["back"] - ao["front"]).max() < 1e-4
+    assert ao["front"].mean() > 0.5  # mostly open: a wall that occluded everything is not
