@@ -68,10 +68,12 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
             out.append(line)
             continue
         name = m.group(1)
-        target = ROOT / name if (ROOT / name).is_file() else path.parent / name
+        # The including file's folder first, as C's quoted #include: a user's file named like
+        # a built-in one ("common/random.glsl") had been replaced by it without a word
+        target = path.parent / name if (path.parent / name).is_file() else ROOT / name
         if not target.is_file():
             raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
-                                f"{ROOT} and {path.parent})")
+                                f"{path.parent} and {ROOT})")
         out.append(f"// begin {name}")
         if files is not None and target.resolve() not in seen:
             out.append(f"#line {len(files) * LINE_SPAN + 1} 0")

@@ -326,6 +326,25 @@ def test_a_shader_file_that_is_not_utf8_is_one_line(tmp_path, where):
                      f"{name}: GLSL must be UTF-8 text; the byte at offset 6 is 0xe9")
 
 
+def test_an_include_beside_the_shader_comes_before_a_built_in_of_the_same_name(tmp_path):
+    """As C's quoted #include: the user's common/random.glsl had been replaced by the built-in
+    one without a word (its function missing, or another one's result used)."""
+    text = SHADER.read_text().replace('#include "common/ssgi_method.glsl"',
+                                      '#include "common/ssgi_method.glsl"\n'
+                                      '#include "common/random.glsl"').replace(
+        "float ao = open / float(u_samples);", "float ao = mine() * open / float(u_samples);")
+    folder = write_method(tmp_path / "m", shader=text)
+    (folder / "common").mkdir()
+    (folder / "common" / "random.glsl").write_text("float mine() { return 1.0; }\n")
+    r = run_ssgi("render", "ao-corner", "--method", str(folder), "--res", "8",
+                 "--out", str(tmp_path / "out"))
+    assert r.code == 0, r.stderr
+    from renderer import glsl
+
+    expanded = glsl.source(folder / "ao.frag")
+    assert "float mine()" in expanded and "float hash01(" not in expanded
+
+
 def test_an_include_of_itself_by_another_path_is_read_once(tmp_path):
     """Includes are read once per file: "sub/../helpers.glsl" is helpers.glsl (compared as
     written, it recursed until the path was too long for the file system: a 4 KB error line)."""
