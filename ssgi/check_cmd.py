@@ -152,4 +152,26 @@ def _propose(rep: dict, path: Path) -> None:
         start = re.search(r"^version = ", text, re.M).start()
         text = text[:start] + tomli_w.dumps(data)
     schema.write_text(path, text)
-    click.echo(f"check: proposed bounds for {len(rep['comparisons'])} comparisons -> {path}")
+    gated = {(b["scene"], b["method"]) for b in data["bound"]}
+    click.echo(f"check: proposed {len(data['bound'])} bounds for {len(gated)} of "
+               f"{len(rep['comparisons'])} comparisons -> {path}")
+    # It had said "for N comparisons" of them all, and `ssgi check` then failed the ones left
+    # without a bound as ungated: say which, and why
+    left = sorted(f"{c['scene']} {c['method']}" for c in judged["comparisons"]
+                  if not c.get("error") and (c["scene"], c["method"]) not in gated)
+    failed = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("error"))
+    unjudged = len(rep["comparisons"]) - len(judged["comparisons"])
+    notes = []
+    if left:
+        notes.append(f"{len(left)} comparisons got no bound ({', '.join(left[:6])}"
+                     f"{', ...' if len(left) > 6 else ''}: by every metric an all-black output "
+                     f"would pass it, or it would reach the metric's vacuous range; the file's "
+                     f"comments give the numbers)")
+    if failed:
+        notes.append(f"{len(failed)} failed ({', '.join(failed[:3])}"
+                     f"{', ...' if len(failed) > 3 else ''})")
+    if unjudged:
+        notes.append(f"{unjudged} were not judged")
+    if notes:
+        click.echo("check: --propose: " + "; ".join(notes) + f"; `ssgi check --thresholds "
+                   f"{path}` fails them as ungated unless --allow-ungated", err=True)

@@ -148,11 +148,45 @@ def test_propose_never_writes_a_bound_a_broken_output_passes(report, tmp_path):
     path = tmp_path / "proposed.toml"
     r = run_ssgi("check", "--report", str(src), "--propose", str(path))
     assert r.code == 0, r.stderr
+    assert r.stderr == ""  # every comparison got a bound: none to name
+    n = len(rep["comparisons"])
+    assert f"bounds for {n} of {n} comparisons -> {path}" in r.stdout
     assert path.read_text() == propose(rep, source=_source(rep))
     proposed = thresholds.load(path)
     assert [p for b in proposed for p in _bound_passes(b, rep)] == []
     assert all(o.passed for o in thresholds.judge(proposed, rep))
     assert all(o.passed for o in thresholds.judge_nulls(proposed, rep))
+
+
+def test_propose_names_the_comparisons_it_left_without_a_bound(report, tmp_path):
+    """It had said "proposed bounds for N comparisons" of them all, and `ssgi check` on its own
+    file then failed the ones left without a bound as ungated (exit 1)."""
+    import copy
+
+    from reports import schema
+
+    _, rep = report
+    one = copy.deepcopy({**rep, "comparisons": [c for c in rep["comparisons"]
+                                                if c["scene"] == "ao-corner"]})
+    assert len(one["comparisons"]) >= 2
+    worst = next(c for c in one["comparisons"] if c["method"] == "ssao")
+    black = worst["nulls"]["black"]["reference"]
+    for m in worst["metrics"]:  # the method as far from the truth as black, by every metric
+        if m["name"] in black:
+            m["value"] = black[m["name"]]
+    src, path = schema.write(tmp_path / "one.json", one), tmp_path / "proposed.toml"
+    r = run_ssgi("check", "--report", str(src), "--propose", str(path))
+    assert r.code == 0, r.stderr
+    n = len(one["comparisons"])
+    assert f"bounds for {n - 1} of {n} comparisons -> {path}" in r.stdout
+    assert r.stderr.splitlines() == [
+        "check: --propose: 1 comparisons got no bound (ao-corner ssao: by every metric an "
+        "all-black output would pass it, or it would reach the metric's vacuous range; the "
+        f"file's comments give the numbers); `ssgi check --thresholds {path}` fails them as "
+        "ungated unless --allow-ungated"]
+    assert run_ssgi("check", "--report", str(src), "--thresholds", str(path)).code == 1
+    ok = run_ssgi("check", "--report", str(src), "--thresholds", str(path), "--allow-ungated")
+    assert ok.code == 0, ok.stderr
 
 
 def _source(rep) -> str:
