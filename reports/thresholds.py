@@ -252,9 +252,13 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
             continue
         m = next((x for x in metrics_of(rec, b.against) if x["name"] == b.metric), None)
         if m is None:
-            why = f" ({rec['error']})" if rec.get("error") else ""
-            outcomes.append(Outcome(b, False, None, f"{b.label}: the comparison has no "
-                                                    f"{b.metric}{why}"))
+            # Not a stale report: the method's records hold no such metric (an AO method has
+            # no screen-bound layer, a report measures no psnr unless its scene asks for it)
+            held = [x["name"] for x in metrics_of(rec, b.against)]
+            outcomes.append(Outcome(b, False, None, (
+                f"{b.label}: the comparison records no {b.metric} against the {b.against} "
+                f"({'it records ' + ', '.join(held) if held else 'it records no metric there'}"
+                f"); the bound cannot be judged")))
             continue
         r = metrics.MetricResult.from_dict(m)
         limit = b.max if b.max is not None else b.min
@@ -383,7 +387,10 @@ def judge_nulls(bounds: list[Bound], report: dict) -> list[Outcome]:
         by_pair.setdefault((b.scene, b.method), []).append(b)
     outcomes = []
     for rec in report["comparisons"]:
-        own = [b for b in by_pair.get((rec["scene"], rec["method"]), ()) if matches(b, rec)]
+        # a bound on a metric the comparison does not record judges no output: judge() fails
+        # it, and here it would have read as "a black output passes every bound"
+        own = [b for b in by_pair.get((rec["scene"], rec["method"]), ()) if matches(b, rec)
+               and any(x["name"] == b.metric for x in metrics_of(rec, b.against))]
         if rec.get("error") or rec.get("not_judged") or not own:
             continue
         where = f"{rec['scene']} {rec['method']}"

@@ -189,6 +189,32 @@ def test_propose_names_the_comparisons_it_left_without_a_bound(report, tmp_path)
     assert ok.code == 0, ok.stderr
 
 
+@pytest.mark.parametrize("metric, against, held", [
+    ("rmse", "screen", "it records no metric there"),  # an AO method has no screen-bound layer
+    ("psnr", "reference", "it records rmse, relmse, flip_hdr, ssim, mean_bias")])
+def test_a_bound_on_a_metric_the_comparison_never_records_says_so(report, tmp_path, metric,
+                                                                  against, held):
+    """It said "the comparison has no rmse" and, for each broken output, "the report has no
+    rmse of the black output ... (re-run ssgi report)" or "passes every bound": a re-run could
+    never help, and no bound had been judged."""
+    from reports import schema
+
+    _, rep = report
+    one = {**rep, "comparisons": [c for c in rep["comparisons"]
+                                  if (c["scene"], c["method"]) == ("ao-corner", "ssao")]}
+    src = schema.write(tmp_path / "one.json", one)
+    limit = "min = 20.0" if metric == "psnr" else "max = 0.1"
+    bounds = tmp_path / "b.toml"
+    bounds.write_text(f'version = 1\n[[bound]]\nscene = "ao-corner"\nmethod = "ssao"\n'
+                      f'metric = "{metric}"\nagainst = "{against}"\n{limit}\nreason = "r"\n')
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds))
+    assert r.code == 1, r.stderr
+    judged = [ln for ln in r.stdout.splitlines() if ln.startswith(("  FAIL", "  ok", "  blind"))]
+    assert len(judged) == 1, r.stdout
+    assert f"records no {metric} against the {against} ({held}); the bound cannot be judged" \
+        in judged[0]
+
+
 def _source(rep) -> str:
     g = rep.get("generated", {})
     return f"{g.get('timestamp', '?')}, {g.get('machine', {}).get('gl_renderer', '?')}"
