@@ -73,6 +73,17 @@ class Bound:
         return f"{self.scene} {self.method} {self.metric}{vs} {op}"
 
 
+def unknown(bounds: list[Bound], report: dict) -> list[Bound]:
+    """The bounds whose scene or method neither the library nor ``report`` holds (a user's
+    scene or method that this report leaves out, or a misspelt name)."""
+    from renderer import registry
+
+    held = report.get("comparisons", [])
+    methods = set(registry.names()) | {c.get("method") for c in held if isinstance(c, dict)}
+    scenes = set(scene_names()) | {c.get("scene") for c in held if isinstance(c, dict)}
+    return [b for b in bounds if b.scene not in scenes or b.method not in methods]
+
+
 def load(path: Path, report: dict | None = None, *, check_names: bool = True) -> list[Bound]:
     """The bounds of ``path``. Their scenes and methods must be known: the library's and the
     registry's, or (given the ``report`` they judge) ones the report holds, such as a user's

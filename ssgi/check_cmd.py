@@ -52,12 +52,22 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         rep, unreadable = None, exc
     # (an absent report names no scene: the file's names are checked against the library's;
     # a broken one might have named them, so they are not, and the report's error follows)
+    # With --only-present a name the report lacks is no error: one bounds file may gate
+    # several of a user's methods or scenes, and a report of one of them then named the others
+    # "unknown" (exit 2). Those bounds are left out with the rest the report does not hold.
     bounds = th.load(thresholds or th.DEFAULT_FILE, rep,
-                     check_names=unreadable is None or not Path(report_path).exists())
+                     check_names=not only_present and (
+                         unreadable is None or not Path(report_path).exists()))
     if unreadable is not None:
         raise unreadable
     comparisons = rep["comparisons"]
     if only_present:
+        strangers = th.unknown(bounds, rep)
+        if strangers:
+            names = sorted({f"{b.scene} {b.method}" for b in strangers})
+            click.echo(f"check: --only-present: {len(strangers)} bounds name a scene or method "
+                       f"neither the library nor the report holds ({', '.join(names[:6])}"
+                       f"{', ...' if len(names) > 6 else ''}): left out")
         bounds = [b for b in bounds if any(th.matches(b, c) for c in comparisons)]
         if not bounds:
             present = th.present_scenes(rep)

@@ -215,6 +215,30 @@ def test_a_bound_on_a_metric_the_comparison_never_records_says_so(report, tmp_pa
         in judged[0]
 
 
+def test_only_present_leaves_out_bounds_of_methods_the_report_does_not_hold(report, tmp_path):
+    """One bounds file for two of a user's methods could not gate a report of one of them:
+    the other's name was "unknown" (exit 2), --only-present or not."""
+    from reports import schema
+
+    _, rep = report
+    one = {**rep, "comparisons": [c for c in rep["comparisons"]
+                                  if (c["scene"], c["method"]) == ("ao-corner", "ssao")]}
+    src = schema.write(tmp_path / "one.json", one)
+    text = propose(one, source="test")
+    rows = text[text.index("[[bound]]"):]
+    both = tmp_path / "both.toml"
+    both.write_text(text + "\n" + rows.replace('method = "ssao"', 'method = "other-ao"'))
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(both), "--only-present")
+    assert r.code == 0, r.stdout[-2000:] + r.stderr
+    n = rows.count("[[bound]]")
+    assert (f"check: --only-present: {n} bounds name a scene or method neither the library nor "
+            "the report holds (ao-corner other-ao): left out") in r.stdout
+    assert f"check: {n} passed, 0 failed" in r.stdout
+    # without the flag a name nothing holds is still refused: a misspelt method is caught
+    strict = run_ssgi("check", "--report", str(src), "--thresholds", str(both))
+    assert strict.code == 2 and "unknown method 'other-ao'" in strict.stderr, strict.stderr
+
+
 def _source(rep) -> str:
     g = rep.get("generated", {})
     return f"{g.get('timestamp', '?')}, {g.get('machine', {}).get('gl_renderer', '?')}"
