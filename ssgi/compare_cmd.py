@@ -110,9 +110,21 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
         raise InputError(f"--spp must be positive; got {spp}")
     if (image is None) != (as_method is None):
         raise InputError("--image FILE and --as METHOD go together")
-    if image is not None and (method is not None or sets):
-        raise InputError("--image compares a given image: --method and --set do not apply "
-                         "(name its method with --as)")
+    if image is not None and method is not None:
+        raise InputError("--image compares a given image: --method does not apply (name its "
+                         "method with --as)")
+    if image is not None and sets:
+        # The image's r is the engine's: the reference is rendered at it. Nothing else of
+        # --set shapes what an image is compared with (the table's hint had said to choose r
+        # with --set, which was refused).
+        from renderer import registry
+
+        keys = sorted(parse_sets(sets))
+        if keys != ["radius"] or not registry.get(as_method).uses_radius:
+            takes = ("only radius (the r the image was made with)"
+                     if registry.get(as_method).uses_radius else "nothing")
+            raise InputError(f"--image compares a given image: of --set, {as_method} takes "
+                             f"{takes}; got {', '.join(keys)}")
     if image is None and method is None:
         raise InputError("compare needs --method METHOD (or --image FILE --as METHOD)")
     if watch and (image is not None or as_json):

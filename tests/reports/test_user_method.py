@@ -120,6 +120,24 @@ def test_our_ssdo_fed_back_as_an_image_gives_identical_metrics(tmp_path):
         assert a[key] == b[key], key
 
 
+def test_an_image_is_compared_at_the_radius_it_was_made_with(tmp_path):
+    """The table said "--set radius=R to choose", and --set was refused with --image: an
+    engine's AO made at another r could only be compared with the wrong reference."""
+    r = run_ssgi("render", "ao-corner", "--method", "ssao", "--res", "16", "--set",
+                 "radius=0.25", "--out", str(tmp_path))
+    assert r.code == 0, r.stderr
+    exr = tmp_path / "ao-corner.ssao.exr"
+    args = ("compare", "ao-corner", "--image", str(exr), "--as", "ssao", "--res", "16",
+            "--spp", "8", "--out", str(tmp_path / "c"))
+    given = run_ssgi(*args, "--set", "radius=0.25", "--json")
+    assert given.code == 0, given.stderr
+    ref = json.loads(given.stdout)["reference"]
+    assert ref["method_params"]["radius"] == 0.25 and ref["radius_from"] == "--set radius"
+    assert_bad_input(run_ssgi(*args, "--set", "samples=4"),
+                     "of --set, ssao takes only radius (the r the image was made with); got "
+                     "samples")
+
+
 def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
     import OpenImageIO as oiio
 
