@@ -8,6 +8,7 @@ BSDFs are translated by :mod:`scenes.bsdfs`, parameters read by :mod:`scenes.par
 """
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 
@@ -16,8 +17,8 @@ import numpy as np
 from . import tessellate
 from .bsdfs import material as _material
 from .errors import SceneError
-from .model import (AreaLight, Camera, ConstantEnvironment, DirectionalLight, EnvironmentMap,
-                    Material, Mesh, PointLight, SceneData, SpotLight, Texture)
+from .model import (FLOAT32_MAX, AreaLight, Camera, ConstantEnvironment, DirectionalLight,
+                    EnvironmentMap, Material, Mesh, PointLight, SceneData, SpotLight, Texture)
 from .params import Params as _Params
 from .params import description_field as _description_field
 
@@ -278,7 +279,24 @@ def _check_finite(data: SceneData, source: Path) -> None:
         for name, value in fields.items():
             if bad(value):
                 raise SceneError(f"{source}: {label}, parameter '{name}': must be finite; "
-                                 "got NaN or Inf")
+                                 f"got {_non_finite(value)}")
+
+
+def _non_finite(value) -> str:
+    """The first value that is not finite, as Mitsuba holds it: a number beyond float32's range
+    in the file (1e300) reads as inf there, so the file's own text cannot be echoed."""
+    if isinstance(value, Texture):
+        arr = np.asarray(value.data, dtype=np.float64)
+        where = "a texel of "
+        if arr.size == 0 or np.isfinite(arr).all():
+            arr, where = np.asarray(value.to_uv, dtype=np.float64), "its to_uv "
+    else:
+        arr, where = np.asarray(value, dtype=np.float64), ""
+    v = float(arr.ravel()[~np.isfinite(arr.ravel())][0])
+    if math.isnan(v):
+        return f"{where}nan"
+    return (f"{where}{v} (a number beyond float32's +-{FLOAT32_MAX:.4g} in the file, such as "
+            f"1e300, reads as {v})")
 
 
 #: The most light any emitter may give (intensity, radiance, irradiance, an envmap texel times

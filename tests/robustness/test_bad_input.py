@@ -96,6 +96,9 @@ def _files(d: Path) -> None:
                                                    'name="radius" value="nan"'))
     (d / "inf_light.xml").write_text(near.replace('name="intensity" value="8"',
                                                   'name="intensity" value="inf"'))
+    # beyond float32: Mitsuba reads it as inf, so the file's text cannot be echoed
+    (d / "huge_position.xml").write_text(cornell.replace('x="0" y="$light_y" z="0.2"',
+                                                         'x="1e300" y="$light_y" z="0.2"'))
     (d / "huge_light.xml").write_text(cornell.replace('name="intensity" value="3.0"',
                                                       'name="intensity" value="1e30"'))
     (d / "negative_light.xml").write_text(cornell.replace('name="intensity" value="3.0"',
@@ -284,6 +287,10 @@ CASES = [
     Case("scenes-missing-texture", ["scenes", "{d}/missing_texture.xml"], ("bumps_normal.exr",)),
     Case("scenes-nan-in-file", ["scenes", "{d}/nan_radius.xml"], ("near_mirror", "finite")),
     Case("scenes-inf-in-file", ["scenes", "{d}/inf_light.xml"], ("emitter", "intensity", "finite")),
+    # had said "got NaN or Inf", echoing no value and not why a finite number was infinite
+    Case("scenes-position-beyond-float32", ["scenes", "{d}/huge_position.xml"],
+         ("emitter 0 (point), parameter 'position': must be finite; got inf (a number beyond "
+          "float32's", "such as 1e300, reads as inf)")),
     Case("scenes-unknown-scene", ["scenes", "no-such-scene"], ("unknown scene 'no-such-scene'",)),
     Case("scenes-missing-file", ["scenes", "{d}/absent.xml"], ("does not exist",)),
     # Mitsuba's multijitter divides by the file's count: 0 would kill the process (SIGFPE)
