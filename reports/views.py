@@ -244,7 +244,9 @@ def markdown(report: dict, update_command: str) -> str:
         lines += [f"- {line}" for line in skipped] + [""]
     head = ["scene", "method", *SUMMARY_TERMS, "algorithm RMSE (floor)", *SUMMARY_METRICS, "ms"]
     lines += ["Error budget: each term's share of the total signed error (mean radiance); "
-              "the terms sum to the total.", ""]
+              "the terms sum to the total. Where they cancel to a small total (a percentage "
+              "would be a ratio of two small differences), a row gives the terms' signed means "
+              "instead, without a % sign.", ""]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for c in report["comparisons"]:
         if c.get("error"):
