@@ -73,14 +73,20 @@ class Bound:
         return f"{self.scene} {self.method} {self.metric}{vs} {op}"
 
 
+def _known(report: dict | None) -> tuple[set, set]:
+    """(scenes, methods) a bound may name: the library's and the registry's, and those the
+    report holds (a user's scene or method)."""
+    from renderer import registry
+
+    held = [c for c in (report or {}).get("comparisons", []) if isinstance(c, dict)]
+    return (set(scene_names()) | {c.get("scene") for c in held},
+            set(registry.names()) | {c.get("method") for c in held})
+
+
 def unknown(bounds: list[Bound], report: dict) -> list[Bound]:
     """The bounds whose scene or method neither the library nor ``report`` holds (a user's
     scene or method that this report leaves out, or a misspelt name)."""
-    from renderer import registry
-
-    held = report.get("comparisons", [])
-    methods = set(registry.names()) | {c.get("method") for c in held if isinstance(c, dict)}
-    scenes = set(scene_names()) | {c.get("scene") for c in held if isinstance(c, dict)}
+    scenes, methods = _known(report)
     return [b for b in bounds if b.scene not in scenes or b.method not in methods]
 
 
@@ -89,12 +95,8 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
     registry's, or (given the ``report`` they judge) ones the report holds, such as a user's
     scene or method (``check_names=False``: not checked, when the report could not be read and
     the file's own errors come first)."""
-    from renderer import registry
-
     path = Path(path)
-    held = (report or {}).get("comparisons", [])
-    known_methods = set(registry.names()) | {c.get("method") for c in held
-                                              if isinstance(c, dict)}
+    known_scenes, known_methods = _known(report)
     text = read_user_file(path, "thresholds file")
     try:
         data = tomllib.loads(text)
@@ -117,7 +119,6 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
         raise ReportError(f"{path}: 'bound' must be an array of tables ([[bound]] entries); "
                           f"got a {type(rows).__name__}")
     bounds = []
-    known_scenes = set(scene_names()) | {c.get("scene") for c in held if isinstance(c, dict)}
     for i, b in enumerate(rows, 1):
         where = f"{path}: bound {i}"
         if not isinstance(b, dict):
@@ -266,10 +267,12 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
             # Not a stale report: the method's records hold no such metric (an AO method has
             # no screen-bound layer, a report measures no psnr unless its scene asks for it)
             held = [x["name"] for x in metrics_of(rec, b.against)]
+            undefined = (rec.get("undefined_metrics") or {}).get(b.metric)
+            why = (f"undefined: {undefined}" if undefined and b.against == "reference" else
+                   "it records " + ", ".join(held) if held else "it records no metric there")
             outcomes.append(Outcome(b, False, None, (
                 f"{b.label}: the comparison records no {b.metric} against the {b.against} "
-                f"({'it records ' + ', '.join(held) if held else 'it records no metric there'}"
-                f"); the bound cannot be judged")))
+                f"({why}); the bound cannot be judged")))
             continue
         r = metrics.MetricResult.from_dict(m)
         limit = b.max if b.max is not None else b.min

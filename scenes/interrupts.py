@@ -16,7 +16,8 @@ cannot take it:
 The CLI's handler (:func:`install`) keeps the interrupt for later in those places and raises it
 once the main thread is out of them: at the end of a held block, or, for the first two, by
 sending SIGINT to the main thread again from a helper thread that waits for it to leave (one
-helper at a time, however often Ctrl-C is pressed). :func:`settle` ends that when the command
+helper at a time, however often Ctrl-C is pressed; sent once more if the handler has not run
+soon after, see :data:`RESEND_AFTER_S`). :func:`settle` ends that when the command
 ends: it says whether an interrupt is still waiting, which the caller then reports instead, and
 nothing is sent again after it (a late resend would land in the final flush of the output, as
 a traceback after the command's last line).
@@ -32,6 +33,11 @@ from contextlib import contextmanager
 from .errors import note_sigint
 
 POLL_S = 0.001  # how often the helper thread looks whether the main thread is out of the way
+#: When the handler has not run this long after a resend, SIGINT is sent again (these many
+#: seconds apart, then no more): one that arrives as the main thread is about to enter a
+#: blocking call (the sleep after an import) wakes nothing, and Python runs the handler only
+#: once the call returns, 30 s later in a test. A second one interrupts the call.
+RESEND_AFTER_S = (0.05, 0.25, 1.0)
 
 _held = 0  # depth of held blocks on the main thread
 _pending = False  # an interrupt that arrived and is not raised yet
@@ -147,19 +153,32 @@ def _send_again() -> None:
             while _pending and not _held and not _closed and _unsafe(
                     sys._current_frames().get(main)):
                 time.sleep(POLL_S)
+            if _held:
+                break  # the held block raises it itself as it ends
             _in_flight = True  # before the check: settle() reads it first
             if _pending and not _held and not _closed:
-                # a held block raises it itself as it ends; the handler checks the frame
-                # again, so one that lands somewhere unsafe after all waits once more
+                # the handler checks the frame again, so one that lands somewhere unsafe
+                # after all waits once more
                 _pending = False
                 signal.pthread_kill(main, signal.SIGINT)
-                while _in_flight and not _closed:
-                    time.sleep(POLL_S)
+                _wait_for_the_handler(main)
             else:
                 _in_flight = False
     _helper = None
     if _pending and not _closed and not _held:  # it came again as this helper was leaving
         _send_again_when_safe()
+
+
+def _wait_for_the_handler(main) -> None:
+    waited, resends = 0.0, list(RESEND_AFTER_S)
+    while _in_flight and not _closed:
+        time.sleep(POLL_S)
+        waited += POLL_S
+        if resends and waited >= resends[0]:
+            resends.pop(0)
+            waited = 0.0
+            if _in_flight and not _closed:  # one SIGINT, however many were sent, runs it once
+                signal.pthread_kill(main, signal.SIGINT)
 
 
 def _unsafe(frame) -> bool:

@@ -295,8 +295,8 @@ def _non_finite(value) -> str:
     v = float(arr.ravel()[~np.isfinite(arr.ravel())][0])
     if math.isnan(v):
         return f"{where}nan"
-    return (f"{where}{v} (a number beyond float32's +-{FLOAT32_MAX:.4g} in the file, such as "
-            f"1e300, reads as {v})")
+    return (f"{where}{v} (written so, or a number beyond float32's +-{FLOAT32_MAX:.4g}, such "
+            f"as 1e300, which Mitsuba reads as {v})")
 
 
 #: The most light any emitter may give (intensity, radiance, irradiance, an envmap texel times

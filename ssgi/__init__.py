@@ -53,7 +53,9 @@ def main(argv: list[str] | None = None) -> None:
         except BrokenPipeError:  # `ssgi scenes --json | head -1`: the reader went away
             code = code or EXIT_PIPE
         except KeyboardInterrupt:  # Ctrl-C while a full pipe holds the last of the output
-            code = code or EXIT_INTERRUPTED
+            if not code:
+                code = EXIT_INTERRUPTED
+                os.write(2, b"ssgi: interrupted\n")  # not through the stream being flushed
         except (OSError, ValueError):
             pass
     # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter

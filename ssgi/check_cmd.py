@@ -145,13 +145,14 @@ def _propose(rep: dict, path: Path) -> None:
     judged = {**rep, "comparisons": [c for c in rep["comparisons"] if not c.get("not_judged")]}
     text = propose_bounds(judged, source=source)
     data = tomllib.loads(text)
+    failed = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("error"))
+    unjudged = len(rep["comparisons"]) - len(judged["comparisons"])
     if not data.get("bound"):
         # ssgi check refuses a bounds file without one: written, it would fail the next step
-        failed = sum(1 for c in rep["comparisons"] if c.get("error"))
-        unjudged = len(rep["comparisons"]) - len(judged["comparisons"])
         raise InputError(f"--propose: no bound can be proposed from {len(rep['comparisons'])} "
-                         f"comparisons ({failed} failed, {unjudged} not judged, the rest with no "
-                         f"bound that fails their broken outputs); nothing written to {path}")
+                         f"comparisons ({len(failed)} failed, {unjudged} not judged, the rest "
+                         f"with no bound that fails their broken outputs); nothing written to "
+                         f"{path}")
     hashes = {(c["scene"], c["method"]): c["scene_hash"] for c in rep["comparisons"]
               if c.get("scene_hash") and not th.is_builtin(c)}
     if hashes:
@@ -169,8 +170,6 @@ def _propose(rep: dict, path: Path) -> None:
     # without a bound as ungated: say which, and why
     left = sorted(f"{c['scene']} {c['method']}" for c in judged["comparisons"]
                   if not c.get("error") and (c["scene"], c["method"]) not in gated)
-    failed = sorted(f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("error"))
-    unjudged = len(rep["comparisons"]) - len(judged["comparisons"])
     notes = []
     if left:
         notes.append(f"{len(left)} comparisons got no bound ({', '.join(left[:6])}"

@@ -201,7 +201,7 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
         if not isinstance(k["values"], list) or not k["values"]:
             _fail(spec, f"[knob] values must be a non-empty list; got {k['values']!r}")
         for v in k["values"]:
-            _check_toml_kind(spec, "[knob] values: each", declared[k["name"]].kind, v)
+            _check_toml_kind(spec, "[knob] value", declared[k["name"]].kind, v)
         try:
             values = tuple(declared[k["name"]].parse(v) for v in k["values"])
         except RendererError as exc:
@@ -338,10 +338,11 @@ class UserPass:
                 try:
                     prog[name] = value
                 except (TypeError, ValueError, struct.error) as exc:
+                    # the settings' types are checked as the pass is built: here a camera value
                     kind = "an int" if isinstance(value, int) else "a float"
-                    raise RendererError(f"{self.spec}: {name} is {kind} setting, and the shader "
-                                        f"declares it otherwise ({' '.join(str(exc).split())})"
-                                        ) from None
+                    raise RendererError(f"{self.spec}: the interface gives {name} {kind} value, "
+                                        f"and the shader declares it otherwise "
+                                        f"({' '.join(str(exc).split())})") from None
         for name in ("proj", "inv_proj"):
             if f"u_{name}" in prog:
                 prog[f"u_{name}"].write(np.asarray(camera[name], np.float32).T.tobytes())

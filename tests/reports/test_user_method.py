@@ -266,7 +266,7 @@ BAD_SPECS = {
     "string default": (SPEC.replace("default = 16", 'default = "16"'),
                        "[settings.samples] default of an int setting must be an integer; got '16'"),
     "string knob value": (SPEC.replace("values = [4, 16]", 'values = [4, "16"]'),
-                          "[knob] values: each of an int setting must be an integer; got '16'"),
+                          "[knob] value of an int setting must be an integer; got '16'"),
     # as ssgi sweep refuses them: a report had three identical quality points
     "repeated knob values": (SPEC.replace("values = [4, 16]", "values = [16, 16, 16]"),
                              "[knob] values must differ; got [16, 16, 16]"),

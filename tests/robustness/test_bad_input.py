@@ -289,8 +289,8 @@ CASES = [
     Case("scenes-inf-in-file", ["scenes", "{d}/inf_light.xml"], ("emitter", "intensity", "finite")),
     # had said "got NaN or Inf", echoing no value and not why a finite number was infinite
     Case("scenes-position-beyond-float32", ["scenes", "{d}/huge_position.xml"],
-         ("emitter 0 (point), parameter 'position': must be finite; got inf (a number beyond "
-          "float32's", "such as 1e300, reads as inf)")),
+         ("emitter 0 (point), parameter 'position': must be finite; got inf (written so, or a "
+          "number beyond float32's", "such as 1e300, which Mitsuba reads as inf)")),
     Case("scenes-unknown-scene", ["scenes", "no-such-scene"], ("unknown scene 'no-such-scene'",)),
     Case("scenes-missing-file", ["scenes", "{d}/absent.xml"], ("does not exist",)),
     # Mitsuba's multijitter divides by the file's count: 0 would kill the process (SIGFPE)
@@ -732,7 +732,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 140 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 141 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------

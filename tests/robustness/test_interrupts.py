@@ -89,6 +89,41 @@ ssgi.cli = command
 ssgi.main([])
 """
 
+# A fresh Ctrl-C once the command is over, while main()'s final flush waits for the reader
+IN_THE_FLUSH = PRELUDE + """
+import ssgi
+
+@click.command()
+def command():
+    os.write(1, b"x" * 65536)  # the output so far fills the pipe
+    sys.stdout.write("the end of the table")  # buffered: main()'s final flush writes it
+
+ssgi.cli = command
+ssgi.main([])
+"""
+
+# The helper, waiting for a main thread that is in a held block: the block raises the
+# interrupt itself as it ends, so the helper leaves (it had polled without sleeping)
+HELPER_IN_A_HELD_BLOCK = """
+import threading, time
+from scenes import interrupts
+interrupts.install()
+
+def helpers():
+    return [t for t in threading.enumerate() if t.name == "ssgi-sigint-again" and t.is_alive()]
+
+try:
+    with interrupts.held():
+        interrupts._pending = True  # as the handler leaves it for an unsafe place
+        interrupts._send_again_when_safe()
+        end = time.monotonic() + 2.0
+        while helpers() and time.monotonic() < end:
+            time.sleep(0.01)
+        print("helper alive" if helpers() else "helper gone")
+except KeyboardInterrupt:
+    print("raised as the block ended")
+"""
+
 # Ctrl-C held down while a native module initialises: many signals, one helper
 MANY_DURING_INIT = PRELUDE + """
 create = enum.EnumType._create_
@@ -177,11 +212,11 @@ def command(where, how):
 """ + RUN
 
 
-def run(script: str, *args: str) -> subprocess.CompletedProcess:
+def run(script: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     # SIGINT's default action back: a job started in the background (CI's may be) inherits
     # it ignored, and Python then installs no handler of its own
     return subprocess.run([sys.executable, "-c", script, *args], cwd=REPO, capture_output=True,
-                          text=True, timeout=120,
+                          text=True, timeout=timeout,
                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
@@ -195,7 +230,7 @@ def test_ctrl_c_inside_a_weakref_callback_still_interrupts(then):
     """Python printed "Exception ignored in ..." with the KeyboardInterrupt's traceback and
     dropped it (CI caught it in the local-cluster test, from a WeakSet's callback). A command
     that ends before it is raised again still exits as interrupted."""
-    proc = run(WEAKREF_CALLBACK, "--then", str(then))
+    proc = run(WEAKREF_CALLBACK, "--then", str(then), timeout=20)  # not after the 30 s sleep
     if then:
         interrupted(proc)
     else:
@@ -206,7 +241,9 @@ def test_ctrl_c_while_a_nanobind_module_initialises_waits_for_it():
     """A KeyboardInterrupt inside nanobind's type creation is a "Critical nanobind error" and
     an abort (exit -6, a core dump): CI's local-cluster test met it as OpenImageIO was imported
     to read the first reference. The import now completes and the interrupt follows it."""
-    proc = run(NATIVE_IMPORT)
+    # within 20 s: the command sleeps 30 s after the import, and a resend that reached the
+    # main thread just before the sleep had waited for it to end
+    proc = run(NATIVE_IMPORT, timeout=20)
     assert "Critical nanobind error" not in proc.stderr
     interrupted(proc)
 
@@ -235,7 +272,7 @@ def test_an_interrupt_reported_as_the_command_ends_is_not_raised_again():
 
 
 def test_ctrl_c_held_down_during_a_module_initialisation_starts_one_helper():
-    proc = run(MANY_DURING_INIT)
+    proc = run(MANY_DURING_INIT, timeout=20)  # not after the 30 s sleep (see above)
     interrupted(proc)
     assert "helpers 1" in proc.stdout, proc.stdout  # was 20: each polling at 1 kHz
 
@@ -265,3 +302,25 @@ def test_ctrl_c_between_the_renames_of_a_set_of_images_waits_for_the_last(tmp_pa
         assert sorted(p.name for p in out.glob("*.png")) == ["a.png", "b.png", "c.png"]
     else:
         assert sorted(p.name for p in (out / "images").iterdir()) == ["new.png"]
+
+
+def test_ctrl_c_in_the_final_flush_is_one_line():
+    """Once the command is over, a Ctrl-C while the output waits for a slow reader: exit 130
+    and the line (it had been a KeyboardInterrupt traceback, then a silent 130)."""
+    import os
+    import time
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    proc = subprocess.Popen([sys.executable, "-c", IN_THE_FLUSH], cwd=REPO, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(1.5)  # the command is over in milliseconds: main() waits in its flush
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert (proc.returncode, err) == (130, "ssgi: interrupted\n"), err
+
+
+def test_the_helper_leaves_a_held_block_to_raise_the_interrupt():
+    proc = run(HELPER_IN_A_HELD_BLOCK)
+    assert proc.stdout.split("\n")[:2] == ["helper gone", "raised as the block ended"], (
+        proc.stdout, proc.stderr)
