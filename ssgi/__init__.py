@@ -55,7 +55,10 @@ def main(argv: list[str] | None = None) -> None:
         except KeyboardInterrupt:  # Ctrl-C while a full pipe holds the last of the output
             if not code:
                 code = EXIT_INTERRUPTED
-                os.write(2, b"ssgi: interrupted\n")  # not through the stream being flushed
+                try:  # not through the stream being flushed
+                    os.write(2, b"ssgi: interrupted\n")
+                except OSError:  # started with stderr closed
+                    pass
         except (OSError, ValueError):
             pass
     # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter
