@@ -314,7 +314,10 @@ def test_ctrl_c_in_the_final_flush_is_one_line():
     proc = subprocess.Popen([sys.executable, "-c", IN_THE_FLUSH], cwd=REPO, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(1.5)  # the command is over in milliseconds: main() waits in its flush
+    # the command has begun writing once a byte arrives (the pipe, full, keeps main() waiting
+    # in its flush after one byte is taken); it is over milliseconds later
+    assert os.read(proc.stdout.fileno(), 1) == b"x"  # one byte, past any buffering
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert (proc.returncode, err) == (130, "ssgi: interrupted\n"), err
