@@ -259,7 +259,6 @@ BAD_SPECS = {
     "camera setting": (SPEC.replace("[knob]", '[settings.near]\ntype = "float"\ndefault = 0.75\n\n'
                                               "[knob]"),
                        "[settings.near]: u_near is a camera uniform of the interface"),
-    # a bound the shader's float cannot hold: named as the bound, not found at the default
     # TOML's types are the setting's: true had read as an int's 1, "16" as 16
     "bool default": (SPEC.replace("default = 16", "default = true"),
                      "[settings.samples] default of an int setting must be an integer; got True"),
@@ -270,6 +269,7 @@ BAD_SPECS = {
     # as ssgi sweep refuses them: a report had three identical quality points
     "repeated knob values": (SPEC.replace("values = [4, 16]", "values = [16, 16, 16]"),
                              "[knob] values must differ; got [16, 16, 16]"),
+    # a bound the shader's float cannot hold: named as the bound, not found at the default
     "float bound": (SPEC.replace("[knob]", '[settings.reach]\ntype = "float"\ndefault = 1.0\n'
                                            "max = 1e39\n\n[knob]"),
                     "[settings.reach] max of a float setting must fit a 32-bit float"),
