@@ -58,9 +58,10 @@ def propose(report: dict, *, source: str, metrics_to_gate=GATED_METRICS) -> str:
         "# floors; it is cut to halfway to the nearest broken output (black, 0.5x, 2x, shifted,\n"
         "# effect off) so that every bound fails each one its metric puts separably farther from\n"
         f"# the truth than the method (beyond twice the larger of {MIN_MARGIN:.0%} and {FLOOR_MARGIN:g} noise floors).\n"
-        "# A bound that an all-black output would pass is left out, and so is one that reaches\n"
-        "# its metric's vacuous range. tests/reports/test_shipped_gate.py and\n"
-        "# test_gate_mutations.py prove all of this.\n")
+        "# A bound that an all-black output would pass, or would fail by less than the larger of\n"
+        f"# {MIN_MARGIN:.0%} and {FLOOR_MARGIN:g} noise floors, is left out, and so is one that reaches its metric's\n"
+        "# vacuous range. tests/reports/test_shipped_gate.py and test_gate_mutations.py prove\n"
+        "# all of this.\n")
     if dropped:
         header += ("#\n# Not gated: a bound with its margins above the measured value would pass an\n"
                    "# all-black output (black no farther from the truth by this metric, or within the\n"
@@ -144,9 +145,13 @@ def _proposed(c: dict, against: str, source: str, metrics_to_gate) -> tuple[list
             continue
         rounded = _round_down(bound)
         black = black_error(c, against, r.name)
-        if black is not None and black <= rounded:
+        # The bound keeps its least room from black as it does from the method: black just
+        # above it would pass once a reference re-rendered with other samples moved the metric
+        # by its floors (cornell's ssgi rmse had been 0.1139 with black at 0.1205, 1.2 floors)
+        if black is not None and black - rounded < least_room(value, floor):
             dropped.append(f"{label}: measured {shown}, bound {rounded:.4g}, an all-black "
-                           f"output {black:.4g}")
+                           f"output {black:.4g}" + ("" if black <= rounded else
+                                                   " (within the margins)"))
             continue
         row = {"scene": c["scene"], "method": c["method"], "metric": r.name}
         if against != "reference":

@@ -130,6 +130,11 @@ def load(path: Path, report: dict | None = None, *, check_names: bool = True) ->
         for key in ("scene", "method", "metric", "reason"):
             if not isinstance(b.get(key), str) or not b[key].strip():
                 raise ReportError(f"{where}: {key!r} must be a non-empty string")
+            if not b[key].isprintable():
+                # each goes into one-line messages and into JUnit XML, where a control
+                # character makes the file unreadable
+                raise ReportError(f"{where}: {key!r} must be printable text on one line (no "
+                                  f"control or format characters); got {b[key]!r:.80}")
         if check_names and b["scene"] not in known_scenes:
             raise ReportError(f"{where}: unknown scene {b['scene']!r}")
         if check_names and b["method"] not in known_methods:
@@ -284,6 +289,14 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
                     f"x {NOISE_MARGIN:g} reaches the bound); render it with more spp")))
                 continue
         ok = metrics.within_threshold(b.metric, r.value, limit)
+        black = black_value(rec, b.against, b.metric)
+        if ok and black is not None and not null_fails(b, black):
+            # A bound an all-black output passes gates nothing (a user's bounds file, or a
+            # reference re-rendered since --propose kept its room from black)
+            outcomes.append(Outcome(b, False, r.value, (
+                f"{b.label}: an all-black output passes it too (black {black:.4g}, the method "
+                f"{r.value:.4g}); a bound must fail black")))
+            continue
         outcomes.append(Outcome(b, ok, r.value,
                                 f"{b.label}: {'ok' if ok else 'FAILED'} (value {r.value:.4g})"))
     return outcomes
@@ -312,20 +325,25 @@ def separable(value: float, other: float, floor: float) -> bool:
     return abs(other - value) > 2.0 * least_room(value, floor)
 
 
-def black_error(rec: dict, against: str, metric: str) -> float | None:
-    """The all-black output's ``metric`` (error form) in comparison ``rec``; None where it was
-    not measured, or where black is right: the output is all black and so, to within
-    ABS_MARGIN, is the truth (SSDO on the convex furnace sphere). An all-black output the truth
-    is not is the method's own value: a bound above it would pass black (a user's method that
-    writes 0 had been given bounds that it and black passed)."""
-    black = (rec.get("nulls") or {}).get("black") or {}
+def black_value(rec: dict, against: str, metric: str) -> float | None:
+    """The all-black output's ``metric`` in comparison ``rec``; None where it was not measured
+    (HDR-FLIP and SSIM never are, :mod:`reports.nulls`), or where black is right: the output is
+    all black and so, to within ABS_MARGIN, is the truth (SSDO on the convex furnace sphere).
+    An all-black output the truth is not is the method's own value: a bound above it would pass
+    black (a user's method that writes 0 had been given bounds that it and black passed)."""
+    nulls = rec.get("nulls")
+    black = (nulls.get("black") if isinstance(nulls, dict) else None) or {}
     if black.get("equals_output"):
         own = next((m for m in metrics_of(rec, against) if m["name"] == metric), None)
         if own is None or own["value"] is None:
             return None
-        e = metrics.error_form(metric, own["value"])
-        return None if e <= ABS_MARGIN else e
-    v = (black.get(against) or {}).get(metric)
+        return None if metrics.error_form(metric, own["value"]) <= ABS_MARGIN else own["value"]
+    return (black.get(against) or {}).get(metric)
+
+
+def black_error(rec: dict, against: str, metric: str) -> float | None:
+    """:func:`black_value` in the metric's error form."""
+    v = black_value(rec, against, metric)
     return None if v is None else metrics.error_form(metric, v)
 
 

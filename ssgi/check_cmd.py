@@ -21,12 +21,14 @@ from .common import Failed, NamedPath
               help="Judge only the bounds of the scene x method pairs the report holds (a "
                    "report of some scenes or methods; a pair it lacks is then not seen).")
 @click.option("--allow-ungated", is_flag=True,
-              help="Pass comparisons no bound names (by default each one fails the check).")
+              help="Pass comparisons no bound names (by default each one fails the check); a "
+                   "failed comparison fails all the same.")
 def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     """Exit 0 when every bound holds and the bounds fail every broken output the report
     measured (black, 0.5x, 2x, shifted, effect off) that some metric can tell from the method;
-    1 when a bound fails, a bound has no comparison in the report, a comparison has no bound
-    or was not judged, or such a broken output passes; 2 on bad input."""
+    1 when a bound fails (an all-black output passing it counts), a bound has no comparison in
+    the report, a comparison failed, has no bound or was not judged, or such a broken output
+    passes; 2 on bad input."""
     from reports import junit as junit_view
     from reports import schema
     from reports import thresholds as th
@@ -106,21 +108,35 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
             + (f"; {other} of them name a scene the report holds with other content (a file "
                "of the same name is not that scene)" if other else "")
             + "); to judge only the scenes the report holds, pass --only-present")
+    def bounded(c) -> bool:
+        return any(th.matches(b, c) for b in bounds)
+
+    # A comparison that failed (a crash, NaN) fails the check with or without bounds: its
+    # bounds fail it in judge(), and --allow-ungated passes missing bounds, not a failed run.
+    crashed = sorted(f"{c['scene']} {c['method']}" for c in comparisons
+                     if c.get("error") and not bounded(c))
+    if crashed:
+        problems.append(f"{len(crashed)} comparisons failed ({', '.join(crashed[:6])}"
+                        f"{', ...' if len(crashed) > 6 else ''}; the report's records say why)")
     ungated = sorted(f"{c['scene']} {c['method']}" for c in comparisons
-                     if not c.get("not_judged") and not any(th.matches(b, c) for b in bounds))
+                     if not c.get("not_judged") and not c.get("error") and not bounded(c))
     if ungated:
         problems.append(f"{len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
                         f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
                         + ("" if allow_ungated else ", or pass --allow-ungated"))
-    unjudged = sorted(f"{c['scene']} {c['method']} ({c['not_judged']})" for c in comparisons
-                      if c.get("not_judged"))
+    # One not judged fails through its bounds where it has any (judge()); --allow-ungated
+    # passes only one that no bound names.
+    unjudged = [c for c in comparisons if c.get("not_judged")]
+    unbounded = [c for c in unjudged if not bounded(c)]
     if unjudged:
+        shown = sorted(f"{c['scene']} {c['method']} ({c['not_judged']})" for c in unjudged)
         problems.append(f"{len(unjudged)} comparisons were not judged: "
-                        f"{', '.join(unjudged[:3])}{', ...' if len(unjudged) > 3 else ''}"
-                        + ("" if allow_ungated else "; pass --allow-ungated to accept that"))
+                        f"{', '.join(shown[:3])}{', ...' if len(shown) > 3 else ''}"
+                        + ("; pass --allow-ungated to accept those no bound names"
+                           if unbounded and not allow_ungated else ""))
     if problems:
         click.echo("check: " + "; ".join(problems), err=True)
-    if bad or weak or missing or ((ungated or unjudged) and not allow_ungated):
+    if bad or weak or missing or crashed or ((ungated or unbounded) and not allow_ungated):
         raise Failed("")
 
 

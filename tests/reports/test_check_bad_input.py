@@ -39,6 +39,10 @@ def write(tmp_path, text):
     ("version = 1\n" + GOOD_BOUND.replace('"ssao"', '"rtgi"'), "unknown method 'rtgi'"),
     ("version = 1\n" + GOOD_BOUND.replace('"rmse"', '"psnrr"'), "unknown metric 'psnrr'"),
     ("version = 1\n" + GOOD_BOUND.replace('reason = "test"', ''), "'reason' must be"),
+    # a control character went into JUnit's <failure> and made the XML unreadable
+    ("version = 1\n" + GOOD_BOUND.replace('"test"', '"te\\u0001st"'),
+     "'reason' must be printable text on one line (no control or format characters); "
+     "got 'te\\x01st'"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "min = 0.1"), "takes 'max'"),
     ("version = 1\n" + GOOD_BOUND.replace("max = 0.1", "max = nan"), "finite number"),
     ("version = 1\n" + GOOD_BOUND + "colour = 'red'\n", "unknown key 'colour'"),

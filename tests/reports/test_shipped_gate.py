@@ -93,6 +93,47 @@ def test_no_shipped_bound_passes_an_all_black_output(report):
     assert passed == [] and judged > 0.9 * len(SHIPPED)
 
 
+def test_every_shipped_bound_keeps_its_margins_from_black(report):
+    """Black fails every bound by at least the least room a bound keeps from the method (5 % or
+    3 noise floors): by less, a reference re-rendered with other samples could let it pass.
+    cornell's SSGI RMSE had been bounded at 0.1139 with black at 0.1205 (1.2 floors)."""
+    import metrics
+
+    _, rep = report
+    by_pair = {(c["scene"], c["method"]): c for c in rep["comparisons"]}
+    near = []
+    for b in SHIPPED:
+        rec = by_pair[(b.scene, b.method)]
+        black = thresholds.black_error(rec, b.against, b.metric)
+        if black is None:
+            continue
+        m = next(m for m in thresholds.metrics_of(rec, b.against) if m["name"] == b.metric)
+        room = thresholds.least_room(metrics.error_form(b.metric, m["value"]),
+                                     m["noise_floor"] or 0.0)
+        if black - metrics.error_form(b.metric, b.max) < room:
+            near.append(f"{b.label}: black {black:.4g} within {room:.3g} of it")
+    assert near == []
+
+
+def test_a_bound_an_all_black_output_passes_fails_the_check(report, tmp_path):
+    """Each bound must fail black, not only some bound of its comparison: a user's file with
+    a loose RMSE bound beside good ones had passed."""
+    _, rep = report
+    rec = next(c for c in rep["comparisons"] if (c["scene"], c["method"]) == ("cornell", "ssgi"))
+    black = rec["nulls"]["black"]["reference"]["rmse"]
+    own = next(m["value"] for m in rec["metrics"] if m["name"] == "rmse")
+    loose = round(2 * black, 4)
+    bounds = tmp_path / "b.toml"
+    bounds.write_text(thresholds.DEFAULT_FILE.read_text() + '\n[[bound]]\nscene = "cornell"\n'
+                      f'method = "ssgi"\nmetric = "rmse"\nmax = {loose}\nreason = "loose"\n')
+    r = run_ssgi("check", "--report", str(report[0]), "--thresholds", str(bounds))
+    assert r.code == 1, r.stdout[-2000:] + r.stderr
+    failed = [ln for ln in r.stdout.splitlines() if ln.startswith("  FAIL")]
+    assert failed == [f"  FAIL  cornell ssgi rmse <= {loose:g}: an all-black output passes it "
+                      f"too (black {black:.4g}, the method {own:.4g}); a bound must fail black"]
+    assert f"check: {len(SHIPPED)} passed, 1 failed" in r.stdout
+
+
 def _bound_passes(b, rep) -> list[str]:
     """The broken outputs of ``b``'s comparison that ``b`` lets through, among those its metric
     can see (mean_bias is blind to a shift by construction) and that it puts farther from the
@@ -309,3 +350,60 @@ def test_every_budget_is_its_chain_and_lands_on_the_stored_layers(report):
         assert algorithm["rmse"] == pytest.approx(rmse, rel=1e-6, abs=1e-12), who
         checked["split"] += 1
     assert checked["split"] and checked["whole"], checked
+
+
+def _one_scene(rep, tmp_path, extra=()):
+    """A report of ao-corner's comparisons (and ``extra`` records) with bounds proposed from
+    it: (report path, bounds path)."""
+    from reports import schema
+
+    one = {**rep, "comparisons": [c for c in rep["comparisons"] if c["scene"] == "ao-corner"]}
+    bounds = tmp_path / "b.toml"
+    bounds.write_text(propose(one, source="test"))
+    one["comparisons"] = one["comparisons"] + list(extra)
+    return schema.write(tmp_path / "one.json", one), bounds
+
+
+def test_a_failed_comparison_without_bounds_fails_with_allow_ungated_too(report, tmp_path):
+    """--allow-ungated passes a comparison that no bound names; one that failed (a crash, a
+    NaN) had passed with it, its JUnit case marked skipped."""
+    crashed = {"scene": "ao-corner", "method": "ssgi-user", "error": "render crashed",
+               "metrics": [], "timing": {"method_ms": 0.0}}
+    src, bounds = _one_scene(report[1], tmp_path, [crashed])
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds), "--allow-ungated")
+    assert r.code == 1, r.stdout[-2000:] + r.stderr
+    assert r.stderr.splitlines() == [
+        "check: 1 comparisons failed (ao-corner ssgi-user; the report's records say why)"]
+
+
+def test_a_comparison_not_judged_fails_through_its_bounds_and_says_no_flag_helps(report,
+                                                                               tmp_path):
+    """One with bounds fails whatever the flags (its bounds cannot be judged); the hint to pass
+    --allow-ungated is for one that no bound names, which the flag then passes."""
+    import copy
+
+    _, rep = report
+    dark = copy.deepcopy(next(c for c in rep["comparisons"]
+                              if (c["scene"], c["method"]) == ("ao-corner", "ssao")))
+    dark.update(method="gtao-user", not_judged="no light reaches the camera", metrics=[])
+    src, bounds = _one_scene(rep, tmp_path, [dark])
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds))
+    assert r.code == 1
+    assert r.stderr.splitlines() == [
+        "check: 1 comparisons were not judged: ao-corner gtao-user (no light reaches the "
+        "camera); pass --allow-ungated to accept those no bound names"]
+    assert run_ssgi("check", "--report", str(src), "--thresholds", str(bounds),
+                    "--allow-ungated").code == 0
+    # the same comparison with bounds of its own: failed by them, and no flag is offered
+    text = bounds.read_text()
+    rows = text[text.index("[[bound]]"):]
+    ssao = next(r for r in rows.split("[[bound]]") if 'method = "ssao"' in r)
+    bounds.write_text(text + "\n[[bound]]" + ssao.replace('method = "ssao"',
+                                                          'method = "gtao-user"'))
+    for flags in ((), ("--allow-ungated",)):
+        r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds), *flags)
+        assert r.code == 1, flags
+        assert "gtao-user" in r.stdout and "the comparison was not judged" in r.stdout
+        assert r.stderr.splitlines() == [
+            "check: 1 comparisons were not judged: ao-corner gtao-user (no light reaches the "
+            "camera)"]
