@@ -29,6 +29,12 @@ def note_sigint() -> None:
     _sigint_seen = True
 
 
+def clear_sigint() -> None:
+    """The interrupt is over (a new command begins, or a library's held block raised it)."""
+    global _sigint_seen
+    _sigint_seen = False
+
+
 def interrupted() -> bool:
     """Whether SIGINT has arrived (:func:`note_sigint`): what a thread other than the main one,
     which the signal never reaches, checks while it waits."""

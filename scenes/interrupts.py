@@ -30,7 +30,7 @@ import threading
 import time
 from contextlib import contextmanager
 
-from .errors import note_sigint
+from .errors import clear_sigint, note_sigint
 
 POLL_S = 0.001  # how often the helper thread looks whether the main thread is out of the way
 #: When the handler has not run this long after a resend, SIGINT is sent again (these many
@@ -43,7 +43,6 @@ _held = 0  # depth of held blocks on the main thread
 _pending = False  # an interrupt that arrived and is not raised yet
 _in_flight = False  # the helper has sent SIGINT again and the handler has not run for it yet
 _closed = False  # the command has ended (settle): nothing is sent again
-_avoiding: list = []  # the unraisable hook's frames the main thread must have left
 _helper: threading.Thread | None = None
 _send_lock = threading.Lock()  # one helper sends at a time
 _previous_hook = None  # the unraisable hook install() found, for everything but Ctrl-C
@@ -57,7 +56,7 @@ def install() -> None:
     if signal.getsignal(signal.SIGINT) not in (signal.default_int_handler, _on_sigint):
         return
     _pending = _in_flight = _closed = False
-    _avoiding.clear()
+    clear_sigint()  # a Ctrl-C of an earlier command is not this one's: its errors are errors
     signal.signal(signal.SIGINT, _on_sigint)
     if sys.unraisablehook is not _on_unraisable:
         _previous_hook = sys.unraisablehook
@@ -76,16 +75,17 @@ def settle() -> bool:
     _closed = True  # first: a helper that has not sent yet now will not
     waiting = _in_flight or _pending  # this order: the helper sets the first, then clears the second
     _pending = False
-    _avoiding.clear()
     return waiting
 
 
 @contextmanager
 def held():
-    """Ctrl-C waits until the block is over, then is raised (unless the block is leaving with
-    an error already, which is then taken for the interrupt, see ``errors.is_interrupt``).
-    Without :func:`install` (the packages used as a library) the handler is installed for the
-    outermost block, where SIGINT has Python's default handler; blocking the signal instead
+    """Ctrl-C waits until the block is over, then is raised as KeyboardInterrupt (from the
+    error the block is leaving with, if it is leaving with one: an error caught on the way up
+    must not swallow the interrupt with it). Without :func:`install` (the packages used as a
+    library) the handler is installed for the outermost block, where SIGINT has Python's
+    default handler, and the interrupt, raised, is over (``errors.interrupted`` is False
+    again: in a notebook, the errors of the next cell are errors); blocking the signal instead
     does not hold it once another thread is alive, since the kernel then hands it to that
     thread and Python still raises it on the main one."""
     global _held, _pending
@@ -93,18 +93,25 @@ def held():
         yield  # Python raises Ctrl-C on the main thread only
         return
     borrowed = not _held and signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    if borrowed:
-        signal.signal(signal.SIGINT, _on_sigint)
-    _held += 1
+    _held += 1  # first: a SIGINT the moment the handler is in is held already
+    leaving = None
     try:
+        if borrowed:
+            signal.signal(signal.SIGINT, _on_sigint)
         yield
+    except BaseException as exc:
+        leaving = exc
+        raise
     finally:
         _held -= 1
         if borrowed:
             signal.signal(signal.SIGINT, signal.default_int_handler)
-    if not _held and _pending:
-        _pending = False
-        raise KeyboardInterrupt
+        if not _held:
+            came, _pending = _pending, False
+            if borrowed:
+                clear_sigint()
+            if came and (leaving is None or isinstance(leaving, Exception)):
+                raise KeyboardInterrupt from leaving
 
 
 def _on_sigint(signum, frame):
@@ -118,7 +125,7 @@ def _on_sigint(signum, frame):
         if resent:
             return  # settle() reported it already
         signal.default_int_handler(signum, frame)
-    if _initialising_native_module(frame):
+    if _unsafe(frame):  # a second Ctrl-C inside the unraisable hook would be dropped there too
         _pending = True
         _send_again_when_safe()
         return
@@ -130,9 +137,7 @@ def _on_unraisable(unraisable) -> None:
     global _pending
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
         if not _closed:  # once the command has ended there is nothing left to interrupt
-            _pending = True
-            # raised in here, it would be dropped the same way: wait until the hook has returned
-            _avoiding.append(sys._getframe())
+            _pending = True  # raised in here, dropped the same way: sent once the hook returned
             _send_again_when_safe()
         return
     (_previous_hook or sys.__unraisablehook__)(unraisable)
@@ -140,9 +145,16 @@ def _on_unraisable(unraisable) -> None:
 
 def _send_again_when_safe() -> None:
     global _helper
-    if _helper is None:
-        _helper = threading.Thread(target=_send_again, name="ssgi-sigint-again", daemon=True)
-        _helper.start()
+    if _helper is not None and _helper.is_alive():
+        return
+    helper = threading.Thread(target=_send_again, name="ssgi-sigint-again", daemon=True)
+    try:
+        helper.start()
+    except RuntimeError:
+        # no thread to be had (a process limit): the interrupt stays pending for the end of a
+        # held block or settle(); raised from here it would reach a module's initialisation
+        return
+    _helper = helper  # after start(): one that failed had kept every later helper from starting
 
 
 def _send_again() -> None:
@@ -170,39 +182,27 @@ def _send_again() -> None:
 
 
 def _wait_for_the_handler(main) -> None:
-    waited, resends = 0.0, list(RESEND_AFTER_S)
+    resends, since = list(RESEND_AFTER_S), time.monotonic()
     while _in_flight and not _closed:
-        time.sleep(POLL_S)
-        waited += POLL_S
-        if resends and waited >= resends[0]:
+        time.sleep(POLL_S)  # at least POLL_S, more on a busy machine: the clock counts
+        if resends and time.monotonic() - since >= resends[0]:
             resends.pop(0)
-            waited = 0.0
+            since = time.monotonic()
             if _in_flight and not _closed:  # one SIGINT, however many were sent, runs it once
                 signal.pthread_kill(main, signal.SIGINT)
 
 
 def _unsafe(frame) -> bool:
-    return any(_within(frame, f) for f in list(_avoiding)) or _initialising_native_module(frame)
-
-
-def _within(frame, wanted) -> bool:
-    while frame is not None:
-        if frame is wanted:
-            return True
-        frame = frame.f_back
-    return False
-
-
-def _initialising_native_module(frame) -> bool:
-    """Whether the main thread is creating or executing an extension module: one of its
-    frames runs an ``ExtensionFileLoader`` method (known by its code object, so no frame's
-    locals are read, which another thread must not do to a running frame)."""
+    """Whether the main thread is creating or executing an extension module (one of its frames
+    runs an ``ExtensionFileLoader`` method) or is in the unraisable hook: known by the frames'
+    code objects, so no frame's locals are read (another thread must not read a running
+    frame's) and none is kept (a kept hook frame would keep the object being finalised)."""
     from importlib.machinery import ExtensionFileLoader
 
-    loading = {ExtensionFileLoader.create_module.__code__,
-               ExtensionFileLoader.exec_module.__code__}
+    unsafe = {ExtensionFileLoader.create_module.__code__,
+              ExtensionFileLoader.exec_module.__code__, _on_unraisable.__code__}
     while frame is not None:
-        if frame.f_code in loading:
+        if frame.f_code in unsafe:
             return True
         frame = frame.f_back
     return False

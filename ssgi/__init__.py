@@ -38,13 +38,22 @@ for _module, _attr in COMMANDS.items():
     cli.add_command(getattr(importlib.import_module(f"{__name__}.{_module}"), _attr))
 
 
+def _write_interrupted() -> None:
+    try:  # not through a stream that may be mid-flush
+        os.write(2, b"ssgi: interrupted\n")
+    except OSError:  # started with stderr closed
+        pass
+
+
 def main(argv: list[str] | None = None) -> None:
-    from .common import EXIT_INTERRUPTED, EXIT_PIPE
+    from .common import EXIT_INTERRUPTED, EXIT_PIPE, told_interrupted
 
     try:
         code = run_guarded(cli, argv)
-    except KeyboardInterrupt:  # between the boundary's own steps
+    except KeyboardInterrupt:  # between the boundary's own steps, after it settled
         code = EXIT_INTERRUPTED
+        if not told_interrupted():  # it had exited 130 without a word
+            _write_interrupted()
     for stream in (sys.stdout, sys.stderr):
         if stream is None:  # the shell started us with it closed (`ssgi scenes >&-`)
             continue
@@ -55,10 +64,7 @@ def main(argv: list[str] | None = None) -> None:
         except KeyboardInterrupt:  # Ctrl-C while a full pipe holds the last of the output
             if not code:
                 code = EXIT_INTERRUPTED
-                try:  # not through the stream being flushed
-                    os.write(2, b"ssgi: interrupted\n")
-                except OSError:  # started with stderr closed
-                    pass
+                _write_interrupted()
         except (OSError, ValueError):
             pass
     # nanobind (Mitsuba, Dr.Jit, OpenImageIO) reports "leaked ..." objects at interpreter

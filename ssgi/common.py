@@ -179,6 +179,8 @@ def kernel_cache_dir() -> None:
 def run_guarded(command: click.Command, argv: list[str] | None) -> int:
     """Run a click command inside the crash boundary: every outcome is an exit code of
     :data:`EXIT_CODES` and at most one stderr line (warnings aside)."""
+    global _told_interrupted
+    _told_interrupted = False  # this command's (a process may run several: the fuzz worker)
     kernel_cache_dir()
     with warnings.catch_warnings():
         # Our warnings (cache re-renders, a slower variant) reach the user; libraries'
@@ -194,24 +196,25 @@ def _run(command: click.Command, argv) -> int:
     from scenes import interrupts
 
     interrupts.install()
+    exited = None  # the code of a click Exit or a SystemExit, once the pending check is done
     try:
         # click's main() without its handlers: it echoed a blank line to stderr before every
         # KeyboardInterrupt it turned into Abort, a second line beside ours
         with command.make_context("ssgi", list(sys.argv[1:] if argv is None else argv)) as ctx:
             rv = command.invoke(ctx)
     except click.exceptions.Exit as exc:  # --help, --version, a command's ctx.exit(code)
-        return int(exc.exit_code or 0)
+        exited = int(exc.exit_code or 0)
     except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        exited = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except (KeyboardInterrupt, EOFError):
         # on a terminal, the newline closes its echo of ^C, as click's did
-        _echo(("\n" if _stderr_is_terminal() else "") + "ssgi: interrupted")
+        _echo_interrupted(_stderr_is_terminal())
         return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - the one crash boundary
         from scenes.errors import is_interrupt
 
         if is_interrupt(exc):
-            _echo("ssgi: interrupted")
+            _echo_interrupted(False)
             return EXIT_INTERRUPTED
         try:
             code, line = _classify(exc)
@@ -228,10 +231,27 @@ def _run(command: click.Command, argv) -> int:
     finally:
         waiting = interrupts.settle()  # on every way out: nothing is sent again after it
     if waiting:  # Ctrl-C came where it had to wait, and the command ended first
-        _echo(("\n" if _stderr_is_terminal() else "") + "ssgi: interrupted")
+        _echo_interrupted(_stderr_is_terminal())
         return EXIT_INTERRUPTED
+    if exited is not None:
+        return exited
     # click returns the code of a ctx.exit() (--help: 0); commands themselves return None
     return rv if isinstance(rv, int) and not isinstance(rv, bool) else EXIT_OK
+
+
+_told_interrupted = False  # this command's "ssgi: interrupted" is written
+
+
+def _echo_interrupted(newline: bool) -> None:
+    global _told_interrupted
+    _echo(("\n" if newline else "") + "ssgi: interrupted")
+    _told_interrupted = True
+
+
+def told_interrupted() -> bool:
+    """Whether the command's interrupted line is written: ``ssgi.main`` writes it for a Ctrl-C
+    that came once the boundary had settled, and only then."""
+    return _told_interrupted
 
 
 def _stderr_is_terminal() -> bool:

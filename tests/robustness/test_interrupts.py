@@ -212,6 +212,101 @@ def command(where, how):
 """ + RUN
 
 
+# A second Ctrl-C while the unraisable hook runs (a key held down, or one landing as the hook
+# hands another unraisable to the hook before it): raised there, Python dropped it as well
+SECOND_IN_THE_HOOK = PRELUDE + """
+import gc
+
+@click.command()
+def command():
+    interrupts._previous_hook = lambda u: (signal.raise_signal(signal.SIGINT), time.sleep(0.05))
+    class Noisy:
+        def __del__(self):
+            raise ValueError("in __del__")
+    Noisy()
+    gc.collect()
+    time.sleep(30)
+    print("went on")
+""" + RUN
+
+# A held block leaving with an error after Ctrl-C came: the interrupt leaves with it, and
+# neither it nor the flag that makes every error an interrupt outlives it (a library's use)
+HELD_THEN_ERROR = """
+import os, signal, time
+from scenes import errors, interrupts
+for how in ("error", "clean"):
+    try:
+        with interrupts.held():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.1)
+            if how == "error":
+                raise OSError("the rename failed")
+    except KeyboardInterrupt as exc:
+        print(how, "raised KeyboardInterrupt", type(exc.__cause__).__name__)
+    except OSError:
+        print(how, "raised the error alone")
+    print(how, "after:", errors.interrupted(), errors.is_interrupt(ValueError()))
+with interrupts.held():  # a later block: nothing stale is raised at its end
+    pass
+print("later block clean")
+"""
+
+# No thread to be had when the handler wants its helper (a process limit): the interrupt
+# waits for settle(), and a later one still gets a helper
+NO_THREAD = PRELUDE + """
+start = threading.Thread.start
+refused = []
+def no_thread(self):
+    if self.name == "ssgi-sigint-again" and not refused:
+        refused.append(self)
+        raise RuntimeError("can't start new thread")
+    start(self)
+threading.Thread.start = no_thread
+
+@click.command()
+@click.option("--again", is_flag=True)
+def command(again):
+    interrupts._pending = True  # as the handler leaves it where it must wait
+    interrupts._send_again_when_safe()  # refused: nothing escapes, the interrupt waits
+    print("refused", len(refused))
+    if again:
+        interrupts._send_again_when_safe()  # a helper now: it sends the interrupt
+        time.sleep(30)
+    print("went on")
+""" + RUN
+
+# The boundary's own steps after settle(): a Ctrl-C there had exited 130 without a word; one
+# after the command's own line is not told twice
+AFTER_SETTLE = PRELUDE + """
+import ssgi
+settle = interrupts.settle
+
+def settle_then_ctrl_c():
+    waiting = settle()
+    raise KeyboardInterrupt
+
+interrupts.settle = settle_then_ctrl_c
+
+@click.command()
+@click.option("--interrupted", is_flag=True)
+def command(interrupted):
+    if interrupted:
+        raise KeyboardInterrupt
+
+ssgi.cli = command
+ssgi.main(sys.argv[1:])
+"""
+
+# click's Exit (ssgi compare --watch ends so) while an interrupt waits: it had exited with
+# the command's code and no line
+EXIT_WHILE_WAITING = PRELUDE + """
+@click.command()
+def command():
+    interrupts._pending = True  # a Ctrl-C that came where it had to wait
+    raise click.exceptions.Exit(1)
+""" + RUN
+
+
 def run(script: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     # SIGINT's default action back: a job started in the background (CI's may be) inherits
     # it ignored, and Python then installs no handler of its own
@@ -274,7 +369,7 @@ def test_an_interrupt_reported_as_the_command_ends_is_not_raised_again():
 def test_ctrl_c_held_down_during_a_module_initialisation_starts_one_helper():
     proc = run(MANY_DURING_INIT, timeout=20)  # not after the 30 s sleep (see above)
     interrupted(proc)
-    assert "helpers 1" in proc.stdout, proc.stdout  # was 20: each polling at 1 kHz
+    assert "helpers 1\n" in proc.stdout, proc.stdout  # was 20: each polling at 1 kHz
 
 
 def test_other_unraisable_exceptions_reach_the_hook_installed_before():
@@ -327,3 +422,39 @@ def test_the_helper_leaves_a_held_block_to_raise_the_interrupt():
     proc = run(HELPER_IN_A_HELD_BLOCK)
     assert proc.stdout.split("\n")[:2] == ["helper gone", "raised as the block ended"], (
         proc.stdout, proc.stderr)
+
+
+def test_a_second_ctrl_c_inside_the_unraisable_hook_still_interrupts():
+    proc = run(SECOND_IN_THE_HOOK, timeout=20)  # not after the 30 s sleep
+    assert "Exception ignored" not in proc.stderr
+    interrupted(proc)
+
+
+def test_a_held_block_leaving_with_an_error_takes_the_interrupt_with_it():
+    proc = run(HELD_THEN_ERROR)
+    assert proc.stdout.splitlines() == [
+        "error raised KeyboardInterrupt OSError", "error after: False False",
+        "clean raised KeyboardInterrupt NoneType", "clean after: False False",
+        "later block clean"], (proc.stdout, proc.stderr)
+
+
+@pytest.mark.parametrize("again", [False, True])
+def test_no_thread_for_the_helper_leaves_the_interrupt_waiting(again):
+    """Started into ``_helper`` before ``start()``, a refused thread had kept every later
+    helper from starting, and its RuntimeError had left the signal handler."""
+    proc = run(NO_THREAD, *(["--again"] if again else []), timeout=20)
+    assert "refused 1" in proc.stdout, proc.stderr
+    if again:
+        interrupted(proc)
+    else:  # nothing to send it: the command ends, and settle() reports it
+        assert (proc.returncode, proc.stderr) == (130, "ssgi: interrupted\n"), proc.stderr
+
+
+@pytest.mark.parametrize("interrupted_first", [False, True])
+def test_ctrl_c_after_the_boundary_settled_is_told_once(interrupted_first):
+    proc = run(AFTER_SETTLE, *(["--interrupted"] if interrupted_first else []))
+    assert (proc.returncode, proc.stderr) == (130, "ssgi: interrupted\n"), proc.stderr
+
+
+def test_an_exit_while_an_interrupt_waits_is_interrupted():
+    interrupted(run(EXIT_WHILE_WAITING))
