@@ -244,16 +244,37 @@ def translate(scene, source: Path, parameters: dict | None = None,
                            source_plugin=plugin))
     if not meshes:
         raise SceneError(f"{source}: the scene has no shapes")
+    _check_no_media(sensors[0], scene, source)
     max_depth = None
     if scene.integrator() is not None:
         depth = _description_field(scene.integrator(), "max_depth")
         max_depth = int(depth) if depth is not None else None
+        if max_depth is not None and max_depth >= 2**31:
+            # Mitsuba keeps it unsigned and prints -1 (unlimited, its default) as 4294967295,
+            # which the full reference had refused as out of bounds (exit 70)
+            max_depth -= 2**32
     data = SceneData(source=source, parameters=dict(parameters or {}), meshes=tuple(meshes),
                      materials=tuple(materials), emitters=tuple(emitters), camera=camera,
                      max_depth=max_depth, content_hash=content_hash)
     _check_finite(data, source)
     _check_ranges(data, source)
     return data
+
+
+def _check_no_media(sensor, scene, source: Path) -> None:
+    """Participating media are refused: neither renderer models them (nor do the references'
+    integrators), so a foggy scene had been compared as the same scene in clear air."""
+    holders = [("the sensor", sensor.get_medium())]
+    holders += [(f"emitter '{e.class_name()}'", e.get_medium()) for e in scene.emitters()]
+    for shape in scene.shapes():
+        if shape.is_medium_transition():
+            name = shape.id() or shape.class_name()
+            holders += [(f"shape '{name}' (inside)", shape.interior_medium()),
+                        (f"shape '{name}' (outside)", shape.exterior_medium())]
+    for where, medium in holders:
+        if medium is not None:
+            raise SceneError(f"{source}: participating media are not supported ({where} is "
+                             f"inside a {medium.class_name()}); remove the medium and its refs")
 
 
 def _check_finite(data: SceneData, source: Path) -> None:

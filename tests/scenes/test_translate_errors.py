@@ -39,6 +39,11 @@ def write_scene(tmp_path, body: str, name: str = "scene.xml"):
      '</transform></shape>',
      ["parameter 'to_world'", "a sphere's transform must scale it uniformly",
       "got scale factors 0.5, 0.4, 0.3"]),
+    # Neither renderer models participating media: a foggy scene had been compared as the
+    # same scene in clear air (its Mitsuba volpath mean 0.31 against 0.12 without the fog)
+    ('<medium type="homogeneous" id="fog"><float name="scale" value="0.5"/></medium>'
+     '<shape type="sphere"><ref name="interior" id="fog"/></shape>',
+     ["participating media are not supported", "shape", "(inside) is inside a HomogeneousMedium"]),
 ])
 @pytest.mark.filterwarnings("ignore:.*shouldn't contain non-uniform scaling")  # Mitsuba's own
 def test_unsupported_content_is_refused_by_name(tmp_path, body, fragments):
@@ -123,3 +128,26 @@ def test_an_emitter_transform_that_scales_its_light_is_refused(tmp_path, emitter
     assert str(path) in message and "\n" not in message
     for f in ("to_world", "the transform may only rotate", "scale factors"):
         assert f in message, (f, message)
+
+
+def test_a_sensor_inside_a_medium_is_refused(tmp_path):
+    path = tmp_path / "fog.xml"
+    path.write_text(write_scene(tmp_path, '<shape type="sphere"/>').read_text().replace(
+        '<sensor type="perspective">',
+        '<medium type="homogeneous" id="fog"/><sensor type="perspective"><ref id="fog"/>'))
+    with pytest.raises(SceneError, match=r"participating media are not supported \(the sensor "
+                                         r"is inside a HomogeneousMedium\)"):
+        scenes.load(path)
+
+
+@pytest.mark.parametrize("integrator", ['<integrator type="path"/>',
+                                        '<integrator type="path"><integer name="max_depth" '
+                                        'value="-1"/></integrator>'])
+def test_an_unlimited_path_depth_is_minus_one(tmp_path, integrator):
+    """Mitsuba prints its default, -1 (unlimited), as 4294967295: the full reference had
+    refused that as out of bounds, an internal error (exit 70)."""
+    from groundtruth.render import component_params
+
+    loaded = scenes.load(write_scene(tmp_path, integrator + '<shape type="sphere"/>'))
+    assert loaded.data.max_depth == -1
+    assert component_params(loaded, "full") == {"max_depth": -1}
