@@ -232,6 +232,7 @@ def translate(scene, source: Path, parameters: dict | None = None,
         pos, nrm, uv, idx = _mesh_arrays(shape, plugin, source, name)
         emitter_index = None
         if shape.emitter() is not None:
+            _check_emitter_cannot_shadow_itself(pos, nrm, idx, f"{source}: shape '{name}'")
             area = _emitter(shape.emitter(), source)
             emitter_index = len(emitters)
             emitters.append(AreaLight(mesh=len(meshes), radiance=area.radiance))
@@ -259,6 +260,84 @@ def translate(scene, source: Path, parameters: dict | None = None,
     _check_finite(data, source)
     _check_ranges(data, source)
     return data
+
+
+#: A vertex this far (of the mesh's diagonal) in front of a face's plane can shadow its light:
+#: float32 positions of a tessellated sphere lie within about 1e-7 of their chords' planes.
+SELF_SHADOW_TOLERANCE = 1e-5
+SELF_SHADOW_CHUNK = 1024  # faces at a time: vertices x faces in one product
+
+
+def _check_emitter_cannot_shadow_itself(pos, nrm, idx, where: str) -> None:
+    """The rasterizer's area-light samples leave their own mesh out of their shadow maps (a
+    sample on the surface would shadow itself): right where no part of the emitter can stand
+    in front of another, a flat or convex one facing out, and wrong otherwise (a lampshade's
+    inner faces lit the whole floor through the outer ones, relMSE 0.08; a cube emitting
+    inwards lit the room, relMSE 1.7). So every vertex must lie on or behind every face's
+    plane, on the side the face does not emit to (its vertex normals' side). A closed,
+    connected surface is convex when it is at every edge (the faces beyond an edge bend
+    away), which costs one test an edge instead of one a face and vertex (a sphere of 5,400
+    faces: 0.6 s)."""
+    given = np.asarray(idx, np.int64).reshape(-1, 3)
+    verts, welded = np.unique(np.asarray(pos, np.float64).reshape(-1, 3), axis=0,
+                              return_inverse=True)  # seams split a surface's positions
+    tri = welded.reshape(-1)[given]
+    a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
+    face = np.cross(b - a, c - a)
+    length = np.linalg.norm(face, axis=1)
+    keep = length > 0  # a degenerate face emits nothing
+    tri, face, a = tri[keep], face[keep] / length[keep, None], a[keep]
+    shading = np.asarray(nrm, np.float64).reshape(-1, 3)[given[keep]].sum(axis=1)
+    face *= np.where(np.einsum("ij,ij->i", face, shading) < 0, -1.0, 1.0)[:, None]
+    offset = np.einsum("ij,ij->i", a, face)
+    tol = SELF_SHADOW_TOLERANCE * max(float(np.linalg.norm(verts.max(0) - verts.min(0))), 1e-30)
+
+    def refuse(ahead: float, which: int):
+        raise SceneError(
+            f"{where}: an area emitter whose surface can shadow its own light is not "
+            f"supported (the rasterizer's light samples ignore their own mesh): its faces must "
+            f"be coplanar or form a convex surface emitting outwards; a vertex lies {ahead:.3g} "
+            f"in front of face {which} (of {len(given)})")
+
+    pairs = _closed_surface_neighbours(tri)
+    if pairs is not None:
+        f, g, opposite = pairs
+        ahead = np.einsum("ij,ij->i", verts[opposite], face[f]) - offset[f]
+        worst = int(np.argmax(ahead))
+        if ahead[worst] > tol:
+            refuse(float(ahead[worst]), int(np.flatnonzero(keep)[f[worst]]))
+        return
+    for start in range(0, len(face), SELF_SHADOW_CHUNK):
+        ahead = (verts @ face[start:start + SELF_SHADOW_CHUNK].T).max(axis=0) \
+            - offset[start:start + SELF_SHADOW_CHUNK]
+        worst = int(np.argmax(ahead))
+        if ahead[worst] > tol:
+            refuse(float(ahead[worst]), int(np.flatnonzero(keep)[start + worst]))
+
+
+def _closed_surface_neighbours(tri: np.ndarray):
+    """For a closed, connected surface (every edge shared by exactly two faces): (face, its
+    neighbour across an edge, that neighbour's vertex off the edge), one row per face and
+    edge; None for any other mesh."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(tri)
+    corner = np.arange(3)
+    ends = np.sort(np.stack([tri[:, corner], tri[:, (corner + 1) % 3]], axis=2), axis=2)
+    ends = ends.reshape(-1, 2)  # face k's edges at rows 3k, 3k + 1, 3k + 2
+    off = tri[:, (corner + 2) % 3].reshape(-1)  # each edge's own face's third vertex
+    edges, inverse, counts = np.unique(ends, axis=0, return_inverse=True, return_counts=True)
+    if n == 0 or not np.all(counts == 2):
+        return None
+    order = np.argsort(inverse.reshape(-1), kind="stable")
+    first, second = order[0::2], order[1::2]  # the two rows of each edge
+    f, g = first // 3, second // 3
+    graph = coo_matrix((np.ones(len(f)), (f, g)), shape=(n, n))
+    if connected_components(graph, directed=False)[0] != 1:
+        return None
+    return (np.concatenate([f, g]), np.concatenate([g, f]),
+            np.concatenate([off[second], off[first]]))
 
 
 def _check_no_media(sensor, scene, source: Path) -> None:

@@ -151,3 +151,66 @@ def test_an_unlimited_path_depth_is_minus_one(tmp_path, integrator):
     loaded = scenes.load(write_scene(tmp_path, integrator + '<shape type="sphere"/>'))
     assert loaded.data.max_depth == -1
     assert component_params(loaded, "full") == {"max_depth": -1}
+
+
+# An open box (a lampshade), its faces wound to emit outwards; SHADE_INWARDS emits into it
+# and down through its open bottom
+LAMPSHADE_OBJ = """v -0.3 0.5 -0.3
+v 0.3 0.5 -0.3
+v 0.3 0.5 0.3
+v -0.3 0.5 0.3
+v -0.3 1 -0.3
+v 0.3 1 -0.3
+v 0.3 1 0.3
+v -0.3 1 0.3
+f 1 5 6
+f 1 6 2
+f 2 6 7
+f 2 7 3
+f 3 7 8
+f 3 8 4
+f 4 8 5
+f 4 5 1
+f 5 8 7
+f 5 7 6
+"""
+SHADE_INWARDS = "".join(
+    "f " + " ".join(reversed(line.split()[1:])) + "\n" if line.startswith("f ") else line + "\n"
+    for line in LAMPSHADE_OBJ.splitlines())
+EMITTING = '<emitter type="area"><rgb name="radiance" value="3"/></emitter>'
+
+
+@pytest.mark.parametrize("shape, refused", [
+    ('<shape type="rectangle">' + EMITTING + '</shape>', False),
+    ('<shape type="rectangle"><boolean name="flip_normals" value="true"/>' + EMITTING
+     + '</shape>', False),
+    ('<shape type="disk">' + EMITTING + '</shape>', False),
+    ('<shape type="sphere"><float name="radius" value="0.3"/>' + EMITTING + '</shape>', False),
+    ('<shape type="cube"><transform name="to_world"><scale value="0.3"/></transform>'
+     + EMITTING + '</shape>', False),
+    # emitting inwards: the reference keeps the light inside, the rasterizer lit the room
+    ('<shape type="cube"><boolean name="flip_normals" value="true"/>' + EMITTING + '</shape>',
+     True),
+    ('<shape type="sphere"><boolean name="flip_normals" value="true"/>' + EMITTING + '</shape>',
+     True),
+    ('<shape type="obj"><string name="filename" value="shade.obj"/>' + EMITTING + '</shape>',
+     False),  # open, but convex and emitting outwards: no face stands in front of another
+    ('<shape type="obj"><string name="filename" value="inwards.obj"/>' + EMITTING + '</shape>',
+     True),
+], ids=["rectangle", "rectangle-flipped", "disk", "sphere", "cube", "cube-inwards",
+        "sphere-inwards", "lampshade-outwards", "lampshade-inwards"])
+def test_an_area_emitter_that_can_shadow_its_own_light_is_refused(tmp_path, shape, refused):
+    """The rasterizer's area-light samples leave their own mesh out of their shadow maps: a
+    lampshade's inner faces lit the whole floor through the outer ones (relMSE 0.08)."""
+    (tmp_path / "shade.obj").write_text(LAMPSHADE_OBJ)
+    (tmp_path / "inwards.obj").write_text(SHADE_INWARDS)
+    path = write_scene(tmp_path, '<shape type="rectangle"><transform name="to_world">'
+                       '<rotate x="1" angle="-90"/><scale value="3"/></transform></shape>' + shape)
+    if not refused:
+        assert any(e.mesh >= 0 for e in scenes.load(path).data.emitters
+                   if type(e).__name__ == "AreaLight")
+        return
+    with pytest.raises(SceneError, match="an area emitter whose surface can shadow its own "
+                                         "light is not supported .* a vertex lies [0-9.e-]+ "
+                                         r"in front of face \d+ \(of \d+\)"):
+        scenes.load(path)
