@@ -106,9 +106,9 @@ def quality_points(ms, cmp, rendered: list[tuple]) -> list[dict]:
 
 def update_command(scenes: list[str], out: Path, baseline: Path | None, *,
                    methods: list[str] | None = None, resolution=None,
-                   spp: int | None = None) -> str:
+                   spp: int | None = None, scene_params: dict | None = None) -> str:
     """The command that makes this run's report the baseline: the same scenes, methods,
-    resolution and samples, or the new baseline would hold other comparisons than this run's
+    resolution, samples and scene parameters, or the new baseline would hold other comparisons than this run's
     (a run of one method would be replaced by every method of its scenes)."""
     target = baseline or Path("reports/baseline.json")
     words = [*scenes]
@@ -118,6 +118,8 @@ def update_command(scenes: list[str], out: Path, baseline: Path | None, *,
         words += ["--res", f"{int(resolution[0])}x{int(resolution[1])}"]
     if spp is not None:
         words += ["--spp", str(int(spp))]
+    for key, value in (scene_params or {}).items():
+        words += ["--scene-set", f"{key}={value}"]
     words += ["--out", str(out)]
     return (f"ssgi report {' '.join(shlex.quote(w) for w in words)} && "
             f"cp {shlex.quote(str(out / 'report.json'))} {shlex.quote(str(target))}")
@@ -176,13 +178,15 @@ def _method_names() -> list[str]:
 def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, resolution=None,
           spp=None, cache_dir=None, repeats: int = REPORT_REPEATS, progress=None, executor=None,
           monitor=None, footprint: str | None = None, methods: list[str] | None = None,
-          threads: int | None = None) -> dict:
+          threads: int | None = None, scene_params: dict | None = None) -> dict:
     """``executor`` (:mod:`groundtruth.tasks`): serial in-process by default; a distributed one
     renders the missing references on its cluster while this process compares.
     ``threads``: how many evaluate a scene's comparisons after its renders
     (:mod:`reports.evaluation`; default one per core); the report is the same for any number.
     ``footprint``: the references' pixel footprint (default: :data:`reports.compare.FOOTPRINT`).
-    ``methods``: only these (names or user method folders), on every scene they apply to."""
+    ``methods``: only these (names or user method folders), on every scene they apply to.
+    ``scene_params``: ``<default>`` values for every scene (each must declare them: a glass
+    scene's ``glass=plastic``, README "Materials")."""
     from renderer import registry
 
     import scenes as lib
@@ -196,7 +200,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     check_output_dir(out / "images")  # `out/images` being a file is found now, not at the end
     base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
     specs = scene_specs or lib.registry.names()
-    loaded = [lib.load(s, resolution=resolution) for s in specs]  # bad scene: fail early
+    loaded = [lib.load(s, resolution=resolution, parameters=scene_params)  # bad scene: now
+              for s in specs]
     _check_outputs(out, loaded, [baseline] if baseline else [], methods)
     if base is not None:
         baseline_mod.check_comparable(base, loaded, baseline)
@@ -316,7 +321,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 if (c.get("scene"), c.get("method")) not in made)}
             report["regressions"] = baseline_mod.compare_to_baseline(report, base)
         cmd = update_command(list(scene_specs), out, baseline, methods=methods,
-                             resolution=resolution, spp=spp)
+                             resolution=resolution, spp=spp, scene_params=scene_params)
         for c in report["comparisons"]:
             c.setdefault("images", {})
         with phase("io"):  # all that can fail but the writes, before the old images go

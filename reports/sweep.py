@@ -260,11 +260,14 @@ def equal_error_seconds(fit: dict, error: float) -> float | None:
 
 def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,
         repeats: int = 5, warmup: int = 1, with_mitsuba: bool = True, spps=MITSUBA_SPP,
-        progress=None, executor=None, monitor=None, footprint: str | None = None) -> dict:
+        progress=None, executor=None, monitor=None, footprint: str | None = None,
+        scene_params: dict | None = None) -> dict:
     """Every point of ``grid`` (an empty grid is the default setting alone). ``executor``
     (:mod:`groundtruth.tasks`) may render the points' references on a cluster; the points
     themselves (method timing, the Mitsuba fit's timed renders) stay in this process, so that
-    the two times of the equal-error ratio are measured on the same machine."""
+    the two times of the equal-error ratio are measured on the same machine.
+    ``scene_params``: ``<default>`` values of every point (a point's own scene parameter of
+    the same name wins)."""
     import scenes
 
     from groundtruth.tasks import SerialExecutor, run_jobs
@@ -279,18 +282,19 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     jobs = []
     # checked on the scene with its own defaults (the passes and settings it builds), which the
     # points without scene parameters then render
-    loaded_by_params[()] = scenes.load(source, resolution=resolution)
+    base = dict(scene_params or {})
+    loaded_by_params[()] = scenes.load(source, resolution=resolution, parameters=base)
     kinds = classify_grid(grid, loaded_by_params[()], method, declared)
     for values in itertools.product(*(grid[n] for n in names)):
         setting = dict(zip(names, values))
-        scene_params = {kinds[k]: v for k, v in setting.items() if kinds[k] is not None}
+        own = {kinds[k]: v for k, v in setting.items() if kinds[k] is not None}
         method_settings = {k: v for k, v in setting.items() if kinds[k] is None}
-        key_params = tuple(sorted(scene_params.items()))
+        key_params = tuple(sorted(own.items()))
         if key_params not in loaded_by_params:  # method settings alone do not change the scene
             loaded_by_params[key_params] = scenes.load(source, resolution=resolution,
-                                                       parameters=scene_params)
+                                                       parameters={**base, **own})
         loaded = loaded_by_params[key_params]
-        jobs.append((setting, scene_params, method_settings, loaded))
+        jobs.append((setting, own, method_settings, loaded))
     if not any(job[3] is loaded_by_params[()] for job in jobs):
         # every point sets a scene parameter: the defaults' scene only answered the checks,
         # and its live Mitsuba objects would slow the points' renders (scenes.LoadedScene)
@@ -355,7 +359,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
             first_of[digest] = p["setting"]
     pareto(points)
     best = min(points, key=lambda p: p["rmse"])
-    return {"scene": source.name, "method": method, "grid": grid,
+    return {"scene": source.name, "method": method, "grid": grid, "scene_params": base,
             "resolution": list(loaded.resolution), "points": points,
             "mitsuba": [dict(fit, scene_params=dict(k[:-1]), radius=k[-1][1])
                         for k, fit in fits.items()],

@@ -44,7 +44,7 @@ def _positive(name: str, value):
                    "pixel).")
 @click.option("--radius", type=float, default=None,
               help="AO / near-far radius (default: the scene's method radius).")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+@click.option("--set", "--scene-set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a scene <default> parameter (repeatable).")
 @click.option("--cache-dir", type=NamedPath(), default=None,
               help="Cache directory (default: $SSGI_CACHE_DIR or the user cache dir).")

@@ -9,7 +9,8 @@ from groundtruth.tasks.cli import cluster_options
 
 from reports.repeats import REPORT_REPEATS
 
-from .common import Failed, NamedPath, is_terminal, method_help, parse_res, resolution_option
+from .common import (Failed, NamedPath, is_terminal, method_help, parse_res, parse_sets,
+                     resolution_option)
 
 
 @click.command("report")
@@ -20,6 +21,9 @@ from .common import Failed, NamedPath, is_terminal, method_help, parse_res, reso
               help="A previous report.json: show deltas, fail on significant regressions.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
+@click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
+              help="Override a scene <default> parameter of every SCENE (each must declare "
+                   "it; repeatable).")
 @click.option("--method", "methods", multiple=True, metavar="METHOD",
               help="Only these methods (repeatable), on the scenes they apply to: "
                    + method_help())
@@ -28,7 +32,7 @@ from .common import Failed, NamedPath, is_terminal, method_help, parse_res, reso
                    "report's timings vary more between runs than within one, so more repeats "
                    "buy little (`ssgi bench` measures timings).")
 @cluster_options
-def report(scene, out, baseline, res, spp, methods, repeats, scheduler, workers):
+def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, scheduler, workers):
     """Every applicable scene x method (all built-in scenes by default); with --method, those
     methods only (a user method runs on every scene whose materials it needs)."""
     from reports.baseline import not_comparable
@@ -39,6 +43,7 @@ def report(scene, out, baseline, res, spp, methods, repeats, scheduler, workers)
 
     if spp is not None and spp <= 0:
         raise InputError(f"--spp must be positive; got {spp}")
+    scene_params = parse_sets(scene_sets, "--scene-set")
     progress = None
     if is_terminal() and scheduler is None and workers is None:
         def progress(i, n, what):
@@ -47,7 +52,8 @@ def report(scene, out, baseline, res, spp, methods, repeats, scheduler, workers)
         monitor = monitor_for_terminal(lambda job: f"{job[0].name} {job[1]}")
         rep = build(list(scene), out, baseline=baseline, resolution=parse_res(res), spp=spp,
                     progress=progress, executor=executor, monitor=monitor,
-                    methods=list(methods) or None, repeats=repeats)
+                    methods=list(methods) or None, repeats=repeats,
+                    scene_params=scene_params or None)
     n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")

@@ -34,7 +34,7 @@ def _camera(loaded) -> dict:
 
 @click.command("scenes")
 @click.argument("scene", nargs=-1)
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+@click.option("--set", "--scene-set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a scene <default> parameter (with SCENE arguments).")
 @resolution_option
 @click.option("--camera", "camera", is_flag=True,

@@ -8,7 +8,7 @@ import click
 from groundtruth.tasks.cli import cluster_options
 
 from .common import (NamedPath, check_output_file, emit_json, is_terminal, method_help,
-                     parse_res, resolution_option, scene_inputs)
+                     parse_res, parse_sets, resolution_option, scene_inputs)
 
 
 def _table(result: dict) -> str:
@@ -52,6 +52,9 @@ def _setting(setting: dict) -> str:
               help="A method setting (NAME or PASS.NAME) or a scene's <default> (NAME, or "
                    "scene.NAME where NAME is also a setting) and its values; several give a "
                    "grid.")
+@click.option("--scene-set", "scene_sets", multiple=True, metavar="KEY=VALUE",
+              help="A scene <default> for every point (a glass scene's glass=plastic, README "
+                   "\"Materials\"); --param NAME=... sweeps one.")
 @resolution_option
 @click.option("--spp", type=int, default=None, help="Reference samples per pixel.")
 @click.option("--repeats", type=click.IntRange(1, 100), default=5, help="Timed repeats per point.")
@@ -60,8 +63,8 @@ def _setting(setting: dict) -> str:
               help="Also write the JSON here.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @cluster_options
-def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, scheduler,
-          workers):
+def sweep(scene, method, params, scene_sets, res, spp, repeats, no_mitsuba, out, as_json,
+          scheduler, workers):
     """For each setting: time (median of repeats) and error against the method's ground truth,
     the Pareto front, and the time Mitsuba needs for the same error."""
     from reports import schema
@@ -72,6 +75,7 @@ def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, sc
     if out is not None:  # before the sweep, not after it; never over the scene it reads
         check_output_file(out, "--out", inputs=scene_inputs(scene))
     grid = parse_params(params)
+    base = parse_sets(scene_sets, "--scene-set")
     progress = None
     if is_terminal() and scheduler is None and workers is None:
         def progress(i, n, what):
@@ -81,7 +85,7 @@ def sweep(scene, method, params, res, spp, repeats, no_mitsuba, out, as_json, sc
             lambda job: " ".join(f"{k}={v}" for k, v in job[0].items()))
         result = run(scene, method, grid, resolution=parse_res(res), spp=spp, repeats=repeats,
                      with_mitsuba=not no_mitsuba, progress=progress, executor=executor,
-                     monitor=monitor)
+                     monitor=monitor, scene_params=base or None)
     if progress:
         click.echo("", err=True)
     if out is not None:
