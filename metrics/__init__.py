@@ -8,7 +8,7 @@ screen-space method could never have had (:mod:`.gi`). It imports none of
 """
 
 from .errors import MetricInputError
-from .evaluate import evaluate, metric_defaults
+from .evaluate import defined_metrics, evaluate, metric_defaults
 from .flip import (HDR_NUM_EXPOSURES, HDR_START_EXPOSURE, HDR_STOP_EXPOSURE, PPD, TONEMAPPER,
                    flip_hdr, flip_hdr_map, flip_ldr, flip_ldr_map, hdr_parameters)
 from .gi import (BLAME_MIN_FRACTION, LUMINANCE_WEIGHTS, REL_ENERGY_THRESHOLD, SUM_TOLERANCE,
@@ -26,7 +26,7 @@ from .registry import (DEFAULT_METRICS, FLOOR_NOISE_POWER, LOWER_IS_BETTER, METR
 from .result import MetricResult
 
 __all__ = [
-    "MetricInputError", "evaluate", "metric_defaults",
+    "MetricInputError", "defined_metrics", "evaluate", "metric_defaults",
     "PPD", "HDR_START_EXPOSURE", "HDR_STOP_EXPOSURE", "HDR_NUM_EXPOSURES", "TONEMAPPER",
     "flip_hdr", "flip_hdr_map", "flip_ldr", "flip_ldr_map", "hdr_parameters",
     "BLAME_MIN_FRACTION", "LUMINANCE_WEIGHTS", "REL_ENERGY_THRESHOLD", "SUM_TOLERANCE",

@@ -5,12 +5,35 @@ from __future__ import annotations
 import inspect
 from collections.abc import Iterable, Mapping
 
+import numpy as np
+
 from .errors import MetricInputError
 from .image import SSIM_GAUSSIAN_WIN_SIZE, SSIM_WIN_SIZE, default_data_range, default_peak
 from .noise import ANALYTIC_FLOORS, DEFAULT_DRAWS, DEFAULT_SEED, noise_floor
 from .registry import DEFAULT_METRICS, LOWER_IS_BETTER, METRICS, SIGNED_METRICS, check_metric_names
 from .result import MetricResult
 from .validate import as_mask, as_pair, as_variance, mask_pixels
+
+
+def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = None
+                    ) -> tuple[tuple, dict]:
+    """(the metrics defined for this reference, {metric: why not} for the others).
+
+    A film of 1x64 pixels has no 7x7 SSIM window, and an all-black reference has no SSIM data
+    range and no mean to divide by: those metrics are undefined there, not the comparison.
+    A comparison that is not judged (:func:`not_judged`) has no metric at all."""
+    if not_judged:
+        return (), {name: f"not judged: {not_judged}" for name in names}
+    h, w = reference.shape[:2]
+    undefined = {}
+    for name in names:
+        if name == "ssim" and min(h, w) < SSIM_WIN_SIZE:
+            undefined[name] = f"needs at least {SSIM_WIN_SIZE}x{SSIM_WIN_SIZE} pixels; got {w}x{h}"
+        elif name == "ssim" and not float(reference.max()) > float(reference.min()):
+            undefined[name] = "the reference is constant (no data range)"
+        elif name == "mean_bias" and not float(np.mean(reference, dtype=np.float64)) > 0:
+            undefined[name] = "the reference mean is 0 (a ratio of means)"
+    return tuple(n for n in names if n not in undefined), undefined
 
 
 def metric_defaults(name: str) -> dict:

@@ -139,10 +139,16 @@ def budget(start: np.ndarray, output: np.ndarray, links: list[Link], *,
             "sum_residual": residual / scale}
 
 
+#: The metrics of the method against a layer of the reference it can reach (the visible part,
+#: the screen-bound layer), where they are defined (mean_bias: a layer with light).
+LAYER_METRICS = ("rmse", "relmse", "mean_bias")
+
+
 def algorithm_metrics(screen: np.ndarray, variance: np.ndarray, output: np.ndarray,
-                      names=("rmse", "relmse")) -> list[dict]:
+                      names=LAYER_METRICS) -> list[dict]:
     """The method against its screen-bound layer (the algorithm's own error), with floors."""
-    return [r.to_dict() for r in metrics.evaluate(screen, variance, output, metrics=list(names))]
+    return [r.to_dict() for r in metrics.evaluate(
+        screen, variance, output, metrics=list(metrics.defined_metrics(names, screen)[0]))]
 
 
 def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | None]:

@@ -25,7 +25,10 @@ from .phases import phase
 #: pixel centres, so a box-filtered reference would count every silhouette and shadow edge
 #: that crosses a pixel as the method's error.
 FOOTPRINT = "centre"
-VISIBLE_METRICS = ("rmse", "relmse")  # against the visible part: the algorithm's own error
+#: Against the visible part and the screen-bound layer: the algorithm's own error. mean_bias
+#: too: a half of hard-depth-range's SSDO and SSGI and a double of env-sky's SSDO had been blind,
+#: within the margins by RMSE and relMSE against every layer, and far by their mean.
+VISIBLE_METRICS = budget.LAYER_METRICS
 BLAME_PARTS = ("visible", "offscreen", "hidden")
 
 
@@ -243,7 +246,7 @@ def evaluate(st: Staged) -> Comparison:
     names = st.metric_names or (loaded.source.info.metrics if loaded.source.info else
                                 ("rmse", "relmse", "flip_hdr", "ssim", "mean_bias"))
     unjudged = not_judged(loaded, ms, reference)
-    names, undefined = defined_metrics(names, reference, not_judged=unjudged)
+    names, undefined = metrics.defined_metrics(names, reference, not_judged=unjudged)
     extra = {}
     try:
         with phase("metrics"):
@@ -287,7 +290,8 @@ def evaluate(st: Staged) -> Comparison:
         vis = None
         if ms.visible and not unjudged:
             vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
-            against = metrics.evaluate(vis, vis_var, output, metrics=VISIBLE_METRICS)
+            against = metrics.evaluate(vis, vis_var, output,
+                                       metrics=metrics.defined_metrics(VISIBLE_METRICS, vis)[0])
             record["visible"] = {"layer": ms.visible, "metrics": [r.to_dict() for r in against]}
         centre, area = ref, None
         if st.other is not None:
@@ -428,29 +432,6 @@ def _emits(emitter) -> bool:
     if getattr(emitter, "kind", None) == "envmap":
         return emitter.scale > 0 and float(np.max(emitter.data, initial=0.0)) > 0
     return False
-
-
-def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = None
-                    ) -> tuple[tuple, dict]:
-    """(the metrics defined for this reference, {metric: why not} for the others).
-
-    A film of 1x64 pixels has no 7x7 SSIM window, and an all-black reference has no SSIM data
-    range and no mean to divide by: those metrics are undefined there, not the comparison.
-    A comparison that is not judged (:func:`not_judged`) has no metric at all."""
-    from metrics.image import SSIM_WIN_SIZE
-
-    if not_judged:
-        return (), {name: f"not judged: {not_judged}" for name in names}
-    h, w = reference.shape[:2]
-    undefined = {}
-    for name in names:
-        if name == "ssim" and min(h, w) < SSIM_WIN_SIZE:
-            undefined[name] = f"needs at least {SSIM_WIN_SIZE}x{SSIM_WIN_SIZE} pixels; got {w}x{h}"
-        elif name == "ssim" and not float(reference.max()) > float(reference.min()):
-            undefined[name] = "the reference is constant (no data range)"
-        elif name == "mean_bias" and not float(np.mean(reference, dtype=np.float64)) > 0:
-            undefined[name] = "the reference mean is 0 (a ratio of means)"
-    return tuple(n for n in names if n not in undefined), undefined
 
 
 def _plain(obj):

@@ -69,6 +69,10 @@ def measure(output: np.ndarray, reference: np.ndarray, *, names, visible: np.nda
     of it."""
     ref_names = [n for n in names if n in NULL_METRICS]
     vis_names = [n for n in visible_names if n in NULL_METRICS]
+
+    def on(layer):  # a layer without light has no mean_bias (metrics.defined_metrics)
+        return metrics.defined_metrics(vis_names, layer)[0]
+
     out = {}
     for null, image in null_outputs(output, off_value).items():
         if np.array_equal(image, output):
@@ -76,8 +80,8 @@ def measure(output: np.ndarray, reference: np.ndarray, *, names, visible: np.nda
             continue
         entry = {"reference": _values(reference, image, ref_names)}
         if visible is not None:
-            entry["visible"] = _values(visible, image, vis_names)
+            entry["visible"] = _values(visible, image, on(visible))
         if screen is not None:
-            entry["screen"] = _values(screen, image, vis_names)
+            entry["screen"] = _values(screen, image, on(screen))
         out[null] = entry
     return out

@@ -37,29 +37,25 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
 #: Broken outputs that no metric the report measures can tell from the method's own output, at
 #: the library's reference noise and the gate's margins (thresholds.separable: a bound halfway
 #: keeps 5 % or 3 noise floors from each side), as measured by `make report`:
-#: - hard-depth-range SSDO: it gathers 0.9 % of the one-bounce light; a half output is within
-#:   the margins of its own values by every metric (its RMSE against the screen-bound layer,
-#:   0.00199, is 0.00216 for a half output: 8.5 % where 2 x 5 % is needed).
-#: - hard-depth-range SSGI, half: it gathers 6 % of the one-bounce light (mean bias -0.94); its
-#:   RMSE against the screen-bound layer, 0.00426, is 0.00423 for a half output.
 #: - glossy-ramp SSR (both tracers), shifted: RMSE moves by 0.004 where 0.023 is needed; only
 #:   mean_bias fails a shifted output, by the edge rows the shift repeats, and mean_bias is
 #:   blind to shifts (nulls.BLIND), so that is no catch.
-#: - env-sky SSDO, double: only its RMSE and relMSE against the visible part and the
-#:   screen-bound layer put a double output farther from the truth, and by each of them an
-#:   all-black output is as close as the method (RMSE against the visible part 0.00274 and
-#:   0.00276): a bound there would pass black.
 #: - env-sky SSDO, half: its mean bias is -0.899, a half output's -0.950; no metric separates
 #:   the two. Halfway to black's mean bias of 1 is exactly the half output's |mean bias|, so the
 #:   bound, rounded down, failed it by its last digit; that was counted as a catch until a
 #:   catch needed the bound's metric to separate the output (thresholds._separates).
+#: Three more were blind while the visible part and the screen-bound layer were judged by RMSE
+#: and relMSE only; their mean bias against those layers separates them: a half of
+#: hard-depth-range's SSDO (it gathers 0.9 % of the one-bounce light: RMSE against the
+#: screen-bound layer 0.00199, 0.00216 for a half output, 8.5 % where 2 x 5 % is needed) and
+#: SSGI (6 %: 0.00426 and 0.00423), and a double of env-sky's SSDO (RMSE and relMSE against
+#: those layers put black as close as the method, so no bound there could stand).
 #: A 4-pixel shift of hard-depth-range's SSAO and GTAO was blind with independent samples in
 #: the AO reference: its 49 pixels of one row under the floating panel hold most of the error,
 #: and the shift's 18 % in RMSE (0.102 to 0.119) was within 2 x 3 floors of 0.0055 (256
 #: independent samples); at 280 multijitter samples the floor is 0.0020 and the shift is caught.
-BLIND = {("hard-depth-range", "ssdo", "half"), ("hard-depth-range", "ssgi", "half"),
-         ("glossy-ramp", "ssr-linear", "shifted"), ("glossy-ramp", "ssr-hiz", "shifted"),
-         ("env-sky", "ssdo", "double"), ("env-sky", "ssdo", "half")}
+BLIND = {("glossy-ramp", "ssr-linear", "shifted"), ("glossy-ramp", "ssr-hiz", "shifted"),
+         ("env-sky", "ssdo", "half")}
 
 
 def test_every_comparison_of_the_library_is_gated_and_every_bound_judged(report):
