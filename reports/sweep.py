@@ -361,7 +361,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     best = min(points, key=lambda p: p["rmse"])
     return {"scene": source.name, "method": method, "grid": grid, "scene_params": base,
             "resolution": list(loaded.resolution), "points": points,
-            "mitsuba": [dict(fit, scene_params=dict(k[:-1]), radius=k[-1][1])
+            "mitsuba": [dict(fit, scene_params={**base, **dict(k[:-1])}, radius=k[-1][1])
                         for k, fit in fits.items()],
             "error_floor": best["rmse"], "error_floor_setting": best["setting"],
             "identical_outputs": len(points) > 1 and len(first_of) == 1}

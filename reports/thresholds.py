@@ -212,21 +212,23 @@ def _builtin_hash(name: str, params: tuple, resolution: tuple) -> str | None:
 
 
 def is_builtin(record: dict) -> bool:
-    """Whether ``record`` compares a built-in scene: its name is the library's and its content
-    hash is the library file's at the record's parameters and film size (a record without a
-    hash, made by hand, is taken by its name)."""
+    """Whether ``record`` compares a built-in scene: its name is the library's, it sets none
+    of the scene's parameters (the library's bounds were measured at its defaults: a report
+    of offscreen-pan with --scene-set pan=30 had been judged by them), and its content hash
+    is the library file's at the record's film size (a record without a hash, made by hand,
+    is taken by its name)."""
     from scenes import registry
 
     if registry.get(record.get("scene")) is None:
         return False
+    if record.get("scene_params"):
+        return False
     if record.get("scene_hash") is None:
         return True
     res = record.get("resolution")
-    params = record.get("scene_params") or {}
-    if not (isinstance(res, list) and len(res) == 2 and isinstance(params, dict)):
+    if not (isinstance(res, list) and len(res) == 2):
         return False
-    return _builtin_hash(record["scene"], tuple(sorted((str(k), str(v)) for k, v in params.items())),
-                         (int(res[0]), int(res[1]))) == record["scene_hash"]
+    return _builtin_hash(record["scene"], (), (int(res[0]), int(res[1]))) == record["scene_hash"]
 
 
 def matches(b: Bound, record: dict) -> bool:
@@ -246,7 +248,11 @@ def judged_record(b: Bound, report: dict) -> dict | None:
     return rec if rec is not None and matches(b, rec) else None
 
 
-def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
+def judge(bounds: list[Bound], report: dict, *, black_must_fail: bool = False) -> list[Outcome]:
+    """One outcome per bound. ``black_must_fail`` (the gate, ``ssgi check``): a bound that the
+    comparison's all-black output passes fails too, where the report measured black by the
+    bound's metric (:func:`black_value`); a test's own assertion on a value
+    (``ssgi_compare.require``) is judged by the value alone."""
     outcomes = []
     for b in bounds:
         rec = find(report, b.scene, b.method)
@@ -289,7 +295,7 @@ def judge(bounds: list[Bound], report: dict) -> list[Outcome]:
                     f"x {NOISE_MARGIN:g} reaches the bound); render it with more spp")))
                 continue
         ok = metrics.within_threshold(b.metric, r.value, limit)
-        black = black_value(rec, b.against, b.metric)
+        black = black_value(rec, b.against, b.metric) if black_must_fail else None
         if ok and black is not None and not null_fails(b, black):
             # A bound an all-black output passes gates nothing (a user's bounds file, or a
             # reference re-rendered since --propose kept its room from black)

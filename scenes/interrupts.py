@@ -103,15 +103,22 @@ def held():
         leaving = exc
         raise
     finally:
-        _held -= 1
-        if borrowed:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-        if not _held:
-            came, _pending = _pending, False
-            if borrowed:
-                clear_sigint()
-            if came and (leaving is None or isinstance(leaving, Exception)):
-                raise KeyboardInterrupt from leaving
+        came = False
+        try:
+            if borrowed:  # a second Ctrl-C from here on is raised where it lands
+                signal.signal(signal.SIGINT, signal.default_int_handler)
+        finally:  # ... and this still runs: no block is left held, no interrupt pending
+            _held -= 1
+            if not _held:
+                # A SystemExit (click's Exit) leaving the command's block: the interrupt waits
+                # for settle() to report it, as the command's end
+                exiting = leaving is not None and not isinstance(leaving, Exception)
+                came, _pending = _pending, _pending and exiting and not borrowed
+                if borrowed:
+                    clear_sigint()
+                came = came and not exiting
+        if came:
+            raise KeyboardInterrupt from leaving
 
 
 def _on_sigint(signum, frame):

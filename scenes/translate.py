@@ -262,10 +262,13 @@ def translate(scene, source: Path, parameters: dict | None = None,
     return data
 
 
-#: A vertex this far (of the mesh's diagonal) in front of a face's plane can shadow its light:
-#: float32 positions of a tessellated sphere lie within about 1e-7 of their chords' planes.
+#: Float32 positions are off by up to 2^-24 of their size: 8 of those (of the mesh's largest
+#: coordinate or its diagonal) make a plane's error, within which a vertex is on it.
+ROUNDING = 8 * 2.0**-24
+#: A vertex of an open mesh this far (of its diagonal) in front of a face's plane can shadow
+#: the face's light: a CAD panel's noise below it shadows nothing but grazing light.
 SELF_SHADOW_TOLERANCE = 1e-5
-SELF_SHADOW_CHUNK = 1024  # faces at a time: vertices x faces in one product
+SELF_SHADOW_ENTRIES = 2**22  # vertices x faces in one product (32 MB)
 
 
 def _check_emitter_cannot_shadow_itself(pos, nrm, idx, where: str) -> None:
@@ -274,42 +277,57 @@ def _check_emitter_cannot_shadow_itself(pos, nrm, idx, where: str) -> None:
     in front of another, a flat or convex one facing out, and wrong otherwise (a lampshade's
     inner faces lit the whole floor through the outer ones, relMSE 0.08; a cube emitting
     inwards lit the room, relMSE 1.7). So every vertex must lie on or behind every face's
-    plane, on the side the face does not emit to (its vertex normals' side). A closed,
-    connected surface is convex when it is at every edge (the faces beyond an edge bend
-    away), which costs one test an edge instead of one a face and vertex (a sphere of 5,400
-    faces: 0.6 s)."""
+    plane, on the side the face does not emit to (its vertex normals' side).
+
+    - A flat mesh passes at once.
+    - A closed, connected surface is convex when it is at every edge (the face beyond an edge
+      bends away), one test an edge; to within float32's rounding, so that a fine
+      tessellation's small bends, which add up to a ring light's hole, are each seen.
+    - Any other mesh is tested vertex against face, within SELF_SHADOW_TOLERANCE."""
     given = np.asarray(idx, np.int64).reshape(-1, 3)
-    verts, welded = np.unique(np.asarray(pos, np.float64).reshape(-1, 3), axis=0,
-                              return_inverse=True)  # seams split a surface's positions
-    tri = welded.reshape(-1)[given]
+    p = np.asarray(pos, np.float64).reshape(-1, 3)
+    diag = max(float(np.linalg.norm(p.max(0) - p.min(0))), 1e-30)
+    rounding = ROUNDING * max(float(np.abs(p).max()), diag)
+    # seams split a surface's positions, and a tessellation's seam and poles differ by rounding
+    _, first, welded = np.unique(np.round(p / rounding), axis=0, return_index=True,
+                                 return_inverse=True)
+    verts, tri = p[first], welded.reshape(-1)[given]
     a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
     face = np.cross(b - a, c - a)
     length = np.linalg.norm(face, axis=1)
-    keep = length > 0  # a degenerate face emits nothing
+    longest = np.max(np.linalg.norm(np.stack([b - a, c - b, a - c]), axis=2), axis=0)
+    # a sliver's height is within rounding: its normal points anywhere (CAD exports leave
+    # collinear triangles); it emits next to nothing, and its vertices are tested all the same
+    keep = length > rounding * np.maximum(longest, 1e-300)
     tri, face, a = tri[keep], face[keep] / length[keep, None], a[keep]
     shading = np.asarray(nrm, np.float64).reshape(-1, 3)[given[keep]].sum(axis=1)
     face *= np.where(np.einsum("ij,ij->i", face, shading) < 0, -1.0, 1.0)[:, None]
     offset = np.einsum("ij,ij->i", a, face)
-    tol = SELF_SHADOW_TOLERANCE * max(float(np.linalg.norm(verts.max(0) - verts.min(0))), 1e-30)
+    if not len(face):
+        return
 
     def refuse(ahead: float, which: int):
         raise SceneError(
             f"{where}: an area emitter whose surface can shadow its own light is not "
             f"supported (the rasterizer's light samples ignore their own mesh): its faces must "
-            f"be coplanar or form a convex surface emitting outwards; a vertex lies {ahead:.3g} "
-            f"in front of face {which} (of {len(given)})")
+            f"be coplanar or form a convex surface emitting outwards (a mesh of several such "
+            f"parts can be split into shapes of its own); a vertex lies {ahead:.3g} in front of "
+            f"face {which} (of {len(given)})")
 
+    if np.all(face @ face[0] > 1 - 1e-9) and np.all(np.abs(verts @ face[0] - offset[0]) <= rounding):
+        return  # flat, facing one way
     pairs = _closed_surface_neighbours(tri)
     if pairs is not None:
         f, g, opposite = pairs
         ahead = np.einsum("ij,ij->i", verts[opposite], face[f]) - offset[f]
         worst = int(np.argmax(ahead))
-        if ahead[worst] > tol:
+        if ahead[worst] > rounding:
             refuse(float(ahead[worst]), int(np.flatnonzero(keep)[f[worst]]))
         return
-    for start in range(0, len(face), SELF_SHADOW_CHUNK):
-        ahead = (verts @ face[start:start + SELF_SHADOW_CHUNK].T).max(axis=0) \
-            - offset[start:start + SELF_SHADOW_CHUNK]
+    tol = max(SELF_SHADOW_TOLERANCE * diag, rounding)
+    step = max(1, SELF_SHADOW_ENTRIES // len(verts))
+    for start in range(0, len(face), step):
+        ahead = (verts @ face[start:start + step].T).max(axis=0) - offset[start:start + step]
         worst = int(np.argmax(ahead))
         if ahead[worst] > tol:
             refuse(float(ahead[worst]), int(np.flatnonzero(keep)[start + worst]))

@@ -79,7 +79,7 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                          f"{', '.join(sorted(present)) or 'none'})"
                          + ("; --allow-ungated passes comparisons without bounds beside judged "
                             "ones, not a check that judges none" if allow_ungated else ""))
-    outcomes = th.judge(bounds, rep)
+    outcomes = th.judge(bounds, rep, black_must_fail=True)
     missing = [o for o in outcomes if o.missing]
     judged = [o for o in outcomes if not o.missing]
     for o in judged:
@@ -88,9 +88,31 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     for o in null_outcomes:
         if not o.passed or o.blind:
             click.echo(("  blind " if o.passed else "  FAIL  ") + o.message)
+
+    def bounded(c) -> bool:
+        return any(th.matches(b, c) for b in bounds)
+
+    # A comparison that failed (a crash, NaN) fails the check with or without bounds: its
+    # bounds fail it in judge(), and --allow-ungated passes missing bounds, not a failed run.
+    crashed = sorted(f"{c['scene']} {c['method']}" for c in comparisons
+                     if c.get("error") and not bounded(c))
+    ungated = sorted(f"{c['scene']} {c['method']}" for c in comparisons
+                     if not c.get("not_judged") and not c.get("error") and not bounded(c))
+    # One not judged fails through its bounds where it has any (judge()); --allow-ungated
+    # passes only one that no bound names.
+    unjudged = [c for c in comparisons if c.get("not_judged")]
+    unbounded = [c for c in unjudged if not bounded(c)]
     if junit is not None:
-        schema.write_text(junit, junit_view.render(rep, outcomes + [o for o in null_outcomes
-                                                                    if not o.passed or o.blind]))
+        # the cases fail as the exit code does: a skipped case had hidden a crash (exit 1)
+        unseen = [th.Outcome(None, False, None, f"{c['scene']} {c['method']}: " + (
+                      f"the comparison failed ({c['error']})" if c.get("error") else
+                      f"the comparison was not judged ({c['not_judged']}) and no bound names it"
+                      if c.get("not_judged") else "no bound names this comparison"),
+                      pair=(c["scene"], c["method"]))
+                  for c in comparisons if not bounded(c)
+                  and (c.get("error") or not allow_ungated)]
+        schema.write_text(junit, junit_view.render(rep, outcomes + unseen + [
+            o for o in null_outcomes if not o.passed or o.blind]))
     bad = [o for o in judged if not o.passed]
     weak = [o for o in null_outcomes if not o.passed]
     blind = sum(o.blind for o in null_outcomes)
@@ -108,26 +130,13 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
             + (f"; {other} of them name a scene the report holds with other content (a file "
                "of the same name is not that scene)" if other else "")
             + "); to judge only the scenes the report holds, pass --only-present")
-    def bounded(c) -> bool:
-        return any(th.matches(b, c) for b in bounds)
-
-    # A comparison that failed (a crash, NaN) fails the check with or without bounds: its
-    # bounds fail it in judge(), and --allow-ungated passes missing bounds, not a failed run.
-    crashed = sorted(f"{c['scene']} {c['method']}" for c in comparisons
-                     if c.get("error") and not bounded(c))
     if crashed:
         problems.append(f"{len(crashed)} comparisons failed ({', '.join(crashed[:6])}"
                         f"{', ...' if len(crashed) > 6 else ''}; the report's records say why)")
-    ungated = sorted(f"{c['scene']} {c['method']}" for c in comparisons
-                     if not c.get("not_judged") and not c.get("error") and not bounded(c))
     if ungated:
         problems.append(f"{len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
                         f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
                         + ("" if allow_ungated else ", or pass --allow-ungated"))
-    # One not judged fails through its bounds where it has any (judge()); --allow-ungated
-    # passes only one that no bound names.
-    unjudged = [c for c in comparisons if c.get("not_judged")]
-    unbounded = [c for c in unjudged if not bounded(c)]
     if unjudged:
         shown = sorted(f"{c['scene']} {c['method']} ({c['not_judged']})" for c in unjudged)
         problems.append(f"{len(unjudged)} comparisons were not judged: "
@@ -198,5 +207,9 @@ def _propose(rep: dict, path: Path) -> None:
     if unjudged:
         notes.append(f"{unjudged} were not judged")
     if notes:
+        # a failed comparison fails the check whatever the flags; the others unless allowed
+        how = ("" if not (left or unjudged) else " as ungated unless --allow-ungated"
+               if not failed else " (the failed ones whatever the flags, the others unless "
+                                  "--allow-ungated)")
         click.echo("check: --propose: " + "; ".join(notes) + f"; `ssgi check --thresholds "
-                   f"{path}` fails them as ungated unless --allow-ungated", err=True)
+                   f"{path}` fails them{how}", err=True)

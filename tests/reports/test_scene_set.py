@@ -66,3 +66,22 @@ def test_the_same_option_name_in_every_command(glass, command, tmp_path):
              "--cache-dir", str(tmp_path)] if command == "reference" else []
     r = run_ssgi(command, str(glass), "--scene-set", "glass=plastic", *extra)
     assert r.code == 0, r.stderr
+
+
+def test_a_built_in_scene_with_other_parameters_is_not_judged_by_the_library_bounds(tmp_path):
+    """The library's bounds were measured at its scenes' defaults; a far-wall report with the
+    wall moved had been judged by them (and --propose wrote its bounds without a scene hash,
+    so that they would then have judged the default scene too)."""
+    out = tmp_path / "rep"
+    r = run_ssgi("report", "far-wall", "--scene-set", "d=0.3", "--method", "ssao", "--res", "32",
+                 "--spp", "8", "--out", str(out))
+    assert r.code == 0, r.stderr
+    report = str(out / "report.json")
+    check = run_ssgi("check", "--report", report, "--only-present")
+    assert check.code == 1
+    assert "no bound judges a comparison of the report (scenes: far-wall)" in check.stderr
+    proposed = tmp_path / "mine.toml"
+    assert run_ssgi("check", "--report", report, "--propose", str(proposed)).code == 0
+    assert "scene_hash = " in proposed.read_text()
+    ok = run_ssgi("check", "--report", report, "--thresholds", str(proposed))
+    assert ok.code == 0, ok.stdout[-1500:] + ok.stderr

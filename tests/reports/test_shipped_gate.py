@@ -25,7 +25,7 @@ def test_ssgi_check_passes_the_unmodified_renderer(report):
     path, rep = report
     r = run_ssgi("check", "--report", str(path))
     assert r.code == 0, r.stdout[-3000:] + r.stderr
-    judged = sum(1 for o in thresholds.judge(SHIPPED, rep))
+    judged = sum(1 for o in thresholds.judge(SHIPPED, rep, black_must_fail=True))
     outcomes = thresholds.judge_nulls(SHIPPED, rep)
     blind = sum(o.blind for o in outcomes)
     suffix = f" ({blind} blind: no bound can fail them)" if blind else ""
@@ -365,11 +365,21 @@ def test_a_failed_comparison_without_bounds_fails_with_allow_ungated_too(report,
     NaN) had passed with it, its JUnit case marked skipped."""
     crashed = {"scene": "ao-corner", "method": "ssgi-user", "error": "render crashed",
                "metrics": [], "timing": {"method_ms": 0.0}}
+    import xml.etree.ElementTree as ET
+
     src, bounds = _one_scene(report[1], tmp_path, [crashed])
-    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds), "--allow-ungated")
+    junit = tmp_path / "junit.xml"
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds), "--allow-ungated",
+                 "--junit", str(junit))
     assert r.code == 1, r.stdout[-2000:] + r.stderr
     assert r.stderr.splitlines() == [
         "check: 1 comparisons failed (ao-corner ssgi-user; the report's records say why)"]
+    # the JUnit file says what the exit code does (its case had been "skipped")
+    suite = ET.parse(junit).getroot()
+    case = next(c for c in suite if c.get("name") == "ssgi-user")
+    assert [e.tag for e in case] == ["failure"], ET.tostring(case)
+    assert "the comparison failed (render crashed)" in case.find("failure").get("message")
+    assert suite.get("failures") == "1" and suite.get("skipped") == "0"
 
 
 def test_a_comparison_not_judged_fails_through_its_bounds_and_says_no_flag_helps(report,

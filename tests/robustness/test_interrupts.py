@@ -307,6 +307,18 @@ def command():
 """ + RUN
 
 
+# ... and a SystemExit leaving a held block after Ctrl-C came in it: the block had dropped it
+# (click's Exit is a RuntimeError: the block raises the interrupt from it)
+EXIT_FROM_A_HELD_BLOCK = PRELUDE + """
+@click.command()
+def command():
+    with interrupts.held():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.1)
+        sys.exit(1)
+""" + RUN
+
+
 def run(script: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     # SIGINT's default action back: a job started in the background (CI's may be) inherits
     # it ignored, and Python then installs no handler of its own
@@ -456,5 +468,7 @@ def test_ctrl_c_after_the_boundary_settled_is_told_once(interrupted_first):
     assert (proc.returncode, proc.stderr) == (130, "ssgi: interrupted\n"), proc.stderr
 
 
-def test_an_exit_while_an_interrupt_waits_is_interrupted():
-    interrupted(run(EXIT_WHILE_WAITING))
+@pytest.mark.parametrize("script", [EXIT_WHILE_WAITING, EXIT_FROM_A_HELD_BLOCK],
+                         ids=["waiting", "from-a-held-block"])
+def test_an_exit_while_an_interrupt_waits_is_interrupted(script):
+    interrupted(run(script))

@@ -214,3 +214,55 @@ def test_an_area_emitter_that_can_shadow_its_own_light_is_refused(tmp_path, shap
                                          "light is not supported .* a vertex lies [0-9.e-]+ "
                                          r"in front of face \d+ \(of \d+\)"):
         scenes.load(path)
+
+
+def _rotation(seed):
+    q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return q
+
+
+def _flat(points, tris, rot, origin):
+    """float32 positions of ``points`` (rows) turned by ``rot`` and moved to ``origin``, the
+    normals those of the faces' plane."""
+    pos = (np.asarray(points, float) @ rot.T + origin).astype(np.float32)
+    nrm = np.tile((np.array([0.0, 0.0, 1.0]) @ rot.T).astype(np.float32), (len(points), 1))
+    return pos, nrm, np.asarray(tris, np.uint32)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_flat_panel_is_an_emitter_anywhere_and_with_a_sliver(seed):
+    """A 1 m panel 1000 units out, and one with a collinear sliver (as CAD exports leave), in
+    any orientation: float32's rounding had put a vertex "in front" of the other triangle, or
+    the sliver's normal anywhere (a review: refused in 15 and 31 of 50 orientations)."""
+    from scenes.translate import _check_emitter_cannot_shadow_itself as check
+
+    rot = _rotation(seed)
+    quad = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+    check(*_flat(quad, [(0, 1, 2), (0, 2, 3)], rot, np.full(3, 1000.0)), "far panel")
+    sliver = quad + [(0.5, 0, 0)]  # on the edge 0-1: the triangle 0, 4, 1 has no area
+    check(*_flat(sliver, [(0, 4, 2), (4, 1, 2), (0, 2, 3), (0, 4, 1)], rot, np.zeros(3)),
+          "sliver")
+
+
+def _torus(major: int, minor: int, radii=(1.0, 0.3)):
+    u, v = np.meshgrid(np.arange(major) * 2 * np.pi / major, np.arange(minor) * 2 * np.pi / minor,
+                       indexing="ij")
+    big, small = radii
+    centre = np.stack([np.cos(u), np.sin(u), np.zeros_like(u)], -1)
+    normal = centre * np.cos(v)[..., None] + np.array([0.0, 0.0, 1.0]) * np.sin(v)[..., None]
+    pos = (centre * big + normal * small).reshape(-1, 3).astype(np.float32)
+    i, j = np.meshgrid(np.arange(major), np.arange(minor), indexing="ij")
+    a, b = i * minor + j, ((i + 1) % major) * minor + j
+    c, d = ((i + 1) % major) * minor + (j + 1) % minor, i * minor + (j + 1) % minor
+    tris = np.concatenate([np.stack([a, b, c], -1), np.stack([a, c, d], -1)]).reshape(-1, 3)
+    return pos, normal.reshape(-1, 3).astype(np.float32), tris.astype(np.uint32)
+
+
+@pytest.mark.parametrize("major", [256, 2048])
+def test_a_ring_light_is_refused_however_fine(major):
+    """Its inner faces light each other across the hole. Tested edge by edge with a fixed
+    tolerance of the mesh's size, a fine tessellation's bends (each below it) had passed."""
+    from scenes.translate import _check_emitter_cannot_shadow_itself as check
+
+    with pytest.raises(SceneError, match="can shadow its own light"):
+        check(*_torus(major, 12), "torus")
