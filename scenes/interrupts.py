@@ -110,8 +110,9 @@ def held():
         finally:  # ... and this still runs: no block is left held, no interrupt pending
             _held -= 1
             if not _held:
-                # A SystemExit (click's Exit) leaving the command's block: the interrupt waits
-                # for settle() to report it, as the command's end
+                # A SystemExit (or a KeyboardInterrupt) leaving the block is not replaced: the
+                # interrupt waits for settle() to report it as the command ends (click's Exit
+                # is a RuntimeError: the interrupt is raised from it, below)
                 exiting = leaving is not None and not isinstance(leaving, Exception)
                 came, _pending = _pending, _pending and exiting and not borrowed
                 if borrowed:
