@@ -1,5 +1,6 @@
 """JUnit XML view: one test case per scene x method, a failure per failed bound (or broken
-output the bounds let through), skipped where no bound names the comparison."""
+output the bounds let through, or a comparison with no bound that the check fails: a crash,
+or any without --allow-ungated), skipped where no bound names a comparison the check passes."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET

@@ -145,14 +145,22 @@ def test_junit_lists_one_case_per_scene_and_method(report_dir, tmp_path):
     t.write_text('version = 1\n[[bound]]\nscene = "cornell"\nmethod = "ssao"\nmetric = "rmse"\n'
                  'max = 1e-9\nreason = "impossible on purpose: this bound must fail"\n')
     junit = tmp_path / "junit.xml"
-    r = run_ssgi("check", "--thresholds", str(t), "--report", str(report_dir / "report.json"),
-                 "--junit", str(junit))
-    assert r.code == 1
-    suite = ET.parse(junit).getroot()
-    cases = suite.findall("testcase")
-    assert len(cases) == 8
-    failed = [c for c in cases if c.find("failure") is not None]
-    assert [(c.get("classname"), c.get("name")) for c in failed] == [("cornell", "ssao")]
+    for flags in ((), ("--allow-ungated",)):
+        r = run_ssgi("check", "--thresholds", str(t), "--report", str(report_dir / "report.json"),
+                     "--junit", str(junit), *flags)
+        assert r.code == 1
+        suite = ET.parse(junit).getroot()
+        cases = suite.findall("testcase")
+        assert len(cases) == 8
+        failed = [(c.get("classname"), c.get("name")) for c in cases
+                  if c.find("failure") is not None]
+        skipped = [c for c in cases if c.find("skipped") is not None]
+        if flags:  # the other seven pass as ungated: skipped
+            assert failed == [("cornell", "ssao")] and len(skipped) == 7
+        else:  # ... and fail the check without the flag, so their cases fail too
+            assert len(failed) == 8 and not skipped
+            assert all("no bound names this comparison" in c.find("failure").get("message")
+                       for c in cases if c.get("name") != "ssao")
 
 
 def test_baseline_regressions_fail_the_report(report_dir, cache_env, tmp_path):
