@@ -313,6 +313,9 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                       repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"),
                       footprint=footprint, budget_footprint=False, null_outputs=False)
         rec = cmp.record
+        if rec.get("not_judged"):  # no error to trade against time: had been an internal error
+            raise InputError(f"{rec['scene']} {method} is not judged ({rec['not_judged']}): a "
+                             "sweep has no error to measure")
         rmse = next(m for m in rec["metrics"] if m["name"] == "rmse")
         floor = rmse["noise_floor"]
         point = {"setting": setting, "seconds": output_seconds(method, rec["timing"]["passes"]),

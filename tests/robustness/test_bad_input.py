@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -83,6 +84,9 @@ def _files(d: Path) -> None:
     near = (BUILTIN_DIR / "hard-near-mirror.xml").read_text()
     cornell = (BUILTIN_DIR / "cornell.xml").read_text()
     (d / "malformed.xml").write_text('<scene version="3.0.0"><shape type="sphere"')
+    # cornell without its light: an SSDO comparison is not judged, so a sweep has nothing
+    (d / "dark.xml").write_text(re.sub(r'<emitter type="point">.*?</emitter>', "", cornell,
+                                       flags=re.S))
     (d / "zero_samples.xml").write_text(cornell.replace('<default name="spp" value="64"/>',
                                                         '<default name="spp" value="0"/>'))
     # Mitsuba takes the first of two defaults of one name
@@ -434,6 +438,10 @@ CASES = [
          ("--junit", "good.json is also an input")),
     Case("check-propose-over-the-report", ["check", "--report", "{d}/good.json", "--propose",
                                            "{d}/good.json"], ("--propose", "also an input")),
+    Case("sweep-not-judged", ["sweep", "{d}/dark.xml", "--method", "ssdo", "--param",
+                              "samples=4,8", "--res", "8", "--spp", "8", "--repeats", "1",
+                              "--no-mitsuba"],
+         ("dark ssdo is not judged (the scene emits no light", "a sweep has no error to measure")),
     Case("sweep-out-over-the-scene", ["sweep", "{d}/copy.xml", "--method", "ssao", "--param",
                                       "radius=0.2", "--res", "8", "--spp", "8", "--no-mitsuba",
                                       "--out", "{d}/copy.xml"], ("--out", "copy.xml is also an input")),
@@ -732,7 +740,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 141 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 142 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
