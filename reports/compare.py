@@ -418,11 +418,20 @@ def not_judged(loaded, ms, reference: np.ndarray) -> str | None:
     the scene (a convex sphere in a furnace) is judged: the method must be black too."""
     if ms.component == "ao" or float(np.max(reference, initial=0.0)) > 0:
         return None
-    if not any(_emits(e) for e in loaded.data.emitters):
-        return "the scene emits no light: reference and method are black by construction"
+    why = unlit(loaded, ms)
+    if why:
+        return why
     if ms.component in ("direct", "full"):
         return "no light reaches what the camera sees: the reference is black"
     return None
+
+
+def unlit(loaded, ms) -> str | None:
+    """Why no comparison of method ``ms`` on this scene can be judged, known before anything is
+    rendered: the scene emits no light, and the method needs some (:func:`not_judged`)."""
+    if ms.component == "ao" or any(_emits(e) for e in loaded.data.emitters):
+        return None
+    return "the scene emits no light: reference and method are black by construction"
 
 
 def _emits(emitter) -> bool:

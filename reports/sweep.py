@@ -23,7 +23,7 @@ from renderer import registry
 from scenes.errors import InputError
 
 from . import images
-from .compare import compare
+from .compare import compare, unlit
 
 MITSUBA_SPP = (2, 8, 32)  # independent renders for the s * spp^-rate fit
 #: The fitted rate is kept within this range (3 noisy points may give anything): from half the
@@ -294,6 +294,10 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
             loaded_by_params[key_params] = scenes.load(source, resolution=resolution,
                                                        parameters={**base, **own})
         loaded = loaded_by_params[key_params]
+        why = unlit(loaded, registry.get(method))
+        if why:  # before any reference is rendered (a not-judged point had been exit 70)
+            raise InputError(f"{source.name} {method} is not judged ({why}): a sweep has no "
+                             "error to measure")
         jobs.append((setting, own, method_settings, loaded))
     if not any(job[3] is loaded_by_params[()] for job in jobs):
         # every point sets a scene parameter: the defaults' scene only answered the checks,
@@ -313,7 +317,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
                       repeats=repeats, warmup=warmup, metric_names=("rmse", "relmse"),
                       footprint=footprint, budget_footprint=False, null_outputs=False)
         rec = cmp.record
-        if rec.get("not_judged"):  # no error to trade against time: had been an internal error
+        if rec.get("not_judged"):  # known only from the reference: no light reaches the camera
             raise InputError(f"{rec['scene']} {method} is not judged ({rec['not_judged']}): a "
                              "sweep has no error to measure")
         rmse = next(m for m in rec["metrics"] if m["name"] == "rmse")
