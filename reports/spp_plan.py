@@ -109,7 +109,7 @@ def references(report: dict, thresholds: Path) -> tuple[dict, dict, dict]:
     keys: dict[tuple[str, str], str] = {}
     for rec in report["comparisons"]:
         key = _reference_of(rec)
-        if key is None or rec.get("scene_params") or not is_builtin(rec):
+        if key is None or not is_builtin(rec):  # is_builtin: no scene parameters set
             continue  # the plan is for the library's scenes at their defaults only
         ref = rec["reference"]
         if "spp_from" not in ref:

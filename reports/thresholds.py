@@ -200,13 +200,13 @@ def present_scenes(report: dict) -> set[str]:
 
 
 @functools.lru_cache(maxsize=256)
-def _builtin_hash(name: str, params: tuple, resolution: tuple) -> str | None:
+def _builtin_hash(name: str, resolution: tuple) -> str | None:
     from scenes import registry
     from scenes.source import content_hash
 
     info = registry.get(name)
     try:
-        return content_hash(info.path, dict(params), resolution)
+        return content_hash(info.path, {}, resolution)  # at its defaults (is_builtin)
     except Exception:  # noqa: BLE001 - a library file that cannot be hashed matches nothing
         return None
 
@@ -228,7 +228,7 @@ def is_builtin(record: dict) -> bool:
     res = record.get("resolution")
     if not (isinstance(res, list) and len(res) == 2):
         return False
-    return _builtin_hash(record["scene"], (), (int(res[0]), int(res[1]))) == record["scene_hash"]
+    return _builtin_hash(record["scene"], (int(res[0]), int(res[1]))) == record["scene_hash"]
 
 
 def matches(b: Bound, record: dict) -> bool:

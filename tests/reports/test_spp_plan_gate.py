@@ -83,7 +83,7 @@ def test_records_a_default_report_would_not_make_are_not_measured(gate):
             if (c["scene"], c["reference"]["component"]) == key:
                 if "resolution" in change:  # with its film's content hash: still the library's
                     c["resolution"] = change["resolution"]
-                    c["scene_hash"] = _builtin_hash(c["scene"], (), (32, 32))
+                    c["scene_hash"] = _builtin_hash(c["scene"], (32, 32))
                 else:
                     c["reference"]["spp_from"] = change["reference_spp_from"]
         assert all(is_builtin(c) for c in report["comparisons"])
