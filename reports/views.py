@@ -72,6 +72,12 @@ def _error_label(metric: str) -> str:
     return "error" if words == metric else f"error {words}"
 
 
+def not_judged(report: dict) -> list[str]:
+    """``scene method: why`` for each comparison with no light to judge (its numbers are 0)."""
+    return [f"{c['scene']} {c['method']}: {c['not_judged']}" for c in report["comparisons"]
+            if c.get("not_judged") and not c.get("error")]
+
+
 def problems(report: dict) -> list[dict]:
     out = []
     for r in report.get("regressions", []):
@@ -106,7 +112,7 @@ def _decorate(c: dict, folder: Path) -> dict:
     b = c.get("blame") or {}
     d["blame_text"] = {k: _pct(b.get(k)) for k in ("visible", "offscreen", "hidden", "far_share",
                                                    "reach_share")}
-    d.update(_budget_view(c.get("budget")))
+    d.update(_budget_view(c.get("budget"), c.get("not_judged")))
     return d
 
 
@@ -115,12 +121,18 @@ def _decorate(c: dict, folder: Path) -> dict:
 SHARE_MIN_TOTAL = 0.2
 
 
-def _budget_view(b: dict | None) -> dict:
+#: What a not-judged comparison's budget cells say: its terms are all 0 because reference and
+#: method are both black (no light), which a row of zeros would present as a perfect method.
+NOT_JUDGED = "not judged"
+
+
+def _budget_view(b: dict | None, not_judged: str | None = None) -> dict:
     """Summary cells (each term's share of the total signed error), the table rows and the
-    waterfall of one comparison's budget."""
-    if not b:
-        return {"budget_cells": {t: "–" for t in SUMMARY_TERMS}, "budget_rows": [],
-                "budget_svg": "", "algorithm_text": "–"}
+    waterfall of one comparison's budget; ``not_judged``: the record's reason, if it has one."""
+    if not b or not_judged:
+        mark = NOT_JUDGED if not_judged else "–"
+        return {"budget_cells": {t: mark for t in SUMMARY_TERMS}, "budget_rows": [],
+                "budget_svg": "", "algorithm_text": mark}
     total = b["total"]["mean"]
     terms = {t["name"]: t for t in b["terms"]}
     # Where the terms cancel to a small total, a term's share of it is a ratio of two small
@@ -228,7 +240,7 @@ def html(report: dict, folder: Path, update_command: str) -> str:
         report=report, comparisons=comps, scenes=scenes, problems=problems(report),
         summary_metrics=SUMMARY_METRICS, summary_terms=SUMMARY_TERMS, blame_maps=BLAME_MAPS,
         amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command,
-        not_compared=not_compared(report))
+        not_compared=not_compared(report), not_judged=not_judged(report))
 
 
 def markdown(report: dict, update_command: str) -> str:
@@ -242,6 +254,9 @@ def markdown(report: dict, update_command: str) -> str:
     if skipped:
         lines += [f"Not compared with the baseline ({len(skipped)}):", ""]
         lines += [f"- {line}" for line in skipped] + [""]
+    unjudged = not_judged(report)
+    if unjudged:
+        lines += [f"Not judged ({len(unjudged)}):", ""] + [f"- {line}" for line in unjudged] + [""]
     head = ["scene", "method", *SUMMARY_TERMS, "algorithm RMSE (floor)", *SUMMARY_METRICS, "ms"]
     lines += ["Error budget: each term's share of the total signed error (mean radiance); "
               "the terms sum to the total. Where they cancel to a small total (a percentage "
@@ -266,7 +281,7 @@ def _decorate_light(c: dict) -> dict:
     ms = {m["name"]: m["value"] for m in c["metrics"]}
     vis = c.get("visible")
     b = c.get("blame") or {}
-    budget = _budget_view(c.get("budget"))
+    budget = _budget_view(c.get("budget"), c.get("not_judged"))
     return {"metric_text": {k: fmt(ms.get(k)) for k in SUMMARY_METRICS},
             "visible_text": fmt(vis["metrics"][0]["value"]) if vis else "–",
             "blame_text": {k: _pct(b.get(k)) for k in ("offscreen", "hidden", "far_share")},

@@ -336,3 +336,30 @@ def test_knob_points_carry_the_error_against_the_layer_the_method_can_reach(repo
     # SSAO has no split: its error is against the whole reference, and no second number
     assert not any("algorithm_rmse" in p
                    for p in schema.find(rep, "cornell", "ssao")["timing"]["quality_points"])
+
+
+def test_a_comparison_not_judged_says_so_where_its_numbers_would_be(cache_env, tmp_path):
+    """A scene without light: SSDO's reference and output are black, so its budget terms are all
+    0. The summary had shown that row as a budget of zeros (a perfect method) and the page had
+    not said why; both now name it not judged, with the record's reason."""
+    import re
+
+    from reports.views import SUMMARY_TERMS
+    from scenes.registry import BUILTIN_DIR
+
+    cornell = (BUILTIN_DIR / "cornell.xml").read_text()
+    dark = tmp_path / "dark.xml"
+    dark.write_text(re.sub(r'<emitter type="point">.*?</emitter>', "", cornell, flags=re.S))
+    out = tmp_path / "rep"
+    r = run_ssgi("report", str(dark), "--method", "ssdo", "--res", "8", "--spp", "8", "--out",
+                 str(out), env=cache_env)
+    assert r.code == 0, r.stderr
+    rec = json.loads((out / "report.json").read_text())["comparisons"][0]
+    why = rec["not_judged"]
+    assert rec["budget"]["total"]["mean"] == 0.0  # what the row of zeros had shown
+    md = (out / "summary.md").read_text()
+    assert f"Not judged (1):\n\n- dark ssdo: {why}" in md
+    row = next(line for line in md.splitlines() if line.startswith("| dark | ssdo |"))
+    assert row.count("not judged") == len(SUMMARY_TERMS) + 1, row  # and the algorithm RMSE
+    page = (out / "index.html").read_text()
+    assert "Not judged (1)" in page and f"<strong>Not judged:</strong> {why}." in page
