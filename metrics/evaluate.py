@@ -32,7 +32,7 @@ def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = No
         elif name == "ssim" and not float(reference.max()) > float(reference.min()):
             undefined[name] = "the reference is constant (no data range)"
         elif name == "mean_bias" and not float(np.mean(reference, dtype=np.float64)) > 0:
-            undefined[name] = "the reference mean is 0 (a ratio of means)"
+            undefined[name] = "the mean of what it is measured against is 0 (mean bias is a ratio of means): no light"
     return tuple(n for n in names if n not in undefined), undefined
 
 

@@ -145,10 +145,12 @@ LAYER_METRICS = ("rmse", "relmse", "mean_bias")
 
 
 def algorithm_metrics(screen: np.ndarray, variance: np.ndarray, output: np.ndarray,
-                      names=LAYER_METRICS) -> list[dict]:
-    """The method against its screen-bound layer (the algorithm's own error), with floors."""
-    return [r.to_dict() for r in metrics.evaluate(
-        screen, variance, output, metrics=list(metrics.defined_metrics(names, screen)[0]))]
+                      names=LAYER_METRICS) -> tuple[list[dict], dict]:
+    """The method against its screen-bound layer (the algorithm's own error), with floors;
+    and {metric: why it is undefined there} for the others of ``names``."""
+    defined, undefined = metrics.defined_metrics(names, screen)
+    return ([r.to_dict() for r in metrics.evaluate(screen, variance, output,
+                                                    metrics=list(defined))], undefined)
 
 
 def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | None]:
@@ -198,7 +200,9 @@ def of_comparison(ms, ref, ref_area, output: np.ndarray) -> tuple[dict, tuple | 
             f"damaged or its integrator wrong: render it again (ssgi reference "
             f"{ref.meta.get('scene', 'SCENE')} --component {ms.component} --force, with the "
             "comparison's --res and --spp)")
-    out["algorithm_metrics"] = algorithm_metrics(screen, screen_var, output)
+    out["algorithm_metrics"], undefined = algorithm_metrics(screen, screen_var, output)
+    if undefined:
+        out["undefined_algorithm_metrics"] = undefined
     return out, (screen, screen_var)
 
 

@@ -290,9 +290,11 @@ def evaluate(st: Staged) -> Comparison:
         vis = None
         if ms.visible and not unjudged:
             vis, vis_var = _rgb(ref.layer(ms.visible)), _rgb(ref.variance(ms.visible))
-            against = metrics.evaluate(vis, vis_var, output,
-                                       metrics=metrics.defined_metrics(VISIBLE_METRICS, vis)[0])
+            defined, undefined_vis = metrics.defined_metrics(VISIBLE_METRICS, vis)
+            against = metrics.evaluate(vis, vis_var, output, metrics=list(defined))
             record["visible"] = {"layer": ms.visible, "metrics": [r.to_dict() for r in against]}
+            if undefined_vis:  # why a bound on one of them cannot be judged (reports/thresholds)
+                record["visible"]["undefined_metrics"] = undefined_vis
         centre, area = ref, None
         if st.other is not None:
             centre, area = (ref, st.other) if footprint == "centre" else (st.other, ref)

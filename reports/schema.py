@@ -199,6 +199,9 @@ def _comparison(c, at: str) -> None:
         inner = "metrics" if key == "visible" else "algorithm_metrics"
         if inner in part or key == "visible":
             _metric_list(part.get(inner), f"{at}.{key}.{inner}")
+        reasons = "undefined_metrics" if key == "visible" else "undefined_algorithm_metrics"
+        if part.get(reasons) is not None and not isinstance(part[reasons], dict):
+            raise ReportError(f"{at}.{key}.{reasons} must be a table; got {_kind(part[reasons])}")
     if "resolution" in c:
         r = c["resolution"]
         if not (isinstance(r, list) and len(r) == 2 and all(

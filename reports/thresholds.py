@@ -195,6 +195,18 @@ def metrics_of(record: dict, against: str) -> list[dict]:
     return record["metrics"]
 
 
+def undefined_of(record: dict, against: str) -> dict:
+    """{metric: why it is undefined against that layer} (a layer without light has no mean
+    bias); empty for records written before the layers kept their reasons."""
+    if against == "visible":
+        table = (record.get("visible") or {}).get("undefined_metrics")
+    elif against == "screen":
+        table = (record.get("budget") or {}).get("undefined_algorithm_metrics")
+    else:
+        table = record.get("undefined_metrics")
+    return table if isinstance(table, dict) else {}
+
+
 def present_scenes(report: dict) -> set[str]:
     return {c["scene"] for c in report["comparisons"]}
 
@@ -278,8 +290,8 @@ def judge(bounds: list[Bound], report: dict, *, black_must_fail: bool = False) -
             # Not a stale report: the method's records hold no such metric (an AO method has
             # no screen-bound layer, a report measures no psnr unless its scene asks for it)
             held = [x["name"] for x in metrics_of(rec, b.against)]
-            undefined = (rec.get("undefined_metrics") or {}).get(b.metric)
-            why = (f"undefined: {undefined}" if undefined and b.against == "reference" else
+            undefined = undefined_of(rec, b.against).get(b.metric)
+            why = (f"undefined: {undefined}" if undefined else
                    "it records " + ", ".join(held) if held else "it records no metric there")
             outcomes.append(Outcome(b, False, None, (
                 f"{b.label}: the comparison records no {b.metric} against the {b.against} "

@@ -252,6 +252,28 @@ def test_a_bound_on_a_metric_the_comparison_never_records_says_so(report, tmp_pa
         in judged[0]
 
 
+def test_a_bound_on_mean_bias_against_a_layer_without_light_says_why(report, tmp_path):
+    """furnace SSDO: no light reaches its visible occluders, so that layer has no mean bias. A
+    bound on it said "it records rmse, relmse" and not why."""
+    from reports import schema
+
+    _, rep = report
+    one = {**rep, "comparisons": [c for c in rep["comparisons"]
+                                  if (c["scene"], c["method"]) == ("furnace", "ssdo")]}
+    assert [m["name"] for m in one["comparisons"][0]["visible"]["metrics"]] == ["rmse", "relmse"]
+    src = schema.write(tmp_path / "one.json", one)
+    bounds = tmp_path / "b.toml"
+    for against in ("visible", "screen"):
+        bounds.write_text('version = 1\n[[bound]]\nscene = "furnace"\nmethod = "ssdo"\n'
+                          f'metric = "mean_bias"\nagainst = "{against}"\nmax = 0.1\n'
+                          'reason = "r"\n')
+        r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds))
+        assert r.code == 1, r.stderr
+        assert (f"records no mean_bias against the {against} (undefined: the mean of what it is "
+                "measured against is 0 (mean bias is a ratio of means): no light); the bound "
+                "cannot be judged") in r.stdout, r.stdout
+
+
 def test_only_present_leaves_out_bounds_of_methods_the_report_does_not_hold(report, tmp_path):
     """One bounds file for two of a user's methods could not gate a report of one of them:
     the other's name was "unknown" (exit 2), --only-present or not."""
