@@ -20,7 +20,8 @@ def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = No
     """(the metrics defined for this reference, {metric: why not} for the others).
 
     A film of 1x64 pixels has no 7x7 SSIM window, and an all-black reference has no SSIM data
-    range and no mean to divide by: those metrics are undefined there, not the comparison.
+    range, no PSNR peak (at the default, its maximum) and no mean to divide by: those metrics
+    are undefined there, not the comparison.
     A comparison that is not judged (:func:`not_judged`) has no metric at all."""
     if not_judged:
         return (), {name: f"not judged: {not_judged}" for name in names}
@@ -31,6 +32,8 @@ def defined_metrics(names, reference: np.ndarray, *, not_judged: str | None = No
             undefined[name] = f"needs at least {SSIM_WIN_SIZE}x{SSIM_WIN_SIZE} pixels; got {w}x{h}"
         elif name == "ssim" and not float(reference.max()) > float(reference.min()):
             undefined[name] = "the reference is constant (no data range)"
+        elif name == "psnr" and not float(reference.max()) > 0:
+            undefined[name] = "the reference is black: its default peak (the maximum) is 0"
         elif name == "mean_bias" and not float(np.mean(reference, dtype=np.float64)) > 0:
             undefined[name] = "the mean of what it is measured against is 0 (mean bias is a ratio of means): no light"
     return tuple(n for n in names if n not in undefined), undefined

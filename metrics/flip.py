@@ -45,6 +45,12 @@ _TONEMAPPERS = ("aces", "hable", "reinhard")
 #: The smallest ppd FLIP is defined for here: at ppd < 1.7 the feature filters' one-pixel taps
 #: underflow in float32 and flip-evaluator's map loses its edge and point term.
 MIN_PPD = 2.0
+#: The largest: the filters reach 0.135 ppd pixels (1,351 at 10,000 ppd, a screen seen through
+#: a microscope); at 1e12 the numpy path asked for 2 TiB of taps and failed with MemoryError.
+MAX_PPD = 1e4
+#: Each exposure is one LDR-FLIP pass (0.02 s at 128x128 here): a thousand cover 16 stops at
+#: 1/60 stop, and a billion had run out of memory instead of being refused.
+MAX_NUM_EXPOSURES = 1000
 #: ``"numpy"`` (:mod:`metrics.flip_numpy`) or ``"flip-evaluator"`` (the package itself).
 IMPLEMENTATIONS = ("numpy", "flip-evaluator")
 IMPLEMENTATION = "numpy"
@@ -93,6 +99,10 @@ def _check_ppd(ppd) -> float:
         raise MetricInputError(
             f"FLIP ppd = {ppd!r}; it must be >= {MIN_PPD:g} (below 1.7 the edge and point filters' "
             "outer taps underflow in float32 and flip-evaluator drops its feature term)")
+    if p > MAX_PPD:
+        raise MetricInputError(
+            f"FLIP ppd = {ppd!r}; it must be <= {MAX_PPD:g} (its filters reach 0.135 ppd pixels: "
+            f"{0.135 * MAX_PPD:.0f} at the limit)")
     return p
 
 
@@ -139,9 +149,10 @@ def hdr_parameters(*, ppd=PPD, start_exposure=HDR_START_EXPOSURE, stop_exposure=
         raise MetricInputError(
             f"HDR-FLIP exposure range [{start_exposure!r}, {stop_exposure!r}]; "
             "start and stop must be finite with start < stop")
-    if not isinstance(num_exposures, (int, np.integer)) or num_exposures < 2:
-        raise MetricInputError(
-            f"HDR-FLIP num_exposures = {num_exposures!r}; it must be an integer >= 2")
+    if not isinstance(num_exposures, (int, np.integer)) or isinstance(num_exposures, bool) \
+            or not 2 <= num_exposures <= MAX_NUM_EXPOSURES:
+        raise MetricInputError(f"HDR-FLIP num_exposures = {num_exposures!r}; it must be an "
+                               f"integer in [2, {MAX_NUM_EXPOSURES}]")
     if str(tonemapper).lower() not in _TONEMAPPERS:
         raise MetricInputError(f"FLIP tonemapper {tonemapper!r} is not one of {_TONEMAPPERS}")
     return {"ppd": p, "startExposure": start, "stopExposure": stop,

@@ -22,6 +22,25 @@ COLUMNS = 1024
 
 def stable_sum(x) -> float:
     a = np.asarray(x, dtype=np.float64).ravel()
+    try:
+        with np.errstate(over="ignore"):  # an overflowing column sum is handled below
+            total = _sum(a)
+    except OverflowError:  # fsum's partial sums went past float64
+        total = math.nan
+    if math.isfinite(total) or not np.isfinite(a).all():
+        return total
+    # Finite values whose partial sums overflow (1e308 + 1e308 - 1e308), where fsum raised:
+    # scaled by a power of two (exact, but for values 2^1074 below the largest) no sum of them
+    # can overflow; the total is scaled back, to inf only where the whole is beyond float64.
+    exponent = int(np.frexp(np.max(np.abs(a)))[1])
+    total = _sum(np.ldexp(a, -exponent))
+    try:
+        return math.ldexp(total, exponent)
+    except OverflowError:
+        return math.copysign(math.inf, total)
+
+
+def _sum(a: np.ndarray) -> float:
     if a.size <= EXACT_UP_TO:
         return math.fsum(a.tolist())
     if a.size % COLUMNS:  # padded with zeros to whole rows (a 128x128 RGB image needs none)

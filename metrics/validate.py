@@ -152,7 +152,9 @@ def require_range(image: np.ndarray, name: str, low: float, high: float, rule: s
 
 
 def require_positive_finite(value, name: str) -> float:
-    """Return `value` as a float, refusing NaN, Inf, zero and negative values."""
+    """Return `value` as a float, refusing NaN, Inf, zero, negative values and booleans."""
+    if isinstance(value, (bool, np.bool_)):  # float(True) is 1.0: a flag passed as a number
+        raise MetricInputError(f"{name} = {value!r} is not a number")
     try:
         v = float(value)
     except (TypeError, ValueError):

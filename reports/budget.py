@@ -24,6 +24,7 @@ the error the screen-bound layer's own Monte Carlo noise would give.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,7 +118,8 @@ def budget(start: np.ndarray, output: np.ndarray, links: list[Link], *,
            algorithm_floor: float | None = None) -> dict:
     """The terms of ``output - start`` along ``links`` (see :func:`chain`), as JSON data: each
     term's mean radiance (signed) and the RMSE of its image, the total, and the residual of the
-    terms' sum against the total (relative to the larger of the total's and the start's mean)."""
+    terms' sum against the total (relative to the largest of the total's, the start's and
+    each term's mean)."""
     start = _f64(start)
     out = _f64(output)
     images = [start] + [link.image for link in links] + [out]
@@ -129,8 +131,12 @@ def budget(start: np.ndarray, output: np.ndarray, links: list[Link], *,
                       "rmse": float(np.sqrt(stable_mean(np.square(d))))})
     total = out - start
     total_mean = stable_mean(total)
-    residual = abs(sum(t["mean"] for t in terms) - total_mean)
-    scale = max(abs(total_mean), abs(stable_mean(start)), 1e-30)
+    residual = abs(math.fsum(t["mean"] for t in terms) - total_mean)
+    # The terms' own sizes too: where reference and output are both black the total and start
+    # are 0 while the links between them are not, and their rounding (1e-16) divided by a
+    # 1e-30 floor read as a budget that missed by 1e14.
+    scale = max(abs(total_mean), abs(stable_mean(start)), *(abs(t["mean"]) for t in terms),
+                1e-30)
     if algorithm_floor is not None:
         terms[-1]["noise_floor"] = float(algorithm_floor)
     return {"against": "area" if names[0] == "footprint" else "centre",

@@ -74,6 +74,11 @@ def test_nonpositive_parameters():
         metrics.relmse(img, img, eps=0)
     with pytest.raises(MetricInputError, match=r"PSNR peak = -1"):
         metrics.psnr(img, img, peak=-1)
+    # float(True) is 1.0: a flag passed where a number belongs had given relMSE eps 1, 0 dB
+    with pytest.raises(MetricInputError, match=r"relMSE eps = True is not a number"):
+        metrics.relmse(img, img, eps=True)
+    with pytest.raises(MetricInputError, match=r"PSNR peak = True is not a number"):
+        metrics.psnr(img, img, peak=True)
     with pytest.raises(MetricInputError, match=r"PSNR peak defaults to the reference maximum, which is 0"):
         metrics.psnr(np.zeros((2, 2)), np.ones((2, 2)))
     with pytest.raises(MetricInputError, match=r"mean_bias .* needs a reference mean > 0"):

@@ -206,8 +206,11 @@ def test_values_just_below_the_tone_mapper_limit_agree():
     ({"ppd": 0.0}, "ppd"),
     ({"ppd": float("nan")}, "ppd"),
     ({"ppd": 1.5}, r"ppd = 1.5; it must be >= 2"),  # the package drops its feature term there
+    ({"ppd": 1e12}, r"ppd = 1000000000000.0; it must be <= 10000"),  # 2 TiB of filter taps
+    ({"ppd": True}, r"FLIP ppd = True is not a number"),  # float(True) is 1.0
     ({"start_exposure": 2.0, "stop_exposure": 1.0}, "start < stop"),
     ({"num_exposures": 1}, "num_exposures"),  # the library silently returns 0 for one exposure
+    ({"num_exposures": 10**9}, r"num_exposures = 1000000000; it must be an integer in \[2, 1000\]"),
     ({"tonemapper": "filmic"}, "tonemapper"),
 ])
 def test_bad_parameters_are_refused_before_flip(kwargs, message, impl, no_flip_call):

@@ -160,3 +160,27 @@ def test_stable_sum_gives_the_same_bits_wherever_the_array_sits(size):
     assert len(sums) == 1, sums
     exact = math.fsum(x.tolist())
     assert abs(sums.pop() - exact) <= 4 * np.spacing(exact)  # column sums then fsum: a few ulp
+
+
+def test_stable_sum_of_finite_values_whose_partial_sums_overflow():
+    """math.fsum raised OverflowError (out of the metrics' own error type) for finite values
+    whose running sum passes float64's range, whatever the whole."""
+    from metrics.reduce import stable_sum
+
+    assert stable_sum([1e308, 1e308, -1e308]) == 1e308
+    assert stable_sum(np.full(5000, 1e308)) == np.inf
+    assert stable_sum(np.r_[np.full(3000, 1e308), np.full(3000, -1e308)]) == 0.0
+    with np.errstate(over="ignore"):  # numpy's own reduction of the variances says so
+        assert metrics.noise_floor("mse", np.zeros((4, 4, 3)), np.full((4, 4, 3), 1e308)) == np.inf
+
+
+def test_psnr_is_undefined_against_a_black_reference_as_ssim_and_mean_bias_are():
+    from metrics.evaluate import defined_metrics
+
+    names, undefined = defined_metrics(("rmse", "relmse", "psnr", "ssim", "mean_bias"),
+                                       np.zeros((16, 16, 3)))
+    assert names == ("rmse", "relmse") and set(undefined) == {"psnr", "ssim", "mean_bias"}
+    assert "its default peak (the maximum) is 0" in undefined["psnr"]
+    # so the pipeline's evaluation of what is defined runs, where it had raised for psnr
+    assert len(metrics.evaluate(np.zeros((16, 16, 3)), None, np.full((16, 16, 3), 0.1),
+                                metrics=names)) == 2

@@ -47,6 +47,19 @@ def test_a_shorter_chain_without_the_footprint_or_blame():
     assert b["terms"][0]["rmse"] == pytest.approx(np.sqrt((d ** 2).mean()), rel=1e-12)
 
 
+def test_a_black_reference_and_output_with_lit_links_closes_within_rounding():
+    """Reference and output black, the layers between them not: the total and the start are 0,
+    and the terms' rounding (1e-16) over a 1e-30 floor had read as a residual of 1e14."""
+    rng = np.random.default_rng(1)
+    black = np.zeros((4, 4, 3), np.float32)
+    start, links = budget.chain(area=None, centre=black, near=_img(rng)[:4, :4],
+                                offscreen=_img(rng)[:4, :4], hidden=_img(rng)[:4, :4],
+                                screen=_img(rng)[:4, :4])
+    b = budget.budget(start, black, links)
+    assert b["total"]["mean"] == 0.0 and max(abs(t["mean"]) for t in b["terms"]) > 0.1
+    assert b["sum_residual"] <= budget.SUM_TOLERANCE, b["sum_residual"]
+
+
 def test_waterfall_has_a_bar_per_term_and_the_total():
     from reports.plots import waterfall_svg
 
