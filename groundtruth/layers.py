@@ -120,3 +120,11 @@ def mean_channels(layer: str) -> list[str]:
 
 def variance_channels(layer: str) -> list[str]:
     return [f"{VARIANCE_PREFIX}{layer}.{c}" for c in CHANNELS]
+
+
+def depends_on_radius(layer: str) -> bool:
+    """Whether a layer's quantity changes with the method's radius: AO (occlusion within it) and
+    the layers split by distance (``near``, ``far``); not the others, which sum over distance
+    (``indirect1.diffuse``, ``env.diffuse``, the direct light)."""
+    fields = layer.split(".")
+    return fields[0] == "ao" or any(f in DISTANCES for f in fields)

@@ -20,6 +20,7 @@ import numpy as np
 
 import metrics
 from renderer import registry
+from groundtruth.layers import depends_on_radius
 from scenes.errors import InputError
 
 from . import images
@@ -252,10 +253,19 @@ def error_law(spp: np.ndarray, rmse: np.ndarray) -> tuple[float, float]:
 
 
 def equal_error_seconds(fit: dict, error: float) -> float | None:
-    """Mitsuba's seconds to reach RMSE ``error`` by the fit: t0 + c * (s / error)^(1 / rate)."""
+    """Mitsuba's seconds to reach RMSE ``error`` by the fit: t(n) at n = (s / error)^(1 / rate)
+    samples, and a render has at least one. The linear law gives t0 + c * n. The proportional
+    law's c * n holds from its point of most samples up (it overstates there, t0 >= 0); below
+    it, it understated by the launches it leaves out: 0.45 spp of mirror-floor's SSR at 0.003 s,
+    where a 2 spp render took 0.026 s. There the time is the least one measured at n samples or
+    more, since fewer samples take no longer."""
     if error <= 0 or fit["s"] <= 0:
         return None
-    return fit["t0"] + fit["seconds_per_spp"] * (fit["s"] / error) ** (1.0 / fit["rate"])
+    n = max((fit["s"] / error) ** (1.0 / fit["rate"]), 1.0)
+    if fit["time_law"] == "linear":
+        return fit["t0"] + fit["seconds_per_spp"] * n
+    measured = [p["seconds"] for p in fit["points"] if p["spp"] >= n]
+    return min(measured) if measured else fit["seconds_per_spp"] * n
 
 
 def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=None,
@@ -285,6 +295,11 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     base = dict(scene_params or {})
     loaded_by_params[()] = scenes.load(source, resolution=resolution, parameters=base)
     kinds = classify_grid(grid, loaded_by_params[()], method, declared)
+    both = sorted((name, kinds[name]) for name in grid if kinds[name] in base)
+    if both:  # the --param value had rendered while the record kept --scene-set's
+        name, param = both[0]
+        raise InputError(f"--param {name} sets the scene's {param}, which --scene-set gives too "
+                         f"({param}={base[param]}); give it once")
     for values in itertools.product(*(grid[n] for n in names)):
         setting = dict(zip(names, values))
         own = {kinds[k]: v for k, v in setting.items() if kinds[k] is not None}
@@ -339,13 +354,22 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         alg = rec["budget"]["terms"][-1]
         point["algorithm_rmse"] = alg["rmse"]
         point["algorithm_floor"] = alg.get("noise_floor", floor)
-        key = tuple(sorted(scene_params.items())) + (("radius", rec["reference"]["method_params"]["radius"]),)
+        # One fit per layer: SSDO's indirect1.diffuse is the same quantity at every radius (its
+        # images differ in the last bits), and a sweep of the radius had fitted it once per
+        # value, from renders with the same errors, with times apart by their noise alone
+        # (speed-ups of 0.29 and 0.69). AO's layer, and a .near one, are other images.
+        radius = rec["reference"]["method_params"]["radius"]
+        key = (tuple(sorted(scene_params.items())),
+               radius if depends_on_radius(rec["reference"]["layer"]) else None)
         if with_mitsuba and key not in fits:
-            fits[key] = mitsuba_fit(loaded, method, cmp.reference, floor or 0.0,
-                                    rec["reference"]["method_params"], spps,
-                                    footprint=rec["reference"]["footprint"])
+            fits[key] = {"fit": mitsuba_fit(loaded, method, cmp.reference, floor or 0.0,
+                                            rec["reference"]["method_params"], spps,
+                                            footprint=rec["reference"]["footprint"]),
+                         "radius": radius, "radii": []}
         if with_mitsuba:
-            fit = fits[key]
+            if radius not in fits[key]["radii"]:
+                fits[key]["radii"].append(radius)
+            fit = fits[key]["fit"]
             t_m = equal_error_seconds(fit, point["rmse"])
             point["mitsuba_seconds"] = t_m
             point["speedup"] = None if t_m is None else t_m / max(point["seconds"], 1e-12)
@@ -365,10 +389,13 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         else:
             first_of[digest] = p["setting"]
     pareto(points)
-    best = min(points, key=lambda p: p["rmse"])
+    identical = len(points) > 1 and len(first_of) == 1
+    # one image at every point: no setting is better, whatever the rounding of their errors
+    best = None if identical else min(points, key=lambda p: p["rmse"])
     return {"scene": source.name, "method": method, "grid": grid, "scene_params": base,
             "resolution": list(loaded.resolution), "points": points,
-            "mitsuba": [dict(fit, scene_params={**base, **dict(k[:-1])}, radius=k[-1][1])
-                        for k, fit in fits.items()],
-            "error_floor": best["rmse"], "error_floor_setting": best["setting"],
-            "identical_outputs": len(points) > 1 and len(first_of) == 1}
+            "mitsuba": [dict(f["fit"], scene_params={**base, **dict(k[0])}, radius=f["radius"],
+                             radii=f["radii"]) for k, f in fits.items()],
+            "error_floor": points[0]["rmse"] if identical else best["rmse"],
+            "error_floor_setting": None if identical else best["setting"],
+            "identical_outputs": identical}

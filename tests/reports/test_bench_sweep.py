@@ -117,12 +117,33 @@ def test_pareto_marks_exactly_the_undominated_points():
 
 
 def test_equal_error_time_follows_the_fitted_error_law():
-    fit = {"s": 0.2, "rate": 0.5, "seconds_per_spp": 0.01, "t0": 0.5}
+    fit = {"s": 0.2, "rate": 0.5, "seconds_per_spp": 0.01, "t0": 0.5, "time_law": "linear"}
     # RMSE 0.02 needs (0.2 / 0.02)^2 = 100 spp: 0.5 s + 100 * 0.01 s.
     assert sweep.equal_error_seconds(fit, 0.02) == pytest.approx(1.5)
     assert sweep.equal_error_seconds(fit, 0.0) is None
     # a sampler converging as 1 / spp needs (0.2 / 0.02)^1 = 10 spp
     assert sweep.equal_error_seconds({**fit, "rate": 1.0}, 0.02) == pytest.approx(0.6)
+
+
+def test_the_proportional_law_is_never_below_a_time_measured_at_more_samples():
+    """far-wall SSDO at 32x32: 2, 8 and 32 spp took 0.0324, 0.035 and 0.0216 s, so the law was
+    proportional, and 2.6 spp read 0.0017 s (c * n) and a speed-up of 0.07 where a measured
+    render of more samples had taken 0.0216 s; mirror-floor's SSR read 0.45 spp at 0.003 s."""
+    points = [{"spp": 2, "seconds": 0.0324}, {"spp": 8, "seconds": 0.035},
+              {"spp": 32, "seconds": 0.0216}]
+    c = 0.0216 / 32
+    fit = {"s": 0.05, "rate": 0.5, "seconds_per_spp": c, "t0": 0.0, "time_law": "proportional",
+           "points": points}
+    at = lambda n: sweep.equal_error_seconds(fit, 0.05 / n ** 0.5)  # noqa: E731 - error at n spp
+    assert at(2.6) == pytest.approx(0.0216)  # the 8 and 32 spp renders: the least of them
+    assert at(0.45) == pytest.approx(0.0216)  # at least one sample, and no fewer than measured
+    assert at(100) == pytest.approx(c * 100)  # beyond the largest: c * n overstates (t0 >= 0)
+    assert at(32) == pytest.approx(0.0216)
+    times = [at(n) for n in np.geomspace(0.1, 1000, 60)]
+    assert all(t >= min(p["seconds"] for p in points) - 1e-15 for t in times)
+    # the linear law's line holds where it was fitted, and a render has one sample at least
+    line = {**fit, "time_law": "linear", "seconds_per_spp": 0.001, "t0": 0.02}
+    assert sweep.equal_error_seconds(line, 0.05 / 0.45 ** 0.5) == pytest.approx(0.021)
 
 
 def test_the_time_law_never_gives_samples_for_free():
@@ -206,6 +227,9 @@ def test_the_error_law_recovers_its_rate_and_keeps_it_in_range():
     # one scene parameter by two names: both points had rendered spp = 16
     (("--param", "spp=4,8", "--param", "scene.spp=16"),
      "--param scene.spp and --param spp both set the scene's spp"),
+    # --param's value had rendered while the record kept --scene-set's
+    (("--scene-set", "spp=16", "--param", "spp=4,8"),
+     "--param spp sets the scene's spp, which --scene-set gives too (spp=16); give it once"),
 ])
 def test_sweep_bad_input(args, fragment, cache_env):
     assert_bad_input(run_ssgi("sweep", "cornell", "--method", "ssao", "--res", "16", *args,
@@ -251,6 +275,24 @@ def test_points_that_render_the_same_image_are_named(cache_env):
     assert "(the same image as rays=1)" in r.stdout
     assert "every point rendered the same image" in r.stdout
     assert "error floor" not in r.stdout
+    data = json.loads(run_ssgi("sweep", "mirror-floor", "--method", "ssr-hiz", "--res", "16",
+                               "--spp", "8", "--param", "rays=1,4", "--repeats", "1",
+                               "--no-mitsuba", "--json", env=cache_env).stdout)
+    assert data["identical_outputs"] and data["error_floor_setting"] is None  # had named one
+
+
+def test_radii_that_leave_the_compared_layer_as_it_is_share_one_mitsuba_fit(cache_env):
+    """SSDO is judged against indirect1.diffuse, which no radius changes: a sweep of the radius
+    had fitted Mitsuba once per value from the same renders, and the two fits' times differed by
+    their noise alone (speed-ups 0.29 and 0.69 for RMSE* 0.119 and 0.114)."""
+    r = run_ssgi("sweep", "cornell", "--method", "ssdo", "--param", "radius=0.25,0.5", "--res",
+                 "16", "--spp", "16", "--repeats", "1", "--json", env=cache_env)
+    assert r.code == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert len(data["mitsuba"]) == 1 and data["mitsuba"][0]["radii"] == [0.25, 0.5]
+    fit = data["mitsuba"][0]
+    for p in data["points"]:
+        assert p["mitsuba_seconds"] == pytest.approx(sweep.equal_error_seconds(fit, p["rmse"]))
 
 
 def test_a_user_method_is_named_by_its_name(cache_env):
