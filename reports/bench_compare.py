@@ -199,7 +199,28 @@ def _checked(stats: dict, where: str) -> dict:
                                and all(_number(x) and x >= 0 for x in xs)):
         raise InputError(f"{where}.samples must be {stats['repeats']!r} finite numbers >= 0 "
                          f"(one per repeat); got {json.dumps(xs)[:60]}")
+    if xs is not None:
+        # The table shows the medians and the verdict weighs the samples: a median that is not
+        # theirs (an edited file) had printed 23.55 -> 47.1 ms beside "x1.00, within noise".
+        own = statistics.median(xs)
+        if not math.isclose(stats["median"], own, rel_tol=1e-9, abs_tol=1e-300):
+            raise InputError(f"{where}: median {stats['median']!r} is not the median of its "
+                             f"samples ({own!r}); the file was edited or damaged")
     return stats
+
+
+def row_identities(result: dict) -> dict[str, str]:
+    """What each pass-time timing measured, beyond its key: the scene and settings of its row
+    (``ssgi bench`` writes both), as canonical JSON."""
+    out = {}
+    for size, methods in _objects(result, "pass_times", "").items():
+        for method, row in _objects(result["pass_times"], size, "pass_times.").items():
+            ident = json.dumps({"scene": row.get("scene"), "settings": row.get("settings")},
+                               sort_keys=True)
+            for name in _objects(row, "passes", f"pass_times.{size}.{method}.").keys():
+                out[f"{size}px {method} pass {name}"] = ident
+            out[f"{size}px {method} total"] = ident
+    return out
 
 
 def timings(result: dict) -> dict[str, dict]:
@@ -303,37 +324,54 @@ def _convertible(a: str, b: str) -> bool:
 
 @dataclass(frozen=True)
 class Unmatched:
-    """The timings of one run only, and those whose units do not convert."""
+    """The timings of one run only, those whose units do not convert, and those whose rows
+    measured another scene or other settings."""
 
     only_old: list[str]
     only_new: list[str]
     other_units: list[str]
+    other_rows: list[str]
 
     def rows(self) -> list[tuple[str, str]]:
         return ([(k, "only in OLD") for k in self.only_old]
                 + [(k, "only in NEW") for k in self.only_new]
-                + [(k, "units do not convert") for k in self.other_units])
+                + [(k, "units do not convert") for k in self.other_units]
+                + [(k, "another scene or other settings") for k in self.other_rows])
 
     def summary(self) -> str:
         parts = [f"{len(v)} {what}" for what, v in (("only in OLD", self.only_old),
                                                     ("only in NEW", self.only_new),
                                                     ("in units that do not convert",
-                                                     self.other_units)) if v]
+                                                     self.other_units),
+                                                    ("of another scene or other settings",
+                                                     self.other_rows)) if v]
         return ("; not compared: " + ", ".join(parts)) if parts else ""
+
+
+def _same_row(old: dict, new: dict):
+    """key -> whether both runs' rows measured the same scene with the same settings (a commit
+    that changed the bench's scenes or settings had read as a regression of the same timing)."""
+    a, b = row_identities(old), row_identities(new)
+    return lambda key: a.get(key) == b.get(key)
 
 
 def unmatched(old: dict, new: dict) -> Unmatched:
     before, after = timings(old), timings(new)
+    same = _same_row(old, new)
+    both = [k for k in after if k in before]
     return Unmatched([k for k in before if k not in after], [k for k in after if k not in before],
-                     [k for k in after if k in before
-                      and not _convertible(before[k]["unit"], after[k]["unit"])])
+                     [k for k in both if not _convertible(before[k]["unit"], after[k]["unit"])],
+                     [k for k in both if _convertible(before[k]["unit"], after[k]["unit"])
+                      and not same(k)])
 
 
 def compare(old: dict, new: dict) -> list[Change]:
-    """Every timing present in both results (in units that convert), in the new result's order,
-    the new one in the old one's unit."""
+    """Every timing present in both results (in units that convert, of rows that measured the
+    same scene with the same settings), in the new result's order, the new one in the old
+    one's unit."""
     before, after = timings(old), timings(new)
-    common = [k for k in after if k in before
+    same = _same_row(old, new)
+    common = [k for k in after if k in before and same(k)
               and _convertible(before[k]["unit"], after[k]["unit"])]
     if not common:
         raise InputError(
@@ -342,8 +380,13 @@ def compare(old: dict, new: dict) -> list[Change]:
     pairs = []
     for k in common:
         unit = before[k]["unit"]
-        pairs.append((k, unit, before[k],
-                      after[k] if after[k]["unit"] == unit else _in_unit(after[k], unit)))
+        converted = after[k] if after[k]["unit"] == unit else _in_unit(after[k], unit)
+        if not all(finite(x) for x in [converted["median"], *(converted.get("samples") or [])]):
+            # 1e306 s is finite, and inf in ms: it had printed "xinf xnan" and, with --json,
+            # ended in an internal error
+            raise InputError(f"{k}: {after[k]['median']!r} {after[k]['unit']} is beyond any "
+                             f"number in {unit}; not a timing")
+        pairs.append((k, unit, before[k], converted))
     weighed = sum(_logs(a) is not None and _logs(b) is not None for _, _, a, b in pairs)
     return [Change(k, unit, a, b, weighed) for k, unit, a, b in pairs]
 
@@ -371,6 +414,8 @@ def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False
     width = max(len(k) for k in [c.key for c in changes] + [k for k, _ in missing.rows()])
     lines.append(f"{'timing':<{width}}  {'old median':<20}  {'new median':<20}"
                  f"  {'change':>8}  {'needs':>6}  verdict")
+    lines.append("  change: the ratio of the repeats' geometric means, which the test weighs "
+                 "(the medians' ratio where it cannot)")
     for c in changes:
         if all_rows or c.verdict in ("slower", "faster"):
             ratio = "-" if c.ratio is None else f"x{c.ratio:.2f}"

@@ -409,6 +409,57 @@ def test_units_that_convert_are_compared_and_the_rest_is_counted(tmp_path):
                for ln in r.stdout.splitlines())
 
 
+def test_a_row_of_another_scene_or_other_settings_is_not_compared(tmp_path):
+    """A commit that changed the bench's settings (SSAO at 64 samples, 3x the time) had read as
+    "1 slower" (exit 1), and one that changed its scene was compared without a word."""
+    old = _made_up({"ao": [10 * x for x in QUIET], "blur": [2 * x for x in QUIET]})
+    old["pass_times"]["64"]["m"].update(scene="cornell", settings={"ssao": {"samples": 16}})
+    for change in ({"settings": {"ssao": {"samples": 64}}}, {"scene": "mirror-floor"}):
+        new = copy.deepcopy(old)
+        new["pass_times"]["64"]["m"].update(change)
+        new["pass_times"]["64"]["m"]["passes"]["ao"]["wall"] = _scaled(
+            new["pass_times"]["64"]["m"]["passes"]["ao"]["wall"], 3.0)
+        with pytest.raises(Exception, match="no timing in common"):
+            bc.compare(old, new)  # every timing of the row measured something else
+        assert bc.unmatched(old, new).other_rows == ["64px m pass ao", "64px m pass blur"]
+        new["pass_times"]["64"]["n"] = copy.deepcopy(old["pass_times"]["64"]["m"])
+        old2 = copy.deepcopy(old)
+        old2["pass_times"]["64"]["n"] = copy.deepcopy(old["pass_times"]["64"]["m"])
+        r = run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old2)),
+                     "--new", str(_write(tmp_path / "new.json", new)), "--all")
+        assert r.code == 0, (r.stdout, r.stderr)
+        assert "not compared: 2 of another scene or other settings" in r.stdout, r.stdout
+        assert any(ln.startswith("64px m pass ao") and
+                   ln.rstrip().endswith("another scene or other settings")
+                   for ln in r.stdout.splitlines())
+
+
+def test_a_median_that_is_not_its_samples_is_refused(tmp_path):
+    """The table shows medians and the test weighs the samples: a doubled median alone had
+    printed 23.55 -> 47.1 ms beside x1.00, within noise."""
+    old = _made_up({"ao": [10 * x for x in QUIET]})
+    new = copy.deepcopy(old)
+    new["pass_times"]["64"]["m"]["passes"]["ao"]["wall"]["median"] *= 2
+    assert_bad_input(run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                              "--new", str(_write(tmp_path / "new.json", new))),
+                     "pass_times.64.m.passes.ao.wall: median 20.0 is not the median of its "
+                     "samples (10.0)")
+
+
+def test_a_timing_beyond_any_number_in_the_old_unit_is_bad_input(tmp_path):
+    """1e306 s is finite and inf in ms: it had printed xinf xnan, and with --json ended in an
+    internal error (exit 70)."""
+    from reports.bench import spread
+
+    old = _made_up({"ao": [10 * x for x in QUIET]})
+    new = copy.deepcopy(old)
+    new["pass_times"]["64"]["m"]["passes"]["ao"]["wall"] = spread([1e306 * x for x in QUIET], "s")
+    for extra in ((), ("--json",)):
+        assert_bad_input(run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                                  "--new", str(_write(tmp_path / "new.json", new)), *extra),
+                         "64px m pass ao: 1e+306 s is beyond any number in ms; not a timing")
+
+
 def test_a_bench_of_another_kind_is_refused_before_the_run(two_runs, tmp_path):
     """A full bench compared with a --quick run shares no timing: said at once, not after the
     whole bench has run and written --out."""
