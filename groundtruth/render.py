@@ -106,14 +106,17 @@ def component_params(loaded, component, method_params=None, max_depth=None) -> d
     if unknown:
         raise InputError(f"unknown method parameter(s) {', '.join(sorted(unknown))}; "
                          "the references take: radius")
+    # The camera's view of the emitters (Mitsuba's hide_emitters), in the key only where set so
+    # that every other scene keeps its entries
+    hidden = {"hide_emitters": True} if getattr(loaded.data, "hide_emitters", False) else {}
     if component == "full":
         depth = max_depth if max_depth is not None else loaded.data.max_depth
         depth = 8 if depth is None else depth
         if not isinstance(depth, int) or isinstance(depth, bool) or not (depth == -1 or depth >= 1):
             raise InputError(f"max_depth must be -1 (unlimited) or >= 1; got {depth!r}")
-        return {"max_depth": int(depth)}
+        return {"max_depth": int(depth), **hidden}
     if component == "direct":
-        return {}
+        return hidden
     radius = given["radius"] if "radius" in given else method_radius(loaded.source.info,
                                                                       loaded.data)
     try:
@@ -159,12 +162,14 @@ def make_integrator(mi, s: RenderSettings, near_clip: float = 0.0):
 
 
 def _make(mi, s: RenderSettings, near_clip: float):
+    hide = bool(s.params.get("hide_emitters", False))
     if s.component == "full":
-        return mi.load_dict({"type": "path", "max_depth": s.params["max_depth"]})
+        return mi.load_dict({"type": "path", "max_depth": s.params["max_depth"],
+                             "hide_emitters": hide})
     if s.component == "direct":
         # path with max_depth=2: emission seen by the camera + at the first hit emitter sampling
         # and BSDF sampling of emitters, MIS-combined (see groundtruth/__init__.py).
-        return mi.load_dict({"type": "path", "max_depth": 2})
+        return mi.load_dict({"type": "path", "max_depth": 2, "hide_emitters": hide})
     if s.component == "ao":
         return mi.load_dict({"type": integrators.AO_NAME, "radius": s.params["radius"]})
     if s.component == "env":

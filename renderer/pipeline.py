@@ -73,6 +73,27 @@ class RenderResult:
         return h.hexdigest()
 
 
+#: The outputs that are the camera's own view of the scene, emission and background included.
+CAMERA_VIEWS = ("direct", "composite")
+
+
+def hide_seen_emitters(arrays: dict, frame) -> None:
+    """A scene whose integrator hides its emitters (Mitsuba's ``hide_emitters``): in the camera's
+    views the emission at each pixel and the environment behind the geometry are black, as in
+    Mitsuba's path tracer. Only there: the passes still read the direct texture with them, since
+    a mirror shows the light it reflects, hidden or not."""
+    views = [name for name in CAMERA_VIEWS if name in arrays]
+    if not views:
+        return
+    emission = frame.read("emission")[..., :3]
+    background = frame.read("normal")[..., 3] < 0.5  # the G-buffer's coverage (direct.frag)
+    for name in views:
+        # >= 0: an emitter whose surface reflects nothing leaves float32 rounding of +-1 ulp
+        seen = np.maximum(arrays[name] - emission, 0.0)
+        seen[background] = 0.0
+        arrays[name] = np.ascontiguousarray(seen, dtype=np.float32)
+
+
 def check_finite(arrays: dict, method: str = "") -> None:
     """Raise :class:`NonFiniteError` naming the first array holding NaN or Inf."""
     for name, arr in arrays.items():
@@ -299,6 +320,8 @@ class Renderer:
         ctxmod.check(self.ctx, f"render {method}")
         channels = {o: n for m in methods for p in m.passes for o, n in p.outputs.items()}
         arrays = {name: self._read(tex, channels.get(name, 3)) for name, tex in outputs.items()}
+        if self.scene.hide_emitters:
+            hide_seen_emitters(arrays, frame)
         if ctxmod.debug_enabled():  # every texture a pass wrote, not only the outputs
             check_finite({**{f"frame.{k}": frame.read(k) for k in frame.textures}, **arrays},
                          method)

@@ -233,6 +233,10 @@ class SceneData:
     max_depth: int | None = None
     content_hash: str = ""
     info: dict = field(default_factory=dict)
+    #: The scene's integrator hides the emitters the camera sees (Mitsuba's ``hide_emitters``):
+    #: emission and the environment behind the geometry are black in the camera's view, not in
+    #: reflections.
+    hide_emitters: bool = False
 
     @property
     def triangle_count(self) -> int:

@@ -246,8 +246,11 @@ def translate(scene, source: Path, parameters: dict | None = None,
     if not meshes:
         raise SceneError(f"{source}: the scene has no shapes")
     _check_no_media(sensors[0], scene, source)
-    max_depth = None
+    max_depth, hide_emitters = None, False
     if scene.integrator() is not None:
+        # not in the integrator's description: read from the object (both renderers had shown
+        # the emitters a hide_emitters scene hides)
+        hide_emitters = bool(getattr(scene.integrator(), "hide_emitters", False))
         depth = _description_field(scene.integrator(), "max_depth")
         max_depth = int(depth) if depth is not None else None
         if max_depth is not None and max_depth >= 2**31:
@@ -256,7 +259,8 @@ def translate(scene, source: Path, parameters: dict | None = None,
             max_depth -= 2**32
     data = SceneData(source=source, parameters=dict(parameters or {}), meshes=tuple(meshes),
                      materials=tuple(materials), emitters=tuple(emitters), camera=camera,
-                     max_depth=max_depth, content_hash=content_hash)
+                     max_depth=max_depth, content_hash=content_hash,
+                     hide_emitters=hide_emitters)
     _check_finite(data, source)
     _check_ranges(data, source)
     return data

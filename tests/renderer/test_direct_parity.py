@@ -9,6 +9,8 @@ maps and shadow rays may legitimately differ; it is reported, and the bound is a
 outside it and on the whole image. The product's own comparison, against the pixel-centre
 reference at each scene's film, is in test_direct_parity_product.py.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -89,6 +91,55 @@ def test_area_light_as_shadowed_point_samples(ctx, gt_cache):
         errs[n] = metrics.relmse(gt, out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3)))
         assert errs[n] <= 1.3 * MEASURED_AREA[n]
     assert errs[16] < errs[4]
+
+
+def _hiding(path: Path, tmp_path: Path, name: str) -> Path:
+    """The scene at ``path`` with its integrator hiding the emitters the camera sees; its
+    assets linked beside it."""
+    text = path.read_text()
+    assert text.count("<integrator type=\"path\">") == 1
+    out = tmp_path / name
+    out.write_text(text.replace('<integrator type="path">', '<integrator type="path">'
+                                '<boolean name="hide_emitters" value="true"/>'))
+    for asset in path.parent.iterdir():
+        if asset.is_dir() and not (tmp_path / asset.name).exists():
+            (tmp_path / asset.name).symlink_to(asset)
+    return out
+
+
+def test_hidden_emitters_are_black_in_both_views_and_still_light_the_scene(ctx, gt_cache,
+                                                                           tmp_path):
+    """Mitsuba's hide_emitters: both renderers had shown the area light the camera sees (and the
+    sky behind the geometry), so a scene that hides them was compared as one that does not."""
+    import scenes
+    from scenes.registry import BUILTIN_DIR
+
+    L = scenes.load(_hiding(AREA_SCENE, tmp_path, "hidden-area.xml"), resolution=(RES, RES))
+    shown = scenes.load(AREA_SCENE, resolution=(RES, RES))
+    assert L.data.hide_emitters and not shown.data.hide_emitters
+    gt = groundtruth.get_reference(L, "direct", spp=1024, footprint="area",
+                                   cache_dir=gt_cache).layer("direct")
+    gt_shown = groundtruth.get_reference(shown, "direct", spp=1024, footprint="area",
+                                         cache_dir=gt_cache).layer("direct")
+    lamp = gt_shown.max(axis=2) > 2.0  # the emitter's own pixels (radiance 15)
+    assert lamp.sum() >= 4 and float(gt[lamp].max()) < 2.0  # Mitsuba hides it
+    out = render(L.data, "direct", {"area_samples": 16}, width=RES * SS,
+                 height=RES * SS).outputs["direct"].reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))
+    assert metrics.relmse(gt, out) <= 1.3 * MEASURED_AREA[16]  # the bound of the shown scene
+    shown_out = render(shown.data, "direct", {"area_samples": 16}, width=RES * SS,
+                       height=RES * SS).outputs["direct"]
+    assert metrics.relmse(gt, shown_out.reshape(RES, SS, RES, SS, 3).mean(axis=(1, 3))) \
+        > 10 * MEASURED_AREA[16]  # the emitters shown fail it
+    # the sky behind the geometry: black in both
+    sky = scenes.load(_hiding(BUILTIN_DIR / "env-sky.xml", tmp_path, "hidden-sky.xml"),
+                      resolution=(32, 32))
+    gt_sky = groundtruth.get_reference(sky, "direct", spp=64, footprint="centre",
+                                       cache_dir=gt_cache).layer("direct")
+    out_sky = render(sky.data, "direct", width=32, height=32).outputs["direct"]
+    background = M.aov_gbuffer(sky)["depth"] == 0  # camera rays that hit nothing
+    assert 0 < background.mean() < 1
+    assert float(gt_sky[background].max()) == 0.0 and float(out_sky[background].max()) == 0.0
+    assert float(gt_sky[~background].min()) > 0 and float(out_sky[~background].min()) > 0
 
 
 def test_every_bsdf_plugin_matches_mitsuba(ctx, gt_cache):
