@@ -6,6 +6,7 @@ from pathlib import Path
 import click
 
 from groundtruth.tasks.cli import cluster_options
+from scenes.errors import InputError
 
 from .common import (NamedPath, check_output_file, emit_json, is_terminal, method_help,
                      parse_res, parse_sets, resolution_option, scene_inputs)
@@ -72,6 +73,8 @@ def sweep(scene, method, params, scene_sets, res, spp, repeats, no_mitsuba, out,
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
 
+    if spp is not None and spp <= 0:  # as compare and report say it, naming the option
+        raise InputError(f"--spp must be positive; got {spp}")
     if out is not None:  # before the sweep, not after it; never over the scene it reads
         check_output_file(out, "--out", inputs=scene_inputs(scene))
     grid = parse_params(params)

@@ -371,6 +371,8 @@ CASES = [
                                       "--out", "{d}/a_file/cmp"], ("a_file/cmp", "not writable")),
     Case("sweep-unknown-param", ["sweep", "cornell", "--method", "ssao", "--param", "nope=1,2", "--res", "8",
                                  "--spp", "8"], ("'nope'",)),
+    Case("sweep-zero-spp", ["sweep", "cornell", "--method", "ssao", "--param", "samples=4,8",
+                            "--spp", "0", "--res", "8"], ("--spp must be positive; got 0",)),
     Case("sweep-malformed-param", ["sweep", "cornell", "--method", "ssao", "--param", "radius=", "--res", "8"],
          ("NAME=V1,V2",)),
     Case("sweep-out-below-a-file", ["sweep", "cornell", "--method", "ssao", "--param", "radius=0.2,0.4",
@@ -740,7 +742,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 142 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 143 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
