@@ -1,10 +1,16 @@
 """Deltas against a baseline report, and which of them are significant regressions.
 
 A change counts as a regression when the error (in the metric's error form, see
-:func:`metrics.error_form`) grows by more than both ``REL_TOLERANCE`` of the baseline value and
-``FLOOR_MARGIN`` noise floors: smaller moves are within what the references' own Monte Carlo
-noise and the tolerance allow. A metric with no floor to weigh (SSIM, PSNR, HDR-FLIP in a
-report) is compared only where both references are the same draw (sample count and seed).
+:func:`metrics.error_form`) grows by more than ``REL_TOLERANCE`` of the baseline value,
+``FLOOR_MARGIN`` noise floors and ``ABS_MARGIN``: smaller moves are within what the references'
+own Monte Carlo noise, the tolerance and float rounding allow. Where the two references are
+other draws, the floor is both draws' together (in quadrature): a baseline at 8 spp beside a
+run at 256 had been judged by the new, smaller floor alone, and cornell's direct light, the
+renderer unchanged, read as a regression of relMSE and mean bias. A metric with no floor to
+weigh (SSIM, PSNR, HDR-FLIP in a report) is compared only where both references are the same
+draw (sample count and seed). The metrics against the visible part and the screen-bound layer
+(the algorithm's own error, ``against`` ``visible`` and ``screen``) are compared as those
+against the reference are.
 
 A baseline is matched by scene, method and identity: the scene hash (the file's content, the
 files it references, its parameters and film size), the method settings and the reference's
@@ -14,6 +20,8 @@ comparable, never given deltas across resolutions.
 """
 from __future__ import annotations
 
+import math
+
 import metrics
 from scenes.errors import InputError
 
@@ -21,6 +29,11 @@ from .schema import find
 
 REL_TOLERANCE = 0.05  # 5 % relative growth of an error is the smallest change we flag
 FLOOR_MARGIN = 3.0  # and it must exceed three noise floors
+#: and float rounding: furnace's SSDO has an RMSE of 0 and a floor of 0, where another driver's
+#: rounding gives 1e-9 (the gate's margin, reports.thresholds.ABS_MARGIN)
+ABS_MARGIN = 1e-6
+#: The layers a comparison's metrics are measured against, where its record keeps them.
+LAYERS = ("reference", "visible", "screen")
 
 
 def _error(m: dict) -> float:
@@ -147,39 +160,70 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
         if why is not None:
             c["baseline_not_comparable"] = why
             continue
-        old_metrics = {m["name"]: m for m in old["metrics"]}
-        new_names = {m["name"] for m in c["metrics"]}
-        missing = sorted(set(old_metrics) ^ new_names)
-        if missing:
-            c["baseline_missing_metrics"] = missing
         deltas = {}
         resampled = _samples(old) != _samples(c)
-        for m in c["metrics"]:
-            if m["name"] not in old_metrics:
-                continue
-            new_e, old_e = _error(m), _error(old_metrics[m["name"]])
-            # No floor to weigh: none measured, or an error form that does not scale with a
-            # floor value (PSNR, SSIM). A floor of 0 is a floor: a reference without variance,
-            # the same image at any sample count (furnace's AO).
-            unweighed = m.get("noise_floor") is None or m["name"] in ("psnr", "ssim")
-            floor_e = 0.0 if unweighed else abs(metrics.error_form(
-                m["name"], float(metrics.MetricResult.from_dict(m).noise_floor)))
-            if resampled and unweighed:
-                # Another draw of the reference moves the metric by its noise, and nothing
-                # here says by how much: a change would be the samples', not the method's
-                # (ao-corner's SSAO SSIM 0.90 -> 0.84 from 16 spp to 8, the method unchanged).
-                c.setdefault("baseline_not_compared_metrics", []).append(m["name"])
-                continue
-            limit = max(REL_TOLERANCE * abs(old_e), FLOOR_MARGIN * floor_e)
-            significant = (new_e - old_e) > limit
-            # old/new/delta/limit in the error form (the rule's); the values as the metric
-            # gives them beside, for people (SSIM's error form is 1 - SSIM)
-            deltas[m["name"]] = {"old": old_e, "new": new_e, "delta": new_e - old_e,
-                                 "limit": limit, "regression": significant,
-                                 "old_value": old_metrics[m["name"]]["value"],
-                                 "new_value": m["value"]}
-            if significant:
-                regressions.append({"scene": c["scene"], "method": c["method"],
-                                    "metric": m["name"], **deltas[m["name"]]})
+        for against in LAYERS:
+            new_ms, old_ms = _metrics_of(c, against), _metrics_of(old, against)
+            if against != "reference" and not (new_ms and old_ms):
+                continue  # no such layer (AO), or a baseline from before it was recorded
+            old_metrics = {m["name"]: m for m in old_ms}
+            missing = sorted(set(old_metrics) ^ {m["name"] for m in new_ms})
+            if missing:
+                c.setdefault("baseline_missing_metrics", []).extend(
+                    _label(name, against) for name in missing)
+            for m in new_ms:
+                if m["name"] not in old_metrics:
+                    continue
+                key = _label(m["name"], against)
+                delta = _delta(m, old_metrics[m["name"]], resampled)
+                if delta is None:
+                    # Another draw of the reference moves the metric by its noise, and nothing
+                    # here says by how much: a change would be the samples', not the method's
+                    # (ao-corner's SSAO SSIM 0.90 -> 0.84 from 16 spp to 8, the method unchanged).
+                    c.setdefault("baseline_not_compared_metrics", []).append(key)
+                    continue
+                deltas[key] = delta
+                if delta["regression"]:
+                    regressions.append({"scene": c["scene"], "method": c["method"],
+                                        "metric": m["name"], "against": against, **delta})
         c["baseline_delta"] = deltas
     return regressions
+
+
+def _metrics_of(record: dict, against: str) -> list[dict]:
+    if against == "visible":
+        return (record.get("visible") or {}).get("metrics") or []
+    if against == "screen":
+        return (record.get("budget") or {}).get("algorithm_metrics") or []
+    return record.get("metrics") or []
+
+
+def _label(name: str, against: str) -> str:
+    """A delta's key: the metric's name against the reference, ``name vs visible`` else."""
+    return name if against == "reference" else f"{name} vs {against}"
+
+
+def _floor(m: dict) -> float | None:
+    """The metric's noise floor in its error form; None: none to weigh (none measured, or an
+    error form that does not scale with a floor value: PSNR, SSIM). A floor of 0 is a floor:
+    a reference without variance, the same image at any sample count (furnace's AO)."""
+    if m.get("noise_floor") is None or m["name"] in ("psnr", "ssim"):
+        return None
+    return abs(metrics.error_form(m["name"], float(metrics.MetricResult.from_dict(m).noise_floor)))
+
+
+def _delta(new: dict, old: dict, resampled: bool) -> dict | None:
+    """The rule on one metric (module docstring); None where it cannot weigh it."""
+    new_e, old_e = _error(new), _error(old)
+    floor_new, floor_old = _floor(new), _floor(old)
+    if floor_new is None and resampled:
+        return None
+    floor_e = floor_new or 0.0
+    if resampled and floor_old is not None:  # two draws, each with its own noise
+        floor_e = math.hypot(floor_e, floor_old)
+    limit = max(REL_TOLERANCE * abs(old_e), FLOOR_MARGIN * floor_e, ABS_MARGIN)
+    # old/new/delta/limit in the error form (the rule's); the values as the metric gives them
+    # beside, for people (SSIM's error form is 1 - SSIM)
+    return {"old": old_e, "new": new_e, "delta": new_e - old_e, "limit": limit,
+            "regression": (new_e - old_e) > limit, "old_value": old["value"],
+            "new_value": new["value"]}

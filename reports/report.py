@@ -320,6 +320,10 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 f"{c['scene']} {c['method']}" for c in base["comparisons"]
                 if (c.get("scene"), c.get("method")) not in made)}
             report["regressions"] = baseline_mod.compare_to_baseline(report, base)
+            # how many comparisons the baseline weighed on some metric: none is a check of
+            # nothing (another cache format everywhere), which had passed as "No regressions"
+            report["baseline"]["compared"] = sum(
+                1 for c in report["comparisons"] if c.get("baseline_delta"))
         cmd = update_command(list(scene_specs), out, baseline, methods=methods,
                              resolution=resolution, spp=spp, scene_params=scene_params)
         for c in report["comparisons"]:
@@ -349,5 +353,12 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     return report
 
 
+def compared_nothing(report: dict) -> bool:
+    """A baseline was given and not one comparison could be weighed against it."""
+    base = report.get("baseline")
+    return isinstance(base, dict) and base.get("compared", 1) == 0
+
+
 def failed(report: dict) -> bool:
-    return bool(report.get("regressions")) or any(c.get("error") for c in report["comparisons"])
+    return (bool(report.get("regressions")) or any(c.get("error") for c in report["comparisons"])
+            or compared_nothing(report))

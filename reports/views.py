@@ -78,11 +78,17 @@ def not_judged(report: dict) -> list[str]:
             if c.get("not_judged") and not c.get("error")]
 
 
+#: How a regression names the layer it was measured against (reports.baseline.LAYERS).
+LAYER_NAMES = {"visible": "visible part", "screen": "screen-bound layer"}
+
+
 def problems(report: dict) -> list[dict]:
     out = []
     for r in report.get("regressions", []):
+        against = r.get("against", "reference")
+        layer = "" if against == "reference" else f" against the {LAYER_NAMES[against]}"
         out.append({"anchor": f"{r['scene']}-{r['method']}",
-                    "text": f"regression: {r['scene']} {r['method']} {r['metric']} "
+                    "text": f"regression: {r['scene']} {r['method']} {r['metric']}{layer} "
                             f"{float(r['old_value']):.4g} -> {float(r['new_value']):.4g} "
                             f"({_error_label(r['metric'])} {r['old']:.4g} -> {r['new']:.4g}, "
                             f"limit +{r['limit']:.3g})"})
@@ -90,6 +96,11 @@ def problems(report: dict) -> list[dict]:
         if c.get("error"):
             out.append({"anchor": f"{c['scene']}-{c['method']}",
                         "text": f"failed: {c['scene']} {c['method']}: {c['error']}"})
+    base = report.get("baseline")
+    if isinstance(base, dict) and base.get("compared", 1) == 0:
+        out.append({"anchor": "", "text": (
+            f"baseline {base.get('path')}: no comparison could be weighed against it (each is "
+            "listed below as not compared), so this report checks nothing against it")})
     return out
 
 
@@ -240,7 +251,8 @@ def html(report: dict, folder: Path, update_command: str) -> str:
         report=report, comparisons=comps, scenes=scenes, problems=problems(report),
         summary_metrics=SUMMARY_METRICS, summary_terms=SUMMARY_TERMS, blame_maps=BLAME_MAPS,
         amplification=f"{images.DIFF_AMPLIFICATION:g}", update_command=update_command,
-        not_compared=not_compared(report), not_judged=not_judged(report))
+        not_compared=not_compared(report), not_judged=not_judged(report),
+        not_in_run=(report.get("baseline") or {}).get("not_in_run") or [])
 
 
 def markdown(report: dict, update_command: str) -> str:
@@ -254,6 +266,10 @@ def markdown(report: dict, update_command: str) -> str:
     if skipped:
         lines += [f"Not compared with the baseline ({len(skipped)}):", ""]
         lines += [f"- {line}" for line in skipped] + [""]
+    absent = (report.get("baseline") or {}).get("not_in_run") or []
+    if absent:
+        lines += [f"In the baseline, not made by this run ({len(absent)}):", ""]
+        lines += [f"- {line}" for line in absent] + [""]
     unjudged = not_judged(report)
     if unjudged:
         lines += [f"Not judged ({len(unjudged)}):", ""] + [f"- {line}" for line in unjudged] + [""]

@@ -37,6 +37,7 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
     methods only (a user method runs on every scene whose materials it needs)."""
     from reports.baseline import not_comparable
     from reports.report import build, failed
+    from reports.views import problems
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
     from scenes.errors import InputError
@@ -54,7 +55,7 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
                     progress=progress, executor=executor, monitor=monitor,
                     methods=list(methods) or None, repeats=repeats,
                     scene_params=scene_params or None)
-    n_bad = len(rep["regressions"]) + sum(1 for c in rep["comparisons"] if c.get("error"))
+    n_bad = len(problems(rep))
     click.echo(f"report: {len(rep['comparisons'])} comparisons, {n_bad} problems -> "
                f"{(out / 'index.html').resolve()}")
     skipped = not_comparable(rep)
@@ -71,4 +72,5 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
         click.echo(f"report: {len(unjudged)} comparisons not judged (no light to compare): "
                    f"{', '.join(unjudged[:6])}{', ...' if len(unjudged) > 6 else ''}")
     if failed(rep):
-        raise Failed(f"{n_bad} regression(s) or failed comparison(s); see {out / 'summary.md'}")
+        raise Failed(f"{n_bad} problem(s) (regressions, failed comparisons, or a baseline that "
+                     f"compared nothing); see {out / 'summary.md'}")

@@ -98,7 +98,8 @@ def test_a_baseline_of_other_settings_is_not_compared(reports, tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(other))
     r = run_ssgi("report", str(root / "base.xml"), *ARGS, "--out", str(tmp_path / "vs"),
                  "--baseline", str(tmp_path / "other.json"), env=env)
-    assert r.code == 0, r.stderr
+    # its one comparison not compared: the baseline checked nothing, which fails the report
+    assert r.code == 1 and "a baseline that compared nothing" in r.stderr, r.stderr
     assert "1 comparisons not compared with the baseline" in r.stdout
     assert "other method settings (ssao)" in r.stdout
     rec = schema.load(tmp_path / "vs" / "report.json")["comparisons"][0]
@@ -126,7 +127,7 @@ def test_a_baseline_of_another_reference_estimator_is_not_compared(reports, tmp_
     (tmp_path / "other.json").write_text(json.dumps(other))
     r = run_ssgi("report", str(root / "base.xml"), *ARGS, "--out", str(tmp_path / "vs"),
                  "--baseline", str(tmp_path / "other.json"), env=env)
-    assert r.code == 0, r.stderr
+    assert r.code == 1 and "a baseline that compared nothing" in r.stderr, r.stderr  # its one
     rec = schema.load(tmp_path / "vs" / "report.json")["comparisons"][0]
     assert rec["baseline_delta"] is None
     assert f"another reference estimator ({said} against" in rec["baseline_not_comparable"]

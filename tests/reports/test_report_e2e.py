@@ -289,6 +289,33 @@ def test_what_the_baseline_cannot_compare_is_stated(report_dir, cache_env, tmp_p
     assert made["baseline"]["not_in_run"] == others
     direct = next(c for c in made["comparisons"] if c["method"] == "direct")
     assert direct["baseline_not_comparable"] == "not in the baseline"
+    # in the summary a CI job shows, and on the page, not only on stdout
+    md = (out / "summary.md").read_text()
+    assert f"In the baseline, not made by this run ({len(others)}):\n\n- {others[0]}" in md
+    assert f"In the baseline, not made by this run ({len(others)}):" in \
+        (out / "index.html").read_text()
+
+
+def test_a_baseline_that_compares_nothing_fails_the_report(report_dir, cache_env, tmp_path):
+    """Every comparison of another estimator (another cache format): nothing was weighed, and
+    the report had said "No regressions." with exit 0."""
+    rep = json.loads((report_dir / "report.json").read_text())
+    base = json.loads(json.dumps(rep))
+    for c in base["comparisons"]:
+        c["reference"]["estimator"]["cache_format"] = 3
+    r, out = _report_against(base, tmp_path, cache_env)
+    assert r.code == 1, r.stderr
+    made = schema.load(out / "report.json")
+    assert made["baseline"]["compared"] == 0 and made["regressions"] == []
+    md = (out / "summary.md").read_text()
+    assert "No regressions" not in md
+    assert "no comparison could be weighed against it" in md
+    assert "a baseline that compared nothing" in r.stderr
+    base["comparisons"][0]["reference"]["estimator"]["cache_format"] = \
+        rep["comparisons"][0]["reference"]["estimator"]["cache_format"]
+    r, out = _report_against(base, tmp_path, cache_env)  # one that it can weigh: a check
+    assert r.code == 0, r.stderr
+    assert schema.load(out / "report.json")["baseline"]["compared"] == 1
 
 
 def test_knob_values_that_render_one_image_are_one_point(report_dir):
