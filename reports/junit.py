@@ -1,9 +1,38 @@
 """JUnit XML view: one test case per scene x method, a failure per failed bound (or broken
-output the bounds let through, or a comparison with no bound that the check fails: a crash,
-or any without --allow-ungated), skipped where no bound names a comparison the check passes."""
+output the bounds let through, a regression against the report's baseline, or a comparison
+with no bound that the check fails: a crash, or any without --allow-ungated), skipped where no
+bound names a comparison the check passes. Text that XML 1.0 cannot hold (control characters
+of an exception's message) is written escaped: it had made the file unreadable."""
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
+
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    return _NOT_XML.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 0x100
+                        else f"\\u{ord(m.group()):04x}", text)
+
+
+def _clean(element: ET.Element) -> None:
+    for e in element.iter():
+        e.attrib.update({k: _xml_text(v) for k, v in e.attrib.items()})
+        if e.text:
+            e.text = _xml_text(e.text)
+
+
+def failed_run(message: str) -> str:
+    """The file of a check that failed before it judged a comparison (no bound judges one):
+    one failed case, so that a CI job never shows the last run's file in its place."""
+    suite = ET.Element("testsuite", name="ssgi-check", tests="1", failures="1", errors="0",
+                       skipped="0")
+    case = ET.SubElement(suite, "testcase", classname="ssgi-check", name="check", time="0")
+    ET.SubElement(case, "failure", message=message).text = message
+    _clean(suite)
+    ET.indent(suite)
+    return ET.tostring(suite, encoding="unicode", xml_declaration=True) + "\n"
 
 
 def render(report: dict, outcomes: list) -> str:
@@ -33,5 +62,6 @@ def render(report: dict, outcomes: list) -> str:
         elif os_:  # passed bounds, and broken outputs the gate is blind to: shown, not failed
             out = ET.SubElement(case, "system-out")
             out.text = "\n".join(("blind: " if o.blind else "") + o.message for o in os_)
+    _clean(suite)
     ET.indent(suite)
     return ET.tostring(suite, encoding="unicode", xml_declaration=True) + "\n"

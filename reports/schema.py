@@ -93,6 +93,14 @@ def validate(report: dict, where) -> None:
         if key in report and not isinstance(report[key], kind):
             raise ReportError(f"{where}: {key!r} must be a {kind.__name__}; "
                               f"got {_kind(report[key])}")
+    for i, r in enumerate(report.get("regressions") or []):  # ssgi check fails them by name
+        at = f"{where}: regressions[{i}]"
+        if not isinstance(r, dict):
+            raise ReportError(f"{at} must be a table; got {_kind(r)}")
+        for key in ("scene", "method", "metric"):
+            _string(r.get(key), f"{at}.{key}", name=True)
+        if r.get("against") is not None:
+            _string(r["against"], f"{at}.against", name=True)
     seen = {}
     for i, c in enumerate(comparisons):
         at = f"{where}: comparisons[{i}]"

@@ -75,11 +75,27 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
             present = th.present_scenes(rep)
             # --allow-ungated passes comparisons beside judged ones; a check that judges
             # nothing at all would pass whatever the report held
-            raise Failed(f"check: no bound judges a comparison of the report (scenes: "
-                         f"{', '.join(sorted(present)) or 'none'})"
-                         + ("; --allow-ungated passes comparisons without bounds beside judged "
-                            "ones, not a check that judges none" if allow_ungated else ""))
+            message = (f"check: no bound judges a comparison of the report (scenes: "
+                       f"{', '.join(sorted(present)) or 'none'})"
+                       + ("; --allow-ungated passes comparisons without bounds beside judged "
+                          "ones, not a check that judges none" if allow_ungated else ""))
+            if junit is not None:  # else the last run's file (green, perhaps) stayed for CI
+                schema.write_text(junit, junit_view.failed_run(message))
+            raise Failed(message)
     outcomes = th.judge(bounds, rep, black_must_fail=True)
+    # The report's own regressions against its baseline fail it as its crashed comparisons do:
+    # a pipeline that ran `ssgi report --baseline ... || true` before the check had shown a
+    # green JUnit file beside a regressed report.
+    regressed = [th.Outcome(None, False, r.get("new_value"),
+                            f"{r['scene']} {r['method']}: regression against the report's "
+                            f"baseline: {r['metric']}"
+                            + ("" if r.get("against", "reference") == "reference"
+                               else f" against the {r['against']}")
+                            + f" {r.get('old_value')!r} -> {r.get('new_value')!r}",
+                            pair=(r["scene"], r["method"]))
+                 for r in rep.get("regressions") or []]
+    for o in regressed:
+        click.echo("  FAIL  " + o.message)
     missing = [o for o in outcomes if o.missing]
     judged = [o for o in outcomes if not o.missing]
     for o in judged:
@@ -111,7 +127,7 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                       pair=(c["scene"], c["method"]))
                   for c in comparisons if not bounded(c)
                   and (c.get("error") or not allow_ungated)]
-        schema.write_text(junit, junit_view.render(rep, outcomes + unseen + [
+        schema.write_text(junit, junit_view.render(rep, outcomes + regressed + unseen + [
             o for o in null_outcomes if not o.passed or o.blind]))
     bad = [o for o in judged if not o.passed]
     weak = [o for o in null_outcomes if not o.passed]
@@ -130,6 +146,9 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
             + (f"; {other} of them name a scene the report holds with other content (a file "
                "of the same name is not that scene)" if other else "")
             + "); to judge only the scenes the report holds, pass --only-present")
+    if regressed:
+        problems.append(f"the report holds {len(regressed)} regressions against its baseline "
+                        f"({rep.get('baseline', {}).get('path', '?')})")
     if crashed:
         problems.append(f"{len(crashed)} comparisons failed ({', '.join(crashed[:6])}"
                         f"{', ...' if len(crashed) > 6 else ''}; the report's records say why)")
@@ -145,7 +164,8 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                            if unbounded and not allow_ungated else ""))
     if problems:
         click.echo("check: " + "; ".join(problems), err=True)
-    if bad or weak or missing or crashed or ((ungated or unbounded) and not allow_ungated):
+    if bad or weak or missing or crashed or regressed or ((ungated or unbounded)
+                                                         and not allow_ungated):
         raise Failed("")
 
 

@@ -197,3 +197,21 @@ def test_a_report_baseline_or_bounds_that_is_not_a_regular_file_is_one_line(tmp_
     for args, fragment in cases:
         assert_bad_input(run_ssgi(*args, timeout=60), fragment)
     assert not (tmp_path / "out").exists() and not (tmp_path / "b.json").exists()
+
+
+@pytest.mark.parametrize("regression, fragment", [
+    ([1], "regressions[0] must be a table"),
+    ({"scene": "cornell", "method": "ssao"}, None),  # replaced below: no metric
+])
+def test_a_report_whose_regressions_are_not_records_is_one_line(tmp_path, regression, fragment):
+    """ssgi check fails a report's regressions by scene, method and metric: one without them
+    had to be bad input, not a KeyError."""
+    rec = {"scene": "cornell", "method": "ssao", "resolution": [16, 16],
+           "metrics": [{"name": "rmse", "value": 0.1, "noise_floor": 0.001}]}
+    report = schema.new_report([rec], scenes={}, generated={})
+    report["regressions"] = regression if isinstance(regression, list) else [regression]
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(report))
+    t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
+    assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(path)),
+                     fragment or "regressions[0].metric must be a non-empty string; got null")

@@ -404,6 +404,67 @@ def test_a_failed_comparison_without_bounds_fails_with_allow_ungated_too(report,
     assert suite.get("failures") == "1" and suite.get("skipped") == "0"
 
 
+def test_junit_holds_an_error_with_control_characters(report, tmp_path):
+    """An exception's text (a shader log, a terminal colour) with control characters had made
+    the JUnit file unreadable (ExpatError: not well-formed)."""
+    import xml.etree.ElementTree as ET
+
+    crashed = {"scene": "ao-corner", "method": "ssgi-user", "error": "log \x01\x1b[31m red",
+               "metrics": [], "timing": {"method_ms": 0.0}}
+    src, bounds = _one_scene(report[1], tmp_path, [crashed])
+    junit = tmp_path / "junit.xml"
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(bounds), "--junit", str(junit))
+    assert r.code == 1
+    case = next(c for c in ET.parse(junit).getroot() if c.get("name") == "ssgi-user")
+    assert "the comparison failed (log \\x01\\x1b[31m red)" in case.find("failure").get("message")
+
+
+def test_a_check_that_judges_nothing_writes_a_failed_junit_file(report, tmp_path):
+    """It exited 1 before writing: the last run's file (green, perhaps) stayed for CI."""
+    import xml.etree.ElementTree as ET
+
+    src, _ = _one_scene(report[1], tmp_path, [])
+    other = tmp_path / "other.toml"
+    other.write_text('version = 1\n[[bound]]\nscene = "cornell"\nmethod = "ssao"\n'
+                     'metric = "rmse"\nmax = 0.1\nreason = "r"\n')
+    junit = tmp_path / "junit.xml"
+    junit.write_text('<?xml version="1.0"?><testsuite name="ssgi-check" tests="1" '
+                     'failures="0"><testcase classname="ao-corner" name="ssao"/></testsuite>')
+    r = run_ssgi("check", "--report", str(src), "--thresholds", str(other), "--only-present",
+                 "--junit", str(junit))
+    assert r.code == 1 and "no bound judges a comparison of the report" in r.stderr
+    suite = ET.parse(junit).getroot()
+    assert suite.get("failures") == "1"
+    assert "no bound judges a comparison" in suite.find("testcase/failure").get("message")
+
+
+def test_the_reports_regressions_against_its_baseline_fail_the_check(report, tmp_path):
+    """A pipeline running `ssgi report --baseline ... || true` before the check had shown a
+    green check and JUnit file beside a regressed report."""
+    import xml.etree.ElementTree as ET
+
+    from reports import schema
+
+    src, bounds = _one_scene(report[1], tmp_path, [])
+    assert run_ssgi("check", "--report", str(src), "--thresholds", str(bounds)).code == 0
+    rep = schema.load(src)
+    rep["baseline"] = {"path": "old/report.json", "compared": 1, "not_in_run": []}
+    rep["regressions"] = [{"scene": "ao-corner", "method": "ssao", "metric": "rmse",
+                           "against": "screen", "old": 0.01, "new": 0.02, "delta": 0.01,
+                           "limit": 0.001, "regression": True, "old_value": 0.01,
+                           "new_value": 0.02}]
+    regressed = schema.write(tmp_path / "regressed.json", rep)
+    junit = tmp_path / "junit.xml"
+    r = run_ssgi("check", "--report", str(regressed), "--thresholds", str(bounds), "--junit",
+                 str(junit))
+    assert r.code == 1, r.stdout[-2000:]
+    assert ("  FAIL  ao-corner ssao: regression against the report's baseline: rmse against the "
+            "screen 0.01 -> 0.02") in r.stdout
+    assert "the report holds 1 regressions against its baseline (old/report.json)" in r.stderr
+    case = next(c for c in ET.parse(junit).getroot() if c.get("name") == "ssao")
+    assert "regression against the report's baseline" in case.find("failure").get("message")
+
+
 def test_a_comparison_not_judged_fails_through_its_bounds_and_says_no_flag_helps(report,
                                                                                tmp_path):
     """One with bounds fails whatever the flags (its bounds cannot be judged); the hint to pass
