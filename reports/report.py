@@ -198,7 +198,8 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     started = time.perf_counter()
     check_output_dir(out)
     check_output_dir(out / "images")  # `out/images` being a file is found now, not at the end
-    base = schema.load(baseline) if baseline else None  # bad baseline: fail before rendering
+    # bad baseline: fail before rendering, naming it the baseline (it had read "report X")
+    base = schema.load(baseline, what="--baseline") if baseline else None
     specs = scene_specs or lib.registry.names()
     loaded = [lib.load(s, resolution=resolution, parameters=scene_params)  # bad scene: now
               for s in specs]

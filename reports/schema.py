@@ -62,23 +62,26 @@ def read_user_file(path: Path, what: str) -> str:
         raise ReportError(f"{what} {path} cannot be read: {exc}") from None
 
 
-def load(path: Path) -> dict:
+def load(path: Path, what: str = "report") -> dict:
+    """A report read back and validated; ``what`` names the file in its errors (a report given
+    as ``--baseline`` is said to be the baseline)."""
     path = Path(path)
-    text = read_user_file(path, "report")
+    text = read_user_file(path, what)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ReportError(f"report {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+        raise ReportError(f"{what} {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
     except ValueError:  # an integer of more digits than Python converts (4300)
-        raise ReportError(f"report {path}: {TOO_MANY_DIGITS}") from None
+        raise ReportError(f"{what} {path}: {TOO_MANY_DIGITS}") from None
     except RecursionError:
-        raise ReportError(f"report {path}: {TOO_DEEP}") from None
+        raise ReportError(f"{what} {path}: {TOO_DEEP}") from None
+    where = path if what == "report" else f"{what} {path}"
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-        raise ReportError(f"{path} is not an ssgi report (schema must be {SCHEMA!r})")
+        raise ReportError(f"{where} is not an ssgi report (schema must be {SCHEMA!r})")
     if data.get("schema_version") != SCHEMA_VERSION or isinstance(data.get("schema_version"), bool):
-        raise ReportError(f"{path}: schema_version must be {SCHEMA_VERSION}; "
+        raise ReportError(f"{where}: schema_version must be {SCHEMA_VERSION}; "
                           f"got {data.get('schema_version')!r}")
-    validate(data, path)
+    validate(data, where)
     return data
 
 

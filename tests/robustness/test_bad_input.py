@@ -385,7 +385,11 @@ CASES = [
     Case("report-out-in-proc", ["report", "cornell", "--res", "8", "--out", "/proc/ssgi-report"],
          ("not writable",)),
     Case("report-baseline-not-a-report", ["report", "cornell", "--res", "8", "--out", "{d}/rep",
-                                          "--baseline", "{d}/not_a_report.json"], ("not an ssgi report",)),
+                                          "--baseline", "{d}/not_a_report.json"],
+         ("ssgi: error: --baseline ", "not_a_report.json is not an ssgi report")),
+    Case("report-baseline-missing", ["report", "cornell", "--res", "8", "--out", "{d}/rep",
+                                     "--baseline", "{d}/nowhere.json"],
+         ("ssgi: error: --baseline ", "nowhere.json does not exist")),
     Case("check-malformed-toml", ["check", "--thresholds", "{d}/bad.toml", "--report", "{d}/r.json"],
          ("malformed TOML",)),
     Case("check-thresholds-unknown-scene", ["check", "--thresholds", "{d}/unknown_scene.toml",
@@ -742,7 +746,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 143 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 144 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
