@@ -191,7 +191,7 @@ def test_a_report_baseline_or_bounds_that_is_not_a_regular_file_is_one_line(tmp_
              (("check", "--thresholds", str(path), "--report", str(path)),
               "is not a regular file"),
              (("report", "cornell", "--res", "16", "--out", str(tmp_path / "out"),
-               "--baseline", str(path)), f"report {path} is not a regular file"),
+               "--baseline", str(path)), f"--baseline {path} is not a regular file"),
              (("bench", "--quick", "--compare", str(path), "--out", str(tmp_path / "b.json")),
               f"--compare {path}: not a regular file")]
     for args, fragment in cases:
