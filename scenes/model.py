@@ -16,6 +16,8 @@ import numpy as np
 #: The largest value a float32 holds, the float of every shader and of Mitsuba's variants: a
 #: setting or parameter beyond it is inf there (a radius of 1e39 drew an all-black SSDO).
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+#: The spacing of float32 values at 1 (2^-23).
+FLOAT32_EPSILON = float(np.finfo(np.float32).eps)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenes.model import SceneData
+from scenes.model import FLOAT32_EPSILON, SceneData
 
 from .. import frame as frame_mod
 from .. import environment, glsl, lights, materials
@@ -31,12 +31,19 @@ HERE = Path(__file__).parent
 OUTPUTS = ("direct", "direct_diffuse", "environment", "environment_open")
 LIGHT_BINDING, TILE_BINDING = 1, 2
 LIGHT_VEC4 = 4
+#: A shadow lookup's bias is at least this many float32 steps of its distance to the light
+#: (direct.frag): the atlas's stored distance and the receiver's recomputed one each round once,
+#: through transforms of their own. Two end grazing's acne 1 mm above its floor (mean bias
+#: -0.027 -> -0.0023 at 128x128, as with 8 or 128); four already lift hard-depth-range's contact
+#: shadows, whose directional light sits 5,000 units out (relMSE 1.7e-4 -> 0.016).
+DEPTH_ROUNDING_STEPS = 2.0
 
 
 def defines() -> dict:
     return {**materials.defines(), **frame_mod.defines(), **lights.defines(), **environment.defines(),
             "LIGHT_BINDING": LIGHT_BINDING, "TILE_BINDING": TILE_BINDING,
-            "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING}
+            "ROUGH_TABLE_BINDING": materials.ROUGH_TABLE_BINDING,
+            "DEPTH_ROUNDING_STEPS": DEPTH_ROUNDING_STEPS, "FLOAT32_EPSILON": FLOAT32_EPSILON}
 
 
 class DirectPass:

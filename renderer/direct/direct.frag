@@ -99,7 +99,11 @@ float visibility(Light l, vec3 p, vec3 n, vec3 ng, vec3 to_light, float depth, i
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
     float dist = ortho ? -lp.z : length(lp);
     vec2 grad = vec2(0.0);
-    float bias = texel * u_constant_bias;
+    // At least two float32 steps of the distance: a tile fitted to surfaces a millimetre
+    // from the camera has texels of 1e-5 while the atlas holds distances of 400, one float32
+    // step 6e-5 apart, and a bias in texels alone fell below the rounding of the stored and
+    // recomputed distances (grazing's floor 1 mm under the camera: acne, mean bias -0.027).
+    float bias = max(texel * u_constant_bias, DEPTH_ROUNDING_STEPS * FLOAT32_EPSILON * abs(dist));
     if (plane) {
         vec3 nl = mat3(t.to_light) * ng;
         // down to 0.6 degrees above the receiver's horizon (a cap of 0.1 left a convex sphere

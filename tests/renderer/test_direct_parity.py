@@ -163,3 +163,29 @@ def test_every_bsdf_plugin_matches_mitsuba(ctx, gt_cache):
         mask = ids == np.array(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape)))[0]
         assert mask.sum() > 100, shape.id()
         assert metrics.relmse(gt[mask][:, None], out[mask][:, None]) <= BOUND / 5, shape.id()
+
+
+#: |mean bias| of grazing's direct light 1 mm above its floor at 64x64, 16 spp: -0.059 with the
+#: acne, -0.0022 without it (what remains is not the shadows': at 128x128 any bias setting left
+#: the same -0.0023), +0.0017 at the scene's own height. Between them, 3.6x above the one and
+#: 7x below the other.
+ACNE_BIAS = 0.008
+
+
+def test_no_shadow_acne_when_the_visible_depths_start_a_millimetre_from_the_camera(ctx,
+                                                                                  gt_cache):
+    """grazing with its camera 1 mm above the floor: the cascade fitted to the nearest surfaces
+    has texels of 1e-5 while the atlas stores distances of 400 (one float32 step 6e-5), and the
+    bias in texels alone fell below their rounding: the near floor was speckled dark (mean bias
+    -0.027 at 128x128, noise floor 8e-7). The bias now keeps two float32 steps of the
+    distance; at the scene's own height nothing changes."""
+    import scenes
+
+    biases = {}
+    for height in ("1e-3", "0.25"):
+        L = scenes.load("grazing", resolution=(RES, RES), parameters={"camera_height": height})
+        ref = groundtruth.get_reference(L, "direct", spp=16, footprint="centre",
+                                        cache_dir=gt_cache).layer("direct")
+        out = render(L.data, "direct").outputs["direct"]
+        biases[height] = metrics.mean_bias(ref, out)
+    assert abs(biases["1e-3"]) <= ACNE_BIAS and abs(biases["0.25"]) <= ACNE_BIAS, biases
