@@ -430,6 +430,14 @@ MAX_EMISSION = 1e9
 MAX_COORDINATE = 1e15
 #: The camera's far/near ratio (the G-buffer's logarithmic depth is exact to 1e8).
 MAX_DEPTH_RATIO = 1e8
+#: Mitsuba starts every ray (1 + max|p|) x 8.94e-5 (math.RayEpsilon of its float variants) off
+#: the surface it leaves, whatever the scene's size: a scene must be large beside that push at
+#: its farthest point. Measured on a 1-unit scene (a box on a floor), its reference's one-bounce
+#: glossy light against the scene at the origin (push / bounding diagonal 6e-5): 100 units out
+#: (1.1e-3) 0.2 % low, 1,000 out (1.1e-2) 1.5 %, 10,000 out (0.11) 26 %, its AO 0.5 % high; a
+#: scene of 1e-4 units is the last case; one of 1e-6 has a black one-bounce reference.
+#: The library's scenes lie within 3e-5 to 8e-5.
+MAX_RAY_PUSH = 2e-3
 #: The indices of refraction a BSDF may take, and conductors' eta and k.
 MAX_IOR = 100.0
 
@@ -455,6 +463,29 @@ def _values(value) -> np.ndarray:
 
 def _range_error(source: Path, label: str, name: str, allowed: str, got) -> SceneError:
     return SceneError(f"{source}: {label}, parameter '{name}': must be in {allowed}; got {got:.6g}")
+
+
+def _check_ray_push(data: SceneData, source: Path) -> None:
+    """Refuse a scene too small, or too far from the origin, for Mitsuba's ray offsets
+    (:data:`MAX_RAY_PUSH`): its references would lose the light near every surface, silently."""
+    points = [m.positions.reshape(-1, 3) for m in data.meshes if m.positions.size]
+    if not points:
+        return
+    lo = np.min([p.min(axis=0) for p in points], axis=0).astype(np.float64)
+    hi = np.max([p.max(axis=0) for p in points], axis=0).astype(np.float64)
+    import mitsuba as mi
+
+    epsilon = float(mi.math.RayEpsilon)
+    far = float(np.max(np.abs(np.concatenate([lo, hi]))))
+    diagonal = float(np.linalg.norm(hi - lo))
+    push = (1.0 + far) * epsilon
+    if not push <= MAX_RAY_PUSH * diagonal:
+        raise SceneError(
+            f"{source}: the scene's geometry spans {diagonal:.3g} units, {far:.3g} from the "
+            f"origin at its farthest; Mitsuba pushes each ray (1 + {far:.3g}) x "
+            f"{epsilon:.3g} = {push:.3g} off its surface, more than "
+            f"{MAX_RAY_PUSH:g} of the scene's size, and the references would lose the light near "
+            "every surface: move the scene to the origin or scale it to a size of 1 or more")
 
 
 def _check_ranges(data: SceneData, source: Path) -> None:
@@ -520,6 +551,7 @@ def _check_ranges(data: SceneData, source: Path) -> None:
         raise _range_error(source, "sensor ('perspective')", "to_world",
                            f"[-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]",
                            float(np.abs(c.to_world).max()))
+    _check_ray_push(data, source)
     for mesh in data.meshes:
         if mesh.positions.size and np.abs(mesh.positions).max() > MAX_COORDINATE:
             raise _range_error(source, f"shape '{mesh.name}' ('{mesh.source_plugin}')",

@@ -266,3 +266,29 @@ def test_a_ring_light_is_refused_however_fine(major):
 
     with pytest.raises(SceneError, match="can shadow its own light"):
         check(*_torus(major, 12), "torus")
+
+
+@pytest.mark.parametrize("transform, refused", [
+    ("", False),  # at the origin: the push is 6e-5 of the scene's size
+    ('<translate x="100"/>', False),  # 1.3e-3: its one-bounce light 0.2 % low, allowed
+    ('<translate x="10000"/>', True),  # 0.13: 26 % of the glossy one-bounce light lost
+    ('<scale value="1e-4"/>', True),  # the push is 0.2 of the scene
+])
+def test_a_scene_too_small_or_too_far_out_for_mitsubas_ray_offsets_is_refused(tmp_path,
+                                                                             transform, refused):
+    """Mitsuba starts each ray (1 + max|p|) x 8.9e-5 off its surface: a 1-unit scene 10,000
+    units from the origin had lost a quarter of its one-bounce light in the reference, and one
+    of 1e-6 units had a black one, each judged as a number (exit 0)."""
+    body = (f'<shape type="rectangle"><transform name="to_world"><scale value="2"/>'
+            f'<rotate x="1" angle="-90"/>{transform}</transform></shape>'
+            f'<shape type="sphere"><transform name="to_world"><translate y="0.5"/>{transform}'
+            f'</transform><float name="radius" value="0.5"/></shape>'
+            '<emitter type="point"><point name="position" x="0" y="3" z="0"/></emitter>')
+    path = write_scene(tmp_path, body)
+    if not refused:
+        scenes.load(path)
+        return
+    with pytest.raises(SceneError, match=r"Mitsuba pushes each ray .* off its surface, more "
+                                         r"than 0.002 of the scene's size.*move the scene to "
+                                         r"the origin or scale it"):
+        scenes.load(path)
