@@ -435,9 +435,10 @@ MAX_DEPTH_RATIO = 1e8
 #: its farthest point. Measured on a 1-unit scene (a box on a floor), its reference's one-bounce
 #: glossy light against the scene at the origin (push / bounding diagonal 6e-5): 100 units out
 #: (1.1e-3) 0.2 % low, 1,000 out (1.1e-2) 1.5 %, 10,000 out (0.11) 26 %, its AO 0.5 % high; a
-#: scene of 1e-4 units is the last case; one of 1e-6 has a black one-bounce reference.
-#: The library's scenes lie within 3e-5 to 8e-5.
-MAX_RAY_PUSH = 2e-3
+#: scene of 1e-4 units is the last case; one of 1e-6 has a black one-bounce reference. Cornell
+#: scaled by 1e-3 (2.6e-2) lit 0.8 % of its direct values that are shadowed at scale 1, by 1e-2
+#: (2.6e-3) none beyond 4 sigma. The library's scenes lie within 3e-5 to 8e-5.
+MAX_RAY_PUSH = 5e-3
 #: The indices of refraction a BSDF may take, and conductors' eta and k.
 MAX_IOR = 100.0
 

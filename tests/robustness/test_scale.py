@@ -1,5 +1,7 @@
-"""Huge and tiny scene scales: the Cornell box scaled by 1e-3 and 1e3 about the origin must give
+"""Huge and tiny scene scales: the Cornell box scaled by 1e-2 and 1e3 about the origin must give
 the same image as at scale 1, from the rasterizer (every output) and from Mitsuba (within noise).
+At 1e-3 Mitsuba's ray offsets are 2.6e-2 of the box, and the scene is refused
+(scenes.translate.MAX_RAY_PUSH; tests/scenes/test_translate_errors.py).
 
 The variants are written by transforming the scene file: every shape's ``to_world`` gets a
 trailing uniform ``<scale>``, the camera's ``lookat`` origin/target and near/far clip scale by s,
@@ -20,7 +22,7 @@ from groundtruth import get_reference
 from renderer.pipeline import render
 from scenes.registry import get
 
-SCALES = (1e-3, 1e3)
+SCALES = (1e-2, 1e3)
 RES = (48, 48)
 RADIUS = 0.5  # cornell's ground-truth radius at scale 1
 
@@ -81,7 +83,7 @@ def rendered(variants) -> dict:
 
 # Measured at 48x48 (scale 1e-3 / 1e3 against 1): direct and ao differ by < 1e-5 of their
 # maximum; SSDO's march makes discrete hit/miss decisions on the boundary of its thickness
-# test, and a scale of 1e+-3 is not exact in binary, so ~1 % of its pixels flip (mean
+# test, and such a scale is not exact in binary, so ~1 % of its pixels flip (mean
 # difference 4e-4 of the maximum). Bounds: 1e-4 of the maximum for direct/ao everywhere; for
 # indirect light a mean difference below 2e-3 and at most 4 % of pixels beyond 1e-3.
 @pytest.mark.parametrize("s", SCALES, ids=[f"x{s:g}" for s in SCALES])
@@ -100,13 +102,11 @@ def test_renderer_image_does_not_depend_on_scale(rendered, s):
             assert (diff > 1e-3 * peak).mean() <= 0.04, (name, (diff > 1e-3 * peak).mean())
 
 
-#: Mitsuba offsets secondary rays by (1 + max|p|) * 89 * 2^-24: an *absolute* ~5e-6 below unit
-#: coordinates. At scale 1e-3 that is 5e-3 of the scene's own size, and shadow rays from
-#: points next to a contact (walls meeting, boxes on the floor) start beyond the occluder: at
-#: 48x48 direct, 57 of 6912 values (0.8 %) are lit at 1e-3 that are shadowed at scale 1. Not
-#: fixable here (the renderer under test shows no such thing: its bound above is 1e-4); so at
-#: 1e-3 a small set beyond 4 sigma is allowed and the rest must agree within noise.
-MITSUBA_SMALL_SCALE_OUTLIERS = 0.02
+#: Mitsuba offsets secondary rays by (1 + max|p|) x 8.94e-5 (math.RayEpsilon), absolute below
+#: unit coordinates. At scale 1e-3 that was 2.6e-2 of the box, and shadow rays next to a contact
+#: started beyond the occluder: 57 of 6912 direct values (0.8 %) at 48x48 lit that are shadowed at
+#: scale 1, so such a scene is refused now. At 1e-2 (2.6e-3) none is beyond 4 sigma.
+OUTLIERS = 1e-3
 
 
 @pytest.mark.parametrize("component", ["direct", "ao", "indirect1"])
@@ -114,7 +114,7 @@ MITSUBA_SMALL_SCALE_OUTLIERS = 0.02
 def test_mitsuba_reference_does_not_depend_on_scale(variants, cache_dir, s, component):
     """Same seed, 16 spp: the difference of each layer against scale 1, in units of the two
     references' combined standard error, has a mean square (chi^2 per pixel) of at most 2
-    (independent noise gives 1; the shared seed keeps it lower: measured 0.2-0.4 at 1e-3,
+    (independent noise gives 1; the shared seed keeps it lower: measured 0.01-0.1 at 1e-2,
     < 1e-3 at 1e3). A missed hit from a fixed ray epsilon would be many sigma off."""
     kw = dict(spp=16, cache_dir=cache_dir)
     a = get_reference(variants[1.0], component, method_params={"radius": RADIUS}, **kw)
@@ -131,4 +131,4 @@ def test_mitsuba_reference_does_not_depend_on_scale(variants, cache_dir, s, comp
         chi2 = float(np.mean(z2[z2 <= 16])) if noisy.any() else 0.0
         print(f"x{s:g} {layer}: chi2 {chi2:.3g}, beyond 4 sigma {outliers:.2%}")
         assert chi2 <= 2.0, (layer, chi2)
-        assert outliers <= (MITSUBA_SMALL_SCALE_OUTLIERS if s < 1 else 1e-3), (layer, outliers)
+        assert outliers <= OUTLIERS, (layer, outliers)

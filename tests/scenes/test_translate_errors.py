@@ -269,10 +269,13 @@ def test_a_ring_light_is_refused_however_fine(major):
 
 
 @pytest.mark.parametrize("transform, refused", [
-    ("", False),  # at the origin: the push is 6e-5 of the scene's size
-    ('<translate x="100"/>', False),  # 1.3e-3: its one-bounce light 0.2 % low, allowed
-    ('<translate x="10000"/>', True),  # 0.13: 26 % of the glossy one-bounce light lost
-    ('<scale value="1e-4"/>', True),  # the push is 0.2 of the scene
+    # the push over this scene's diagonal (5.7), and what MAX_RAY_PUSH's measurements found there
+    ("", False),  # 4.7e-5
+    ('<translate x="100"/>', False),  # 1.6e-3: one-bounce light 0.2 % low
+    ('<scale value="1e-2"/>', False),  # 1.6e-3: cornell so scaled has no value 4 sigma off
+    ('<translate x="1000"/>', True),  # 1.6e-2: 1.5 % of the glossy one-bounce light lost
+    ('<translate x="10000"/>', True),  # 0.16: 26 % lost
+    ('<scale value="1e-3"/>', True),  # 1.6e-2: cornell so scaled lit 0.8 % of its direct values
 ])
 def test_a_scene_too_small_or_too_far_out_for_mitsubas_ray_offsets_is_refused(tmp_path,
                                                                              transform, refused):
@@ -289,6 +292,6 @@ def test_a_scene_too_small_or_too_far_out_for_mitsubas_ray_offsets_is_refused(tm
         scenes.load(path)
         return
     with pytest.raises(SceneError, match=r"Mitsuba pushes each ray .* off its surface, more "
-                                         r"than 0.002 of the scene's size.*move the scene to "
+                                         r"than 0.005 of the scene's size.*move the scene to "
                                          r"the origin or scale it"):
         scenes.load(path)
