@@ -36,6 +36,9 @@ def get_context():
     # a renderer at 128x128). The context collects the dead ones; release_dead() frees them on
     # this thread, the context's, never a finalizer on an evaluation thread.
     ctx.gc_mode = "context_gc"
+    from . import loop_limit
+
+    loop_limit.arm(ctx)  # every guarded shader reads its buffer, whoever runs it (the bench too)
     return ctx
 
 

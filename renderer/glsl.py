@@ -113,14 +113,31 @@ def _format(value) -> str:
     return str(value)
 
 
-def source(path: Path, defines: dict | None = None, footer: str = "") -> str:
+def source(path: Path, defines: dict | None = None, footer: str = "", *,
+           guard: bool = False) -> str:
     """The shader text: version line, defines, then the file with includes expanded, then
-    ``footer`` (code of ours that follows the file's own)."""
+    ``footer`` (code of ours that follows the file's own). ``guard``: the file's ``main`` runs
+    inside one that then checks llvmpipe's loop limit (:mod:`renderer.loop_limit`)."""
+    from . import loop_limit
+
     lines = [GLSL_VERSION]
-    for key, value in (defines or {}).items():
+    for key, value in {**(defines or {}), **loop_limit.defines()}.items():
         lines.append(f"#define {key} {_format(value)}")
+    if guard:
+        lines.append("#define main ssgi_pass_main")
     lines.append("#line 1 0")
-    return "\n".join(lines) + "\n" + _expand(Path(path), set(), []) + footer
+    text = "\n".join(lines) + "\n" + _expand(Path(path), set(), []) + footer
+    if guard:
+        text += ("\n#undef main\n" + loop_limit_glsl()
+                 + "void main() {\n    ssgi_pass_main();\n    ssgi_check_loop_limit();\n}\n")
+    return text
+
+
+def loop_limit_glsl() -> str:
+    """``common/loop_limit.glsl``: the probe every guarded ``main`` ends with."""
+    from . import loop_limit
+
+    return (ROOT / loop_limit.GLSL).read_text()
 
 
 #: Linked programs by (context, shader texts): passes built from the same text share one, so a
@@ -179,11 +196,13 @@ def _cached(ctx, key, build, what: str, shaders: dict):
 
 
 def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | None = None,
-            defines: dict | None = None, fragment_footer: str = ""):
-    """A vertex/fragment program from files in ``folder`` (default vertex: full-screen)."""
+            defines: dict | None = None, fragment_footer: str = "", guard: bool = True):
+    """A vertex/fragment program from files in ``folder`` (default vertex: full-screen). The
+    fragment shader's ``main`` is guarded (:func:`source`) unless ``guard`` is False (a user
+    method's interface renames ``main`` itself, and its footer runs the probe)."""
     vertex_path = ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex
     vs = source(vertex_path, defines)
-    fs = source(folder / fragment, defines, fragment_footer) if fragment else None
+    fs = source(folder / fragment, defines, fragment_footer, guard=guard) if fragment else None
     shaders = {"vertex_shader": vertex_path,
                **({"fragment_shader": folder / fragment} if fragment else {})}
     return _cached(ctx, ("program", vs, fs),
@@ -207,6 +226,6 @@ def use_frame_textures(prog, frame, names) -> None:
 
 
 def compute(ctx, folder: Path, name: str, defines: dict | None = None):
-    text = source(folder / name, defines)
+    text = source(folder / name, defines, guard=True)
     return _cached(ctx, ("compute", text), lambda: ctx.compute_shader(text),
                    f"compiling {folder.name}/{name}", {"compute_shader": folder / name})

@@ -27,7 +27,7 @@ from scenes.model import SceneData
 from scenes.registry import method_radius, scene_unit_defaults
 
 from . import context as ctxmod
-from . import declarations, glsl, materials, registry
+from . import declarations, glsl, loop_limit, materials, registry
 from .environment import has_environment
 from .errors import NonFiniteError, RendererError
 from .frame import GBUFFER_TEXTURES, LIGHTING_TEXTURES, Frame
@@ -306,6 +306,7 @@ class Renderer:
         timer = PassTimer(self.ctx)
         env = registry.PassEnv(self.ctx, self.scene, self.camera, self.width, self.height, frame,
                                self.material_buffer, timer)
+        loop_limit.arm(self.ctx)
         runs = warm = 0
         while runs - warm < repeats:
             compiled, first = glsl.compiled(), self._runs == 0
@@ -318,6 +319,7 @@ class Renderer:
         # Outside debug runs too: one glGetError for the whole render (no per-pass cost), and
         # the outputs, already on the host, must be finite.
         ctxmod.check(self.ctx, f"render {method}")
+        loop_limit.check(self.ctx, method)  # llvmpipe ended some invocation's loops
         channels = {o: n for m in methods for p in m.passes for o, n in p.outputs.items()}
         arrays = {name: self._read(tex, channels.get(name, 3)) for name, tex in outputs.items()}
         if self.scene.hide_emitters:

@@ -247,9 +247,11 @@ def _own_composite(c: Composite, output: str) -> Composite:
 USER_MAIN = """
 #ifdef SSGI_METHOD_GLSL
 #undef main
+""" + glsl.loop_limit_glsl() + """
 void main() {
     o_output = vec4(uintBitsToFloat(0x7fc00000u));
     ssgi_user_main();
+    ssgi_check_loop_limit();  // llvmpipe's loop limit (renderer/loop_limit.py)
 }
 #endif
 """
@@ -268,7 +270,7 @@ class UserPass:
         defines = {**frame_defines(), **{f"SSGI_INPUT_{i.upper()}": 1 for i in inputs}}
         try:
             self.program = glsl.program(ctx, shader.parent, fragment=shader.name,
-                                        defines=defines, fragment_footer=USER_MAIN)
+                                        defines=defines, fragment_footer=USER_MAIN, guard=False)
         except glsl.ShaderError as exc:
             raise RendererError(f"{spec}: {exc}") from None
         self._check_uniforms(shader, own)
