@@ -57,7 +57,7 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
         files.append(path)
     own = None if files is None else len(files) - 1
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # an editor's BOM is no GLSL token
     except UnicodeDecodeError as exc:
         raise RendererError(f"{path}: GLSL must be UTF-8 text; the byte at offset {exc.start} is "
                             f"0x{exc.object[exc.start]:02x}") from None

@@ -198,6 +198,12 @@ def load_spec(path: Path, builtin: dict, origin: str | None = None) -> Method:
             _fail(spec, f"[knob] name must be a setting's name; got {k['name']!r}")
         if k["name"] not in declared:
             _fail(spec, f"[knob] name {k['name']!r} is not a setting")
+        if k["name"] == "radius" and like.uses_radius:
+            # each value would be scored against the reference at the comparison's own r
+            _fail(spec, "[knob] name 'radius' is the scene's r, and a report scores every knob "
+                        "value against the reference at one r; knob another setting, and "
+                        "sweep r with `ssgi sweep --param radius=...`, which renders a "
+                        "reference per value")
         if not isinstance(k["values"], list) or not k["values"]:
             _fail(spec, f"[knob] values must be a non-empty list; got {k['values']!r}")
         for v in k["values"]:
@@ -257,6 +263,25 @@ void main() {
 """
 
 
+def initialized_uniforms(text: str) -> set[str]:
+    """The uniforms a shader's code gives an initializer, qualifiers and lists of names allowed
+    (``uniform highp float a = 1.0, b[2] = float[](0.0, 1.0);``), comments left out: a line
+    `// uniform float u_gain = 1.0;` above `uniform float u_gain;` had passed an unset uniform
+    that read 0 (an all-black AO, exit 0)."""
+    code = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
+    code = re.sub(r"//[^\n]*", " ", code)
+    names = set()
+    for statement in re.findall(r"\buniform\b([^;{]*);", code):
+        # the names followed by `=` outside any parentheses (an initializer's own calls)
+        depth, flat = 0, []
+        for ch in statement:
+            depth += ch == "("
+            depth -= ch == ")"
+            flat.append(ch if depth == 0 else " ")
+        names |= set(re.findall(r"(\w+)\s*(?:\[[^\]]*\])?\s*=", "".join(flat)))
+    return names
+
+
 class UserPass:
     """A full-screen fragment pass running the user's shader into one RGBA32F texture."""
 
@@ -307,7 +332,7 @@ class UserPass:
                     f"it {declared}")
         supplied = {f"u_{n}" for n in (*self.settings, *self.inputs, *CAMERA_UNIFORMS)}
         # a uniform the shader gives an initializer (`uniform float u_gain = 1.0;`) has a value
-        initialized = set(re.findall(r"\buniform\s+\w+\s+(\w+)\s*=", glsl.source(shader)))
+        initialized = initialized_uniforms(glsl.source(shader))
         unset = sorted(used - supplied - initialized)
         if unset:
             name = unset[0]

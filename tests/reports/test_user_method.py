@@ -230,6 +230,10 @@ BAD_SPECS = {
     "type": (SPEC.replace('type = "int"', 'type = "double"'), "type must be one of"),
     "knob": (SPEC.replace('name = "samples"\nvalues', 'name = "steps"\nvalues'),
              "[knob] name 'steps' is not a setting"),
+    # like ssao, r is the scene's: a report scored every value against the reference at one r
+    "knob over radius": (SPEC.replace('name = "samples"\nvalues = [4, 16]',
+                                      'name = "radius"\nvalues = [0.5, 1.0]'),
+                         "[knob] name 'radius' is the scene's r"),
     "default": (SPEC.replace("default = 16", "default = 99"), "must be in [1, 64]; got 99"),
     # beyond any float (OverflowError), and beyond what Python converts (tomllib's ValueError)
     "huge default": (SPEC.replace("default = 16", "default = 1" + "0" * 400),
@@ -467,6 +471,12 @@ SPEC_SHADER_MISMATCHES = {
                                  "uniform float u_gain;", "float ao = open / float(u_samples);",
                                  "float ao = u_gain * open / float(u_samples);"),
                           "ao.frag reads uniform u_gain, which no setting, input or camera"),
+    # an initializer in a comment is none: it had passed, and u_gain read 0 (a black AO)
+    "uniform never set, its old initializer commented out": (
+        SPEC, ("uniform float u_radius;", "uniform float u_radius;\n"
+               "// uniform float u_gain = 1.0;  (old)\nuniform float u_gain;",
+               "float ao = open / float(u_samples);", "float ao = u_gain * open / float(u_samples);"),
+        "ao.frag reads uniform u_gain, which no setting, input or camera"),
     "type": (SPEC, ("uniform float u_radius;", "uniform int u_radius;",
                     "u_radius * float(s)", "float(u_radius) * float(s)",
                     "depth + u_radius", "depth + float(u_radius)"),
@@ -507,7 +517,10 @@ def test_an_initialized_uniform_and_an_interface_declared_by_hand_are_accepted(t
     by_hand = (REPO / "renderer" / "common" / "ssgi_method.glsl").read_text().replace(
         "SSGI_METHOD_GLSL", "MY_INTERFACE").replace("#define main ssgi_user_main\n", "")
     assert "ssgi_user_main" not in by_hand
-    for name, shader in (("initialized", text),
+    qualified = text.replace("uniform float u_gain = 1.0;", "uniform highp float u_gain = 1.0;")
+    assert qualified != text  # a qualifier before the type had been read as no initializer
+    bom = "\ufeff" + text  # an editor's byte-order mark had been a syntax error at 1:1
+    for name, shader in (("initialized", text), ("qualified", qualified), ("bom", bom),
                          ("by hand", by_hand.replace("#ifdef SSGI_INPUT_POSITION", "#if 1", 1)
                           .replace("#ifdef SSGI_INPUT_NORMAL", "#if 1", 1) + text.replace(
                               '#include "common/ssgi_method.glsl"', ""))):
