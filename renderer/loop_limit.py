@@ -6,7 +6,7 @@ with what it had summed: ssr-linear at 1,024 rays on glossy-ramp at 64x64 lost 8
 reflection, and a user's AO of 10,000 samples read a mean bias of -0.43 instead of -0.12, each
 with exit 0. Every fragment and compute shader's ``main`` is therefore wrapped
 (:func:`renderer.glsl.source`): after the pass's own, ``common/loop_limit.glsl`` runs a loop of
-:data:`PROBE` iterations read from a buffer (no compiler can fold it) and counts the
+:data:`LOOP_LIMIT_PROBE` iterations read from a buffer (no compiler can fold it) and counts the
 invocations in which fewer ran. :meth:`renderer.pipeline.Renderer.render` zeroes the count
 before its runs and fails the render when it is not 0. On a GPU's driver nothing is ever
 counted.
@@ -18,9 +18,9 @@ import numpy as np
 from .errors import RendererError
 
 #: The SSBO binding point of the count (the passes' own take 0-5).
-BINDING = 7
+LOOP_LIMIT_BINDING = 7
 #: Iterations of the probe loop: two, so that a limit reached leaves it at one.
-PROBE = 2
+LOOP_LIMIT_PROBE = 2
 #: llvmpipe's loop iterations per shader invocation, for the message.
 LLVMPIPE_ITERATIONS = 65535
 GLSL = "common/loop_limit.glsl"
@@ -29,7 +29,7 @@ _buffers: dict = {}  # id(ctx) -> (ctx, buffer)
 
 
 def defines() -> dict:
-    return {"LOOP_LIMIT_BINDING": BINDING, "LOOP_LIMIT_PROBE": PROBE}
+    return {"LOOP_LIMIT_BINDING": LOOP_LIMIT_BINDING, "LOOP_LIMIT_PROBE": LOOP_LIMIT_PROBE}
 
 
 def _buffer(ctx):
@@ -42,8 +42,8 @@ def _buffer(ctx):
 def arm(ctx) -> None:
     """Zero the count and bind it where every shader reads it."""
     buf = _buffer(ctx)
-    buf.write(np.array([0, PROBE], dtype=np.uint32).tobytes())
-    buf.bind_to_storage_buffer(BINDING)
+    buf.write(np.array([0, LOOP_LIMIT_PROBE], dtype=np.uint32).tobytes())
+    buf.bind_to_storage_buffer(LOOP_LIMIT_BINDING)
 
 
 def hits(ctx) -> int:
