@@ -56,11 +56,13 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
     if files is not None:  # by the path that named it: a compile error cites that name
         files.append(path)
     own = None if files is None else len(files) - 1
+    raw = path.read_bytes()
+    bom = len(b"\xef\xbb\xbf") if raw.startswith(b"\xef\xbb\xbf") else 0
     try:
-        text = path.read_text(encoding="utf-8-sig")  # an editor's BOM is no GLSL token
+        text = raw[bom:].decode("utf-8")  # an editor's byte-order mark is no GLSL token
     except UnicodeDecodeError as exc:
-        raise RendererError(f"{path}: GLSL must be UTF-8 text; the byte at offset {exc.start} is "
-                            f"0x{exc.object[exc.start]:02x}") from None
+        raise RendererError(f"{path}: GLSL must be UTF-8 text; the byte at offset "
+                            f"{bom + exc.start} is 0x{exc.object[exc.start]:02x}") from None
     out = []
     for number, line in enumerate(text.split("\n"), start=1):
         m = _INCLUDE.match(line)

@@ -29,7 +29,7 @@ _buffers: dict = {}  # id(ctx) -> (ctx, buffer)
 
 
 def defines() -> dict:
-    return {"LOOP_LIMIT_BINDING": LOOP_LIMIT_BINDING, "LOOP_LIMIT_PROBE": LOOP_LIMIT_PROBE}
+    return {"LOOP_LIMIT_BINDING": LOOP_LIMIT_BINDING}  # the probe's count is in the buffer
 
 
 def _buffer(ctx):

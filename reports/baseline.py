@@ -26,12 +26,12 @@ import metrics
 from scenes.errors import InputError
 
 from .schema import find
+from .thresholds import ABS_MARGIN, metrics_of
 
 REL_TOLERANCE = 0.05  # 5 % relative growth of an error is the smallest change we flag
 FLOOR_MARGIN = 3.0  # and it must exceed three noise floors
-#: and float rounding: furnace's SSDO has an RMSE of 0 and a floor of 0, where another driver's
-#: rounding gives 1e-9 (the gate's margin, reports.thresholds.ABS_MARGIN)
-ABS_MARGIN = 1e-6
+# and ABS_MARGIN, the gate's own: furnace's SSDO has an RMSE of 0 and a floor of 0, where
+# another driver's rounding gives 1e-9
 #: The layers a comparison's metrics are measured against, where its record keeps them.
 LAYERS = ("reference", "visible", "screen")
 
@@ -124,6 +124,13 @@ def _why_not(baseline: dict, loaded: list) -> str:
     return ""
 
 
+def compared_nothing(report: dict) -> bool:
+    """A baseline was given and not one comparison could be weighed against it (a report from
+    before the count was kept has none, and is taken to have compared)."""
+    base = report.get("baseline")
+    return isinstance(base, dict) and base.get("compared", 1) == 0
+
+
 def not_comparable(report: dict) -> list[str]:
     """``scene method: why`` for each comparison whose baseline could not be compared, or not
     on every metric."""
@@ -163,7 +170,7 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
         deltas = {}
         resampled = _samples(old) != _samples(c)
         for against in LAYERS:
-            new_ms, old_ms = _metrics_of(c, against), _metrics_of(old, against)
+            new_ms, old_ms = metrics_of(c, against) or [], metrics_of(old, against) or []
             if against != "reference" and not (new_ms and old_ms):
                 continue  # no such layer (AO), or a baseline from before it was recorded
             old_metrics = {m["name"]: m for m in old_ms}
@@ -188,14 +195,6 @@ def compare_to_baseline(report: dict, baseline: dict) -> list[dict]:
                                         "metric": m["name"], "against": against, **delta})
         c["baseline_delta"] = deltas
     return regressions
-
-
-def _metrics_of(record: dict, against: str) -> list[dict]:
-    if against == "visible":
-        return (record.get("visible") or {}).get("metrics") or []
-    if against == "screen":
-        return (record.get("budget") or {}).get("algorithm_metrics") or []
-    return record.get("metrics") or []
 
 
 def _label(name: str, against: str) -> str:

@@ -354,12 +354,6 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
     return report
 
 
-def compared_nothing(report: dict) -> bool:
-    """A baseline was given and not one comparison could be weighed against it."""
-    base = report.get("baseline")
-    return isinstance(base, dict) and base.get("compared", 1) == 0
-
-
 def failed(report: dict) -> bool:
     return (bool(report.get("regressions")) or any(c.get("error") for c in report["comparisons"])
-            or compared_nothing(report))
+            or baseline_mod.compared_nothing(report))

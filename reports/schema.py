@@ -102,8 +102,13 @@ def validate(report: dict, where) -> None:
             raise ReportError(f"{at} must be a table; got {_kind(r)}")
         for key in ("scene", "method", "metric"):
             _string(r.get(key), f"{at}.{key}", name=True)
-        if r.get("against") is not None:
-            _string(r["against"], f"{at}.against", name=True)
+        if r.get("against") is not None and r["against"] not in ("reference", "visible",
+                                                                  "screen"):
+            raise ReportError(f"{at}.against must be reference, visible or screen; got "
+                              f"{_kind(r['against'])}")
+    if report.get("baseline") is not None and not isinstance(report["baseline"], dict):
+        raise ReportError(f"{where}: 'baseline' must be a table or null; got "
+                          f"{_kind(report['baseline'])}")
     seen = {}
     for i, c in enumerate(comparisons):
         at = f"{where}: comparisons[{i}]"

@@ -96,11 +96,12 @@ def problems(report: dict) -> list[dict]:
         if c.get("error"):
             out.append({"anchor": f"{c['scene']}-{c['method']}",
                         "text": f"failed: {c['scene']} {c['method']}: {c['error']}"})
-    base = report.get("baseline")
-    if isinstance(base, dict) and base.get("compared", 1) == 0:
+    from .baseline import compared_nothing
+
+    if compared_nothing(report):
         out.append({"anchor": "", "text": (
-            f"baseline {base.get('path')}: no comparison could be weighed against it (each is "
-            "listed below as not compared), so this report checks nothing against it")})
+            f"baseline {report['baseline'].get('path')}: no comparison could be weighed against "
+            "it, so this report checks nothing against it")})
     return out
 
 

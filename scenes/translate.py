@@ -481,12 +481,15 @@ def _check_ray_push(data: SceneData, source: Path) -> None:
     diagonal = float(np.linalg.norm(hi - lo))
     push = (1.0 + far) * epsilon
     if not push <= MAX_RAY_PUSH * diagonal:
+        # far out, scaling about the origin keeps (1 + far) / diagonal: only moving it helps
+        fix = ("move the scene to the origin" if far > 2.0 * diagonal else
+               "scale the scene up (units of a metre or more)")
         raise SceneError(
             f"{source}: the scene's geometry spans {diagonal:.3g} units, {far:.3g} from the "
             f"origin at its farthest; Mitsuba pushes each ray (1 + {far:.3g}) x "
             f"{epsilon:.3g} = {push:.3g} off its surface, more than "
             f"{MAX_RAY_PUSH:g} of the scene's size, and the references would lose the light near "
-            "every surface: move the scene to the origin or scale it to a size of 1 or more")
+            f"every surface: {fix}")
 
 
 def _check_ranges(data: SceneData, source: Path) -> None:
@@ -552,10 +555,10 @@ def _check_ranges(data: SceneData, source: Path) -> None:
         raise _range_error(source, "sensor ('perspective')", "to_world",
                            f"[-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]",
                            float(np.abs(c.to_world).max()))
-    _check_ray_push(data, source)
     for mesh in data.meshes:
         if mesh.positions.size and np.abs(mesh.positions).max() > MAX_COORDINATE:
             raise _range_error(source, f"shape '{mesh.name}' ('{mesh.source_plugin}')",
                                "vertex positions (to_world)",
                                f"[-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}]",
                                float(np.abs(mesh.positions).max()))
+    _check_ray_push(data, source)  # after the coordinates: one beyond them is told as such

@@ -27,11 +27,14 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     """Exit 0 when every bound holds and the bounds fail every broken output the report
     measured (black, 0.5x, 2x, shifted, effect off) that some metric can tell from the method;
     1 when a bound fails (an all-black output passing it counts), a bound has no comparison in
-    the report, a comparison failed, has no bound or was not judged, or such a broken output
-    passes; 2 on bad input."""
+    the report, a comparison failed, has no bound or was not judged, such a broken output
+    passes, or the report regressed against its baseline or compared nothing with it; 2 on bad
+    input."""
     from reports import junit as junit_view
     from reports import schema
     from reports import thresholds as th
+    from reports.baseline import compared_nothing
+    from reports.views import LAYER_NAMES
     from scenes.errors import InputError
 
     from .common import check_output_file
@@ -89,13 +92,17 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     regressed = [th.Outcome(None, False, r.get("new_value"),
                             f"{r['scene']} {r['method']}: regression against the report's "
                             f"baseline: {r['metric']}"
-                            + ("" if r.get("against", "reference") == "reference"
-                               else f" against the {r['against']}")
+                            + ("" if (r.get("against") or "reference") == "reference"
+                               else f" against the {LAYER_NAMES[r['against']]}")
                             + f" {r.get('old_value')!r} -> {r.get('new_value')!r}",
                             pair=(r["scene"], r["method"]))
                  for r in rep.get("regressions") or []]
     for o in regressed:
         click.echo("  FAIL  " + o.message)
+    base = rep.get("baseline") or {}
+    nothing = compared_nothing(rep)  # a check of nothing had passed as one of no regression
+    if nothing:
+        click.echo(f"  FAIL  the report's baseline ({base.get('path', '?')}) compared nothing")
     missing = [o for o in outcomes if o.missing]
     judged = [o for o in outcomes if not o.missing]
     for o in judged:
@@ -127,8 +134,12 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                       pair=(c["scene"], c["method"]))
                   for c in comparisons if not bounded(c)
                   and (c.get("error") or not allow_ungated)]
-        schema.write_text(junit, junit_view.render(rep, outcomes + regressed + unseen + [
-            o for o in null_outcomes if not o.passed or o.blind]))
+        nothing_case = [th.Outcome(None, False, None, f"the report's baseline "
+                                   f"({base.get('path', '?')}) compared nothing",
+                                   pair=("ssgi-report", "baseline"))] if nothing else []
+        schema.write_text(junit, junit_view.render(rep, outcomes + regressed + nothing_case
+                                                   + unseen + [o for o in null_outcomes
+                                                               if not o.passed or o.blind]))
     bad = [o for o in judged if not o.passed]
     weak = [o for o in null_outcomes if not o.passed]
     blind = sum(o.blind for o in null_outcomes)
@@ -148,7 +159,10 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
             + "); to judge only the scenes the report holds, pass --only-present")
     if regressed:
         problems.append(f"the report holds {len(regressed)} regressions against its baseline "
-                        f"({rep.get('baseline', {}).get('path', '?')})")
+                        f"({base.get('path', '?')})")
+    if nothing:
+        problems.append(f"the report's baseline ({base.get('path', '?')}) compared nothing: no "
+                        "comparison could be weighed against it")
     if crashed:
         problems.append(f"{len(crashed)} comparisons failed ({', '.join(crashed[:6])}"
                         f"{', ...' if len(crashed) > 6 else ''}; the report's records say why)")
@@ -164,8 +178,8 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                            if unbounded and not allow_ungated else ""))
     if problems:
         click.echo("check: " + "; ".join(problems), err=True)
-    if bad or weak or missing or crashed or regressed or ((ungated or unbounded)
-                                                         and not allow_ungated):
+    if bad or weak or missing or crashed or regressed or nothing or (
+            (ungated or unbounded) and not allow_ungated):
         raise Failed("")
 
 

@@ -3,7 +3,7 @@
 // of this invocation, and the invocation is counted.
 layout(std430, binding = LOOP_LIMIT_BINDING) buffer SsgiLoopLimit {
     uint ssgi_loop_hits;   // invocations that reached the limit (the host zeroes it)
-    uint ssgi_loop_probe;  // the probe's iterations, LOOP_LIMIT_PROBE
+    uint ssgi_loop_probe;  // the probe's iterations (loop_limit.LOOP_LIMIT_PROBE)
 };
 
 void ssgi_check_loop_limit() {

@@ -294,8 +294,12 @@ class UserPass:
         self.spec = spec
         defines = {**frame_defines(), **{f"SSGI_INPUT_{i.upper()}": 1 for i in inputs}}
         try:
+            # The interface renames main() and its footer runs the loop-limit probe; a shader
+            # that declares the interface by hand keeps its main(), guarded as a built-in's
+            by_hand = "#define SSGI_METHOD_GLSL" not in glsl.source(shader)
             self.program = glsl.program(ctx, shader.parent, fragment=shader.name,
-                                        defines=defines, fragment_footer=USER_MAIN, guard=False)
+                                        defines=defines, fragment_footer=USER_MAIN,
+                                        guard=by_hand)
         except glsl.ShaderError as exc:
             raise RendererError(f"{spec}: {exc}") from None
         self._check_uniforms(shader, own)

@@ -16,6 +16,16 @@ from tests.helpers import REPO, assert_bad_input, run_ssgi
 USER_METHOD = REPO / "tests" / "reports" / "user_method"
 
 
+def _llvmpipe() -> bool:
+    from renderer.context import info
+
+    return "llvmpipe" in (info().get("GL_RENDERER") or "")
+
+
+#: A GPU's driver has no such limit: there these renders succeed.
+pytestmark = pytest.mark.skipif(not _llvmpipe(), reason="llvmpipe's loop limit only")
+
+
 def test_a_built_in_pass_that_reaches_the_limit_fails(ctx, loaded):
     """ssr-linear at 1,024 rays on glossy-ramp at 64x64: its reflection's mean was 8.6 % low
     (0.0284 against 0.0310 at 256 rays and from the Hi-Z walk at 1,024), with no error."""
@@ -44,3 +54,13 @@ def test_a_user_method_that_reaches_the_limit_fails_through_the_product(tmp_path
     assert_bad_input(run_ssgi(*args, "--set", "samples=10000", "--out", str(tmp_path / "cut")),
                      "render huge-ao: ", "reached llvmpipe's 65,535 loop iterations")
     assert not (tmp_path / "cut").exists()
+    # one that declares the interface by hand keeps its own main(), guarded as a built-in's
+    shader = folder / "ao.frag"
+    interface = (REPO / "renderer" / "common" / "ssgi_method.glsl").read_text().replace(
+        "SSGI_METHOD_GLSL", "MY_INTERFACE").replace("#define main ssgi_user_main\n", "")
+    interface = interface.replace("#ifdef SSGI_INPUT_POSITION", "#if 1", 1).replace(
+        "#ifdef SSGI_INPUT_NORMAL", "#if 1", 1)
+    shader.write_text(interface + shader.read_text().replace(
+        '#include "common/ssgi_method.glsl"', ""))
+    assert_bad_input(run_ssgi(*args, "--set", "samples=10000", "--out", str(tmp_path / "cut")),
+                     "render huge-ao: ", "reached llvmpipe's 65,535 loop iterations")

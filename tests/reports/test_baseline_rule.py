@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 
+import pytest
+
 from reports.baseline import compare_to_baseline, not_comparable
 
 
@@ -59,7 +61,7 @@ def test_the_baselines_own_noise_is_allowed_for_across_draws():
                                              "noise_floor": floor}]
     assert compare_to_baseline(now, base) == []
     delta = now["comparisons"][0]["baseline_delta"]["relmse"]
-    assert delta["limit"] == 3.0 * (3.9e-4 ** 2 + 4.5e-5 ** 2) ** 0.5
+    assert delta["limit"] == pytest.approx(3.0 * (3.9e-4 ** 2 + 4.5e-5 ** 2) ** 0.5, rel=1e-12)
     # the same draw keeps the new floor alone: the noise is the same image's
     same = _report(8, 0.0, 0.99, 0.0)
     same["comparisons"][0]["metrics"] = [{"name": "relmse", "value": 0.0040,

@@ -459,10 +459,29 @@ def test_the_reports_regressions_against_its_baseline_fail_the_check(report, tmp
                  str(junit))
     assert r.code == 1, r.stdout[-2000:]
     assert ("  FAIL  ao-corner ssao: regression against the report's baseline: rmse against the "
-            "screen 0.01 -> 0.02") in r.stdout
+            "screen-bound layer 0.01 -> 0.02") in r.stdout
     assert "the report holds 1 regressions against its baseline (old/report.json)" in r.stderr
     case = next(c for c in ET.parse(junit).getroot() if c.get("name") == "ssao")
     assert "regression against the report's baseline" in case.find("failure").get("message")
+    # a baseline that compared nothing fails the check too; a null baseline is no crash
+    rep.update(regressions=[], baseline={"path": "old/report.json", "compared": 0})
+    nothing = schema.write(tmp_path / "nothing.json", rep)
+    r = run_ssgi("check", "--report", str(nothing), "--thresholds", str(bounds), "--junit",
+                 str(junit))
+    assert r.code == 1 and "the report's baseline (old/report.json) compared nothing" in r.stderr
+    case = next(c for c in ET.parse(junit).getroot() if c.get("classname") == "ssgi-report")
+    assert "compared nothing" in case.find("failure").get("message")
+    rep.update(baseline=None, regressions=[{**rep_regression, "against": None}
+                                           for rep_regression in [_REGRESSION]])
+    r = run_ssgi("check", "--report", str(schema.write(tmp_path / "null.json", rep)),
+                 "--thresholds", str(bounds))
+    assert r.code == 1 and "Traceback" not in r.stderr, r.stderr
+    assert "regression against the report's baseline: rmse 0.01 -> 0.02" in r.stdout
+
+
+_REGRESSION = {"scene": "ao-corner", "method": "ssao", "metric": "rmse", "old": 0.01,
+               "new": 0.02, "delta": 0.01, "limit": 0.001, "regression": True,
+               "old_value": 0.01, "new_value": 0.02}
 
 
 def test_a_comparison_not_judged_fails_through_its_bounds_and_says_no_flag_helps(report,

@@ -81,7 +81,8 @@ def rendered(variants) -> dict:
     return {s: render(ld.data, "all", {"radius": RADIUS * s}).outputs for s, ld in variants.items()}
 
 
-# Measured at 48x48 (scale 1e-3 / 1e3 against 1): direct and ao differ by < 1e-5 of their
+# Measured at 48x48 (scale 1e-3 / 1e3 against 1, when 1e-3 was allowed; 1e-2 is within the
+# same bounds): direct and ao differ by < 1e-5 of their
 # maximum; SSDO's march makes discrete hit/miss decisions on the boundary of its thickness
 # test, and such a scale is not exact in binary, so ~1 % of its pixels flip (mean
 # difference 4e-4 of the maximum). Bounds: 1e-4 of the maximum for direct/ao everywhere; for

@@ -291,7 +291,7 @@ def test_a_scene_too_small_or_too_far_out_for_mitsubas_ray_offsets_is_refused(tm
     if not refused:
         scenes.load(path)
         return
+    fix = "scale the scene up" if "scale" in transform else "move the scene to the origin"
     with pytest.raises(SceneError, match=r"Mitsuba pushes each ray .* off its surface, more "
-                                         r"than 0.005 of the scene's size.*move the scene to "
-                                         r"the origin or scale it"):
+                                         r"than 0.005 of the scene's size.*: " + fix):
         scenes.load(path)
