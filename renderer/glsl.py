@@ -201,7 +201,8 @@ def program(ctx, folder: Path, *, vertex: str | None = None, fragment: str | Non
             defines: dict | None = None, fragment_footer: str = "", guard: bool = True):
     """A vertex/fragment program from files in ``folder`` (default vertex: full-screen). The
     fragment shader's ``main`` is guarded (:func:`source`) unless ``guard`` is False (a user
-    method's interface renames ``main`` itself, and its footer runs the probe)."""
+    method's interface renames ``main`` itself, and its footer runs the probe; the G-buffer and
+    the shadow maps have no loops and keep a GPU's early depth test)."""
     vertex_path = ROOT / "common" / "fullscreen.vert" if vertex is None else folder / vertex
     vs = source(vertex_path, defines)
     fs = source(folder / fragment, defines, fragment_footer, guard=guard) if fragment else None

@@ -5,7 +5,9 @@ loop iterations in all (gallivm's ``LP_MAX_TGSI_LOOP_ITERATIONS``), and the shad
 with what it had summed: ssr-linear at 1,024 rays on glossy-ramp at 64x64 lost 8.6 % of its
 reflection, and a user's AO of 10,000 samples read a mean bias of -0.43 instead of -0.12, each
 with exit 0. Every fragment and compute shader's ``main`` is therefore wrapped
-(:func:`renderer.glsl.source`): after the pass's own, ``common/loop_limit.glsl`` runs a loop of
+(:func:`renderer.glsl.source`), but for the G-buffer's and the shadow maps' (no loops, and a
+buffer write would turn off a GPU's early depth test in those depth-tested passes): after the
+pass's own, ``common/loop_limit.glsl`` runs a loop of
 :data:`LOOP_LIMIT_PROBE` iterations read from a buffer (no compiler can fold it) and counts the
 invocations in which fewer ran. :meth:`renderer.pipeline.Renderer.render` zeroes the count
 before its runs and fails the render when it is not 0. On a GPU's driver nothing is ever

@@ -131,9 +131,12 @@ class GBufferPass:
 
     def __init__(self, ctx, scene: SceneData, material_buffer):
         self.ctx, self.scene, self.material_buffer = ctx, scene, material_buffer
+        # Unguarded (renderer/loop_limit.py): no loops, and the probe's buffer write would
+        # turn off a GPU's early depth test in this depth-tested pass
         self.program = glsl.program(ctx, HERE, vertex="gbuffer.vert", fragment="gbuffer.frag",
-                                    defines=defines())
-        self.background = glsl.program(ctx, HERE, fragment="background.frag", defines=defines())
+                                    defines=defines(), guard=False)
+        self.background = glsl.program(ctx, HERE, fragment="background.frag", defines=defines(),
+                                       guard=False)
         self.empty_vao = ctx.vertex_array(self.background, [])
         self.dummy = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
         self.draws = []

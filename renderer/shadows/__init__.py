@@ -193,9 +193,11 @@ class ShadowPass:
         self.extent = float(np.linalg.norm(self.hi - self.lo)) or 1.0
         self.atlas = self.depth = self.fbo = None
         self._layout()
+        # unguarded (renderer/loop_limit.py): no loops, and a buffer write would turn off a
+        # GPU's early depth test in the atlas's depth-tested draws
         self.programs = {ortho: glsl.program(ctx, HERE, vertex="shadow.vert",
                                              fragment="shadow.frag",
-                                             defines={"SHADOW_ORTHO": int(ortho)})
+                                             defines={"SHADOW_ORTHO": int(ortho)}, guard=False)
                          for ortho in (False, True)}
         # Every mesh in one buffer: a tile is one draw (two when it leaves out an emitter's own
         # mesh), so hundreds of meshes times hundreds of tiles stay cheap.
