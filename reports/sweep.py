@@ -362,10 +362,11 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
         key = (tuple(sorted(scene_params.items())),
                radius if depends_on_radius(rec["reference"]["layer"]) else None)
         if with_mitsuba and key not in fits:
+            # "radii": the first rendered the fit's references, the others share it
             fits[key] = {"fit": mitsuba_fit(loaded, method, cmp.reference, floor or 0.0,
                                             rec["reference"]["method_params"], spps,
                                             footprint=rec["reference"]["footprint"]),
-                         "radius": radius, "radii": []}
+                         "radii": []}
         if with_mitsuba:
             if radius not in fits[key]["radii"]:
                 fits[key]["radii"].append(radius)
@@ -394,7 +395,7 @@ def run(scene, method: str, grid: dict[str, list[str]], *, resolution=None, spp=
     best = None if identical else min(points, key=lambda p: p["rmse"])
     return {"scene": source.name, "method": method, "grid": grid, "scene_params": base,
             "resolution": list(loaded.resolution), "points": points,
-            "mitsuba": [dict(f["fit"], scene_params={**base, **dict(k[0])}, radius=f["radius"],
+            "mitsuba": [dict(f["fit"], scene_params={**base, **dict(k[0])}, radius=f["radii"][0],
                              radii=f["radii"]) for k, f in fits.items()],
             "error_floor": points[0]["rmse"] if identical else best["rmse"],
             "error_floor_setting": None if identical else best["setting"],
