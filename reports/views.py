@@ -72,10 +72,14 @@ def _error_label(metric: str) -> str:
     return "error" if words == metric else f"error {words}"
 
 
+def unjudged(report: dict) -> list[dict]:
+    """The comparisons with no light to judge (their numbers are 0) that did not fail."""
+    return [c for c in report["comparisons"] if c.get("not_judged") and not c.get("error")]
+
+
 def not_judged(report: dict) -> list[str]:
-    """``scene method: why`` for each comparison with no light to judge (its numbers are 0)."""
-    return [f"{c['scene']} {c['method']}: {c['not_judged']}" for c in report["comparisons"]
-            if c.get("not_judged") and not c.get("error")]
+    """``scene method: why`` for each of :func:`unjudged`."""
+    return [f"{c['scene']} {c['method']}: {c['not_judged']}" for c in unjudged(report)]
 
 
 #: How a regression names the layer it was measured against (reports.baseline.LAYERS).
@@ -85,7 +89,7 @@ LAYER_NAMES = {"visible": "visible part", "screen": "screen-bound layer"}
 def problems(report: dict) -> list[dict]:
     out = []
     for r in report.get("regressions", []):
-        against = r.get("against", "reference")
+        against = r.get("against") or "reference"  # null (the schema allows it), as in check
         layer = "" if against == "reference" else f" against the {LAYER_NAMES[against]}"
         out.append({"anchor": f"{r['scene']}-{r['method']}",
                     "text": f"regression: {r['scene']} {r['method']} {r['metric']}{layer} "

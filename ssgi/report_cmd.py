@@ -37,7 +37,7 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
     methods only (a user method runs on every scene whose materials it needs)."""
     from reports.baseline import not_comparable
     from reports.report import build, failed
-    from reports.views import problems
+    from reports.views import problems, unjudged
     from groundtruth.tasks import open_executor
     from groundtruth.tasks.progress import monitor_for_terminal
     from scenes.errors import InputError
@@ -67,10 +67,10 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
     if absent:
         click.echo(f"report: the baseline holds {len(absent)} comparisons this run did not make: "
                    f"{', '.join(absent[:6])}{', ...' if len(absent) > 6 else ''}")
-    unjudged = [f"{c['scene']} {c['method']}" for c in rep["comparisons"] if c.get("not_judged")]
-    if unjudged:
-        click.echo(f"report: {len(unjudged)} comparisons not judged (no light to compare): "
-                   f"{', '.join(unjudged[:6])}{', ...' if len(unjudged) > 6 else ''}")
+    dark = [f"{c['scene']} {c['method']}" for c in unjudged(rep)]
+    if dark:
+        click.echo(f"report: {len(dark)} comparisons not judged (no light to compare): "
+                   f"{', '.join(dark[:6])}{', ...' if len(dark) > 6 else ''}")
     if failed(rep):
         raise Failed(f"{n_bad} problem(s) (regressions, failed comparisons, or a baseline that "
                      f"compared nothing); see {out / 'summary.md'}")

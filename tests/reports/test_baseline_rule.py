@@ -96,6 +96,9 @@ def test_the_visible_and_screen_layers_are_compared_as_the_reference_is():
     from reports.views import problems
     (p,) = problems({**now, "regressions": [r]})
     assert p["text"].startswith("regression: furnace ssao rmse against the screen-bound layer ")
+    # a null layer (which the schema allows) is the reference's, as `ssgi check` reads it
+    (p,) = problems({**now, "regressions": [{**r, "against": None}]})
+    assert p["text"].startswith("regression: furnace ssao rmse 0.01 -> 0.02 (")
     # a baseline from before the layers were recorded compares what it holds
     del base["comparisons"][0]["budget"]
     assert compare_to_baseline(layered(0.020), base) == []

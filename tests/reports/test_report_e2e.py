@@ -381,6 +381,7 @@ def test_a_comparison_not_judged_says_so_where_its_numbers_would_be(cache_env, t
     r = run_ssgi("report", str(dark), "--method", "ssdo", "--res", "8", "--spp", "8", "--out",
                  str(out), env=cache_env)
     assert r.code == 0, r.stderr
+    assert "report: 1 comparisons not judged (no light to compare): dark ssdo" in r.stdout
     rec = json.loads((out / "report.json").read_text())["comparisons"][0]
     why = rec["not_judged"]
     assert rec["budget"]["total"]["mean"] == 0.0  # what the row of zeros had shown
