@@ -40,11 +40,12 @@ def recording():
         del _recordings[next(i for i, r in enumerate(_recordings) if r is files)]
 
 
-def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str:
+def _expand(path: Path, seen: set[Path], files: list[Path] | None = None,
+            deps: list | None = None) -> str:
     """The file's text with its includes expanded, once each. With ``files``, each file's text
     is set off with ``#line`` directives that number its lines as its own, offset by
     ``files.index(file) * LINE_SPAN``, so that a compile error names the file and line it is on
-    (:func:`locate`)."""
+    (:func:`locate`). ``deps`` collects what the text was made from (:func:`_expanded`)."""
     # Once per file, whatever path names it: "sub/../x.glsl" is x.glsl (as written, an include
     # of itself through it recursed until the name was too long for the file system).
     key = path.resolve()
@@ -57,6 +58,8 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
         files.append(path)
     own = None if files is None else len(files) - 1
     raw = path.read_bytes()
+    if deps is not None:
+        deps.append((key, raw))
     bom = len(b"\xef\xbb\xbf") if raw.startswith(b"\xef\xbb\xbf") else 0
     try:
         text = raw[bom:].decode("utf-8")  # an editor's byte-order mark is no GLSL token
@@ -72,18 +75,59 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None) -> str
         name = m.group(1)
         # The including file's folder first, as C's quoted #include: a user's file named like
         # a built-in one ("common/random.glsl") had been replaced by it without a word
-        target = path.parent / name if (path.parent / name).is_file() else ROOT / name
+        local = path.parent / name
+        target = local if local.is_file() else ROOT / name
+        if deps is not None and target is not local:  # a file made there later would be read
+            deps.append((local, None))
         if not target.is_file():
             raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
                                 f"{path.parent} and {ROOT})")
         out.append(f"// begin {name}")
         if files is not None and target.resolve() not in seen:
             out.append(f"#line {len(files) * LINE_SPAN + 1} 0")
-        out.append(_expand(target, seen, files))
+        out.append(_expand(target, seen, files, deps))
         out.append(f"// end {name}")
         if files is not None:
             out.append(f"#line {own * LINE_SPAN + number + 1} 0")
     return "\n".join(out)
+
+
+#: Expanded shader texts by resolved path: (text, what it was made from). A report asks for
+#: some 900 programs, most of them texts already linked (glsl.program's cache), and expanding
+#: them again had cost about 1.1 s of its 29 (3.4 ms for SSDO's six files).
+_EXPANDED: dict[Path, tuple[str, tuple]] = {}
+
+
+def _unchanged(deps) -> bool:
+    """Whether every file a text was made from holds the same bytes, and no file has appeared
+    where an include looked first (the including file's folder) and found none."""
+    for p, raw in deps:
+        if raw is None:
+            if p.is_file():
+                return False
+            continue
+        try:
+            if p.read_bytes() != raw:
+                return False
+        except OSError:
+            return False
+    return True
+
+
+def _expanded(path: Path) -> str:
+    """:func:`_expand` with numbered lines, made again only when a file it was made from changed
+    (compared by content, so an edit within the file system's timestamp tick is seen: ``ssgi
+    compare --watch``); the files are recorded as a fresh expansion records them."""
+    key = path.resolve()
+    hit = _EXPANDED.get(key)
+    if hit is not None and _unchanged(hit[1]):
+        for recorded in _recordings:
+            recorded.update(p for p, raw in hit[1] if raw is not None)
+        return hit[0]
+    deps: list = []
+    text = _expand(path, set(), [], deps)
+    _EXPANDED[key] = (text, tuple(deps))
+    return text
 
 
 # Mesa: "0:40(22): error"; NVIDIA: "0(40) : error"
@@ -128,7 +172,7 @@ def source(path: Path, defines: dict | None = None, footer: str = "", *,
     if guard:
         lines.append("#define main ssgi_pass_main")
     lines.append("#line 1 0")
-    text = "\n".join(lines) + "\n" + _expand(Path(path), set(), []) + footer
+    text = "\n".join(lines) + "\n" + _expanded(Path(path)) + footer
     if guard:
         text += ("\n#undef main\n" + loop_limit_glsl()
                  + "void main() {\n    ssgi_pass_main();\n    ssgi_check_loop_limit();\n}\n")
