@@ -186,10 +186,13 @@ def stage(scene, method: str, *, resolution=None, scene_params=None, settings=No
         loaded = scenes.load(scene, resolution=resolution, parameters=scene_params)
     check_applies(loaded, ms)
     _, method_params = method_settings(loaded, method, settings)
+    radius_from = ("--set radius" if "radius" in (settings or {}) and ms.uses_radius else
+                   radius_origin(loaded.data.info or None, loaded.data))
     if image is not None:  # checked before the reference: a bad file is bad input, at once
         from . import external
 
         given, source = external.read(image, ms, *loaded.resolution)
+        external.check_origin(image, source, loaded, ms, method_params["radius"], radius_from)
     with phase("references"):
         ref = groundtruth.get_reference(loaded, ms.component, spp=spp, cache_dir=cache_dir,
                                         method_params=method_params, footprint=footprint)
@@ -225,8 +228,6 @@ def stage(scene, method: str, *, resolution=None, scene_params=None, settings=No
     # calls back into Python under Mitsuba's lock (two threads there deadlock on it and the GIL)
     spp_from = render_settings(loaded, ms.component, spp=spp, method_params=method_params,
                                footprint=ref.footprint).spp_from
-    radius_from = ("--set radius" if "radius" in (settings or {}) and ms.uses_radius else
-                   radius_origin(loaded.data.info or None, loaded.data))
     return Staged(loaded=loaded, ms=ms, settings=settings, footprint=footprint,
                   budget_footprint=budget_footprint, method_params=method_params, ref=ref,
                   other=other, output=output, source=source, passes=passes, timings=timings,

@@ -12,10 +12,18 @@ in linear float values, never negative, row 0 the image's top row, in a file of 
 Anything else is one line of bad input, before any reference is rendered. A lone channel of
 another name (``R``, ``Z``, ``A``, another output's layer) is refused: it was scored as the
 output, a depth or an alpha as AO, one channel copied to three.
+
+A file ``ssgi render`` wrote says what made it (``ssgi:scene_hash``, ``ssgi:method``,
+``ssgi:passes``, ``ssgi:settings``), and :func:`check_origin` holds the comparison to it: an
+image of another scene (or other ``--scene-set`` values), of another method writing the same
+layer (GTAO's ``ao`` as SSAO's, the Hi-Z walk's reflections as the linear march's) or at
+another radius than the reference's had been scored as given. A file without them (another
+engine's) is taken as it is. The record's ``output_source.rendered_by`` keeps what it said.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +56,7 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
                          f"{' '.join(oiio.geterror().split())}")
     try:
         spec, kind = inp.spec(), inp.format_name()
+        made = {k: spec.getattribute(f"ssgi:{k}") for k in ORIGIN_KEYS}
         pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
         parts = 1
         while inp.seek_subimage(parts, 0):
@@ -100,6 +109,71 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
                              f"image's R, G and B differ (give a Y channel)")
         image = image[..., :1]
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    return np.ascontiguousarray(image), {"kind": "image", "path": str(path),
-                                         "channels": [names[i] for i in index],
-                                         "sha256": digest}
+    source = {"kind": "image", "path": str(path), "channels": [names[i] for i in index],
+              "sha256": digest}
+    made = {k: v for k, v in made.items() if v is not None}
+    if made:
+        source["rendered_by"] = _origin(path, made)
+    return np.ascontiguousarray(image), source
+
+
+#: What ``ssgi render`` records in its EXR (``ssgi:<key>``) and :func:`check_origin` reads.
+ORIGIN_KEYS = ("scene", "scene_hash", "method", "passes", "settings")
+
+
+def _origin(path: Path, made: dict) -> dict:
+    out = {k: str(v) for k, v in made.items()}
+    if "passes" in out:
+        out["passes"] = out["passes"].split()
+    if "settings" in out:
+        try:
+            settings = json.loads(out["settings"])
+        except ValueError:
+            settings = None
+        if not isinstance(settings, dict) or not all(isinstance(v, dict)
+                                                     for v in settings.values()):
+            raise InputError(f"--image {path}: its ssgi:settings must be a JSON table of each "
+                             f"pass's settings (what `ssgi render` writes); got "
+                             f"{out['settings'][:60]!r}")
+        out["settings"] = settings
+    return out
+
+
+def check_origin(path: Path, source: dict, loaded, method, radius: float,
+                 radius_from: str) -> None:
+    """The image is what ``ssgi render`` made of this scene with this method at this radius,
+    where the file says what made it (:func:`read`'s ``rendered_by``); see the module's doc."""
+    from renderer import pipeline, registry
+
+    made = source.get("rendered_by") or {}
+    scene_hash = made.get("scene_hash")
+    if scene_hash is not None and scene_hash != loaded.content_hash:
+        raise InputError(
+            f"--image {path}: `ssgi render` made it from scene {made.get('scene', '?')} (hash "
+            f"{scene_hash[:12]}); this comparison's {loaded.name} hashes "
+            f"{loaded.content_hash[:12]} (another scene file, or other --scene-set values): "
+            "render the image from this scene")
+    own = [d.name for d in method.passes]
+    made_by = made.get("method")
+    if made_by == registry.ALL:
+        missing = [n for n in own if n not in made.get("passes", [])]
+        if missing:
+            raise InputError(
+                f"--image {path}: `ssgi render --method all` made it with the passes "
+                f"{' '.join(made.get('passes', [])) or '(none recorded)'}, without "
+                f"{method.name}'s {' '.join(missing)}: its {method.output} layer is another "
+                f"method's; render it with --method {method.name}")
+    elif made_by is not None and made_by != method.name:
+        raise InputError(
+            f"--image {path}: it is `ssgi render`'s output of {made_by}; --as {method.name} "
+            f"would score it as {method.name}'s, by {method.name}'s bounds: give --as {made_by}")
+    settings = made.get("settings") or {}
+    for name in sorted(pipeline.radius_passes(loaded.data, method.name)):
+        got = (settings.get(name) or {}).get("radius")
+        if got is None:
+            continue
+        if not isinstance(got, (int, float)) or isinstance(got, bool) or float(got) != radius:
+            raise InputError(
+                f"--image {path}: it was rendered at radius {got!r} ({name}.radius in its "
+                f"ssgi:settings); the reference would be at {radius:g} ({radius_from}): pass "
+                f"--set radius={got!r} to compare it at its own")

@@ -1,6 +1,7 @@
 """``ssgi render``: one rasterizer render to a multi-layer EXR and a PNG preview."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import click
@@ -38,9 +39,12 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     check_outputs(out_dir, [f"{stem}.exr", f"{stem}.png"], scene_inputs(scene), "--out")
     result = do_render(loaded.data, method, overrides)
     out_dir.mkdir(parents=True, exist_ok=True)
+    # What `ssgi compare --image` checks the file against (reports/external.py): an image of
+    # another scene, method or radius had been scored as given.
     exr = write_exr(out_dir / f"{stem}.exr", result.outputs,
                     {"scene": loaded.name, "method": method, "scene_hash": loaded.content_hash,
-                     "passes": " ".join(result.passes)})
+                     "passes": " ".join(result.passes),
+                     "settings": json.dumps(result.settings, sort_keys=True)})
     # The method's own output, the one `ssgi compare` judges: the composite of an AO method
     # on a scene without ambient light is its direct light, so SSAO's and a user AO's previews
     # had been the same picture. `all` previews the composite of every method.

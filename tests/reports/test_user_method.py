@@ -131,11 +131,46 @@ def test_an_image_is_compared_at_the_radius_it_was_made_with(tmp_path):
             "--spp", "8", "--out", str(tmp_path / "c"))
     given = run_ssgi(*args, "--set", "radius=0.25", "--json")
     assert given.code == 0, given.stderr
-    ref = json.loads(given.stdout)["reference"]
+    rec = json.loads(given.stdout)
+    ref = rec["reference"]
     assert ref["method_params"]["radius"] == 0.25 and ref["radius_from"] == "--set radius"
+    made = rec["output_source"]["rendered_by"]
+    assert (made["scene"], made["method"], made["settings"]["ssao"]["radius"]) == \
+        ("ao-corner", "ssao", 0.25)
+    # without --set the file's own r is not the reference's: it had been scored at 0.5
+    assert_bad_input(run_ssgi(*args),
+                     f"--image {exr}: it was rendered at radius 0.25 (ssao.radius in its "
+                     "ssgi:settings); the reference would be at 0.5 (the scene library's): "
+                     "pass --set radius=0.25 to compare it at its own")
     assert_bad_input(run_ssgi(*args, "--set", "samples=4"),
                      "of --set, ssao takes only radius (the r the image was made with); got "
                      "samples")
+
+
+def test_an_image_ssgi_render_made_of_another_scene_or_method_is_refused(tmp_path):
+    """GTAO and SSAO both write ``ao``: GTAO's file compared --as ssao had been judged by SSAO's
+    bounds, and an image of far-wall compared as ao-corner's, each with exit 0."""
+    for scene, method in (("ao-corner", "gtao"), ("ao-corner", "all"), ("far-wall", "ssao")):
+        r = run_ssgi("render", scene, "--method", method, "--res", "16", "--out", str(tmp_path))
+        assert r.code == 0, r.stderr
+
+    def given(name, as_method):
+        return run_ssgi("compare", "ao-corner", "--image", str(tmp_path / name), "--as",
+                        as_method, "--res", "16", "--spp", "8", "--out", str(tmp_path / "c"))
+
+    gtao = tmp_path / "ao-corner.gtao.exr"
+    assert_bad_input(given(gtao.name, "ssao"),
+                     f"--image {gtao}: it is `ssgi render`'s output of gtao; --as ssao would "
+                     "score it as ssao's, by ssao's bounds: give --as gtao")
+    assert given(gtao.name, "gtao").code == 0
+    every = tmp_path / "ao-corner.all.exr"
+    assert_bad_input(given(every.name, "gtao"),
+                     f"--image {every}: `ssgi render --method all` made it with the passes ",
+                     "without gtao's gtao: its ao layer is another method's")
+    assert given(every.name, "ssao").code == 0
+    far = tmp_path / "far-wall.ssao.exr"
+    assert_bad_input(given(far.name, "ssao"),
+                     f"--image {far}: `ssgi render` made it from scene far-wall (hash ")
 
 
 def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:

@@ -225,6 +225,16 @@ def _files(d: Path) -> None:
     out.open(str(d / "window.exr"), spec)
     out.write_image(np.full((8, 8, 3), 0.5, np.float32))
     out.close()
+    for name, attrs in (("gtao_as_ssao.exr", {"ssgi:method": "gtao"}),
+                        ("settings_not_json.exr", {"ssgi:settings": "{oops"})):
+        spec = oiio.ImageSpec(8, 8, 1, "float")
+        spec.channelnames = ("ao.Y",)
+        for k, v in attrs.items():
+            spec.attribute(k, v)
+        out = oiio.ImageOutput.create(str(d / name))
+        out.open(str(d / name), spec)
+        out.write_image(np.full((8, 8, 1), 0.5, np.float32))
+        out.close()
     (d / "unbounded").mkdir()  # an int setting with no max: --set takes what a uniform takes
     user = REPO / "tests" / "reports" / "user_method"
     (d / "unbounded" / "method.toml").write_text(
@@ -602,6 +612,14 @@ CASES = [
     Case("compare-image-displaced-in-its-window", ["compare", "ao-corner", "--image",
                                                    "{d}/window.exr", "--as", "ssao", "--res", "8"],
          ("--image", "data window must be the whole image", "at (2, 3)")),
+    Case("compare-image-of-another-method", ["compare", "ao-corner", "--image",
+                                             "{d}/gtao_as_ssao.exr", "--as", "ssao", "--res",
+                                             "8"],  # GTAO's ao had been judged as SSAO's
+         ("--image", "output of gtao", "give --as gtao")),
+    Case("compare-image-settings-not-json", ["compare", "ao-corner", "--image",
+                                             "{d}/settings_not_json.exr", "--as", "ssao",
+                                             "--res", "8"],
+         ("--image", "ssgi:settings must be a JSON table", "'{oops'")),
     Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "{d}/unbounded",
                                             "--res", "8", "--set", "samples=3000000000"],
          ("'samples'", "must fit a 32-bit int", "3000000000")),
@@ -746,7 +764,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 144 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 146 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
