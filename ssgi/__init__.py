@@ -28,14 +28,25 @@ COMMANDS = {
 }
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Commands(click.Group):
+    """The commands of :data:`COMMANDS`, each module imported when its command is run or
+    listed (``--help``): a command's imports (the method registry for its help, Dask's options,
+    the benchmarks) had been every command's, some 0.2 s of each run's start."""
+
+    def list_commands(self, ctx) -> list[str]:
+        return sorted(COMMANDS.values())
+
+    def get_command(self, ctx, name: str):
+        module = next((m for m, n in COMMANDS.items() if n == name), None)
+        if module is not None and name not in self.commands:
+            self.add_command(getattr(importlib.import_module(f"{__name__}.{module}"), name))
+        return self.commands.get(name)
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="ssgi-validate")
 def cli() -> None:
     """Validate screen-space GI (SSAO, SSDO, SSR) against Mitsuba 3 references."""
-
-
-for _module, _attr in COMMANDS.items():
-    cli.add_command(getattr(importlib.import_module(f"{__name__}.{_module}"), _attr))
 
 
 def _write_interrupted() -> None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -182,6 +184,24 @@ def test_the_ssr_pass_imports_neither_its_harness_nor_the_pipeline():
                      or t == "renderer.ssr_harness" or t.startswith("renderer.ssr_harness."))
            for m in sorted(ssr)}
     assert not {m: t for m, t in bad.items() if t}
+
+
+def test_a_command_imports_its_own_module_only_and_help_lists_them_all():
+    """Every ``ssgi`` run had imported all eight command modules (the method registry for
+    their help, Dask's options, the benchmarks) before parsing its own arguments."""
+    code = ("import sys, ssgi; before = {m for m in sys.modules if m.endswith('_cmd')}; "
+            "ssgi.cli.get_command(None, 'check'); "
+            "print(sorted(before), sorted(m for m in sys.modules if m.endswith('_cmd')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=REPO, check=True).stdout.split("] [")
+    assert out == ["[", "'ssgi.check_cmd']\n"], out
+    import ssgi
+
+    listed = subprocess.run([sys.executable, "-c", "from ssgi import main; main()", "--help"],
+                            capture_output=True, text=True, cwd=REPO)
+    assert listed.returncode == 0, listed.stderr
+    names = sorted(ssgi.COMMANDS.values())
+    assert len(names) == 8 and all(f"\n  {n} " in listed.stdout for n in names), listed.stdout
 
 
 # --- constants shared by Python and GLSL ------------------------------------------------------

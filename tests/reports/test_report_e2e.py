@@ -101,7 +101,7 @@ def _update_params(command: str) -> dict:
 
     words = shlex.split(command.split(" && ")[0])
     assert words[:2] == ["ssgi", "report"], command
-    return cli.commands["report"].make_context("report", words[2:]).params
+    return cli.get_command(None, "report").make_context("report", words[2:]).params
 
 
 def test_the_update_command_makes_the_same_report(report_dir):
