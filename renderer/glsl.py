@@ -50,6 +50,8 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None,
     # of itself through it recursed until the name was too long for the file system).
     key = path.resolve()
     if key in seen:
+        if deps is not None:  # its text is in already, but a fresh expansion needs it there
+            deps.append(("seen", path.absolute(), key, None))
         return ""
     seen.add(key)
     for recorded in _recordings:
@@ -59,7 +61,7 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None,
     own = None if files is None else len(files) - 1
     raw = path.read_bytes()
     if deps is not None:
-        deps.append((key, raw))
+        deps.append(("file", path.absolute(), key, raw))
     bom = len(b"\xef\xbb\xbf") if raw.startswith(b"\xef\xbb\xbf") else 0
     try:
         text = raw[bom:].decode("utf-8")  # an editor's byte-order mark is no GLSL token
@@ -77,8 +79,8 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None,
         # a built-in one ("common/random.glsl") had been replaced by it without a word
         local = path.parent / name
         target = local if local.is_file() else ROOT / name
-        if deps is not None and target is not local:  # a file made there later would be read
-            deps.append((local, None))
+        if deps is not None:  # a file made there later (or gone) changes which one is read
+            deps.append(("site", local.absolute(), None, target is local))
         if not target.is_file():
             raise RendererError(f"{path}: #include \"{name}\" names no file (looked in "
                                 f"{path.parent} and {ROOT})")
@@ -92,22 +94,26 @@ def _expand(path: Path, seen: set[Path], files: list[Path] | None = None,
     return "\n".join(out)
 
 
-#: Expanded shader texts by resolved path: (text, what it was made from). A report asks for
+#: Expanded shader texts by absolute path as named (a file reached through a link in another
+#: folder includes that folder's files): (text, what it was made from). A report asks for
 #: some 900 programs, most of them texts already linked (glsl.program's cache), and expanding
 #: them again had cost about 1.1 s of its 29 (3.4 ms for SSDO's six files).
 _EXPANDED: dict[Path, tuple[str, tuple]] = {}
 
 
 def _unchanged(deps) -> bool:
-    """Whether every file a text was made from holds the same bytes, and no file has appeared
-    where an include looked first (the including file's folder) and found none."""
-    for p, raw in deps:
-        if raw is None:
-            if p.is_file():
+    """Whether a fresh expansion would read the same: each file it read by the same name,
+    resolving to the same file (a link re-pointed is another file) and holding the same bytes;
+    each include found where it was (the including file's folder first, or not there)."""
+    for kind, path, resolved, value in deps:
+        if kind == "site":
+            if path.is_file() != value:
                 return False
             continue
         try:
-            if p.read_bytes() != raw:
+            if not path.is_file() or path.resolve() != resolved:
+                return False
+            if kind == "file" and resolved.read_bytes() != value:
                 return False
         except OSError:
             return False
@@ -115,14 +121,14 @@ def _unchanged(deps) -> bool:
 
 
 def _expanded(path: Path) -> str:
-    """:func:`_expand` with numbered lines, made again only when a file it was made from changed
-    (compared by content, so an edit within the file system's timestamp tick is seen: ``ssgi
-    compare --watch``); the files are recorded as a fresh expansion records them."""
-    key = path.resolve()
+    """:func:`_expand` with numbered lines, made again only when :func:`_unchanged` says a fresh
+    one could differ (by content, so an edit within the file system's timestamp tick is seen:
+    ``ssgi compare --watch``); the files are recorded as a fresh expansion records them."""
+    key = path.absolute()
     hit = _EXPANDED.get(key)
     if hit is not None and _unchanged(hit[1]):
         for recorded in _recordings:
-            recorded.update(p for p, raw in hit[1] if raw is not None)
+            recorded.update(d[2] for d in hit[1] if d[0] == "file")
         return hit[0]
     deps: list = []
     text = _expand(path, set(), [], deps)

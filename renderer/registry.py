@@ -155,6 +155,12 @@ def get(name_or_path: str) -> Method:
                         f"path of a user method's folder; `ssgi render` also takes {ALL})")
 
 
+def loaded(name: str) -> Method | None:
+    """The method of this name that is built in or already registered in this process; never
+    loads one (a name read from a file is no folder to load)."""
+    return builtin().get(name) or _USER.get(name)
+
+
 def resolve_name(name_or_path: str) -> str:
     """The registered name of ``--method NAME|PATH`` (``all`` stays ``all``)."""
     return ALL if name_or_path == ALL else get(name_or_path).name

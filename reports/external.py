@@ -15,10 +15,11 @@ output, a depth or an alpha as AO, one channel copied to three.
 
 A file ``ssgi render`` wrote says what made it (``ssgi:scene_hash``, ``ssgi:method``,
 ``ssgi:passes``, ``ssgi:settings``), and :func:`check_origin` holds the comparison to it: an
-image of another scene (or other ``--scene-set`` values), of another method writing the same
-layer (GTAO's ``ao`` as SSAO's, the Hi-Z walk's reflections as the linear march's) or at
-another radius than the reference's had been scored as given. A file without them (another
-engine's) is taken as it is. The record's ``output_source.rendered_by`` keeps what it said.
+image of another scene (or other ``--scene-set`` values), of a render that did not run the
+method's passes (GTAO's ``ao`` as SSAO's, the Hi-Z walk's reflections as the linear march's)
+or at another radius than the reference's had been scored as given. A file without them
+(another engine's) is taken as it is. The record's ``output_source.rendered_by`` keeps what it
+said.
 """
 from __future__ import annotations
 
@@ -139,11 +140,45 @@ def _origin(path: Path, made: dict) -> dict:
     return out
 
 
+def _check_method(path: Path, made_by: str, loaded, method) -> None:
+    """The file's layer was written by a pass ``method`` runs: its render ran every pass
+    declaration of ``method`` (``ssdo``'s file holds ``ssdo-do``'s output, the same pass's;
+    ssr-linear's and ssr-hiz's passes share a name, not a declaration)."""
+    from renderer import registry
+
+    if made_by == registry.ALL:
+        ran = registry.methods_of(registry.ALL, loaded.data)
+    else:
+        known = registry.loaded(made_by)
+        ran = None if known is None else [known]
+    if ran is None:  # a user method this process has not loaded: by its name alone
+        if made_by == method.name:
+            return
+        missing = [d.name for d in method.passes]
+    else:
+        decls = {id(d) for m in ran for d in m.passes}
+        missing = [d.name for d in method.passes if id(d) not in decls]
+        if not missing:
+            return
+    if made_by == registry.ALL:
+        raise InputError(
+            f"--image {path}: `ssgi render --method all` made it with "
+            f"{', '.join(m.name for m in ran) or 'no method'}, not {method.name}'s "
+            f"{' '.join(missing)} pass: its {method.output} layer is another method's; render "
+            f"it with --method {method.name}")
+    give = made_by if registry.loaded(made_by) is not None else \
+        f"the folder of user method {made_by}"
+    raise InputError(
+        f"--image {path}: it is `ssgi render`'s output of {made_by}, which does not run "
+        f"{method.name}'s {' '.join(missing)} pass; --as {method.name} would score it as "
+        f"{method.name}'s, by {method.name}'s bounds: give --as {give}")
+
+
 def check_origin(path: Path, source: dict, loaded, method, radius: float,
                  radius_from: str) -> None:
     """The image is what ``ssgi render`` made of this scene with this method at this radius,
     where the file says what made it (:func:`read`'s ``rendered_by``); see the module's doc."""
-    from renderer import pipeline, registry
+    from renderer import pipeline
 
     made = source.get("rendered_by") or {}
     scene_hash = made.get("scene_hash")
@@ -151,22 +186,11 @@ def check_origin(path: Path, source: dict, loaded, method, radius: float,
         raise InputError(
             f"--image {path}: `ssgi render` made it from scene {made.get('scene', '?')} (hash "
             f"{scene_hash[:12]}); this comparison's {loaded.name} hashes "
-            f"{loaded.content_hash[:12]} (another scene file, or other --scene-set values): "
-            "render the image from this scene")
-    own = [d.name for d in method.passes]
+            f"{loaded.content_hash[:12]} (another scene file, or --scene-set values other than "
+            "the file's, as written: 1 and 1.0 differ): render the image from this scene")
     made_by = made.get("method")
-    if made_by == registry.ALL:
-        missing = [n for n in own if n not in made.get("passes", [])]
-        if missing:
-            raise InputError(
-                f"--image {path}: `ssgi render --method all` made it with the passes "
-                f"{' '.join(made.get('passes', [])) or '(none recorded)'}, without "
-                f"{method.name}'s {' '.join(missing)}: its {method.output} layer is another "
-                f"method's; render it with --method {method.name}")
-    elif made_by is not None and made_by != method.name:
-        raise InputError(
-            f"--image {path}: it is `ssgi render`'s output of {made_by}; --as {method.name} "
-            f"would score it as {method.name}'s, by {method.name}'s bounds: give --as {made_by}")
+    if made_by is not None:
+        _check_method(path, made_by, loaded, method)
     settings = made.get("settings") or {}
     for name in sorted(pipeline.radius_passes(loaded.data, method.name)):
         got = (settings.get(name) or {}).get("radius")

@@ -63,3 +63,59 @@ def test_a_removed_include_fails_as_it_would_on_a_first_read(tmp_path):
     (tmp_path / "helper.glsl").unlink()
     with pytest.raises(RendererError, match=r'#include "helper.glsl" names no file'):
         glsl.source(tmp_path / "pass.frag")
+
+
+def test_an_unchanged_text_is_reused_not_expanded_again(tmp_path):
+    (tmp_path / "helper.glsl").write_text("float helper() { return 1.0; }\n")
+    (tmp_path / "pass.frag").write_text(FRAG)
+    assert glsl._expanded(tmp_path / "pass.frag") is glsl._expanded(tmp_path / "pass.frag")
+
+
+def test_an_include_link_pointed_at_another_file_is_read_again(tmp_path):
+    (tmp_path / "v1.glsl").write_text("float helper() { return 1.0; }\n")
+    (tmp_path / "v2.glsl").write_text("float helper() { return 2.0; }\n")
+    (tmp_path / "helper.glsl").symlink_to("v1.glsl")
+    (tmp_path / "pass.frag").write_text(FRAG)
+    assert "return 1.0;" in glsl.source(tmp_path / "pass.frag")
+    (tmp_path / "helper.glsl").unlink()
+    (tmp_path / "helper.glsl").symlink_to("v2.glsl")
+    with glsl.recording() as files:
+        assert "return 2.0;" in glsl.source(tmp_path / "pass.frag")
+    assert (tmp_path / "v2.glsl").resolve() in files
+    assert (tmp_path / "v1.glsl").resolve() not in files
+
+
+def test_a_shader_reached_through_a_link_includes_from_the_links_folder(tmp_path):
+    """Includes are looked up beside the path that named the shader, as a fresh expansion
+    does: a text kept by the file's resolved path had given b's shader a's helper."""
+    for folder, value in (("a", "1.0"), ("b", "2.0")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "helper.glsl").write_text(f"float helper() {{ return {value}; }}\n")
+    (tmp_path / "a" / "pass.frag").write_text(FRAG)
+    (tmp_path / "b" / "pass.frag").symlink_to("../a/pass.frag")
+    assert "return 1.0;" in glsl.source(tmp_path / "a" / "pass.frag")
+    assert "return 2.0;" in glsl.source(tmp_path / "b" / "pass.frag")
+
+
+def test_a_relative_path_is_the_current_folders(tmp_path, monkeypatch):
+    for folder, value in (("a", "1.0"), ("b", "2.0")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "helper.glsl").write_text(f"float helper() {{ return {value}; }}\n")
+        (tmp_path / folder / "pass.frag").write_text(FRAG)
+    monkeypatch.chdir(tmp_path / "a")
+    assert "return 1.0;" in glsl.source(glsl.Path("pass.frag"))
+    monkeypatch.chdir(tmp_path / "b")
+    assert "return 2.0;" in glsl.source(glsl.Path("pass.frag"))
+
+
+def test_an_include_read_before_by_another_name_must_still_be_there(tmp_path):
+    """A file included twice is read once; the second name's folder going away fails a fresh
+    expansion, so it fails a kept one too."""
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "helper.glsl").write_text("float helper() { return 1.0; }\n")
+    (tmp_path / "pass.frag").write_text('#include "helper.glsl"\n#include "sub/../helper.glsl"\n'
+                                        "void main() { }\n")
+    glsl.source(tmp_path / "pass.frag")
+    (tmp_path / "sub").rmdir()
+    with pytest.raises(RendererError, match=r'#include "sub/../helper.glsl" names no file'):
+        glsl.source(tmp_path / "pass.frag")

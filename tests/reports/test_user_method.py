@@ -147,30 +147,49 @@ def test_an_image_is_compared_at_the_radius_it_was_made_with(tmp_path):
                      "samples")
 
 
-def test_an_image_ssgi_render_made_of_another_scene_or_method_is_refused(tmp_path):
-    """GTAO and SSAO both write ``ao``: GTAO's file compared --as ssao had been judged by SSAO's
-    bounds, and an image of far-wall compared as ao-corner's, each with exit 0."""
-    for scene, method in (("ao-corner", "gtao"), ("ao-corner", "all"), ("far-wall", "ssao")):
+def test_an_image_ssgi_render_made_of_another_scene_or_method_is_refused(tmp_path, method_dir):
+    """GTAO and SSAO both write ``ao``, the Hi-Z walk and the linear march (whose passes share
+    the name ``ssr``) ``specular_indirect``: GTAO's file compared --as ssao had been judged by
+    SSAO's bounds, and an image of far-wall compared as ao-corner's, each with exit 0. What
+    the same pass wrote is accepted (SSDO's file holds SSDO-DO's output), and so is a user
+    method's own file. Each refusal comes before any reference is rendered."""
+    renders = (("ao-corner", "gtao"), ("ao-corner", "all"), ("far-wall", "ssao"),
+               ("mirror-floor", "all"), ("env-sky", "ssdo"), ("ao-corner", str(method_dir)))
+    for scene, method in renders:
         r = run_ssgi("render", scene, "--method", method, "--res", "16", "--out", str(tmp_path))
         assert r.code == 0, r.stderr
+    cache = tmp_path / "cache"
 
-    def given(name, as_method):
-        return run_ssgi("compare", "ao-corner", "--image", str(tmp_path / name), "--as",
-                        as_method, "--res", "16", "--spp", "8", "--out", str(tmp_path / "c"))
+    def given(scene, name, as_method):
+        return run_ssgi("compare", scene, "--image", str(tmp_path / name), "--as", as_method,
+                        "--res", "16", "--spp", "8", "--out", str(tmp_path / "c"),
+                        env={"SSGI_CACHE_DIR": str(cache)})
 
     gtao = tmp_path / "ao-corner.gtao.exr"
-    assert_bad_input(given(gtao.name, "ssao"),
-                     f"--image {gtao}: it is `ssgi render`'s output of gtao; --as ssao would "
-                     "score it as ssao's, by ssao's bounds: give --as gtao")
-    assert given(gtao.name, "gtao").code == 0
+    assert_bad_input(given("ao-corner", gtao.name, "ssao"),
+                     f"--image {gtao}: it is `ssgi render`'s output of gtao, which does not run "
+                     "ssao's ssao pass; --as ssao would score it as ssao's, by ssao's bounds: "
+                     "give --as gtao")
     every = tmp_path / "ao-corner.all.exr"
-    assert_bad_input(given(every.name, "gtao"),
-                     f"--image {every}: `ssgi render --method all` made it with the passes ",
-                     "without gtao's gtao: its ao layer is another method's")
-    assert given(every.name, "ssao").code == 0
+    assert_bad_input(given("ao-corner", every.name, "gtao"),
+                     f"--image {every}: `ssgi render --method all` made it with ",
+                     "not gtao's gtao pass: its ao layer is another method's; render it with "
+                     "--method gtao")
     far = tmp_path / "far-wall.ssao.exr"
-    assert_bad_input(given(far.name, "ssao"),
+    assert_bad_input(given("ao-corner", far.name, "ssao"),
                      f"--image {far}: `ssgi render` made it from scene far-wall (hash ")
+    mirrors = tmp_path / "mirror-floor.all.exr"
+    assert_bad_input(given("mirror-floor", mirrors.name, "ssr-linear"),
+                     "ssr-hiz, not ssr-linear's ssr pass: its specular_indirect layer is "
+                     "another method's")
+    assert not cache.exists() or not any(cache.rglob("*.exr"))  # no reference was rendered
+    for scene, name, as_method in (("ao-corner", gtao.name, "gtao"),
+                                   ("ao-corner", every.name, "ssao"),
+                                   ("mirror-floor", mirrors.name, "ssr-hiz"),
+                                   ("env-sky", "env-sky.ssdo.exr", "ssdo-do"),
+                                   ("ao-corner", "ao-corner.my-ao.exr", str(method_dir))):
+        r = given(scene, name, as_method)
+        assert r.code == 0, (name, as_method, r.stderr)
 
 
 def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
