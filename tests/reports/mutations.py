@@ -101,9 +101,11 @@ def apply(name: str) -> dict:
         path = (glsl.ROOT / filename).resolve()
         assert old in path.read_text(), f"mutation {name} no longer applies to {filename}"
         original = glsl._expand
+        # An expansion made before the mutation would be served from the cache unmutated.
+        glsl._EXPANDED.clear()
 
-        def mutated(p: Path, seen: set, files: list | None = None) -> str:
-            text = original(p, seen, files)
+        def mutated(p: Path, seen: set, *rest) -> str:  # rest: as glsl._expand takes them
+            text = original(p, seen, *rest)
             if Path(p).resolve() == path and old in text:
                 applied["count"] += 1
                 return text.replace(old, new)
