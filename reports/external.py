@@ -14,10 +14,11 @@ another name (``R``, ``Z``, ``A``, another output's layer) is refused: it was sc
 output, a depth or an alpha as AO, one channel copied to three.
 
 A file ``ssgi render`` wrote says what made it (``ssgi:scene_hash``, ``ssgi:method``,
-``ssgi:passes``, ``ssgi:settings``), and :func:`check_origin` holds the comparison to it: an
-image of another scene (or other ``--scene-set`` values), of a render that did not run the
-method's passes (GTAO's ``ao`` as SSAO's, the Hi-Z walk's reflections as the linear march's)
-or at another radius than the reference's had been scored as given. A file without them
+``ssgi:like``, ``ssgi:passes``, ``ssgi:settings``), and :func:`check_origin` holds the
+comparison to it: an image of another scene (or other ``--scene-set`` values), of a render that
+did not run the method's passes (GTAO's ``ao`` as SSAO's, the Hi-Z walk's reflections as the
+linear march's), of a user method while it was like another built-in, or at another radius
+than the reference's had been scored as given. A file without them
 (another engine's) is taken as it is. The record's ``output_source.rendered_by`` keeps what it
 said.
 """
@@ -119,7 +120,23 @@ def read(path: Path, method, width: int, height: int) -> tuple[np.ndarray, dict]
 
 
 #: What ``ssgi render`` records in its EXR (``ssgi:<key>``) and :func:`check_origin` reads.
-ORIGIN_KEYS = ("scene", "scene_hash", "method", "passes", "settings")
+#: ``like``: a user method's built-in twin (whose reference and bounds it is compared by).
+ORIGIN_KEYS = ("scene", "scene_hash", "method", "like", "passes", "settings")
+#: At most this many characters of a value read from the file go into an error line.
+SHOWN_CHARS = 60
+
+
+def _clipped(text: str) -> str:
+    return text if len(text) <= SHOWN_CHARS else text[:SHOWN_CHARS] + "..."
+
+
+def _shown(value) -> str:
+    return _clipped(repr(value))
+
+
+def _not_a_number(name: str):
+    # json.loads takes NaN and Infinity, which no JSON record (--json) can hold
+    raise ValueError(f"{name} is not JSON")
 
 
 def _origin(path: Path, made: dict) -> dict:
@@ -128,24 +145,33 @@ def _origin(path: Path, made: dict) -> dict:
         out["passes"] = out["passes"].split()
     if "settings" in out:
         try:
-            settings = json.loads(out["settings"])
-        except ValueError:
+            settings = json.loads(out["settings"], parse_constant=_not_a_number)
+        except (ValueError, RecursionError):  # RecursionError: nested deeper than Python's stack
             settings = None
         if not isinstance(settings, dict) or not all(isinstance(v, dict)
                                                      for v in settings.values()):
             raise InputError(f"--image {path}: its ssgi:settings must be a JSON table of each "
                              f"pass's settings (what `ssgi render` writes); got "
-                             f"{out['settings'][:60]!r}")
+                             f"{_shown(out['settings'])}")
         out["settings"] = settings
     return out
 
 
-def _check_method(path: Path, made_by: str, loaded, method) -> None:
+def _check_method(path: Path, made: dict, loaded, method) -> None:
     """The file's layer was written by a pass ``method`` runs: its render ran every pass
     declaration of ``method`` (``ssdo``'s file holds ``ssdo-do``'s output, the same pass's;
-    ssr-linear's and ssr-hiz's passes share a name, not a declaration)."""
+    ssr-linear's and ssr-hiz's passes share a name, not a declaration); a user method's file, by
+    the method while it was like the same built-in (whose reference and bounds judge it)."""
     from renderer import registry
 
+    made_by = made["method"]
+    by = _clipped(made_by)
+    if made_by == method.name and "like" in made and made["like"] != method.like:
+        now = f"like {method.like}" if method.like else "built in"
+        raise InputError(
+            f"--image {path}: user method {method.name} was like {_clipped(made['like'])} when "
+            f"`ssgi render` made it and is {now} now, which another reference and other bounds "
+            f"judge: render it again")
     if made_by == registry.ALL:
         ran = registry.methods_of(registry.ALL, loaded.data)
     else:
@@ -167,9 +193,9 @@ def _check_method(path: Path, made_by: str, loaded, method) -> None:
             f"{' '.join(missing)} pass: its {method.output} layer is another method's; render "
             f"it with --method {method.name}")
     give = made_by if registry.loaded(made_by) is not None else \
-        f"the folder of user method {made_by}"
+        f"the folder of user method {by}"
     raise InputError(
-        f"--image {path}: it is `ssgi render`'s output of {made_by}, which does not run "
+        f"--image {path}: it is `ssgi render`'s output of {by}, which does not run "
         f"{method.name}'s {' '.join(missing)} pass; --as {method.name} would score it as "
         f"{method.name}'s, by {method.name}'s bounds: give --as {give}")
 
@@ -184,20 +210,21 @@ def check_origin(path: Path, source: dict, loaded, method, radius: float,
     scene_hash = made.get("scene_hash")
     if scene_hash is not None and scene_hash != loaded.content_hash:
         raise InputError(
-            f"--image {path}: `ssgi render` made it from scene {made.get('scene', '?')} (hash "
+            f"--image {path}: `ssgi render` made it from scene "
+            f"{_clipped(made.get('scene', '?'))} (hash "
             f"{scene_hash[:12]}); this comparison's {loaded.name} hashes "
             f"{loaded.content_hash[:12]} (another scene file, or --scene-set values other than "
             "the file's, as written: 1 and 1.0 differ): render the image from this scene")
-    made_by = made.get("method")
-    if made_by is not None:
-        _check_method(path, made_by, loaded, method)
+    if made.get("method") is not None:
+        _check_method(path, made, loaded, method)
     settings = made.get("settings") or {}
     for name in sorted(pipeline.radius_passes(loaded.data, method.name)):
         got = (settings.get(name) or {}).get("radius")
         if got is None:
             continue
-        if not isinstance(got, (int, float)) or isinstance(got, bool) or float(got) != radius:
+        # got != radius, not float(got): Python compares an int of any size with a float exactly
+        if not isinstance(got, (int, float)) or isinstance(got, bool) or got != radius:
             raise InputError(
-                f"--image {path}: it was rendered at radius {got!r} ({name}.radius in its "
+                f"--image {path}: it was rendered at radius {_shown(got)} ({name}.radius in its "
                 f"ssgi:settings); the reference would be at {radius:g} ({radius_from}): pass "
-                f"--set radius={got!r} to compare it at its own")
+                f"--set radius={_shown(got)} to compare it at its own")

@@ -41,10 +41,12 @@ def render(scene, method, res, sets, scene_sets, out_dir, as_json) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     # What `ssgi compare --image` checks the file against (reports/external.py): an image of
     # another scene, method or radius had been scored as given.
+    like = None if method == registry.ALL else registry.get(method).like
     exr = write_exr(out_dir / f"{stem}.exr", result.outputs,
                     {"scene": loaded.name, "method": method, "scene_hash": loaded.content_hash,
                      "passes": " ".join(result.passes),
-                     "settings": json.dumps(result.settings, sort_keys=True)})
+                     "settings": json.dumps(result.settings, sort_keys=True),
+                     **({} if like is None else {"like": like})})
     # The method's own output, the one `ssgi compare` judges: the composite of an AO method
     # on a scene without ambient light is its direct light, so SSAO's and a user AO's previews
     # had been the same picture. `all` previews the composite of every method.

@@ -192,6 +192,29 @@ def test_an_image_ssgi_render_made_of_another_scene_or_method_is_refused(tmp_pat
         assert r.code == 0, (name, as_method, r.stderr)
 
 
+def test_an_image_of_a_user_method_that_was_like_another_built_in_is_refused(tmp_path):
+    """A user method is known by its name; the built-in it is like gives its reference and
+    bounds. Its file, rendered while it was like SSAO, had been judged by GTAO's bounds once the
+    spec said ``like = "gtao"``; the same spec still takes it."""
+    then = write_method(tmp_path / "then" / "my-ao")
+    now = write_method(tmp_path / "now" / "my-ao", SPEC.replace('like = "ssao"', 'like = "gtao"'))
+    r = run_ssgi("render", "ao-corner", "--method", str(then), "--res", "16", "--out",
+                 str(tmp_path))
+    assert r.code == 0, r.stderr
+    image = tmp_path / "ao-corner.my-ao.exr"
+
+    def given(method):
+        return run_ssgi("compare", "ao-corner", "--image", str(image), "--as", str(method),
+                        "--res", "16", "--spp", "8", "--out", str(tmp_path / "c"),
+                        env={"SSGI_CACHE_DIR": str(tmp_path / "cache")})
+
+    assert_bad_input(given(now), f"--image {image}: user method my-ao was like ssao when `ssgi "
+                     "render` made it and is like gtao now, which another reference and other "
+                     "bounds judge: render it again")
+    r = given(then)
+    assert r.code == 0, r.stderr
+
+
 def _write_exr(path: Path, data: np.ndarray, channels: tuple[str, ...]) -> Path:
     import OpenImageIO as oiio
 

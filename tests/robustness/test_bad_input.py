@@ -226,7 +226,11 @@ def _files(d: Path) -> None:
     out.write_image(np.full((8, 8, 3), 0.5, np.float32))
     out.close()
     for name, attrs in (("gtao_as_ssao.exr", {"ssgi:method": "gtao"}),
-                        ("settings_not_json.exr", {"ssgi:settings": "{oops"})):
+                        ("settings_not_json.exr", {"ssgi:settings": "{oops"}),
+                        ("settings_deep.exr", {"ssgi:settings": "[" * 5000}),
+                        ("settings_nan.exr", {"ssgi:settings": '{"ssao": {"radius": NaN}}'}),
+                        ("radius_huge.exr",
+                         {"ssgi:settings": '{"ssao": {"radius": 1' + "0" * 400 + "}}"})):
         spec = oiio.ImageSpec(8, 8, 1, "float")
         spec.channelnames = ("ao.Y",)
         for k, v in attrs.items():
@@ -620,6 +624,20 @@ CASES = [
                                              "{d}/settings_not_json.exr", "--as", "ssao",
                                              "--res", "8"],
          ("--image", "ssgi:settings must be a JSON table", "'{oops'")),
+    # A RecursionError, not a ValueError: had exited 70, an internal error
+    Case("compare-image-settings-nested-too-deeply", ["compare", "ao-corner", "--image",
+                                                      "{d}/settings_deep.exr", "--as", "ssao",
+                                                      "--res", "8"],
+         ("--image", "ssgi:settings must be a JSON table", "got '[[[[", "[[...")),
+    # json.loads takes NaN, which the --json record cannot hold: had failed after the work
+    Case("compare-image-settings-nan", ["compare", "ao-corner", "--image",
+                                        "{d}/settings_nan.exr", "--as", "ssao", "--res", "8"],
+         ("--image", "ssgi:settings must be a JSON table", "NaN")),
+    # float() of a 401-digit int overflows: had exited 70; the value is clipped in the line
+    Case("compare-image-radius-beyond-float", ["compare", "ao-corner", "--image",
+                                               "{d}/radius_huge.exr", "--as", "ssao", "--res",
+                                               "8"],
+         ("--image", "it was rendered at radius 10000", "0000... (ssao.radius")),
     Case("compare-setting-beyond-32-bits", ["compare", "ao-corner", "--method", "{d}/unbounded",
                                             "--res", "8", "--set", "samples=3000000000"],
          ("'samples'", "must fit a 32-bit int", "3000000000")),
@@ -764,7 +782,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 146 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 149 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
