@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import ssim_numpy
 from .errors import MetricInputError
 from .reduce import stable_mean
 from .validate import as_image, as_mask, as_pair, masked, require_positive_finite
@@ -175,21 +176,22 @@ def default_data_range(reference) -> float:
 
 def ssim(reference, test, *, data_range=None, win_size=None,
          gaussian_weights=False, mask=None) -> float:
-    """Mean structural similarity via :func:`skimage.metrics.structural_similarity`.
+    """Mean structural similarity as :func:`skimage.metrics.structural_similarity` gives it
+    (computed by :mod:`metrics.ssim_numpy`, equal to it within 1e-12).
 
     Parameters
     ----------
     reference, test : array_like
         Images of equal shape, each side at least `win_size` pixels.
     data_range : float, optional
-        Dynamic range passed to scikit-image. Default: ``max - min`` of the
+        Dynamic range. Default: ``max - min`` of the
         whole reference (:func:`default_data_range`); it must be > 0, so a
         constant reference needs an explicit value.
     win_size : int, optional
         Odd window side >= 3; default as scikit-image: 7, or 11 with
         `gaussian_weights`. Images smaller than the window are refused.
     gaussian_weights : bool, default False
-        Passed through to scikit-image.
+        Gaussian window weights (sigma 1.5), as scikit-image weights them.
     mask : (H, W) bool array, optional
         Average the SSIM map over these pixels. scikit-image excludes a border
         of ``(win_size - 1) // 2`` pixels from its mean; the masked mean does
@@ -203,10 +205,6 @@ def ssim(reference, test, *, data_range=None, win_size=None,
         scikit-image does. Both images are divided by `data_range` first (SSIM
         is invariant to that) so squares of huge HDR values cannot overflow.
     """
-    # Here, not at the top: scikit-image brings SciPy (a quarter of a second), which every
-    # `ssgi` command would otherwise pay at start-up, SSIM or not.
-    from skimage.metrics import structural_similarity
-
     ref, tst = as_pair(reference, test)
     m = as_mask(mask, ref.shape)
     if win_size is None:
@@ -225,16 +223,11 @@ def ssim(reference, test, *, data_range=None, win_size=None,
                 "(constant reference); pass data_range= explicitly")
     dr = require_positive_finite(data_range, "SSIM data_range")
     ref, tst = ref / dr, tst / dr
-    kwargs = dict(win_size=int(win_size), data_range=1.0, gaussian_weights=gaussian_weights)
-    if ref.shape[2] == 1:
-        ref, tst = ref[:, :, 0], tst[:, :, 0]
-    else:
-        kwargs["channel_axis"] = -1
+    smap = ssim_numpy.ssim_map(ref, tst, win_size=int(win_size), data_range=1.0,
+                               gaussian=bool(gaussian_weights))
     if m is None:
-        return float(structural_similarity(ref, tst, **kwargs))
-    _, smap = structural_similarity(ref, tst, full=True, **kwargs)
-    if smap.ndim == 3:
-        smap = smap.mean(axis=2)
+        return ssim_numpy.mean_ssim(smap, int(win_size))
+    smap = smap.mean(axis=2)
     pad = (int(win_size) - 1) // 2
     inner = np.zeros_like(m)
     inner[pad:h - pad, pad:w - pad] = True

@@ -10,6 +10,8 @@ import numpy as np
 
 from scenes import atomic
 
+from . import magma
+
 DIFF_AMPLIFICATION = 4.0  # difference images are scaled so small errors are visible
 SRGB_CUTOFF = 0.0031308
 
@@ -64,10 +66,8 @@ def difference(reference: np.ndarray, test: np.ndarray, exposure: float) -> np.n
 
 def heatmap(values: np.ndarray, vmax: float = 1.0) -> np.ndarray:
     """A [0, vmax] scalar map through matplotlib's magma (FLIP's own colour map)."""
-    from matplotlib import colormaps
-
     v = np.clip(np.nan_to_num(np.asarray(values, np.float64)) / max(vmax, 1e-12), 0, 1)
-    return (colormaps["magma"](v)[..., :3] * 255 + 0.5).astype(np.uint8)
+    return magma.rgb8(v)
 
 
 def strip(images: list[np.ndarray], gap: int = 4) -> np.ndarray:
