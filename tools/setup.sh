@@ -40,3 +40,9 @@ if [ ! -f "$STAMP" ] || [ pyproject.toml -nt "$STAMP" ] || [ ! -x .venv/bin/ssgi
     .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test]'
     touch "$STAMP"
 fi
+# The project's modules byte-compiled, for every process the commands and tests start: where
+# PYTHONDONTWRITEBYTECODE is set (as on the development and CI machines) Python never writes
+# them itself, and each `ssgi` process compiled some 100 modules again (1.8-2.8 s -> 1.4-1.5 s
+# for `ssgi compare ao-corner --method ssao --res 8`). Files already compiled are skipped
+# (0.4 s); a module edited since is compiled in memory as before, never run stale.
+.venv/bin/python -m compileall -q -j 0 renderer groundtruth metrics scenes reports ssgi tests >/dev/null
