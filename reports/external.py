@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -139,6 +140,12 @@ def _not_a_number(name: str):
     raise ValueError(f"{name} is not JSON")
 
 
+def _is_setting(value) -> bool:
+    # 1e999 reads as inf, which the --json record cannot hold either
+    return isinstance(value, (str, bool, int)) or (isinstance(value, float)
+                                                   and math.isfinite(value))
+
+
 def _origin(path: Path, made: dict) -> dict:
     out = {k: str(v) for k, v in made.items()}
     if "passes" in out:
@@ -148,11 +155,12 @@ def _origin(path: Path, made: dict) -> dict:
             settings = json.loads(out["settings"], parse_constant=_not_a_number)
         except (ValueError, RecursionError):  # RecursionError: nested deeper than Python's stack
             settings = None
-        if not isinstance(settings, dict) or not all(isinstance(v, dict)
-                                                     for v in settings.values()):
+        if not isinstance(settings, dict) or not all(
+                isinstance(v, dict) and all(_is_setting(x) for x in v.values())
+                for v in settings.values()):
             raise InputError(f"--image {path}: its ssgi:settings must be a JSON table of each "
-                             f"pass's settings (what `ssgi render` writes); got "
-                             f"{_shown(out['settings'])}")
+                             f"pass's settings, each a number, string or boolean (what `ssgi "
+                             f"render` writes); got {_shown(out['settings'])}")
         out["settings"] = settings
     return out
 
@@ -214,7 +222,8 @@ def check_origin(path: Path, source: dict, loaded, method, radius: float,
             f"{_clipped(made.get('scene', '?'))} (hash "
             f"{scene_hash[:12]}); this comparison's {loaded.name} hashes "
             f"{loaded.content_hash[:12]} (another scene file, or --scene-set values other than "
-            "the file's, as written: 1 and 1.0 differ): render the image from this scene")
+            "the file's, as written: 1 and 1.0 differ, and so do a default and naming it): "
+            "render the image from this scene")
     if made.get("method") is not None:
         _check_method(path, made, loaded, method)
     settings = made.get("settings") or {}

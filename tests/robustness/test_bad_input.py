@@ -229,6 +229,9 @@ def _files(d: Path) -> None:
                         ("settings_not_json.exr", {"ssgi:settings": "{oops"}),
                         ("settings_deep.exr", {"ssgi:settings": "[" * 5000}),
                         ("settings_nan.exr", {"ssgi:settings": '{"ssao": {"radius": NaN}}'}),
+                        ("settings_inf.exr", {"ssgi:settings": '{"ssao": {"radius": 1e999}}'}),
+                        ("settings_nested.exr", {"ssgi:settings": '{"ssao": {"note": ' +
+                                                 "[" * 600 + "]" * 600 + "}}"}),
                         ("radius_huge.exr",
                          {"ssgi:settings": '{"ssao": {"radius": 1' + "0" * 400 + "}}"})):
         spec = oiio.ImageSpec(8, 8, 1, "float")
@@ -633,6 +636,15 @@ CASES = [
     Case("compare-image-settings-nan", ["compare", "ao-corner", "--image",
                                         "{d}/settings_nan.exr", "--as", "ssao", "--res", "8"],
          ("--image", "ssgi:settings must be a JSON table", "NaN")),
+    # 1e999 reads as inf, which the --json record cannot hold; a pass's settings are numbers,
+    # strings and booleans, as `ssgi render` writes them, not a list nested 600 deep
+    Case("compare-image-settings-inf", ["compare", "ao-corner", "--image",
+                                        "{d}/settings_inf.exr", "--as", "ssao", "--res", "8"],
+         ("--image", "each a number, string or boolean", "1e999")),
+    Case("compare-image-settings-nested", ["compare", "ao-corner", "--image",
+                                           "{d}/settings_nested.exr", "--as", "ssao", "--res",
+                                           "8"],
+         ("--image", "each a number, string or boolean", "[[[")),
     # float() of a 401-digit int overflows: had exited 70; the value is clipped in the line
     Case("compare-image-radius-beyond-float", ["compare", "ao-corner", "--image",
                                                "{d}/radius_huge.exr", "--as", "ssao", "--res",
@@ -782,7 +794,7 @@ def test_catalogue_covers_every_command():
     assert commands >= {"", "scenes", "reference", "render", "compare", "sweep", "report", "check",
                         "bench"}
     # Exactly: a row dropped by an edit must be a decision, not an accident.
-    assert len(CASES) == 149 and len({c.id for c in CASES}) == len(CASES)
+    assert len(CASES) == 151 and len({c.id for c in CASES}) == len(CASES)
 
 
 # -- corrupt cache entries: re-rendered with a warning, never used, never exit 2 ---------------
