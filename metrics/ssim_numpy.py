@@ -1,8 +1,7 @@
 """The SSIM map as scikit-image's ``structural_similarity`` computes it, in NumPy alone.
 
 scikit-image brings SciPy's ``ndimage`` for its window filters, and importing the two took
-about 0.8 s of every ``ssgi compare`` and ``ssgi report`` process here (the comparison's own
-SSIM calls take a few milliseconds). The windows are separable, so two passes of weighted
+about 0.8 s of every ``ssgi compare`` and ``ssgi report`` process here. The windows are separable, so two passes of weighted
 shifts over a symmetric padding (SciPy's ``reflect`` mode) give the same local means; only
 the order of the additions differs. :mod:`tests.metrics.test_ssim_numpy` holds the map and its
 mean to scikit-image's within 1e-12 (uniform and Gaussian windows, one and three channels).
@@ -35,18 +34,31 @@ def _weights(win_size: int, gaussian: bool) -> np.ndarray:
     return w / w.sum()
 
 
-def _local_mean(stack: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Each (H, W) plane of ``stack`` (..., H, W, C) filtered by ``weights`` along H then W."""
+def _local_mean(plane: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The (H, W, C) ``plane`` filtered by ``weights`` along H, then along W.
+
+    In place, one tap at a time: a temporary per tap had made it 3x slower than SciPy's
+    filters and 6x heavier. Uniform weights are summed and scaled once."""
     r = len(weights) // 2
-    h, w = stack.shape[-3:-1]
-    pad = [(0, 0)] * (stack.ndim - 3) + [(r, r), (r, r), (0, 0)]
-    p = np.pad(stack, pad, mode="symmetric")
-    rows = weights[0] * p[..., 0:h, :, :]
+    h, w = plane.shape[:2]
+    p = np.pad(plane, [(r, r), (r, r), (0, 0)], mode="symmetric")
+    uniform = bool(np.all(weights == weights[0]))
+    tmp = None if uniform else np.empty((h, w + 2 * r) + plane.shape[2:])
+    rows = p[0:h].copy() if uniform else np.multiply(p[0:h], weights[0])
     for k in range(1, len(weights)):
-        rows += weights[k] * p[..., k:k + h, :, :]
-    out = weights[0] * rows[..., :, 0:w, :]
+        if uniform:
+            np.add(rows, p[k:k + h], out=rows)
+        else:
+            np.add(rows, np.multiply(p[k:k + h], weights[k], out=tmp), out=rows)
+    out = rows[:, 0:w].copy() if uniform else np.multiply(rows[:, 0:w], weights[0])
+    tmp = None if uniform else np.empty_like(out)
     for k in range(1, len(weights)):
-        out += weights[k] * rows[..., :, k:k + w, :]
+        if uniform:
+            np.add(out, rows[:, k:k + w], out=out)
+        else:
+            np.add(out, np.multiply(rows[:, k:k + w], weights[k], out=tmp), out=out)
+    if uniform:
+        out *= weights[0] * weights[0]  # both passes
     return out
 
 
@@ -58,8 +70,9 @@ def ssim_map(x: np.ndarray, y: np.ndarray, *, win_size: int, data_range: float,
     either side, a positive finite range): this is the arithmetic only."""
     np_ = win_size ** 2  # the window's pixel count: scikit-image's NP for a 2-D image
     cov_norm = np_ / (np_ - 1)
-    means = _local_mean(np.stack([x, y, x * x, y * y, x * y]), _weights(win_size, gaussian))
-    ux, uy, uxx, uyy, uxy = means
+    weights = _weights(win_size, gaussian)
+    ux, uy = _local_mean(x, weights), _local_mean(y, weights)
+    uxx, uyy, uxy = (_local_mean(v, weights) for v in (x * x, y * y, x * y))
     vx = cov_norm * (uxx - ux * ux)
     vy = cov_norm * (uyy - uy * uy)
     vxy = cov_norm * (uxy - ux * uy)

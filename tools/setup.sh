@@ -44,5 +44,11 @@ fi
 # PYTHONDONTWRITEBYTECODE is set (as on the development and CI machines) Python never writes
 # them itself, and each `ssgi` process compiled some 100 modules again (1.8-2.8 s -> 1.4-1.5 s
 # for `ssgi compare ao-corner --method ssao --res 8`). Files already compiled are skipped
-# (0.4 s); a module edited since is compiled in memory as before, never run stale.
-.venv/bin/python -m compileall -q -j 0 renderer groundtruth metrics scenes reports ssgi tests >/dev/null
+# (0.4 s); a module edited since is compiled in memory as before (Python's own timestamp check:
+# source mtime and size). Only a speed-up: a file that does not compile (an edit in progress)
+# is named, and reported again where it is imported, but never stops the set-up.
+if ! compiled=$(.venv/bin/python -m compileall -q -j 0 renderer groundtruth metrics scenes reports \
+        ssgi tests 2>&1); then
+    echo "setup: warning: some modules did not byte-compile (each import compiles them):" >&2
+    printf '%s\n' "$compiled" | grep -E '^\*\*\*|Error' | head -5 >&2 || true
+fi
