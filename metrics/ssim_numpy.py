@@ -1,9 +1,10 @@
 """The SSIM map as scikit-image's ``structural_similarity`` computes it, in NumPy alone.
 
 scikit-image brings SciPy's ``ndimage`` for its window filters, and importing the two took
-about 0.8 s of every ``ssgi compare`` and ``ssgi report`` process here. The windows are separable, so two passes of weighted
-shifts over a symmetric padding (SciPy's ``reflect`` mode) give the same local means; only
-the order of the additions differs. :mod:`tests.metrics.test_ssim_numpy` holds the map and its
+about 0.55 s of every ``ssgi compare`` and ``ssgi report`` process here (0.5-0.7 s beside
+NumPy's own, on a quiet machine). The windows are separable, so two passes of weighted shifts
+over a symmetric padding (SciPy's ``reflect`` mode) give the same local means; only the order
+of the additions differs. :mod:`tests.metrics.test_ssim_numpy` holds the map and its
 mean to scikit-image's within 1e-12 (uniform and Gaussian windows, one and three channels).
 
 The constants are scikit-image's defaults: K1 = 0.01, K2 = 0.03, the sample covariance

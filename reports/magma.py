@@ -1,7 +1,7 @@
 """Matplotlib's ``magma`` colour map (FLIP's own), as the 8-bit colours a heat map is written
 with: the map's 256 entries, each ``round(255 * c)`` (``int(255 * c + 0.5)``), R G B.
 
-Importing matplotlib for this table had cost about 0.4 s of each ``ssgi compare`` and
+Importing matplotlib for this table had cost about 0.2 s of each ``ssgi compare`` and
 ``ssgi report`` process. :func:`rgb8` indexes it as matplotlib's ``Colormap.__call__`` does a
 float in [0, 1] (``int(v * 256)``, 1.0 the last entry); ``tests/reports/test_magma.py``
 holds it to matplotlib's for every entry and between them.

@@ -66,7 +66,7 @@ def test_the_metric_is_scikit_images_on_a_rendered_pair():
 
 
 def test_a_comparison_imports_neither_scikit_image_nor_matplotlib():
-    """They had cost about 1.2 s of each `ssgi compare` and `ssgi report` process."""
+    """They had cost about 0.75 s of each `ssgi compare` and `ssgi report` process."""
     import subprocess
     import sys
 
