@@ -35,6 +35,21 @@ def _weights(win_size: int, gaussian: bool) -> np.ndarray:
     return w / w.sum()
 
 
+def _taps(src: np.ndarray, weights: np.ndarray, axis: int, n: int,
+          uniform: bool) -> np.ndarray:
+    """``n`` outputs along ``axis`` (0 or 1) of the sum over k of ``weights[k]`` times ``src``
+    shifted by k; uniform weights are left out (the caller scales once)."""
+    def shifted(k):
+        return src[k:k + n] if axis == 0 else src[:, k:k + n]
+
+    out = shifted(0).copy() if uniform else np.multiply(shifted(0), weights[0])
+    tmp = None if uniform else np.empty_like(out)
+    for k in range(1, len(weights)):
+        np.add(out, shifted(k) if uniform else np.multiply(shifted(k), weights[k], out=tmp),
+               out=out)
+    return out
+
+
 def _local_mean(plane: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """The (H, W, C) ``plane`` filtered by ``weights`` along H, then along W.
 
@@ -44,20 +59,7 @@ def _local_mean(plane: np.ndarray, weights: np.ndarray) -> np.ndarray:
     h, w = plane.shape[:2]
     p = np.pad(plane, [(r, r), (r, r), (0, 0)], mode="symmetric")
     uniform = bool(np.all(weights == weights[0]))
-    tmp = None if uniform else np.empty((h, w + 2 * r) + plane.shape[2:])
-    rows = p[0:h].copy() if uniform else np.multiply(p[0:h], weights[0])
-    for k in range(1, len(weights)):
-        if uniform:
-            np.add(rows, p[k:k + h], out=rows)
-        else:
-            np.add(rows, np.multiply(p[k:k + h], weights[k], out=tmp), out=rows)
-    out = rows[:, 0:w].copy() if uniform else np.multiply(rows[:, 0:w], weights[0])
-    tmp = None if uniform else np.empty_like(out)
-    for k in range(1, len(weights)):
-        if uniform:
-            np.add(out, rows[:, k:k + w], out=out)
-        else:
-            np.add(out, np.multiply(rows[:, k:k + w], weights[k], out=tmp), out=out)
+    out = _taps(_taps(p, weights, 0, h, uniform), weights, 1, w, uniform)
     if uniform:
         out *= weights[0] * weights[0]  # both passes
     return out

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import click
 
-from .common import Failed, NamedPath
+from .common import Failed, NamedPath, first_of
 
 
 @click.command("check")
@@ -71,8 +71,8 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         if strangers:
             names = sorted({f"{b.scene} {b.method}" for b in strangers})
             click.echo(f"check: --only-present: {len(strangers)} bounds name a scene or method "
-                       f"neither the library nor the report holds ({', '.join(names[:6])}"
-                       f"{', ...' if len(names) > 6 else ''}): left out")
+                       "neither the library nor the report holds "
+                       f"({first_of(names)}): left out")
         bounds = [b for b in bounds if any(th.matches(b, c) for c in comparisons)]
         if not bounds:
             present = th.present_scenes(rep)
@@ -153,7 +153,7 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         other = sum(o.other_scene for o in missing)
         problems.append(
             f"{len(missing)} bounds have no comparison in the report ({len(scenes)} scenes: "
-            f"{', '.join(scenes[:6])}{', ...' if len(scenes) > 6 else ''}"
+            f"{first_of(scenes)}"
             + (f"; {other} of them name a scene the report holds with other content (a file "
                "of the same name is not that scene)" if other else "")
             + "); to judge only the scenes the report holds, pass --only-present")
@@ -164,16 +164,15 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
         problems.append(f"the report's baseline ({base.get('path', '?')}) compared nothing: no "
                         "comparison could be weighed against it")
     if crashed:
-        problems.append(f"{len(crashed)} comparisons failed ({', '.join(crashed[:6])}"
-                        f"{', ...' if len(crashed) > 6 else ''}; the report's records say why)")
+        problems.append(f"{len(crashed)} comparisons failed ({first_of(crashed)}; "
+                        "the report's records say why)")
     if ungated:
-        problems.append(f"{len(ungated)} comparisons have no bound ({', '.join(ungated[:6])}"
-                        f"{', ...' if len(ungated) > 6 else ''}); propose some with --propose"
+        problems.append(f"{len(ungated)} comparisons have no bound ({first_of(ungated)}); "
+                        "propose some with --propose"
                         + ("" if allow_ungated else ", or pass --allow-ungated"))
     if unjudged:
         shown = sorted(f"{c['scene']} {c['method']} ({c['not_judged']})" for c in unjudged)
-        problems.append(f"{len(unjudged)} comparisons were not judged: "
-                        f"{', '.join(shown[:3])}{', ...' if len(shown) > 3 else ''}"
+        problems.append(f"{len(unjudged)} comparisons were not judged: {first_of(shown, 3)}"
                         + ("; pass --allow-ungated to accept those no bound names"
                            if unbounded and not allow_ungated else ""))
     if problems:
@@ -231,13 +230,12 @@ def _propose(rep: dict, path: Path) -> None:
                   if not c.get("error") and (c["scene"], c["method"]) not in gated)
     notes = []
     if left:
-        notes.append(f"{len(left)} comparisons got no bound ({', '.join(left[:6])}"
-                     f"{', ...' if len(left) > 6 else ''}: by every metric an all-black output "
+        notes.append(f"{len(left)} comparisons got no bound ({first_of(left)}: by "
+                     "every metric an all-black output "
                      f"would pass it, or it would reach the metric's vacuous range; the file's "
                      f"comments give the numbers)")
     if failed:
-        notes.append(f"{len(failed)} failed ({', '.join(failed[:3])}"
-                     f"{', ...' if len(failed) > 3 else ''})")
+        notes.append(f"{len(failed)} failed ({first_of(failed, 3)})")
     if unjudged:
         notes.append(f"{unjudged} were not judged")
     if notes:

@@ -272,6 +272,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     _echo(f"ssgi: warning: {_one_line(message)}")
 
 
+def first_of(names, shown: int = 6) -> str:
+    """The first ``shown`` of ``names``, comma-separated, and ``...`` when there are more."""
+    return ", ".join(names[:shown]) + (", ..." if len(names) > shown else "")
+
+
 def emit_json(obj) -> None:
     click.echo(json.dumps(obj, indent=2, sort_keys=False, allow_nan=False))
 

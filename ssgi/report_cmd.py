@@ -9,8 +9,8 @@ from groundtruth.tasks.cli import cluster_options
 
 from reports.repeats import REPORT_REPEATS
 
-from .common import (Failed, NamedPath, is_terminal, method_help, parse_res, parse_sets,
-                     resolution_option)
+from .common import (Failed, NamedPath, first_of, is_terminal, method_help, parse_res,
+                     parse_sets, resolution_option)
 
 
 @click.command("report")
@@ -66,11 +66,11 @@ def report(scene, out, baseline, res, spp, scene_sets, methods, repeats, schedul
     absent = (rep.get("baseline") or {}).get("not_in_run") or []
     if absent:
         click.echo(f"report: the baseline holds {len(absent)} comparisons this run did not make: "
-                   f"{', '.join(absent[:6])}{', ...' if len(absent) > 6 else ''}")
+                   + first_of(absent))
     dark = [f"{c['scene']} {c['method']}" for c in unjudged(rep)]
     if dark:
         click.echo(f"report: {len(dark)} comparisons not judged (no light to compare): "
-                   f"{', '.join(dark[:6])}{', ...' if len(dark) > 6 else ''}")
+                   + first_of(dark))
     if failed(rep):
         raise Failed(f"{n_bad} problem(s) (regressions, failed comparisons, or a baseline that "
                      f"compared nothing); see {out / 'summary.md'}")
