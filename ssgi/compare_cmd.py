@@ -148,6 +148,11 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
                   scene_inputs(scene) + ([image] if image is not None else []), "--out")
     if watch:
         from renderer import glsl
+        from renderer.pipeline import resolve_settings
+
+        # No edit of a watched file mends a bad --set (a NaN radius, a key no pass of the
+        # method declares): it is bad input now, not a run for the loop to wait out.
+        resolve_settings(loaded.data, method, parse_sets(sets))
         from reports.watch import watch as loop, watched_files
 
         from scenes.errors import is_interrupt

@@ -229,3 +229,18 @@ def test_a_renamed_method_writes_its_images_under_its_new_name(tmp_path):
     images = sorted(p.name for p in (tmp_path / "o").iterdir())
     assert "ao-corner.my-ao-v2.side_by_side.png" in images, images
     assert "my-ao-v2" in done.split("watching")[1]
+
+
+def test_a_bad_setting_is_bad_input_at_once_not_a_run_the_loop_waits_out(tmp_path):
+    """No file edit mends a NaN radius or a key the method does not declare: --watch exits 2
+    with the setting's line before it watches anything (it had printed the line and waited
+    for an edit forever)."""
+    from tests.helpers import run_ssgi
+
+    for bad, says in (("radius=nan", "setting 'radius' must be finite"),
+                      ("nosuch=1", "unknown setting 'nosuch'")):
+        r = run_ssgi("compare", "ao-corner", "--method", "ssao", "--res", "8", "--spp", "8",
+                     "--watch", "--set", bad, "--out", str(tmp_path / "o"), timeout=120)
+        assert r.code == 2, (bad, r.stdout, r.stderr)
+        assert len(r.stderr.splitlines()) == 1 and says in r.stderr, r.stderr
+        assert "watching" not in r.stdout
