@@ -320,7 +320,14 @@ def _rough_quantities(alpha: float, eta: float):
         return (v[0] if v.ndim > 1 and v.shape[0] == 3 else v.reshape(n, -1)[:, 0]).astype(np.float64)
 
     a, b = evaluate(1.0, False), evaluate(0.5, True)
-    ratio = a[-1] / b[-1]  # (1 - R / 2) / (0.5 (1 - R))
+    # The ratio is (1 - R / 2) / (0.5 (1 - R)) at every cosine where light gets through: read
+    # where most does. Normal incidence had been the one place read, and a rough interface that
+    # reflects it all there (alpha 1, eta 0.01) made 0 / 0 of R and of the whole table.
+    j = int(np.argmax(b))
+    if not b[j] > 0.0:  # no cosine transmits: the diffuse lobe adds nothing, R is moot
+        _ROUGH_CACHE[key] = (np.zeros(c.size, np.float32), 0.0)
+        return _ROUGH_CACHE[key]
+    ratio = a[j] / b[j]
     internal = (2.0 - ratio) / (1.0 - ratio)
     t = np.sqrt(np.maximum(a * np.pi * (1.0 - internal) * eta * eta / c, 0.0))
     _ROUGH_CACHE[key] = (t.astype(np.float32), float(internal))

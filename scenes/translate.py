@@ -441,6 +441,11 @@ MAX_DEPTH_RATIO = 1e8
 MAX_RAY_PUSH = 5e-3
 #: The indices of refraction a BSDF may take, and conductors' eta and k.
 MAX_IOR = 100.0
+#: A smooth plastic's int_ior / ext_ior, at most: Mitsuba's fit of its internal diffuse Fresnel
+#: reflectance (renderer.materials.fresnel_diffuse_reflectance) reaches 1 at 3.8469, and beyond
+#: it Mitsuba's plastic is negative (its reference was refused for negative pixels, blaming
+#: the reference) and the renderer's 1 / (1 - fdr) a gain of up to 1e6 (a mean of 3247 at 4).
+MAX_PLASTIC_ETA = 3.84
 
 _EMISSION = {"point": ("intensity",), "spot": ("intensity",), "directional": ("irradiance",),
              "constant": ("radiance",), "area": ("radiance",)}
@@ -541,6 +546,10 @@ def _check_ranges(data: SceneData, source: Path) -> None:
                 lo = "(0" if m.kind in _DIELECTRIC_ETA and name == "eta" else "[0"
                 raise _range_error(source, label, name, f"{lo}, {MAX_IOR:g}]",
                                    v.min() if v.min() <= 0 else v.max())
+            if name == "eta" and m.kind == "plastic" and v.max() > MAX_PLASTIC_ETA:
+                raise _range_error(source, label, "int_ior / ext_ior",
+                                   f"(0, {MAX_PLASTIC_ETA:g}] (Mitsuba's diffuse Fresnel fit "
+                                   "reaches 1 above it)", v.max())
     c = data.camera
     if not 0 < c.x_fov < 180:
         raise _range_error(source, "sensor ('perspective')", "fov", "(0, 180) degrees", c.x_fov)

@@ -98,8 +98,11 @@ vec3 fresnel_conductor(float cos_i, vec3 eta, vec3 k) {
 }
 
 // Mitsuba's fresnel(cos_theta_i, eta): unpolarised dielectric reflectance (total internal
-// reflection gives 1). eta = interior / exterior IOR.
+// reflection gives 1). eta = interior / exterior IOR. An index-matched interface reflects
+// nothing (Mitsuba's index_matched case): float32 had left 2e-15, and a principled's tint and
+// metallic weights, which gate on F > 0, made a lobe of it.
 float fresnel_dielectric(float cos_i, float eta) {
+    if (eta == 1.0) return 0.0;
     float eta_it = cos_i >= 0.0 ? eta : 1.0 / eta;
     float ci = abs(cos_i);
     float ct2 = 1.0 - (1.0 - ci * ci) / (eta_it * eta_it);

@@ -66,6 +66,15 @@ CASES = {
         "b": {"type": "roughplastic", "distribution": "ggx", "alpha": 0.3,
               "diffuse_reflectance": {"type": "rgb", "value": [0.1, 0.3, 0.7]}}},
     "roughplastic": {"type": "roughplastic", "distribution": "ggx", "alpha": 0.2},
+    # a rough interface from a denser outside: no light gets in at normal incidence (the
+    # table's internal reflectance had been 0 / 0 there, and every value NaN)
+    "roughplastic-closed-at-normal-incidence": {"type": "roughplastic", "distribution": "ggx",
+                                                "alpha": 1.0, "int_ior": 1.0, "ext_ior": 100.0},
+    # eta 1: no specular lobe at all (Mitsuba's Fresnel is exactly 0, float32's had been 2e-15,
+    # and a metallic's tint opened a lobe 190-6000x above Mitsuba's)
+    "principled-no-specular-half-metal": dict(_PRINCIPLED, roughness=0.4, metallic=0.5,
+                                              specular=0.0),
+    "principled-eta-one-tinted": dict(_PRINCIPLED, roughness=0.4, spec_tint=0.6, eta=1.0),
     "diffuse": {"type": "diffuse"},
 }
 

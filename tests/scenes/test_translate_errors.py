@@ -295,3 +295,27 @@ def test_a_scene_too_small_or_too_far_out_for_mitsubas_ray_offsets_is_refused(tm
     with pytest.raises(SceneError, match=r"Mitsuba pushes each ray .* off its surface, more "
                                          r"than 0.005 of the scene's size.*: " + fix):
         scenes.load(path)
+
+
+@pytest.mark.parametrize("int_ior, refused", [(3.8, False), (3.9, True), (4.0, True)])
+def test_a_plastic_beyond_mitsubas_diffuse_fresnel_fit_is_refused(tmp_path, int_ior, refused):
+    """Mitsuba's fit of a plastic's internal diffuse Fresnel reflectance passes 1 at eta
+    3.8469 and its plastic turns negative: such a scene had rendered a mean of 3247 (1 / (1 -
+    fdr) clamped at 1e6) while its reference was refused for negative pixels."""
+    from renderer.materials import fresnel_diffuse_reflectance
+    from scenes.translate import MAX_PLASTIC_ETA
+
+    assert fresnel_diffuse_reflectance(1 / MAX_PLASTIC_ETA) < 1.0  # the limit is the fit's
+    assert fresnel_diffuse_reflectance(1 / (MAX_PLASTIC_ETA + 0.01)) >= 1.0
+    path = write_scene(tmp_path, f"""
+        <shape type="sphere"><bsdf type="plastic"><float name="int_ior" value="{int_ior}"/>
+            <float name="ext_ior" value="1.0"/></bsdf></shape>
+        <emitter type="point"><point name="position" x="0" y="0" z="4"/></emitter>""")
+    if not refused:
+        scenes.load(path)
+        return
+    with pytest.raises(SceneError) as err:
+        scenes.load(path)
+    assert ("bsdf 'bsdf0' ('plastic'), parameter 'int_ior / ext_ior': must be in (0, 3.84]"
+            in str(err.value)), str(err.value)
+    assert f"got {int_ior:.6g}" in str(err.value)
