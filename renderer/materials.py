@@ -54,6 +54,9 @@ FLAG_MAP_IN_TWO_SIDED = FLAG_NEAREST_BASE << len(TEXTURE_SLOTS)  # Material.map_
 RECORD_VEC4 = 6
 #: principled.cpp's calc_dist_params: alpha = max(0.001, roughness^2).
 PRINCIPLED_MIN_ALPHA = 0.001
+#: Mitsuba's MicrofacetDistribution raises alpha to this (roughconductor, roughplastic, a
+#: texture's values too): at 1e-5 the renderer's lobe had been 96x Mitsuba's at the mirror.
+MICROFACET_MIN_ALPHA = 1e-4
 #: principled's diffuse albedo table (bsdf.glsl's diffuse_albedo): roughness x cos(theta_i).
 PRINCIPLED_ALBEDO_ROUGHNESS, PRINCIPLED_ALBEDO_COS = 17, 33
 #: mask: the G-buffer keeps a pixel where the opacity is at least this.
@@ -75,6 +78,7 @@ def defines() -> dict:
                FLAG_MAP_IN_TWO_SIDED=FLAG_MAP_IN_TWO_SIDED,
                MATERIAL_BINDING=MATERIAL_BINDING,
                PRINCIPLED_MIN_ALPHA=float(PRINCIPLED_MIN_ALPHA),
+               MICROFACET_MIN_ALPHA=float(MICROFACET_MIN_ALPHA),
                MASK_THRESHOLD=float(MASK_THRESHOLD),
                MI_LUMINANCE=f"vec3({LUMINANCE[0]}, {LUMINANCE[1]}, {LUMINANCE[2]})")
     out.update({f"SLOT_{n.upper()}": i for i, n in enumerate(TEXTURE_SLOTS)})
@@ -243,6 +247,8 @@ def pack(material: Material, children: tuple[int, int] | None = None) -> np.ndar
     else:
         alpha = p.get("alpha", 0.0)
         alpha = 0.0 if isinstance(alpha, Texture) else scalar(alpha)
+        if material.kind in ("roughconductor", "roughplastic"):
+            alpha = max(alpha, MICROFACET_MIN_ALPHA)
     eta_d = (scalar(p.get("eta", 1.5)) if material.kind in ("plastic", "roughplastic",
                                                              "principled") else 1.0)
     rec = np.zeros((RECORD_VEC4, 4), np.float32)

@@ -148,6 +148,8 @@ void main() {
     Material mat = materials[u_material];
     int kind = material_kind(mat);
     if (kind == KIND_PRINCIPLED) alpha = principled_encode(alpha);
+    if (kind == KIND_ROUGHCONDUCTOR || kind == KIND_ROUGHPLASTIC)
+        alpha = max(alpha, MICROFACET_MIN_ALPHA);  // a texture's values too, as Mitsuba's
     if (kind == KIND_BLENDBSDF) {
         // eval_diffuse_reflectance of the blend; SSR's alpha: its glossy nested BSDF's.
         extra = clamp(extra, 0.0, 1.0);
