@@ -23,6 +23,7 @@ run with a :class:`TaskError`.
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections import Counter
@@ -33,12 +34,30 @@ from scenes.errors import InputError
 
 from .executors import NO_WORKER_TIMEOUT_S
 from .progress import NullMonitor
-from .units import PROGRESS_TOPIC, ReferenceTask
+from .units import PROGRESS_TOPIC, ReferenceTask, drjit_threads_env
 
 POLL_S = 0.5
 STALL_ENV = "SSGI_TASK_STALL_S"
-#: A run whose tasks report no pass (and no result) for this long ends: a hung worker.
-STALL_TIMEOUT_S = float(os.environ.get(STALL_ENV, "1800"))
+#: A run whose tasks report no pass (and no result) for this long ends: a hung worker
+#: (``$SSGI_TASK_STALL_S`` overrides it; :func:`stall_timeout_s`).
+STALL_TIMEOUT_S = 1800.0
+
+
+def stall_timeout_s() -> float:
+    """``$SSGI_TASK_STALL_S`` or :data:`STALL_TIMEOUT_S`: a positive finite number of seconds.
+    It had been read at import: a word there was an internal error in every command, and NaN
+    switched the watchdog off without a word."""
+    text = os.environ.get(STALL_ENV, "").strip()
+    if not text:
+        return STALL_TIMEOUT_S
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"${STALL_ENV} must be a positive finite number of seconds; "
+                         f"got {text[:60]!r}")
+    return value
 
 
 class TaskError(RuntimeError):
@@ -63,6 +82,8 @@ def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None
                 on_start(i, job)
             out.append(step(job))
         return out
+    stall_timeout_s()  # bad input before any task is sent
+    drjit_threads_env()  # what every worker's render will read
     return _distributed(list(jobs), step, executor, needs, ordered, on_start,
                         monitor or NullMonitor(), step_name, force, waiting or nullcontext)
 
@@ -163,9 +184,9 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
                 if finished:
                     idle_since = None
                     activity[0] = time.monotonic()
-                elif time.monotonic() - activity[0] > STALL_TIMEOUT_S:
+                elif time.monotonic() - activity[0] > stall_timeout_s():
                     raise TaskError(f"no reference task has finished a pass for "
-                                    f"{STALL_TIMEOUT_S:.0f} s (${STALL_ENV}); "
+                                    f"{stall_timeout_s():g} s (${STALL_ENV}); "
                                     f"{len(futures)} left: "
                                     f"{', '.join(t.label for t in futures.values())}")
                 elif not executor.workers():

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import scenes
+from scenes.errors import InputError
 
 #: Worker -> client event topic: {"key", "label", "done", "total", "pid", "worker"}.
 PROGRESS_TOPIC = "ssgi-progress"
@@ -173,13 +174,25 @@ def thread_limit(worker, renders_by_host: dict | None) -> int | None:
     client saw the cluster: each renders one reference at a time, :data:`_RENDER_LOCK`), else
     all cores; None (leave it) outside a worker. Dr.Jit 1.5 reads no environment variable for
     this: ``drjit.set_thread_count`` sets it per process."""
-    env = os.environ.get(THREADS_ENV)
-    if env:
-        return max(1, int(env))
+    env = drjit_threads_env()
+    if env is not None:
+        return env
     if worker is None:
         return None
     busy = (renders_by_host or {}).get(host_of(worker.address)) or 1
     return max(1, cores() // max(1, int(busy)))
+
+
+def drjit_threads_env() -> int | None:
+    """``$SSGI_DRJIT_THREADS``: a whole number of threads >= 1, or None when unset (a word or
+    0 had been a ValueError, or silently 1, inside each worker's render)."""
+    text = os.environ.get(THREADS_ENV, "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or int(text) < 1:
+        raise InputError(f"${THREADS_ENV} must be a whole number of threads >= 1; "
+                         f"got {text[:60]!r}")
+    return int(text)
 
 
 @contextmanager

@@ -137,3 +137,22 @@ def test_a_port_that_is_not_a_dask_scheduler_is_bad_input(tmp_path):
     assert_bad_input(silent, "cannot reach the Dask scheduler",
                      f"gave no Dask answer in {ANSWER_TIMEOUT_S:g} s")
     assert_bad_input(garbage, "cannot reach the Dask scheduler", "not Dask's protocol")
+
+
+@pytest.mark.parametrize("name, value, says", [
+    ("SSGI_TASK_STALL_S", "abc", "$SSGI_TASK_STALL_S must be a positive finite number of "
+                                 "seconds; got 'abc'"),
+    # -5 had ended the run at once as a stalled task (exit 1); NaN turned the watchdog off
+    ("SSGI_TASK_STALL_S", "-5", "got '-5'"),
+    ("SSGI_TASK_STALL_S", "nan", "got 'nan'"),
+    ("SSGI_DRJIT_THREADS", "two", "$SSGI_DRJIT_THREADS must be a whole number of threads >= 1"),
+    ("SSGI_DRJIT_THREADS", "0", "got '0'"),
+])
+def test_a_malformed_cluster_environment_variable_is_bad_input(tmp_path, name, value, says):
+    """Read before any task is sent; 'abc' had been an internal error at import in every
+    command that loads the task pipeline."""
+    r = run_ssgi("reference", "ao-corner", "--component", "ao", "--res", "8", "--spp", "4",
+                 "--workers", "1", env={"SSGI_CACHE_DIR": str(tmp_path / "c"), name: value})
+    assert_bad_input(r, says)
+    assert not (tmp_path / "c" / "references").exists() or not any(
+        (tmp_path / "c" / "references").glob("*.exr"))
