@@ -50,6 +50,14 @@ def choose_variant() -> str:
         if forced not in SUPPORTED_VARIANTS:
             raise InputError(f"SSGI_VARIANT must be one of {', '.join(SUPPORTED_VARIANTS)}; "
                              f"got {forced!r}")
+        # A forced variant this machine cannot run is bad input: CUDA's had been an internal
+        # error at the first render, LLVM 15's an abort inside LLVM that no try can catch.
+        if forced == "cuda_ad_rgb" and not _cuda_usable():
+            raise InputError("SSGI_VARIANT=cuda_ad_rgb needs a CUDA device Dr.Jit can use; "
+                             "none is usable here (unset SSGI_VARIANT to choose by itself)")
+        problem = _llvm_problem() if forced == "llvm_ad_rgb" else None
+        if problem is not None:
+            raise InputError(f"SSGI_VARIANT=llvm_ad_rgb cannot run here: {problem}")
         return forced
     if _cuda_usable():
         return "cuda_ad_rgb"

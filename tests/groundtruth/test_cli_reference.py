@@ -8,6 +8,9 @@ import time
 
 import pytest
 
+from tests.helpers import assert_bad_input
+from tests.helpers import run_ssgi as run_cli
+
 from .helpers import popen_ssgi, run_ssgi
 
 
@@ -172,3 +175,23 @@ def test_scalar_variant_renders_the_same_expectation(corner_xml, tmp_path, refer
         m = np.ones((16, 16), bool)
         z = z_of_mean(means[name][m], jit.layer(name)[m], (variances[name] + jit.variance(name))[m])
         assert abs(z) <= 4.0, (name, z)
+
+
+def test_a_forced_variant_this_machine_cannot_run_is_bad_input(tmp_path):
+    """SSGI_VARIANT=cuda_ad_rgb without a usable CUDA device had been an internal error (exit
+    70) in every command that loads a scene; llvm_ad_rgb without a libLLVM Dr.Jit can load
+    (a path that names none) is refused the same way."""
+    from scenes.mitsuba_variant import _cuda_usable
+
+    env = {"SSGI_CACHE_DIR": str(tmp_path)}
+    if not _cuda_usable():
+        r = run_cli("scenes", "cornell", env={**env, "SSGI_VARIANT": "cuda_ad_rgb"})
+        assert_bad_input(r, "SSGI_VARIANT=cuda_ad_rgb needs a CUDA device Dr.Jit can use")
+    r = run_cli("scenes", "cornell", env={**env, "SSGI_VARIANT": "llvm_ad_rgb",
+                                           "DRJIT_LIBLLVM_PATH": str(tmp_path / "no-libLLVM.so")})
+    assert r.code == 2, r.stderr
+    assert "Traceback" not in r.stderr
+    # Dr.Jit's own two lines about the library it could not load come before ours
+    assert r.stderr_lines[-1] == ("ssgi: error: SSGI_VARIANT=llvm_ad_rgb cannot run here: Dr.Jit "
+                                  "found no libLLVM (install Debian's libllvm19 or set "
+                                  "DRJIT_LIBLLVM_PATH)"), r.stderr
