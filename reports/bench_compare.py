@@ -83,6 +83,12 @@ RECORDED_SINCE = ("simd",)
 UNIT_SECONDS = {"s": 1.0, "ms": 1e-3}
 #: More repeats than a bench takes are refused (``--repeats`` goes to 100).
 MAX_REPEATS = 1000
+#: A timing's numbers, in its unit: 0 (a pass with nothing to do) or within these. A ms or an s
+#: of a benchmark is nowhere near either; beyond them the ratio of two runs (1e-300 ms against
+#: 1e300 ms) overflowed a float and the comparison was an internal error.
+MIN_TIMING, MAX_TIMING = 1e-12, 1e12
+#: Statistics a timing may carry besides median and spread (converted with its unit).
+OPTIONAL_STATS = ("mad", "min", "max")
 #: The key (after its size) of the paired SSDO/SSAO ratio among the timings.
 RATIO_KEY = "ssdo/ssao ratio"
 RULE = (f"a timing changed when a t-test on the logs of its repeats finds the two runs apart "
@@ -181,6 +187,10 @@ def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and finite(v)
 
 
+def _timing_number(v) -> bool:
+    return _number(v) and (v == 0 or MIN_TIMING <= v <= MAX_TIMING)
+
+
 def _checked(stats: dict, where: str) -> dict:
     """A timing whose numbers a comparison can weigh: a finite median >= 0, a finite spread >= 0,
     whole repeats >= 1, and samples (where given) as many finite numbers >= 0 as the repeats
@@ -194,11 +204,16 @@ def _checked(stats: dict, where: str) -> dict:
                          f"{stats['median']!r}, "
                          f"spread {stats['spread']!r}, repeats {stats['repeats']!r}, "
                          f"unit {stats['unit']!r}")
+    for k in ("median", "spread", *(k for k in OPTIONAL_STATS if k in stats)):
+        if not _timing_number(stats[k]):
+            raise InputError(f"{where}.{k} must be 0 or a number in [{MIN_TIMING:g}, "
+                             f"{MAX_TIMING:g}] {stats['unit']}; got {json.dumps(stats[k])[:60]}")
     xs = stats.get("samples")
     if xs is not None and not (isinstance(xs, list) and len(xs) == stats["repeats"]
-                               and all(_number(x) and x >= 0 for x in xs)):
-        raise InputError(f"{where}.samples must be {stats['repeats']!r} finite numbers >= 0 "
-                         f"(one per repeat); got {json.dumps(xs)[:60]}")
+                               and all(_timing_number(x) for x in xs)):
+        raise InputError(f"{where}.samples must be {stats['repeats']!r} numbers, each 0 or in "
+                         f"[{MIN_TIMING:g}, {MAX_TIMING:g}] (one per repeat); got "
+                         f"{json.dumps(xs)[:60]}")
     if xs is not None:
         # The table shows the medians and the verdict weighs the samples: a median that is not
         # theirs (an edited file) had printed 23.55 -> 47.1 ms beside "x1.00, within noise".
@@ -249,6 +264,22 @@ def timings(result: dict) -> dict[str, dict]:
     return out
 
 
+class _NotJson(ValueError):
+    """A number Python's JSON reader takes and no JSON record holds."""
+
+
+def _not_json(name: str):
+    # NaN in a field nothing checks (the machine's) had reached --json's writer: exit 70
+    raise _NotJson(f"{name} is not JSON (a bench result holds finite numbers only)")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):  # 1e999
+        raise _NotJson(f"{text[:30]} is beyond a float's range")
+    return value
+
+
 def load(path, option: str = "--compare") -> dict:
     """A bench result with timings that carry spreads; anything else is bad input (one line
     naming `option` and the file)."""
@@ -256,7 +287,9 @@ def load(path, option: str = "--compare") -> dict:
     if p.exists() and not p.is_file():  # /dev/zero read until memory ran out; a FIFO waits
         raise InputError(f"{path}: not a regular file (a directory, a device or a FIFO)")
     try:
-        data = json.loads(p.read_text())
+        data = json.loads(p.read_text(), parse_constant=_not_json, parse_float=_finite_float)
+    except _NotJson as exc:
+        raise InputError(f"{path}: {exc}") from None
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -316,6 +349,12 @@ def _in_unit(stats: dict, unit: str) -> dict:
     if isinstance(stats.get("samples"), list):
         out["samples"] = [x * f for x in stats["samples"]]
     return out
+
+
+def _times(log_ratio: float) -> str:
+    """exp(log_ratio) as a factor; a noise so wide that no change within 1000x can be told
+    is said so (its exp had overflowed a float with --all)."""
+    return f"x{math.exp(log_ratio):.2f}" if log_ratio < math.log(1000.0) else ">x1000"
 
 
 def _convertible(a: str, b: str) -> bool:
@@ -380,12 +419,9 @@ def compare(old: dict, new: dict) -> list[Change]:
     pairs = []
     for k in common:
         unit = before[k]["unit"]
+        # MAX_TIMING keeps a converted timing finite (1e306 s, inf in ms, had printed "xinf
+        # xnan" and, with --json, ended in an internal error)
         converted = after[k] if after[k]["unit"] == unit else _in_unit(after[k], unit)
-        if not all(finite(x) for x in [converted["median"], *(converted.get("samples") or [])]):
-            # 1e306 s is finite, and inf in ms: it had printed "xinf xnan" and, with --json,
-            # ended in an internal error
-            raise InputError(f"{k}: {after[k]['median']!r} {after[k]['unit']} is beyond any "
-                             f"number in {unit}; not a timing")
         pairs.append((k, unit, before[k], converted))
     weighed = sum(_logs(a) is not None and _logs(b) is not None for _, _, a, b in pairs)
     return [Change(k, unit, a, b, weighed) for k, unit, a, b in pairs]
@@ -419,7 +455,7 @@ def table(old: dict, new: dict, changes: list[Change], *, all_rows: bool = False
     for c in changes:
         if all_rows or c.verdict in ("slower", "faster"):
             ratio = "-" if c.ratio is None else f"x{c.ratio:.2f}"
-            needs = "-" if c.threshold is None else f"x{math.exp(c.threshold):.2f}"
+            needs = "-" if c.threshold is None else _times(c.threshold)
             lines.append(f"{c.key:<{width}}  {_fmt(c.old) + ' ' + c.unit:<20}  "
                          f"{_fmt(c.new) + ' ' + c.unit:<20}  {ratio:>8}  {needs:>6}  "
                          f"{c.verdict}")

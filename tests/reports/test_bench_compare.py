@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from reports import bench_compare as bc
+from reports.bench import spread
 from tests.helpers import assert_bad_input, run_ssgi
 
 PASS = ("128", "ssao", "ssao")  # size, method, pass doctored below
@@ -211,7 +212,7 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
      '"total_ms": 1.0}}}}', "no timing carries its repeats' spread"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": NaN, '
      '"spread": 1, "repeats": 3, "unit": "ms"}}}}}}}',
-     "pass_times.64.ssao.passes.ssao.wall: median and spread must be finite and >= 0"),
+     "NaN is not JSON (a bench result holds finite numbers only)"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
      '"spread": -1, "repeats": 3, "unit": "ms"}}}}}}}', "got median 2, spread -1"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": 3}}}}}',
@@ -223,7 +224,7 @@ def test_single_repeats_have_no_spread_and_are_never_flagged(two_runs, tmp_path)
      '"2", "spread": 1, "repeats": 3, "unit": "ms"}}}}}}}', "got median '2'"),
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
      '"spread": 1, "repeats": 3, "unit": "ms", "samples": [1, 2]}}}}}}}',
-     "samples must be 3 finite numbers >= 0"),
+     "samples must be 3 numbers, each 0 or in [1e-12, 1e+12] (one per repeat)"),
     # one repeat everywhere: nothing could ever be flagged, a comparison that cannot fail
     ('{"machine": {}, "pass_times": {"64": {"ssao": {"passes": {"ssao": {"wall": {"median": 2, '
      '"spread": 0, "repeats": 1, "unit": "ms", "samples": [2]}}}}}}}',
@@ -341,8 +342,6 @@ def test_a_square_size_given_as_such_still_compares_with_a_default_run(two_runs,
 
 def _made_up(passes: dict[str, list[float]], unit: str = "ms") -> dict:
     """A bench result of one method's passes at 64 px, with these samples."""
-    from reports.bench import spread
-
     return {"machine": {"cpu": "X", "cores": 2, "gl_renderer": "Y"}, "quick": True,
             "sizes": [64], "pass_times": {"64": {"m": {"passes": {
                 name: {"wall": spread(xs, unit)} for name, xs in passes.items()}}}}}
@@ -388,7 +387,6 @@ def test_more_repeats_see_a_smaller_change():
 
 
 def test_units_that_convert_are_compared_and_the_rest_is_counted(tmp_path):
-    from reports.bench import spread
 
     old = _made_up({"a": [10 * x for x in QUIET], "b": [5 * x for x in QUIET],
                     "c": [2 * x for x in QUIET]})
@@ -448,8 +446,7 @@ def test_a_median_that_is_not_its_samples_is_refused(tmp_path):
 
 def test_a_timing_beyond_any_number_in_the_old_unit_is_bad_input(tmp_path):
     """1e306 s is finite and inf in ms: it had printed xinf xnan, and with --json ended in an
-    internal error (exit 70)."""
-    from reports.bench import spread
+    internal error (exit 70). No timing is near MAX_TIMING, and any within it converts."""
 
     old = _made_up({"ao": [10 * x for x in QUIET]})
     new = copy.deepcopy(old)
@@ -457,7 +454,51 @@ def test_a_timing_beyond_any_number_in_the_old_unit_is_bad_input(tmp_path):
     for extra in ((), ("--json",)):
         assert_bad_input(run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
                                   "--new", str(_write(tmp_path / "new.json", new)), *extra),
-                         "64px m pass ao: 1e+306 s is beyond any number in ms; not a timing")
+                         "pass_times.64.m.passes.ao.wall.median must be 0 or a number in "
+                         "[1e-12, 1e+12] s; got 1e+306")
+
+
+@pytest.mark.parametrize("edit, fragment", [
+    # 1e-300 ms against 1e300 ms: the ratio overflowed a float (exit 70)
+    (lambda w: w.update(spread([1e300 * x for x in QUIET], "ms")),
+     "wall.median must be 0 or a number in [1e-12, 1e+12] ms"),
+    (lambda w: w.update(samples=[1e-300, *w["samples"][1:]]),
+     "wall.samples must be 5 numbers, each 0 or in [1e-12, 1e+12]"),
+    # a statistic the unit conversion reads had been multiplied as it was (a TypeError)
+    (lambda w: w.update(min={}), "wall.min must be 0 or a number in [1e-12, 1e+12] ms; got {}"),
+])
+def test_a_timing_number_out_of_any_benchs_range_is_bad_input(tmp_path, edit, fragment):
+    old = _made_up({"ao": [10 * x for x in QUIET]})
+    new = copy.deepcopy(old)
+    edit(new["pass_times"]["64"]["m"]["passes"]["ao"]["wall"])
+    for extra in ((), ("--json",), ("--all",)):
+        assert_bad_input(run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                                  "--new", str(_write(tmp_path / "new.json", new)), *extra),
+                         "--new", fragment)
+
+
+@pytest.mark.parametrize("text", ["NaN", "Infinity", "-Infinity", "1e999"])
+def test_a_number_no_json_holds_is_bad_input_wherever_it_is(tmp_path, text):
+    """In the machine's record nothing else checks: --json had ended in an internal error when
+    it wrote the NaN back."""
+    old = _made_up({"ao": [10 * x for x in QUIET]})
+    path = _write(tmp_path / "new.json", old)
+    path.write_text(path.read_text().replace('"cores": 2', f'"cores": {text}'))
+    assert_bad_input(run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                              "--new", str(path), "--json"), f"--new {path}", "is not JSON"
+                     if text != "1e999" else "1e999 is beyond a float's range")
+
+
+def test_a_noise_too_wide_to_tell_any_change_says_so_in_the_table(tmp_path):
+    """Samples 1e-12 and 1e12 ms apart are within range; --all showed what change the test
+    needs, and its exp had overflowed a float."""
+    wide = [1e-12, 1e11, 1.0, 1e6, 1e-6]
+    old, new = _made_up({"ao": wide}), _made_up({"ao": [x * 1.5 for x in wide]})
+    r = run_ssgi("bench", "--compare", str(_write(tmp_path / "old.json", old)),
+                 "--new", str(_write(tmp_path / "new.json", new)), "--all")
+    assert r.code == 0, r.stderr
+    row = next(ln for ln in r.stdout.splitlines() if ln.startswith("64px m pass ao"))
+    assert ">x1000" in row and "within noise" in row, row
 
 
 def test_a_bench_of_another_kind_is_refused_before_the_run(two_runs, tmp_path):
