@@ -247,7 +247,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
             raise KeyboardInterrupt from exc
         # GL errors, non-finite outputs, data no metric can judge: this comparison failed
         # (exit 1); the rest of the report still runs.
-        return {"scene": ld.name, "method": method, "error": " ".join(str(exc).split()),
+        return {"scene": ld.name, "method": method, "error": schema.printable_line(exc),
                 "metrics": [], "timing": {"method_ms": 0.0}}
 
     def one(job):
@@ -268,7 +268,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 except RuntimeError as exc:
                     if is_interrupt(exc):
                         raise KeyboardInterrupt from exc
-                    knob_error = f"at its knob's value {' '.join(str(exc).split())}"
+                    knob_error = f"at its knob's value {schema.printable_line(exc)}"
             slot = batch.add(second_half, ld, method, st, knobs, knob_error)
         unstaged[id(ld)] -= 1
         if not unstaged[id(ld)]:
@@ -296,7 +296,7 @@ def build(scene_specs: list[str], out: Path, *, baseline: Path | None = None, re
                 if is_interrupt(exc):
                     raise KeyboardInterrupt from exc
                 cmp.record["timing"]["quality_points"] = []
-                cmp.record["error"] = f"its knob's points: {' '.join(str(exc).split())}"
+                cmp.record["error"] = f"its knob's points: {schema.printable_line(exc)}"
         return cmp.record
 
     def on_start(i, job):

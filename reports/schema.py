@@ -82,7 +82,22 @@ def load(path: Path, what: str = "report") -> dict:
         raise ReportError(f"{where}: schema_version must be {SCHEMA_VERSION}; "
                           f"got {data.get('schema_version')!r}")
     validate(data, where)
+    _one_line_messages(data)
     return data
+
+
+def _one_line_messages(report: dict) -> None:
+    """The messages a reader prints in one line, made :func:`printable_line` in place: a
+    newline in one had made ssgi check's stderr line three, a lone surrogate an internal error
+    (UnicodeEncodeError) writing it or its JUnit file. A report of an older writer, or of
+    another tool, stays readable."""
+    for c in report["comparisons"]:
+        for key in ("error", "not_judged"):
+            if isinstance(c.get(key), str):
+                c[key] = printable_line(c[key])
+    base = report.get("baseline")
+    if isinstance(base, dict) and isinstance(base.get("path"), str):
+        base["path"] = printable_line(base["path"])
 
 
 def validate(report: dict, where) -> None:
@@ -109,6 +124,8 @@ def validate(report: dict, where) -> None:
     if report.get("baseline") is not None and not isinstance(report["baseline"], dict):
         raise ReportError(f"{where}: 'baseline' must be a table or null; got "
                           f"{_kind(report['baseline'])}")
+    if isinstance(report.get("baseline"), dict) and "path" in report["baseline"]:
+        _string(report["baseline"]["path"], f"{where}: baseline.path")
     seen = {}
     for i, c in enumerate(comparisons):
         at = f"{where}: comparisons[{i}]"
@@ -147,6 +164,15 @@ def _number(value, at: str, *, allow_inf=False, allow_none=False, low=None) -> N
         rule += " (or 'inf')" if allow_inf else ""
         rule += " or null" if allow_none else ""
         raise ReportError(f"{at} must be {rule}; got {_kind(value)}")
+
+
+def printable_line(text) -> str:
+    """``text`` as one printable line, the form the names and messages of a report take: its
+    whitespace runs made one space, any other control or format character escaped (a report
+    the product wrote is one its own reader accepts)."""
+    line = " ".join(str(text).split())
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii")
+                   for c in line)
 
 
 def _string(value, at: str, *, optional=False, name=False) -> None:

@@ -16,7 +16,9 @@ from .common import Failed, NamedPath, first_of
 @click.option("--junit", type=NamedPath(path_type=Path), default=None,
               help="Also write JUnit XML (one test case per scene x method).")
 @click.option("--propose", type=NamedPath(path_type=Path), default=None,
-              help="Instead of checking, write bounds measured from the report (to review).")
+              help="Instead of checking, write bounds measured from the report (to review); "
+                   "the options of a check (--thresholds, --junit, --only-present, "
+                   "--allow-ungated) do not apply.")
 @click.option("--only-present", is_flag=True,
               help="Judge only the bounds of the scene x method pairs the report holds (a "
                    "report of some scenes or methods; a pair it lacks is then not seen).")
@@ -40,10 +42,19 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
     from .common import check_output_file
 
     # Outputs are checked before anything is read or judged: of the right kind, never an input.
-    if propose is not None and junit is not None:
-        raise InputError("--propose writes bounds instead of checking; --junit does not apply")
     if propose is not None:
-        check_output_file(propose, "--propose", inputs=[report_path, thresholds])
+        # each of these shapes a check, and --propose makes none: passed with it, each had
+        # been ignored without a word (a --thresholds file that did not exist included)
+        given = [flag for flag, on in (("--thresholds", thresholds is not None),
+                                       ("--junit", junit is not None),
+                                       ("--only-present", only_present),
+                                       ("--allow-ungated", allow_ungated)) if on]
+        if given:
+            raise InputError(f"--propose writes bounds instead of checking; "
+                             f"{', '.join(given)} {'does' if len(given) == 1 else 'do'} not "
+                             "apply")
+    if propose is not None:
+        check_output_file(propose, "--propose", inputs=[report_path])
         rep = schema.load(report_path)
         _propose(rep, propose)
         return

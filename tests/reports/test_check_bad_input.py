@@ -215,3 +215,59 @@ def test_a_report_whose_regressions_are_not_records_is_one_line(tmp_path, regres
     t = write(tmp_path, "version = 1\n" + GOOD_BOUND)
     assert_bad_input(run_ssgi("check", "--thresholds", str(t), "--report", str(path)),
                      fragment or "regressions[0].metric must be a non-empty string; got null")
+
+
+@pytest.mark.parametrize("field, value", [
+    ("error", "x\ny\nz"), ("error", "\ud800"), ("error", "boom\x01\x1b[31m"),
+    ("not_judged", "line one\nline two"), ("not_judged", "\ud800"),
+    ("baseline.path", "a\nb\nc"), ("baseline.path", "\ud800"),
+])
+def test_a_message_that_is_not_one_printable_line_is_printed_as_one(tmp_path, field, value):
+    """ssgi check prints a comparison's error and not_judged, and the baseline's path, in its
+    one stderr line and in JUnit: a newline had made the line three, a lone surrogate an
+    internal error (UnicodeEncodeError). A report of another writer stays readable."""
+    import xml.etree.ElementTree as ET
+
+    rec = {"scene": "cornell", "method": "ssao", "resolution": [16, 16],
+           "metrics": [{"name": "rmse", "value": 0.01, "noise_floor": 0.001}]}
+    report = schema.new_report([rec], scenes={}, generated={})
+    if field == "baseline.path":
+        report["baseline"] = {"path": value, "compared": 0}
+    else:
+        rec[field] = value
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(report))
+    junit = tmp_path / "j.xml"
+    r = run_ssgi("check", "--thresholds", str(write(tmp_path, "version = 1\n" + GOOD_BOUND)),
+                 "--report", str(path), "--junit", str(junit))
+    assert r.code == 1, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr_lines) <= 1, r.stderr
+    out = r.stdout + r.stderr
+    assert all(line.isprintable() for line in out.splitlines()), out
+    assert schema.printable_line(value) in out, out
+    ET.parse(junit)  # readable
+
+
+def test_a_failed_comparisons_message_is_written_as_its_reader_takes_it(tmp_path):
+    """What a comparison's exception says is recorded on one printable line, so a report the
+    product wrote is never one ssgi check refuses."""
+    text = schema.printable_line("GL said:\n  \x1b[31mboom\x01 \ud800\tend")
+    assert text == "GL said: \\x1b[31mboom\\x01 \\ud800 end"
+    report = schema.new_report([{"scene": "cornell", "method": "ssao", "metrics": [],
+                                 "error": text}], scenes={}, generated={})
+    schema.validate(report, "r")
+
+
+@pytest.mark.parametrize("extra, named", [
+    (["--thresholds", "{d}/nonexistent.toml"], "--thresholds does not apply"),
+    (["--only-present"], "--only-present does not apply"),
+    (["--allow-ungated", "--only-present"], "--only-present, --allow-ungated do not apply"),
+])
+def test_propose_refuses_the_options_of_a_check(tmp_path, empty_report, extra, named):
+    """Each shapes a check, which --propose does not make: each had been ignored without a
+    word, a thresholds file that does not exist included (exit 0)."""
+    out = tmp_path / "p.toml"
+    args = [a.replace("{d}", str(tmp_path)) for a in extra]
+    assert_bad_input(run_ssgi("check", "--report", str(empty_report), "--propose", str(out),
+                              *args), "--propose writes bounds instead of checking", named)
+    assert not out.exists()
