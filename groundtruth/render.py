@@ -99,6 +99,10 @@ def rendered_spp(loaded, spp: int, passes: int = DEFAULT_PASSES) -> int:
     return passes * loaded.sample_count(-(-spp // passes))
 
 
+#: The components a radius shapes (the near field); ``full`` and ``direct`` take none.
+RADIUS_COMPONENTS = ("ao", "indirect1", "env")
+
+
 def component_params(loaded, component, method_params=None, max_depth=None) -> dict:
     """Only the parameters that change this component's image (so they key the cache)."""
     given = dict(method_params or {})

@@ -70,6 +70,12 @@ def reference(scene, component, res, spp, passes, seed, footprint, radius, sets,
     footprint = check_footprint(FOOTPRINT if footprint is None else footprint)
     _positive("spp", spp)
     _positive("radius", radius)
+    from groundtruth.render import RADIUS_COMPONENTS
+
+    if radius is not None and not set(components) & set(RADIUS_COMPONENTS):
+        # it had been ignored without a word
+        raise InputError(f"--radius shapes the {', '.join(RADIUS_COMPONENTS)} components "
+                         f"only; --component {component} takes none")
     resolution = parse_res(res)
     parameters = parse_sets(sets)
     from groundtruth.render import MAX_SEED

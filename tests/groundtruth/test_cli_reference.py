@@ -71,6 +71,10 @@ def _bad(result, *fragments):
     (["--res", "16384", "--component", "indirect1", "--spp", "8"], "GiB for its layer statistics"),
     (["--res", "16384", "--spp", "4096"], "samples per pass"),
     (["--radius", "0"], "--radius must be > 0"),
+    # a radius shapes no full or direct image: it had been ignored without a word
+    (["--component", "direct", "--radius", "0.5"],
+     "--radius shapes the ao, indirect1, env components only; --component direct takes none"),
+    (["--component", "full", "--radius", "0.5"], "--component full takes none"),
     (["--footprint", "box"], "footprint must be one of centre, area"),
     (["--set", "nope=1"], "no scene parameter 'nope'"),
 ])
