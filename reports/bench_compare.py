@@ -192,9 +192,10 @@ def _timing_number(v) -> bool:
 
 
 def _checked(stats: dict, where: str) -> dict:
-    """A timing whose numbers a comparison can weigh: a finite median >= 0, a finite spread >= 0,
-    whole repeats >= 1, and samples (where given) as many finite numbers >= 0 as the repeats
-    (a NaN median compared as "faster"; a median given as a string was skipped)."""
+    """A timing whose numbers a comparison can weigh: a median, a spread (and mad, min, max
+    where given) and samples (where given, as many as the repeats), each 0 or within
+    [MIN_TIMING, MAX_TIMING]; whole repeats >= 1 (a NaN median compared as "faster"; a median
+    given as a string was skipped)."""
     ok = (all(_number(stats[k]) and stats[k] >= 0 for k in ("median", "spread"))
           and _number(stats["repeats"]) and float(stats["repeats"]).is_integer()
           and 1 <= stats["repeats"] <= MAX_REPEATS and isinstance(stats["unit"], str))

@@ -124,8 +124,10 @@ def validate(report: dict, where) -> None:
     if report.get("baseline") is not None and not isinstance(report["baseline"], dict):
         raise ReportError(f"{where}: 'baseline' must be a table or null; got "
                           f"{_kind(report['baseline'])}")
-    if isinstance(report.get("baseline"), dict) and "path" in report["baseline"]:
-        _string(report["baseline"]["path"], f"{where}: baseline.path")
+    base = report.get("baseline")
+    if isinstance(base, dict) and "path" in base and not isinstance(base["path"], str):
+        # any string: `ssgi report --baseline ' '` writes the path as it was given
+        raise ReportError(f"{where}: baseline.path must be a string; got {_kind(base['path'])}")
     seen = {}
     for i, c in enumerate(comparisons):
         at = f"{where}: comparisons[{i}]"

@@ -50,7 +50,7 @@ def check(thresholds, report_path, junit, propose, only_present, allow_ungated):
                                        ("--only-present", only_present),
                                        ("--allow-ungated", allow_ungated)) if on]
         if given:
-            raise InputError(f"--propose writes bounds instead of checking; "
+            raise InputError("--propose writes bounds instead of checking; "
                              f"{', '.join(given)} {'does' if len(given) == 1 else 'do'} not "
                              "apply")
     if propose is not None:
@@ -241,10 +241,9 @@ def _propose(rep: dict, path: Path) -> None:
                   if not c.get("error") and (c["scene"], c["method"]) not in gated)
     notes = []
     if left:
-        notes.append(f"{len(left)} comparisons got no bound ({first_of(left)}: by "
-                     "every metric an all-black output "
-                     f"would pass it, or it would reach the metric's vacuous range; the file's "
-                     f"comments give the numbers)")
+        notes.append(f"{len(left)} comparisons got no bound ({first_of(left)}: by every "
+                     "metric an all-black output would pass it, or it would reach the metric's "
+                     "vacuous range; the file's comments give the numbers)")
     if failed:
         notes.append(f"{len(failed)} failed ({first_of(failed, 3)})")
     if unjudged:

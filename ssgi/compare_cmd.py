@@ -150,8 +150,9 @@ def compare(scene, method, image, as_method, res, spp, footprint, sets, scene_se
         from renderer import glsl
         from renderer.pipeline import resolve_settings
 
-        # No edit of a watched file mends a bad --set (a NaN radius, a key no pass of the
-        # method declares): it is bad input now, not a run for the loop to wait out.
+        # --set is judged against the method as it is when the command starts, as without
+        # --watch: a NaN radius had printed its line and waited for an edit that no edit could
+        # make. (A user method's key declared later, while watching, needs a new command.)
         resolve_settings(loaded.data, method, parse_sets(sets))
         from reports.watch import watch as loop, watched_files
 

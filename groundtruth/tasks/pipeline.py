@@ -34,7 +34,7 @@ from scenes.errors import InputError
 
 from .executors import NO_WORKER_TIMEOUT_S
 from .progress import NullMonitor
-from .units import PROGRESS_TOPIC, ReferenceTask, drjit_threads_env
+from .units import PROGRESS_TOPIC, ReferenceTask
 
 POLL_S = 0.5
 STALL_ENV = "SSGI_TASK_STALL_S"
@@ -83,7 +83,6 @@ def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None
             out.append(step(job))
         return out
     stall_timeout_s()  # bad input before any task is sent
-    drjit_threads_env()  # what every worker's render will read
     return _distributed(list(jobs), step, executor, needs, ordered, on_start,
                         monitor or NullMonitor(), step_name, force, waiting or nullcontext)
 

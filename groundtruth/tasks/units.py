@@ -184,12 +184,13 @@ def thread_limit(worker, renders_by_host: dict | None) -> int | None:
 
 
 def drjit_threads_env() -> int | None:
-    """``$SSGI_DRJIT_THREADS``: a whole number of threads >= 1, or None when unset (a word or
-    0 had been a ValueError, or silently 1, inside each worker's render)."""
+    """``$SSGI_DRJIT_THREADS`` as a worker reads it: a whole number of threads >= 1, or None
+    when unset (a word had been a ValueError inside the render, 0 silently 1). A LocalCluster
+    sets it for its workers; a remote worker reads its own environment, never the client's."""
     text = os.environ.get(THREADS_ENV, "").strip()
     if not text:
         return None
-    if not text.isdigit() or int(text) < 1:
+    if not (text.isascii() and text.isdigit()) or int(text) < 1:  # int() refuses "²"
         raise InputError(f"${THREADS_ENV} must be a whole number of threads >= 1; "
                          f"got {text[:60]!r}")
     return int(text)

@@ -26,7 +26,7 @@ SCENE = """<scene version="3.0.0">
 
 
 @pytest.mark.parametrize("kind", ["roughconductor", "roughplastic"])
-@pytest.mark.parametrize("alpha, stored", [(1e-6, 1e-4), (1e-5, 1e-4), (0.3, 0.3)])
+@pytest.mark.parametrize("alpha, stored", [(0.0, 1e-4), (1e-6, 1e-4), (1e-5, 1e-4), (0.3, 0.3)])
 def test_alpha_below_mitsubas_clamp_is_raised_to_it(ctx, tmp_path, kind, alpha, stored):
     path = tmp_path / "scene.xml"
     path.write_text(SCENE.format(kind=kind, alpha=alpha))
@@ -39,3 +39,19 @@ def test_alpha_below_mitsubas_clamp_is_raised_to_it(ctx, tmp_path, kind, alpha, 
     np.testing.assert_allclose(frame.read("material")[..., 0][covered], stored, rtol=1e-6)
     record = materials.pack(loaded.data.materials[0])
     assert record[1, 3] == pytest.approx(stored, rel=1e-6)
+
+
+def test_ssr_traces_one_mirror_ray_at_the_clamped_alpha(ctx):
+    """hard-roughness's alpha-0 half is stored at 1e-4 now: SSR still takes it for the delta lobe
+    it is at any footprint (one mirror ray, whatever the ray count), as it did at alpha 0; it
+    had traced u_rays GGX rays there, 3x the iterations."""
+    loaded = scenes.load("hard-roughness")
+    r = Renderer(loaded.data, 32, 32)
+    one = r.render("ssr-hiz", {"rays": 1}).outputs
+    mirror = np.isclose(r.frame().read("material")[..., 0], 1e-4)
+    many = r.render("ssr-hiz", {"rays": 8}).outputs
+    assert mirror.sum() > 50 and (one["hit_mask"][mirror] > 0).any()
+    np.testing.assert_array_equal(one["iterations"][mirror], many["iterations"][mirror])
+    np.testing.assert_array_equal(one["specular_indirect"][mirror],
+                                  many["specular_indirect"][mirror])
+    assert not np.array_equal(one["iterations"][~mirror], many["iterations"][~mirror])

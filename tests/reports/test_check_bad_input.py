@@ -248,14 +248,13 @@ def test_a_message_that_is_not_one_printable_line_is_printed_as_one(tmp_path, fi
     ET.parse(junit)  # readable
 
 
-def test_a_failed_comparisons_message_is_written_as_its_reader_takes_it(tmp_path):
-    """What a comparison's exception says is recorded on one printable line, so a report the
-    product wrote is never one ssgi check refuses."""
-    text = schema.printable_line("GL said:\n  \x1b[31mboom\x01 \ud800\tend")
-    assert text == "GL said: \\x1b[31mboom\\x01 \\ud800 end"
-    report = schema.new_report([{"scene": "cornell", "method": "ssao", "metrics": [],
-                                 "error": text}], scenes={}, generated={})
-    schema.validate(report, "r")
+def test_a_message_is_made_one_printable_line_by_escaping_not_dropping():
+    """schema.printable_line, which the reader applies and ssgi report writes its failed
+    comparisons' messages with: whitespace runs one space, every other control or format
+    character escaped (what the message said stays there to read)."""
+    text = schema.printable_line("GL said:\n  \x1b[31mboom\x01 \ud800\tend\u200b")
+    assert text == "GL said: \\x1b[31mboom\\x01 \\ud800 end\\u200b"
+    assert text.isprintable()
 
 
 @pytest.mark.parametrize("extra, named", [

@@ -145,8 +145,6 @@ def test_a_port_that_is_not_a_dask_scheduler_is_bad_input(tmp_path):
     # -5 had ended the run at once as a stalled task (exit 1); NaN turned the watchdog off
     ("SSGI_TASK_STALL_S", "-5", "got '-5'"),
     ("SSGI_TASK_STALL_S", "nan", "got 'nan'"),
-    ("SSGI_DRJIT_THREADS", "two", "$SSGI_DRJIT_THREADS must be a whole number of threads >= 1"),
-    ("SSGI_DRJIT_THREADS", "0", "got '0'"),
 ])
 def test_a_malformed_cluster_environment_variable_is_bad_input(tmp_path, name, value, says):
     """Read before any task is sent; 'abc' had been an internal error at import in every
@@ -156,3 +154,19 @@ def test_a_malformed_cluster_environment_variable_is_bad_input(tmp_path, name, v
     assert_bad_input(r, says)
     assert not (tmp_path / "c" / "references").exists() or not any(
         (tmp_path / "c" / "references").glob("*.exr"))
+
+
+@pytest.mark.parametrize("value", ["two", "0", "-1", "1.5", "\u00b2"])
+def test_a_workers_malformed_thread_count_is_bad_input(monkeypatch, value):
+    """What a worker reads from its own environment (a remote one's is not the client's; a
+    LocalCluster sets it): a word had been a ValueError inside the render, 0 silently 1, and
+    "\u00b2" passes str.isdigit but not int()."""
+    from groundtruth.tasks import units
+    from scenes.errors import InputError
+
+    monkeypatch.setenv(units.THREADS_ENV, value)
+    with pytest.raises(InputError, match=r"\$SSGI_DRJIT_THREADS must be a whole number of "
+                                         r"threads >= 1; got"):
+        units.drjit_threads_env()
+    monkeypatch.setenv(units.THREADS_ENV, "3")
+    assert units.drjit_threads_env() == 3 == units.thread_limit(None, None)
