@@ -66,8 +66,8 @@ void main() {
         Material m = materials[int(texelFetch(u_albedo, px, 0).w + 0.5)];
         int kind = material_kind(m);
         float alpha = mat.x;
-        // Mitsuba raises a GGX alpha to MICROFACET_MIN_ALPHA (0.006 degrees wide): its rays
-        // all leave along the mirror direction at any screen's footprint, so one mirror ray
+        // Mitsuba raises a GGX alpha to MICROFACET_MIN_ALPHA, a lobe 0.006 degrees wide: at
+        // any screen's footprint its rays all leave along the mirror direction, one ray's worth
         bool delta = alpha <= MICROFACET_MIN_ALPHA;
         int count = delta ? 1 : u_rays;
         uint seed = pcg_hash(uint(px.x) + pcg_hash(uint(px.y) + pcg_hash(u_seed)));
