@@ -72,7 +72,7 @@ from pathlib import Path
 from scenes.errors import TOO_DEEP, TOO_MANY_DIGITS, InputError
 
 from .bench_rule import ALPHA, MIN_CHANGE
-from .schema import finite
+from .schema import NotJson, finite, finite_json
 
 #: Machine fields that make two results "another machine" (no failure on a slower timing).
 MACHINE_IDENTITY = ("cpu", "cores", "gl_renderer", "simd")
@@ -265,22 +265,6 @@ def timings(result: dict) -> dict[str, dict]:
     return out
 
 
-class _NotJson(ValueError):
-    """A number Python's JSON reader takes and no JSON record holds."""
-
-
-def _not_json(name: str):
-    # NaN in a field nothing checks (the machine's) had reached --json's writer: exit 70
-    raise _NotJson(f"{name} is not JSON (a bench result holds finite numbers only)")
-
-
-def _finite_float(text: str) -> float:
-    value = float(text)
-    if not math.isfinite(value):  # 1e999
-        raise _NotJson(f"{text[:30]} is beyond a float's range")
-    return value
-
-
 def load(path, option: str = "--compare") -> dict:
     """A bench result with timings that carry spreads; anything else is bad input (one line
     naming `option` and the file)."""
@@ -288,9 +272,10 @@ def load(path, option: str = "--compare") -> dict:
     if p.exists() and not p.is_file():  # /dev/zero read until memory ran out; a FIFO waits
         raise InputError(f"{path}: not a regular file (a directory, a device or a FIFO)")
     try:
-        data = json.loads(p.read_text(), parse_constant=_not_json, parse_float=_finite_float)
-    except _NotJson as exc:
-        raise InputError(f"{path}: {exc}") from None
+        data = finite_json(p.read_text())
+    except NotJson as exc:
+        # NaN in a field nothing checks (the machine's) had reached --json's writer: exit 70
+        raise InputError(f"{path}: {exc} (a bench result holds finite numbers only)") from None
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:

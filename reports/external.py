@@ -26,12 +26,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
 from scenes.errors import InputError
+
+from .schema import finite_json
 
 
 def _pick(names: list[str], output: str, scalar: bool) -> list[int] | None:
@@ -135,15 +136,8 @@ def _shown(value) -> str:
     return _clipped(repr(value))
 
 
-def _not_a_number(name: str):
-    # json.loads takes NaN and Infinity, which no JSON record (--json) can hold
-    raise ValueError(f"{name} is not JSON")
-
-
 def _is_setting(value) -> bool:
-    # 1e999 reads as inf, which the --json record cannot hold either
-    return isinstance(value, (str, bool, int)) or (isinstance(value, float)
-                                                   and math.isfinite(value))
+    return isinstance(value, (str, bool, int, float))  # finite: schema.finite_json read it
 
 
 def _origin(path: Path, made: dict) -> dict:
@@ -152,7 +146,7 @@ def _origin(path: Path, made: dict) -> dict:
         out["passes"] = out["passes"].split()
     if "settings" in out:
         try:
-            settings = json.loads(out["settings"], parse_constant=_not_a_number)
+            settings = finite_json(out["settings"])  # NaN, Infinity, 1e999: no record holds them
         except (ValueError, RecursionError):  # RecursionError: nested deeper than Python's stack
             settings = None
         if not isinstance(settings, dict) or not all(

@@ -140,6 +140,27 @@ def validate(report: dict, where) -> None:
         seen[pair] = i
 
 
+class NotJson(ValueError):
+    """A number Python's JSON reader takes and no JSON record holds: NaN, Infinity, 1e999."""
+
+
+def _no_constant(name: str):
+    raise NotJson(f"{name} is not JSON")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):  # 1e999
+        raise NotJson(f"{text[:30]} is beyond a float's range")
+    return value
+
+
+def finite_json(text: str):
+    """``json.loads`` of ``text`` holding finite numbers only (:class:`NotJson` otherwise): what
+    a user's file gives must be what a ``--json`` record can hold again."""
+    return json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
+
+
 def _kind(value) -> str:
     return "null" if value is None else f"{type(value).__name__} {json.dumps(value)[:40]}"
 

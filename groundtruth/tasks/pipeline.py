@@ -82,7 +82,6 @@ def run_jobs(jobs: Sequence, step: Callable, *, executor, needs: Callable | None
                 on_start(i, job)
             out.append(step(job))
         return out
-    stall_timeout_s()  # bad input before any task is sent
     return _distributed(list(jobs), step, executor, needs, ordered, on_start,
                         monitor or NullMonitor(), step_name, force, waiting or nullcontext)
 
@@ -107,6 +106,7 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
                  waiting):
     from groundtruth.reference import provided, store_exr_bytes
 
+    stall_s = stall_timeout_s()  # bad input before any task is sent
     plans = [[p for p in needs(job)] for job in jobs]
     unique = {}
     for ps in plans:
@@ -183,9 +183,9 @@ def _distributed(jobs, step, executor, needs, ordered, on_start, monitor, step_n
                 if finished:
                     idle_since = None
                     activity[0] = time.monotonic()
-                elif time.monotonic() - activity[0] > stall_timeout_s():
+                elif time.monotonic() - activity[0] > stall_s:
                     raise TaskError(f"no reference task has finished a pass for "
-                                    f"{stall_timeout_s():g} s (${STALL_ENV}); "
+                                    f"{stall_s:g} s (${STALL_ENV}); "
                                     f"{len(futures)} left: "
                                     f"{', '.join(t.label for t in futures.values())}")
                 elif not executor.workers():
